@@ -1,0 +1,29 @@
+"""stereors: stereo vision for low-cost robots, with a Rust core.
+
+Kernels (Rust, GIL released, results independent of the thread count):
+:func:`sad_disparity`, :func:`disparity_to_depth`, :func:`reproject_image_to_3d`,
+:func:`sobel_edges`, :func:`edge_depth`, :func:`grid_reduce`, :func:`fuse_occupancy`.
+Units: pixels for disparity, metres for depth and baseline.
+"""
+
+from ._core import StereoError
+from .depth import disparity_to_depth, reproject_image_to_3d
+from .disparity import sad_disparity
+from .edges import sobel_edges
+from .grid import edge_depth, grid_reduce
+from .occupancy import fuse_occupancy
+from .rig import StereoRig
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "StereoError",
+    "StereoRig",
+    "disparity_to_depth",
+    "edge_depth",
+    "fuse_occupancy",
+    "grid_reduce",
+    "reproject_image_to_3d",
+    "sad_disparity",
+    "sobel_edges",
+]

@@ -1,0 +1,37 @@
+# Hand-written stub of the Rust extension (checked by mypy.stubtest in the tests).
+# The public, validated API is in the Python modules; these take checked arguments.
+import numpy as np
+import numpy.typing as npt
+
+class StereoError(ValueError): ...
+
+def sad_disparity(
+    left: npt.NDArray[np.uint8],
+    right: npt.NDArray[np.uint8],
+    num_disparities: int,
+    block_size: int,
+    min_disparity: int,
+    subpixel: bool,
+) -> npt.NDArray[np.float32]: ...
+def disparity_to_depth(
+    disparity: npt.NDArray[np.float32] | npt.NDArray[np.int16] | npt.NDArray[np.uint8] | npt.NDArray[np.int32],
+    focal_px: float,
+    baseline: float,
+    scale: float,
+    invalid: float,
+) -> npt.NDArray[np.float32]: ...
+def reproject_image_to_3d(
+    disparity: npt.NDArray[np.float32] | npt.NDArray[np.int16] | npt.NDArray[np.uint8] | npt.NDArray[np.int32],
+    q: list[list[float]],
+    handle_missing_values: bool,
+) -> npt.NDArray[np.float32]: ...
+def sobel_edges(image: npt.NDArray[np.uint8], threshold: float | None) -> npt.NDArray[np.bool_]: ...
+def edge_depth(
+    depth: npt.NDArray[np.float32], edges: npt.NDArray[np.bool_], far: float
+) -> npt.NDArray[np.float32]: ...
+def grid_reduce(
+    values: npt.NDArray[np.float32] | npt.NDArray[np.float64], rows: int, cols: int, reduce: str
+) -> npt.NDArray[np.float64]: ...
+def fuse_occupancy(
+    lidar: npt.NDArray[np.int8], camera: npt.NDArray[np.int8], occupied_thresh: float, free_thresh: float
+) -> npt.NDArray[np.int8]: ...

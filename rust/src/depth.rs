@@ -1,0 +1,180 @@
+//! Disparity to depth and to 3-D points.
+//!
+//! `disparity_to_depth`: Z = f * B / d in the unit of B (metres by convention), with d in
+//! pixels (a raw value divided by `scale`, e.g. 16 for cv2's fixed-point maps). Any d that is
+//! not > 0 (zero, negative, NaN) gives the caller's `invalid` value.
+//!
+//! `reproject_to_3d`: cv2.reprojectImageTo3D's arithmetic: per row, the homogeneous terms
+//! start at Q[:, 1] * y + Q[:, 3] and grow by Q[:, 0] per column (accumulated, as cv2 does),
+//! then [X Y Z] = ([qx qy qz] + Q[0..3, 2] * d) / (qw + Q[3, 2] * d) in double precision and
+//! stored as float32. With `handle_missing`, pixels whose disparity equals the map's minimum
+//! (within FLT_EPSILON) get Z = 10000, cv2's "big Z".
+
+use crate::error::{Result, StereoError};
+use crate::parallel::{for_each_stripe, STRIPE_ROWS};
+use ndarray::{Array2, Array3, ArrayView2};
+
+/// A disparity sample type: how it turns into cv2's float disparity.
+pub trait DisparitySample: Copy + Send + Sync {
+    /// The value as cv2 converts it to a float32 disparity map.
+    fn to_f32(self) -> f32;
+    /// The value in double precision, exactly, for the depth formula.
+    fn to_f64(self) -> f64;
+}
+
+impl DisparitySample for f32 {
+    fn to_f32(self) -> f32 {
+        self
+    }
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+impl DisparitySample for i16 {
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+impl DisparitySample for u8 {
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+impl DisparitySample for i32 {
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+
+fn positive_finite(name: &'static str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(StereoError::InvalidParameter { name, value: v.to_string(), expected: "a finite number > 0" })
+    }
+}
+
+/// Depth Z = focal_px * baseline / (raw / scale) per pixel, float32; `invalid` where d <= 0 or NaN.
+pub fn disparity_to_depth<T: DisparitySample>(
+    disparity: ArrayView2<T>,
+    focal_px: f64,
+    baseline: f64,
+    scale: f64,
+    invalid: f32,
+) -> Result<Array2<f32>> {
+    positive_finite("focal_px", focal_px)?;
+    positive_finite("baseline", baseline)?;
+    positive_finite("scale", scale)?;
+    let fb = focal_px * baseline;
+    let (h, w) = disparity.dim();
+    let mut out = Array2::<f32>::zeros((h, w));
+    let src = disparity.as_standard_layout();
+    let src = src.as_slice().unwrap_or(&[]);
+    let dst = out.as_slice_mut().expect("a new array is contiguous");
+    for_each_stripe(dst, w, STRIPE_ROWS * 4, |y0, stripe| {
+        let start = y0 * w;
+        let n = stripe.len();
+        for (o, &raw) in stripe.iter_mut().zip(&src[start..start + n]) {
+            let d = raw.to_f64() / scale;
+            *o = if d > 0.0 { (fb / d) as f32 } else { invalid };
+        }
+    });
+    Ok(out)
+}
+
+/// cv2's big Z for missing values.
+pub const MISSING_Z: f64 = 10000.0;
+
+/// cv2.reprojectImageTo3D: H x W x 3 float32 points from a disparity map and a 4x4 Q.
+pub fn reproject_to_3d<T: DisparitySample + PartialOrd>(
+    disparity: ArrayView2<T>,
+    q: &[[f64; 4]; 4],
+    handle_missing: bool,
+) -> Result<Array3<f32>> {
+    let (h, w) = disparity.dim();
+    let src = disparity.as_standard_layout();
+    let src = src.as_slice().unwrap_or(&[]);
+    // cv2 finds the minimum of the map in its own type (minMaxIdx), then compares in double.
+    let min_disparity = if handle_missing {
+        src.iter()
+            .copied()
+            .filter(|v| v.partial_cmp(v).is_some())
+            .map(|v| v.to_f64())
+            .fold(f64::INFINITY, f64::min)
+    } else {
+        f32::MAX as f64
+    };
+    let mut out = Array3::<f32>::zeros((h, w, 3));
+    let dst = out.as_slice_mut().expect("a new array is contiguous");
+    for_each_stripe(dst, w * 3, STRIPE_ROWS, |y0, stripe| {
+        for (i, row) in stripe.chunks_exact_mut(w * 3).enumerate() {
+            let y = (y0 + i) as f64;
+            let mut qx = q[0][1] * y + q[0][3];
+            let mut qy = q[1][1] * y + q[1][3];
+            let mut qz = q[2][1] * y + q[2][3];
+            let mut qw = q[3][1] * y + q[3][3];
+            let srow = &src[(y0 + i) * w..(y0 + i + 1) * w];
+            for (p, &raw) in row.chunks_exact_mut(3).zip(srow) {
+                let d = raw.to_f32() as f64;
+                let iw = 1.0 / (qw + q[3][2] * d);
+                let x3 = (qx + q[0][2] * d) * iw;
+                let y3 = (qy + q[1][2] * d) * iw;
+                let mut z3 = (qz + q[2][2] * d) * iw;
+                if (d - min_disparity).abs() <= f32::EPSILON as f64 {
+                    z3 = MISSING_Z;
+                }
+                p[0] = x3 as f32;
+                p[1] = y3 as f32;
+                p[2] = z3 as f32;
+                qx += q[0][0];
+                qy += q[1][0];
+                qz += q[2][0];
+                qw += q[3][0];
+            }
+        }
+    });
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::array;
+
+    #[test]
+    fn depth_times_disparity_is_f_times_b() {
+        let d = array![[1.0f32, 2.0, 0.0], [-1.0, f32::NAN, 64.0]];
+        let z = disparity_to_depth(d.view(), 428.0, 0.07, 1.0, f32::INFINITY).unwrap();
+        assert_eq!(z[[0, 0]], (428.0f64 * 0.07) as f32);
+        assert_eq!(z[[0, 1]], (428.0f64 * 0.07 / 2.0) as f32);
+        assert!(z[[0, 2]].is_infinite() && z[[1, 0]].is_infinite() && z[[1, 1]].is_infinite());
+        let raw = array![[16i16, 32, -16]];
+        let z16 = disparity_to_depth(raw.view(), 428.0, 0.07, 16.0, -1.0).unwrap();
+        assert_eq!(z16[[0, 0]], z[[0, 0]]);
+        assert_eq!(z16[[0, 2]], -1.0);
+        assert!(disparity_to_depth(d.view(), 0.0, 0.07, 1.0, 0.0).is_err());
+        assert!(disparity_to_depth(d.view(), 428.0, f64::NAN, 1.0, 0.0).is_err());
+    }
+
+    #[test]
+    fn reprojection_follows_q() {
+        let (f, b, cx, cy) = (400.0, 0.1, 10.0, 5.0);
+        let q = [[1.0, 0.0, 0.0, -cx], [0.0, 1.0, 0.0, -cy], [0.0, 0.0, 0.0, f], [0.0, 0.0, 1.0 / b, 0.0]];
+        let d = Array2::from_elem((4, 6), 8.0f32);
+        let p = reproject_to_3d(d.view(), &q, false).unwrap();
+        let z = f * b / 8.0;
+        assert!((p[[2, 3, 2]] as f64 - z).abs() < 1e-5);
+        assert!((p[[2, 3, 0]] as f64 - (3.0 - cx) * z / f).abs() < 1e-6);
+        let missing = reproject_to_3d(d.view(), &q, true).unwrap();
+        assert!(missing.iter().skip(2).step_by(3).all(|&v| v == 10000.0));
+    }
+}

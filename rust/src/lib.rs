@@ -1,0 +1,15 @@
+//! stereors' Rust core: pure pixel kernels over ndarray views, with no Python types.
+//! The Python bindings live in `py/` behind the `python` feature and only translate.
+
+pub mod block_matching;
+pub mod depth;
+pub mod edges;
+pub mod error;
+pub mod grid;
+pub mod occupancy;
+pub mod parallel;
+
+pub use error::{Result, StereoError};
+
+#[cfg(feature = "python")]
+mod py;
