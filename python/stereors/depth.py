@@ -52,7 +52,7 @@ def disparity_to_depth(
     --------
     >>> d = np.array([[10.0, 0.0]], dtype=np.float32)
     >>> disparity_to_depth(d, 428.0, 0.07)
-    array([[2.996, inf]], dtype=float32)
+    array([[2.996,   inf]], dtype=float32)
     >>> disparity_to_depth(np.array([[160]], dtype=np.int16), 428.0, 0.07, scale=16)
     array([[2.996]], dtype=float32)
     """

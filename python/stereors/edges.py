@@ -40,9 +40,9 @@ def sobel_edges(image: np.ndarray, *, threshold: float | None = None) -> np.ndar
 
     Examples
     --------
-    >>> img = np.zeros((6, 8), dtype=np.uint8); img[:, 4:] = 200
+    >>> img = np.zeros((6, 16), dtype=np.uint8); img[:, 8:] = 200
     >>> np.flatnonzero(sobel_edges(img)[2])
-    array([3])
+    array([7])
     """
     img = image_u8(image, "image")
     t = None

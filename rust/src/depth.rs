@@ -4,10 +4,9 @@
 //! pixels (a raw value divided by `scale`, e.g. 16 for cv2's fixed-point maps). Any d that is
 //! not > 0 (zero, negative, NaN) gives the caller's `invalid` value.
 //!
-//! `reproject_to_3d`: cv2.reprojectImageTo3D's arithmetic: per row, the homogeneous terms
-//! start at Q[:, 1] * y + Q[:, 3] and grow by Q[:, 0] per column (accumulated, as cv2 does),
-//! then [X Y Z] = ([qx qy qz] + Q[0..3, 2] * d) / (qw + Q[3, 2] * d) in double precision and
-//! stored as float32. With `handle_missing`, pixels whose disparity equals the map's minimum
+//! `reproject_to_3d`: cv2.reprojectImageTo3D's arithmetic (OpenCV 5): the disparity is
+//! converted to float32, [X Y Z W] = Q [x y d 1] in double precision, X, Y, Z are rounded to
+//! float32 and then multiplied by 1/W (double) and rounded again. With `handle_missing`, pixels whose disparity equals the map's minimum
 //! (within FLT_EPSILON) get Z = 10000, cv2's "big Z".
 
 use crate::error::{Result, StereoError};
@@ -115,30 +114,23 @@ pub fn reproject_to_3d<T: DisparitySample + PartialOrd>(
     };
     let mut out = Array3::<f32>::zeros((h, w, 3));
     let dst = out.as_slice_mut().expect("a new array is contiguous");
+    // One homogeneous coordinate: cv2's Matx product, summed left to right from 0.0 (the
+    // order and the starting zero decide the last bit and the sign of zero).
+    let row_dot = |r: &[f64; 4], x: f64, y: f64, d: f64| 0.0 + r[0] * x + r[1] * y + r[2] * d + r[3];
     for_each_stripe(dst, w * 3, STRIPE_ROWS, |y0, stripe| {
         for (i, row) in stripe.chunks_exact_mut(w * 3).enumerate() {
             let y = (y0 + i) as f64;
-            let mut qx = q[0][1] * y + q[0][3];
-            let mut qy = q[1][1] * y + q[1][3];
-            let mut qz = q[2][1] * y + q[2][3];
-            let mut qw = q[3][1] * y + q[3][3];
             let srow = &src[(y0 + i) * w..(y0 + i + 1) * w];
-            for (p, &raw) in row.chunks_exact_mut(3).zip(srow) {
-                let d = raw.to_f32() as f64;
-                let iw = 1.0 / (qw + q[3][2] * d);
-                let x3 = (qx + q[0][2] * d) * iw;
-                let y3 = (qy + q[1][2] * d) * iw;
-                let mut z3 = (qz + q[2][2] * d) * iw;
-                if (d - min_disparity).abs() <= f32::EPSILON as f64 {
-                    z3 = MISSING_Z;
+            for (x, (p, &raw)) in row.chunks_exact_mut(3).zip(srow).enumerate() {
+                let (x, d) = (x as f64, raw.to_f32() as f64);
+                // cv2 stores X, Y, Z as float first, then scales them by 1/W in double.
+                let inv_w = 1.0 / row_dot(&q[3], x, y, d);
+                for (c, v) in p.iter_mut().enumerate() {
+                    *v = ((row_dot(&q[c], x, y, d) as f32) as f64 * inv_w) as f32;
                 }
-                p[0] = x3 as f32;
-                p[1] = y3 as f32;
-                p[2] = z3 as f32;
-                qx += q[0][0];
-                qy += q[1][0];
-                qz += q[2][0];
-                qw += q[3][0];
+                if (d - min_disparity).abs() <= f32::EPSILON as f64 {
+                    p[2] = MISSING_Z as f32;
+                }
             }
         }
     });
