@@ -74,7 +74,8 @@ def disparity_to_depth(disparity, focal_px, baseline, scale=1.0, invalid=np.inf)
     good = d > 0
     out = np.full(d.shape, invalid, dtype=np.float64)
     out[good] = (focal_px * baseline) / d[good]
-    return out.astype(np.float32)
+    with np.errstate(over="ignore"):  # depths beyond float32 become inf, as in the kernel
+        return out.astype(np.float32)
 
 
 def reproject_direct(disparity, Q):

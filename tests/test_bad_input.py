@@ -39,6 +39,7 @@ CASES = [
     (stereors.disparity_to_depth, (F32, 428.0, -1.0), {}, ValueError, "baseline"),
     (stereors.disparity_to_depth, (F32, 428.0, float("inf")), {}, ValueError, "baseline"),
     (stereors.disparity_to_depth, (F32, 428.0), {}, TypeError, "baseline"),
+    (stereors.disparity_to_depth, (F32, 1e30, 1e30), {}, ValueError, "focal_px"),
     (stereors.disparity_to_depth, (F32, RIG, 0.07), {}, TypeError, "baseline"),
     (stereors.disparity_to_depth, (F32, "428", 0.07), {}, TypeError, "focal_px"),
     (stereors.disparity_to_depth, (F32.astype(np.float64), 428.0, 0.07), {}, TypeError, "disparity"),

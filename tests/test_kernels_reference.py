@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -75,6 +75,19 @@ def test_sad_disparity_accepts_non_contiguous_fortran_and_channel_views():
     assert same_with_nan(base, strided) and same_with_nan(base, fortran) and same_with_nan(base, channel)
 
 
+# Depth is computed in float32 as (f B scale) / raw: two roundings, within 2 ulp of the
+# float64 reference (which is within half an ulp of the exact quotient).
+DEPTH_RTOL = 2 * np.finfo(np.float32).eps
+
+
+def assert_depth_close(got, want):
+    assert got.dtype == np.float32 and got.shape == want.shape
+    assert np.array_equal(np.isfinite(got), np.isfinite(want))
+    assert np.array_equal(got[~np.isfinite(want)], want[~np.isfinite(want)])
+    both = np.isfinite(want)
+    np.testing.assert_allclose(got[both], want[both], rtol=DEPTH_RTOL, atol=0)
+
+
 finite_disp = st.one_of(st.floats(-4, 200, width=32), st.just(np.float32(np.nan)))
 
 
@@ -85,34 +98,38 @@ finite_disp = st.one_of(st.floats(-4, 200, width=32), st.just(np.float32(np.nan)
 )
 def test_disparity_to_depth_equals_reference_and_inverts(disp, f, b):
     z = stereors.disparity_to_depth(disp, f, b)
-    assert same_with_nan(z, ref.disparity_to_depth(disp, f, b))
+    assert_depth_close(z, ref.disparity_to_depth(disp, f, b))
     good = disp > 0
     assert np.all(np.isinf(z[~good]))
     good &= np.isfinite(z)  # a subnormal disparity overflows float32 depth to inf
     np.testing.assert_allclose(z[good].astype(np.float64) * disp[good], f * b, rtol=1e-6)
     # Doubling the baseline doubles every depth.
     z2 = stereors.disparity_to_depth(disp, f, 2 * b)
-    np.testing.assert_allclose(z2[good], 2 * z[good], rtol=1e-6)
+    both = good & np.isfinite(z2)
+    np.testing.assert_allclose(z2[both], 2 * z[both], rtol=1e-6)
 
 
 @given(hnp.arrays(np.int16, hnp.array_shapes(min_dims=2, max_dims=2, max_side=16)), st.sampled_from([1.0, 16.0, 256.0]))
 def test_disparity_to_depth_fixed_point(raw, scale):
     rig = stereors.StereoRig(428.0, 0.07, 160.0, 120.0, 320, 240)
     z = stereors.disparity_to_depth(raw, rig, scale=scale, invalid=-1.0)
-    assert same_with_nan(z, ref.disparity_to_depth(raw, 428.0, 0.07, scale, -1.0))
+    assert_depth_close(z, ref.disparity_to_depth(raw, 428.0, 0.07, scale, -1.0))
 
 
 q_entry = st.floats(-1000, 1000, allow_nan=False, width=64)
 
 
-@st.composite
-def q_matrices(draw):
-    if draw(st.booleans()):
-        f = draw(st.floats(50, 2000))
-        b = draw(st.floats(0.01, 1.0))
-        cx, cy = draw(st.floats(0, 640)), draw(st.floats(0, 480))
-        return stereors.StereoRig(f, b, cx, cy, 640, 480).Q
-    return draw(hnp.arrays(np.float64, (4, 4), elements=q_entry))
+rig_q = st.builds(
+    lambda f, b, cx, cy: stereors.StereoRig(f, b, cx, cy, 640, 480).Q,
+    st.floats(50, 2000),
+    st.floats(0.01, 1.0),
+    st.floats(0, 640),
+    st.floats(0, 480),
+)
+
+
+def q_matrices():
+    return st.one_of(rig_q, hnp.arrays(np.float64, (4, 4), elements=q_entry))
 
 
 @given(
@@ -133,10 +150,15 @@ def test_reproject_equals_cv2(dtype, shape, q, missing, data):
     assert same_with_nan(got, want)
 
 
-@given(hnp.arrays(np.float32, hnp.array_shapes(min_dims=2, max_dims=2, max_side=16), elements=st.floats(0.5, 100, width=32)), q_matrices())
+# Entries far from float32's underflow: cv2 rounds X, Y, Z to float32 before dividing by W.
+q_entry_normal = st.one_of(st.just(0.0), st.floats(1e-3, 1000), st.floats(-1000, -1e-3))
+
+
+@given(
+    hnp.arrays(np.float32, hnp.array_shapes(min_dims=2, max_dims=2, max_side=16), elements=st.floats(0.5, 100, width=32)),
+    st.one_of(rig_q, hnp.arrays(np.float64, (4, 4), elements=q_entry_normal)),
+)
 def test_reproject_matches_direct_product(disp, q):
-    rig_like = np.isclose(q[3, 2] * q[2, 3], q[3, 2] * q[2, 3])
-    assume(rig_like)
     got = stereors.reproject_image_to_3d(disp, q).astype(np.float64)
     with np.errstate(all="ignore"):
         want = ref.reproject_direct(disp, q)

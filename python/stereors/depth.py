@@ -46,14 +46,15 @@ def disparity_to_depth(
     Returns
     -------
     numpy.ndarray
-        float32 (H, W) depth, in the unit of ``baseline``.
+        float32 (H, W) depth, in the unit of ``baseline``. Computed in float32 as
+        ``(f * B * scale) / raw``: within 2 ulp (about 2.4e-7 relative) of the exact value.
 
     Examples
     --------
     >>> d = np.array([[10.0, 0.0]], dtype=np.float32)
-    >>> disparity_to_depth(d, 428.0, 0.07)
+    >>> disparity_to_depth(d, 428.0, 0.07).round(4)
     array([[2.996,   inf]], dtype=float32)
-    >>> disparity_to_depth(np.array([[160]], dtype=np.int16), 428.0, 0.07, scale=16)
+    >>> disparity_to_depth(np.array([[160]], dtype=np.int16), 428.0, 0.07, scale=16).round(4)
     array([[2.996]], dtype=float32)
     """
     disp = array_2d(disparity, "disparity", (np.float32, np.int16, np.uint8, np.int32))

@@ -84,35 +84,18 @@ pub fn sad_disparity(left: ArrayView2<u8>, right: ArrayView2<u8>, p: SadParams) 
     let rows = stripe_rows(h, p.block_size);
     let out_slice = out.as_slice_mut().expect("a new array is contiguous");
     for_each_stripe(out_slice, w, rows, |y0, stripe| {
-        match_stripe_dispatch(&img, &p, cols, y0, stripe);
+        match_stripe_simd(&img, &p, cols, y0, stripe);
     });
     Ok(out)
 }
+
+crate::multiversion!(fn match_stripe_simd(img: &Images, p: &SadParams, cols: (usize, usize), y0: usize, out: &mut [f32]) => match_stripe);
 
 struct Images<'a> {
     left: &'a [u8],
     right: &'a [u8],
     width: usize,
     height: usize,
-}
-
-fn match_stripe_dispatch(img: &Images, p: &SadParams, cols: (usize, usize), y0: usize, out: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above); the function only differs
-            // from the portable one in the instructions the compiler may choose.
-            unsafe { match_stripe_avx2(img, p, cols, y0, out) };
-            return;
-        }
-    }
-    match_stripe(img, p, cols, y0, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn match_stripe_avx2(img: &Images, p: &SadParams, cols: (usize, usize), y0: usize, out: &mut [f32]) {
-    match_stripe(img, p, cols, y0, out)
 }
 
 /// Adds (sign = +1) or removes the absolute differences of image row `y` to the column sums.

@@ -1,8 +1,9 @@
 //! Disparity to depth and to 3-D points.
 //!
 //! `disparity_to_depth`: Z = f * B / d in the unit of B (metres by convention), with d in
-//! pixels (a raw value divided by `scale`, e.g. 16 for cv2's fixed-point maps). Any d that is
-//! not > 0 (zero, negative, NaN) gives the caller's `invalid` value.
+//! pixels (a raw value divided by `scale`, e.g. 16 for cv2's fixed-point maps), computed in
+//! float32 as (f B scale) / raw: within about 1 ulp of the exact quotient. Any d that is not
+//! > 0 (zero, negative, NaN) gives the caller's `invalid` value.
 //!
 //! `reproject_to_3d`: cv2.reprojectImageTo3D's arithmetic (OpenCV 5): the disparity is
 //! converted to float32, [X Y Z W] = Q [x y d 1] in double precision, X, Y, Z are rounded to
@@ -62,6 +63,19 @@ fn positive_finite(name: &'static str, v: f64) -> Result<()> {
     }
 }
 
+/// Z = (f B scale) / raw in float32: one rounding of the constant and one of the division,
+/// so within about 1 ulp of the exact depth (float32 division runs 8 lanes at a time, twice
+/// the lanes and half the latency of float64).
+#[inline(always)]
+fn depth_rows<T: DisparitySample>(src: &[T], dst: &mut [f32], fb_scale: f32, invalid: f32) {
+    for (o, &raw) in dst.iter_mut().zip(src) {
+        let d = raw.to_f32();
+        *o = if d > 0.0 { fb_scale / d } else { invalid };
+    }
+}
+
+crate::multiversion!(fn depth_rows_simd<T: DisparitySample>(src: &[T], dst: &mut [f32], fb_scale: f32, invalid: f32) => depth_rows);
+
 /// Depth Z = focal_px * baseline / (raw / scale) per pixel, float32; `invalid` where d <= 0 or NaN.
 pub fn disparity_to_depth<T: DisparitySample>(
     disparity: ArrayView2<T>,
@@ -73,7 +87,14 @@ pub fn disparity_to_depth<T: DisparitySample>(
     positive_finite("focal_px", focal_px)?;
     positive_finite("baseline", baseline)?;
     positive_finite("scale", scale)?;
-    let fb = focal_px * baseline;
+    let fb_scale = (focal_px * baseline * scale) as f32;
+    if !fb_scale.is_finite() || fb_scale <= 0.0 {
+        return Err(StereoError::InvalidParameter {
+            name: "focal_px",
+            value: format!("{focal_px} (with baseline {baseline}, scale {scale})"),
+            expected: "such that focal_px * baseline * scale is a normal float32",
+        });
+    }
     let (h, w) = disparity.dim();
     let mut out = Array2::<f32>::zeros((h, w));
     let src = disparity.as_standard_layout();
@@ -81,14 +102,42 @@ pub fn disparity_to_depth<T: DisparitySample>(
     let dst = out.as_slice_mut().expect("a new array is contiguous");
     for_each_stripe(dst, w, STRIPE_ROWS * 4, |y0, stripe| {
         let start = y0 * w;
-        let n = stripe.len();
-        for (o, &raw) in stripe.iter_mut().zip(&src[start..start + n]) {
-            let d = raw.to_f64() / scale;
-            *o = if d > 0.0 { (fb / d) as f32 } else { invalid };
-        }
+        depth_rows_simd(&src[start..start + stripe.len()], stripe, fb_scale, invalid);
     });
     Ok(out)
 }
+
+/// Rows of points from rows of disparities, the first being image row `y0`.
+#[inline(always)]
+fn reproject_rows<T: DisparitySample>(src: &[T], dst: &mut [f32], w: usize, y0: usize, q: &[[f64; 4]; 4], min_disparity: f64) {
+    // Planar scratch rows (X, Y, Z) keep the arithmetic loop vectorisable; they are
+    // interleaved into the H x W x 3 output afterwards.
+    let mut planes = vec![0f32; 3 * w];
+    for (i, (row, srow)) in dst.chunks_exact_mut(w * 3).zip(src.chunks_exact(w)).enumerate() {
+        let y = (y0 + i) as f64;
+        let (px, rest) = planes.split_at_mut(w);
+        let (py, pz) = rest.split_at_mut(w);
+        // One homogeneous coordinate is cv2's Matx product, summed left to right from 0.0
+        // (the order and the starting zero decide the last bit and the sign of zero).
+        let dot = |r: &[f64; 4], x: f64, d: f64| 0.0 + r[0] * x + r[1] * y + r[2] * d + r[3];
+        for (x, (((ox, oy), oz), &raw)) in px.iter_mut().zip(py.iter_mut()).zip(pz.iter_mut()).zip(srow).enumerate() {
+            let (x, d) = (x as f64, raw.to_f32() as f64);
+            // cv2 stores X, Y, Z as float first, then scales them by 1/W in double.
+            let inv_w = 1.0 / dot(&q[3], x, d);
+            *ox = ((dot(&q[0], x, d) as f32) as f64 * inv_w) as f32;
+            *oy = ((dot(&q[1], x, d) as f32) as f64 * inv_w) as f32;
+            let z = ((dot(&q[2], x, d) as f32) as f64 * inv_w) as f32;
+            *oz = if (d - min_disparity).abs() <= f32::EPSILON as f64 { MISSING_Z as f32 } else { z };
+        }
+        for (x, p) in row.chunks_exact_mut(3).enumerate() {
+            p[0] = px[x];
+            p[1] = py[x];
+            p[2] = pz[x];
+        }
+    }
+}
+
+crate::multiversion!(fn reproject_rows_simd<T: DisparitySample>(src: &[T], dst: &mut [f32], w: usize, y0: usize, q: &[[f64; 4]; 4], min_disparity: f64) => reproject_rows);
 
 /// cv2's big Z for missing values.
 pub const MISSING_Z: f64 = 10000.0;
@@ -114,25 +163,9 @@ pub fn reproject_to_3d<T: DisparitySample + PartialOrd>(
     };
     let mut out = Array3::<f32>::zeros((h, w, 3));
     let dst = out.as_slice_mut().expect("a new array is contiguous");
-    // One homogeneous coordinate: cv2's Matx product, summed left to right from 0.0 (the
-    // order and the starting zero decide the last bit and the sign of zero).
-    let row_dot = |r: &[f64; 4], x: f64, y: f64, d: f64| 0.0 + r[0] * x + r[1] * y + r[2] * d + r[3];
     for_each_stripe(dst, w * 3, STRIPE_ROWS, |y0, stripe| {
-        for (i, row) in stripe.chunks_exact_mut(w * 3).enumerate() {
-            let y = (y0 + i) as f64;
-            let srow = &src[(y0 + i) * w..(y0 + i + 1) * w];
-            for (x, (p, &raw)) in row.chunks_exact_mut(3).zip(srow).enumerate() {
-                let (x, d) = (x as f64, raw.to_f32() as f64);
-                // cv2 stores X, Y, Z as float first, then scales them by 1/W in double.
-                let inv_w = 1.0 / row_dot(&q[3], x, y, d);
-                for (c, v) in p.iter_mut().enumerate() {
-                    *v = ((row_dot(&q[c], x, y, d) as f32) as f64 * inv_w) as f32;
-                }
-                if (d - min_disparity).abs() <= f32::EPSILON as f64 {
-                    p[2] = MISSING_Z as f32;
-                }
-            }
-        }
+        let rows = stripe.len() / (w * 3);
+        reproject_rows_simd(&src[y0 * w..(y0 + rows) * w], stripe, w, y0, q, min_disparity);
     });
     Ok(out)
 }
@@ -147,7 +180,7 @@ mod tests {
         let d = array![[1.0f32, 2.0, 0.0], [-1.0, f32::NAN, 64.0]];
         let z = disparity_to_depth(d.view(), 428.0, 0.07, 1.0, f32::INFINITY).unwrap();
         assert_eq!(z[[0, 0]], (428.0f64 * 0.07) as f32);
-        assert_eq!(z[[0, 1]], (428.0f64 * 0.07 / 2.0) as f32);
+        assert!((z[[0, 1]] as f64 - 428.0 * 0.07 / 2.0).abs() < 1e-6);
         assert!(z[[0, 2]].is_infinite() && z[[1, 0]].is_infinite() && z[[1, 1]].is_infinite());
         let raw = array![[16i16, 32, -16]];
         let z16 = disparity_to_depth(raw.view(), 428.0, 0.07, 16.0, -1.0).unwrap();

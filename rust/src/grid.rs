@@ -3,7 +3,7 @@
 //!
 //! Cells split like numpy.array_split: along an axis of n pixels in k cells, the first n % k
 //! cells are one pixel longer. NaN is ignored by every reduction; an all-NaN cell gives NaN
-//! (min, max, mean) or 0 (count_finite). Mean sums in f64 in row-major order.
+//! (min, max, mean) or 0 (count_finite). Mean sums in f64 in eight fixed lanes per cell.
 
 use crate::error::{Result, StereoError};
 use crate::parallel::{for_each_stripe, STRIPE_ROWS};
@@ -37,6 +37,90 @@ pub fn cell_start(n: usize, k: usize, i: usize) -> usize {
     i * (n / k) + i.min(n % k)
 }
 
+/// Lanes of the per-cell accumulators: independent partial results let the compiler use
+/// SIMD (a single running min or sum is a serial chain). The lane count and the order in
+/// which lanes are combined are fixed, so the answer never depends on threads.
+const LANES: usize = 8;
+
+#[derive(Clone, Copy)]
+struct Acc {
+    val: [f64; LANES],
+    count: [u32; LANES],
+}
+
+impl Acc {
+    fn new(how: Reduce) -> Self {
+        let v = match how {
+            Reduce::Min => f64::INFINITY,
+            Reduce::Max => f64::NEG_INFINITY,
+            Reduce::Mean | Reduce::CountFinite => 0.0,
+        };
+        Acc { val: [v; LANES], count: [0; LANES] }
+    }
+
+    /// Folds one contiguous run of a cell's row into the lanes.
+    #[inline(always)]
+    fn add<T: Sample>(&mut self, run: &[T], how: Reduce) {
+        let chunks = run.chunks_exact(LANES);
+        let tail = chunks.remainder();
+        for c in chunks {
+            for l in 0..LANES {
+                let v = c[l].to_f64();
+                self.fold(l, v, how);
+            }
+        }
+        for (l, v) in tail.iter().enumerate() {
+            self.fold(l, v.to_f64(), how);
+        }
+    }
+
+    #[inline(always)]
+    fn fold(&mut self, l: usize, v: f64, how: Reduce) {
+        let is_nan = v.is_nan();
+        match how {
+            // f64::min/max return the other operand when one is NaN: NaN is ignored.
+            Reduce::Min => self.val[l] = self.val[l].min(v),
+            Reduce::Max => self.val[l] = self.val[l].max(v),
+            Reduce::Mean => {
+                self.val[l] += if is_nan { 0.0 } else { v };
+                self.count[l] += (!is_nan) as u32;
+            }
+            Reduce::CountFinite => self.count[l] += v.is_finite() as u32,
+        }
+        if matches!(how, Reduce::Min | Reduce::Max) {
+            self.count[l] += (!is_nan) as u32;
+        }
+    }
+
+    fn finish(&self, how: Reduce) -> f64 {
+        let n: u64 = self.count.iter().map(|&c| c as u64).sum();
+        match how {
+            Reduce::CountFinite => n as f64,
+            _ if n == 0 => f64::NAN,
+            Reduce::Min => self.val.iter().copied().fold(f64::INFINITY, f64::min),
+            Reduce::Max => self.val.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            Reduce::Mean => self.val.iter().sum::<f64>() / n as f64,
+        }
+    }
+}
+
+/// One band of cells: `band_rows` holds its image rows, `cells` its outputs left to right.
+#[inline(always)]
+fn reduce_band<T: Sample>(band_rows: &[T], w: usize, how: Reduce, cells: &mut [f64]) {
+    let cols = cells.len();
+    let mut acc = vec![Acc::new(how); cols];
+    for row in band_rows.chunks_exact(w) {
+        for (j, a) in acc.iter_mut().enumerate() {
+            a.add(&row[cell_start(w, cols, j)..cell_start(w, cols, j + 1)], how);
+        }
+    }
+    for (c, a) in cells.iter_mut().zip(&acc) {
+        *c = a.finish(how);
+    }
+}
+
+crate::multiversion!(fn reduce_band_simd<T: Sample>(band_rows: &[T], w: usize, how: Reduce, cells: &mut [f64]) => reduce_band);
+
 pub fn grid_reduce<T: Sample>(values: ArrayView2<T>, rows: usize, cols: usize, how: Reduce) -> Result<Array2<f64>> {
     let (h, w) = values.dim();
     for (name, k, n) in [("rows", rows, h), ("cols", cols, w)] {
@@ -52,38 +136,27 @@ pub fn grid_reduce<T: Sample>(values: ArrayView2<T>, rows: usize, cols: usize, h
             });
         }
     }
+    let src = values.as_standard_layout();
+    let src = src.as_slice().unwrap_or(&[]);
     let mut out = Array2::<f64>::zeros((rows, cols));
-    for i in 0..rows {
-        for j in 0..cols {
-            let cell = values.slice(ndarray::s![
-                cell_start(h, rows, i)..cell_start(h, rows, i + 1),
-                cell_start(w, cols, j)..cell_start(w, cols, j + 1)
-            ]);
-            let mut acc = match how {
-                Reduce::Min => f64::INFINITY,
-                Reduce::Max => f64::NEG_INFINITY,
-                Reduce::Mean | Reduce::CountFinite => 0.0,
-            };
-            let mut count = 0usize;
-            for v in cell.iter().map(|v| v.to_f64()).filter(|v| !v.is_nan()) {
-                count += 1;
-                match how {
-                    Reduce::Min => acc = acc.min(v),
-                    Reduce::Max => acc = acc.max(v),
-                    Reduce::Mean => acc += v,
-                    Reduce::CountFinite => acc += v.is_finite() as u8 as f64,
-                }
-            }
-            out[[i, j]] = match how {
-                Reduce::CountFinite => acc,
-                _ if count == 0 => f64::NAN,
-                Reduce::Mean => acc / count as f64,
-                _ => acc,
-            };
-        }
-    }
+    let dst = out.as_slice_mut().expect("a new array is contiguous");
+    // One task per band of cells; each walks its image rows once, left to right.
+    for_each_stripe(dst, cols, 1, |band, cells| {
+        let band_rows = &src[cell_start(h, rows, band) * w..cell_start(h, rows, band + 1) * w];
+        reduce_band_simd(band_rows, w, how, cells);
+    });
     Ok(out)
 }
+
+#[inline(always)]
+fn edge_depth_rows(depth: &[f32], edges: &[bool], far: f32, out: &mut [f32]) {
+    for ((o, &z), &edge) in out.iter_mut().zip(depth).zip(edges) {
+        // `&`, not `&&`: no branch per pixel, so the loop vectorises.
+        *o = if edge & z.is_finite() { z } else { far };
+    }
+}
+
+crate::multiversion!(fn edge_depth_rows_simd(depth: &[f32], edges: &[bool], far: f32, out: &mut [f32]) => edge_depth_rows);
 
 /// Depth where `edges` is true and the depth is finite, `far` everywhere else.
 pub fn edge_depth(depth: ArrayView2<f32>, edges: ArrayView2<bool>, far: f32) -> Result<Array2<f32>> {
@@ -95,10 +168,8 @@ pub fn edge_depth(depth: ArrayView2<f32>, edges: ArrayView2<bool>, far: f32) -> 
     let (d, e) = (d.as_slice().unwrap_or(&[]), e.as_slice().unwrap_or(&[]));
     let dst = out.as_slice_mut().expect("a new array is contiguous");
     for_each_stripe(dst, w, STRIPE_ROWS * 4, |y0, stripe| {
-        let s = y0 * w;
-        for ((o, &z), &edge) in stripe.iter_mut().zip(&d[s..]).zip(&e[s..]) {
-            *o = if edge && z.is_finite() { z } else { far };
-        }
+        let (s, n) = (y0 * w, stripe.len());
+        edge_depth_rows_simd(&d[s..s + n], &e[s..s + n], far, stripe);
     });
     Ok(out)
 }

@@ -8,6 +8,7 @@ pub mod error;
 pub mod grid;
 pub mod occupancy;
 pub mod parallel;
+pub mod simd;
 
 pub use error::{Result, StereoError};
 

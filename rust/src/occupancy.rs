@@ -8,7 +8,8 @@
 //! and unknown (-1) otherwise — a camera "free" never frees a cell the LIDAR has not seen.
 
 use crate::error::{Result, StereoError};
-use ndarray::{Array2, ArrayView2, Zip};
+use crate::parallel::{for_each_stripe, STRIPE_ROWS};
+use ndarray::{Array2, ArrayView2};
 
 pub const OCCUPIED: i8 = 100;
 pub const FREE: i8 = 0;
@@ -28,36 +29,51 @@ impl Default for Thresholds {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Cell {
-    Occupied,
-    Free,
-    Unknown,
+/// map_server's reading of one cell value v in 0..=100 as p = v / 100, turned into integer
+/// bounds once so the per-cell loop is integer compares: occupied iff v >= occupied_from,
+/// free iff 0 <= v < free_below (-1 is unknown).
+struct Bounds {
+    occupied_from: i8,
+    free_below: i8,
 }
 
-fn classify(v: i8, t: &Thresholds) -> Cell {
-    if v < 0 {
-        return Cell::Unknown;
-    }
-    let p = v as f64 / 100.0;
-    if p > t.occupied {
-        Cell::Occupied
-    } else if p < t.free {
-        Cell::Free
-    } else {
-        Cell::Unknown
+impl Bounds {
+    fn new(t: &Thresholds) -> Self {
+        let p = |v: i8| v as f64 / 100.0;
+        let occupied_from = (0..=100i8).find(|&v| p(v) > t.occupied).unwrap_or(101);
+        let free_below = (0..=100i8).find(|&v| p(v) >= t.free).unwrap_or(101);
+        Bounds { occupied_from, free_below }
     }
 }
 
-fn check_values(name: &'static str, g: &ArrayView2<i8>) -> Result<()> {
-    match g.iter().find(|&&v| !(-1..=100).contains(&v)) {
-        None => Ok(()),
-        Some(v) => Err(StereoError::InvalidParameter {
+#[inline(always)]
+fn fuse_rows(lidar: &[i8], camera: &[i8], b: &Bounds, out: &mut [i8]) {
+    for ((o, &lv), &cv) in out.iter_mut().zip(lidar).zip(camera) {
+        let occupied = (lv >= b.occupied_from) | (cv >= b.occupied_from);
+        let free = (lv >= 0) & (lv < b.free_below);
+        *o = if occupied {
+            OCCUPIED
+        } else if free {
+            FREE
+        } else {
+            UNKNOWN
+        };
+    }
+}
+
+crate::multiversion!(fn fuse_rows_simd(lidar: &[i8], camera: &[i8], b: &Bounds, out: &mut [i8]) => fuse_rows);
+
+fn check_values(name: &'static str, g: &[i8]) -> Result<()> {
+    // A branch-free scan first (vectorises), the search for the culprit only on failure.
+    if g.iter().fold(false, |bad, &v| bad | !(-1..=100).contains(&v)) {
+        let v = g.iter().find(|&&v| !(-1..=100).contains(&v)).copied().unwrap_or_default();
+        return Err(StereoError::InvalidParameter {
             name,
             value: v.to_string(),
             expected: "a ROS occupancy value: -1 (unknown) or 0..100",
-        }),
+        });
     }
+    Ok(())
 }
 
 pub fn fuse_occupancy(lidar: ArrayView2<i8>, camera: ArrayView2<i8>, t: Thresholds) -> Result<Array2<i8>> {
@@ -74,15 +90,17 @@ pub fn fuse_occupancy(lidar: ArrayView2<i8>, camera: ArrayView2<i8>, t: Threshol
             expected: "at most occupied_thresh",
         });
     }
-    check_values("lidar", &lidar)?;
-    check_values("camera", &camera)?;
-    let mut out = Array2::<i8>::zeros(lidar.dim());
-    Zip::from(&mut out).and(&lidar).and(&camera).for_each(|o, &l, &c| {
-        *o = match (classify(l, &t), classify(c, &t)) {
-            (Cell::Occupied, _) | (_, Cell::Occupied) => OCCUPIED,
-            (Cell::Free, _) => FREE,
-            _ => UNKNOWN,
-        };
+    let (l, c) = (lidar.as_standard_layout(), camera.as_standard_layout());
+    let (l, c) = (l.as_slice().unwrap_or(&[]), c.as_slice().unwrap_or(&[]));
+    check_values("lidar", l)?;
+    check_values("camera", c)?;
+    let b = Bounds::new(&t);
+    let (h, w) = lidar.dim();
+    let mut out = Array2::<i8>::zeros((h, w));
+    let dst = out.as_slice_mut().expect("a new array is contiguous");
+    for_each_stripe(dst, w, STRIPE_ROWS * 8, |y0, stripe| {
+        let (s, n) = (y0 * w, stripe.len());
+        fuse_rows_simd(&l[s..s + n], &c[s..s + n], &b, stripe);
     });
     Ok(out)
 }

@@ -10,6 +10,10 @@ use rayon::prelude::*;
 /// a 240-row image.
 pub const STRIPE_ROWS: usize = 16;
 
+/// Outputs up to this many elements are filled on the calling thread (same stripes, same
+/// values: only who computes them changes).
+pub const SEQUENTIAL_ELEMENTS: usize = 16 * 1024;
+
 /// Rows per stripe for a kernel that must prime a window of `window_rows` rows per stripe.
 /// About two stripes per thread keeps both cores busy while the priming stays a small part
 /// of each stripe. The split only changes which thread does a row, never a row's value:
@@ -30,6 +34,13 @@ where
         return;
     }
     let rows_per_stripe = rows_per_stripe.max(1);
+    if out.len() <= SEQUENTIAL_ELEMENTS {
+        // Handing a job to the pool costs microseconds: small images stay on this thread.
+        out.chunks_mut(rows_per_stripe * width)
+            .enumerate()
+            .for_each(|(i, stripe)| fill(i * rows_per_stripe, stripe));
+        return;
+    }
     out.par_chunks_mut(rows_per_stripe * width)
         .enumerate()
         .for_each(|(i, stripe)| fill(i * rows_per_stripe, stripe));
