@@ -58,44 +58,41 @@ impl Acc {
         Acc { val: [v; LANES], count: [0; LANES] }
     }
 
-    /// Folds one contiguous run of a cell's row into the lanes.
+    /// Folds one contiguous run of a cell's row into the lanes. The reduction is chosen
+    /// outside the loops so each loop is a straight vectorisable body.
     #[inline(always)]
     fn add<T: Sample>(&mut self, run: &[T], how: Reduce) {
+        match how {
+            // f64::min/max return the other operand when one is NaN: NaN is ignored.
+            Reduce::Min => self.fold(run, |acc, v| acc.min(v)),
+            Reduce::Max => self.fold(run, |acc, v| acc.max(v)),
+            Reduce::Mean => self.fold(run, |acc, v| acc + if v.is_nan() { 0.0 } else { v }),
+            Reduce::CountFinite => self.fold(run, |acc, v| acc + v.is_finite() as u8 as f64),
+        }
+    }
+
+    #[inline(always)]
+    fn fold<T: Sample>(&mut self, run: &[T], f: impl Fn(f64, f64) -> f64) {
         let chunks = run.chunks_exact(LANES);
         let tail = chunks.remainder();
         for c in chunks {
             for l in 0..LANES {
                 let v = c[l].to_f64();
-                self.fold(l, v, how);
+                self.val[l] = f(self.val[l], v);
+                self.count[l] += (!v.is_nan()) as u32;
             }
         }
         for (l, v) in tail.iter().enumerate() {
-            self.fold(l, v.to_f64(), how);
-        }
-    }
-
-    #[inline(always)]
-    fn fold(&mut self, l: usize, v: f64, how: Reduce) {
-        let is_nan = v.is_nan();
-        match how {
-            // f64::min/max return the other operand when one is NaN: NaN is ignored.
-            Reduce::Min => self.val[l] = self.val[l].min(v),
-            Reduce::Max => self.val[l] = self.val[l].max(v),
-            Reduce::Mean => {
-                self.val[l] += if is_nan { 0.0 } else { v };
-                self.count[l] += (!is_nan) as u32;
-            }
-            Reduce::CountFinite => self.count[l] += v.is_finite() as u32,
-        }
-        if matches!(how, Reduce::Min | Reduce::Max) {
-            self.count[l] += (!is_nan) as u32;
+            let v = v.to_f64();
+            self.val[l] = f(self.val[l], v);
+            self.count[l] += (!v.is_nan()) as u32;
         }
     }
 
     fn finish(&self, how: Reduce) -> f64 {
         let n: u64 = self.count.iter().map(|&c| c as u64).sum();
         match how {
-            Reduce::CountFinite => n as f64,
+            Reduce::CountFinite => self.val.iter().sum::<f64>(),
             _ if n == 0 => f64::NAN,
             Reduce::Min => self.val.iter().copied().fold(f64::INFINITY, f64::min),
             Reduce::Max => self.val.iter().copied().fold(f64::NEG_INFINITY, f64::max),
