@@ -7,6 +7,16 @@ Units: pixels for disparity, metres for depth and baseline.
 """
 
 from ._core import StereoError
+from .calibration import (
+    CalibrationView,
+    RectifiedPair,
+    Rectifier,
+    RejectedView,
+    RejectionReason,
+    StereoCalibration,
+    calibrate_stereo,
+    find_corners,
+)
 from .depth import disparity_to_depth, reproject_image_to_3d
 from .disparity import sad_disparity
 from .edges import sobel_edges
@@ -17,6 +27,14 @@ from .rig import StereoRig
 __version__ = "0.1.0"
 
 __all__ = [
+    "CalibrationView",
+    "RectifiedPair",
+    "Rectifier",
+    "RejectedView",
+    "RejectionReason",
+    "StereoCalibration",
+    "calibrate_stereo",
+    "find_corners",
     "StereoError",
     "StereoRig",
     "disparity_to_depth",

@@ -22,6 +22,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("-o", "--output", default="stereors-demo", help="output folder (default: %(default)s)")
     demo.add_argument("--seed", type=int, default=0, help="scene seed (default: %(default)s)")
     demo.set_defaults(func=_demo)
+    from ._calibration_cli import add_calibration_commands
+
+    add_calibration_commands(sub)
     return parser
 
 
