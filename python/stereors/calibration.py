@@ -92,7 +92,12 @@ def _load_gray(value: Any, name: str) -> tuple[np.ndarray, str]:
         path = Path(value)
         if not path.is_file():
             raise FileNotFoundError(f"{name}: no such image file: {str(path)!r}")
-        image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+        data = path.read_bytes()
+        # libjpeg decodes a cut-off JPEG without an error, greying out the missing part; a
+        # complete file ends with the EOI marker (a little trailing padding is tolerated).
+        if data[:2] == b"\xff\xd8" and b"\xff\xd9" not in data[-1024:]:
+            raise ValueError(f"{name}: {str(path)!r} is a truncated JPEG (no end-of-image marker)")
+        image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_GRAYSCALE) if data else None
         if image is None:
             raise ValueError(f"{name}: cannot read {str(path)!r} as an image (corrupt, truncated or not an image)")
         return _gray(image, f"{name} ({path})"), path.name
@@ -654,10 +659,11 @@ def calibrate_stereo(
             progress(i + 1, total)
     assert size is not None
 
-    if boards_seen == 0:
+    if not usable and all(r.reason is RejectionReason.NOT_FOUND for r in rejected):
         raise StereoError(
-            f"the {cols_rows[0]}x{cols_rows[1]} chessboard was not found in any of the {total} views; "
-            "check pattern (inner corners per row and column, e.g. (9, 6) for a board of 10x7 squares)"
+            f"the {cols_rows[0]}x{cols_rows[1]} chessboard was not found in both images of any of the {total} "
+            f"views (found in {boards_seen} of {2 * total} images); check pattern (inner corners per row and "
+            "column, e.g. (9, 6) for a board of 10x7 squares)"
         )
     board = _board_points(cols_rows, square)
     while True:
