@@ -48,9 +48,18 @@ def _positive_float(text: str) -> float:
     return v
 
 
+def _bgr(image: np.ndarray) -> np.ndarray:
+    """A uint8 BGR copy of a gray, BGR or BGRA image of any cv2 depth."""
+    if image.dtype != np.uint8:
+        image = cv2.normalize(image, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
+    if image.ndim == 2 or image.shape[2] == 1:
+        return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    return cv2.cvtColor(image, cv2.COLOR_BGRA2BGR) if image.shape[2] == 4 else image.copy()
+
+
 def draw_corners(image: np.ndarray, corners: np.ndarray, pattern: tuple[int, int]) -> np.ndarray:
     """A BGR copy of ``image`` with the detected chessboard corners drawn in order."""
-    bgr = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image.copy()
+    bgr = _bgr(image)
     cv2.drawChessboardCorners(bgr, pattern, np.asarray(corners, np.float32).reshape(-1, 1, 2), True)
     return bgr
 
@@ -62,7 +71,7 @@ def draw_rectified_pair(left: np.ndarray, right: np.ndarray, *, spacing: int = _
     and the valid ROIs outlined."""
     halves = []
     for image, roi in ((left, roi_left), (right, roi_right)):
-        bgr = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image.copy()
+        bgr = _bgr(image)
         if roi is not None and roi[2] > 0 and roi[3] > 0:
             x, y, w, h = roi
             cv2.rectangle(bgr, (x, y), (x + w - 1, y + h - 1), (0, 200, 255), 1)
@@ -90,7 +99,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     rights = _expand(args.globs[1], "RIGHT_GLOB")
     if len(lefts) != len(rights):
         raise ValueError(f"LEFT_GLOB matches {len(lefts)} files but RIGHT_GLOB matches {len(rights)}; they must pair up")
-    from tqdm import tqdm
+    from tqdm import tqdm  # type: ignore[import-untyped]
 
     with tqdm(total=len(lefts), desc="views", unit="pair", file=sys.stderr, disable=args.quiet or None) as bar:
         calib = calibrate_stereo(
@@ -107,7 +116,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     print(f"saved {out}")
     pictures = out.parent / f"{out.stem}_corners"
     for v in calib.views[: args.pictures]:
-        halves = [draw_corners(cv2.imread(p, cv2.IMREAD_COLOR), c, calib.pattern)
+        halves = [draw_corners(_read_color(p, "view image"), c, calib.pattern)
                   for p, c in ((lefts[v.index], v.left_corners), (rights[v.index], v.right_corners))]
         write_image(pictures / f"view{v.index:03d}.png", np.hstack(halves))
     if args.pictures and calib.views:

@@ -256,7 +256,7 @@ class RejectedView:
 
 
 def _frozen(a: Any, dtype: type, shape: tuple[int, ...] | None, name: str) -> np.ndarray:
-    arr = np.array(a, dtype=dtype)  # a private copy
+    arr: np.ndarray = np.array(a, dtype=dtype)  # a private copy
     if shape is not None and arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
     arr.setflags(write=False)
@@ -508,30 +508,43 @@ def _board_points(pattern: tuple[int, int], square_size: float) -> np.ndarray:
     return grid
 
 
-def _fit(
-    usable: list[_Candidate], board: np.ndarray, size: tuple[int, int], camera_flags: int
-) -> tuple[float, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+@dataclass(frozen=True)
+class _Fit:
+    rms_left: float
+    rms_right: float
+    rms: float
+    K1: np.ndarray
+    D1: np.ndarray
+    K2: np.ndarray
+    D2: np.ndarray
+    R: np.ndarray
+    T: np.ndarray
+    E: np.ndarray
+    F: np.ndarray
+    per_view: np.ndarray  # (views, 2) stereo re-projection RMS of the left and right image
+
+
+def _fit(usable: list[_Candidate], board: np.ndarray, size: tuple[int, int], camera_flags: int) -> _Fit:
+    """Each camera alone, then the pair with the intrinsics fixed (seed 001)."""
     objects = [board] * len(usable)
+    left = [c.left.reshape(-1, 1, 2) for c in usable]
+    right = [c.right.reshape(-1, 1, 2) for c in usable]
     try:
         mono = []
-        for side in ("left", "right"):
-            points = [getattr(c, side).reshape(-1, 1, 2) for c in usable]
+        for points in (left, right):
             rms, k, d, *_ = cv2.calibrateCameraExtended(
-                objects, points, size, None, None, flags=camera_flags, criteria=_CALIB_CRITERIA
+                objects, points, size, np.eye(3), np.zeros((1, 5)), flags=camera_flags, criteria=_CALIB_CRITERIA
             )
-            mono.append((float(rms), k, d))
+            mono.append((float(rms), np.asarray(k), np.asarray(d)))
         (rms_l, k1, d1), (rms_r, k2, d2) = mono
-        rms, k1, d1, k2, d2, r, t, e, f, _, _, per_view = cv2.stereoCalibrateExtended(
-            objects,
-            [c.left.reshape(-1, 1, 2) for c in usable],
-            [c.right.reshape(-1, 1, 2) for c in usable],
-            k1, d1, k2, d2, size, None, None,
-            flags=cv2.CALIB_FIX_INTRINSIC,
-            criteria=_CALIB_CRITERIA,
+        rms, _, _, _, _, r, t, e, f, _, _, per_view = cv2.stereoCalibrateExtended(
+            objects, left, right, k1, d1, k2, d2, size, np.eye(3), np.zeros((3, 1)),
+            flags=cv2.CALIB_FIX_INTRINSIC, criteria=_CALIB_CRITERIA,
         )
     except cv2.error as exc:
         raise StereoError(f"OpenCV could not calibrate from these {len(usable)} views: {exc.err}") from exc
-    return rms_l, k1, d1, rms_r, k2, d2, float(rms), r, t, e, f, np.asarray(per_view).reshape(-1, 2)
+    return _Fit(rms_l, rms_r, float(rms), k1, d1, k2, d2, np.asarray(r), np.asarray(t), np.asarray(e),
+                np.asarray(f), np.asarray(per_view).reshape(-1, 2))
 
 
 def calibrate_stereo(
@@ -673,8 +686,8 @@ def calibrate_stereo(
                 f"only {len(usable)} of {total} stereo pairs are usable, at least {min_views} are needed. "
                 f"Rejected: {summary}"
             )
-        rms_l, k1, d1, rms_r, k2, d2, rms, r, t, e, f, per_view = _fit(usable, board, size, camera_flags)
-        worst_per_view = per_view.max(axis=1)
+        fit = _fit(usable, board, size, camera_flags)
+        worst_per_view = fit.per_view.max(axis=1)
         worst = int(np.argmax(worst_per_view))
         limit = max(outlier_factor * float(np.median(worst_per_view)), outlier_floor)
         if not drop_outliers or worst_per_view[worst] <= limit or len(usable) <= min_views:
@@ -685,17 +698,20 @@ def calibrate_stereo(
                          f"error {worst_per_view[worst]:.3f} px > {limit:.3f} px")
         )
     r1, r2, p1, p2, q, roi1, roi2 = cv2.stereoRectify(
-        k1, d1, k2, d2, size, r, t, flags=cv2.CALIB_ZERO_DISPARITY, alpha=alpha
+        fit.K1, fit.D1, fit.K2, fit.D2, size, fit.R, fit.T, flags=cv2.CALIB_ZERO_DISPARITY, alpha=alpha
     )
     views = tuple(
         CalibrationView(c.index, c.left_name, c.right_name, c.left, c.right, float(err[0]), float(err[1]))
-        for c, err in zip(usable, per_view)
+        for c, err in zip(usable, fit.per_view)
     )
     return StereoCalibration(
         image_size=size, pattern=cols_rows, square_size=square,
-        K1=k1, D1=d1.reshape(1, -1), K2=k2, D2=d2.reshape(1, -1), R=r, T=t.reshape(3, 1), E=e, F=f,
-        R1=r1, R2=r2, P1=p1, P2=p2, Q=q, roi_left=tuple(roi1), roi_right=tuple(roi2),
-        rms_left=rms_l, rms_right=rms_r, rms=rms, alpha=alpha,
+        K1=fit.K1, D1=fit.D1.reshape(1, -1), K2=fit.K2, D2=fit.D2.reshape(1, -1),
+        R=fit.R, T=fit.T.reshape(3, 1), E=fit.E, F=fit.F,
+        R1=r1, R2=r2, P1=p1, P2=p2, Q=q,
+        roi_left=(int(roi1[0]), int(roi1[1]), int(roi1[2]), int(roi1[3])),
+        roi_right=(int(roi2[0]), int(roi2[1]), int(roi2[2]), int(roi2[3])),
+        rms_left=fit.rms_left, rms_right=fit.rms_right, rms=fit.rms, alpha=alpha,
         views=views, rejected=tuple(sorted(rejected, key=lambda v: v.index)),
     )
 
