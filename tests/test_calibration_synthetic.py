@@ -95,3 +95,17 @@ def test_the_window_follows_the_board_size() -> None:
     assert calibration.subpixel_window(truth, PATTERN) < 5
     assert errors[None] < 0.15 and errors[None] < errors[11] / 2, errors
 
+
+
+def test_sharpness_does_not_depend_on_how_large_the_board_appears() -> None:
+    rig = known_rig()
+    rng = np.random.default_rng(4)
+    scores, blurred = [], []
+    for z in (0.25, 0.5, 1.0):  # neighbouring corners about 52, 26 and 13 px apart
+        image = render(np.array([0.1, 0.1, 0.0]), np.array([[-0.1], [-0.06], [z]]), rig.K1, np.zeros((1, 5)), rng)
+        corners = find_corners(image)
+        assert corners is not None
+        scores.append(calibration.image_sharpness(image, corners))
+        blurred.append(calibration.image_sharpness(cv2.GaussianBlur(image, (0, 0), 3.0), corners))
+    assert max(scores) < 1.5 * min(scores), scores
+    assert min(scores) > 10 * 100 > 4 * max(blurred), (scores, blurred)

@@ -60,6 +60,8 @@ _CALIB_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 1e-1
 # Pixels at or above this level count as saturated: JPEG ringing keeps clipped areas a few
 # levels under 255.
 SATURATION_LEVEL = 250
+# The square spacing image_sharpness scores are referred to (pixels).
+SHARPNESS_SPACING_PX = 32.0
 
 
 # --------------------------------------------------------------------------- images
@@ -209,9 +211,12 @@ def image_sharpness(image: np.ndarray, corners: np.ndarray | None = None, patter
     """Variance of the Laplacian of the contrast-stretched board region (whole image without corners).
 
     The region is stretched so that its 2nd and 98th percentiles span 0..255 before the
-    Laplacian is taken, which makes the score depend on blur rather than on exposure. Sharp
-    640x480 views of a 9x6 board score several hundred; a Gaussian blur of sigma 2 px brings
-    them under 100.
+    Laplacian is taken, so the score measures blur rather than exposure. With corners, the
+    score is also scaled to a board whose neighbouring corners are
+    :data:`SHARPNESS_SPACING_PX` apart: the variance is carried by the edge pixels, whose
+    share of the region falls as the squares grow, and a sharp board seen large must not
+    look blurred. Sharp 640x480 views of OpenCV's 9x6 sample score 450 to 1300; a Gaussian blur
+    of sigma 3 px brings them under 25.
     """
     gray = _gray(image, "image")
     cols_rows = _pattern(pattern)
@@ -220,7 +225,10 @@ def image_sharpness(image: np.ndarray, corners: np.ndarray | None = None, patter
     region = gray[rows, cols]
     lo, hi = np.percentile(region, [2, 98])
     gain = 255.0 / max(float(hi - lo), 1.0)
-    return float(cv2.Laplacian(region, cv2.CV_64F).var() * gain * gain)
+    score = float(cv2.Laplacian(region, cv2.CV_64F).var() * gain * gain)
+    if pts is not None:
+        score *= float(np.median(_neighbour_spacing(pts, cols_rows))) / SHARPNESS_SPACING_PX
+    return score
 
 
 def saturated_fraction(image: np.ndarray, corners: np.ndarray | None = None, pattern: tuple[int, int] = (9, 6)) -> float:
