@@ -72,7 +72,7 @@ def test_corner_order_does_not_depend_on_which_end_cv2_starts_from(monkeypatch) 
         found, corners = real_find(*args, **kwargs)
         return found, corners[::-1].copy()
 
-    monkeypatch.setattr(calibration.cv2, "findChessboardCorners", reversed_find)
+    monkeypatch.setattr(cv2, "findChessboardCorners", reversed_find)
     assert np.array_equal(find_corners(image), straight)
 
 

@@ -17,11 +17,11 @@ from typing import TYPE_CHECKING, Any
 import cv2
 import numpy as np
 
-from ._core import StereoError
-from ._io import write_bytes_atomic
+from .._core import StereoError
+from .._io import write_bytes_atomic
 
 if TYPE_CHECKING:
-    from .calibration import StereoCalibration
+    from ._result import StereoCalibration
 
 FORMAT_NAME = "stereors-calibration"
 FORMAT_VERSION = 1
@@ -145,7 +145,7 @@ class _Reader:
 
 
 def read_calibration(path: str | os.PathLike[str]) -> StereoCalibration:
-    from .calibration import CalibrationView, RejectedView, RejectionReason, StereoCalibration
+    from ._result import CalibrationView, RejectedView, RejectionReason, StereoCalibration
 
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
