@@ -90,9 +90,23 @@ def test_find_corners_rejects_bad_windows_and_finds_nothing_in_noise() -> None:
     assert find_corners(image[:, :, None].repeat(3, axis=2)) is None  # BGR accepted
 
 
-def test_subpixel_window_checks_the_corner_count() -> None:
-    with pytest.raises(ValueError, match="54 points"):
-        subpixel_window(np.zeros((10, 2)), PATTERN)
+@pytest.mark.parametrize(
+    "corners, exc, words",
+    [
+        ([[0.0, 0.0]] * 54, TypeError, "corners must be a numpy.ndarray"),
+        (np.zeros((54, 2), dtype="<U1"), TypeError, "real numbers"),
+        (np.zeros((10, 2)), ValueError, r"54 \(x, y\) points for a 9x6 pattern, got shape \(10, 2\)"),
+        (np.zeros((36, 3)), ValueError, "54 .x, y. points"),
+        (np.full((54, 2), np.nan), ValueError, "corners must be finite"),
+    ],
+)
+def test_corner_arguments_are_checked(corners, exc, words) -> None:
+    image = np.zeros((48, 64), np.uint8)
+    with pytest.raises(exc, match=words):
+        subpixel_window(corners, PATTERN)
+    for fn in (image_sharpness, saturated_fraction):
+        with pytest.raises(exc, match=words):
+            fn(image, corners, PATTERN)
 
 
 # ------------------------------------------------------------------------ calibrate_stereo

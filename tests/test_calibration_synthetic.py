@@ -109,3 +109,20 @@ def test_sharpness_does_not_depend_on_how_large_the_board_appears() -> None:
         blurred.append(calibration.image_sharpness(cv2.GaussianBlur(image, (0, 0), 3.0), corners))
     assert max(scores) < 1.5 * min(scores), scores
     assert min(scores) > 10 * 100 > 4 * max(blurred), (scores, blurred)
+
+
+def test_alpha_trades_valid_pixels_for_field_of_view(synthetic) -> None:
+    _, lefts, rights, calib = synthetic
+    wide = calibrate_stereo(lefts, rights, pattern=PATTERN, square_size=SQUARE, alpha=1.0)
+    assert calib.alpha == 0.0 and wide.alpha == 1.0
+    assert wide.focal_px < calib.focal_px  # alpha=1 zooms out to keep every source pixel
+    w, h = calib.image_size
+    for roi in (calib.roi_left, calib.roi_right):
+        assert roi[2] * roi[3] > 0.95 * w * h  # alpha=0: (nearly) the whole image is valid
+    np.testing.assert_allclose(wide.rig.Q, wide.Q, rtol=1e-12, atol=1e-12)
+    # An all-white image rectified with alpha=1 shows black borders; with alpha=0 its centre
+    # region (the ROI) is all valid.
+    white = np.full((h, w), 255, np.uint8)
+    assert (Rectifier(wide).rectify(white, white).left == 0).mean() > 0.02
+    x, y, rw, rh = calib.roi_left
+    assert np.all(Rectifier(calib).rectify(white, white).left[y : y + rh, x : x + rw] > 0)

@@ -81,6 +81,23 @@ def _pattern(pattern: Any, name: str = "pattern") -> tuple[int, int]:
     return cols, rows
 
 
+def _corners_arg(corners: Any, pattern: tuple[int, int]) -> np.ndarray:
+    """``corners`` as checked (cols * rows, 2) finite float64 pixel positions."""
+    if not isinstance(corners, np.ndarray):
+        raise TypeError(f"corners must be a numpy.ndarray of shape (N, 2), got {type(corners).__name__}")
+    if corners.dtype.kind not in "fiu":
+        raise TypeError(f"corners must hold real numbers, got dtype {corners.dtype}")
+    n = pattern[0] * pattern[1]
+    pts = corners.astype(np.float64).reshape(-1, 2) if corners.size == 2 * n else None
+    if pts is None or corners.shape[-1] != 2:
+        raise ValueError(
+            f"corners must hold {n} (x, y) points for a {pattern[0]}x{pattern[1]} pattern, got shape {corners.shape}"
+        )
+    if not np.all(np.isfinite(pts)):
+        raise ValueError("corners must be finite")
+    return pts
+
+
 def _neighbour_spacing(corners: np.ndarray, pattern: tuple[int, int]) -> np.ndarray:
     grid = corners.reshape(pattern[1], pattern[0], 2)
     along = np.linalg.norm(np.diff(grid, axis=1), axis=2).ravel()
@@ -98,9 +115,7 @@ def subpixel_window(corners: np.ndarray, pattern: tuple[int, int] = (9, 6)) -> i
     stereo RMS of 0.20 px, against 0.45 px with the samples' fixed 11 and 0.36 px with 50 %.
     """
     cols, rows = _pattern(pattern)
-    pts = np.asarray(corners, dtype=np.float64).reshape(-1, 2)
-    if pts.shape[0] != cols * rows:
-        raise ValueError(f"corners must hold {cols * rows} points for a {cols}x{rows} pattern, got {pts.shape[0]}")
+    pts = _corners_arg(corners, (cols, rows))
     spacing = float(_neighbour_spacing(pts, (cols, rows)).min())
     return int(min(11, max(2, math.floor(0.3 * spacing))))
 
@@ -177,7 +192,7 @@ def image_sharpness(image: np.ndarray, corners: np.ndarray | None = None, patter
     """
     gray = _gray(image, "image")
     cols_rows = _pattern(pattern)
-    pts = None if corners is None else np.asarray(corners, dtype=np.float64).reshape(-1, 2)
+    pts = None if corners is None else _corners_arg(corners, cols_rows)
     rows, cols = _board_region(gray.shape, pts, cols_rows)
     region = gray[rows, cols]
     lo, hi = np.percentile(region, [2, 98])
@@ -192,6 +207,6 @@ def saturated_fraction(image: np.ndarray, corners: np.ndarray | None = None, pat
     """Fraction of pixels at or above :data:`SATURATION_LEVEL` in the board region (whole image without corners)."""
     gray = _gray(image, "image")
     cols_rows = _pattern(pattern)
-    pts = None if corners is None else np.asarray(corners, dtype=np.float64).reshape(-1, 2)
+    pts = None if corners is None else _corners_arg(corners, cols_rows)
     rows, cols = _board_region(gray.shape, pts, cols_rows)
     return float(np.mean(gray[rows, cols] >= SATURATION_LEVEL))
