@@ -219,3 +219,12 @@ dataclasses.replace(c, rms=99.0).save({str(target)!r})
 def test_repr_summarises(calib: StereoCalibration) -> None:
     text = repr(calib)
     assert "13 views used" in text and "rms=" in text and "baseline=" in text
+
+
+@pytest.mark.parametrize("flags", [cv2.CALIB_RATIONAL_MODEL, cv2.CALIB_FIX_K3 | cv2.CALIB_ZERO_TANGENT_DIST])
+def test_camera_models_carry_through_to_the_stereo_fit(sample, calib: StereoCalibration, flags: int) -> None:
+    # The stereo step must use the same distortion model as the per-camera step.
+    other = calibrate_stereo(*sample, pattern=PATTERN, square_size=SQUARE, camera_flags=flags)
+    assert len(other.views) == 13
+    assert other.rms < 1.2 * calib.rms
+    assert other.baseline == pytest.approx(calib.baseline, rel=0.01)

@@ -185,6 +185,7 @@ def test_a_pattern_that_is_never_found(sample) -> None:
         ({"alpha": None}, TypeError, "alpha must be a real number"),
         ({"camera_flags": -1}, ValueError, "camera_flags"),
         ({"camera_flags": 1.0}, TypeError, "camera_flags must be an integer"),
+        ({"camera_flags": cv2.CALIB_USE_INTRINSIC_GUESS}, ValueError, "starts without a camera matrix"),
         ({"min_sharpness": -1}, ValueError, "min_sharpness"),
         ({"max_saturated": 1.5}, ValueError, "max_saturated"),
         ({"outlier_factor": 0}, ValueError, "outlier_factor"),

@@ -19,6 +19,19 @@ from ._result import CalibrationView, RejectedView, RejectionReason, StereoCalib
 ImageInput = Union[np.ndarray, str, "os.PathLike[str]"]
 
 _CALIB_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 1e-12)
+# Flags that choose the distortion model: stereoCalibrate must be told the same model, or it
+# reads a longer coefficient vector as the 5-term one.
+_MODEL_FLAGS = cv2.CALIB_RATIONAL_MODEL | cv2.CALIB_THIN_PRISM_MODEL | cv2.CALIB_TILTED_MODEL
+# Flags that need a starting camera matrix, which calibrate_stereo does not take.
+_GUESS_FLAGS = cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_FOCAL_LENGTH
+
+
+def _distortion_length(flags: int) -> int:
+    if flags & cv2.CALIB_TILTED_MODEL:
+        return 14
+    if flags & cv2.CALIB_THIN_PRISM_MODEL:
+        return 12
+    return 8 if flags & cv2.CALIB_RATIONAL_MODEL else 5
 
 
 @dataclass
@@ -92,13 +105,14 @@ def _fit(usable: list[_Candidate], board: np.ndarray, size: tuple[int, int], cam
         mono = []
         for points in (left, right):
             rms, k, d, *_ = cv2.calibrateCameraExtended(
-                objects, points, size, np.eye(3), np.zeros((1, 5)), flags=camera_flags, criteria=_CALIB_CRITERIA
+                objects, points, size, np.eye(3), np.zeros((1, _distortion_length(camera_flags))),
+                flags=camera_flags, criteria=_CALIB_CRITERIA,
             )
             mono.append((float(rms), np.asarray(k), np.asarray(d)))
         (rms_l, k1, d1), (rms_r, k2, d2) = mono
         rms, _, _, _, _, r, t, e, f, _, _, per_view = cv2.stereoCalibrateExtended(
             objects, left, right, k1, d1, k2, d2, size, np.eye(3), np.zeros((3, 1)),
-            flags=cv2.CALIB_FIX_INTRINSIC, criteria=_CALIB_CRITERIA,
+            flags=cv2.CALIB_FIX_INTRINSIC | (camera_flags & _MODEL_FLAGS), criteria=_CALIB_CRITERIA,
         )
     except cv2.error as exc:
         raise StereoError(f"OpenCV could not calibrate from these {len(usable)} views: {exc.err}") from exc
@@ -177,6 +191,11 @@ def calibrate_stereo(
     camera_flags = integer(camera_flags, "camera_flags")
     if camera_flags < 0:
         raise ValueError(f"camera_flags must be a non-negative combination of cv2.CALIB_* flags, got {camera_flags}")
+    if camera_flags & _GUESS_FLAGS:
+        raise ValueError(
+            "camera_flags must not hold CALIB_USE_INTRINSIC_GUESS or CALIB_FIX_FOCAL_LENGTH: "
+            "calibrate_stereo starts without a camera matrix"
+        )
     min_sharpness = real(min_sharpness, "min_sharpness")
     max_saturated = real(max_saturated, "max_saturated")
     if not (math.isfinite(min_sharpness) and min_sharpness >= 0):
