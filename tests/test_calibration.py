@@ -228,3 +228,19 @@ def test_camera_models_carry_through_to_the_stereo_fit(sample, calib: StereoCali
     assert len(other.views) == 13
     assert other.rms < 1.2 * calib.rms
     assert other.baseline == pytest.approx(calib.baseline, rel=0.01)
+
+
+ODD_NAMES = ["a: b.jpg", '"q".jpg', "#x.jpg", "é ü.jpg", "it's [1], {2}.png", " lead.jpg", "", "two\nlines",
+             "tab\there", "1.5", "true", "false", "null", "\\true", "\\\\x"]
+
+
+@pytest.mark.parametrize("suffix", [".yaml", ".json", ".xml"])
+def test_any_view_name_survives_the_file(calib: StereoCalibration, tmp_path: Path, suffix: str) -> None:
+    import dataclasses
+
+    from stereors.calibration import RejectedView
+
+    views = tuple(dataclasses.replace(v, left_name=n, right_name=n[::-1]) for v, n in zip(calib.views, ODD_NAMES))
+    rejected = tuple(RejectedView(20 + i, n, n, RejectionReason.NOT_FOUND, n) for i, n in enumerate(ODD_NAMES))
+    odd = dataclasses.replace(calib, views=views, rejected=rejected)
+    assert StereoCalibration.load(odd.save(tmp_path / f"odd{suffix}")) == odd

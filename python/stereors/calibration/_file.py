@@ -34,6 +34,20 @@ _MATRIX_KEYS = {
 }
 
 
+# OpenCV's YAML writer leaves these unquoted and its reader then takes them for a bool or
+# null; a leading backslash (doubled when a name already starts with one) keeps every name a
+# string, and reading removes it again.
+_YAML_WORDS = ("true", "false", "null")
+
+
+def _escape(text: str) -> str:
+    return "\\" + text if text in _YAML_WORDS or text.startswith("\\") else text
+
+
+def _unescape(text: str) -> str:
+    return text[1:] if text.startswith("\\") else text
+
+
 def _suffix(path: Path) -> str:
     suffix = path.suffix.lower()
     if suffix not in _SUFFIXES:
@@ -67,8 +81,8 @@ def write_calibration(calib: StereoCalibration, path: str | os.PathLike[str]) ->
     for v in calib.views:
         fs.startWriteStruct("", cv2.FileNode_MAP)
         fs.write("index", v.index)
-        fs.write("left", v.left_name)
-        fs.write("right", v.right_name)
+        fs.write("left", _escape(v.left_name))
+        fs.write("right", _escape(v.right_name))
         fs.write("rms_left", v.rms_left)
         fs.write("rms_right", v.rms_right)
         fs.write("left_corners", np.asarray(v.left_corners, dtype=np.float32))
@@ -79,10 +93,10 @@ def write_calibration(calib: StereoCalibration, path: str | os.PathLike[str]) ->
     for r in calib.rejected:
         fs.startWriteStruct("", cv2.FileNode_MAP)
         fs.write("index", r.index)
-        fs.write("left", r.left_name)
-        fs.write("right", r.right_name)
+        fs.write("left", _escape(r.left_name))
+        fs.write("right", _escape(r.right_name))
         fs.write("reason", r.reason.name)
-        fs.write("detail", r.detail)
+        fs.write("detail", _escape(r.detail))
         fs.endWriteStruct()
     fs.endWriteStruct()
     fs.write(_END_KEY, 1)
@@ -133,7 +147,7 @@ class _Reader:
         n = self.node(key, parent)
         if not n.isString():
             raise self.fail(f"key {key!r} must be a string")
-        return str(n.string())
+        return _unescape(str(n.string()))
 
     def seq(self, key: str) -> list[Any]:
         n = self.fs.getNode(key)
