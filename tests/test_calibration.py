@@ -122,6 +122,14 @@ def test_rectified_images_keep_size_dtype_and_channels(sample, calib: StereoCali
     assert right.shape == colour.shape
     f32 = Rectifier(calib).rectify(colour[:, :, 0].astype(np.float32), colour[:, :, 1].astype(np.float32))
     assert f32.left.dtype == np.float32 and f32.left.shape == (480, 640)
+    # Strided, Fortran-ordered and byte-swapped inputs give the same pixels.
+    gray = colour[:, :, 1]
+    expected = Rectifier(calib).rectify(gray, gray).left
+    for variant in (np.asfortranarray(gray), np.repeat(np.repeat(gray, 2, 0), 2, 1)[::2, ::2]):
+        assert np.array_equal(Rectifier(calib).rectify(variant, variant).left, expected)
+    wide = gray.astype(np.uint16) * 200
+    swapped = wide.astype(">u2")
+    assert np.array_equal(Rectifier(calib).rectify(swapped, swapped).left, Rectifier(calib).rectify(wide, wide).left)
 
 
 def test_rig_is_the_rectified_pair(calib: StereoCalibration) -> None:

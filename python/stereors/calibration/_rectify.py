@@ -56,6 +56,8 @@ class Rectifier:
     def _check(self, image: Any, name: str) -> np.ndarray:
         if not isinstance(image, np.ndarray):
             raise TypeError(f"{name} must be a numpy.ndarray, got {type(image).__name__}")
+        if not image.dtype.isnative:
+            image = image.astype(image.dtype.newbyteorder("="))  # cv2 reads native byte order only
         if image.dtype not in (np.uint8, np.uint16, np.float32):
             raise TypeError(f"{name} must have dtype uint8, uint16 or float32, got {image.dtype}")
         if image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in (1, 3, 4)):
