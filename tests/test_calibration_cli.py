@@ -60,8 +60,11 @@ def test_calibrate_reports_bad_globs_and_shell_expansion(folder: Path, tmp_path:
     assert "quotes" in capsys.readouterr().err
     assert main(["calibrate", str(folder / "left0*.jpg"), str(folder / "right*.jpg"), "--square", "1", "-o", out]) == 2
     assert "matches 9 files but RIGHT_GLOB matches 13" in capsys.readouterr().err
-    assert not (tmp_path / "rig.yaml").exists()
-    for bad in (["--pattern", "9by6"], ["--square", "-1"], ["--square", "abc"]):
+    assert main(["calibrate", str(folder / "left*.jpg"), str(folder / "right*.jpg"), "--square", "1",
+                 "-o", str(tmp_path / "rig.txt")]) == 2
+    assert "-o must name a .yaml" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+    for bad in (["--pattern", "9by6"], ["--square", "-1"], ["--square", "abc"], ["--pictures", "-2"]):
         with pytest.raises(SystemExit):
             main(["calibrate", "a*", "b*", "--square", "1", *bad])
     with pytest.raises(SystemExit):

@@ -57,6 +57,12 @@ def _bgr(image: np.ndarray) -> np.ndarray:
     return cv2.cvtColor(image, cv2.COLOR_BGRA2BGR) if image.shape[2] == 4 else image.copy()
 
 
+def _count(text: str) -> int:
+    if not text.isdigit():
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return int(text)
+
+
 def draw_corners(image: np.ndarray, corners: np.ndarray, pattern: tuple[int, int]) -> np.ndarray:
     """A BGR copy of ``image`` with the detected chessboard corners drawn in order."""
     bgr = _bgr(image)
@@ -95,6 +101,8 @@ def _calibrate(args: argparse.Namespace) -> int:
             f"expected two quoted globs LEFT_GLOB RIGHT_GLOB, got {len(args.globs)} arguments "
             "(did the shell expand an unquoted glob? write 'left*.jpg' in quotes)"
         )
+    if Path(args.output).suffix.lower() not in (".yaml", ".yml", ".json", ".xml"):
+        raise ValueError(f"-o must name a .yaml, .yml, .json or .xml file, got {args.output!r}")
     lefts = _expand(args.globs[0], "LEFT_GLOB")
     rights = _expand(args.globs[1], "RIGHT_GLOB")
     if len(lefts) != len(rights):
@@ -177,14 +185,16 @@ def add_calibration_commands(sub: Any) -> None:
     cal = sub.add_parser(
         "calibrate", help="calibrate a stereo pair from chessboard views and save the rig",
         description="Calibrate a stereo pair from chessboard views matched by two quoted globs, "
-                    "e.g. stereors calibrate 'left*.jpg' 'right*.jpg' --pattern 9x6 --square 0.025 -o rig.yaml",
+                    "e.g. stereors calibrate 'left*.jpg' 'right*.jpg' --pattern 9x6 --square 0.025 -o rig.yaml. "
+                    "Prints per-view errors and rejections, saves the rig (OpenCV FileStorage) and draws the "
+                    "detected corners of the first views into <output stem>_corners/.",
     )
     cal.add_argument("globs", nargs="+", metavar="GLOB", help="LEFT_GLOB RIGHT_GLOB, quoted so the shell leaves them alone")
     cal.add_argument("--pattern", type=_pattern_arg, default=(9, 6), help="inner corners COLSxROWS (default: 9x6)")
     cal.add_argument("--square", type=_positive_float, required=True, help="square side, in the unit wanted for depths (e.g. 0.025 m)")
     cal.add_argument("-o", "--output", default="rig.yaml", help="rig file, .yaml/.yml/.json/.xml (default: %(default)s)")
     cal.add_argument("--alpha", type=float, default=0.0, help="stereoRectify alpha: 0 valid pixels only, 1 all pixels (default: 0)")
-    cal.add_argument("--pictures", type=int, default=4, help="views whose corners are drawn (default: %(default)s)")
+    cal.add_argument("--pictures", type=_count, default=4, help="views whose corners are drawn, 0 for none (default: %(default)s)")
     cal.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     cal.set_defaults(func=_guarded(_calibrate, "calibrate"))
 
