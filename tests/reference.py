@@ -113,8 +113,8 @@ def sobel_edges(image, threshold=None):
 
 
 def edge_depth(depth, edges, far):
-    """depth where edges and depth is finite, far elsewhere (float32)."""
-    return np.where(edges & np.isfinite(depth), depth, np.float32(far)).astype(np.float32)
+    """depth where edges (non-zero) and depth is finite, far elsewhere (float32)."""
+    return np.where((edges != 0) & np.isfinite(depth), depth, np.float32(far)).astype(np.float32)
 
 
 def grid_reduce(values, rows, cols, reduce):

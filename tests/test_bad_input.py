@@ -64,6 +64,7 @@ CASES = [
     (stereors.edge_depth, (F32, F32 > 0), {"far": float("nan")}, ValueError, "far"),
     (stereors.edge_depth, (F32, (F32 > 0)[:, :5]), {}, ValueError, "same shape"),
     (stereors.edge_depth, (F32, F32), {}, TypeError, "edges"),
+    (stereors.edge_depth, (F32, (F32 > 0).astype(np.int8)), {}, TypeError, "edges"),
     (stereors.edge_depth, (U8, F32 > 0), {}, TypeError, "depth"),
     # grid_reduce
     (stereors.grid_reduce, (F32, 21, 5), {}, ValueError, "rows"),

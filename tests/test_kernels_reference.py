@@ -190,7 +190,7 @@ depth_values = st.one_of(st.floats(0, 10, width=32), st.just(np.float32(np.nan))
 @given(st.data(), hnp.array_shapes(min_dims=2, max_dims=2, max_side=20), st.floats(0.5, 10))
 def test_edge_depth_equals_reference(data, shape, far):
     depth = data.draw(hnp.arrays(np.float32, shape, elements=depth_values))
-    edges = data.draw(hnp.arrays(np.bool_, shape))
+    edges = data.draw(st.one_of(hnp.arrays(np.bool_, shape), hnp.arrays(np.uint8, shape, elements=st.sampled_from([0, 1, 255]))))
     assert same_with_nan(stereors.edge_depth(depth, edges, far=far), ref.edge_depth(depth, edges, far))
 
 

@@ -22,7 +22,8 @@ def edge_depth(depth: np.ndarray, edges: np.ndarray, *, far: float = 5.0) -> np.
     depth : numpy.ndarray
         float32 (H, W) depth in metres; non-finite values count as no measurement.
     edges : numpy.ndarray
-        bool (H, W) edge mask of the reference image.
+        bool (H, W) edge mask of the reference image, or uint8 with non-zero = edge (as
+        cv2.Canny writes).
     far : float
         Value for non-edge pixels and for edge pixels without a finite depth, metres
         (the paper's 500 cm).
@@ -41,12 +42,13 @@ def edge_depth(depth: np.ndarray, edges: np.ndarray, *, far: float = 5.0) -> np.
            [5. , 3. ]], dtype=float32)
     """
     z = array_2d(depth, "depth", (np.float32,))
-    e = array_2d(edges, "edges", (np.bool_,))
+    e = array_2d(edges, "edges", (np.bool_, np.uint8))
     same_shape(z, "depth", e, "edges")
     f = real(far, "far")
     if math.isnan(f):
         raise ValueError("far must not be NaN")
-    return _core.edge_depth(z, e, f)
+    # A bool array is a 0/1 byte array: the view costs nothing.
+    return _core.edge_depth(z, e.view(np.uint8), f)
 
 
 def grid_reduce(values: np.ndarray, rows: int = 5, cols: int = 5, *, reduce: str = "min") -> np.ndarray:

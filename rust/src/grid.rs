@@ -146,17 +146,18 @@ pub fn grid_reduce<T: Sample>(values: ArrayView2<T>, rows: usize, cols: usize, h
 }
 
 #[inline(always)]
-fn edge_depth_rows(depth: &[f32], edges: &[bool], far: f32, out: &mut [f32]) {
+fn edge_depth_rows(depth: &[f32], edges: &[u8], far: f32, out: &mut [f32]) {
     for ((o, &z), &edge) in out.iter_mut().zip(depth).zip(edges) {
         // `&`, not `&&`: no branch per pixel, so the loop vectorises.
-        *o = if edge & z.is_finite() { z } else { far };
+        *o = if (edge != 0) & z.is_finite() { z } else { far };
     }
 }
 
-crate::multiversion!(fn edge_depth_rows_simd(depth: &[f32], edges: &[bool], far: f32, out: &mut [f32]) => edge_depth_rows);
+crate::multiversion!(fn edge_depth_rows_simd(depth: &[f32], edges: &[u8], far: f32, out: &mut [f32]) => edge_depth_rows);
 
-/// Depth where `edges` is true and the depth is finite, `far` everywhere else.
-pub fn edge_depth(depth: ArrayView2<f32>, edges: ArrayView2<bool>, far: f32) -> Result<Array2<f32>> {
+/// Depth where `edges` is non-zero and the depth is finite, `far` everywhere else.
+/// `edges` is a mask of 0 / non-zero bytes (numpy bool viewed as uint8, or cv2's 0 / 255).
+pub fn edge_depth(depth: ArrayView2<f32>, edges: ArrayView2<u8>, far: f32) -> Result<Array2<f32>> {
     crate::error::same_shape("depth", depth.dim(), "edges", edges.dim())?;
     let (h, w) = depth.dim();
     let mut out = Array2::<f32>::zeros((h, w));
@@ -196,7 +197,7 @@ mod tests {
         assert_eq!(mean[[0, 1]], f64::INFINITY);
         let count = grid_reduce(v.view(), 1, 2, Reduce::CountFinite).unwrap();
         assert_eq!(count, array![[0.0, 1.0]]);
-        let e = array![[true, true], [false, true]];
+        let e = array![[1u8, 255], [0, 1]];
         let z = edge_depth(v.view(), e.view(), 5.0).unwrap();
         assert_eq!(z, array![[5.0, 2.0], [5.0, 5.0]]);
     }

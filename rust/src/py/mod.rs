@@ -110,7 +110,7 @@ fn sobel_edges<'py>(
 fn edge_depth<'py>(
     py: Python<'py>,
     depth: PyReadonlyArray2<'py, f32>,
-    edges: PyReadonlyArray2<'py, bool>,
+    edges: PyReadonlyArray2<'py, u8>,
     far: f32,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let (d, e) = (depth.as_array(), edges.as_array());
