@@ -320,6 +320,21 @@ mod tests {
     }
 
     #[test]
+    fn the_thread_count_does_not_change_the_answer() {
+        let left = texture(130, 170, 5);
+        let right = texture(130, 170, 6);
+        let p = SadParams { num_disparities: 24, block_size: 9, min_disparity: -4, subpixel: true };
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| sad_disparity(left.view(), right.view(), p).unwrap())
+        };
+        let one = run(1);
+        for threads in [2, 3, 8] {
+            assert!(same(&one, &run(threads)), "{threads} threads");
+        }
+    }
+
+    #[test]
     fn bad_parameters_are_errors_not_panics() {
         let a = texture(10, 10, 1);
         let b = texture(10, 11, 1);
