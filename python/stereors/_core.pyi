@@ -35,3 +35,21 @@ def grid_reduce(
 def fuse_occupancy(
     lidar: npt.NDArray[np.int8], camera: npt.NDArray[np.int8], occupied_thresh: float, free_thresh: float
 ) -> npt.NDArray[np.int8]: ...
+def render_view(
+    primitives: npt.NDArray[np.float64],
+    rotation: list[list[float]],
+    origin: list[float],
+    fx: float,
+    fy: float,
+    cx: float,
+    cy: float,
+    width: int,
+    height: int,
+    supersample: int,
+    light: list[float],
+    ambient: float,
+    background: float,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.int32]]: ...
+def cast_rays(
+    primitives: npt.NDArray[np.float64], origins: npt.NDArray[np.float64], directions: npt.NDArray[np.float64]
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int32]]: ...

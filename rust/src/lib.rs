@@ -8,6 +8,9 @@ pub mod error;
 pub mod grid;
 pub mod occupancy;
 pub mod parallel;
+pub mod raycast;
+pub mod render;
+pub mod texture;
 
 pub use error::{Result, StereoError};
 
