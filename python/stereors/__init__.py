@@ -6,6 +6,7 @@ Kernels (Rust, GIL released, results independent of the thread count):
 Units: pixels for disparity, metres for depth and baseline.
 """
 
+from . import synthetic
 from ._core import StereoError
 from .depth import disparity_to_depth, reproject_image_to_3d
 from .disparity import sad_disparity
@@ -26,4 +27,5 @@ __all__ = [
     "reproject_image_to_3d",
     "sad_disparity",
     "sobel_edges",
+    "synthetic",
 ]

@@ -25,7 +25,7 @@ from .scene import Scene
 
 __all__ = ["ViewRender", "render_view", "render_stereo", "DEFAULT_SUPERSAMPLE"]
 
-DEFAULT_SUPERSAMPLE = 3
+DEFAULT_SUPERSAMPLE = 2
 
 
 @dataclass(frozen=True)
@@ -161,7 +161,7 @@ def render_stereo(
     camera : StereoCamera
         Rig intrinsics (pixels), baseline (metres) and pose.
     supersample : int
-        Rays per pixel along each axis (1..16); 3 gives 9 rays per pixel.
+        Rays per pixel along each axis (1..16); 2 gives 4 rays per pixel.
     noise : float
         Standard deviation of Gaussian sensor noise, grey levels (0..255 scale), >= 0.
     right_gain : float
