@@ -18,7 +18,7 @@ from .depth import disparity_to_depth
 from .disparity import sad_disparity
 from .edges import sobel_edges
 from .grid import edge_depth, grid_reduce
-from .scene import layered_scene
+from .synthetic import room_with_obstacles
 from .visualize import colorize_depth, colorize_disparity, draw_grid
 
 __all__ = ["DemoResult", "run_demo", "format_summary"]
@@ -54,7 +54,7 @@ def _timed(fn: Callable[[], T], repeats: int = 5) -> tuple[T, float]:
 def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoResult:
     """Run the demo pipeline and write its pictures to ``out_dir``."""
     out = Path(out_dir)
-    scene = layered_scene(seed=seed)
+    scene = room_with_obstacles(seed=seed)
     rig = scene.rig
     timings: dict[str, float] = {}
     disparity, timings["sad_disparity (nd48, block 25)"] = _timed(
@@ -66,7 +66,7 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
     grid, timings["grid_reduce (5x5 min)"] = _timed(lambda: grid_reduce(ged, 5, 5, reduce="min"))
 
     valid = np.isfinite(disparity)
-    err = np.abs(disparity[valid] - scene.disparity[valid])
+    err = np.abs(disparity[valid] - scene.disparity[valid])  # the room has no NaN: walls all round
     files = {
         "left": write_image(out / "left.png", scene.left),
         "right": write_image(out / "right.png", scene.right),
@@ -82,13 +82,17 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
         grid=grid,
         valid_fraction=float(valid.mean()),
         within_one_px=float((err <= 1.0).mean()) if err.size else 0.0,
-        objects=scene.objects,
+        objects=[
+            {"name": o.name, "depth": o.nearest_depth, "range": o.range, "pixels": o.pixels}
+            for o in scene.objects
+            if o.kind == "obstacle" and o.pixels > 0
+        ],
     )
 
 
 def format_summary(result: DemoResult) -> str:
     """The terminal summary: timings, accuracy against ground truth, the grid."""
-    lines = ["stereors demo - seed 000 grid-edge-depth steps on the built-in layered scene", ""]
+    lines = ["stereors demo - seed 000 grid-edge-depth steps on the synthetic living room", ""]
     lines.append(f"{'step':<34}{'median ms':>10}")
     for name, ms in result.timings_ms.items():
         lines.append(f"{name:<34}{ms:>10.3f}")

@@ -30,14 +30,15 @@ ROOM_BOUNDS = (-1.5, 3.5, -1.5, 1.5)
 _WALL_HEIGHT = 2.5
 CHAIR_SIZE = (0.40, 0.20, 0.45)  # seed 000: side chairs 40 cm deep, 20 cm wide
 TABLE_SIZE = (0.40, 0.30, 0.30)  # seed 000: folding tables 30 x 40 cm, 30 cm high
-# (name, size, x, y, yaw) of the room's obstacles, placed between 0.9 m and 3.2 m ahead
-# (seed 000 measured from 63 cm to 200 cm) and a few beside and behind the robot for the turret.
+# (name, size, x, y, yaw) of the room's obstacles: five ahead, 1.1 to 2.9 m from the camera
+# (seed 000 measured 63 to 200 cm), none hidden behind another, and three beside and behind
+# the robot for the turret.
 _ROOM_OBSTACLES = (
-    ("chair 1", CHAIR_SIZE, 1.2, 0.25, 0.0),
-    ("table 1", TABLE_SIZE, 1.7, -0.35, 0.3),
-    ("chair 2", CHAIR_SIZE, 2.4, 0.55, -0.4),
-    ("table 2", TABLE_SIZE, 2.8, -0.75, 0.0),
-    ("chair 3", CHAIR_SIZE, 3.1, 0.3, 0.2),
+    ("table 1", TABLE_SIZE, 1.3, 0.0, 0.0),
+    ("chair 1", CHAIR_SIZE, 1.5, 0.35, 0.0),
+    ("table 2", TABLE_SIZE, 2.0, -0.4, 0.3),
+    ("chair 2", CHAIR_SIZE, 2.9, -0.65, -0.4),
+    ("chair 3", CHAIR_SIZE, 3.1, 0.05, 0.2),
     ("table 3", TABLE_SIZE, 0.2, 1.0, 0.5),
     ("chair 4", CHAIR_SIZE, -0.9, -0.4, 0.0),
     ("chair 5", CHAIR_SIZE, 0.3, -1.05, 1.2),
@@ -298,10 +299,10 @@ def gap(
 
 # (name, shape, size in metres, x ahead, y left, z up) of seed 003's bright objects.
 _BLOBS = (
-    ("disc 1", "disc", 0.05, 0.8, 0.12, 0.32),
+    ("disc 1", "disc", 0.05, 0.8, 0.2, 0.36),
     ("disc 2", "disc", 0.08, 1.4, -0.25, 0.2),
-    ("square", "square", 0.12, 1.1, 0.0, 0.42),
-    ("disc 3", "disc", 0.1, 2.0, 0.45, 0.3),
+    ("square", "square", 0.12, 1.1, 0.0, 0.45),
+    ("disc 3", "disc", 0.1, 2.0, 0.3, 0.15),
 )
 
 
