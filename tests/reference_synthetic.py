@@ -64,8 +64,9 @@ def _intersect(row, o, d):
                     if abs(lo[i, k]) > h[k]:
                         miss = True
                     continue
-                t0 = (-h[k] - lo[i, k]) / ld[i, k]
-                t1 = (h[k] - lo[i, k]) / ld[i, k]
+                inv = 1.0 / ld[i, k]
+                t0 = (-h[k] - lo[i, k]) * inv
+                t1 = (h[k] - lo[i, k]) * inv
                 a, b = (t0, t1) if t0 < t1 else (t1, t0)
                 if a > t_near:
                     t_near, a_near = a, k

@@ -181,8 +181,10 @@ fn intersect_box(o: [f64; 3], d: [f64; 3], half: [f64; 3]) -> Option<(f64, [f64;
             }
             continue;
         }
-        let t0 = (-half[k] - o[k]) / d[k];
-        let t1 = (half[k] - o[k]) / d[k];
+        // One division per axis instead of two (the renderer's hottest loop).
+        let inv = 1.0 / d[k];
+        let t0 = (-half[k] - o[k]) * inv;
+        let t1 = (half[k] - o[k]) * inv;
         let (lo, hi) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
         if lo > t_near {
             t_near = lo;
@@ -192,9 +194,9 @@ fn intersect_box(o: [f64; 3], d: [f64; 3], half: [f64; 3]) -> Option<(f64, [f64;
             t_far = hi;
             axis_far = k;
         }
-    }
-    if t_near > t_far {
-        return None;
+        if t_near > t_far {
+            return None;
+        }
     }
     let (t, axis) = if t_near > T_MIN {
         (t_near, axis_near)

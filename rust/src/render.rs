@@ -148,35 +148,59 @@ struct PixelOut {
 /// Columns per tile of the culling below (tiles are STRIPE_ROWS high).
 const TILE: usize = 16;
 
-/// The image-space box (u_min, u_max, v_min, v_max) that holds the primitive's projection, or
-/// None if it may cover any pixel (unbounded, or reaching behind the camera).
-fn screen_bounds(p: &Primitive, view: &View) -> Option<[f64; 4]> {
+/// Where a primitive can appear in the image.
+#[derive(Clone, Copy)]
+enum Footprint {
+    /// Unbounded, or reaching behind the camera: may cover any pixel.
+    Anywhere,
+    /// Wholly behind the camera: never seen.
+    Nowhere,
+    /// Inside the image-space box (u_min, u_max, v_min, v_max).
+    Within([f64; 4]),
+}
+
+fn screen_bounds(p: &Primitive, view: &View) -> Footprint {
+    let Some(corners) = p.hull_corners() else {
+        return Footprint::Anywhere;
+    };
     let r = &view.rotation;
     let mut b = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
-    for c in p.hull_corners()? {
+    let mut behind = 0;
+    for c in &corners {
         let d = [c[0] - view.origin[0], c[1] - view.origin[1], c[2] - view.origin[2]];
         // Camera coordinates: the transpose of the camera-to-world rotation.
         let cam = [0, 1, 2].map(|k| r[0][k] * d[0] + r[1][k] * d[1] + r[2][k] * d[2]);
         if cam[2] <= 1e-6 {
-            return None;
+            behind += 1;
+            continue;
         }
         let (u, v) = (view.fx * cam[0] / cam[2] + view.cx, view.fy * cam[1] / cam[2] + view.cy);
         b = [b[0].min(u), b[1].max(u), b[2].min(v), b[3].max(v)];
     }
-    Some(b)
+    // The hull is convex: if every corner is behind the image plane, so is all of it; rays
+    // only go forward (camera z = 1 per unit t), so they can never reach it.
+    match behind {
+        0 => Footprint::Within(b),
+        n if n == corners.len() => Footprint::Nowhere,
+        _ => Footprint::Anywhere,
+    }
 }
 
 /// Indices of the primitives whose projection may touch pixels x0..x1, y0..y1 (ascending).
 /// The one-pixel margin covers the sub-pixel rays, so culling never changes a result.
-fn candidates(bounds: &[Option<[f64; 4]>], x0: usize, x1: usize, y0: usize, y1: usize) -> Vec<usize> {
+fn candidates(bounds: &[Footprint], x0: usize, x1: usize, y0: usize, y1: usize) -> Vec<usize> {
     let (x0, x1, y0, y1) = (x0 as f64 - 1.0, x1 as f64, y0 as f64 - 1.0, y1 as f64);
     (0..bounds.len())
-        .filter(|&i| bounds[i].map_or(true, |b| b[1] >= x0 && b[0] <= x1 && b[3] >= y0 && b[2] <= y1))
+        .filter(|&i| match bounds[i] {
+            Footprint::Anywhere => true,
+            Footprint::Nowhere => false,
+            Footprint::Within(b) => b[1] >= x0 && b[0] <= x1 && b[3] >= y0 && b[2] <= y1,
+        })
         .collect()
 }
 
-fn shade(scene: &[Primitive], cand: &[usize], view: &View, ray: [f64; 3]) -> [f64; 3] {
-    match nearest_hit_among(scene, cand.iter().copied(), view.origin, ray) {
+fn shade(scene: &[Primitive], hit: Option<Hit>, view: &View) -> [f64; 3] {
+    match hit {
         None => [view.background; 3],
         Some(hit) => {
             let p = &scene[hit.index];
@@ -201,7 +225,9 @@ pub fn render_view(rows: ArrayView2<f64>, view: &View) -> Result<Rendered> {
     let mut out = vec![blank; w * h];
     let offsets: Vec<f64> = (0..s).map(|i| (i as f64 + 0.5) / s as f64 - 0.5).collect();
     let norm = 1.0 / (s * s) as f64;
-    let bounds: Vec<Option<[f64; 4]>> = scene.iter().map(|p| screen_bounds(p, view)).collect();
+    let bounds: Vec<Footprint> = scene.iter().map(|p| screen_bounds(p, view)).collect();
+    // With an odd factor the middle sub-pixel ray is the pixel-centre ray: reuse its hit.
+    let middle = (s % 2 == 1).then_some(s / 2);
     // Rows cost about the same, so the shared fixed stripe height balances well; within a
     // stripe, TILE-wide tiles each test only the primitives that can appear in them.
     for_each_stripe(&mut out, w, STRIPE_ROWS, |y0, stripe| {
@@ -213,15 +239,23 @@ pub fn render_view(rows: ArrayView2<f64>, view: &View) -> Result<Rendered> {
                 for x in tx..x_end {
                     let px = &mut stripe[r * w + x];
                     let (xf, yf) = (x as f64, (y0 + r) as f64);
+                    let cast = |u: f64, v: f64| nearest_hit_among(&scene, cand.iter().copied(), view.origin, view.ray(u, v));
                     let mut acc = [0.0; 3];
-                    for dy in &offsets {
-                        for dx in &offsets {
-                            let c = shade(&scene, &cand, view, view.ray(xf + dx, yf + dy));
+                    let mut centre = None;
+                    for (j, dy) in offsets.iter().enumerate() {
+                        for (i, dx) in offsets.iter().enumerate() {
+                            let hit = cast(xf + dx, yf + dy);
+                            if middle == Some(i) && middle == Some(j) {
+                                centre = hit;
+                            }
+                            let c = shade(&scene, hit, view);
                             acc = [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]];
                         }
                     }
                     px.colour = [acc[0] * norm, acc[1] * norm, acc[2] * norm];
-                    let centre = nearest_hit_among(&scene, cand.iter().copied(), view.origin, view.ray(xf, yf));
+                    if middle.is_none() {
+                        centre = cast(xf, yf);
+                    }
                     if let Some(hit) = centre {
                         px.depth = hit.t;
                         px.index = hit.index as i32;

@@ -11,17 +11,25 @@ const OCTAVES: [(f64, f64); 3] = [(1.0, 0.5), (0.5, 0.3), (0.25, 0.2)];
 /// contrast 1 uses most of the 0..2 factor range.
 const NOISE_GAIN: f64 = 2.5;
 
+const K: [u64; 4] = [0x9E37_79B9_7F4A_7C15, 0xC2B2_AE3D_27D4_EB4F, 0x1656_67B1_9E37_79F9, 0xD6E8_FEB8_6659_FD93];
+
+/// The final mixing of a lattice hash into a value in [0, 1).
+fn finish(mut h: u64) -> f64 {
+    h ^= h >> 32;
+    h = h.wrapping_mul(K[3]);
+    h ^= h >> 29;
+    (h >> 11) as f64 / (1u64 << 53) as f64
+}
+
 /// A pseudo-random value in [0, 1) for an integer lattice point (splitmix-style mixing; the
 /// same wrapping u64 arithmetic is easy to repeat in numpy).
 pub fn lattice_value(i: i64, j: i64, k: i64, seed: u64) -> f64 {
-    let mut h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
-        ^ (k as u64).wrapping_mul(0x1656_67B1_9E37_79F9)
-        ^ seed.wrapping_mul(0xD6E8_FEB8_6659_FD93);
-    h ^= h >> 32;
-    h = h.wrapping_mul(0xD6E8_FEB8_6659_FD93);
-    h ^= h >> 29;
-    (h >> 11) as f64 / (1u64 << 53) as f64
+    finish(
+        (i as u64).wrapping_mul(K[0])
+            ^ (j as u64).wrapping_mul(K[1])
+            ^ (k as u64).wrapping_mul(K[2])
+            ^ seed.wrapping_mul(K[3]),
+    )
 }
 
 /// A fixed rotation of the noise lattice (rows), so that no world axis, and hence no wall or
@@ -38,13 +46,18 @@ pub fn value_noise(p: [f64; 3], seed: u64) -> f64 {
     let fade = |t: f64| t * t * (3.0 - 2.0 * t);
     let f = [fade(p[0] - base[0]), fade(p[1] - base[1]), fade(p[2] - base[2])];
     let b = [base[0] as i64, base[1] as i64, base[2] as i64];
+    // lattice_value's products, shared by the eight corners (xor is order-free, so every
+    // corner hashes exactly as lattice_value would).
+    let axis = |n: usize| [(b[n] as u64).wrapping_mul(K[n]), ((b[n] + 1) as u64).wrapping_mul(K[n])];
+    let (hx, hy, hz) = (axis(0), axis(1), axis(2));
+    let hs = seed.wrapping_mul(K[3]);
     let mut acc = 0.0;
     for corner in 0..8 {
         let (dx, dy, dz) = (corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
         let w = (if dx == 1 { f[0] } else { 1.0 - f[0] })
             * (if dy == 1 { f[1] } else { 1.0 - f[1] })
             * (if dz == 1 { f[2] } else { 1.0 - f[2] });
-        acc += w * lattice_value(b[0] + dx, b[1] + dy, b[2] + dz, seed);
+        acc += w * finish(hx[dx] ^ hy[dy] ^ hz[dz] ^ hs);
     }
     acc
 }
@@ -99,6 +112,7 @@ mod tests {
     #[test]
     fn noise_equals_lattice_values_on_lattice_points() {
         assert_eq!(value_noise([2.0, -3.0, 5.0], 7), lattice_value(2, -3, 5, 7));
+        assert_eq!(value_noise([-1.0, 0.0, 4.0], 9), lattice_value(-1, 0, 4, 9));
     }
 
     #[test]

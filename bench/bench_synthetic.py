@@ -1,0 +1,68 @@
+"""Benchmark of the synthetic renderer: median wall time of a 640 x 480 stereo pair of
+seed 000's room (the acceptance bar: well under a second), beside cv2.StereoSGBM on the same
+pair for scale, and the Rust kernel against the numpy reference (tests/reference_synthetic.py)
+on the same small view, side by side in one run.
+
+Run: .venv/bin/python bench/bench_synthetic.py [--repeats N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+import reference_synthetic as ref  # noqa: E402
+
+from stereors import _core  # noqa: E402
+from stereors import synthetic as syn  # noqa: E402
+
+
+def median_s(fn, repeats: int) -> float:
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+
+    print("640 x 480 pair of room_with_obstacles() (render_stereo: both views, truth, noise)")
+    print(f"{'supersample':>12} {'rays/pixel':>11} {'median s':>10}")
+    for s in (1, 2, 3):
+        t = median_s(lambda s=s: syn.room_with_obstacles(width=640, height=480, supersample=s), args.repeats)
+        print(f"{s:>12} {s * s + 1:>11} {t:>10.3f}")
+
+    frame = syn.room_with_obstacles(width=640, height=480)
+    sgbm = cv2.StereoSGBM.create(0, 96, 5, P1=200, P2=800, mode=cv2.STEREO_SGBM_MODE_SGBM)
+    t_render = median_s(lambda: syn.room_with_obstacles(width=640, height=480), args.repeats)
+    t_sgbm = median_s(lambda: sgbm.compute(frame.left, frame.right), args.repeats)
+    print(f"\ndefault render (supersample {syn.render.DEFAULT_SUPERSAMPLE}) {t_render:.3f} s"
+          f" vs cv2.StereoSGBM (96 disparities, block 5) on it {t_sgbm:.3f} s: ratio {t_render / t_sgbm:.2f}")
+
+    small = syn.room_with_obstacles(width=64, height=48)
+    rows, _ = small.scene.packed()
+    cam, r = small.camera, small.rig
+    view = (cam.rotation.tolist(), cam.left_origin.tolist(), r.focal_px, r.focal_px, r.cx, r.cy, r.width, r.height, 2,
+            list(small.scene.light), small.scene.ambient, small.scene.background)
+    t_kernel = median_s(lambda: _core.render_view(rows, *view), args.repeats)
+    t_ref = median_s(lambda: ref.render_view(rows, *view), max(1, args.repeats // 2))
+    print(f"one 64 x 48 view, supersample 2: Rust kernel {t_kernel * 1e3:.2f} ms,"
+          f" numpy reference {t_ref * 1e3:.1f} ms: speed-up {t_ref / t_kernel:.0f}x")
+
+
+if __name__ == "__main__":
+    main()
