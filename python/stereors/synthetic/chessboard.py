@@ -90,7 +90,8 @@ def _true_cameras(w: int, h: int) -> tuple[np.ndarray, ...]:
     return k1, d1, k2, d2, rot, t
 
 
-def _board(centre: np.ndarray, rot: np.ndarray, square: float) -> tuple[Scene, np.ndarray]:
+def _board(centre: np.ndarray, rot: np.ndarray, square: float) -> tuple[Scene, np.ndarray, np.ndarray]:
+    """The board scene, its inner corners (54, 3) and its outline corners (4, 3), metres."""
     cols, rows = PATTERN_SIZE[0] + 1, PATTERN_SIZE[1] + 1
     normal, up = rot @ np.array([0.0, 0.0, -1.0]), rot @ np.array([0.0, -1.0, 0.0])
     checks = Rectangle(tuple(centre), tuple(normal), cols * square, rows * square, tuple(up),
@@ -103,7 +104,7 @@ def _board(centre: np.ndarray, rot: np.ndarray, square: float) -> tuple[Scene, n
     pts = np.array([corner0 + f[0] * (i + 1) * square + f[1] * (j + 1) * square
                     for j in range(PATTERN_SIZE[1]) for i in range(PATTERN_SIZE[0])])
     scene = Scene((SceneObject("board", (checks, margin), "board"),), light=(0.1, -0.3, -1.0), ambient=0.75, background=0.3)
-    return scene, pts
+    return scene, pts, margin.corners
 
 
 def _project(points: np.ndarray, k: np.ndarray, d: np.ndarray, rot: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -164,8 +165,7 @@ def chessboard_views(
             board_rot, _ = cv2.Rodrigues(tilt)
             z = rng.uniform(0.4, 0.75) * scale
             centre = np.array([rng.uniform(-0.3, 0.3) * z, rng.uniform(-0.25, 0.25) * z, z])
-            scene, corners = _board(centre, board_rot, sq)
-            outline = np.concatenate([p.corners for p in scene.objects[0].parts])
+            scene, corners, outline = _board(centre, board_rot, sq)
             ok = True
             for k, d, r_, t_ in ((k1, d1, np.eye(3), np.zeros(3)), (k2, d2, rot, t)):
                 uv = _project(outline, k, d, r_, t_)

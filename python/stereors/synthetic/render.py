@@ -191,9 +191,9 @@ def render_stereo(
     rig, rot = camera.rig, camera.rotation
     scene.check_viewpoint(camera.left_origin, "camera (left optical centre)")
     scene.check_viewpoint(camera.right_origin, "camera (right optical centre)")
-    intr = dict(fx=rig.focal_px, fy=rig.focal_px, cx=rig.cx, cy=rig.cy, width=rig.width, height=rig.height)
-    left = render_view(scene, rot, camera.left_origin, supersample=supersample, **intr)
-    right = render_view(scene, rot, camera.right_origin, supersample=supersample, **intr)
+    f, cx, cy, w, h = rig.focal_px, rig.cx, rig.cy, rig.width, rig.height
+    left = render_view(scene, rot, camera.left_origin, fx=f, fy=f, cx=cx, cy=cy, width=w, height=h, supersample=supersample)
+    right = render_view(scene, rot, camera.right_origin, fx=f, fy=f, cx=cx, cy=cy, width=w, height=h, supersample=supersample)
     if not np.isfinite(left.depth).any():
         warnings.warn("the left camera sees nothing of the scene: ground truth is all NaN", RuntimeWarning, stacklevel=2)
     with np.errstate(divide="ignore"):

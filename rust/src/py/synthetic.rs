@@ -6,6 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 type Rendered<'py> = (Bound<'py, PyArray3<f32>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>);
+type RayHits<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i32>>);
 
 #[pyfunction]
 #[pyo3(signature = (primitives, rotation, origin, fx, fy, cx, cy, width, height, supersample, light, ambient, background))]
@@ -39,7 +40,7 @@ fn cast_rays<'py>(
     primitives: PyReadonlyArray2<'py, f64>,
     origins: PyReadonlyArray2<'py, f64>,
     directions: PyReadonlyArray2<'py, f64>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i32>>)> {
+) -> PyResult<RayHits<'py>> {
     let (rows, o, d) = (primitives.as_array(), origins.as_array(), directions.as_array());
     let (t, index) = py.detach(|| raycast::cast_rays(rows, o, d)).map_err(to_py)?;
     Ok((t.into_pyarray(py), index.into_pyarray(py)))
