@@ -77,7 +77,7 @@ def main() -> None:
         "plane_at": syn.plane_at(1.5, **size),
         "room_with_obstacles": syn.room_with_obstacles(**size),
         "table_above_lidar": syn.table_above_lidar(**size),
-        "gap": syn.gap(**size),
+        "gap": syn.gap(image_width=args.width, image_height=args.height),
         "blobs": syn.blobs(**size),
     }
     for name, frame in scenes.items():

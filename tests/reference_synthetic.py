@@ -5,7 +5,7 @@ Semantics:
 - A primitive is a packed row of 24 floats: kind (0 plane, 1 rectangle, 2 disc, 3 box,
   4 cylinder), centre, frame rows a0 a1 a2 (world), half sizes, BGR colour, texture kind
   (0 uniform, 1 noise, 2 checker), texture scale (m), contrast, seed, emissive flag.
-- A ray o + t d hits a primitive where t > 1e-9; the nearest hit wins, ties go to the lower
+- A ray o + t d hits a primitive where 1e-9 < t <= 1e12; the nearest hit wins, ties go to the lower
   index; t is NaN and the index -1 where nothing is hit. From inside a box the exit face is hit.
 - A pixel (x, y) averages s*s rays through (x + (i + 0.5)/s - 0.5, y + (j + 0.5)/s - 0.5),
   direction R @ ((u - cx)/fx, (v - cy)/fy, 1); depth and index come from the centre ray.
@@ -19,6 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 T_MIN = 1e-9
+T_MAX = 1e12  # farther hits (grazing rays) are misses
+LATTICE_LIMIT = float(2**62)  # noise lattice coordinates are clamped here, NaN -> 0
 _M = np.uint64(0xFFFFFFFFFFFFFFFF)
 _K = [np.uint64(0x9E3779B97F4A7C15), np.uint64(0xC2B2AE3D27D4EB4F), np.uint64(0x165667B19E3779F9), np.uint64(0xD6E8FEB86659FD93)]
 _LATTICE = np.array([[0.8, 0.36, -0.48], [-0.6, 0.48, -0.64], [0.0, 0.8, 0.6]])
@@ -102,6 +104,7 @@ def _intersect(row, o, d):
                         best, bn = tt, [0.0, 0.0, 1.0]
             if bn is not None:
                 t[i], nl[i] = best, bn
+    t = np.where(t <= T_MAX, t, np.inf)
     local = lo + np.where(np.isfinite(t), t, 0.0)[:, None] * ld
     normal = np.stack([f[0][k] * nl[:, 0] + f[1][k] * nl[:, 1] + f[2][k] * nl[:, 2] for k in range(3)], axis=1)
     flip = _dot(normal, d) > 0
@@ -133,6 +136,7 @@ def lattice_value(i, j, k, seed):
 
 
 def value_noise(p, seed):
+    p = np.clip(np.where(np.isnan(p), 0.0, p), -LATTICE_LIMIT, LATTICE_LIMIT)
     base = np.floor(p)
     fr = p - base
     f = fr * fr * (3.0 - 2.0 * fr)

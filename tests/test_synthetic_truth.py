@@ -179,7 +179,7 @@ def test_chessboard_views_calibrate_to_the_true_rig():
 
 
 def test_gap_edges_are_where_the_truth_says():
-    frame = syn.gap(0.33, 0.27)
+    frame = syn.gap(width=0.33, near_edge=0.27)
     t = frame.truth
     assert t["gap_width"] == pytest.approx(0.33) and t["far_edge"] - t["near_edge"] == pytest.approx(0.33)
     names = [o.name for o in frame.scene.objects]

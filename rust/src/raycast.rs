@@ -5,7 +5,8 @@
 //! python/stereors/synthetic/primitives.py). A ray is `origin + t * direction`; `t` is in units
 //! of the direction's length (the renderer passes directions whose camera-z component is 1, so
 //! `t` is the depth). Hits with `t <= T_MIN` are ignored so a ray never hits the surface it
-//! starts on; the nearest hit wins and ties go to the lower primitive index.
+//! starts on, hits beyond `T_MAX` (grazing rays) are misses; the nearest hit wins and ties go
+//! to the lower primitive index.
 
 use crate::error::{Result, StereoError};
 use crate::parallel::for_each_stripe;
@@ -15,6 +16,9 @@ use ndarray::{Array1, ArrayView2};
 pub const ROW_LEN: usize = 24;
 /// Smallest accepted ray parameter (metres for unit-z directions).
 pub const T_MIN: f64 = 1e-9;
+/// Largest accepted ray parameter: a grazing ray that meets a plane farther than this (or at
+/// infinity) counts as a miss, so hit points stay finite.
+pub const T_MAX: f64 = 1e12;
 
 // Packed row layout: [0] kind, [1..4] centre, [4..13] frame rows a0 a1 a2 (orthonormal, world
 // coordinates; a2 is the normal of flat shapes and the axis of cylinders), [13..16] half sizes,
@@ -156,6 +160,9 @@ impl Primitive {
         let o = to_local(&self.frame, rel);
         let d = to_local(&self.frame, direction);
         let (t, n_local) = self.intersect_local(o, d)?;
+        if !(t <= T_MAX) {
+            return None;
+        }
         let local = [o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]];
         let f = &self.frame;
         let mut n = [0.0; 3];

@@ -40,15 +40,20 @@ const LATTICE: [[f64; 3]; 3] = [
     [0.0, 0.8, 0.6],
 ];
 
+/// Lattice coordinates are clamped to +-2^62 (NaN to 0) so they convert to i64 and step by
+/// one without overflow, however far a grazing hit lands.
+const LATTICE_LIMIT: f64 = 4_611_686_018_427_387_904.0;
+
 /// Value noise at `p` (lattice units) with smoothstep interpolation, in [0, 1).
 pub fn value_noise(p: [f64; 3], seed: u64) -> f64 {
+    let p = p.map(|v| if v.is_nan() { 0.0 } else { v.clamp(-LATTICE_LIMIT, LATTICE_LIMIT) });
     let base = [p[0].floor(), p[1].floor(), p[2].floor()];
     let fade = |t: f64| t * t * (3.0 - 2.0 * t);
     let f = [fade(p[0] - base[0]), fade(p[1] - base[1]), fade(p[2] - base[2])];
     let b = [base[0] as i64, base[1] as i64, base[2] as i64];
     // lattice_value's products, shared by the eight corners (xor is order-free, so every
     // corner hashes exactly as lattice_value would).
-    let axis = |n: usize| [(b[n] as u64).wrapping_mul(K[n]), ((b[n] + 1) as u64).wrapping_mul(K[n])];
+    let axis = |n: usize| [(b[n] as u64).wrapping_mul(K[n]), (b[n].wrapping_add(1) as u64).wrapping_mul(K[n])];
     let (hx, hy, hz) = (axis(0), axis(1), axis(2));
     let hs = seed.wrapping_mul(K[3]);
     let mut acc = 0.0;
@@ -113,6 +118,8 @@ mod tests {
     fn noise_equals_lattice_values_on_lattice_points() {
         assert_eq!(value_noise([2.0, -3.0, 5.0], 7), lattice_value(2, -3, 5, 7));
         assert_eq!(value_noise([-1.0, 0.0, 4.0], 9), lattice_value(-1, 0, 4, 9));
+        let far = value_noise([1e300, f64::NEG_INFINITY, f64::NAN], 1);
+        assert_eq!(far, lattice_value(1 << 62, -(1 << 62), 0, 1));
     }
 
     #[test]

@@ -242,29 +242,31 @@ def table_above_lidar(
 
 
 def gap(
-    width_m: float = 0.22,
+    width: float = 0.22,
     near_edge: float = 0.27,
     *,
-    width: int = 320,
-    height: int = 240,
+    image_width: int = 320,
+    image_height: int = 240,
     rig: StereoRig | None = None,
     seed: int = 0,
     supersample: int = DEFAULT_SUPERSAMPLE,
     noise: float = 0.0,
     right_gain: float = 1.0,
 ) -> StereoFrame:
-    """Seed 001's gap: two platforms with a ``width_m``-metre gap whose near edge is
+    """Seed 001's gap: two platforms with a ``width``-metre gap whose near edge is
     ``near_edge`` metres ahead, seen by a camera 25.5 cm above them tilted down 5 degrees.
 
-    The default rig has a 90-degree vertical field of view (f = 120 px at 240 px high, B = 7
-    cm) so the near edge, 43 degrees below the horizon at 27 cm, is in view. ``truth`` gives
-    ``gap_width``, ``near_edge`` and ``far_edge`` (horizontal distances from the camera, m),
-    ``near_edge_range`` / ``far_edge_range`` (Euclidean from the left camera, m) and
-    ``near_edge_row`` / ``far_edge_row`` (left-image row of each edge at the centre column).
+    Here ``width`` is the gap's, so the image size is ``image_width`` x ``image_height``
+    pixels. The default rig has a 90-degree vertical field of view (f = 120 px at 240 px
+    high, B = 7 cm) so the near edge, 43 degrees below the horizon at 27 cm, is in view.
+    ``truth`` gives ``gap_width``, ``near_edge`` and ``far_edge`` (horizontal distances from
+    the camera, m), ``near_edge_range`` / ``far_edge_range`` (Euclidean from the left camera,
+    m) and ``near_edge_row`` / ``far_edge_row`` (left-image row of each edge at the centre
+    column).
     """
-    gw = positive_finite(width_m, "width_m")
+    gw = positive_finite(width, "width")
     ne = positive_finite(near_edge, "near_edge")
-    r = _frame_options(width, height, rig, lambda w, h: rig_with_fov(w, h, math.radians(90.0)))
+    r = _frame_options(image_width, image_height, rig, lambda w, h: rig_with_fov(w, h, math.radians(90.0)))
     tex = _Textures(seed, 0.05)
     top = 0.3  # platform height above the gap's floor
     far_len, side = 3.0, 6.0
