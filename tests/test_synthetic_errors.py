@@ -184,6 +184,7 @@ def test_obstacle_footprint_rejects_bad_parameters(kwargs, exc, word):
         (dict(fx=0.0), ValueError, "fx"),
         (dict(cy=NAN), ValueError, "cy"),
         (dict(width=0), ValueError, "width"),
+        (dict(width=1 << 20, height=1 << 20), ValueError, "size"),
         (dict(scene=None), TypeError, "scene"),
     ],
 )

@@ -16,6 +16,8 @@ use ndarray::{Array2, Array3, ArrayView2};
 
 /// Largest supersampling factor (256 rays per pixel).
 pub const MAX_SUPERSAMPLE: usize = 16;
+/// Largest image, pixels (16384 x 16384).
+pub const MAX_PIXELS: usize = 1 << 28;
 
 const TEXTURE_UNIFORM: f64 = 0.0;
 const TEXTURE_NOISE: f64 = 1.0;
@@ -70,8 +72,10 @@ impl View {
                 return Err(invalid(name, format!("{v}"), "finite"));
             }
         }
-        if self.width == 0 || self.height == 0 {
-            return Err(invalid("size", format!("{}x{}", self.width, self.height), "a positive image size"));
+        // An absurd size would abort the process on allocation instead of raising.
+        let pixels = self.width.checked_mul(self.height).unwrap_or(usize::MAX);
+        if self.width == 0 || self.height == 0 || pixels > MAX_PIXELS {
+            return Err(invalid("size", format!("{}x{}", self.width, self.height), "a positive image size of at most 2^28 pixels"));
         }
         if self.supersample == 0 || self.supersample > MAX_SUPERSAMPLE {
             return Err(invalid("supersample", format!("{}", self.supersample), "from 1 to 16"));
