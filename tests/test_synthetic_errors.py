@@ -203,6 +203,20 @@ def test_render_stereo_rejects_wrong_types():
         syn.render_stereo([Plane()], StereoCamera(syn.seed000_rig()))
 
 
+@pytest.mark.parametrize(
+    "points, exc", [(np.zeros((4, 2)), ValueError), ([[0, 0, NAN]], ValueError), ("xyz", TypeError), (np.zeros((2, 2, 3)), ValueError)]
+)
+def test_projection_rejects_bad_points(points, exc):
+    with pytest.raises(exc, match="points"):
+        StereoCamera(syn.seed000_rig()).project_left(points)
+
+
+def test_projection_puts_a_point_ahead_on_the_principal_point():
+    cam = StereoCamera(syn.seed000_rig(), camera_height=0.5)
+    u, v, z = cam.project_left(cam.left_origin + np.array([2.0, 0.0, 0.0]))
+    assert (u[0], v[0], z[0]) == pytest.approx((159.5, 119.5, 2.0))
+
+
 def test_frame_lookup_of_unknown_object_is_a_key_error():
     frame = syn.plane_at(1.0, width=32, height=24)
     with pytest.raises(KeyError):

@@ -127,9 +127,16 @@ class StereoCamera:
         return self.centre + 0.5 * self.rig.baseline * self.rotation[:, 0]
 
     def to_left_camera(self, points: np.ndarray) -> np.ndarray:
-        """World points (N, 3) in the left camera frame (N, 3), metres."""
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        return (p - self.left_origin) @ self.rotation
+        """World points (3,) or (N, 3) in the left camera frame (N, 3), metres."""
+        try:
+            p = np.asarray(points, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"points must be an (N, 3) array of metres, got {type(points).__name__}") from None
+        if p.ndim not in (1, 2) or p.shape[-1] != 3:
+            raise ValueError(f"points must have shape (3,) or (N, 3), got {p.shape}")
+        if not np.all(np.isfinite(p)):
+            raise ValueError("points must be finite")
+        return (p.reshape(-1, 3) - self.left_origin) @ self.rotation
 
     def project_left(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pixel coordinates (u, v) and depth z (metres) of world points in the left image."""
