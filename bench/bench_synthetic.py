@@ -44,7 +44,8 @@ def main() -> None:
     print(f"{'supersample':>12} {'rays/pixel':>11} {'median s':>10}")
     for s in (1, 2, 3):
         t = median_s(lambda s=s: syn.room_with_obstacles(width=640, height=480, supersample=s), args.repeats)
-        print(f"{s:>12} {s * s + 1:>11} {t:>10.3f}")
+        rays = s * s + (s + 1) % 2  # an odd factor's middle ray is the pixel-centre ray
+        print(f"{s:>12} {rays:>11} {t:>10.3f}")
 
     frame = syn.room_with_obstacles(width=640, height=480)
     sgbm = cv2.StereoSGBM.create(0, 96, 5, P1=200, P2=800, mode=cv2.STEREO_SGBM_MODE_SGBM)
