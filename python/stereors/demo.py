@@ -66,7 +66,7 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
     grid, timings["grid_reduce (5x5 min)"] = _timed(lambda: grid_reduce(ged, 5, 5, reduce="min"))
 
     valid = np.isfinite(disparity)
-    err = np.abs(disparity[valid] - scene.disparity[valid])  # the room has no NaN: walls all round
+    err = np.abs(disparity[valid] - scene.disparity[valid])
     files = {
         "left": write_image(out / "left.png", scene.left),
         "right": write_image(out / "right.png", scene.right),
