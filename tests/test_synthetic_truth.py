@@ -292,3 +292,12 @@ def test_docstring_examples(module):
     mod = stereors.synthetic if module == "__init__" else getattr(stereors.synthetic, module)
     result = doctest.testmod(mod)
     assert result.attempted > 0 and result.failed == 0
+
+
+@pytest.mark.parametrize("shift", [9, 15])
+def test_texture_is_fixed_in_the_world_right_view_is_the_left_shifted(shift):
+    # A plane at a whole-pixel disparity: the right image is the left one moved by it.
+    frame = syn.plane_at(428.0 * 0.07 / shift)
+    diff = np.abs(frame.left[:, shift:].astype(int) - frame.right[:, :-shift])
+    assert diff.max() <= 1 and diff.mean() < 0.01
+    assert np.abs(frame.left[:, 1:].astype(int) - frame.left[:, :-1]).mean() > 5  # not a flat image
