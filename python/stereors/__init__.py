@@ -6,6 +6,7 @@ Kernels (Rust, GIL released, results independent of the thread count):
 Units: pixels for disparity, metres for depth and baseline.
 """
 
+from . import synthetic
 from ._core import StereoError
 from .calibration import (
     CalibrationView,
@@ -44,4 +45,5 @@ __all__ = [
     "reproject_image_to_3d",
     "sad_disparity",
     "sobel_edges",
+    "synthetic",
 ]
