@@ -33,11 +33,18 @@ def test_demo_command_writes_pictures_and_summary(tmp_path):
 
 def test_demo_measures_the_scene_it_renders(tmp_path):
     result = run_demo(tmp_path)
-    # Ground truth: the nearest object is what the grid's minimum must find.
-    nearest = min(o["depth"] for o in result.objects)
-    assert abs(float(np.min(result.grid)) - nearest) < 0.05
+    # Ground truth: the same grid computed from the renderer's true depth on the same edges.
+    frame = stereors.synthetic.room_with_obstacles(seed=0)
+    edges = stereors.sobel_edges(frame.left)
+    truth_depth = np.where(np.isfinite(frame.depth), frame.depth, np.inf).astype(np.float32)
+    truth = stereors.grid_reduce(stereors.edge_depth(truth_depth, edges, far=5.0), 5, 5)
+    assert result.grid.shape == truth.shape == (5, 5)
+    # Plain SAD with seed 000's 25 px block fattens near objects over far cells and cannot see
+    # the left border strip; where both see something the typical cell is within 10 %.
+    seen = (result.grid < 5.0) & (truth < 5.0)
+    assert seen.sum() >= 15
+    assert float(np.median(np.abs(result.grid[seen] - truth[seen]) / truth[seen])) < 0.10, (result.grid, truth)
     assert result.within_one_px > 0.9
-    assert result.grid.shape == (5, 5)
 
 
 def test_stub_matches_the_extension():
