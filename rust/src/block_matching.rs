@@ -175,7 +175,7 @@ fn match_stripe_with<C: Cost>(img: &Images, p: &SadParams, (x_lo, x_hi): (usize,
                 *wk = wk.add(ck);
             }
         }
-        for x in x_lo..=x_hi {
+        for (x, o) in out_row.iter_mut().enumerate().take(x_hi + 1).skip(x_lo) {
             if x > x_lo {
                 let i_in = x + r - x_start;
                 let i_out = x - r - 1 - x_start;
@@ -184,7 +184,7 @@ fn match_stripe_with<C: Cost>(img: &Images, p: &SadParams, (x_lo, x_hi): (usize,
                     *wk = wk.add(a).sub(b);
                 }
             }
-            out_row[x] = winner(&win, d_min, p.subpixel);
+            *o = winner(&win, d_min, p.subpixel);
         }
     }
 }

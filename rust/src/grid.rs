@@ -76,8 +76,8 @@ impl Acc {
         let chunks = run.chunks_exact(LANES);
         let tail = chunks.remainder();
         for c in chunks {
-            for l in 0..LANES {
-                let v = c[l].to_f64();
+            for (l, v) in c.iter().enumerate() {
+                let v = v.to_f64();
                 self.val[l] = f(self.val[l], v);
                 self.count[l] += (!v.is_nan()) as u32;
             }
