@@ -2,12 +2,19 @@
 //! The Python bindings live in `py/` behind the `python` feature and only translate.
 
 pub mod block_matching;
+pub mod bm_rows;
 pub mod depth;
 pub mod edges;
 pub mod error;
 pub mod grid;
 pub mod occupancy;
 pub mod parallel;
+pub mod prefilter;
+pub mod roi;
+pub mod speckle;
+pub mod stereo_bm;
+pub mod validate_disparity;
+pub mod window;
 
 pub use error::{Result, StereoError};
 

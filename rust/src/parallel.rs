@@ -35,6 +35,27 @@ where
         .for_each(|(i, stripe)| fill(i * rows_per_stripe, stripe));
 }
 
+/// Like [`for_each_stripe`], but stripe `i` also gets `states[i]`: per-stripe scratch that a
+/// caller keeps between calls (so buffers are reused, never shared between threads).
+/// `states` is resized to the number of stripes with `S::default()`.
+pub fn for_each_stripe_with<T, S, F>(out: &mut [T], width: usize, rows_per_stripe: usize, states: &mut Vec<S>, fill: F)
+where
+    T: Send,
+    S: Send + Default,
+    F: Fn(usize, &mut [T], &mut S) + Sync,
+{
+    if width == 0 || out.is_empty() {
+        return;
+    }
+    let rows_per_stripe = rows_per_stripe.max(1);
+    let chunk = rows_per_stripe * width;
+    states.resize_with(out.len().div_ceil(chunk), S::default);
+    out.par_chunks_mut(chunk)
+        .zip(states.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (stripe, state))| fill(i * rows_per_stripe, stripe, state));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -50,6 +71,21 @@ mod tests {
         });
         for y in 0..h {
             assert!(out[y * w..(y + 1) * w].iter().all(|&v| v == y + 1));
+        }
+    }
+
+    #[test]
+    fn stripes_with_state_get_their_own_state() {
+        let (h, w) = (37, 3);
+        let mut out = vec![0usize; h * w];
+        let mut states: Vec<Vec<usize>> = Vec::new();
+        for_each_stripe_with(&mut out, w, 8, &mut states, |y0, stripe, st| {
+            st.push(y0);
+            stripe.iter_mut().for_each(|v| *v = y0);
+        });
+        assert_eq!(states.len(), 5);
+        for (i, st) in states.iter().enumerate() {
+            assert_eq!(st, &vec![i * 8]);
         }
     }
 }

@@ -9,6 +9,8 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+mod stereo_bm;
+
 create_exception!(
     _core,
     StereoError,
@@ -168,5 +170,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(edge_depth, m)?)?;
     m.add_function(wrap_pyfunction!(grid_reduce, m)?)?;
     m.add_function(wrap_pyfunction!(fuse_occupancy, m)?)?;
+    stereo_bm::register(m)?;
     Ok(())
 }

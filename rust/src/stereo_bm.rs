@@ -1,0 +1,332 @@
+//! StereoBM, bit-identical to cv2.StereoBM of OpenCV 5.1.0 (shared/docs/opencv-stereo-spec.md
+//! section 2): prefilter, SAD block matching with texture and uniqueness tests and parabolic
+//! sub-pixel refinement, left-right check, valid-region masking and speckle removal.
+//!
+//! Output: int16 disparities in 1/16 px; FILTERED = 16 (min_disparity - 1) marks invalid
+//! pixels. Optionally also float32 pixels (1/256 px resolution, NaN where invalid).
+//! Rows are split into stripes for rayon; every stripe reads its own window context, so the
+//! numbers do not depend on the stripe or thread count.
+//!
+//! Where OpenCV is undefined or racy (spec 2.12 b-f) this computes the intended result: true
+//! costs for the left-right check in the 32-bit kernel, FILTERED (not uninitialised) rows
+//! outside a custom ROI, no int overflow in the uniqueness test. The deterministic part of the
+//! minDisparity > 0 row overflow (2.12 a) is reproduced when `row_overflow` is asked for.
+
+use crate::bm_rows::{Match, RowCtx, RowSums};
+use crate::error::{Result, StereoError};
+use crate::parallel::{for_each_stripe_with, stripe_rows};
+use crate::prefilter;
+use crate::roi::{valid_disparity_roi, Rect};
+use crate::speckle::{filter_speckles, SpeckleScratch};
+use crate::validate_disparity::{validate_row, ValidateScratch};
+use ndarray::{Array2, ArrayView2};
+use std::sync::Mutex;
+
+pub const PREFILTER_NORMALIZED_RESPONSE: i32 = 0;
+pub const PREFILTER_XSOBEL: i32 = 1;
+
+/// cv2.StereoBM's parameters, with its getter names and defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BmParams {
+    pub num_disparities: i32,
+    pub block_size: i32,
+    pub min_disparity: i32,
+    pub prefilter_type: i32,
+    pub prefilter_size: i32,
+    pub prefilter_cap: i32,
+    pub texture_threshold: i32,
+    pub uniqueness_ratio: i32,
+    pub speckle_window_size: i32,
+    pub speckle_range: i32,
+    pub disp12_max_diff: i32,
+    pub roi1: Rect,
+    pub roi2: Rect,
+}
+
+impl Default for BmParams {
+    fn default() -> Self {
+        BmParams {
+            num_disparities: 64,
+            block_size: 21,
+            min_disparity: 0,
+            prefilter_type: PREFILTER_XSOBEL,
+            prefilter_size: 9,
+            prefilter_cap: 31,
+            texture_threshold: 10,
+            uniqueness_ratio: 15,
+            speckle_window_size: 0,
+            speckle_range: 0,
+            disp12_max_diff: -1,
+            roi1: Rect::default(),
+            roi2: Rect::default(),
+        }
+    }
+}
+
+/// How the output will be used.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ComputeOptions {
+    /// Reproduce cv2's minDisparity > 0 overflow into the row below the valid region (what cv2
+    /// does when its output rows are contiguous).
+    pub row_overflow: bool,
+    /// Also return float32 disparities in pixels (1/256 px steps, NaN where invalid).
+    pub float_output: bool,
+}
+
+pub struct BmOutput {
+    pub disparity: Array2<i16>,
+    pub disparity_px: Option<Array2<f32>>,
+}
+
+fn invalid(name: &'static str, value: i32, expected: &'static str) -> StereoError {
+    StereoError::InvalidParameter { name, value: value.to_string(), expected }
+}
+
+/// The checks of cv2's compute, in its order (the Python layer raises cv2's own messages first).
+pub fn check(left: &ArrayView2<u8>, right: &ArrayView2<u8>, p: &BmParams) -> Result<()> {
+    crate::error::same_shape("left", left.dim(), "right", right.dim())?;
+    let odd_in = |v: i32, lo: i32, hi: i32| v >= lo && v <= hi && v % 2 == 1;
+    if p.prefilter_type != PREFILTER_NORMALIZED_RESPONSE && p.prefilter_type != PREFILTER_XSOBEL {
+        return Err(invalid("preFilterType", p.prefilter_type, "0 or 1"));
+    }
+    if !odd_in(p.prefilter_size, 5, 255) {
+        return Err(invalid("preFilterSize", p.prefilter_size, "odd, within 5..255"));
+    }
+    if !(1..=63).contains(&p.prefilter_cap) {
+        return Err(invalid("preFilterCap", p.prefilter_cap, "within 1..63"));
+    }
+    let (h, w) = left.dim();
+    if !odd_in(p.block_size, 5, 255) || p.block_size as usize >= h.min(w) {
+        return Err(invalid("blockSize", p.block_size, "odd, within 5..255 and smaller than the image"));
+    }
+    if p.num_disparities <= 0 || p.num_disparities % 16 != 0 {
+        return Err(invalid("numDisparities", p.num_disparities, "positive and divisible by 16"));
+    }
+    if p.texture_threshold < 0 {
+        return Err(invalid("textureThreshold", p.texture_threshold, "non-negative"));
+    }
+    if p.uniqueness_ratio < 0 {
+        return Err(invalid("uniquenessRatio", p.uniqueness_ratio, "non-negative"));
+    }
+    Ok(())
+}
+
+/// Per-stripe scratch.
+#[derive(Default)]
+struct Stripe {
+    sums: RowSums,
+    decisions: Vec<Option<Match>>,
+    cost: Vec<i32>,
+    fine: Vec<i32>,
+    overflow: Vec<i16>,
+    overflow_fine: Vec<i32>,
+    validate: ValidateScratch,
+}
+
+/// Per-call buffers, kept in the matcher's pool between calls.
+#[derive(Default)]
+struct Workspace {
+    left: Vec<u8>,
+    right: Vec<u8>,
+    box_left: Vec<i32>,
+    box_right: Vec<i32>,
+    lcol: Vec<u32>,
+    rcol: Vec<u32>,
+    stripes: Vec<Stripe>,
+    speckle: SpeckleScratch,
+}
+
+/// A matcher: parameters are passed per call; the object only keeps a pool of buffers, so any
+/// number of threads may call `compute` on one matcher at once (each call takes its own
+/// workspace from the pool, or a new one).
+#[derive(Default)]
+pub struct StereoBm {
+    pool: Mutex<Vec<Workspace>>,
+}
+
+impl StereoBm {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Disparity of `left` against `right`. `Ok(None)` when the valid region is empty, where
+    /// cv2 writes nothing at all into its output.
+    pub fn compute(&self, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmParams, opts: ComputeOptions) -> Result<Option<BmOutput>> {
+        check(&left, &right, p)?;
+        let mut ws = self.pool.lock().unwrap_or_else(|e| e.into_inner()).pop().unwrap_or_default();
+        let out = run(&mut ws, left, right, p, opts);
+        self.pool.lock().unwrap_or_else(|e| e.into_inner()).push(ws);
+        out
+    }
+}
+
+fn sat16(v: i64) -> i16 {
+    v.clamp(i16::MIN as i64, i16::MAX as i64) as i16
+}
+
+/// Float pixels from the x16 map and the 1/256 values: NaN where FILTERED.
+fn to_pixels(disp: &[i16], fine: &[i32], filtered: i16, (h, w): (usize, usize)) -> Array2<f32> {
+    let v = disp.iter().zip(fine).map(|(&d, &f)| if d == filtered { f32::NAN } else { f as f32 / 256.0 }).collect();
+    Array2::from_shape_vec((h, w), v).unwrap_or_else(|_| Array2::from_elem((h, w), f32::NAN))
+}
+
+fn shape_error(h: usize, w: usize) -> StereoError {
+    StereoError::TooSmall { name: "left", shape: vec![h, w], expected: "an image whose pixels can be counted".into() }
+}
+
+fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmParams, opts: ComputeOptions) -> Result<Option<BmOutput>> {
+    let (h, w) = left.dim();
+    let (nd, md) = (p.num_disparities as i64, p.min_disparity as i64);
+    let bs = p.block_size as usize;
+    let max_disp = md + nd - 1;
+    let (lofs, rofs) = (max_disp.max(0), (-max_disp).max(0));
+    let width1 = w as i64 - rofs - nd + 1;
+    let filtered = sat16(16 * (md - 1));
+    let all_filtered = || BmOutput {
+        disparity: Array2::from_elem((h, w), filtered),
+        disparity_px: opts.float_output.then(|| Array2::from_elem((h, w), f32::NAN)),
+    };
+    if lofs >= w as i64 || rofs >= w as i64 || width1 < 1 {
+        return Ok(Some(all_filtered()));
+    }
+    let (lofs, width1, nd_u) = (lofs as usize, width1 as usize, nd as usize);
+
+    let full = Rect::new(0, 0, w as i64, h as i64);
+    let r1 = if p.roi1.is_empty() { full } else { p.roi1 };
+    let r2 = if p.roi2.is_empty() { full } else { p.roi2 };
+    let v = valid_disparity_roi(r1, r2, md, nd, bs as i64).intersect(&full);
+    if v.is_empty() {
+        return Ok(None);
+    }
+    let (x0, x1, y0, y1) = (v.x as usize, (v.x + v.width) as usize, v.y as usize, (v.y + v.height) as usize);
+
+    let cap = p.prefilter_cap as u8;
+    let Workspace { left: pl, right: pr, box_left, box_right, lcol, rcol, stripes, speckle } = ws;
+    for buf in [&mut *pl, &mut *pr] {
+        buf.clear();
+        buf.resize(h * w, 0);
+    }
+    let pfs = p.prefilter_size as usize;
+    let xsobel = p.prefilter_type == PREFILTER_XSOBEL;
+    rayon::join(
+        || if xsobel { prefilter::xsobel(left, cap, pl) } else { prefilter::normalized_response(left, pfs, cap, pl, box_left) },
+        || if xsobel { prefilter::xsobel(right, cap, pr) } else { prefilter::normalized_response(right, pfs, cap, pr, box_right) },
+    );
+
+    // Window-centre columns lofs - bs/2 .. lofs + width1 + bs/2 - 1.
+    let ncols = width1 + bs - 1;
+    lcol.clear();
+    rcol.clear();
+    for i in 0..ncols {
+        let c = (lofs + i) as i64 - (bs / 2) as i64;
+        lcol.push(c.clamp(0, w as i64 - 1) as u32);
+        rcol.push((c - max_disp).clamp(0, (w - nd_u) as i64) as u32);
+    }
+    let ctx = RowCtx {
+        left: pl,
+        right: pr,
+        width: w,
+        height: h,
+        nd: nd_u,
+        block: bs,
+        cap,
+        lcol,
+        rcol,
+        width1,
+        max_disp,
+        texture_threshold: p.texture_threshold as i64,
+        uniqueness_ratio: p.uniqueness_ratio as i64,
+    };
+    let overflow_cols = if md > 0 { md as usize } else { 0 };
+    let float_output = opts.float_output;
+
+    // The output is handed to the caller, so it is the one buffer allocated per call.
+    let mut disp = vec![filtered; h * w];
+    let rows_per_stripe = stripe_rows(h, bs);
+    for_each_stripe_with(&mut disp, w, rows_per_stripe, stripes, |ys, rows, st| {
+        let nrows = rows.len() / w;
+        let (a, b) = (ys.max(y0), (ys + nrows).min(y1));
+        if a >= b {
+            return; // rows outside V stay FILTERED
+        }
+        st.decisions.clear();
+        st.decisions.resize(width1, None);
+        st.cost.clear();
+        st.cost.resize(w, 0);
+        if float_output {
+            st.fine.clear();
+            st.fine.resize(nrows * w, 0);
+            st.overflow_fine.clear();
+            st.overflow_fine.resize(nrows * overflow_cols, 0);
+        }
+        st.overflow.clear();
+        st.overflow.resize(nrows * overflow_cols, filtered);
+        st.sums.prime(&ctx, a);
+        for y in a..b {
+            st.sums.row(&ctx, y, y > a, &mut st.decisions);
+            let r = y - ys;
+            let out = &mut rows[r * w..(r + 1) * w];
+            for (j, m) in st.decisions.iter().enumerate() {
+                // The 16-bit value as OpenCV stores it (a C cast: wraps for extreme disparities).
+                let (v16, fine, cost) = match m {
+                    Some(m) => (((m.fine + 15) >> 4) as i16, m.fine as i32, m.cost as i32),
+                    None => (filtered, 0, 0),
+                };
+                let c = lofs + j;
+                if c < w {
+                    out[c] = v16;
+                    st.cost[c] = cost;
+                    if float_output {
+                        st.fine[r * w + c] = fine;
+                    }
+                } else {
+                    st.overflow[r * overflow_cols + c - w] = v16;
+                    if float_output {
+                        st.overflow_fine[r * overflow_cols + c - w] = fine;
+                    }
+                }
+            }
+            if p.disp12_max_diff >= 0 {
+                validate_row(out, &st.cost, md, nd, p.disp12_max_diff as i64, &mut st.validate);
+            }
+            out[..x0].fill(filtered);
+            out[x1..].fill(filtered);
+        }
+    });
+
+    let mut fine_all = if float_output {
+        let mut f = vec![0i32; h * w];
+        for (i, st) in stripes.iter().enumerate() {
+            let start = i * rows_per_stripe * w;
+            if start < f.len() {
+                let n = st.fine.len().min(f.len() - start);
+                f[start..start + n].copy_from_slice(&st.fine[..n]);
+            }
+        }
+        f
+    } else {
+        Vec::new()
+    };
+    if opts.row_overflow && overflow_cols > 0 {
+        // Each valid row's virtual columns W..W+md-1 land in the next row's first columns:
+        // visible in the row below V, and inside V where V starts left of md.
+        for y in y0..y1.min(h - 1) {
+            let (si, r) = (y / rows_per_stripe, y % rows_per_stripe);
+            let Some(st) = stripes.get(si) else { continue };
+            for c in 0..overflow_cols.min(w) {
+                if y + 1 == y1 || (x0..x1).contains(&c) {
+                    disp[(y + 1) * w + c] = st.overflow[r * overflow_cols + c];
+                    if float_output {
+                        fine_all[(y + 1) * w + c] = st.overflow_fine[r * overflow_cols + c];
+                    }
+                }
+            }
+        }
+    }
+    let disparity_px = float_output.then(|| to_pixels(&disp, &fine_all, filtered, (h, w)));
+    let mut disparity = Array2::from_shape_vec((h, w), disp).map_err(|_| shape_error(h, w))?;
+    if p.speckle_range >= 0 && p.speckle_window_size > 0 {
+        filter_speckles(disparity.view_mut(), filtered, p.speckle_window_size as i64, p.speckle_range as i64, speckle)?;
+    }
+    Ok(Some(BmOutput { disparity, disparity_px }))
+}
