@@ -13,6 +13,11 @@
 //! disparities per SIMD instruction. All arithmetic is exact integers, so the AVX2 build of the
 //! same body gives the same numbers as the portable one.
 
+use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
+
+/// Tests set this to run the portable row pass on an AVX2 machine and compare the two.
+pub static FORCE_PORTABLE: AtomicBool = AtomicBool::new(false);
+
 /// What a row pass needs to know about the images and the search.
 pub struct RowCtx<'a> {
     pub left: &'a [u8],
@@ -33,11 +38,33 @@ pub struct RowCtx<'a> {
     pub uniqueness_ratio: i64,
 }
 
-/// One pixel's decision: FILTERED (None) or the disparity in 1/256 px and its cost.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One pixel that passed the texture and uniqueness tests: the winning index k (disparity
+/// D - k), its cost s and the costs p at k + 1 and n at k - 1 (both = s at the range ends, which
+/// makes the sub-pixel offset 0). The division of the sub-pixel step is left to `fine`, run
+/// outside the hot loop where consecutive pixels' divisions overlap.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Match {
-    pub fine: i64,
-    pub cost: i64,
+    pub k: u32,
+    pub cost: u32,
+    pub p: u32,
+    pub n: u32,
+}
+
+impl Match {
+    /// The disparity in 1/256 px: 256 (D - k) + q, q = C-truncated 256 (p - n) / den.
+    #[inline(always)]
+    pub fn fine(&self, max_disp: i64) -> i64 {
+        let (p, n, s) = (self.p as i64, self.n as i64, self.cost as i64);
+        let den = p + n - 2 * s + (p - n).abs();
+        let mut q = 0i64;
+        if den != 0 {
+            // C's truncating division. The quotient lies in [-128, 128] and a non-integer one is
+            // at least 1 / den from an integer, far above the f64 rounding error, so truncating
+            // the f64 quotient gives the same integer (and is much cheaper than an idiv).
+            q = ((256 * (p - n)) as f64 / den as f64).trunc() as i64;
+        }
+        256 * (max_disp - self.k as i64) + q
+    }
 }
 
 /// Per-stripe running sums, reused between rows and calls.
@@ -115,6 +142,32 @@ impl RowSums {
         if wide {
             row_dispatch::<u32>(ctx, &mut self.col, &mut self.tex, &mut self.win32, &mut self.cur32, update, out);
         } else {
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt") && !FORCE_PORTABLE.load(Relaxed) {
+                    self.win16.resize(ctx.nd, 0);
+                    self.cur16.resize(ctx.nd, 0);
+                    // SAFETY: the CPU supports AVX2 and POPCNT (checked just above); the
+                    // function checks its own bounds and returns false when it did nothing.
+                    let (col, tex) = (&mut self.col, &mut self.tex);
+                    let done = unsafe {
+                        match ctx.nd / 16 {
+                            1 => avx2::row_pass_fixed::<1>(ctx, col, tex, update, out),
+                            2 => avx2::row_pass_fixed::<2>(ctx, col, tex, update, out),
+                            3 => avx2::row_pass_fixed::<3>(ctx, col, tex, update, out),
+                            4 => avx2::row_pass_fixed::<4>(ctx, col, tex, update, out),
+                            5 => avx2::row_pass_fixed::<5>(ctx, col, tex, update, out),
+                            6 => avx2::row_pass_fixed::<6>(ctx, col, tex, update, out),
+                            7 => avx2::row_pass_fixed::<7>(ctx, col, tex, update, out),
+                            8 => avx2::row_pass_fixed::<8>(ctx, col, tex, update, out),
+                            _ => avx2::row_pass_u16(ctx, col, tex, &mut self.win16, &mut self.cur16, update, out),
+                        }
+                    };
+                    if done {
+                        return;
+                    }
+                }
+            }
             row_dispatch::<u16>(ctx, &mut self.col, &mut self.tex, &mut self.win16, &mut self.cur16, update, out);
         }
     }
@@ -283,15 +336,279 @@ fn decide<L: Lane>(ctx: &RowCtx, cost: &[L], best: L, texture: i64) -> Option<Ma
             return None;
         }
     }
-    let mut q = 0i64;
-    if k > 0 && k + 1 < nd {
-        let (p, n): (i64, i64) = (cost[k + 1].into(), cost[k - 1].into());
-        let den = p + n - 2 * s + (p - n).abs();
-        if den != 0 {
-            q = 256 * (p - n) / den; // Rust's / truncates toward zero, as C's
-        }
+    Some(decide_tail(cost, k, s))
+}
+
+/// The match record for winner `k` of cost `s`.
+#[inline(always)]
+fn decide_tail<L: Lane>(cost: &[L], k: usize, s: i64) -> Match {
+    let (p, n) = if k > 0 && k + 1 < cost.len() { (cost[k + 1].into(), cost[k - 1].into()) } else { (s, s) };
+    Match { k: k as u32, cost: s as u32, p: p as u32, n: n as u32 }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! The u16 row pass with AVX2 intrinsics: 16 disparities per instruction. Same arithmetic
+    //! as the portable `row_pass` (modular u16 sums that end exact, unsigned minimum, first
+    //! index of the minimum, the same inclusive uniqueness count), so the same numbers.
+    use super::{decide_tail, Match, RowCtx};
+    use std::arch::x86_64::*;
+
+    /// Checks every bound the pointer arithmetic of `row_pass_u16` relies on. They hold by
+    /// construction (RowSums::prime, stereo_bm::run); if not, the caller runs the safe pass.
+    fn bounds_hold(ctx: &RowCtx, col: &[u16], tex: &[u32], update: Option<(usize, usize)>, out: &[Option<Match>]) -> bool {
+        let (nd, w, h) = (ctx.nd, ctx.width, ctx.height);
+        let ncols = ctx.width1 + ctx.block - 1;
+        nd % 16 == 0
+            && nd > 0
+            && ctx.block >= 1
+            && col.len() >= ncols * nd
+            && tex.len() >= ncols
+            && out.len() >= ctx.width1
+            && ctx.left.len() >= h * w
+            && ctx.right.len() >= h * w
+            && ctx.lcol.len() >= ncols
+            && ctx.rcol.len() >= ncols
+            && update.is_none_or(|(a, b)| a < h && b < h)
+            && ctx.lcol[..ncols].iter().all(|&c| (c as usize) < w)
+            && ctx.rcol[..ncols].iter().all(|&c| c as usize + nd <= w)
     }
-    Some(Match { fine: 256 * (ctx.max_disp - k as i64) + q, cost: s })
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn load(p: *const u16) -> __m256i {
+        _mm256_loadu_si256(p as *const __m256i)
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn store(p: *mut u16, v: __m256i) {
+        _mm256_storeu_si256(p as *mut __m256i, v)
+    }
+
+    /// 16 bytes widened to u16.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn load_u8(p: *const u8) -> __m256i {
+        _mm256_cvtepu8_epi16(_mm_loadu_si128(p as *const __m128i))
+    }
+
+    /// The row pass for nd = 16 N with the window sums and the cost vector of a pixel held in
+    /// N registers (no loads or stores for them). Returns false when `bounds_hold` fails.
+    #[target_feature(enable = "avx2,popcnt")]
+    pub unsafe fn row_pass_fixed<const N: usize>(
+        ctx: &RowCtx,
+        col: &mut [u16],
+        tex: &mut [u32],
+        update: Option<(usize, usize)>,
+        out: &mut [Option<Match>],
+    ) -> bool {
+        if ctx.nd != 16 * N || !bounds_hold(ctx, col, tex, update, out) {
+            return false;
+        }
+        let (nd, bs, w) = (ctx.nd, ctx.block, ctx.width);
+        // SAFETY: as in row_pass_u16 (bounds_hold).
+        let colp = col.as_mut_ptr();
+        let (lp, rp) = (ctx.left.as_ptr(), ctx.right.as_ptr());
+        let cap = ctx.cap;
+        // Column i's sums moved to the new row (when the window moves), into `$v`. A macro,
+        // not a closure, so that it is always inlined and `$v` stays in registers.
+        macro_rules! advance_column {
+            ($i:expr, $v:ident) => {
+                let i = $i;
+                let c = colp.add(i * nd);
+                match update {
+                    Some((ri, ro)) => {
+                        let (lc, rb) = (ctx.lcol[i] as usize, ctx.rcol[i] as usize);
+                        let (li, lo) = (*lp.add(ri * w + lc), *lp.add(ro * w + lc));
+                        let (vi, vo) = (_mm256_set1_epi16(li as i16), _mm256_set1_epi16(lo as i16));
+                        let (rin, rout) = (rp.add(ri * w + rb), rp.add(ro * w + rb));
+                        for k in 0..N {
+                            // |l - r| of values < 256 fits i16; a column sum stays below 2**15.
+                            let da = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rin.add(16 * k)), vi));
+                            let db = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rout.add(16 * k)), vo));
+                            $v[k] = _mm256_sub_epi16(_mm256_add_epi16(load(c.add(16 * k)), da), db);
+                            store(c.add(16 * k), $v[k]);
+                        }
+                        tex[i] = tex[i] + li.abs_diff(cap) as u32 - lo.abs_diff(cap) as u32;
+                    }
+                    None => {
+                        for k in 0..N {
+                            $v[k] = load(c.add(16 * k));
+                        }
+                    }
+                }
+            };
+        }
+        let mut win = [_mm256_setzero_si256(); N];
+        let mut twin: u32 = 0;
+        let mut c = [_mm256_setzero_si256(); N];
+        for i in 0..bs - 1 {
+            advance_column!(i, c);
+            for k in 0..N {
+                win[k] = _mm256_add_epi16(win[k], c[k]);
+            }
+            twin += tex[i];
+        }
+        let mut spill = [0u16; 128];
+        for j in 0..ctx.width1 {
+            let i = j + bs - 1;
+            advance_column!(i, c);
+            let cout = colp.add(j * nd);
+            let mut cur = [_mm256_setzero_si256(); N];
+            let mut vmin = _mm256_set1_epi16(-1);
+            for k in 0..N {
+                cur[k] = _mm256_add_epi16(win[k], c[k]);
+                vmin = _mm256_min_epu16(vmin, cur[k]);
+                win[k] = _mm256_sub_epi16(cur[k], load(cout.add(16 * k)));
+            }
+            let t = twin + tex[i];
+            twin = t - tex[j];
+            if (t as i64) < ctx.texture_threshold {
+                out[j] = None;
+                continue;
+            }
+            let m128 = _mm_min_epu16(_mm256_castsi256_si128(vmin), _mm256_extracti128_si256::<1>(vmin));
+            let best = (_mm_cvtsi128_si32(_mm_minpos_epu16(m128)) & 0xffff) as u16;
+            let vbest = _mm256_set1_epi16(best as i16);
+            let mut kstar = 0;
+            for (k, ck) in cur.iter().enumerate() {
+                let mask = _mm256_movemask_epi8(_mm256_cmpeq_epi16(*ck, vbest)) as u32;
+                if mask != 0 {
+                    kstar = 16 * k + (mask.trailing_zeros() / 2) as usize;
+                    break;
+                }
+            }
+            for (k, ck) in cur.iter().enumerate() {
+                store(spill.as_mut_ptr().add(16 * k), *ck);
+            }
+            let costs = &spill[..nd];
+            let s = best as i64;
+            if ctx.uniqueness_ratio > 0 {
+                let thr = (s + s * ctx.uniqueness_ratio / 100).min(u16::MAX as i64) as u16;
+                let vthr = _mm256_set1_epi16(thr as i16);
+                let mut within = 0u32;
+                for ck in cur.iter() {
+                    let le = _mm256_cmpeq_epi16(_mm256_min_epu16(*ck, vthr), *ck);
+                    within += (_mm256_movemask_epi8(le) as u32).count_ones();
+                }
+                let mut near = 1;
+                if kstar > 0 && costs[kstar - 1] <= thr {
+                    near += 1;
+                }
+                if kstar + 1 < nd && costs[kstar + 1] <= thr {
+                    near += 1;
+                }
+                if within / 2 > near {
+                    out[j] = None;
+                    continue;
+                }
+            }
+            out[j] = Some(decide_tail(costs, kstar, s));
+        }
+        true
+    }
+
+    /// Returns false (and does nothing) when `bounds_hold` fails.
+    #[target_feature(enable = "avx2,popcnt")]
+    #[allow(clippy::too_many_arguments)]
+    pub unsafe fn row_pass_u16(
+        ctx: &RowCtx,
+        col: &mut [u16],
+        tex: &mut [u32],
+        win: &mut [u16],
+        cur: &mut [u16],
+        update: Option<(usize, usize)>,
+        out: &mut [Option<Match>],
+    ) -> bool {
+        if win.len() < ctx.nd || cur.len() < ctx.nd || !bounds_hold(ctx, col, tex, update, out) {
+            return false;
+        }
+        let (nd, bs, w) = (ctx.nd, ctx.block, ctx.width);
+        let chunks = nd / 16;
+        // SAFETY (all pointer reads and writes below): column index i < ncols, so
+        // col[i*nd .. (i+1)*nd] is in `col`; rows r < h and the right block
+        // rcol[i] .. rcol[i] + nd lies in [0, w); win and cur hold nd lanes (bounds_hold).
+        let colp = col.as_mut_ptr();
+        let (winp, curp) = (win.as_mut_ptr(), cur.as_mut_ptr());
+        let (lp, rp) = (ctx.left.as_ptr(), ctx.right.as_ptr());
+        let cap = ctx.cap;
+        // Moves column i's sums to the new row and returns nothing; used for the first bs-1.
+        let advance_column = |i: usize, tex: &mut [u32]| {
+            if let Some((ri, ro)) = update {
+                let (lc, rb) = (ctx.lcol[i] as usize, ctx.rcol[i] as usize);
+                let (li, lo) = (*lp.add(ri * w + lc), *lp.add(ro * w + lc));
+                let (vi, vo) = (_mm256_set1_epi16(li as i16), _mm256_set1_epi16(lo as i16));
+                let (rin, rout) = (rp.add(ri * w + rb), rp.add(ro * w + rb));
+                let c = colp.add(i * nd);
+                for k in 0..chunks {
+                    // |l - r| of values < 256 fits i16; a column sum stays below 2**15.
+                    let da = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rin.add(16 * k)), vi));
+                    let db = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rout.add(16 * k)), vo));
+                    store(c.add(16 * k), _mm256_sub_epi16(_mm256_add_epi16(load(c.add(16 * k)), da), db));
+                }
+                tex[i] = tex[i] + li.abs_diff(cap) as u32 - lo.abs_diff(cap) as u32;
+            }
+        };
+        let mut twin: u32 = 0;
+        for k in 0..chunks {
+            store(winp.add(16 * k), _mm256_setzero_si256());
+        }
+        for i in 0..bs - 1 {
+            advance_column(i, tex);
+            for k in 0..chunks {
+                store(winp.add(16 * k), _mm256_add_epi16(load(winp.add(16 * k)), load(colp.add(i * nd + 16 * k))));
+            }
+            twin += tex[i];
+        }
+        for j in 0..ctx.width1 {
+            let i = j + bs - 1;
+            advance_column(i, tex);
+            let (cin, cout) = (colp.add(i * nd), colp.add(j * nd));
+            let mut vmin = _mm256_set1_epi16(-1);
+            for k in 0..chunks {
+                let c = _mm256_add_epi16(load(winp.add(16 * k)), load(cin.add(16 * k)));
+                store(curp.add(16 * k), c);
+                vmin = _mm256_min_epu16(vmin, c);
+                store(winp.add(16 * k), _mm256_sub_epi16(c, load(cout.add(16 * k))));
+            }
+            let t = twin + tex[i];
+            twin = t - tex[j];
+            if (t as i64) < ctx.texture_threshold {
+                out[j] = None;
+                continue;
+            }
+            let m128 = _mm_min_epu16(_mm256_castsi256_si128(vmin), _mm256_extracti128_si256::<1>(vmin));
+            let best = (_mm_cvtsi128_si32(_mm_minpos_epu16(m128)) & 0xffff) as u16;
+            let vbest = _mm256_set1_epi16(best as i16);
+            let mut kstar = 0;
+            for k in 0..chunks {
+                let mask = _mm256_movemask_epi8(_mm256_cmpeq_epi16(load(curp.add(16 * k)), vbest)) as u32;
+                if mask != 0 {
+                    kstar = 16 * k + (mask.trailing_zeros() / 2) as usize;
+                    break;
+                }
+            }
+            let s = best as i64;
+            if ctx.uniqueness_ratio > 0 {
+                let thr = (s + s * ctx.uniqueness_ratio / 100).min(u16::MAX as i64) as u16;
+                let vthr = _mm256_set1_epi16(thr as i16);
+                let mut within = 0u32;
+                for k in 0..chunks {
+                    let c = load(curp.add(16 * k));
+                    let le = _mm256_cmpeq_epi16(_mm256_min_epu16(c, vthr), c);
+                    within += (_mm256_movemask_epi8(le) as u32).count_ones();
+                }
+                let near = (kstar.saturating_sub(1)..(kstar + 2).min(nd)).filter(|&k| cur[k] <= thr).count();
+                if (within / 2) as usize > near {
+                    out[j] = None;
+                    continue;
+                }
+            }
+            out[j] = Some(decide_tail(cur, kstar, s));
+        }
+        true
+    }
 }
 
 #[cfg(test)]
@@ -325,7 +642,8 @@ mod tests {
         let m = decide(&ctx, &c, 50, 0).unwrap();
         // k = 3 -> d = 16; p = c[4] = 52, n = c[2] = 120: den = 52 + 120 - 100 + 68 = 140,
         // q = 256 * (52 - 120) / 140 = -124 (truncated).
-        assert_eq!(m, Match { fine: 256 * 16 - 124, cost: 50 });
+        assert_eq!(m, Match { k: 3, cost: 50, p: 52, n: 120 });
+        assert_eq!(m.fine(19), 256 * 16 - 124);
         assert_eq!(decide(&RowCtx { texture_threshold: 5, ..ctx }, &c, 50, 4), None);
     }
 }

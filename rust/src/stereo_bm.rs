@@ -269,7 +269,10 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
             for (j, m) in st.decisions.iter().enumerate() {
                 // The 16-bit value as OpenCV stores it (a C cast: wraps for extreme disparities).
                 let (v16, fine, cost) = match m {
-                    Some(m) => (((m.fine + 15) >> 4) as i16, m.fine as i32, m.cost as i32),
+                    Some(m) => {
+                        let fine = m.fine(max_disp);
+                        (((fine + 15) >> 4) as i16, fine as i32, m.cost as i32)
+                    }
                     None => (filtered, 0, 0),
                 };
                 let c = lofs + j;
