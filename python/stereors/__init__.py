@@ -4,26 +4,46 @@ Kernels (Rust, GIL released, results independent of the thread count):
 :func:`sad_disparity`, :func:`disparity_to_depth`, :func:`reproject_image_to_3d`,
 :func:`sobel_edges`, :func:`edge_depth`, :func:`grid_reduce`, :func:`fuse_occupancy`.
 Units: pixels for disparity, metres for depth and baseline.
+
+Drop-in for cv2 (cv2's names and numbers): :class:`StereoBM` / :func:`StereoBM_create`,
+:func:`filterSpeckles`, :func:`validateDisparity`, :func:`getValidDisparityROI`.
 """
 
 from ._core import StereoError
 from .depth import disparity_to_depth, reproject_image_to_3d
 from .disparity import sad_disparity
+from .disparity_post import (
+    filter_speckles,
+    filterSpeckles,
+    get_valid_disparity_roi,
+    getValidDisparityROI,
+    validate_disparity,
+    validateDisparity,
+)
 from .edges import sobel_edges
 from .grid import edge_depth, grid_reduce
 from .occupancy import fuse_occupancy
 from .rig import StereoRig
+from .stereo_bm import StereoBM, StereoBM_create
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "StereoBM",
+    "StereoBM_create",
     "StereoError",
     "StereoRig",
     "disparity_to_depth",
     "edge_depth",
+    "filterSpeckles",
+    "filter_speckles",
     "fuse_occupancy",
+    "getValidDisparityROI",
+    "get_valid_disparity_roi",
     "grid_reduce",
     "reproject_image_to_3d",
     "sad_disparity",
     "sobel_edges",
+    "validateDisparity",
+    "validate_disparity",
 ]

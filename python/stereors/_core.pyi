@@ -35,3 +35,34 @@ def grid_reduce(
 def fuse_occupancy(
     lidar: npt.NDArray[np.int8], camera: npt.NDArray[np.int8], occupied_thresh: float, free_thresh: float
 ) -> npt.NDArray[np.int8]: ...
+
+class StereoBmMatcher:
+    def __init__(self) -> None: ...
+    def compute(
+        self,
+        left: npt.NDArray[np.uint8],
+        right: npt.NDArray[np.uint8],
+        params: tuple[int, int, int, int, int, int, int, int, int, int, int],
+        roi1: tuple[int, int, int, int],
+        roi2: tuple[int, int, int, int],
+        row_overflow: bool,
+        float_output: bool,
+    ) -> tuple[npt.NDArray[np.int16], npt.NDArray[np.float32] | None] | None: ...
+
+def filter_speckles(
+    img: npt.NDArray[np.int16] | npt.NDArray[np.uint8], new_val: int, max_speckle_size: int, max_diff: int
+) -> None: ...
+def validate_disparity(
+    disparity: npt.NDArray[np.int16],
+    cost: npt.NDArray[np.int16] | npt.NDArray[np.int32],
+    min_disparity: int,
+    number_of_disparities: int,
+    disp12_max_disp: int,
+) -> None: ...
+def valid_disparity_roi(
+    roi1: tuple[int, int, int, int],
+    roi2: tuple[int, int, int, int],
+    min_disparity: int,
+    number_of_disparities: int,
+    block_size: int,
+) -> tuple[int, int, int, int]: ...
