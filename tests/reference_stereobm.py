@@ -173,8 +173,9 @@ def stereo_bm(left: np.ndarray, right: np.ndarray, p: dict, *, contiguous: bool 
     tex = np.abs(pl[:, lc] - cap)
 
     def window(a: np.ndarray) -> np.ndarray:  # sum over rows clamp(y+i) and w2-neighbour columns
-        rows = np.clip(np.arange(h)[:, None] + np.arange(-w2, w2 + 1)[None, :], 0, h - 1)
-        v = a[..., rows, :].sum(axis=-2)
+        pad = [(0, 0)] * (a.ndim - 2) + [(w2, w2), (0, 0)]
+        v = np.cumsum(np.pad(np.pad(a, pad, mode="edge"), [(0, 0)] * (a.ndim - 2) + [(1, 0), (0, 0)]), axis=-2)
+        v = v[..., bs:, :] - v[..., :-bs, :]
         c = np.cumsum(np.pad(v, [(0, 0)] * (v.ndim - 1) + [(1, 0)]), axis=-1)
         return c[..., bs:] - c[..., :-bs]
 

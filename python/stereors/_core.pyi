@@ -1,7 +1,10 @@
 # Hand-written stub of the Rust extension (checked by mypy.stubtest in the tests).
 # The public, validated API is in the Python modules; these take checked arguments.
+from typing import final
+
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import disjoint_base
 
 class StereoError(ValueError): ...
 
@@ -36,6 +39,8 @@ def fuse_occupancy(
     lidar: npt.NDArray[np.int8], camera: npt.NDArray[np.int8], occupied_thresh: float, free_thresh: float
 ) -> npt.NDArray[np.int8]: ...
 
+@final
+@disjoint_base
 class StereoBmMatcher:
     def __init__(self) -> None: ...
     def compute(

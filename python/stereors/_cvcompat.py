@@ -109,8 +109,8 @@ def output_layout_ok(a: np.ndarray) -> bool:
     native byte order and contiguous elements (and channels) within each row."""
     if not a.dtype.isnative:
         return False
-    if a.ndim == 0 or a.ndim > 3:
-        return True  # cv2 does not wrap these as the output; they are simply not used
+    if a.ndim == 0 or a.ndim > 3 or a.size == 0:
+        return True  # nothing to wrap (cv2 does not use these as the output)
     item = a.dtype.itemsize
     if a.ndim == 3 and a.shape[2] > 1 and a.strides[2] != item:
         return False

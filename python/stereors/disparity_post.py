@@ -37,6 +37,14 @@ def _c_round(value: Any, name: str) -> int:
     return round(v)
 
 
+def _wrap(v: int, signed16: bool) -> int:
+    """v cast to int16 (signed16) or uint8 as C does."""
+    if signed16:
+        v &= 0xFFFF
+        return v - 0x10000 if v >= 0x8000 else v
+    return v & 0xFF
+
+
 def _in_out_image(img: Any, name: str, func: str, dtypes: tuple[type, ...], assertion: str) -> np.ndarray:
     """The 2-D view of an in/out image cv2 would modify in place (2-D or (H, W, 1))."""
     if not isinstance(img, np.ndarray):
@@ -66,8 +74,8 @@ def filterSpeckles(
     maxSpeckleSize : int
         Blobs of at most this many pixels are painted.
     maxDiff : float
-        4-neighbours belong to one blob when their values differ by at most this (rounded),
-        in the image's units (1/16 px: use 16 x pixels for matcher output).
+        4-neighbours belong to one blob when their values differ by at most this (rounded and
+        cast to the image type, as cv2), in the image's units (1/16 px for matcher output).
     buf : numpy.ndarray, optional
         Accepted for cv2 compatibility; scratch memory is managed internally.
 
@@ -83,12 +91,11 @@ def filterSpeckles(
     np.int16(0)
     """
     view = _in_out_image(img, "img", "filterSpeckles", (np.int16, np.uint8), "type == CV_8UC1 || type == CV_16SC1")
-    bits = 16 if view.dtype == np.int16 else 8
-    nv = _c_round(newVal, "newVal") & ((1 << bits) - 1)
-    if bits == 16 and nv >= 1 << 15:
-        nv -= 1 << 16
+    # cv2 casts newVal and maxDiff to the pixel type (a C cast: they wrap).
+    signed = view.dtype == np.int16
+    nv = _wrap(_c_round(newVal, "newVal"), signed)
     size = c_int(maxSpeckleSize, "maxSpeckleSize")
-    diff = _c_round(maxDiff, "maxDiff")
+    diff = _wrap(_c_round(maxDiff, "maxDiff"), signed)
     _core.filter_speckles(view, nv, size, diff)
     return img, (buf if isinstance(buf, np.ndarray) else np.zeros((1, 0), np.uint8))
 
