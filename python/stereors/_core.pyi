@@ -4,7 +4,6 @@ from typing import final
 
 import numpy as np
 import numpy.typing as npt
-from typing_extensions import disjoint_base
 
 class StereoError(ValueError): ...
 
@@ -40,7 +39,6 @@ def fuse_occupancy(
 ) -> npt.NDArray[np.int8]: ...
 
 @final
-@disjoint_base
 class StereoBmMatcher:
     def __init__(self) -> None: ...
     def compute(
