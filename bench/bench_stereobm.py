@@ -1,0 +1,108 @@
+"""cv2.StereoBM vs stereors.StereoBM, side by side in one run, on real image pairs.
+
+For each thread count (default 2, then 1) a child process is started with RAYON_NUM_THREADS
+set (rayon's pool is fixed at first use) and cv2.setNumThreads set to the same number. In it,
+both libraries run on the same inputs, calls interleaved (cv2, stereors, cv2, ...) so that
+machine load hits both alike; each time is the median of --runs calls after a warm-up. The
+outputs are checked identical before timing.
+
+Prints, per configuration and image pair: cv2 ms, stereors ms, ratio cv2/stereors; then the
+1 -> 2 thread scaling of each library.
+
+    python bench/bench_stereobm.py [--runs 15] [--threads 2 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = Path(os.environ.get("STEREORS_TEST_DATA", ROOT.parent / "shared" / "data")).resolve()
+
+PAIRS = {
+    "motorcycle": ("middlebury2014_trainingQ_motorcycle", "im0.png", "im1.png"),
+    "playground": ("eth3d_twoview_playground", "im0.png", "im1.png"),
+    "kitti46": ("kitti2015_000046", "image_2_000046_10.png", "image_3_000046_10.png"),
+}
+# (width, height, numDisparities, blockSize): the issue's four acceptance configurations.
+CONFIGS = [(640, 480, 64, 21), (640, 480, 128, 15), (1280, 720, 128, 15), (320, 240, 48, 25)]
+
+
+def load(name: str, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    folder, lname, rname = PAIRS[name]
+    imgs = [cv2.imread(str(DATA / folder / f), cv2.IMREAD_GRAYSCALE) for f in (lname, rname)]
+    if any(i is None for i in imgs):
+        raise SystemExit(f"missing test data in {DATA / folder}")
+    return tuple(cv2.resize(i, size, interpolation=cv2.INTER_AREA) for i in imgs)  # type: ignore[return-value]
+
+
+def child(threads: int, runs: int) -> None:
+    import stereors  # imported here: after RAYON_NUM_THREADS is set by the parent
+
+    cv2.setNumThreads(threads)
+    rows = []
+    for w, h, nd, bs in CONFIGS:
+        for pair in PAIRS:
+            left, right = load(pair, (w, h))
+            ours, theirs = stereors.StereoBM_create(nd, bs), cv2.StereoBM_create(nd, bs)
+            if not np.array_equal(ours.compute(left, right), theirs.compute(left, right)):
+                raise SystemExit(f"outputs differ for {pair} {w}x{h} nd{nd} bs{bs}")
+            t_cv, t_rs = [], []
+            for _ in range(runs):
+                t0 = time.perf_counter()
+                theirs.compute(left, right)
+                t1 = time.perf_counter()
+                ours.compute(left, right)
+                t2 = time.perf_counter()
+                t_cv.append(t1 - t0)
+                t_rs.append(t2 - t1)
+            rows.append({"config": f"{w}x{h} nd{nd} bs{bs}", "pair": pair, "cv2": statistics.median(t_cv), "rs": statistics.median(t_rs)})
+    print(json.dumps(rows))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--runs", type=int, default=15, help="timed calls per library and case (median)")
+    ap.add_argument("--threads", type=int, nargs="+", default=[2, 1])
+    ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        child(args.child, args.runs)
+        return
+    print(f"load average before: {os.getloadavg()}  (2 cores shared; numbers are noisy when busy)")
+    results = {}
+    for n in args.threads:
+        env = dict(os.environ, RAYON_NUM_THREADS=str(n))
+        out = subprocess.run(
+            [sys.executable, __file__, "--child", str(n), "--runs", str(args.runs)], env=env, capture_output=True, text=True, check=True
+        )
+        results[n] = json.loads(out.stdout)
+        print(f"\n== {n} thread(s): median of {args.runs} interleaved calls ==")
+        print(f"{'config':<24}{'pair':<12}{'cv2 ms':>9}{'stereors ms':>13}{'cv2/stereors':>14}")
+        by_config: dict[str, list[float]] = {}
+        for r in results[n]:
+            ratio = r["cv2"] / r["rs"]
+            by_config.setdefault(r["config"], []).append(ratio)
+            print(f"{r['config']:<24}{r['pair']:<12}{r['cv2'] * 1e3:>9.2f}{r['rs'] * 1e3:>13.2f}{ratio:>14.2f}")
+        for config, ratios in by_config.items():
+            print(f"  {config:<22} ratio min {min(ratios):.2f}  median {statistics.median(ratios):.2f}")
+    if 1 in results and 2 in results:
+        print("\n== scaling 1 -> 2 threads (time with 1 / time with 2) ==")
+        print(f"{'config':<24}{'pair':<12}{'cv2':>8}{'stereors':>10}")
+        for r1, r2 in zip(results[1], results[2]):
+            print(f"{r1['config']:<24}{r1['pair']:<12}{r1['cv2'] / r2['cv2']:>8.2f}{r1['rs'] / r2['rs']:>10.2f}")
+    print(f"\nload average after: {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()
