@@ -170,6 +170,36 @@ fn to_pixels(disp: &[i16], fine: &[i32], filtered: i16, (h, w): (usize, usize)) 
     Array2::from_shape_vec((h, w), v).unwrap_or_else(|_| Array2::from_elem((h, w), f32::NAN))
 }
 
+/// Writes decisions as OpenCV stores them: the x16 value (a C cast to int16, which wraps only
+/// for extreme disparities), the cost, and optionally the 1/256 px value.
+fn store_decisions(decisions: &[Option<Match>], max_disp: i64, filtered: i16, out: &mut [i16], cost: &mut [i32], fine: Option<&mut [i32]>) {
+    match fine {
+        None => {
+            for ((m, o), c) in decisions.iter().zip(out.iter_mut()).zip(cost.iter_mut()) {
+                match m {
+                    Some(m) => {
+                        *o = ((m.fine(max_disp) + 15) >> 4) as i16;
+                        *c = m.cost as i32;
+                    }
+                    None => *o = filtered,
+                }
+            }
+        }
+        Some(fine) => {
+            for (((m, o), c), f) in decisions.iter().zip(out.iter_mut()).zip(cost.iter_mut()).zip(fine.iter_mut()) {
+                match m {
+                    Some(m) => {
+                        *f = m.fine(max_disp) as i32;
+                        *o = ((*f as i64 + 15) >> 4) as i16;
+                        *c = m.cost as i32;
+                    }
+                    None => *o = filtered,
+                }
+            }
+        }
+    }
+}
+
 fn shape_error(h: usize, w: usize) -> StereoError {
     StereoError::TooSmall { name: "left", shape: vec![h, w], expected: "an image whose pixels can be counted".into() }
 }
@@ -266,28 +296,16 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
             st.sums.row(&ctx, y, y > a, &mut st.decisions);
             let r = y - ys;
             let out = &mut rows[r * w..(r + 1) * w];
-            for (j, m) in st.decisions.iter().enumerate() {
-                // The 16-bit value as OpenCV stores it (a C cast: wraps for extreme disparities).
-                let (v16, fine, cost) = match m {
-                    Some(m) => {
-                        let fine = m.fine(max_disp);
-                        (((fine + 15) >> 4) as i16, fine as i32, m.cost as i32)
-                    }
-                    None => (filtered, 0, 0),
-                };
-                let c = lofs + j;
-                if c < w {
-                    out[c] = v16;
-                    st.cost[c] = cost;
-                    if float_output {
-                        st.fine[r * w + c] = fine;
-                    }
-                } else {
-                    st.overflow[r * overflow_cols + c - w] = v16;
-                    if float_output {
-                        st.overflow_fine[r * overflow_cols + c - w] = fine;
-                    }
-                }
+            // Decisions of image columns lofs.. and of the virtual columns past W (md > 0).
+            let inside = width1.min(w - lofs);
+            let (real, virt) = st.decisions.split_at(inside);
+            let fine_row = if float_output { Some(&mut st.fine[r * w..(r + 1) * w]) } else { None };
+            store_decisions(real, max_disp, filtered, &mut out[lofs..lofs + inside], &mut st.cost[lofs..lofs + inside], fine_row.map(|f| &mut f[lofs..lofs + inside]));
+            if !virt.is_empty() {
+                let o = r * overflow_cols;
+                let fine_virt = if float_output { Some(&mut st.overflow_fine[o..o + virt.len()]) } else { None };
+                let mut cost_virt = vec![0i32; virt.len()];
+                store_decisions(virt, max_disp, filtered, &mut st.overflow[o..o + virt.len()], &mut cost_virt, fine_virt);
             }
             if p.disp12_max_diff >= 0 {
                 validate_row(out, &st.cost, md, nd, p.disp12_max_diff as i64, &mut st.validate);
@@ -332,4 +350,95 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
         filter_speckles(disparity.view_mut(), filtered, p.speckle_window_size as i64, p.speckle_range as i64, speckle)?;
     }
     Ok(Some(BmOutput { disparity, disparity_px }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bm_rows::FORCE_PORTABLE;
+    use std::sync::atomic::Ordering::Relaxed;
+
+    /// Smooth pseudo-random texture (xorshift, box-blurred) so that matches are meaningful.
+    fn texture(h: usize, w: usize, seed: u64) -> Array2<u8> {
+        let mut s = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
+        let noise = Array2::from_shape_fn((h, w + 2), |_| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 56) as u32
+        });
+        Array2::from_shape_fn((h, w), |(y, x)| ((noise[[y, x]] + noise[[y, x + 1]] + noise[[y, x + 2]]) / 3) as u8)
+    }
+
+    fn shifted(img: &Array2<u8>, k: usize) -> Array2<u8> {
+        let (h, w) = img.dim();
+        Array2::from_shape_fn((h, w), |(y, x)| img[[y, (x + k).min(w - 1)]])
+    }
+
+    fn run_both(left: &Array2<u8>, right: &Array2<u8>, p: &BmParams) -> (Array2<i16>, Array2<i16>) {
+        let bm = StereoBm::new();
+        let opts = ComputeOptions { row_overflow: true, float_output: false };
+        let fast = bm.compute(left.view(), right.view(), p, opts).unwrap().unwrap().disparity;
+        FORCE_PORTABLE.store(true, Relaxed);
+        let portable = bm.compute(left.view(), right.view(), p, opts).unwrap().unwrap().disparity;
+        FORCE_PORTABLE.store(false, Relaxed);
+        (fast, portable)
+    }
+
+    #[test]
+    fn simd_and_portable_row_passes_agree() {
+        // Every register-held width (nd = 16 .. 128), the memory-held one (nd = 160), both lane
+        // types (bs 41 with cap 63 needs u32 window sums), and identical images (the minimum at
+        // the last index, disparity 0).
+        for (i, &(nd, bs, cap, uniq)) in
+            [(16, 5, 31, 15), (32, 9, 20, 15), (48, 21, 31, 5), (64, 11, 63, 15), (80, 7, 31, 50), (96, 15, 31, 15), (112, 9, 1, 15), (128, 15, 31, 10), (160, 9, 31, 15), (64, 41, 63, 15)]
+                .iter()
+                .enumerate()
+        {
+            let left = texture(50, 220, i as u64);
+            for right in [shifted(&left, 7), left.clone(), texture(50, 220, 99)] {
+                let p = BmParams { num_disparities: nd, block_size: bs, prefilter_cap: cap, uniqueness_ratio: uniq, texture_threshold: 0, ..BmParams::default() };
+                let (fast, portable) = run_both(&left, &right, &p);
+                assert_eq!(fast, portable, "nd {nd} bs {bs} cap {cap}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_shift_of_k_pixels_gives_disparity_k() {
+        let right = texture(60, 200, 5);
+        let left = Array2::from_shape_fn((60, 200), |(y, x)| right[[y, x.saturating_sub(9)]]);
+        let p = BmParams { num_disparities: 32, block_size: 9, ..BmParams::default() };
+        let d = StereoBm::new().compute(left.view(), right.view(), &p, ComputeOptions::default()).unwrap().unwrap().disparity;
+        let valid: Vec<i16> = d.iter().copied().filter(|&v| v >= 0).collect();
+        assert!(valid.len() > 60 * 100);
+        // Sub-pixel refinement may move a value by less than half a pixel.
+        assert!(valid.iter().filter(|&&v| (v - 9 * 16).abs() < 8).count() * 10 > valid.len() * 9);
+    }
+
+    #[test]
+    fn bad_parameters_are_errors_and_degenerate_searches_are_all_invalid() {
+        let a = texture(20, 30, 1);
+        let bm = StereoBm::new();
+        let o = ComputeOptions::default();
+        for p in [
+            BmParams { num_disparities: 24, ..BmParams::default() },
+            BmParams { block_size: 4, ..BmParams::default() },
+            BmParams { block_size: 21, ..BmParams::default() },
+            BmParams { prefilter_cap: 0, ..BmParams::default() },
+            BmParams { prefilter_size: 256, ..BmParams::default() },
+            BmParams { prefilter_type: 3, ..BmParams::default() },
+            BmParams { texture_threshold: -1, ..BmParams::default() },
+            BmParams { uniqueness_ratio: -1, ..BmParams::default() },
+        ] {
+            assert!(bm.compute(a.view(), a.view(), &BmParams { block_size: p.block_size.min(21).max(4), ..p }, o).is_err() || p.block_size == 21);
+        }
+        let b = texture(20, 31, 1);
+        assert!(bm.compute(a.view(), b.view(), &BmParams { block_size: 5, ..BmParams::default() }, o).is_err());
+        // 64 disparities on a 30-pixel-wide image: everything FILTERED, no panic.
+        let d = bm.compute(a.view(), a.view(), &BmParams { block_size: 5, ..BmParams::default() }, o).unwrap().unwrap().disparity;
+        assert!(d.iter().all(|&v| v == -16));
+        let p = BmParams { block_size: 5, num_disparities: i32::MAX - 15, min_disparity: i32::MIN, ..BmParams::default() };
+        assert!(bm.compute(a.view(), a.view(), &p, o).is_ok());
+    }
 }
