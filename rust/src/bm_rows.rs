@@ -399,17 +399,22 @@ mod avx2 {
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn lane_bits<const N: usize>(masks: &[__m256i; N]) -> u128 {
-        let mut bits = 0u128;
+        let mut words = [0u32; 4];
         let mut k = 0;
         while k < N {
             let b = if k + 1 < N { masks[k + 1] } else { _mm256_setzero_si256() };
             // packs interleaves 128-bit halves: [a0-7 b0-7 a8-15 b8-15]; the permute restores
             // [a0-15 b0-15], so byte i of the movemask is lane i of a, byte 16 + i lane i of b.
             let packed = _mm256_permute4x64_epi64::<0b11_01_10_00>(_mm256_packs_epi16(masks[k], b));
-            bits |= (_mm256_movemask_epi8(packed) as u32 as u128) << (16 * k);
+            words[k / 2] = _mm256_movemask_epi8(packed) as u32;
             k += 2;
         }
-        bits
+        // Up to 64 lanes in one u64 (the common nd <= 64), without 128-bit shifts.
+        if N <= 4 {
+            (words[0] as u64 | (words[1] as u64) << 32) as u128
+        } else {
+            (words[0] as u64 | (words[1] as u64) << 32) as u128 | ((words[2] as u64 | (words[3] as u64) << 32) as u128) << 64
+        }
     }
 
     /// The row pass for nd = 16 N with the window sums and the cost vector of a pixel held in
@@ -516,6 +521,9 @@ mod avx2 {
             }
             let kstar = lane_bits(&eq).trailing_zeros() as usize;
             let s = best as i64;
+            // The uniqueness outcome is data-dependent and known late, so it is not a branch:
+            // the record is always built and then kept or dropped.
+            let mut ambiguous = false;
             if ctx.uniqueness_ratio > 0 {
                 let thr = (s + s * ctx.uniqueness_ratio / 100).min(u16::MAX as i64) as u16;
                 let vthr = _mm256_set1_epi16(thr as i16);
@@ -525,16 +533,13 @@ mod avx2 {
                 }
                 // Ambiguous if a cost within the threshold lies outside k*-1 ..= k*+1.
                 let exempt = if kstar == 0 { 0b11u128 } else { 0b111u128 << (kstar - 1) };
-                if lane_bits(&le) & !exempt != 0 {
-                    out[j] = None;
-                    continue;
-                }
+                ambiguous = lane_bits(&le) & !exempt != 0;
             }
             for (k, ck) in cur.iter().enumerate() {
                 store(spill.as_mut_ptr().add(16 * k), *ck);
             }
-            let costs = &spill[..nd];
-            out[j] = Some(decide_tail(costs, kstar, s));
+            let m = decide_tail(&spill[..nd], kstar, s);
+            out[j] = if ambiguous { None } else { Some(m) };
         }
         true
     }
