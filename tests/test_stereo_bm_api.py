@@ -102,6 +102,8 @@ ERROR_CASES = {
     "prefilter_cap_0": (lambda a: (a, a), {"setPreFilterCap": 0}),
     "prefilter_cap_64": (lambda a: (a, a), {"setPreFilterCap": 64}),
     "block_even": (lambda a: (a, a), {"setBlockSize": 8}),
+    "block_negative": (lambda a: (a, a), {"setBlockSize": -5}),
+    "prefilter_size_negative": (lambda a: (a, a), {"setPreFilterSize": -9}),
     "block_small": (lambda a: (a, a), {"setBlockSize": 3}),
     "block_too_big_for_image": (lambda a: (a, a), {"setBlockSize": 49}),
     "block_255_plus": (lambda a: (a, a), {"setBlockSize": 257}),

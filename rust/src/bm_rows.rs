@@ -370,7 +370,7 @@ mod avx2 {
             && ctx.right.len() >= h * w
             && ctx.lcol.len() >= ncols
             && ctx.rcol.len() >= ncols
-            && update.is_none_or(|(a, b)| a < h && b < h)
+            && update.map_or(true, |(a, b)| a < h && b < h)
             && ctx.lcol[..ncols].iter().all(|&c| (c as usize) < w)
             && ctx.rcol[..ncols].iter().all(|&c| c as usize + nd <= w)
     }

@@ -45,7 +45,7 @@ pub fn filter_speckles<T: SpeckleValue>(
         return Ok(());
     }
     // Pixel indices and labels are u32.
-    if h.checked_mul(w).is_none_or(|n| n >= u32::MAX as usize) {
+    if h.checked_mul(w).map_or(true, |n| n >= u32::MAX as usize) {
         return Err(StereoError::TooSmall { name: "img", shape: vec![h, w], expected: "fewer than 2**32 pixels".into() });
     }
     match img.as_slice_mut() {
