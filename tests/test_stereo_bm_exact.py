@@ -13,7 +13,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import reference_stereobm as ref
@@ -112,6 +112,8 @@ def contiguous_row_overflow_is_defined(p: dict, h: int) -> bool:
     return v[3] == 0 or v[1] + v[3] < h
 
 
+# Each example takes milliseconds: eight times the profile's count.
+@settings(max_examples=8 * settings().max_examples)
 @given(bm_case())
 def test_stereors_equals_cv2_on_generated_pairs(case):
     (left, right), p = case
