@@ -173,6 +173,8 @@ def test_inputs_of_any_layout_give_the_same_numbers():
         (left, right[:, :, None]),
     ]:
         np.testing.assert_array_equal(bm.compute(l_, r_), want)
+    flipped_l, flipped_r = left[::-1, ::-1], right[::-1, ::-1]  # negative strides
+    np.testing.assert_array_equal(bm.compute(flipped_l, flipped_r), cv2.StereoBM_create(32, 11).compute(flipped_l, flipped_r))
 
 
 def test_output_rules_follow_cv2():
