@@ -6,8 +6,9 @@ both libraries run on the same inputs, calls interleaved (cv2, stereors, cv2, ..
 machine load hits both alike; each time is the median of --runs calls after a warm-up. The
 outputs are checked identical before timing.
 
-Prints, per configuration and image pair: cv2 ms, stereors ms, ratio cv2/stereors; then the
-1 -> 2 thread scaling of each library.
+Prints, per configuration and image pair: cv2 ms, stereors ms (medians), ratio cv2/stereors of
+the medians (and, for reference, of the fastest calls); then the 1 -> 2 thread scaling of each
+library.
 
     python bench/bench_stereobm.py [--runs 15] [--threads 2 1]
 """
@@ -66,7 +67,16 @@ def child(threads: int, runs: int) -> None:
                 t2 = time.perf_counter()
                 t_cv.append(t1 - t0)
                 t_rs.append(t2 - t1)
-            rows.append({"config": f"{w}x{h} nd{nd} bs{bs}", "pair": pair, "cv2": statistics.median(t_cv), "rs": statistics.median(t_rs)})
+            rows.append(
+                {
+                    "config": f"{w}x{h} nd{nd} bs{bs}",
+                    "pair": pair,
+                    "cv2": statistics.median(t_cv),
+                    "rs": statistics.median(t_rs),
+                    "cv2_min": min(t_cv),
+                    "rs_min": min(t_rs),
+                }
+            )
     print(json.dumps(rows))
 
 
@@ -89,12 +99,13 @@ def main() -> None:
         )
         results[n] = json.loads(out.stdout)
         print(f"\n== {n} thread(s): median of {args.runs} interleaved calls ==")
-        print(f"{'config':<24}{'pair':<12}{'cv2 ms':>9}{'stereors ms':>13}{'cv2/stereors':>14}")
+        print(f"{'config':<24}{'pair':<12}{'cv2 ms':>9}{'stereors ms':>13}{'cv2/stereors':>14}{'(of minima)':>13}")
         by_config: dict[str, list[float]] = {}
         for r in results[n]:
             ratio = r["cv2"] / r["rs"]
             by_config.setdefault(r["config"], []).append(ratio)
-            print(f"{r['config']:<24}{r['pair']:<12}{r['cv2'] * 1e3:>9.2f}{r['rs'] * 1e3:>13.2f}{ratio:>14.2f}")
+            ratio_min = r["cv2_min"] / r["rs_min"]
+            print(f"{r['config']:<24}{r['pair']:<12}{r['cv2'] * 1e3:>9.2f}{r['rs'] * 1e3:>13.2f}{ratio:>14.2f}{ratio_min:>13.2f}")
         for config, ratios in by_config.items():
             print(f"  {config:<22} ratio min {min(ratios):.2f}  median {statistics.median(ratios):.2f}")
     if 1 in results and 2 in results:
