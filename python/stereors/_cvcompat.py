@@ -97,8 +97,9 @@ def image_size(value: Any, name: str, func: str) -> tuple[tuple[int, int], bool,
     if value.ndim == 0:
         raise TypeError(f"{name} must be an image array, got a 0-d array")
     a = value.reshape(value.shape[0], 1) if value.ndim == 1 else value
-    size = (a.shape[1], a.shape[0])
-    single = a.ndim == 2 or a.shape[2] == 1
+    shape = tuple(a.shape)
+    size = (shape[1], shape[0])
+    single = len(shape) == 2 or shape[2] == 1
     if not (single and a.dtype == np.uint8):
         return size, False, None
     return size, True, a if a.ndim == 2 else a[:, :, 0]

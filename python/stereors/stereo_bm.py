@@ -54,6 +54,8 @@ DISP_SHIFT = 4
 DISP_SCALE = 16
 
 _NAME = "StereoMatcher.BM"
+# The kernel's parameter tuple (see _core.pyi).
+_Params = tuple[int, int, int, int, int, int, int, int, int, int, int]
 # FileStorage keys in cv2's order, with the attribute each one stores.
 _FIELDS = (
     ("minDisparity", "_min_disparity"),
@@ -129,7 +131,7 @@ class StereoBM:
 
     # -- compute -------------------------------------------------------------------------
 
-    def _checked(self, left: Any, right: Any) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    def _checked(self, left: Any, right: Any) -> tuple[np.ndarray, np.ndarray, _Params]:
         """cv2's checks of compute, in its order and with its messages."""
         lsize, lok, lview = image_size(left, "left", "compute")
         rsize, rok, rview = image_size(right, "right", "compute")
@@ -157,7 +159,7 @@ class StereoBM:
             raise cv_error(-211, "texture threshold must be non-negative", "compute")
         if self._uniqueness_ratio < 0:
             raise cv_error(-211, "uniqueness ratio must be non-negative", "compute")
-        params = (
+        params: _Params = (
             nd,
             bs,
             self._min_disparity,
