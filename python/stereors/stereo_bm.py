@@ -24,6 +24,9 @@ Divergences from cv2, where cv2's own result is undefined or racy (spec section 
 * NORMALIZED_RESPONSE outside cv2's defined domain (image height < preFilterSize/2,
   preFilterSize 51 or 73..89 with extreme contrast): stereors clamps.
 * A huge uniquenessRatio that overflows cv2's int arithmetic: stereors computes exactly.
+* Disparities whose x16 value does not fit int16 (minDisparity below about -2047 or
+  minDisparity + numDisparities above about 2047, on images wider than that): cv2 mixes
+  wrapped and saturated values; stereors saturates the invalid value and wraps disparities.
 """
 
 from __future__ import annotations
