@@ -141,56 +141,83 @@ pub unsafe fn row_pass_fixed<const N: usize>(
         }
         twin += tex[i];
     }
-    let mut spill = [0u16; 128];
+    // Software pipelining: the decision of pixel j - 1 (a long chain of dependent steps)
+    // runs after the sums of pixel j in program order, so the two overlap in the CPU.
+    let mut spill = [[0u16; 128]; 2];
+    // The pixel waiting for its decision: (j, per-lane minimum, texture sum).
+    let mut pending: Option<(usize, __m256i, u32)> = None;
+    macro_rules! decide_pending {
+        () => {
+            if let Some((jp, vmin, t)) = pending {
+                out[jp] = decide_fixed::<N>(ctx, &spill[jp & 1], vmin, t);
+            }
+        };
+    }
     for j in 0..ctx.width1 {
         let i = j + bs - 1;
         advance_column!(i, c);
         let cout = colp.add(j * nd);
-        let mut cur = [_mm256_setzero_si256(); N];
         let mut vmin = _mm256_set1_epi16(-1);
+        let sp = spill[j & 1].as_mut_ptr();
         for k in 0..N {
-            cur[k] = _mm256_add_epi16(win[k], c[k]);
-            vmin = _mm256_min_epu16(vmin, cur[k]);
-            win[k] = _mm256_sub_epi16(cur[k], load(cout.add(16 * k)));
+            let cur = _mm256_add_epi16(win[k], c[k]);
+            vmin = _mm256_min_epu16(vmin, cur);
+            store(sp.add(16 * k), cur);
+            win[k] = _mm256_sub_epi16(cur, load(cout.add(16 * k)));
         }
         let t = twin + tex[i];
         twin = t - tex[j];
-        if (t as i64) < ctx.texture_threshold {
-            out[j] = None;
-            continue;
-        }
-        let m128 = _mm_min_epu16(_mm256_castsi256_si128(vmin), _mm256_extracti128_si256::<1>(vmin));
-        let best = (_mm_cvtsi128_si32(_mm_minpos_epu16(m128)) & 0xffff) as u16;
-        // Lane masks as bits (bit k = disparity index k): no loop exit at a random chunk,
-        // so no branch to mispredict per pixel.
-        let vbest = _mm256_set1_epi16(best as i16);
-        let mut eq = [_mm256_setzero_si256(); N];
-        for k in 0..N {
-            eq[k] = _mm256_cmpeq_epi16(cur[k], vbest);
-        }
-        let kstar = lane_bits(&eq).trailing_zeros() as usize;
-        let s = best as i64;
-        // The uniqueness outcome is data-dependent and known late, so it is not a branch:
-        // the record is always built and then kept or dropped.
-        let mut ambiguous = false;
-        if ctx.uniqueness_ratio > 0 {
-            let thr = (s + s * ctx.uniqueness_ratio / 100).min(u16::MAX as i64) as u16;
-            let vthr = _mm256_set1_epi16(thr as i16);
-            let mut le = [_mm256_setzero_si256(); N];
-            for k in 0..N {
-                le[k] = _mm256_cmpeq_epi16(_mm256_min_epu16(cur[k], vthr), cur[k]);
-            }
-            // Ambiguous if a cost within the threshold lies outside k*-1 ..= k*+1.
-            let exempt = if kstar == 0 { 0b11u128 } else { 0b111u128 << (kstar - 1) };
-            ambiguous = lane_bits(&le) & !exempt != 0;
-        }
-        for (k, ck) in cur.iter().enumerate() {
-            store(spill.as_mut_ptr().add(16 * k), *ck);
-        }
-        let m = decide_tail(&spill[..nd], kstar, s);
-        out[j] = if ambiguous { None } else { Some(m) };
+        decide_pending!();
+        pending = Some((j, vmin, t));
     }
+    decide_pending!();
     true
+}
+
+/// The decision of spec 2.8 for one pixel whose nd = 16 N costs are in `costs` (k = 0 is
+/// disparity D), with per-lane minimum `vmin` and texture sum `t`.
+#[target_feature(enable = "avx2,popcnt")]
+#[inline]
+unsafe fn decide_fixed<const N: usize>(ctx: &RowCtx, costs: &[u16; 128], vmin: __m256i, t: u32) -> Option<Match> {
+    if (t as i64) < ctx.texture_threshold {
+        return None;
+    }
+    let mut cur = [_mm256_setzero_si256(); N];
+    for (k, ck) in cur.iter_mut().enumerate() {
+        // SAFETY: 16 (k + 1) <= 16 N <= 128 lanes of `costs`.
+        *ck = load(costs.as_ptr().add(16 * k));
+    }
+    let m128 = _mm_min_epu16(_mm256_castsi256_si128(vmin), _mm256_extracti128_si256::<1>(vmin));
+    let best = (_mm_cvtsi128_si32(_mm_minpos_epu16(m128)) & 0xffff) as u16;
+    // Lane masks as bits (bit k = disparity index k): no loop exit at a random chunk,
+    // so no branch to mispredict per pixel.
+    let vbest = _mm256_set1_epi16(best as i16);
+    let mut eq = [_mm256_setzero_si256(); N];
+    for k in 0..N {
+        eq[k] = _mm256_cmpeq_epi16(cur[k], vbest);
+    }
+    let kstar = lane_bits(&eq).trailing_zeros() as usize;
+    let s = best as i64;
+    // The uniqueness outcome is data-dependent and known late, so it is not a branch:
+    // the record is always built and then kept or dropped.
+    let mut ambiguous = false;
+    if ctx.uniqueness_ratio > 0 {
+        let thr = (s + s * ctx.uniqueness_ratio / 100).min(u16::MAX as i64) as u16;
+        let vthr = _mm256_set1_epi16(thr as i16);
+        let mut le = [_mm256_setzero_si256(); N];
+        for k in 0..N {
+            le[k] = _mm256_cmpeq_epi16(_mm256_min_epu16(cur[k], vthr), cur[k]);
+        }
+        // Ambiguous if a cost within the threshold lies outside k*-1 ..= k*+1.
+        let exempt = if kstar == 0 { 0b11u128 } else { 0b111u128 << (kstar - 1) };
+        ambiguous = lane_bits(&le) & !exempt != 0;
+    }
+    let m = decide_tail(&costs[..16 * N], kstar, s);
+    if ambiguous {
+        None
+    } else {
+        Some(m)
+    }
 }
 
 /// Returns false (and does nothing) when `bounds_hold` fails.
