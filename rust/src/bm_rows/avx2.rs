@@ -141,15 +141,16 @@ pub unsafe fn row_pass_fixed<const N: usize>(
         }
         twin += tex[i];
     }
-    // Software pipelining: the decision of pixel j - 1 (a long chain of dependent steps)
-    // runs after the sums of pixel j in program order, so the two overlap in the CPU.
-    let mut spill = [[0u16; 128]; 2];
-    // The pixel waiting for its decision: (j, per-lane minimum, texture sum).
-    let mut pending: Option<(usize, __m256i, u32)> = None;
-    macro_rules! decide_pending {
-        () => {
-            if let Some((jp, vmin, t)) = pending {
-                out[jp] = decide_fixed::<N>(ctx, &spill[jp & 1], vmin, t);
+    // Software pipelining: the decision of pixel j - 2 (a long chain of dependent steps)
+    // runs after the sums of pixel j in program order, so they overlap in the CPU. Costs of
+    // the last four pixels stay in `spill` (a pixel's slot is reused 4 pixels later).
+    let mut spill = [[0u16; 128]; 4];
+    // Pixels waiting for their decision, oldest first: (j, per-lane minimum, texture sum).
+    let mut pending: [Option<(usize, __m256i, u32)>; 2] = [None, None];
+    macro_rules! decide {
+        ($p:expr) => {
+            if let Some((jp, vmin, t)) = $p {
+                out[jp] = decide_fixed::<N>(ctx, &spill[jp & 3], vmin, t);
             }
         };
     }
@@ -158,7 +159,7 @@ pub unsafe fn row_pass_fixed<const N: usize>(
         advance_column!(i, c);
         let cout = colp.add(j * nd);
         let mut vmin = _mm256_set1_epi16(-1);
-        let sp = spill[j & 1].as_mut_ptr();
+        let sp = spill[j & 3].as_mut_ptr();
         for k in 0..N {
             let cur = _mm256_add_epi16(win[k], c[k]);
             vmin = _mm256_min_epu16(vmin, cur);
@@ -167,10 +168,11 @@ pub unsafe fn row_pass_fixed<const N: usize>(
         }
         let t = twin + tex[i];
         twin = t - tex[j];
-        decide_pending!();
-        pending = Some((j, vmin, t));
+        decide!(pending[0]);
+        pending = [pending[1], Some((j, vmin, t))];
     }
-    decide_pending!();
+    decide!(pending[0]);
+    decide!(pending[1]);
     true
 }
 
