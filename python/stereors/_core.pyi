@@ -1,5 +1,7 @@
 # Hand-written stub of the Rust extension (checked by mypy.stubtest in the tests).
 # The public, validated API is in the Python modules; these take checked arguments.
+from typing import final
+
 import numpy as np
 import numpy.typing as npt
 
@@ -53,3 +55,35 @@ def render_view(
 def cast_rays(
     primitives: npt.NDArray[np.float64], origins: npt.NDArray[np.float64], directions: npt.NDArray[np.float64]
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int32]]: ...
+
+@final
+class StereoBmMatcher:
+    def __init__(self) -> None: ...
+    def compute(
+        self,
+        left: npt.NDArray[np.uint8],
+        right: npt.NDArray[np.uint8],
+        params: tuple[int, int, int, int, int, int, int, int, int, int, int],
+        roi1: tuple[int, int, int, int],
+        roi2: tuple[int, int, int, int],
+        row_overflow: bool,
+        float_output: bool,
+    ) -> tuple[npt.NDArray[np.int16], npt.NDArray[np.float32] | None] | None: ...
+
+def filter_speckles(
+    img: npt.NDArray[np.int16] | npt.NDArray[np.uint8], new_val: int, max_speckle_size: int, max_diff: int
+) -> None: ...
+def validate_disparity(
+    disparity: npt.NDArray[np.int16],
+    cost: npt.NDArray[np.int16] | npt.NDArray[np.int32],
+    min_disparity: int,
+    number_of_disparities: int,
+    disp12_max_disp: int,
+) -> None: ...
+def valid_disparity_roi(
+    roi1: tuple[int, int, int, int],
+    roi2: tuple[int, int, int, int],
+    min_disparity: int,
+    number_of_disparities: int,
+    block_size: int,
+) -> tuple[int, int, int, int]: ...

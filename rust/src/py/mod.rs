@@ -10,6 +10,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 mod synthetic;
+mod stereo_bm;
 
 create_exception!(
     _core,
@@ -171,5 +172,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(grid_reduce, m)?)?;
     m.add_function(wrap_pyfunction!(fuse_occupancy, m)?)?;
     synthetic::register(m)?;
+    stereo_bm::register(m)?;
     Ok(())
 }
