@@ -6,8 +6,10 @@ pub mod depth;
 pub mod edges;
 pub mod error;
 pub mod grid;
+pub mod median;
 pub mod occupancy;
 pub mod parallel;
+pub mod sgbm;
 pub mod simd;
 
 pub use error::{Result, StereoError};

@@ -20,7 +20,10 @@ pub const SEQUENTIAL_ELEMENTS: usize = 16 * 1024;
 /// kernels that use it compute each row exactly, whatever its stripe.
 pub fn stripe_rows(height: usize, window_rows: usize) -> usize {
     let stripes = 2 * rayon::current_num_threads().max(1);
-    height.div_ceil(stripes).max(STRIPE_ROWS).max(2 * window_rows)
+    height
+        .div_ceil(stripes)
+        .max(STRIPE_ROWS)
+        .max(2 * window_rows)
 }
 
 /// Calls `fill(first_row, stripe)` for consecutive stripes of `rows_per_stripe` rows of a

@@ -1,0 +1,43 @@
+//! Binding of the StereoSGBM kernel: (H, W, C) uint8 views in, int16 disparities out.
+
+use super::to_py;
+use crate::sgbm;
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray3};
+use pyo3::prelude::*;
+
+#[pyfunction]
+#[pyo3(signature = (left, right, min_disparity, num_disparities, block_size, p1, p2, disp12_max_diff, pre_filter_cap, uniqueness_ratio, mode))]
+#[allow(clippy::too_many_arguments)]
+fn stereo_sgbm<'py>(
+    py: Python<'py>,
+    left: PyReadonlyArray3<'py, u8>,
+    right: PyReadonlyArray3<'py, u8>,
+    min_disparity: i32,
+    num_disparities: i32,
+    block_size: i32,
+    p1: i32,
+    p2: i32,
+    disp12_max_diff: i32,
+    pre_filter_cap: i32,
+    uniqueness_ratio: i32,
+    mode: i32,
+) -> PyResult<Bound<'py, PyArray2<i16>>> {
+    let (l, r) = (left.as_array(), right.as_array());
+    let p = sgbm::SgbmParams {
+        min_disparity,
+        num_disparities,
+        block_size,
+        p1,
+        p2,
+        disp12_max_diff,
+        pre_filter_cap,
+        uniqueness_ratio,
+        mode,
+    };
+    let out = py.detach(|| sgbm::stereo_sgbm(l, r, &p)).map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(stereo_sgbm, m)?)
+}

@@ -1,0 +1,292 @@
+//! The aggregated cost C'(y, x, d) = wrap16(P2) + the (2*SW2+1) x (2*SH2+1) box sum of the
+//! pixel costs, with the box clamped to the computed columns and to the rows
+//! `[start, H)`, evaluated in int16 with saturation in exactly cv2's order of adds and
+//! subtracts per mode (the order matters once the sums saturate, spec 3.4 and 3.8).
+//! Rows are produced in order; horizontal sums of new rows are computed in parallel.
+
+use super::pixel_cost::{pixel_cost_row, Geometry, PixelCostScratch};
+use super::saturate::{sat_add, sat_mul, sat_sub};
+use crate::error::Result;
+use ndarray::ArrayView3;
+use rayon::prelude::*;
+
+/// Which of cv2's three implementations of the box sum to mirror.
+#[derive(Clone, Debug)]
+pub enum BoxRules {
+    /// MODE_SGBM and MODE_HH.
+    Full,
+    /// MODE_SGBM_3WAY (one stripe starting at `start`).
+    ThreeWay,
+    /// MODE_HH4, whose columns are split into ranges that each start their sums afresh.
+    Hh4 { ranges: Vec<(usize, usize)> },
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Order {
+    AddThenSub,
+    SubThenAdd,
+}
+
+/// Produces the C' rows of one image (or one 3WAY stripe) in order.
+pub struct CostRows<'a> {
+    left: ArrayView3<'a, u8>,
+    right: ArrayView3<'a, u8>,
+    geom: Geometry,
+    ftz: i32,
+    sw2: usize,
+    sh2: usize,
+    p2: i16,
+    rules: BoxRules,
+    start: usize,
+    parallel: bool,
+    ring: Vec<i16>,
+    ring_rows: usize,
+    computed: usize,
+    next_row: usize,
+    cprev: Vec<i16>,
+}
+
+impl<'a> CostRows<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        left: ArrayView3<'a, u8>,
+        right: ArrayView3<'a, u8>,
+        geom: Geometry,
+        ftz: i32,
+        (sw2, sh2): (usize, usize),
+        p2: i16,
+        rules: BoxRules,
+        start: usize,
+        max_block_rows: usize,
+        parallel: bool,
+    ) -> Result<Self> {
+        let row_len = geom.width1 * geom.nd;
+        let ring_rows = max_block_rows + 2 * sh2 + 2;
+        Ok(CostRows {
+            left,
+            right,
+            geom,
+            ftz,
+            sw2,
+            sh2,
+            p2,
+            rules,
+            start,
+            parallel,
+            ring: super::alloc_i16(ring_rows * row_len, "horizontal sums")?,
+            ring_rows,
+            computed: start,
+            next_row: start,
+            cprev: super::alloc_i16(row_len, "cost row")?,
+        })
+    }
+
+    fn row_len(&self) -> usize {
+        self.geom.width1 * self.geom.nd
+    }
+
+    fn hsum(&self, k: usize) -> &[i16] {
+        let n = self.row_len();
+        let s = (k % self.ring_rows) * n;
+        &self.ring[s..s + n]
+    }
+
+    /// Horizontal sums of rows `[computed, end)`.
+    fn compute_hsums(&mut self, end: usize) {
+        let (first, n, ring_rows) = (self.computed, self.row_len(), self.ring_rows);
+        if end <= first {
+            return;
+        }
+        let mut ring = std::mem::take(&mut self.ring);
+        let this = &*self;
+        let job = |slot: usize, out: &mut [i16], scratch: &mut (PixelCostScratch, Vec<i16>)| {
+            // The row held by this slot among the new ones.
+            let k = first + (slot + ring_rows - first % ring_rows) % ring_rows;
+            if k >= end {
+                return;
+            }
+            let (pcs, pix) = scratch;
+            pix.resize(n, 0);
+            pixel_cost_row(&this.left, &this.right, k, &this.geom, this.ftz, pcs, pix);
+            this.hsum_row(k, pix, out);
+        };
+        if this.parallel {
+            ring.par_chunks_mut(n).enumerate().for_each_init(
+                || (PixelCostScratch::default(), Vec::new()),
+                |s, (i, out)| job(i, out, s),
+            );
+        } else {
+            let mut s = (PixelCostScratch::default(), Vec::new());
+            ring.chunks_mut(n)
+                .enumerate()
+                .for_each(|(i, out)| job(i, out, &mut s));
+        }
+        self.ring = ring;
+        self.computed = end;
+    }
+
+    /// cv2 computes row k's sums while producing output row `k - SH2` (or the first row):
+    /// that row decides the operation order.
+    fn hsum_row(&self, k: usize, pix: &[i16], out: &mut [i16]) {
+        let (nd, w1, sw2) = (self.geom.nd, self.geom.width1, self.sw2);
+        let order = match self.rules {
+            BoxRules::ThreeWay => Order::AddThenSub,
+            _ if k > self.start + self.sh2 => Order::SubThenAdd,
+            _ => Order::AddThenSub,
+        };
+        let col = |x: usize| &pix[x * nd..(x + 1) * nd];
+        let ranges = match &self.rules {
+            BoxRules::Hh4 { ranges } => ranges.clone(),
+            _ => vec![(0, w1)],
+        };
+        for &(x1, x2) in &ranges {
+            if x1 >= x2 {
+                continue;
+            }
+            let first = &mut out[x1 * nd..(x1 + 1) * nd];
+            match self.rules {
+                BoxRules::Hh4 { .. } => {
+                    // Sequential adds over the clamped window.
+                    first.fill(0);
+                    for j in x1 as i64 - sw2 as i64..=(x1 + sw2) as i64 {
+                        let xb = j.clamp(0, w1 as i64 - 1) as usize;
+                        first
+                            .iter_mut()
+                            .zip(col(xb))
+                            .for_each(|(a, &b)| *a = sat_add(*a, b));
+                    }
+                }
+                _ => {
+                    // pix[0]*(SW2+1) + pix[1..=SW2]; SW2 < width1 is checked by the caller.
+                    first
+                        .iter_mut()
+                        .zip(col(0))
+                        .for_each(|(a, &b)| *a = sat_mul(b, sw2 as i32 + 1));
+                    for j in 1..=sw2 {
+                        first
+                            .iter_mut()
+                            .zip(col(j))
+                            .for_each(|(a, &b)| *a = sat_add(*a, b));
+                    }
+                }
+            }
+            for x in x1 + 1..x2 {
+                let (done, rest) = out.split_at_mut(x * nd);
+                let prev = &done[(x - 1) * nd..];
+                let add = col((x + sw2).min(w1 - 1));
+                let sub = col(x.saturating_sub(sw2 + 1));
+                slide(&mut rest[..nd], prev, add, sub, order);
+            }
+        }
+    }
+
+    /// Writes C' for rows `[next_row, next_row + out.len()/row_len)` into `out`.
+    pub fn fill(&mut self, out: &mut [i16]) {
+        let n = self.row_len();
+        let rows = out.len() / n;
+        let (h, sh2, start) = (self.geom.height, self.sh2, self.start);
+        let last = self.next_row + rows;
+        self.compute_hsums((last - 1 + sh2 + 1).min(h).max(self.computed));
+        for (i, c) in out.chunks_mut(n).enumerate() {
+            let y = self.next_row + i;
+            if y == start {
+                c.fill(self.p2);
+                for k in start..=start + sh2 {
+                    if k < h {
+                        let scale = if k == start { sh2 as i32 + 1 } else { 1 };
+                        c.iter_mut()
+                            .zip(self.hsum(k))
+                            .for_each(|(a, &b)| *a = sat_add(*a, sat_mul(b, scale)));
+                    } else {
+                        c.iter_mut()
+                            .zip(self.hsum(h - 1))
+                            .for_each(|(a, &b)| *a = sat_add(*a, b));
+                    }
+                }
+            } else {
+                let k = y + sh2;
+                let sub = self.hsum((y as i64 - sh2 as i64 - 1).max(start as i64) as usize);
+                let add = self.hsum(k.min(h - 1));
+                match (&self.rules, k < h) {
+                    (BoxRules::Full, true) => {
+                        let nd = self.geom.nd;
+                        slide(
+                            &mut c[..nd],
+                            &self.cprev[..nd],
+                            &add[..nd],
+                            &sub[..nd],
+                            Order::AddThenSub,
+                        );
+                        slide(
+                            &mut c[nd..],
+                            &self.cprev[nd..],
+                            &add[nd..],
+                            &sub[nd..],
+                            Order::SubThenAdd,
+                        );
+                    }
+                    (BoxRules::Full, false) => slide(c, &self.cprev, add, sub, Order::SubThenAdd),
+                    (BoxRules::ThreeWay, _) => slide(c, &self.cprev, add, sub, Order::AddThenSub),
+                    (BoxRules::Hh4 { ranges }, true) => {
+                        let nd = self.geom.nd;
+                        for &(x1, x2) in ranges {
+                            if x1 >= x2 {
+                                continue;
+                            }
+                            let (a, b) = (x1 * nd, (x1 + 1) * nd);
+                            slide(
+                                &mut c[a..b],
+                                &self.cprev[a..b],
+                                &add[a..b],
+                                &sub[a..b],
+                                Order::AddThenSub,
+                            );
+                            let e = x2 * nd;
+                            slide(
+                                &mut c[b..e],
+                                &self.cprev[b..e],
+                                &add[b..e],
+                                &sub[b..e],
+                                Order::SubThenAdd,
+                            );
+                        }
+                    }
+                    // cv2's HH4 never accumulates the bottom rows (spec 3.4).
+                    (BoxRules::Hh4 { .. }, false) => c.fill(self.p2),
+                }
+            }
+            self.cprev.copy_from_slice(c);
+        }
+        self.next_row = last;
+    }
+}
+
+/// `out = prev + add - sub` with int16 saturation after each operation, in `order`.
+fn slide(out: &mut [i16], prev: &[i16], add: &[i16], sub: &[i16], order: Order) {
+    if order == Order::AddThenSub {
+        slide_add_sub(out, prev, add, sub)
+    } else {
+        slide_sub_add(out, prev, add, sub)
+    }
+}
+
+crate::multiversion!(fn slide_add_sub(out: &mut [i16], prev: &[i16], add: &[i16], sub: &[i16]) => slide_add_sub_body);
+crate::multiversion!(fn slide_sub_add(out: &mut [i16], prev: &[i16], add: &[i16], sub: &[i16]) => slide_sub_add_body);
+
+#[inline(always)]
+fn slide_add_sub_body(out: &mut [i16], prev: &[i16], add: &[i16], sub: &[i16]) {
+    let n = out.len().min(prev.len()).min(add.len()).min(sub.len());
+    let (out, prev, add, sub) = (&mut out[..n], &prev[..n], &add[..n], &sub[..n]);
+    for i in 0..n {
+        out[i] = sat_sub(sat_add(prev[i], add[i]), sub[i]);
+    }
+}
+
+#[inline(always)]
+fn slide_sub_add_body(out: &mut [i16], prev: &[i16], add: &[i16], sub: &[i16]) {
+    let n = out.len().min(prev.len()).min(add.len()).min(sub.len());
+    let (out, prev, add, sub) = (&mut out[..n], &prev[..n], &add[..n], &sub[..n]);
+    for i in 0..n {
+        out[i] = sat_add(sat_sub(prev[i], sub[i]), add[i]);
+    }
+}

@@ -1,0 +1,249 @@
+//! cv2.StereoSGBM, bit-exact with OpenCV 5.1.0 (docs/opencv-stereo-spec.md section 3):
+//! Birchfield-Tomasi costs, box aggregation, 5-, 8-, 3- or 4-path semi-global
+//! aggregation in cv2's saturating int16 arithmetic, winner/uniqueness/sub-pixel/LR rules,
+//! then a 3x3 median. Output: int16 disparities in 1/16 px, invalid = 16*(minDisparity-1).
+//! Speckle filtering is the caller's (the shared `filterSpeckles`).
+
+mod block_sum;
+mod full_dp;
+mod hh4;
+mod path;
+mod paths_rows;
+mod pixel_cost;
+mod saturate;
+mod three_way;
+mod winner;
+
+use crate::error::{Result, StereoError};
+use ndarray::{Array2, ArrayView3};
+use path::Penalties;
+use pixel_cost::Geometry;
+use winner::Decision;
+
+/// cv2's mode constants; any other value behaves as MODE_SGBM (as in cv2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SgbmMode {
+    Sgbm,
+    Hh,
+    ThreeWay,
+    Hh4,
+}
+
+impl SgbmMode {
+    pub fn from_cv(mode: i32) -> Self {
+        match mode {
+            1 => SgbmMode::Hh,
+            2 => SgbmMode::ThreeWay,
+            3 => SgbmMode::Hh4,
+            _ => SgbmMode::Sgbm,
+        }
+    }
+}
+
+/// The parameters exactly as a cv2.StereoSGBM object holds them (no coercion yet).
+#[derive(Clone, Copy, Debug)]
+pub struct SgbmParams {
+    pub min_disparity: i32,
+    pub num_disparities: i32,
+    pub block_size: i32,
+    pub p1: i32,
+    pub p2: i32,
+    pub disp12_max_diff: i32,
+    pub pre_filter_cap: i32,
+    pub uniqueness_ratio: i32,
+    pub mode: i32,
+}
+
+/// Everything the mode drivers need, after cv2's silent coercions (spec 3.1).
+pub(crate) struct Setup {
+    geom: Geometry,
+    ftz: i32,
+    sw2: usize,
+    sh2: usize,
+    p2_init: i16,
+    pen: Penalties,
+    decision: Decision,
+}
+
+/// Largest cost volume accepted, in bytes (a refusal names the size instead of aborting).
+const MAX_VOLUME_BYTES: usize = 16 << 30;
+
+/// A zeroed i16 buffer, or a StereoError naming its size when it cannot be allocated.
+pub(crate) fn alloc_i16(len: usize, what: &'static str) -> Result<Vec<i16>> {
+    let too_big = || StereoError::InvalidParameter {
+        name: "numDisparities",
+        value: format!(
+            "a {what} buffer of {len} int16 values ({} MiB)",
+            len.saturating_mul(2) >> 20
+        ),
+        expected: "small enough for the cost buffers to fit in memory",
+    };
+    if len.checked_mul(2).is_none_or(|b| b > MAX_VOLUME_BYTES) {
+        return Err(too_big());
+    }
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| too_big())?;
+    v.resize(len, 0);
+    Ok(v)
+}
+
+fn cv_error(expected: &'static str, value: String, name: &'static str) -> StereoError {
+    StereoError::InvalidParameter {
+        name,
+        value,
+        expected,
+    }
+}
+
+/// Disparity map of cv2.StereoSGBM.compute before speckle filtering (the 3x3 median
+/// included). `left`/`right` are (H, W, channels) uint8 with 1 or 3 channels.
+pub fn stereo_sgbm(
+    left: ArrayView3<u8>,
+    right: ArrayView3<u8>,
+    p: &SgbmParams,
+) -> Result<Array2<i16>> {
+    let (h, w, cn) = left.dim();
+    if left.dim() != right.dim() {
+        let (a, b) = (left.dim(), right.dim());
+        return Err(StereoError::ShapeMismatch {
+            left_name: "left",
+            left: vec![a.0, a.1, a.2],
+            right_name: "right",
+            right: vec![b.0, b.1, b.2],
+        });
+    }
+    if cn != 1 && cn != 3 {
+        return Err(cv_error(
+            "1 or 3 (cv2 reads other channel counts with a 3-channel stride)",
+            cn.to_string(),
+            "image channels",
+        ));
+    }
+    let mode = SgbmMode::from_cv(p.mode);
+    if p.num_disparities <= 0 {
+        return Err(cv_error(
+            "> 0",
+            p.num_disparities.to_string(),
+            "numDisparities",
+        ));
+    }
+    let nd = p.num_disparities as usize;
+    if mode == SgbmMode::ThreeWay && nd % 8 != 0 {
+        return Err(cv_error(
+            "a multiple of 8 in MODE_SGBM_3WAY (cv2's scalar tail for other values is not reproduced)",
+            nd.to_string(),
+            "numDisparities",
+        ));
+    }
+    if mode == SgbmMode::ThreeWay && p.uniqueness_ratio == 100 {
+        return Err(cv_error(
+            "!= 100 in MODE_SGBM_3WAY (cv2 divides by zero and crashes)",
+            "100".into(),
+            "uniquenessRatio",
+        ));
+    }
+    let min_d = p.min_disparity;
+    // Disparities and their 1/16 px values must fit cv2's int16 output.
+    if !(-2000..=2000).contains(&min_d) || min_d as i64 + nd as i64 > 2000 {
+        return Err(cv_error(
+            "such that minDisparity and minDisparity+numDisparities lie in [-2000, 2000]",
+            format!("{min_d} and {nd}"),
+            "minDisparity",
+        ));
+    }
+    let sw = if mode == SgbmMode::ThreeWay {
+        if p.block_size > 0 {
+            p.block_size / 2
+        } else {
+            1
+        }
+    } else {
+        (if p.block_size > 0 { p.block_size } else { 5 }) / 2
+    } as usize;
+    let max_d = min_d + nd as i32;
+    // cv2 5.1.0 (PR #27305), modes 0 and 1 only.
+    if matches!(mode, SgbmMode::Sgbm | SgbmMode::Hh) && (w as i64 - max_d as i64) <= sw as i64 {
+        return Err(StereoError::TooSmall {
+            name: "left",
+            shape: vec![h, w],
+            expected: "Your input images are too small for your window size and max disparity, and will result in non-deterministic SGBM results (width - (minDisparity + numDisparities) must exceed blockSize/2)".into(),
+        });
+    }
+    let min_x1 = max_d.max(0) as i64;
+    let max_x1 = w as i64 + min_d.min(0) as i64;
+    let width1 = max_x1 - min_x1;
+    let invalid = 16 * (min_d - 1);
+    if width1 <= 0 || h == 0 {
+        if mode == SgbmMode::ThreeWay && h > 0 {
+            return Err(cv_error(
+                "smaller than the image width (cv2: assertion count > 0)",
+                format!("{min_d}+{nd} for width {w}"),
+                "minDisparity+numDisparities",
+            ));
+        }
+        return Ok(Array2::from_elem((h, w), invalid as i16));
+    }
+    let width1 = width1 as usize;
+    if matches!(mode, SgbmMode::Sgbm | SgbmMode::Hh | SgbmMode::ThreeWay) && sw >= width1 {
+        // cv2 reads past its cost row here (undefined behaviour).
+        return Err(StereoError::TooSmall {
+            name: "left",
+            shape: vec![h, w],
+            expected: format!(
+                "blockSize/2 = {sw} must be below the {width1} columns with a full disparity range"
+            ),
+        });
+    }
+    let p1 = if p.p1 > 0 { p.p1 } else { 2 };
+    let p2 = (if p.p2 > 0 { p.p2 } else { 5 }).max(p1.wrapping_add(1));
+    let geom = Geometry {
+        height: h,
+        width: w,
+        channels: cn,
+        min_d,
+        nd,
+        min_x1: min_x1 as usize,
+        width1,
+    };
+    let st = Setup {
+        geom,
+        ftz: p.pre_filter_cap.max(15) | 1,
+        sw2: sw,
+        sh2: sw,
+        p2_init: p2 as i16,
+        pen: Penalties {
+            p1,
+            p2,
+            saturating_casts: mode == SgbmMode::ThreeWay,
+            simd_len: nd - nd % 8,
+        },
+        decision: Decision {
+            min_d,
+            nd,
+            min_x1: min_x1 as usize,
+            width1,
+            width: w,
+            uniqueness: if p.uniqueness_ratio >= 0 {
+                p.uniqueness_ratio
+            } else {
+                10
+            },
+            disp12_max_diff: if p.disp12_max_diff > 0 {
+                p.disp12_max_diff
+            } else {
+                1
+            },
+            three_way: mode == SgbmMode::ThreeWay,
+        },
+    };
+    let raw = match mode {
+        SgbmMode::Sgbm => full_dp::run(left, right, &st, false)?,
+        SgbmMode::Hh => full_dp::run(left, right, &st, true)?,
+        SgbmMode::Hh4 => hh4::run(left, right, &st)?,
+        SgbmMode::ThreeWay => three_way::run(left, right, &st, p.block_size)?,
+    };
+    Ok(crate::median::median3(raw.view()))
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,112 @@
+//! Row-level drivers of the path recurrence shared by the modes: a horizontal path along
+//! one row (sequential in x), and the three paths from the previous row (from x-1, x and
+//! x+1), which are independent across x and run in parallel.
+
+use super::path::{reset_row, step, Penalties};
+use rayon::prelude::*;
+
+/// Columns per parallel task of the vertical step: enough work per task (a few hundred
+/// disparity vectors) that scheduling costs stay small.
+const COLUMNS_PER_TASK: usize = 32;
+
+/// Adds the horizontal path from the left (`from_left`) or from the right to `s`.
+pub fn horizontal(
+    c: &[i16],
+    s: &mut [i16],
+    nd: usize,
+    from_left: bool,
+    pen: &Penalties,
+    buf: &mut Vec<i16>,
+) {
+    buf.resize(2 * (nd + 2), 0);
+    let (mut prev, mut cur) = buf.split_at_mut(nd + 2);
+    reset_row(prev);
+    reset_row(cur);
+    let mut m = 0i16;
+    let w1 = c.len() / nd.max(1);
+    for i in 0..w1 {
+        let x = if from_left { i } else { w1 - 1 - i };
+        m = step(
+            prev,
+            m,
+            &c[x * nd..(x + 1) * nd],
+            cur,
+            Some(&mut s[x * nd..(x + 1) * nd]),
+            pen,
+        );
+        std::mem::swap(&mut prev, &mut cur);
+    }
+}
+
+/// Path rows of the three vertical-ish directions: `(width1 + 2)` columns (one zero column
+/// each side for predecessors outside the image) x 3 directions x `(nd + 2)` padded values.
+pub struct VerticalRows {
+    nd: usize,
+    width1: usize,
+    prev: Vec<i16>,
+    cur: Vec<i16>,
+    m_prev: Vec<i16>,
+    m_cur: Vec<i16>,
+}
+
+impl VerticalRows {
+    pub fn new(width1: usize, nd: usize) -> crate::Result<Self> {
+        let n = (width1 + 2) * 3 * (nd + 2);
+        let mut v = VerticalRows {
+            nd,
+            width1,
+            prev: super::alloc_i16(n, "path rows")?,
+            cur: super::alloc_i16(n, "path rows")?,
+            m_prev: vec![0; (width1 + 2) * 3],
+            m_cur: vec![0; (width1 + 2) * 3],
+        };
+        v.reset();
+        Ok(v)
+    }
+
+    /// No predecessor row (the start of a pass).
+    pub fn reset(&mut self) {
+        for buf in [&mut self.prev, &mut self.cur] {
+            buf.chunks_mut(self.nd + 2).for_each(reset_row);
+        }
+        self.m_prev.fill(0);
+        self.m_cur.fill(0);
+    }
+
+    /// One row: `s[x] += L1, L2, L3` in that order (predecessors at x-1, x, x+1 of the
+    /// previous row of the pass), then this row becomes the previous one.
+    pub fn advance(&mut self, c: &[i16], s: &mut [i16], pen: &Penalties) {
+        let (nd, w1) = (self.nd, self.width1);
+        let col = 3 * (nd + 2);
+        let prev = &self.prev;
+        let m_prev = &self.m_prev;
+        let cur = &mut self.cur[col..(w1 + 1) * col];
+        let m_cur = &mut self.m_cur[3..(w1 + 1) * 3];
+        cur.par_chunks_mut(col * COLUMNS_PER_TASK)
+            .zip(m_cur.par_chunks_mut(3 * COLUMNS_PER_TASK))
+            .zip(c.par_chunks(nd * COLUMNS_PER_TASK))
+            .zip(s.par_chunks_mut(nd * COLUMNS_PER_TASK))
+            .enumerate()
+            .for_each(|(t, (((cur, m_cur), c), s))| {
+                for j in 0..c.len() / nd {
+                    let x = t * COLUMNS_PER_TASK + j; // padded predecessor column of dir k: x + k
+                    let cx = &c[j * nd..(j + 1) * nd];
+                    let sx = &mut s[j * nd..(j + 1) * nd];
+                    for k in 0..3 {
+                        let q = (x + k) * col + k * (nd + 2);
+                        let out = &mut cur[j * col + k * (nd + 2)..j * col + (k + 1) * (nd + 2)];
+                        m_cur[3 * j + k] = step(
+                            &prev[q..q + nd + 2],
+                            m_prev[(x + k) * 3 + k],
+                            cx,
+                            out,
+                            Some(sx),
+                            pen,
+                        );
+                    }
+                }
+            });
+        std::mem::swap(&mut self.prev, &mut self.cur);
+        std::mem::swap(&mut self.m_prev, &mut self.m_cur);
+    }
+}

@@ -1,0 +1,136 @@
+//! Per-row matching cost of cv2.StereoSGBM: Birchfield-Tomasi sampling-insensitive
+//! differences on two "planes" per channel (a clipped horizontal Sobel and the raw
+//! intensity), summed over planes. Units: grey levels (raw planes divided by 4).
+//! `cost[x*nd + d]` is the cost of left column `min_x1 + x` against right column
+//! `min_x1 + x - (min_d + d)`.
+
+use ndarray::ArrayView3;
+
+/// The planes of one image row, each `width` bytes, with the BT lower/upper half-sample
+/// envelopes. Right-image rows are stored reversed so that increasing disparity walks
+/// forward in memory (vectorisable over disparities).
+#[derive(Default)]
+pub struct RowPlanes {
+    value: Vec<u8>,
+    lo: Vec<u8>,
+    hi: Vec<u8>,
+}
+
+/// Fills the `2*cn` planes of row `y`: Sobel planes first, then raw planes (cv2's order,
+/// which only matters for the `>> 2` of raw planes). Columns 0 and W-1 hold `ftz` in every
+/// plane (cv2 fills them from its clip table), wrapped to a byte as cv2's uint8 table does.
+fn fill_planes(img: &ArrayView3<u8>, y: usize, ftz: i32, reversed: bool, out: &mut RowPlanes) {
+    let (h, w, cn) = img.dim();
+    let planes = 2 * cn;
+    out.value.clear();
+    out.value.resize(planes * w, ftz as u8);
+    let yn = if y > 0 { y - 1 } else { y };
+    let ys = if y + 1 < h { y + 1 } else { y };
+    let px = |yy: usize, x: usize, c: usize| img[[yy, x, c]] as i32;
+    for c in 0..cn {
+        for x in 1..w.saturating_sub(1) {
+            let g = 2 * (px(y, x + 1, c) - px(y, x - 1, c))
+                + (px(yn, x + 1, c) - px(yn, x - 1, c))
+                + (px(ys, x + 1, c) - px(ys, x - 1, c));
+            let xo = if reversed { w - 1 - x } else { x };
+            out.value[c * w + xo] = (g.clamp(-ftz, ftz) + ftz) as u8;
+            out.value[(cn + c) * w + xo] = img[[y, x, c]];
+        }
+    }
+    out.lo.resize(planes * w, 0);
+    out.hi.resize(planes * w, 0);
+    for p in 0..planes {
+        let v = &out.value[p * w..(p + 1) * w];
+        for x in 0..w {
+            let c = v[x] as u16;
+            let l = if x > 0 {
+                ((c + v[x - 1] as u16) / 2) as u8
+            } else {
+                v[x]
+            };
+            let r = if x + 1 < w {
+                ((c + v[x + 1] as u16) / 2) as u8
+            } else {
+                v[x]
+            };
+            out.lo[p * w + x] = v[x].min(l).min(r);
+            out.hi[p * w + x] = v[x].max(l).max(r);
+        }
+    }
+}
+
+/// Reusable buffers for one thread computing cost rows.
+#[derive(Default)]
+pub struct PixelCostScratch {
+    left: RowPlanes,
+    right: RowPlanes,
+    acc: Vec<u16>,
+}
+
+/// Geometry shared by the cost kernels.
+#[derive(Clone, Copy, Debug)]
+pub struct Geometry {
+    pub height: usize,
+    pub width: usize,
+    pub channels: usize,
+    pub min_d: i32,
+    pub nd: usize,
+    /// First computed column, `max(min_d + nd, 0)`.
+    pub min_x1: usize,
+    /// Number of computed columns.
+    pub width1: usize,
+}
+
+/// `cost[x*nd + d]` for row `y` (length `width1 * nd`).
+pub fn pixel_cost_row(
+    left: &ArrayView3<u8>,
+    right: &ArrayView3<u8>,
+    y: usize,
+    geom: &Geometry,
+    ftz: i32,
+    scratch: &mut PixelCostScratch,
+    cost: &mut [i16],
+) {
+    let (w, nd, cn) = (geom.width, geom.nd, geom.channels);
+    fill_planes(left, y, ftz, false, &mut scratch.left);
+    fill_planes(right, y, ftz, true, &mut scratch.right);
+    scratch.acc.clear();
+    scratch.acc.resize(geom.width1 * nd, 0);
+    for p in 0..2 * cn {
+        let shift = if p < cn { 0 } else { 2 };
+        let (l, r) = (&scratch.left, &scratch.right);
+        let base = p * w;
+        for x in 0..geom.width1 {
+            let xi = geom.min_x1 + x;
+            // Reversed right column of disparity min_d: w-1-(xi-min_d); always in range
+            // because min_x1 >= min_d + nd and xi < w + min(min_d, 0).
+            let j0 = (w as i64 - 1 - xi as i64 + geom.min_d as i64) as usize;
+            let rr = base + j0..base + j0 + nd;
+            accumulate_bt(
+                [l.value[base + xi], l.lo[base + xi], l.hi[base + xi]],
+                &r.value[rr.clone()],
+                &r.lo[rr.clone()],
+                &r.hi[rr],
+                shift,
+                &mut scratch.acc[x * nd..(x + 1) * nd],
+            );
+        }
+    }
+    for (c, &a) in cost.iter_mut().zip(&scratch.acc) {
+        *c = a as i16;
+    }
+}
+
+crate::multiversion!(fn accumulate_bt(u: [u8; 3], v: &[u8], v0: &[u8], v1: &[u8], shift: u32, acc: &mut [u16]) => accumulate_bt_body);
+
+#[inline(always)]
+fn accumulate_bt_body(u: [u8; 3], v: &[u8], v0: &[u8], v1: &[u8], shift: u32, acc: &mut [u16]) {
+    let [u, u0, u1] = u;
+    let n = acc.len().min(v.len()).min(v0.len()).min(v1.len());
+    let (v, v0, v1, acc) = (&v[..n], &v0[..n], &v1[..n], &mut acc[..n]);
+    for i in 0..n {
+        let c0 = u.saturating_sub(v1[i]).max(v0[i].saturating_sub(u));
+        let c1 = v[i].saturating_sub(u1).max(u0.saturating_sub(v[i]));
+        acc[i] += (c0.min(c1) >> shift) as u16;
+    }
+}

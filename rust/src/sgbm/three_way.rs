@@ -1,0 +1,129 @@
+//! MODE_SGBM_3WAY: paths from the left, the top and the right, total
+//! sat(sat(L_right + L_left) + L_top), run as cv2's 4 fixed row stripes whose vertical path
+//! and box sums start afresh at each stripe's first (overlapping) row (spec 3.5). The
+//! stripes are independent, so they run in parallel with identical results.
+
+use super::block_sum::{BoxRules, CostRows};
+use super::path::{reset_row, step};
+use super::saturate::{sat_add, wrap16};
+use super::winner::{decide_row, RightMap};
+use super::Setup;
+use crate::error::Result;
+use ndarray::{Array2, ArrayView3};
+use rayon::prelude::*;
+
+const STRIPES: usize = 4;
+
+/// cv2's stripe size and overlap (the overlap uses the raw blockSize).
+pub fn stripes(height: usize, block_size: i32) -> (usize, usize) {
+    let ss = height.div_ceil(STRIPES);
+    let ov = (block_size / 2 + 1) as i64 + (0.1 * ss as f64).ceil() as i64;
+    (ss, ov.max(0) as usize)
+}
+
+pub fn run(
+    left: ArrayView3<u8>,
+    right: ArrayView3<u8>,
+    st: &Setup,
+    block_size: i32,
+) -> Result<Array2<i16>> {
+    let g = st.geom;
+    let (h, w) = (g.height, g.width);
+    let (ss, ov) = stripes(h, block_size);
+    let bufs: Vec<Result<Vec<i16>>> = (0..STRIPES)
+        .into_par_iter()
+        .map(|i| stripe(left, right, st, i, ss, ov))
+        .collect();
+    let mut bufs_ok = Vec::with_capacity(STRIPES);
+    for b in bufs {
+        bufs_ok.push(b?);
+    }
+    let mut out = Array2::<i16>::zeros((h, w));
+    for (i, mut row) in out.rows_mut().into_iter().enumerate() {
+        let src = (ov + i % ss) * w;
+        for (o, &v) in row.iter_mut().zip(&bufs_ok[i / ss][src..src + w]) {
+            *o = v;
+        }
+    }
+    Ok(out)
+}
+
+fn stripe(
+    left: ArrayView3<u8>,
+    right: ArrayView3<u8>,
+    st: &Setup,
+    i: usize,
+    ss: usize,
+    ov: usize,
+) -> Result<Vec<i16>> {
+    let g = st.geom;
+    let (h, w, nd, w1) = (g.height, g.width, g.nd, g.width1);
+    let n = w1 * nd;
+    let start = ((i * ss) as i64 - ov as i64).clamp(0, h as i64) as usize;
+    let end = ((i + 1) * ss).min(h);
+    let dst_offset = if i == 0 { ov } else { 0 };
+    let mut disp = vec![wrap16(st.decision.invalid()); (ss + ov) * w];
+    if start >= end {
+        return Ok(disp);
+    }
+    let mut rows = CostRows::new(
+        left,
+        right,
+        g,
+        st.ftz,
+        (st.sw2, st.sh2),
+        st.p2_init,
+        BoxRules::ThreeWay,
+        start,
+        1,
+        false,
+    )?;
+    let pen = &st.pen;
+    let pad = nd + 2;
+    let mut c = super::alloc_i16(n, "cost row")?;
+    let mut hor = super::alloc_i16((w1 + 1) * pad, "left paths")?; // column 0: no predecessor
+    let mut top = super::alloc_i16(w1 * pad, "top paths")?;
+    let mut top_min = vec![0i16; w1];
+    let mut tmp = vec![0i16; pad];
+    let (mut rprev, mut rcur) = (vec![0i16; pad], vec![0i16; pad]);
+    let mut s = super::alloc_i16(n, "path sums")?;
+    let mut map = RightMap::default();
+    hor.chunks_mut(pad).for_each(reset_row);
+    top.chunks_mut(pad).for_each(reset_row);
+    reset_row(&mut tmp);
+    for y in start..end {
+        rows.fill(&mut c);
+        let mut m = 0i16;
+        for x in 0..w1 {
+            let (done, rest) = hor.split_at_mut((x + 1) * pad);
+            m = step(
+                &done[x * pad..],
+                m,
+                &c[x * nd..(x + 1) * nd],
+                &mut rest[..pad],
+                None,
+                pen,
+            );
+            let t = &mut top[x * pad..(x + 1) * pad];
+            top_min[x] = step(t, top_min[x], &c[x * nd..(x + 1) * nd], &mut tmp, None, pen);
+            t.copy_from_slice(&tmp);
+        }
+        reset_row(&mut rprev);
+        reset_row(&mut rcur);
+        let mut m = 0i16;
+        for x in (0..w1).rev() {
+            m = step(&rprev, m, &c[x * nd..(x + 1) * nd], &mut rcur, None, pen);
+            let (l, t) = (
+                &hor[(x + 1) * pad + 1..(x + 2) * pad - 1],
+                &top[x * pad + 1..(x + 1) * pad - 1],
+            );
+            for (d, sv) in s[x * nd..(x + 1) * nd].iter_mut().enumerate() {
+                *sv = sat_add(sat_add(rcur[d + 1], l[d]), t[d]);
+            }
+            std::mem::swap(&mut rprev, &mut rcur);
+        }
+        let r = dst_offset + (y - start);
+        decide_row(&s, &mut disp[r * w..(r + 1) * w], &st.decision, &mut map);
+    }
+    Ok(disp)
+}
