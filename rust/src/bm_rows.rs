@@ -60,8 +60,9 @@ impl Match {
         if den != 0 {
             // C's truncating division. The quotient lies in [-128, 128] and a non-integer one is
             // at least 1 / den from an integer, far above the f64 rounding error, so truncating
-            // the f64 quotient gives the same integer (and is much cheaper than an idiv).
-            q = ((256 * (p - n)) as f64 / den as f64).trunc() as i64;
+            // the f64 quotient (`as` truncates) gives the same integer, and is much cheaper
+            // than an integer division.
+            q = ((256 * (p - n)) as f64 / den as f64) as i64;
         }
         256 * (max_disp - self.k as i64) + q
     }
@@ -393,6 +394,24 @@ mod avx2 {
         _mm256_cvtepu8_epi16(_mm_loadu_si128(p as *const __m128i))
     }
 
+    /// Bit 16 k + l of the result is lane l of `masks[k]` (each lane all ones or all zeros);
+    /// N <= 8, so 128 bits hold them all.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn lane_bits<const N: usize>(masks: &[__m256i; N]) -> u128 {
+        let mut bits = 0u128;
+        let mut k = 0;
+        while k < N {
+            let b = if k + 1 < N { masks[k + 1] } else { _mm256_setzero_si256() };
+            // packs interleaves 128-bit halves: [a0-7 b0-7 a8-15 b8-15]; the permute restores
+            // [a0-15 b0-15], so byte i of the movemask is lane i of a, byte 16 + i lane i of b.
+            let packed = _mm256_permute4x64_epi64::<0b11_01_10_00>(_mm256_packs_epi16(masks[k], b));
+            bits |= (_mm256_movemask_epi8(packed) as u32 as u128) << (16 * k);
+            k += 2;
+        }
+        bits
+    }
+
     /// The row pass for nd = 16 N with the window sums and the cost vector of a pixel held in
     /// N registers (no loads or stores for them). Returns false when `bounds_hold` fails.
     #[target_feature(enable = "avx2,popcnt")]
@@ -470,40 +489,33 @@ mod avx2 {
             }
             let m128 = _mm_min_epu16(_mm256_castsi256_si128(vmin), _mm256_extracti128_si256::<1>(vmin));
             let best = (_mm_cvtsi128_si32(_mm_minpos_epu16(m128)) & 0xffff) as u16;
+            // Lane masks as bits (bit k = disparity index k): no loop exit at a random chunk,
+            // so no branch to mispredict per pixel.
             let vbest = _mm256_set1_epi16(best as i16);
-            let mut kstar = 0;
-            for (k, ck) in cur.iter().enumerate() {
-                let mask = _mm256_movemask_epi8(_mm256_cmpeq_epi16(*ck, vbest)) as u32;
-                if mask != 0 {
-                    kstar = 16 * k + (mask.trailing_zeros() / 2) as usize;
-                    break;
+            let mut eq = [_mm256_setzero_si256(); N];
+            for k in 0..N {
+                eq[k] = _mm256_cmpeq_epi16(cur[k], vbest);
+            }
+            let kstar = lane_bits(&eq).trailing_zeros() as usize;
+            let s = best as i64;
+            if ctx.uniqueness_ratio > 0 {
+                let thr = (s + s * ctx.uniqueness_ratio / 100).min(u16::MAX as i64) as u16;
+                let vthr = _mm256_set1_epi16(thr as i16);
+                let mut le = [_mm256_setzero_si256(); N];
+                for k in 0..N {
+                    le[k] = _mm256_cmpeq_epi16(_mm256_min_epu16(cur[k], vthr), cur[k]);
+                }
+                // Ambiguous if a cost within the threshold lies outside k*-1 ..= k*+1.
+                let exempt = (0b111u128 << kstar) >> 1;
+                if lane_bits(&le) & !exempt != 0 {
+                    out[j] = None;
+                    continue;
                 }
             }
             for (k, ck) in cur.iter().enumerate() {
                 store(spill.as_mut_ptr().add(16 * k), *ck);
             }
             let costs = &spill[..nd];
-            let s = best as i64;
-            if ctx.uniqueness_ratio > 0 {
-                let thr = (s + s * ctx.uniqueness_ratio / 100).min(u16::MAX as i64) as u16;
-                let vthr = _mm256_set1_epi16(thr as i16);
-                let mut within = 0u32;
-                for ck in cur.iter() {
-                    let le = _mm256_cmpeq_epi16(_mm256_min_epu16(*ck, vthr), *ck);
-                    within += (_mm256_movemask_epi8(le) as u32).count_ones();
-                }
-                let mut near = 1;
-                if kstar > 0 && costs[kstar - 1] <= thr {
-                    near += 1;
-                }
-                if kstar + 1 < nd && costs[kstar + 1] <= thr {
-                    near += 1;
-                }
-                if within / 2 > near {
-                    out[j] = None;
-                    continue;
-                }
-            }
             out[j] = Some(decide_tail(costs, kstar, s));
         }
         true

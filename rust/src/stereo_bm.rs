@@ -170,6 +170,36 @@ fn to_pixels(disp: &[i16], fine: &[i32], filtered: i16, (h, w): (usize, usize)) 
     Array2::from_shape_vec((h, w), v).unwrap_or_else(|_| Array2::from_elem((h, w), f32::NAN))
 }
 
+/// Writes decisions as OpenCV stores them: the x16 value (a C cast to int16, which wraps only
+/// for extreme disparities), the cost, and optionally the 1/256 px value.
+fn store_decisions(decisions: &[Option<Match>], max_disp: i64, filtered: i16, out: &mut [i16], cost: &mut [i32], fine: Option<&mut [i32]>) {
+    match fine {
+        None => {
+            for ((m, o), c) in decisions.iter().zip(out.iter_mut()).zip(cost.iter_mut()) {
+                match m {
+                    Some(m) => {
+                        *o = ((m.fine(max_disp) + 15) >> 4) as i16;
+                        *c = m.cost as i32;
+                    }
+                    None => *o = filtered,
+                }
+            }
+        }
+        Some(fine) => {
+            for (((m, o), c), f) in decisions.iter().zip(out.iter_mut()).zip(cost.iter_mut()).zip(fine.iter_mut()) {
+                match m {
+                    Some(m) => {
+                        *f = m.fine(max_disp) as i32;
+                        *o = ((*f as i64 + 15) >> 4) as i16;
+                        *c = m.cost as i32;
+                    }
+                    None => *o = filtered,
+                }
+            }
+        }
+    }
+}
+
 fn shape_error(h: usize, w: usize) -> StereoError {
     StereoError::TooSmall { name: "left", shape: vec![h, w], expected: "an image whose pixels can be counted".into() }
 }
@@ -266,28 +296,16 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
             st.sums.row(&ctx, y, y > a, &mut st.decisions);
             let r = y - ys;
             let out = &mut rows[r * w..(r + 1) * w];
-            for (j, m) in st.decisions.iter().enumerate() {
-                // The 16-bit value as OpenCV stores it (a C cast: wraps for extreme disparities).
-                let (v16, fine, cost) = match m {
-                    Some(m) => {
-                        let fine = m.fine(max_disp);
-                        (((fine + 15) >> 4) as i16, fine as i32, m.cost as i32)
-                    }
-                    None => (filtered, 0, 0),
-                };
-                let c = lofs + j;
-                if c < w {
-                    out[c] = v16;
-                    st.cost[c] = cost;
-                    if float_output {
-                        st.fine[r * w + c] = fine;
-                    }
-                } else {
-                    st.overflow[r * overflow_cols + c - w] = v16;
-                    if float_output {
-                        st.overflow_fine[r * overflow_cols + c - w] = fine;
-                    }
-                }
+            // Decisions of image columns lofs.. and of the virtual columns past W (md > 0).
+            let inside = width1.min(w - lofs);
+            let (real, virt) = st.decisions.split_at(inside);
+            let fine_row = if float_output { Some(&mut st.fine[r * w..(r + 1) * w]) } else { None };
+            store_decisions(real, max_disp, filtered, &mut out[lofs..lofs + inside], &mut st.cost[lofs..lofs + inside], fine_row.map(|f| &mut f[lofs..lofs + inside]));
+            if !virt.is_empty() {
+                let o = r * overflow_cols;
+                let fine_virt = if float_output { Some(&mut st.overflow_fine[o..o + virt.len()]) } else { None };
+                let mut cost_virt = vec![0i32; virt.len()];
+                store_decisions(virt, max_disp, filtered, &mut st.overflow[o..o + virt.len()], &mut cost_virt, fine_virt);
             }
             if p.disp12_max_diff >= 0 {
                 validate_row(out, &st.cost, md, nd, p.disp12_max_diff as i64, &mut st.validate);
