@@ -506,7 +506,7 @@ mod avx2 {
                     le[k] = _mm256_cmpeq_epi16(_mm256_min_epu16(cur[k], vthr), cur[k]);
                 }
                 // Ambiguous if a cost within the threshold lies outside k*-1 ..= k*+1.
-                let exempt = (0b111u128 << kstar) >> 1;
+                let exempt = if kstar == 0 { 0b11u128 } else { 0b111u128 << (kstar - 1) };
                 if lane_bits(&le) & !exempt != 0 {
                     out[j] = None;
                     continue;

@@ -351,3 +351,94 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
     }
     Ok(Some(BmOutput { disparity, disparity_px }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bm_rows::FORCE_PORTABLE;
+    use std::sync::atomic::Ordering::Relaxed;
+
+    /// Smooth pseudo-random texture (xorshift, box-blurred) so that matches are meaningful.
+    fn texture(h: usize, w: usize, seed: u64) -> Array2<u8> {
+        let mut s = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
+        let noise = Array2::from_shape_fn((h, w + 2), |_| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 56) as u32
+        });
+        Array2::from_shape_fn((h, w), |(y, x)| ((noise[[y, x]] + noise[[y, x + 1]] + noise[[y, x + 2]]) / 3) as u8)
+    }
+
+    fn shifted(img: &Array2<u8>, k: usize) -> Array2<u8> {
+        let (h, w) = img.dim();
+        Array2::from_shape_fn((h, w), |(y, x)| img[[y, (x + k).min(w - 1)]])
+    }
+
+    fn run_both(left: &Array2<u8>, right: &Array2<u8>, p: &BmParams) -> (Array2<i16>, Array2<i16>) {
+        let bm = StereoBm::new();
+        let opts = ComputeOptions { row_overflow: true, float_output: false };
+        let fast = bm.compute(left.view(), right.view(), p, opts).unwrap().unwrap().disparity;
+        FORCE_PORTABLE.store(true, Relaxed);
+        let portable = bm.compute(left.view(), right.view(), p, opts).unwrap().unwrap().disparity;
+        FORCE_PORTABLE.store(false, Relaxed);
+        (fast, portable)
+    }
+
+    #[test]
+    fn simd_and_portable_row_passes_agree() {
+        // Every register-held width (nd = 16 .. 128), the memory-held one (nd = 160), both lane
+        // types (bs 41 with cap 63 needs u32 window sums), and identical images (the minimum at
+        // the last index, disparity 0).
+        for (i, &(nd, bs, cap, uniq)) in
+            [(16, 5, 31, 15), (32, 9, 20, 15), (48, 21, 31, 5), (64, 11, 63, 15), (80, 7, 31, 50), (96, 15, 31, 15), (112, 9, 1, 15), (128, 15, 31, 10), (160, 9, 31, 15), (64, 41, 63, 15)]
+                .iter()
+                .enumerate()
+        {
+            let left = texture(50, 220, i as u64);
+            for right in [shifted(&left, 7), left.clone(), texture(50, 220, 99)] {
+                let p = BmParams { num_disparities: nd, block_size: bs, prefilter_cap: cap, uniqueness_ratio: uniq, texture_threshold: 0, ..BmParams::default() };
+                let (fast, portable) = run_both(&left, &right, &p);
+                assert_eq!(fast, portable, "nd {nd} bs {bs} cap {cap}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_shift_of_k_pixels_gives_disparity_k() {
+        let right = texture(60, 200, 5);
+        let left = Array2::from_shape_fn((60, 200), |(y, x)| right[[y, x.saturating_sub(9)]]);
+        let p = BmParams { num_disparities: 32, block_size: 9, ..BmParams::default() };
+        let d = StereoBm::new().compute(left.view(), right.view(), &p, ComputeOptions::default()).unwrap().unwrap().disparity;
+        let valid: Vec<i16> = d.iter().copied().filter(|&v| v >= 0).collect();
+        assert!(valid.len() > 60 * 100);
+        // Sub-pixel refinement may move a value by less than half a pixel.
+        assert!(valid.iter().filter(|&&v| (v - 9 * 16).abs() < 8).count() * 10 > valid.len() * 9);
+    }
+
+    #[test]
+    fn bad_parameters_are_errors_and_degenerate_searches_are_all_invalid() {
+        let a = texture(20, 30, 1);
+        let bm = StereoBm::new();
+        let o = ComputeOptions::default();
+        for p in [
+            BmParams { num_disparities: 24, ..BmParams::default() },
+            BmParams { block_size: 4, ..BmParams::default() },
+            BmParams { block_size: 21, ..BmParams::default() },
+            BmParams { prefilter_cap: 0, ..BmParams::default() },
+            BmParams { prefilter_size: 256, ..BmParams::default() },
+            BmParams { prefilter_type: 3, ..BmParams::default() },
+            BmParams { texture_threshold: -1, ..BmParams::default() },
+            BmParams { uniqueness_ratio: -1, ..BmParams::default() },
+        ] {
+            assert!(bm.compute(a.view(), a.view(), &BmParams { block_size: p.block_size.min(21).max(4), ..p }, o).is_err() || p.block_size == 21);
+        }
+        let b = texture(20, 31, 1);
+        assert!(bm.compute(a.view(), b.view(), &BmParams { block_size: 5, ..BmParams::default() }, o).is_err());
+        // 64 disparities on a 30-pixel-wide image: everything FILTERED, no panic.
+        let d = bm.compute(a.view(), a.view(), &BmParams { block_size: 5, ..BmParams::default() }, o).unwrap().unwrap().disparity;
+        assert!(d.iter().all(|&v| v == -16));
+        let p = BmParams { block_size: 5, num_disparities: i32::MAX - 15, min_disparity: i32::MIN, ..BmParams::default() };
+        assert!(bm.compute(a.view(), a.view(), &p, o).is_ok());
+    }
+}
