@@ -82,7 +82,8 @@ def main() -> None:
     print(f"load average before: {os.getloadavg()}  (2 cores shared; numbers are noisy when busy)")
     results = {}
     for n in args.threads:
-        env = dict(os.environ, RAYON_NUM_THREADS=str(n))
+        # numpy's OpenBLAS threads may spin after start-up and steal the 2 cores from both.
+        env = dict(os.environ, RAYON_NUM_THREADS=str(n), OPENBLAS_NUM_THREADS="1")
         out = subprocess.run(
             [sys.executable, __file__, "--child", str(n), "--runs", str(args.runs)], env=env, capture_output=True, text=True, check=True
         )

@@ -441,8 +441,26 @@ mod avx2 {
                         let (lc, rb) = (ctx.lcol[i] as usize, ctx.rcol[i] as usize);
                         let (li, lo) = (*lp.add(ri * w + lc), *lp.add(ro * w + lc));
                         let (vi, vo) = (_mm256_set1_epi16(li as i16), _mm256_set1_epi16(lo as i16));
+                        let (bi, bo) = (_mm256_set1_epi8(li as i8), _mm256_set1_epi8(lo as i8));
                         let (rin, rout) = (rp.add(ri * w + rb), rp.add(ro * w + rb));
-                        for k in 0..N {
+                        // 32 disparities at a time in bytes: prefiltered values are <= 126, so
+                        // |l - r| <= 126 and the change |li - a| - |lo - b| fits an i8.
+                        let mut k = 0;
+                        while k + 1 < N {
+                            let a = _mm256_loadu_si256(rin.add(16 * k) as *const __m256i);
+                            let b = _mm256_loadu_si256(rout.add(16 * k) as *const __m256i);
+                            let da = _mm256_or_si256(_mm256_subs_epu8(a, bi), _mm256_subs_epu8(bi, a));
+                            let db = _mm256_or_si256(_mm256_subs_epu8(b, bo), _mm256_subs_epu8(bo, b));
+                            let delta = _mm256_sub_epi8(da, db);
+                            let d0 = _mm256_cvtepi8_epi16(_mm256_castsi256_si128(delta));
+                            let d1 = _mm256_cvtepi8_epi16(_mm256_extracti128_si256::<1>(delta));
+                            $v[k] = _mm256_add_epi16(load(c.add(16 * k)), d0);
+                            $v[k + 1] = _mm256_add_epi16(load(c.add(16 * k + 16)), d1);
+                            store(c.add(16 * k), $v[k]);
+                            store(c.add(16 * k + 16), $v[k + 1]);
+                            k += 2;
+                        }
+                        if k < N {
                             // |l - r| of values < 256 fits i16; a column sum stays below 2**15.
                             let da = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rin.add(16 * k)), vi));
                             let db = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rout.add(16 * k)), vo));

@@ -31,7 +31,6 @@ pub fn xsobel(src: ArrayView2<u8>, cap: u8, out: &mut [u8]) {
     if h == 0 || w == 0 {
         return;
     }
-    let cap_i = cap as i32;
     let (mut b0, mut b1, mut b2) = (Vec::new(), Vec::new(), Vec::new());
     for y in 0..h {
         let orow = &mut out[y * w..(y + 1) * w];
@@ -45,10 +44,12 @@ pub fn xsobel(src: ArrayView2<u8>, cap: u8, out: &mut [u8]) {
         orow[0] = cap;
         orow[w - 1] = cap;
         if w >= 3 {
-            for x in 1..w - 1 {
-                let d = |r: &[u8]| r[x + 1] as i32 - r[x - 1] as i32;
-                let g = d(ru) + 2 * d(rc) + d(rd);
-                orow[x] = (g.clamp(-cap_i, cap_i) + cap_i) as u8;
+            // Shifted slices instead of indices, so the loop has no bounds checks and vectorises.
+            let (lu, lc, ld) = (&ru[..w - 2], &rc[..w - 2], &rd[..w - 2]);
+            let (hu, hc, hd) = (&ru[2..], &rc[2..], &rd[2..]);
+            for (i, o) in orow[1..w - 1].iter_mut().enumerate() {
+                let g = (hu[i] as i16 - lu[i] as i16) + 2 * (hc[i] as i16 - lc[i] as i16) + (hd[i] as i16 - ld[i] as i16);
+                *o = (g.clamp(-(cap as i16), cap as i16) + cap as i16) as u8;
             }
         }
     }
