@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import sys
 import threading
+import time
 
 import cv2
 import numpy as np
@@ -259,13 +260,16 @@ def test_eight_threads_share_one_matcher():
     sequential = [bm.compute(l_, r_) for l_, r_ in pairs]
     results: list = [None] * 8
     errors: list = []
+    spans: list = []
     barrier = threading.Barrier(8)
 
     def work(i):
         try:
             barrier.wait()
             for _ in range(3):
+                t0 = time.perf_counter()
                 results[i] = bm.compute(*pairs[i])
+                spans.append((t0, time.perf_counter()))
         except Exception as e:  # noqa: BLE001 - reported below
             errors.append(e)
 
@@ -277,6 +281,8 @@ def test_eight_threads_share_one_matcher():
     assert not errors
     for got, want in zip(results, sequential):
         np.testing.assert_array_equal(got, want)
+    # Some calls ran at the same time (the GIL is released inside compute).
+    assert any(a0 < b1 and b0 < a1 for i, (a0, a1) in enumerate(spans) for (b0, b1) in spans[i + 1 :])
 
 
 def test_compute_releases_the_gil():
@@ -352,3 +358,28 @@ def test_extreme_parameters_give_an_answer_not_a_crash(setting):
         theirs = cv2.StereoBM_create(16, 9)
         getattr(theirs, setting[0])(setting[1])
         np.testing.assert_array_equal(d, theirs.compute(left, right))
+
+
+def test_constructors_and_file_methods_reject_wrong_types(tmp_path):
+    for bad in (1.5, "64", True):
+        with pytest.raises(TypeError):
+            stereors.StereoBM_create(bad)
+        with pytest.raises(TypeError):
+            stereors.StereoBM.create(16, bad)
+    bm = stereors.StereoBM_create()
+    with pytest.raises(TypeError, match="fs"):
+        bm.write("params.yml")
+    fs = cv2.FileStorage(".yml", cv2.FILE_STORAGE_WRITE | cv2.FILE_STORAGE_MEMORY)
+    with pytest.raises(TypeError, match="name"):
+        bm.write(fs, 5)
+    fs.release()
+    with pytest.raises(TypeError):
+        bm.save(None)
+    # A failed save leaves no file behind; a good one replaces the old file whole.
+    target = tmp_path / "bm.yml"
+    target.write_text("old")
+    bm.save(target)
+    assert target.read_text().startswith("%YAML") and not list(tmp_path.glob(".bm.yml.*"))
+    with pytest.raises(StereoError, match="name_"):
+        (tmp_path / "other.yml").write_text("%YAML:1.0\n---\nmy_object:\n   name: StereoMatcher.SGBM\n")
+        stereors.StereoBM.load(tmp_path / "other.yml")
