@@ -2,6 +2,7 @@
 //! The Python bindings live in `py/` behind the `python` feature and only translate.
 
 pub mod block_matching;
+pub mod bm_rows;
 pub mod depth;
 pub mod edges;
 pub mod error;
@@ -9,8 +10,14 @@ pub mod grid;
 pub mod median;
 pub mod occupancy;
 pub mod parallel;
+pub mod prefilter;
+pub mod roi;
 pub mod sgbm;
 pub mod simd;
+pub mod speckle;
+pub mod stereo_bm;
+pub mod validate_disparity;
+pub mod window;
 
 pub use error::{Result, StereoError};
 
