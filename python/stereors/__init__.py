@@ -35,6 +35,7 @@ from .grid import edge_depth, grid_reduce
 from .occupancy import fuse_occupancy
 from .rig import StereoRig
 from .stereo_bm import StereoBM, StereoBM_create
+from .stereo_sgbm import StereoSGBM, StereoSGBM_create
 
 __version__ = "0.1.0"
 
@@ -51,6 +52,8 @@ __all__ = [
     "StereoBM_create",
     "StereoError",
     "StereoRig",
+    "StereoSGBM",
+    "StereoSGBM_create",
     "disparity_to_depth",
     "edge_depth",
     "filterSpeckles",

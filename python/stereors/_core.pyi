@@ -69,3 +69,18 @@ def valid_disparity_roi(
     number_of_disparities: int,
     block_size: int,
 ) -> tuple[int, int, int, int]: ...
+def stereo_sgbm(
+    left: npt.NDArray[np.uint8],
+    right: npt.NDArray[np.uint8],
+    min_disparity: int,
+    num_disparities: int,
+    block_size: int,
+    p1: int,
+    p2: int,
+    disp12_max_diff: int,
+    pre_filter_cap: int,
+    uniqueness_ratio: int,
+    speckle_window_size: int,
+    speckle_range: int,
+    mode: int,
+) -> npt.NDArray[np.int16]: ...

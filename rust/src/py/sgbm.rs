@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 
 #[pyfunction]
-#[pyo3(signature = (left, right, min_disparity, num_disparities, block_size, p1, p2, disp12_max_diff, pre_filter_cap, uniqueness_ratio, mode))]
+#[pyo3(signature = (left, right, min_disparity, num_disparities, block_size, p1, p2, disp12_max_diff, pre_filter_cap, uniqueness_ratio, speckle_window_size, speckle_range, mode))]
 #[allow(clippy::too_many_arguments)]
 fn stereo_sgbm<'py>(
     py: Python<'py>,
@@ -20,6 +20,8 @@ fn stereo_sgbm<'py>(
     disp12_max_diff: i32,
     pre_filter_cap: i32,
     uniqueness_ratio: i32,
+    speckle_window_size: i32,
+    speckle_range: i32,
     mode: i32,
 ) -> PyResult<Bound<'py, PyArray2<i16>>> {
     let (l, r) = (left.as_array(), right.as_array());
@@ -32,6 +34,8 @@ fn stereo_sgbm<'py>(
         disp12_max_diff,
         pre_filter_cap,
         uniqueness_ratio,
+        speckle_window_size,
+        speckle_range,
         mode,
     };
     let out = py.detach(|| sgbm::stereo_sgbm(l, r, &p)).map_err(to_py)?;

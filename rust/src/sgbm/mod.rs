@@ -1,8 +1,8 @@
 //! cv2.StereoSGBM, bit-exact with OpenCV 5.1.0 (docs/opencv-stereo-spec.md section 3):
 //! Birchfield-Tomasi costs, box aggregation, 5-, 8-, 3- or 4-path semi-global
 //! aggregation in cv2's saturating int16 arithmetic, winner/uniqueness/sub-pixel/LR rules,
-//! then a 3x3 median. Output: int16 disparities in 1/16 px, invalid = 16*(minDisparity-1).
-//! Speckle filtering is the caller's (the shared `filterSpeckles`).
+//! then a 3x3 median and the shared speckle filter (`crate::speckle`). Output: int16
+//! disparities in 1/16 px, invalid = 16*(minDisparity-1).
 
 mod block_sum;
 mod full_dp;
@@ -51,6 +51,8 @@ pub struct SgbmParams {
     pub disp12_max_diff: i32,
     pub pre_filter_cap: i32,
     pub uniqueness_ratio: i32,
+    pub speckle_window_size: i32,
+    pub speckle_range: i32,
     pub mode: i32,
 }
 
@@ -95,8 +97,8 @@ fn cv_error(expected: &'static str, value: String, name: &'static str) -> Stereo
     }
 }
 
-/// Disparity map of cv2.StereoSGBM.compute before speckle filtering (the 3x3 median
-/// included). `left`/`right` are (H, W, channels) uint8 with 1 or 3 channels.
+/// Disparity map of cv2.StereoSGBM.compute. `left`/`right` are (H, W, channels) uint8 with
+/// 1 or 3 channels.
 pub fn stereo_sgbm(
     left: ArrayView3<u8>,
     right: ArrayView3<u8>,
@@ -242,7 +244,18 @@ pub fn stereo_sgbm(
         SgbmMode::Hh4 => hh4::run(left, right, &st)?,
         SgbmMode::ThreeWay => three_way::run(left, right, &st, p.block_size)?,
     };
-    Ok(crate::median::median3(raw.view()))
+    let mut disp = crate::median::median3(raw.view());
+    if p.speckle_window_size > 0 {
+        // cv2 passes 16*speckleRange as the difference; its IPP path casts it to int16.
+        let max_diff = wrap16_i64(16i32.wrapping_mul(p.speckle_range));
+        let new_val = invalid as i16;
+        crate::speckle::filter_speckles(disp.view_mut(), new_val, p.speckle_window_size as i64, max_diff, &mut Default::default())?;
+    }
+    Ok(disp)
+}
+
+fn wrap16_i64(v: i32) -> i64 {
+    v as i16 as i64
 }
 
 #[cfg(test)]
