@@ -35,7 +35,14 @@ from .grid import edge_depth, grid_reduce
 from .occupancy import fuse_occupancy
 from .rig import StereoRig
 from .stereo_bm import StereoBM, StereoBM_create
-from .stereo_sgbm import StereoSGBM, StereoSGBM_create
+from .stereo_sgbm import (
+    StereoSGBM,
+    StereoSGBM_create,
+    StereoSGBM_MODE_HH,
+    StereoSGBM_MODE_HH4,
+    StereoSGBM_MODE_SGBM,
+    StereoSGBM_MODE_SGBM_3WAY,
+)
 
 __version__ = "0.1.0"
 
@@ -53,6 +60,10 @@ __all__ = [
     "StereoError",
     "StereoRig",
     "StereoSGBM",
+    "StereoSGBM_MODE_HH",
+    "StereoSGBM_MODE_HH4",
+    "StereoSGBM_MODE_SGBM",
+    "StereoSGBM_MODE_SGBM_3WAY",
     "StereoSGBM_create",
     "disparity_to_depth",
     "edge_depth",

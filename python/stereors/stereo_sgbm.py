@@ -44,7 +44,14 @@ from ._cvcompat import c_int, cv_error
 from ._filestorage import CvFileStorage
 from .stereo_bm import StereoBM
 
-__all__ = ["StereoSGBM", "StereoSGBM_create"]
+__all__ = [
+    "StereoSGBM",
+    "StereoSGBM_MODE_HH",
+    "StereoSGBM_MODE_HH4",
+    "StereoSGBM_MODE_SGBM",
+    "StereoSGBM_MODE_SGBM_3WAY",
+    "StereoSGBM_create",
+]
 
 MODE_SGBM = 0
 MODE_HH = 1
@@ -52,6 +59,9 @@ MODE_SGBM_3WAY = 2
 MODE_HH4 = 3
 DISP_SHIFT = 4
 DISP_SCALE = 16
+# cv2 5.x's module-level names for the modes.
+StereoSGBM_MODE_SGBM, StereoSGBM_MODE_HH = MODE_SGBM, MODE_HH
+StereoSGBM_MODE_SGBM_3WAY, StereoSGBM_MODE_HH4 = MODE_SGBM_3WAY, MODE_HH4
 
 _INPUT_ASSERTION = "left.size() == right.size() && left.type() == right.type() && left.depth() == CV_8U"
 _SGBM_FUNC = "void cv::computeDisparitySGBM(const Mat&, const Mat&, Mat&, const StereoSGBMParams&)"

@@ -52,8 +52,13 @@ where
 /// Like [`for_each_stripe`], but stripe `i` also gets `states[i]`: per-stripe scratch that a
 /// caller keeps between calls (so buffers are reused, never shared between threads).
 /// `states` is resized to the number of stripes with `S::default()`.
-pub fn for_each_stripe_with<T, S, F>(out: &mut [T], width: usize, rows_per_stripe: usize, states: &mut Vec<S>, fill: F)
-where
+pub fn for_each_stripe_with<T, S, F>(
+    out: &mut [T],
+    width: usize,
+    rows_per_stripe: usize,
+    states: &mut Vec<S>,
+    fill: F,
+) where
     T: Send,
     S: Send + Default,
     F: Fn(usize, &mut [T], &mut S) + Sync,

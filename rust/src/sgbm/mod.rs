@@ -89,6 +89,45 @@ pub(crate) fn alloc_i16(len: usize, what: &'static str) -> Result<Vec<i16>> {
     Ok(v)
 }
 
+/// Memory the machine can give now (Linux: MemAvailable), or None where unknown.
+fn available_memory() -> Option<u128> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u128 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Refuses a call whose buffers (estimated per mode, in bytes) cannot fit, naming the size,
+/// before anything is allocated: touching more memory than there is would get the process
+/// killed instead of raising.
+fn check_memory(geom: &Geometry, sh2: usize, mode: SgbmMode) -> Result<()> {
+    let row = geom.width1 as u128 * geom.nd as u128 * 2;
+    let ring = |batch: u128| (batch + 2 * sh2 as u128 + 2) * row;
+    let h = geom.height as u128;
+    let paths = 2 * (geom.width1 as u128 + 2) * 3 * (geom.nd as u128 + 2) * 2;
+    let bytes = match mode {
+        SgbmMode::Sgbm => ring(4) + 8 * row + paths,
+        SgbmMode::Hh | SgbmMode::Hh4 => ring(16) + 2 * h * row + paths,
+        SgbmMode::ThreeWay => 4 * (ring(1) + 6 * row),
+    };
+    let limit = available_memory().map_or(MAX_VOLUME_BYTES as u128, |a| {
+        (a * 3 / 4).min(MAX_VOLUME_BYTES as u128)
+    });
+    if bytes > limit {
+        return Err(StereoError::InvalidParameter {
+            name: "numDisparities",
+            value: format!(
+                "{} (the cost buffers of this call need {} MiB, at most {} MiB can be used)",
+                geom.nd,
+                bytes >> 20,
+                limit >> 20
+            ),
+            expected: "small enough for the image size that the cost buffers fit in memory",
+        });
+    }
+    Ok(())
+}
+
 fn cv_error(expected: &'static str, value: String, name: &'static str) -> StereoError {
     StereoError::InvalidParameter {
         name,
@@ -196,6 +235,19 @@ pub fn stereo_sgbm(
             ),
         });
     }
+    check_memory(
+        &Geometry {
+            height: h,
+            width: w,
+            channels: cn,
+            min_d,
+            nd,
+            min_x1: min_x1 as usize,
+            width1,
+        },
+        sw,
+        mode,
+    )?;
     let p1 = if p.p1 > 0 { p.p1 } else { 2 };
     let p2 = (if p.p2 > 0 { p.p2 } else { 5 }).max(p1.wrapping_add(1));
     let geom = Geometry {
@@ -249,7 +301,13 @@ pub fn stereo_sgbm(
         // cv2 passes 16*speckleRange as the difference; its IPP path casts it to int16.
         let max_diff = wrap16_i64(16i32.wrapping_mul(p.speckle_range));
         let new_val = invalid as i16;
-        crate::speckle::filter_speckles(disp.view_mut(), new_val, p.speckle_window_size as i64, max_diff, &mut Default::default())?;
+        crate::speckle::filter_speckles(
+            disp.view_mut(),
+            new_val,
+            p.speckle_window_size as i64,
+            max_diff,
+            &mut Default::default(),
+        )?;
     }
     Ok(disp)
 }
