@@ -70,11 +70,7 @@ fn check(left: &ArrayView2<u8>, right: &ArrayView2<u8>, p: &SadParams) -> Result
 }
 
 /// Dense SAD disparity of `left` against `right`, float32 pixels, NaN where invalid.
-pub fn sad_disparity(
-    left: ArrayView2<u8>,
-    right: ArrayView2<u8>,
-    p: SadParams,
-) -> Result<Array2<f32>> {
+pub fn sad_disparity(left: ArrayView2<u8>, right: ArrayView2<u8>, p: SadParams) -> Result<Array2<f32>> {
     check(&left, &right, &p)?;
     let (h, w) = left.dim();
     let mut out = Array2::<f32>::from_elem((h, w), f32::NAN);
@@ -83,16 +79,8 @@ pub fn sad_disparity(
     };
     let left = left.as_standard_layout();
     let right = right.as_standard_layout();
-    let (l, r) = (
-        left.as_slice().unwrap_or(&[]),
-        right.as_slice().unwrap_or(&[]),
-    );
-    let img = Images {
-        left: l,
-        right: r,
-        width: w,
-        height: h,
-    };
+    let (l, r) = (left.as_slice().unwrap_or(&[]), right.as_slice().unwrap_or(&[]));
+    let img = Images { left: l, right: r, width: w, height: h };
     let rows = stripe_rows(h, p.block_size);
     let out_slice = out.as_slice_mut().expect("a new array is contiguous");
     for_each_stripe(out_slice, w, rows, |y0, stripe| {
@@ -114,15 +102,7 @@ struct Images<'a> {
 /// `col[(x - x_start) * nd + k]` holds the column sum at x for disparity d_min + k; the right
 /// row is read reversed so that consecutive k read consecutive bytes (the loop vectorises).
 #[inline(always)]
-fn accumulate_row(
-    col: &mut [u16],
-    lrow: &[u8],
-    rrev: &[u8],
-    x_start: usize,
-    d_min: i64,
-    nd: usize,
-    add: bool,
-) {
+fn accumulate_row(col: &mut [u16], lrow: &[u8], rrev: &[u8], x_start: usize, d_min: i64, nd: usize, add: bool) {
     let w = lrow.len() as i64;
     for (i, c) in col.chunks_exact_mut(nd).enumerate() {
         let x = x_start + i;
@@ -152,13 +132,7 @@ fn match_stripe(img: &Images, p: &SadParams, cols: (usize, usize), y0: usize, ou
 }
 
 #[inline(always)]
-fn match_stripe_with<C: Cost>(
-    img: &Images,
-    p: &SadParams,
-    (x_lo, x_hi): (usize, usize),
-    y0: usize,
-    out: &mut [f32],
-) {
+fn match_stripe_with<C: Cost>(img: &Images, p: &SadParams, (x_lo, x_hi): (usize, usize), y0: usize, out: &mut [f32]) {
     let (w, h) = (img.width, img.height);
     let nd = p.num_disparities;
     let r = p.block_size / 2;
@@ -184,38 +158,14 @@ fn match_stripe_with<C: Cost>(
     };
     for yy in y_first - r..=y_first + r {
         load_rrev(&mut rrev, yy);
-        accumulate_row(
-            &mut col,
-            row(img.left, w, yy),
-            &rrev,
-            x_start,
-            d_min,
-            nd,
-            true,
-        );
+        accumulate_row(&mut col, row(img.left, w, yy), &rrev, x_start, d_min, nd, true);
     }
     for y in y_first..y_last {
         if y > y_first {
             load_rrev(&mut rrev, y - r - 1);
-            accumulate_row(
-                &mut col,
-                row(img.left, w, y - r - 1),
-                &rrev,
-                x_start,
-                d_min,
-                nd,
-                false,
-            );
+            accumulate_row(&mut col, row(img.left, w, y - r - 1), &rrev, x_start, d_min, nd, false);
             load_rrev(&mut rrev, y + r);
-            accumulate_row(
-                &mut col,
-                row(img.left, w, y + r),
-                &rrev,
-                x_start,
-                d_min,
-                nd,
-                true,
-            );
+            accumulate_row(&mut col, row(img.left, w, y + r), &rrev, x_start, d_min, nd, true);
         }
         let out_row = &mut out[(y - y0) * w..(y - y0 + 1) * w];
         // Window sums at x_lo from the first block_size columns.
@@ -229,10 +179,7 @@ fn match_stripe_with<C: Cost>(
             if x > x_lo {
                 let i_in = x + r - x_start;
                 let i_out = x - r - 1 - x_start;
-                let (c_in, c_out) = (
-                    &col[i_in * nd..(i_in + 1) * nd],
-                    &col[i_out * nd..(i_out + 1) * nd],
-                );
+                let (c_in, c_out) = (&col[i_in * nd..(i_in + 1) * nd], &col[i_out * nd..(i_out + 1) * nd]);
                 for ((wk, &a), &b) in win.iter_mut().zip(c_in).zip(c_out) {
                     *wk = wk.add(a).sub(b);
                 }
@@ -277,11 +224,7 @@ fn winner<C: Cost>(cost: &[C], d_min: i64, subpixel: bool) -> f32 {
     let best = cost.iter().position(|&c| c == best_cost).unwrap_or(0);
     let d = (d_min + best as i64) as f64;
     if subpixel && best > 0 && best + 1 < cost.len() {
-        let (c0, c1, c2) = (
-            cost[best - 1].into() as f64,
-            best_cost.into() as f64,
-            cost[best + 1].into() as f64,
-        );
+        let (c0, c1, c2) = (cost[best - 1].into() as f64, best_cost.into() as f64, cost[best + 1].into() as f64);
         // c0 > c1 (first minimum) and c2 >= c1, so the denominator is positive.
         let denom = c0 - 2.0 * c1 + c2;
         (d + (c0 - c2) / (2.0 * denom)) as f32
@@ -334,8 +277,7 @@ mod tests {
                     costs.push(c);
                 }
                 if ok {
-                    out[[y as usize, x as usize]] =
-                        winner::<u32>(&costs, p.min_disparity as i64, p.subpixel);
+                    out[[y as usize, x as usize]] = winner::<u32>(&costs, p.min_disparity as i64, p.subpixel);
                 }
             }
         }
@@ -343,9 +285,7 @@ mod tests {
     }
 
     fn same(a: &Array2<f32>, b: &Array2<f32>) -> bool {
-        a.iter()
-            .zip(b.iter())
-            .all(|(x, y)| (x.is_nan() && y.is_nan()) || x == y)
+        a.iter().zip(b.iter()).all(|(x, y)| (x.is_nan() && y.is_nan()) || x == y)
     }
 
     #[test]
@@ -357,20 +297,13 @@ mod tests {
             (40, 23, 4, 1, 2, true),
             (33, 50, 12, 7, -6, true),
             (40, 60, 4, 17, 1, true), // u32 window sums
+
         ] {
             let left = texture(h, w, 1);
             let right = texture(h, w, 2);
-            let p = SadParams {
-                num_disparities: nd,
-                block_size: bs,
-                min_disparity: md,
-                subpixel: sub,
-            };
+            let p = SadParams { num_disparities: nd, block_size: bs, min_disparity: md, subpixel: sub };
             let got = sad_disparity(left.view(), right.view(), p).unwrap();
-            assert!(
-                same(&got, &naive(&left, &right, &p)),
-                "case {h}x{w} nd{nd} bs{bs} md{md}"
-            );
+            assert!(same(&got, &naive(&left, &right, &p)), "case {h}x{w} nd{nd} bs{bs} md{md}");
         }
     }
 
@@ -379,12 +312,7 @@ mod tests {
         let (h, w, k) = (30, 80, 7usize);
         let right = texture(h, w, 3);
         let left = Array2::from_shape_fn((h, w), |(y, x)| right[[y, x.saturating_sub(k)]]);
-        let p = SadParams {
-            num_disparities: 16,
-            block_size: 5,
-            min_disparity: 0,
-            subpixel: false,
-        };
+        let p = SadParams { num_disparities: 16, block_size: 5, min_disparity: 0, subpixel: false };
         let d = sad_disparity(left.view(), right.view(), p).unwrap();
         let valid: Vec<f32> = d.iter().copied().filter(|v| !v.is_nan()).collect();
         assert!(!valid.is_empty());
@@ -395,42 +323,13 @@ mod tests {
     fn bad_parameters_are_errors_not_panics() {
         let a = texture(10, 10, 1);
         let b = texture(10, 11, 1);
-        let p = SadParams {
-            num_disparities: 4,
-            block_size: 3,
-            min_disparity: 0,
-            subpixel: false,
-        };
+        let p = SadParams { num_disparities: 4, block_size: 3, min_disparity: 0, subpixel: false };
         assert!(sad_disparity(a.view(), b.view(), p).is_err());
         assert!(sad_disparity(a.view(), a.view(), SadParams { block_size: 4, ..p }).is_err());
-        assert!(sad_disparity(
-            a.view(),
-            a.view(),
-            SadParams {
-                block_size: 11,
-                ..p
-            }
-        )
-        .is_err());
-        assert!(sad_disparity(
-            a.view(),
-            a.view(),
-            SadParams {
-                num_disparities: 0,
-                ..p
-            }
-        )
-        .is_err());
+        assert!(sad_disparity(a.view(), a.view(), SadParams { block_size: 11, ..p }).is_err());
+        assert!(sad_disparity(a.view(), a.view(), SadParams { num_disparities: 0, ..p }).is_err());
         // A search wider than the image is valid input: everything is NaN.
-        let d = sad_disparity(
-            a.view(),
-            a.view(),
-            SadParams {
-                num_disparities: 40,
-                ..p
-            },
-        )
-        .unwrap();
+        let d = sad_disparity(a.view(), a.view(), SadParams { num_disparities: 40, ..p }).unwrap();
         assert!(d.iter().all(|v| v.is_nan()));
     }
 }

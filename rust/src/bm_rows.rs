@@ -141,22 +141,11 @@ impl RowSums {
         let update = (advance && r_in != r_out).then_some((r_in, r_out));
         let wide = (ctx.block * ctx.block) as i64 * 2 * ctx.cap as i64 > u16::MAX as i64;
         if wide {
-            row_dispatch::<u32>(
-                ctx,
-                &mut self.col,
-                &mut self.tex,
-                &mut self.win32,
-                &mut self.cur32,
-                update,
-                out,
-            );
+            row_dispatch::<u32>(ctx, &mut self.col, &mut self.tex, &mut self.win32, &mut self.cur32, update, out);
         } else {
             #[cfg(target_arch = "x86_64")]
             {
-                if std::is_x86_feature_detected!("avx2")
-                    && std::is_x86_feature_detected!("popcnt")
-                    && !FORCE_PORTABLE.load(Relaxed)
-                {
+                if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt") && !FORCE_PORTABLE.load(Relaxed) {
                     self.win16.resize(ctx.nd, 0);
                     self.cur16.resize(ctx.nd, 0);
                     // SAFETY: the CPU supports AVX2 and POPCNT (checked just above); the
@@ -172,15 +161,7 @@ impl RowSums {
                             6 => avx2::row_pass_fixed::<6>(ctx, col, tex, update, out),
                             7 => avx2::row_pass_fixed::<7>(ctx, col, tex, update, out),
                             8 => avx2::row_pass_fixed::<8>(ctx, col, tex, update, out),
-                            _ => avx2::row_pass_u16(
-                                ctx,
-                                col,
-                                tex,
-                                &mut self.win16,
-                                &mut self.cur16,
-                                update,
-                                out,
-                            ),
+                            _ => avx2::row_pass_u16(ctx, col, tex, &mut self.win16, &mut self.cur16, update, out),
                         }
                     };
                     if done {
@@ -188,15 +169,7 @@ impl RowSums {
                     }
                 }
             }
-            row_dispatch::<u16>(
-                ctx,
-                &mut self.col,
-                &mut self.tex,
-                &mut self.win16,
-                &mut self.cur16,
-                update,
-                out,
-            );
+            row_dispatch::<u16>(ctx, &mut self.col, &mut self.tex, &mut self.win16, &mut self.cur16, update, out);
         }
     }
 }
@@ -278,13 +251,7 @@ unsafe fn row_pass_avx2<L: Lane>(
 
 /// Adds row `r_in`'s and removes row `r_out`'s absolute differences at window-centre column i.
 #[inline(always)]
-fn update_column(
-    ctx: &RowCtx,
-    col: &mut [u16],
-    tex: &mut [u32],
-    i: usize,
-    (r_in, r_out): (usize, usize),
-) {
+fn update_column(ctx: &RowCtx, col: &mut [u16], tex: &mut [u32], i: usize, (r_in, r_out): (usize, usize)) {
     let (w, nd) = (ctx.width, ctx.nd);
     let lc = ctx.lcol[i] as usize;
     let rb = ctx.rcol[i] as usize;
@@ -293,9 +260,7 @@ fn update_column(
     let rout = &ctx.right[r_out * w + rb..r_out * w + rb + nd];
     let c = &mut col[i * nd..(i + 1) * nd];
     for ((ck, &a), &b) in c.iter_mut().zip(rin).zip(rout) {
-        *ck = ck
-            .wrapping_add(li.abs_diff(a) as u16)
-            .wrapping_sub(lo.abs_diff(b) as u16);
+        *ck = ck.wrapping_add(li.abs_diff(a) as u16).wrapping_sub(lo.abs_diff(b) as u16);
     }
     tex[i] = tex[i] + li.abs_diff(ctx.cap) as u32 - lo.abs_diff(ctx.cap) as u32;
 }
@@ -366,12 +331,8 @@ fn decide<L: Lane>(ctx: &RowCtx, cost: &[L], best: L, texture: i64) -> Option<Ma
     if ctx.uniqueness_ratio > 0 {
         let thr = L::from_i64_sat(s + s * ctx.uniqueness_ratio / 100);
         // Count every cost within the threshold, then take back the exempt k-1, k, k+1.
-        let within = cost
-            .iter()
-            .fold(0usize, |acc, &c| acc + (c <= thr) as usize);
-        let near = (k.saturating_sub(1)..(k + 2).min(nd))
-            .filter(|&i| cost[i] <= thr)
-            .count();
+        let within = cost.iter().fold(0usize, |acc, &c| acc + (c <= thr) as usize);
+        let near = (k.saturating_sub(1)..(k + 2).min(nd)).filter(|&i| cost[i] <= thr).count();
         if within > near {
             return None;
         }
@@ -382,17 +343,8 @@ fn decide<L: Lane>(ctx: &RowCtx, cost: &[L], best: L, texture: i64) -> Option<Ma
 /// The match record for winner `k` of cost `s`.
 #[inline(always)]
 fn decide_tail<L: Lane>(cost: &[L], k: usize, s: i64) -> Match {
-    let (p, n) = if k > 0 && k + 1 < cost.len() {
-        (cost[k + 1].into(), cost[k - 1].into())
-    } else {
-        (s, s)
-    };
-    Match {
-        k: k as u32,
-        cost: s as u32,
-        p: p as u32,
-        n: n as u32,
-    }
+    let (p, n) = if k > 0 && k + 1 < cost.len() { (cost[k + 1].into(), cost[k - 1].into()) } else { (s, s) };
+    Match { k: k as u32, cost: s as u32, p: p as u32, n: n as u32 }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -405,13 +357,7 @@ mod avx2 {
 
     /// Checks every bound the pointer arithmetic of `row_pass_u16` relies on. They hold by
     /// construction (RowSums::prime, stereo_bm::run); if not, the caller runs the safe pass.
-    fn bounds_hold(
-        ctx: &RowCtx,
-        col: &[u16],
-        tex: &[u32],
-        update: Option<(usize, usize)>,
-        out: &[Option<Match>],
-    ) -> bool {
+    fn bounds_hold(ctx: &RowCtx, col: &[u16], tex: &[u32], update: Option<(usize, usize)>, out: &[Option<Match>]) -> bool {
         let (nd, w, h) = (ctx.nd, ctx.width, ctx.height);
         let ncols = ctx.width1 + ctx.block - 1;
         nd % 16 == 0
@@ -456,11 +402,7 @@ mod avx2 {
         let mut bits = 0u128;
         let mut k = 0;
         while k < N {
-            let b = if k + 1 < N {
-                masks[k + 1]
-            } else {
-                _mm256_setzero_si256()
-            };
+            let b = if k + 1 < N { masks[k + 1] } else { _mm256_setzero_si256() };
             // packs interleaves 128-bit halves: [a0-7 b0-7 a8-15 b8-15]; the permute restores
             // [a0-15 b0-15], so byte i of the movemask is lane i of a, byte 16 + i lane i of b.
             let packed = _mm256_permute4x64_epi64::<0b11_01_10_00>(_mm256_packs_epi16(masks[k], b));
@@ -507,10 +449,8 @@ mod avx2 {
                         while k + 1 < N {
                             let a = _mm256_loadu_si256(rin.add(16 * k) as *const __m256i);
                             let b = _mm256_loadu_si256(rout.add(16 * k) as *const __m256i);
-                            let da =
-                                _mm256_or_si256(_mm256_subs_epu8(a, bi), _mm256_subs_epu8(bi, a));
-                            let db =
-                                _mm256_or_si256(_mm256_subs_epu8(b, bo), _mm256_subs_epu8(bo, b));
+                            let da = _mm256_or_si256(_mm256_subs_epu8(a, bi), _mm256_subs_epu8(bi, a));
+                            let db = _mm256_or_si256(_mm256_subs_epu8(b, bo), _mm256_subs_epu8(bo, b));
                             let delta = _mm256_sub_epi8(da, db);
                             let d0 = _mm256_cvtepi8_epi16(_mm256_castsi256_si128(delta));
                             let d1 = _mm256_cvtepi8_epi16(_mm256_extracti128_si256::<1>(delta));
@@ -522,10 +462,8 @@ mod avx2 {
                         }
                         if k < N {
                             // |l - r| of values < 256 fits i16; a column sum stays below 2**15.
-                            let da =
-                                _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rin.add(16 * k)), vi));
-                            let db =
-                                _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rout.add(16 * k)), vo));
+                            let da = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rin.add(16 * k)), vi));
+                            let db = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rout.add(16 * k)), vo));
                             $v[k] = _mm256_sub_epi16(_mm256_add_epi16(load(c.add(16 * k)), da), db);
                             store(c.add(16 * k), $v[k]);
                         }
@@ -567,10 +505,7 @@ mod avx2 {
                 out[j] = None;
                 continue;
             }
-            let m128 = _mm_min_epu16(
-                _mm256_castsi256_si128(vmin),
-                _mm256_extracti128_si256::<1>(vmin),
-            );
+            let m128 = _mm_min_epu16(_mm256_castsi256_si128(vmin), _mm256_extracti128_si256::<1>(vmin));
             let best = (_mm_cvtsi128_si32(_mm_minpos_epu16(m128)) & 0xffff) as u16;
             // Lane masks as bits (bit k = disparity index k): no loop exit at a random chunk,
             // so no branch to mispredict per pixel.
@@ -589,11 +524,7 @@ mod avx2 {
                     le[k] = _mm256_cmpeq_epi16(_mm256_min_epu16(cur[k], vthr), cur[k]);
                 }
                 // Ambiguous if a cost within the threshold lies outside k*-1 ..= k*+1.
-                let exempt = if kstar == 0 {
-                    0b11u128
-                } else {
-                    0b111u128 << (kstar - 1)
-                };
+                let exempt = if kstar == 0 { 0b11u128 } else { 0b111u128 << (kstar - 1) };
                 if lane_bits(&le) & !exempt != 0 {
                     out[j] = None;
                     continue;
@@ -644,10 +575,7 @@ mod avx2 {
                     // |l - r| of values < 256 fits i16; a column sum stays below 2**15.
                     let da = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rin.add(16 * k)), vi));
                     let db = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rout.add(16 * k)), vo));
-                    store(
-                        c.add(16 * k),
-                        _mm256_sub_epi16(_mm256_add_epi16(load(c.add(16 * k)), da), db),
-                    );
+                    store(c.add(16 * k), _mm256_sub_epi16(_mm256_add_epi16(load(c.add(16 * k)), da), db));
                 }
                 tex[i] = tex[i] + li.abs_diff(cap) as u32 - lo.abs_diff(cap) as u32;
             }
@@ -659,10 +587,7 @@ mod avx2 {
         for i in 0..bs - 1 {
             advance_column(i, tex);
             for k in 0..chunks {
-                store(
-                    winp.add(16 * k),
-                    _mm256_add_epi16(load(winp.add(16 * k)), load(colp.add(i * nd + 16 * k))),
-                );
+                store(winp.add(16 * k), _mm256_add_epi16(load(winp.add(16 * k)), load(colp.add(i * nd + 16 * k))));
             }
             twin += tex[i];
         }
@@ -675,10 +600,7 @@ mod avx2 {
                 let c = _mm256_add_epi16(load(winp.add(16 * k)), load(cin.add(16 * k)));
                 store(curp.add(16 * k), c);
                 vmin = _mm256_min_epu16(vmin, c);
-                store(
-                    winp.add(16 * k),
-                    _mm256_sub_epi16(c, load(cout.add(16 * k))),
-                );
+                store(winp.add(16 * k), _mm256_sub_epi16(c, load(cout.add(16 * k))));
             }
             let t = twin + tex[i];
             twin = t - tex[j];
@@ -686,16 +608,12 @@ mod avx2 {
                 out[j] = None;
                 continue;
             }
-            let m128 = _mm_min_epu16(
-                _mm256_castsi256_si128(vmin),
-                _mm256_extracti128_si256::<1>(vmin),
-            );
+            let m128 = _mm_min_epu16(_mm256_castsi256_si128(vmin), _mm256_extracti128_si256::<1>(vmin));
             let best = (_mm_cvtsi128_si32(_mm_minpos_epu16(m128)) & 0xffff) as u16;
             let vbest = _mm256_set1_epi16(best as i16);
             let mut kstar = 0;
             for k in 0..chunks {
-                let mask =
-                    _mm256_movemask_epi8(_mm256_cmpeq_epi16(load(curp.add(16 * k)), vbest)) as u32;
+                let mask = _mm256_movemask_epi8(_mm256_cmpeq_epi16(load(curp.add(16 * k)), vbest)) as u32;
                 if mask != 0 {
                     kstar = 16 * k + (mask.trailing_zeros() / 2) as usize;
                     break;
@@ -711,9 +629,7 @@ mod avx2 {
                     let le = _mm256_cmpeq_epi16(_mm256_min_epu16(c, vthr), c);
                     within += (_mm256_movemask_epi8(le) as u32).count_ones();
                 }
-                let near = (kstar.saturating_sub(1)..(kstar + 2).min(nd))
-                    .filter(|&k| cur[k] <= thr)
-                    .count();
+                let near = (kstar.saturating_sub(1)..(kstar + 2).min(nd)).filter(|&k| cur[k] <= thr).count();
                 if (within / 2) as usize > near {
                     out[j] = None;
                     continue;
@@ -756,27 +672,8 @@ mod tests {
         let m = decide(&ctx, &c, 50, 0).unwrap();
         // k = 3 -> d = 16; p = c[4] = 52, n = c[2] = 120: den = 52 + 120 - 100 + 68 = 140,
         // q = 256 * (52 - 120) / 140 = -124 (truncated).
-        assert_eq!(
-            m,
-            Match {
-                k: 3,
-                cost: 50,
-                p: 52,
-                n: 120
-            }
-        );
+        assert_eq!(m, Match { k: 3, cost: 50, p: 52, n: 120 });
         assert_eq!(m.fine(19), 256 * 16 - 124);
-        assert_eq!(
-            decide(
-                &RowCtx {
-                    texture_threshold: 5,
-                    ..ctx
-                },
-                &c,
-                50,
-                4
-            ),
-            None
-        );
+        assert_eq!(decide(&RowCtx { texture_threshold: 5, ..ctx }, &c, 50, 4), None);
     }
 }

@@ -31,16 +31,10 @@ fn gradient_row(up: &[u8], mid: &[u8], down: &[u8], out: &mut [Gradient]) {
     let at = |r: &[u8], x: isize| r[x.clamp(0, w as isize - 1) as usize] as i32;
     let mut one = |x: usize, xm: isize, xp: isize| {
         let xi = x as isize;
-        let gx = (at(up, xp) + 2 * at(mid, xp) + at(down, xp))
-            - (at(up, xm) + 2 * at(mid, xm) + at(down, xm));
-        let gy = (at(down, xm) + 2 * at(down, xi) + at(down, xp))
-            - (at(up, xm) + 2 * at(up, xi) + at(up, xp));
+        let gx = (at(up, xp) + 2 * at(mid, xp) + at(down, xp)) - (at(up, xm) + 2 * at(mid, xm) + at(down, xm));
+        let gy = (at(down, xm) + 2 * at(down, xi) + at(down, xp)) - (at(up, xm) + 2 * at(up, xi) + at(up, xp));
         let (ax, ay) = (gx.abs(), gy.abs());
-        out[x] = Gradient {
-            mag: (gx * gx + gy * gy) as u32,
-            x_dominant: ax >= ay,
-            y_dominant: ay >= ax,
-        };
+        out[x] = Gradient { mag: (gx * gx + gy * gy) as u32, x_dominant: ax >= ay, y_dominant: ay >= ax };
     };
     one(0, -1, 1);
     if w > 1 {
@@ -60,11 +54,7 @@ fn gradient_row(up: &[u8], mid: &[u8], down: &[u8], out: &mut [Gradient]) {
             let gx = (v(ur) + 2 * v(mr) + v(dr)) - (v(ul) + 2 * v(ml) + v(dl));
             let gy = (v(dl) + 2 * v(dc) + v(dr)) - (v(ul) + 2 * v(uc) + v(ur));
             let (ax, ay) = (gx.abs(), gy.abs());
-            outs[i] = Gradient {
-                mag: (gx * gx + gy * gy) as u32,
-                x_dominant: ax >= ay,
-                y_dominant: ay >= ax,
-            };
+            outs[i] = Gradient { mag: (gx * gx + gy * gy) as u32, x_dominant: ax >= ay, y_dominant: ay >= ax };
         }
     }
 }
@@ -103,12 +93,7 @@ pub fn sobel_edges(image: ArrayView2<u8>, threshold: Option<f64>) -> Array2<bool
     for_each_stripe(&mut g, w, STRIPE_ROWS, |y0, stripe| {
         for (i, out_row) in stripe.chunks_exact_mut(w).enumerate() {
             let y = y0 + i;
-            gradient_row_simd(
-                row(y.saturating_sub(1)),
-                row(y),
-                row((y + 1).min(h - 1)),
-                out_row,
-            );
+            gradient_row_simd(row(y.saturating_sub(1)), row(y), row((y + 1).min(h - 1)), out_row);
         }
     });
     let n = (h * w) as u64;
@@ -127,13 +112,7 @@ pub fn sobel_edges(image: ArrayView2<u8>, threshold: Option<f64>) -> Array2<bool
         for (i, out_row) in stripe.chunks_exact_mut(w).enumerate() {
             let y = y0 + i;
             let grow = |y: usize| &g[y * w..(y + 1) * w];
-            thin_row_simd(
-                grow(y.saturating_sub(1)),
-                grow(y),
-                grow((y + 1).min(h - 1)),
-                cutoff,
-                out_row,
-            );
+            thin_row_simd(grow(y.saturating_sub(1)), grow(y), grow((y + 1).min(h - 1)), cutoff, out_row);
         }
     });
     out

@@ -29,27 +29,14 @@ pub enum StereoError {
 impl fmt::Display for StereoError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            StereoError::ShapeMismatch {
-                left_name,
-                left,
-                right_name,
-                right,
-            } => write!(
+            StereoError::ShapeMismatch { left_name, left, right_name, right } => write!(
                 f,
                 "{left_name} and {right_name} must have the same shape, got {left:?} and {right:?}"
             ),
-            StereoError::InvalidParameter {
-                name,
-                value,
-                expected,
-            } => {
+            StereoError::InvalidParameter { name, value, expected } => {
                 write!(f, "{name} must be {expected}, got {value}")
             }
-            StereoError::TooSmall {
-                name,
-                shape,
-                expected,
-            } => {
+            StereoError::TooSmall { name, shape, expected } => {
                 write!(f, "{name} of shape {shape:?} is too small: {expected}")
             }
         }

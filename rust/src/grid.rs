@@ -55,10 +55,7 @@ impl Acc {
             Reduce::Max => f64::NEG_INFINITY,
             Reduce::Mean | Reduce::CountFinite => 0.0,
         };
-        Acc {
-            val: [v; LANES],
-            count: [0; LANES],
-        }
+        Acc { val: [v; LANES], count: [0; LANES] }
     }
 
     /// Folds one contiguous run of a cell's row into the lanes. The reduction is chosen
@@ -111,10 +108,7 @@ fn reduce_band<T: Sample>(band_rows: &[T], w: usize, how: Reduce, cells: &mut [f
     let mut acc = vec![Acc::new(how); cols];
     for row in band_rows.chunks_exact(w) {
         for (j, a) in acc.iter_mut().enumerate() {
-            a.add(
-                &row[cell_start(w, cols, j)..cell_start(w, cols, j + 1)],
-                how,
-            );
+            a.add(&row[cell_start(w, cols, j)..cell_start(w, cols, j + 1)], how);
         }
     }
     for (c, a) in cells.iter_mut().zip(&acc) {
@@ -124,12 +118,7 @@ fn reduce_band<T: Sample>(band_rows: &[T], w: usize, how: Reduce, cells: &mut [f
 
 crate::multiversion!(fn reduce_band_simd<T: Sample>(band_rows: &[T], w: usize, how: Reduce, cells: &mut [f64]) => reduce_band);
 
-pub fn grid_reduce<T: Sample>(
-    values: ArrayView2<T>,
-    rows: usize,
-    cols: usize,
-    how: Reduce,
-) -> Result<Array2<f64>> {
+pub fn grid_reduce<T: Sample>(values: ArrayView2<T>, rows: usize, cols: usize, how: Reduce) -> Result<Array2<f64>> {
     let (h, w) = values.dim();
     for (name, k, n) in [("rows", rows, h), ("cols", cols, w)] {
         if k == 0 || k > n {
@@ -190,10 +179,7 @@ mod tests {
 
     #[test]
     fn cells_split_like_array_split() {
-        assert_eq!(
-            (0..=3).map(|i| cell_start(10, 3, i)).collect::<Vec<_>>(),
-            vec![0, 4, 7, 10]
-        );
+        assert_eq!((0..=3).map(|i| cell_start(10, 3, i)).collect::<Vec<_>>(), vec![0, 4, 7, 10]);
         let v = Array2::from_shape_fn((5, 7), |(y, x)| (y * 7 + x) as f32);
         let m = grid_reduce(v.view(), 2, 3, Reduce::Min).unwrap();
         assert_eq!(m, array![[0.0, 3.0, 5.0], [21.0, 24.0, 26.0]]);

@@ -20,10 +20,7 @@ pub const SEQUENTIAL_ELEMENTS: usize = 16 * 1024;
 /// kernels that use it compute each row exactly, whatever its stripe.
 pub fn stripe_rows(height: usize, window_rows: usize) -> usize {
     let stripes = 2 * rayon::current_num_threads().max(1);
-    height
-        .div_ceil(stripes)
-        .max(STRIPE_ROWS)
-        .max(2 * window_rows)
+    height.div_ceil(stripes).max(STRIPE_ROWS).max(2 * window_rows)
 }
 
 /// Calls `fill(first_row, stripe)` for consecutive stripes of `rows_per_stripe` rows of a
@@ -52,13 +49,8 @@ where
 /// Like [`for_each_stripe`], but stripe `i` also gets `states[i]`: per-stripe scratch that a
 /// caller keeps between calls (so buffers are reused, never shared between threads).
 /// `states` is resized to the number of stripes with `S::default()`.
-pub fn for_each_stripe_with<T, S, F>(
-    out: &mut [T],
-    width: usize,
-    rows_per_stripe: usize,
-    states: &mut Vec<S>,
-    fill: F,
-) where
+pub fn for_each_stripe_with<T, S, F>(out: &mut [T], width: usize, rows_per_stripe: usize, states: &mut Vec<S>, fill: F)
+where
     T: Send,
     S: Send + Default,
     F: Fn(usize, &mut [T], &mut S) + Sync,

@@ -14,12 +14,7 @@ pub struct Rect {
 
 impl Rect {
     pub const fn new(x: i64, y: i64, width: i64, height: i64) -> Self {
-        Rect {
-            x,
-            y,
-            width,
-            height,
-        }
+        Rect { x, y, width, height }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -43,13 +38,7 @@ impl Rect {
 /// The rectangle of the left image where a matcher searching disparities
 /// `[min_disparity, min_disparity + num_disparities)` with a `block_size` window has every
 /// window inside both valid image regions `roi1` (left) and `roi2` (right); all-zero if empty.
-pub fn valid_disparity_roi(
-    roi1: Rect,
-    roi2: Rect,
-    min_disparity: i64,
-    num_disparities: i64,
-    block_size: i64,
-) -> Rect {
+pub fn valid_disparity_roi(roi1: Rect, roi2: Rect, min_disparity: i64, num_disparities: i64, block_size: i64) -> Rect {
     let s = block_size / 2;
     let max_d = min_disparity + num_disparities - 1;
     let xmin = roi1.x.max(roi2.x + max_d) + s;
@@ -71,16 +60,10 @@ mod tests {
     fn full_image_roi_is_the_window_inset() {
         let full = Rect::new(0, 0, 640, 480);
         // max disparity 63, half window 10: x from 73 to 630, y from 10 to 470.
-        assert_eq!(
-            valid_disparity_roi(full, full, 0, 64, 21),
-            Rect::new(73, 10, 557, 460)
-        );
+        assert_eq!(valid_disparity_roi(full, full, 0, 64, 21), Rect::new(73, 10, 557, 460));
         // cv2.getValidDisparityROI((0,0,40,30),(0,0,40,30),0,16,5) == (17, 2, 21, 26)
         let small = Rect::new(0, 0, 40, 30);
-        assert_eq!(
-            valid_disparity_roi(small, small, 0, 16, 5),
-            Rect::new(17, 2, 21, 26)
-        );
+        assert_eq!(valid_disparity_roi(small, small, 0, 16, 5), Rect::new(17, 2, 21, 26));
     }
 
     #[test]
@@ -88,20 +71,12 @@ mod tests {
         let r = Rect::new(0, 0, 16, 16);
         assert_eq!(valid_disparity_roi(r, r, 0, 16, 9), Rect::default());
         assert!(Rect::new(0, 0, 0, 5).is_empty());
-        assert_eq!(
-            Rect::new(0, 0, 5, 5).intersect(&Rect::new(10, 10, 5, 5)),
-            Rect::default()
-        );
+        assert_eq!(Rect::new(0, 0, 5, 5).intersect(&Rect::new(10, 10, 5, 5)), Rect::default());
     }
 
     #[test]
     fn extreme_parameters_do_not_overflow() {
-        let r = Rect::new(
-            i32::MAX as i64,
-            i32::MIN as i64,
-            i32::MAX as i64,
-            i32::MAX as i64,
-        );
+        let r = Rect::new(i32::MAX as i64, i32::MIN as i64, i32::MAX as i64, i32::MAX as i64);
         let _ = valid_disparity_roi(r, r, i32::MIN as i64, i32::MAX as i64, i32::MAX as i64);
     }
 }

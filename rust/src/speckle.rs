@@ -46,11 +46,7 @@ pub fn filter_speckles<T: SpeckleValue>(
     }
     // Pixel indices and labels are u32.
     if h.checked_mul(w).is_none_or(|n| n >= u32::MAX as usize) {
-        return Err(StereoError::TooSmall {
-            name: "img",
-            shape: vec![h, w],
-            expected: "fewer than 2**32 pixels".into(),
-        });
+        return Err(StereoError::TooSmall { name: "img", shape: vec![h, w], expected: "fewer than 2**32 pixels".into() });
     }
     match img.as_slice_mut() {
         Some(data) => fill(data, w, new_val, max_size, max_diff, scratch),
@@ -64,14 +60,7 @@ pub fn filter_speckles<T: SpeckleValue>(
     Ok(())
 }
 
-fn fill<T: SpeckleValue>(
-    data: &mut [T],
-    w: usize,
-    new_val: T,
-    max_size: i64,
-    max_diff: i64,
-    s: &mut SpeckleScratch,
-) {
+fn fill<T: SpeckleValue>(data: &mut [T], w: usize, new_val: T, max_size: i64, max_diff: i64, s: &mut SpeckleScratch) {
     let n = data.len();
     let h = n / w;
     s.label.clear();

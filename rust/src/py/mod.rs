@@ -64,15 +64,8 @@ fn sad_disparity<'py>(
     subpixel: bool,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let (l, r) = (left.as_array(), right.as_array());
-    let params = block_matching::SadParams {
-        num_disparities,
-        block_size,
-        min_disparity,
-        subpixel,
-    };
-    let out = py
-        .detach(|| block_matching::sad_disparity(l, r, params))
-        .map_err(to_py)?;
+    let params = block_matching::SadParams { num_disparities, block_size, min_disparity, subpixel };
+    let out = py.detach(|| block_matching::sad_disparity(l, r, params)).map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -86,10 +79,8 @@ fn disparity_to_depth<'py>(
     scale: f64,
     invalid: f32,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| {
-        depth::disparity_to_depth(v, focal_px, baseline, scale, invalid)
-    })
-    .map_err(to_py)?;
+    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| depth::disparity_to_depth(v, focal_px, baseline, scale, invalid))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -101,10 +92,8 @@ fn reproject_image_to_3d<'py>(
     q: [[f64; 4]; 4],
     handle_missing_values: bool,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| {
-        depth::reproject_to_3d(v, &q, handle_missing_values)
-    })
-    .map_err(to_py)?;
+    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| depth::reproject_to_3d(v, &q, handle_missing_values))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -116,8 +105,7 @@ fn sobel_edges<'py>(
     threshold: Option<f64>,
 ) -> Bound<'py, PyArray2<bool>> {
     let v = image.as_array();
-    py.detach(|| edges::sobel_edges(v, threshold))
-        .into_pyarray(py)
+    py.detach(|| edges::sobel_edges(v, threshold)).into_pyarray(py)
 }
 
 #[pyfunction]
@@ -153,10 +141,8 @@ fn grid_reduce<'py>(
             )))
         }
     };
-    let out = detach_on_view!(py, &values, FloatImage { F32, F64 }, |v| grid::grid_reduce(
-        v, rows, cols, how
-    ))
-    .map_err(to_py)?;
+    let out = detach_on_view!(py, &values, FloatImage { F32, F64 }, |v| grid::grid_reduce(v, rows, cols, how))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -170,13 +156,8 @@ fn fuse_occupancy<'py>(
     free_thresh: f64,
 ) -> PyResult<Bound<'py, PyArray2<i8>>> {
     let (l, c) = (lidar.as_array(), camera.as_array());
-    let t = occupancy::Thresholds {
-        occupied: occupied_thresh,
-        free: free_thresh,
-    };
-    let out = py
-        .detach(|| occupancy::fuse_occupancy(l, c, t))
-        .map_err(to_py)?;
+    let t = occupancy::Thresholds { occupied: occupied_thresh, free: free_thresh };
+    let out = py.detach(|| occupancy::fuse_occupancy(l, c, t)).map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 

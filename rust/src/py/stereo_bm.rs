@@ -29,9 +29,7 @@ pub struct StereoBmMatcher {
 impl StereoBmMatcher {
     #[new]
     fn new() -> Self {
-        StereoBmMatcher {
-            inner: StereoBm::new(),
-        }
+        StereoBmMatcher { inner: StereoBm::new() }
     }
 
     #[pyo3(signature = (left, right, params, roi1, roi2, row_overflow, float_output))]
@@ -63,20 +61,10 @@ impl StereoBmMatcher {
             roi1: rect(roi1),
             roi2: rect(roi2),
         };
-        let opts = ComputeOptions {
-            row_overflow,
-            float_output,
-        };
+        let opts = ComputeOptions { row_overflow, float_output };
         let (l, r) = (left.as_array(), right.as_array());
-        let out = py
-            .detach(|| self.inner.compute(l, r, &p, opts))
-            .map_err(to_py)?;
-        Ok(out.map(|o| {
-            (
-                o.disparity.into_pyarray(py),
-                o.disparity_px.map(|f| f.into_pyarray(py)),
-            )
-        }))
+        let out = py.detach(|| self.inner.compute(l, r, &p, opts)).map_err(to_py)?;
+        Ok(out.map(|o| (o.disparity.into_pyarray(py), o.disparity_px.map(|f| f.into_pyarray(py)))))
     }
 }
 
@@ -89,13 +77,7 @@ enum SpeckleImage<'py> {
 
 #[pyfunction]
 #[pyo3(signature = (img, new_val, max_speckle_size, max_diff))]
-fn filter_speckles(
-    py: Python<'_>,
-    img: SpeckleImage<'_>,
-    new_val: i64,
-    max_speckle_size: i64,
-    max_diff: i64,
-) -> PyResult<()> {
+fn filter_speckles(py: Python<'_>, img: SpeckleImage<'_>, new_val: i64, max_speckle_size: i64, max_diff: i64) -> PyResult<()> {
     let mut scratch = SpeckleScratch::default();
     match img {
         SpeckleImage::I16(mut a) => {
@@ -133,15 +115,11 @@ fn validate_disparity(
     match &cost {
         CostMap::I16(c) => {
             let c = c.as_array();
-            py.detach(|| {
-                validate_kernel(d, c, min_disparity, number_of_disparities, disp12_max_disp)
-            })
+            py.detach(|| validate_kernel(d, c, min_disparity, number_of_disparities, disp12_max_disp))
         }
         CostMap::I32(c) => {
             let c = c.as_array();
-            py.detach(|| {
-                validate_kernel(d, c, min_disparity, number_of_disparities, disp12_max_disp)
-            })
+            py.detach(|| validate_kernel(d, c, min_disparity, number_of_disparities, disp12_max_disp))
         }
     }
     .map_err(to_py)
@@ -149,20 +127,8 @@ fn validate_disparity(
 
 #[pyfunction]
 #[pyo3(signature = (roi1, roi2, min_disparity, number_of_disparities, block_size))]
-fn valid_disparity_roi(
-    roi1: RectTuple,
-    roi2: RectTuple,
-    min_disparity: i64,
-    number_of_disparities: i64,
-    block_size: i64,
-) -> RectTuple {
-    let r = roi_kernel(
-        rect(roi1),
-        rect(roi2),
-        min_disparity,
-        number_of_disparities,
-        block_size,
-    );
+fn valid_disparity_roi(roi1: RectTuple, roi2: RectTuple, min_disparity: i64, number_of_disparities: i64, block_size: i64) -> RectTuple {
+    let r = roi_kernel(rect(roi1), rect(roi2), min_disparity, number_of_disparities, block_size);
     (r.x, r.y, r.width, r.height)
 }
 
