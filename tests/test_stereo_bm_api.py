@@ -102,6 +102,8 @@ ERROR_CASES = {
     "prefilter_cap_0": (lambda a: (a, a), {"setPreFilterCap": 0}),
     "prefilter_cap_64": (lambda a: (a, a), {"setPreFilterCap": 64}),
     "block_even": (lambda a: (a, a), {"setBlockSize": 8}),
+    "block_negative": (lambda a: (a, a), {"setBlockSize": -5}),
+    "prefilter_size_negative": (lambda a: (a, a), {"setPreFilterSize": -9}),
     "block_small": (lambda a: (a, a), {"setBlockSize": 3}),
     "block_too_big_for_image": (lambda a: (a, a), {"setBlockSize": 49}),
     "block_255_plus": (lambda a: (a, a), {"setBlockSize": 257}),
@@ -171,6 +173,8 @@ def test_inputs_of_any_layout_give_the_same_numbers():
         (left, right[:, :, None]),
     ]:
         np.testing.assert_array_equal(bm.compute(l_, r_), want)
+    flipped_l, flipped_r = left[::-1, ::-1], right[::-1, ::-1]  # negative strides
+    np.testing.assert_array_equal(bm.compute(flipped_l, flipped_r), cv2.StereoBM_create(32, 11).compute(flipped_l, flipped_r))
 
 
 def test_output_rules_follow_cv2():
