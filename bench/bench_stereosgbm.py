@@ -1,0 +1,134 @@
+"""cv2.StereoSGBM vs stereors.StereoSGBM, side by side in one run, on real image pairs, in all
+four modes.
+
+A child process is started per thread count with RAYON_NUM_THREADS set (rayon's pool is fixed
+at first use) and cv2.setNumThreads set to the same number. In it, both libraries run on the
+same inputs with calls interleaved (cv2, stereors, cv2, ...) so machine load hits both alike;
+each time is the median of --runs calls after a warm-up, and the outputs are checked identical
+first. Parameters are the typical ones: P1 = 8*cn*bs^2, P2 = 32*cn*bs^2, uniquenessRatio 10,
+speckleWindowSize 100, speckleRange 2, disp12MaxDiff 1.
+
+Peak memory: each (library, mode, size) call also runs alone in a fresh process, which reports
+its peak resident memory minus its resident memory just before the call (inputs loaded).
+
+Prints one table: mode, size, cv2 ms, stereors ms, ratio cv2/stereors (medians), and the peak
+memory of each call in MiB.
+
+    python bench/bench_stereosgbm.py [--runs 7] [--threads 2] [--channels 1] [--no-memory]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = Path(os.environ.get("STEREORS_TEST_DATA", ROOT.parent / "shared" / "data")).resolve()
+
+# (width, height, numDisparities, blockSize, pair): the issue's two acceptance sizes, each on a
+# real pair whose native size is at least as large.
+CONFIGS = [
+    (640, 480, 64, 5, ("middlebury2014_trainingQ_motorcycle", "im0.png", "im1.png")),
+    (1280, 720, 128, 5, ("opencv_aloe", "aloeL.jpg", "aloeR.jpg")),
+]
+MODES = {"SGBM": 0, "HH": 1, "3WAY": 2, "HH4": 3}
+
+
+def load(pair: tuple[str, str, str], size: tuple[int, int], channels: int) -> tuple[np.ndarray, np.ndarray]:
+    folder, lname, rname = pair
+    flag = cv2.IMREAD_GRAYSCALE if channels == 1 else cv2.IMREAD_COLOR
+    imgs = [cv2.imread(str(DATA / folder / f), flag) for f in (lname, rname)]
+    if any(i is None for i in imgs):
+        raise SystemExit(f"missing test data in {DATA / folder}")
+    return tuple(cv2.resize(i, size, interpolation=cv2.INTER_AREA) for i in imgs)  # type: ignore[return-value]
+
+
+def params(nd: int, bs: int, cn: int, mode: int) -> dict:
+    return dict(minDisparity=0, numDisparities=nd, blockSize=bs, P1=8 * cn * bs * bs, P2=32 * cn * bs * bs,
+                disp12MaxDiff=1, uniquenessRatio=10, speckleWindowSize=100, speckleRange=2, mode=mode)  # fmt: skip
+
+
+def matchers(nd: int, bs: int, cn: int, mode: int):
+    import stereors  # after RAYON_NUM_THREADS is set
+
+    p = params(nd, bs, cn, mode)
+    return cv2.StereoSGBM.create(**p), stereors.StereoSGBM.create(**p)
+
+
+def timing_child(threads: int, runs: int, channels: int) -> None:
+    cv2.setNumThreads(threads)
+    rows = []
+    for w, h, nd, bs, pair in CONFIGS:
+        left, right = load(pair, (w, h), channels)
+        for name, mode in MODES.items():
+            theirs, ours = matchers(nd, bs, channels, mode)
+            if not np.array_equal(theirs.compute(left, right), ours.compute(left, right)):
+                raise SystemExit(f"outputs differ: {name} {w}x{h}")
+            t_cv, t_us = [], []
+            for _ in range(runs):
+                for m, acc in ((theirs, t_cv), (ours, t_us)):
+                    t0 = time.perf_counter()
+                    m.compute(left, right)
+                    acc.append(time.perf_counter() - t0)
+            rows.append({"mode": name, "size": f"{w}x{h} nd{nd} bs{bs}", "cv2": statistics.median(t_cv),
+                         "ours": statistics.median(t_us)})  # fmt: skip
+    print(json.dumps(rows))
+
+
+def memory_child(lib: str, mode: int, config: int, threads: int, channels: int) -> None:
+    cv2.setNumThreads(threads)
+    w, h, nd, bs, pair = CONFIGS[config]
+    left, right = load(pair, (w, h), channels)
+    theirs, ours = matchers(nd, bs, channels, mode)
+    m = theirs if lib == "cv2" else ours
+    with open("/proc/self/statm") as f:
+        before = int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    m.compute(left, right)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    print(max(peak - before, 0))
+
+
+def run_child(args: list[str], threads: int) -> str:
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    return subprocess.run([sys.executable, __file__, *args], env=env, check=True, capture_output=True, text=True).stdout
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", type=int, default=7)
+    ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--channels", type=int, choices=(1, 3), default=1)
+    ap.add_argument("--no-memory", action="store_true")
+    ap.add_argument("--timing-child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--memory-child", nargs=3, help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.timing_child:
+        return timing_child(a.threads, a.runs, a.channels)
+    if a.memory_child:
+        lib, mode, config = a.memory_child
+        return memory_child(lib, int(mode), int(config), a.threads, a.channels)
+    common = ["--threads", str(a.threads), "--channels", str(a.channels)]
+    rows = json.loads(run_child(["--timing-child", "--runs", str(a.runs), *common], a.threads))
+    print(f"threads {a.threads}, channels {a.channels}, median of {a.runs} interleaved calls; load: {os.getloadavg()}")
+    print(f"{'mode':5} {'size':22} {'cv2 ms':>8} {'ours ms':>8} {'ratio':>6} {'cv2 MiB':>8} {'ours MiB':>8}")
+    for r in rows:
+        mem = ["", ""]
+        if not a.no_memory:
+            config = next(i for i, c in enumerate(CONFIGS) if r["size"].startswith(f"{c[0]}x{c[1]}"))
+            mem = [f"{int(run_child(['--memory-child', lib, str(MODES[r['mode']]), str(config), *common], a.threads)) / 2**20:8.1f}"
+                   for lib in ("cv2", "ours")]  # fmt: skip
+        print(f"{r['mode']:5} {r['size']:22} {r['cv2'] * 1e3:8.1f} {r['ours'] * 1e3:8.1f} {r['cv2'] / r['ours']:6.2f} {mem[0]:>8} {mem[1]:>8}")
+
+
+if __name__ == "__main__":
+    main()
