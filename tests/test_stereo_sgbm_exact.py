@@ -67,9 +67,22 @@ def cv2_or_error(p: dict, left: np.ndarray, right: np.ndarray):
         return e
 
 
+def undefined_in_cv2(p: dict, width: int) -> bool:
+    """cv2 reads past its cost row (blockSize/2 >= the computed columns) or, in 3WAY, crashes on
+    an empty column range; stereors raises StereoError there (documented)."""
+    md, nd, bs, mode = p["minDisparity"], p["numDisparities"], p["blockSize"], p["mode"]
+    width1 = width + min(md, 0) - max(md + nd, 0)
+    sw2 = (bs // 2 if bs > 0 else 1) if mode == 2 else (bs if bs > 0 else 5) // 2
+    return (mode == 2 and width1 <= 0) or (mode != 3 and 0 < width1 <= sw2)
+
+
 @given(configs())
 def test_identical_to_cv2(case):
     p, (left, right) = case
+    if undefined_in_cv2(p, left.shape[1]):
+        with pytest.raises(stereors.StereoError):
+            stereors.StereoSGBM.create(**p).compute(left, right)
+        return
     expected = cv2_or_error(p, left, right)
     if isinstance(expected, cv2.error):
         # cv2 refuses (5.1.0's small-image check, count > 0): so do we, with its code.

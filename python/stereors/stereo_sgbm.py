@@ -22,7 +22,8 @@ Where cv2 crashes, reads garbage or has undefined behaviour, stereors raises
   outside [-2000, 2000] (1/16 px values that no longer fit int16);
 * blockSize/2 not below the number of columns with a full disparity range in MODE_SGBM,
   MODE_HH and MODE_SGBM_3WAY (cv2 reads past its cost row; 5.1.0 rejects most such cases
-  itself for MODE_SGBM/HH), and an empty column range in 3WAY (cv2: out-of-memory error);
+  itself for MODE_SGBM/HH), and an empty column range in 3WAY (minDisparity +
+  numDisparities >= width: cv2 crashes with a segmentation fault or an out-of-memory error);
 * MODE_SGBM_3WAY with numDisparities not a multiple of 8: cv2's scalar tail for the last
   disparities (which differs from its SIMD code) is not reproduced.
 

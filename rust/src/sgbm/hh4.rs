@@ -4,7 +4,7 @@
 //! the bottom SH2 rows (spec 3.4); both are reproduced.
 
 use super::block_sum::{BoxRules, CostRows};
-use super::path::{reset_row, step};
+use super::path::{reset_row, step, Penalties};
 use super::paths_rows::horizontal;
 use super::winner::{decide_row, RightMap};
 use super::Setup;
@@ -56,35 +56,7 @@ pub fn run(left: ArrayView3<u8>, right: ArrayView3<u8>, st: &Setup) -> Result<Ar
             parts[b].push(part);
         }
     }
-    parts.into_par_iter().enumerate().for_each(|(b, mut acc)| {
-        let x0 = b * COLUMNS_PER_TASK;
-        let cols = acc.first().map_or(0, |p| p.len() / nd);
-        let mut prev = vec![0i16; cols * (nd + 2)];
-        let mut cur = prev.clone();
-        let mut m = vec![0i16; cols];
-        for top_down in [true, false] {
-            prev.chunks_mut(nd + 2).for_each(reset_row);
-            cur.chunks_mut(nd + 2).for_each(reset_row);
-            m.fill(0);
-            for i in 0..h {
-                let y = if top_down { i } else { h - 1 - i };
-                for j in 0..cols {
-                    let cx = &c[y * n + (x0 + j) * nd..y * n + (x0 + j + 1) * nd];
-                    let sx = &mut acc[y][j * nd..(j + 1) * nd];
-                    let pr = &prev[j * (nd + 2)..(j + 1) * (nd + 2)];
-                    m[j] = step(
-                        pr,
-                        m[j],
-                        cx,
-                        &mut cur[j * (nd + 2)..(j + 1) * (nd + 2)],
-                        Some(sx),
-                        pen,
-                    );
-                }
-                std::mem::swap(&mut prev, &mut cur);
-            }
-        }
-    });
+    parts.into_par_iter().enumerate().for_each(|(b, mut acc)| vertical_block(&c, &mut acc, b * COLUMNS_PER_TASK, n, nd, pen));
     let mut out = Array2::<i16>::zeros((h, w));
     let out_rows = out.as_slice_mut().expect("fresh array is contiguous");
     s.par_chunks_mut(n)
@@ -97,4 +69,32 @@ pub fn run(left: ArrayView3<u8>, right: ArrayView3<u8>, st: &Setup) -> Result<Ar
             decide_row(s, o, &st.decision, &mut RightMap::default());
         });
     Ok(out)
+}
+
+crate::multiversion!(fn vertical_block(c: &[i16], acc: &mut [&mut [i16]], x0: usize, n: usize, nd: usize, pen: &Penalties) => vertical_block_body);
+
+/// The top and bottom paths of one block of columns; `acc[y]` is the block's part of row y
+/// of the path sums.
+#[inline(always)]
+fn vertical_block_body(c: &[i16], acc: &mut [&mut [i16]], x0: usize, n: usize, nd: usize, pen: &Penalties) {
+    let h = acc.len();
+    let cols = acc.first().map_or(0, |p| p.len() / nd);
+    let mut prev = vec![0i16; cols * (nd + 2)];
+    let mut cur = prev.clone();
+    let mut m = vec![0i16; cols];
+    for top_down in [true, false] {
+        prev.chunks_mut(nd + 2).for_each(reset_row);
+        cur.chunks_mut(nd + 2).for_each(reset_row);
+        m.fill(0);
+        for i in 0..h {
+            let y = if top_down { i } else { h - 1 - i };
+            for j in 0..cols {
+                let cx = &c[y * n + (x0 + j) * nd..y * n + (x0 + j + 1) * nd];
+                let sx = &mut acc[y][j * nd..(j + 1) * nd];
+                let pr = &prev[j * (nd + 2)..(j + 1) * (nd + 2)];
+                m[j] = step(pr, m[j], cx, &mut cur[j * (nd + 2)..(j + 1) * (nd + 2)], Some(sx), pen);
+            }
+            std::mem::swap(&mut prev, &mut cur);
+        }
+    }
 }

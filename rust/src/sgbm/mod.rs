@@ -290,12 +290,14 @@ pub fn stereo_sgbm(
             three_way: mode == SgbmMode::ThreeWay,
         },
     };
-    let raw = match mode {
-        SgbmMode::Sgbm => full_dp::run(left, right, &st, false)?,
-        SgbmMode::Hh => full_dp::run(left, right, &st, true)?,
-        SgbmMode::Hh4 => hh4::run(left, right, &st)?,
-        SgbmMode::ThreeWay => three_way::run(left, right, &st, p.block_size)?,
-    };
+    // The whole call runs on a pool thread, so its many small parallel sections are handed
+    // between pool threads instead of waking the pool from outside each time.
+    let raw = rayon::scope(|_| match mode {
+        SgbmMode::Sgbm => full_dp::run(left, right, &st, false),
+        SgbmMode::Hh => full_dp::run(left, right, &st, true),
+        SgbmMode::Hh4 => hh4::run(left, right, &st),
+        SgbmMode::ThreeWay => three_way::run(left, right, &st, p.block_size),
+    })?;
     let mut disp = crate::median::median3(raw.view());
     if p.speckle_window_size > 0 {
         // cv2 passes 16*speckleRange as the difference; its IPP path casts it to int16.

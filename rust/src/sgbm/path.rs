@@ -59,50 +59,29 @@ pub fn reset_row(l: &mut [i16]) {
 }
 
 /// L(p) from L(q) = `prev` and C'(p) = `cost`; writes `out` (padded) and, when `acc` is
-/// given, `acc[d] = sat(acc[d] + L(p,d))`. Returns M(p) = min_d L(p,d).
-pub fn step(
-    prev: &[i16],
-    m_prev: i16,
-    cost: &[i16],
-    out: &mut [i16],
-    acc: Option<&mut [i16]>,
-    pen: &Penalties,
-) -> i16 {
+/// given, `acc[d] = sat(acc[d] + L(p,d))`. Returns M(p) = min_d L(p,d). Inlined into the
+/// row drivers, which are compiled per instruction set (`crate::multiversion!`).
+#[inline(always)]
+pub fn step(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], acc: Option<&mut [i16]>, pen: &Penalties) -> i16 {
     let nd = cost.len();
     let dv = pen.simd_len.min(nd);
     let (p1, delta) = (pen.simd_p1(), pen.simd_delta(m_prev));
     match acc {
         Some(acc) => {
-            let m = step_acc(
-                &prev[..dv + 2],
-                &cost[..dv],
-                &mut out[1..dv + 1],
-                &mut acc[..dv],
-                p1,
-                delta,
-            );
-            tail(prev, m_prev, cost, out, Some(acc), pen, dv, m)
+            let m = step_acc(&prev[..dv + 2], &cost[..dv], &mut out[1..dv + 1], &mut acc[..dv], p1, delta);
+            if dv < nd { tail(prev, m_prev, cost, out, Some(acc), pen, dv, m) } else { m }
         }
         None => {
             let m = step_plain(&prev[..dv + 2], &cost[..dv], &mut out[1..dv + 1], p1, delta);
-            tail(prev, m_prev, cost, out, None, pen, dv, m)
+            if dv < nd { tail(prev, m_prev, cost, out, None, pen, dv, m) } else { m }
         }
     }
 }
 
 /// cv2's scalar tail: int arithmetic, result cast to int16 (wrapping).
 #[allow(clippy::too_many_arguments)]
-#[inline]
-fn tail(
-    prev: &[i16],
-    m_prev: i16,
-    cost: &[i16],
-    out: &mut [i16],
-    mut acc: Option<&mut [i16]>,
-    pen: &Penalties,
-    dv: usize,
-    mut m: i16,
-) -> i16 {
+#[inline(never)]
+fn tail(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], mut acc: Option<&mut [i16]>, pen: &Penalties, dv: usize, mut m: i16) -> i16 {
     let delta = pen.delta(m_prev);
     for d in dv..cost.len() {
         let best = (prev[d + 1] as i32)
@@ -119,20 +98,14 @@ fn tail(
     m
 }
 
-crate::multiversion!(fn step_plain(prev: &[i16], cost: &[i16], out: &mut [i16], p1: i16, delta: i16) -> i16 => step_plain_body);
-crate::multiversion!(fn step_acc(prev: &[i16], cost: &[i16], out: &mut [i16], acc: &mut [i16], p1: i16, delta: i16) -> i16 => step_acc_body);
-
 #[inline(always)]
-fn step_plain_body(prev: &[i16], cost: &[i16], out: &mut [i16], p1: i16, delta: i16) -> i16 {
+fn step_plain(prev: &[i16], cost: &[i16], out: &mut [i16], p1: i16, delta: i16) -> i16 {
     let n = cost.len().min(out.len()).min(prev.len().saturating_sub(2));
     let (lo, mid, hi) = (&prev[..n], &prev[1..n + 1], &prev[2..n + 2]);
     let (cost, out) = (&cost[..n], &mut out[..n]);
     let mut m = MAX_COST;
     for i in 0..n {
-        let best = mid[i]
-            .min(lo[i].saturating_add(p1))
-            .min(hi[i].saturating_add(p1))
-            .min(delta);
+        let best = mid[i].min(lo[i].saturating_add(p1)).min(hi[i].saturating_add(p1)).min(delta);
         let l = best.saturating_sub(delta).saturating_add(cost[i]);
         out[i] = l;
         m = m.min(l);
@@ -141,27 +114,13 @@ fn step_plain_body(prev: &[i16], cost: &[i16], out: &mut [i16], p1: i16, delta: 
 }
 
 #[inline(always)]
-fn step_acc_body(
-    prev: &[i16],
-    cost: &[i16],
-    out: &mut [i16],
-    acc: &mut [i16],
-    p1: i16,
-    delta: i16,
-) -> i16 {
-    let n = cost
-        .len()
-        .min(out.len())
-        .min(acc.len())
-        .min(prev.len().saturating_sub(2));
+fn step_acc(prev: &[i16], cost: &[i16], out: &mut [i16], acc: &mut [i16], p1: i16, delta: i16) -> i16 {
+    let n = cost.len().min(out.len()).min(acc.len()).min(prev.len().saturating_sub(2));
     let (lo, mid, hi) = (&prev[..n], &prev[1..n + 1], &prev[2..n + 2]);
     let (cost, out, acc) = (&cost[..n], &mut out[..n], &mut acc[..n]);
     let mut m = MAX_COST;
     for i in 0..n {
-        let best = mid[i]
-            .min(lo[i].saturating_add(p1))
-            .min(hi[i].saturating_add(p1))
-            .min(delta);
+        let best = mid[i].min(lo[i].saturating_add(p1)).min(hi[i].saturating_add(p1)).min(delta);
         let l = best.saturating_sub(delta).saturating_add(cost[i]);
         out[i] = l;
         m = m.min(l);

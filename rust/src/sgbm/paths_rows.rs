@@ -9,15 +9,11 @@ use rayon::prelude::*;
 /// disparity vectors) that scheduling costs stay small.
 const COLUMNS_PER_TASK: usize = 32;
 
+crate::multiversion!(pub fn horizontal(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &Penalties, buf: &mut Vec<i16>) => horizontal_body);
+
 /// Adds the horizontal path from the left (`from_left`) or from the right to `s`.
-pub fn horizontal(
-    c: &[i16],
-    s: &mut [i16],
-    nd: usize,
-    from_left: bool,
-    pen: &Penalties,
-    buf: &mut Vec<i16>,
-) {
+#[inline(always)]
+fn horizontal_body(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &Penalties, buf: &mut Vec<i16>) {
     buf.resize(2 * (nd + 2), 0);
     let (mut prev, mut cur) = buf.split_at_mut(nd + 2);
     reset_row(prev);
@@ -78,8 +74,8 @@ impl VerticalRows {
     pub fn advance(&mut self, c: &[i16], s: &mut [i16], pen: &Penalties) {
         let (nd, w1) = (self.nd, self.width1);
         let col = 3 * (nd + 2);
-        let prev = &self.prev;
-        let m_prev = &self.m_prev;
+        let prev = &self.prev[..];
+        let m_prev = &self.m_prev[..];
         let cur = &mut self.cur[col..(w1 + 1) * col];
         let m_cur = &mut self.m_cur[3..(w1 + 1) * 3];
         cur.par_chunks_mut(col * COLUMNS_PER_TASK)
@@ -87,26 +83,27 @@ impl VerticalRows {
             .zip(c.par_chunks(nd * COLUMNS_PER_TASK))
             .zip(s.par_chunks_mut(nd * COLUMNS_PER_TASK))
             .enumerate()
-            .for_each(|(t, (((cur, m_cur), c), s))| {
-                for j in 0..c.len() / nd {
-                    let x = t * COLUMNS_PER_TASK + j; // padded predecessor column of dir k: x + k
-                    let cx = &c[j * nd..(j + 1) * nd];
-                    let sx = &mut s[j * nd..(j + 1) * nd];
-                    for k in 0..3 {
-                        let q = (x + k) * col + k * (nd + 2);
-                        let out = &mut cur[j * col + k * (nd + 2)..j * col + (k + 1) * (nd + 2)];
-                        m_cur[3 * j + k] = step(
-                            &prev[q..q + nd + 2],
-                            m_prev[(x + k) * 3 + k],
-                            cx,
-                            out,
-                            Some(sx),
-                            pen,
-                        );
-                    }
-                }
-            });
+            .for_each(|(t, (((cur, m_cur), c), s))| vertical_chunk(prev, m_prev, c, s, cur, m_cur, t * COLUMNS_PER_TASK, nd, pen));
         std::mem::swap(&mut self.prev, &mut self.cur);
         std::mem::swap(&mut self.m_prev, &mut self.m_cur);
+    }
+}
+
+crate::multiversion!(fn vertical_chunk(prev: &[i16], m_prev: &[i16], c: &[i16], s: &mut [i16], cur: &mut [i16], m_cur: &mut [i16], x0: usize, nd: usize, pen: &Penalties) => vertical_chunk_body);
+
+/// The three vertical-ish paths for the columns `x0..` of one task.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn vertical_chunk_body(prev: &[i16], m_prev: &[i16], c: &[i16], s: &mut [i16], cur: &mut [i16], m_cur: &mut [i16], x0: usize, nd: usize, pen: &Penalties) {
+    let col = 3 * (nd + 2);
+    for j in 0..c.len() / nd {
+        let x = x0 + j; // padded predecessor column of direction k: x + k
+        let cx = &c[j * nd..(j + 1) * nd];
+        let sx = &mut s[j * nd..(j + 1) * nd];
+        for k in 0..3 {
+            let q = (x + k) * col + k * (nd + 2);
+            let out = &mut cur[j * col + k * (nd + 2)..j * col + (k + 1) * (nd + 2)];
+            m_cur[3 * j + k] = step(&prev[q..q + nd + 2], m_prev[(x + k) * 3 + k], cx, out, Some(&mut *sx), pen);
+        }
     }
 }

@@ -99,29 +99,38 @@ pub fn pixel_cost_row(
     for p in 0..2 * cn {
         let shift = if p < cn { 0 } else { 2 };
         let (l, r) = (&scratch.left, &scratch.right);
-        let base = p * w;
-        for x in 0..geom.width1 {
-            let xi = geom.min_x1 + x;
-            // Reversed right column of disparity min_d: w-1-(xi-min_d); always in range
-            // because min_x1 >= min_d + nd and xi < w + min(min_d, 0).
-            let j0 = (w as i64 - 1 - xi as i64 + geom.min_d as i64) as usize;
-            let rr = base + j0..base + j0 + nd;
-            accumulate_bt(
-                [l.value[base + xi], l.lo[base + xi], l.hi[base + xi]],
-                &r.value[rr.clone()],
-                &r.lo[rr.clone()],
-                &r.hi[rr],
-                shift,
-                &mut scratch.acc[x * nd..(x + 1) * nd],
-            );
-        }
+        let span = p * w..(p + 1) * w;
+        let left_planes = [&l.value[span.clone()], &l.lo[span.clone()], &l.hi[span.clone()]];
+        let right_planes = [&r.value[span.clone()], &r.lo[span.clone()], &r.hi[span]];
+        accumulate_plane(left_planes, right_planes, geom.min_x1, geom.min_d, nd, shift, &mut scratch.acc);
     }
     for (c, &a) in cost.iter_mut().zip(&scratch.acc) {
         *c = a as i16;
     }
 }
 
-crate::multiversion!(fn accumulate_bt(u: [u8; 3], v: &[u8], v0: &[u8], v1: &[u8], shift: u32, acc: &mut [u16]) => accumulate_bt_body);
+crate::multiversion!(fn accumulate_plane(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min_d: i32, nd: usize, shift: u32, acc: &mut [u16]) => accumulate_plane_body);
+
+/// One plane's BT costs for every computed column of the row.
+#[inline(always)]
+fn accumulate_plane_body(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min_d: i32, nd: usize, shift: u32, acc: &mut [u16]) {
+    let w = left[0].len();
+    for (x, acc) in acc.chunks_exact_mut(nd).enumerate() {
+        let xi = min_x1 + x;
+        // Reversed right column of disparity min_d: w-1-(xi-min_d); in range because
+        // min_x1 >= min_d + nd and xi < w + min(min_d, 0).
+        let j0 = (w as i64 - 1 - xi as i64 + min_d as i64) as usize;
+        let rr = j0..j0 + nd;
+        accumulate_bt_body(
+            [left[0][xi], left[1][xi], left[2][xi]],
+            &right[0][rr.clone()],
+            &right[1][rr.clone()],
+            &right[2][rr],
+            shift,
+            acc,
+        );
+    }
+}
 
 #[inline(always)]
 fn accumulate_bt_body(u: [u8; 3], v: &[u8], v0: &[u8], v1: &[u8], shift: u32, acc: &mut [u16]) {

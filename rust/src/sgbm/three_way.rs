@@ -4,7 +4,7 @@
 //! stripes are independent, so they run in parallel with identical results.
 
 use super::block_sum::{BoxRules, CostRows};
-use super::path::{reset_row, step};
+use super::path::{reset_row, step, Penalties};
 use super::saturate::{sat_add, wrap16};
 use super::winner::{decide_row, RightMap};
 use super::Setup;
@@ -93,37 +93,51 @@ fn stripe(
     reset_row(&mut tmp);
     for y in start..end {
         rows.fill(&mut c);
-        let mut m = 0i16;
-        for x in 0..w1 {
-            let (done, rest) = hor.split_at_mut((x + 1) * pad);
-            m = step(
-                &done[x * pad..],
-                m,
-                &c[x * nd..(x + 1) * nd],
-                &mut rest[..pad],
-                None,
-                pen,
-            );
-            let t = &mut top[x * pad..(x + 1) * pad];
-            top_min[x] = step(t, top_min[x], &c[x * nd..(x + 1) * nd], &mut tmp, None, pen);
-            t.copy_from_slice(&tmp);
-        }
-        reset_row(&mut rprev);
-        reset_row(&mut rcur);
-        let mut m = 0i16;
-        for x in (0..w1).rev() {
-            m = step(&rprev, m, &c[x * nd..(x + 1) * nd], &mut rcur, None, pen);
-            let (l, t) = (
-                &hor[(x + 1) * pad + 1..(x + 2) * pad - 1],
-                &top[x * pad + 1..(x + 1) * pad - 1],
-            );
-            for (d, sv) in s[x * nd..(x + 1) * nd].iter_mut().enumerate() {
-                *sv = sat_add(sat_add(rcur[d + 1], l[d]), t[d]);
-            }
-            std::mem::swap(&mut rprev, &mut rcur);
-        }
+        let bufs = RowBuffers { hor: &mut hor, top: &mut top, top_min: &mut top_min, tmp: &mut tmp, rprev: &mut rprev, rcur: &mut rcur };
+        row_paths(&c, bufs, &mut s, nd, pen);
         let r = dst_offset + (y - start);
         decide_row(&s, &mut disp[r * w..(r + 1) * w], &st.decision, &mut map);
     }
     Ok(disp)
+}
+
+/// The per-row path buffers of a stripe.
+struct RowBuffers<'a> {
+    hor: &'a mut [i16],
+    top: &'a mut [i16],
+    top_min: &'a mut [i16],
+    tmp: &'a mut [i16],
+    rprev: &'a mut [i16],
+    rcur: &'a mut [i16],
+}
+
+crate::multiversion!(fn row_paths(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &Penalties) => row_paths_body);
+
+/// Left and top paths of one row, then the right path and the sums (cv2's order).
+#[inline(always)]
+fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &Penalties) {
+    let RowBuffers { hor, top, top_min, tmp, rprev, rcur } = b;
+    let pad = nd + 2;
+    let w1 = c.len() / nd;
+    let mut m = 0i16;
+    for x in 0..w1 {
+        let (done, rest) = hor.split_at_mut((x + 1) * pad);
+        m = step(&done[x * pad..], m, &c[x * nd..(x + 1) * nd], &mut rest[..pad], None, pen);
+        let t = &mut top[x * pad..(x + 1) * pad];
+        top_min[x] = step(t, top_min[x], &c[x * nd..(x + 1) * nd], tmp, None, pen);
+        t.copy_from_slice(tmp);
+    }
+    reset_row(rprev);
+    reset_row(rcur);
+    let (mut rprev, mut rcur) = (rprev, rcur);
+    let mut m = 0i16;
+    for x in (0..w1).rev() {
+        m = step(rprev, m, &c[x * nd..(x + 1) * nd], rcur, None, pen);
+        let (l, t) = (&hor[(x + 1) * pad + 1..(x + 2) * pad - 1], &top[x * pad + 1..(x + 1) * pad - 1]);
+        let (r, sx) = (&rcur[1..nd + 1], &mut s[x * nd..(x + 1) * nd]);
+        for d in 0..nd.min(l.len()).min(t.len()).min(r.len()).min(sx.len()) {
+            sx[d] = sat_add(sat_add(r[d], l[d]), t[d]);
+        }
+        std::mem::swap(&mut rprev, &mut rcur);
+    }
 }

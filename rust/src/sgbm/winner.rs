@@ -33,27 +33,50 @@ pub struct RightMap {
 }
 
 /// The first disparity of minimal cost; -1 if every cost is saturated (cv2's SIMD
-/// search starts from MAX_COST and keeps only strictly smaller values).
+/// search starts from MAX_COST and keeps only strictly smaller values). One pass over 16
+/// lanes that each keep their first minimum, then a reduction over lanes.
+#[inline(always)]
 fn first_min(s: &[i16]) -> (i32, i16) {
-    let m = s.iter().copied().min().unwrap_or(MAX_COST);
+    const L: usize = 16;
+    let mut val = [MAX_COST; L];
+    let mut pos = [i16::MAX; L];
+    let chunks = s.chunks_exact(L);
+    let rest = chunks.remainder();
+    for (k, ch) in chunks.enumerate() {
+        for l in 0..L {
+            let lt = ch[l] < val[l];
+            val[l] = if lt { ch[l] } else { val[l] };
+            pos[l] = if lt { (k * L + l) as i16 } else { pos[l] };
+        }
+    }
+    let mut m = val.iter().copied().fold(MAX_COST, i16::min);
+    let mut p = (0..L).filter(|&l| val[l] == m && m < MAX_COST).map(|l| pos[l]).min().unwrap_or(i16::MAX) as i32;
+    let base = s.len() - rest.len();
+    for (i, &v) in rest.iter().enumerate() {
+        if v < m {
+            m = v;
+            p = (base + i) as i32;
+        }
+    }
     if m == MAX_COST {
         return (-1, MAX_COST);
     }
-    (s.iter().position(|&v| v == m).map_or(-1, |p| p as i32), m)
+    (p, m)
 }
 
 /// 3WAY's winner on 8 int16 lanes: per lane the largest index attaining the lane
 /// minimum, then the smallest such index among lanes attaining the global minimum.
+#[inline(always)]
 fn lane_min(s: &[i16]) -> (i32, i16) {
     const LANES: usize = 8;
     let mut cost = [MAX_COST; LANES];
     let mut pos = [0i32; LANES];
     for (base, chunk) in s.chunks(LANES).enumerate() {
         for (l, &v) in chunk.iter().enumerate() {
-            cost[l] = cost[l].min(v);
-            if cost[l] == v {
-                pos[l] = (base * LANES) as i32;
-            }
+            // cv2: cost = min(cost, v); pos = (cost == v) ? base : pos
+            let le = v <= cost[l];
+            cost[l] = if le { v } else { cost[l] };
+            pos[l] = if le { (base * LANES) as i32 } else { pos[l] };
         }
     }
     let m = cost.iter().copied().min().unwrap_or(MAX_COST);
@@ -65,9 +88,68 @@ fn lane_min(s: &[i16]) -> (i32, i16) {
     (best, m)
 }
 
+#[inline(always)]
+fn slice_min(v: &[i16]) -> i16 {
+    v.iter().copied().fold(i16::MAX, i16::min)
+}
+
+#[inline(always)]
+fn slice_max(v: &[i16]) -> i16 {
+    v.iter().copied().fold(i16::MIN, i16::max)
+}
+
+/// The costs at disparities more than 1 away from `best`: the parts below and above.
+#[inline(always)]
+fn far_parts(row: &[i16], best: i32) -> (&[i16], &[i16]) {
+    let nd = row.len() as i32;
+    let (a, b) = ((best - 1).clamp(0, nd) as usize, (best + 2).clamp(0, nd) as usize);
+    (&row[..a], &row[b..])
+}
+
+/// The smallest and largest far cost (None if there is no far disparity).
+#[inline(always)]
+fn far_range(row: &[i16], best: i32) -> Option<(i16, i16)> {
+    let (lo, hi) = far_parts(row, best);
+    if lo.is_empty() && hi.is_empty() {
+        return None;
+    }
+    Some((slice_min(lo).min(slice_min(hi)), slice_max(lo).max(slice_max(hi))))
+}
+
+/// The smallest far cost (None if there is no far disparity).
+#[inline(always)]
+fn far_min(row: &[i16], best: i32) -> Option<i16> {
+    let (lo, hi) = far_parts(row, best);
+    (!(lo.is_empty() && hi.is_empty())).then(|| slice_min(lo).min(slice_min(hi)))
+}
+
+/// cv2's uniqueness test: some disparity more than 1 from `best` has
+/// `S[d] * (100 - u) < minS * 100` (int arithmetic). For |100 - u| <= 65535 the product
+/// cannot overflow, so the test only needs the far minimum (or maximum when 100 - u < 0).
+#[inline(always)]
+fn not_unique(row: &[i16], best: i32, min_s: i16, u: i32) -> bool {
+    if u == 0 {
+        return false; // S[d] * 100 < minS * 100 is impossible
+    }
+    let f = 100i32.wrapping_sub(u);
+    let rhs = (min_s as i32) * 100;
+    let far = |d: usize| (best - d as i32).abs() > 1;
+    if f.unsigned_abs() > 65535 {
+        return (0..row.len()).any(|d| (row[d] as i32).wrapping_mul(f) < rhs && far(d));
+    }
+    if f >= 0 {
+        far_min(row, best).is_some_and(|mn| (mn as i32) * f < rhs)
+    } else {
+        far_range(row, best).is_some_and(|(_, mx)| (mx as i32) * f < rhs)
+    }
+}
+
+crate::multiversion!(pub fn decide_row(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMap) => decide_row_body);
+
 /// Fills `out` (one output row of `width` pixels) from the summed path costs `s`
 /// (`width1 * nd`, column-major in disparity).
-pub fn decide_row(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMap) {
+#[inline(always)]
+fn decide_row_body(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMap) {
     let (nd, w) = (dec.nd, dec.width);
     let inv = dec.invalid();
     out.fill(wrap16(inv));
@@ -83,20 +165,11 @@ pub fn decide_row(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMap
         } else {
             first_min(row)
         };
-        let far = |d: usize| (best - d as i32).abs() > 1;
         let ambiguous = if dec.three_way {
-            if u > 0 {
-                let thresh = (100 * min_s as i32).wrapping_div(100i32.wrapping_sub(u));
-                let t = wrap16(thresh + 1);
-                (0..nd).any(|d| row[d] < t && far(d))
-            } else {
-                false
-            }
+            // thresh+1 is cast to int16 (cv2's SIMD compare): S[d] < t for some far d
+            u > 0 && far_min(row, best).is_some_and(|mn| mn < wrap16((100 * min_s as i32).wrapping_div(100i32.wrapping_sub(u)) + 1))
         } else {
-            (0..nd).any(|d| {
-                (row[d] as i32).wrapping_mul(100i32.wrapping_sub(u)) < (min_s as i32) * 100
-                    && far(d)
-            })
+            not_unique(row, best, min_s, u)
         };
         if ambiguous {
             continue;
