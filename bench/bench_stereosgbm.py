@@ -99,7 +99,8 @@ def memory_child(lib: str, mode: int, config: int, threads: int, channels: int) 
 
 
 def run_child(args: list[str], threads: int) -> str:
-    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    # OPENBLAS_NUM_THREADS: numpy's BLAS threads would otherwise spin beside both libraries.
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS="1")
     return subprocess.run([sys.executable, __file__, *args], env=env, check=True, capture_output=True, text=True).stdout
 
 

@@ -5,7 +5,7 @@
 //! the numbers are the same on any thread count.
 
 use super::block_sum::{BoxRules, CostRows};
-use super::paths_rows::{horizontal, VerticalRows};
+use super::paths_rows::{horizontal, right_path_and_decide, VerticalRows};
 use super::winner::{decide_row, RightMap};
 use super::Setup;
 use crate::error::Result;
@@ -47,13 +47,12 @@ pub fn run(
     let pen = &st.pen;
     let nd = g.nd;
     let finish = |s: &mut [i16], c: &[i16], o: &mut [i16], with_right: bool| {
-        // thread-local scratch is cheap to rebuild per row next to a row of paths
-        let mut buf = Vec::new();
         let mut map = RightMap::default();
         if with_right {
-            horizontal(c, s, nd, false, pen, &mut buf);
+            right_path_and_decide(c, s, pen, o, &st.decision, &mut map);
+        } else {
+            decide_row(s, o, &st.decision, &mut map);
         }
-        decide_row(s, o, &st.decision, &mut map);
     };
     if !hh {
         let mut c = super::alloc_i16(batch * n, "cost rows")?;

@@ -3,6 +3,7 @@
 //! x+1), which are independent across x and run in parallel.
 
 use super::path::{reset_row, step, Penalties};
+use super::winner::{Decision, RightMap, RowDecider};
 use rayon::prelude::*;
 
 /// Columns per parallel task of the vertical step: enough work per task (a few hundred
@@ -106,4 +107,26 @@ fn vertical_chunk_body(prev: &[i16], m_prev: &[i16], c: &[i16], s: &mut [i16], c
             m_cur[3 * j + k] = step(&prev[q..q + nd + 2], m_prev[(x + k) * 3 + k], cx, out, Some(&mut *sx), pen);
         }
     }
+}
+
+crate::multiversion!(pub fn right_path_and_decide(c: &[i16], s: &mut [i16], pen: &Penalties, out: &mut [i16], dec: &Decision, map: &mut RightMap) => right_path_and_decide_body);
+
+/// MODE_SGBM's last path (from the right) fused with the decisions, as cv2 does: each
+/// column is decided as soon as its sum is complete.
+#[inline(always)]
+fn right_path_and_decide_body(c: &[i16], s: &mut [i16], pen: &Penalties, out: &mut [i16], dec: &Decision, map: &mut RightMap) {
+    let nd = dec.nd;
+    let mut prev = vec![0i16; nd + 2];
+    let mut cur = vec![0i16; nd + 2];
+    reset_row(&mut prev);
+    reset_row(&mut cur);
+    let mut row = RowDecider::new(dec, map, out);
+    let mut m = 0i16;
+    for x in (0..c.len() / nd).rev() {
+        let sx = &mut s[x * nd..(x + 1) * nd];
+        m = step(&prev, m, &c[x * nd..(x + 1) * nd], &mut cur, Some(&mut *sx), pen);
+        row.column(x, sx);
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    row.finish();
 }

@@ -26,15 +26,22 @@ fn fill_planes(img: &ArrayView3<u8>, y: usize, ftz: i32, reversed: bool, out: &m
     out.value.resize(planes * w, ftz as u8);
     let yn = if y > 0 { y - 1 } else { y };
     let ys = if y + 1 < h { y + 1 } else { y };
-    let px = |yy: usize, x: usize, c: usize| img[[yy, x, c]] as i32;
+    // The three source rows as (W*cn) slices: borrowed when the image rows are contiguous.
+    let row = |yy: usize| -> std::borrow::Cow<'_, [u8]> {
+        let r = img.slice(ndarray::s![yy, .., ..]);
+        match r.to_slice() {
+            Some(sl) => std::borrow::Cow::Borrowed(sl),
+            None => std::borrow::Cow::Owned(r.iter().copied().collect()),
+        }
+    };
+    let (rc, rn, rs) = (row(y), row(yn), row(ys));
     for c in 0..cn {
         for x in 1..w.saturating_sub(1) {
-            let g = 2 * (px(y, x + 1, c) - px(y, x - 1, c))
-                + (px(yn, x + 1, c) - px(yn, x - 1, c))
-                + (px(ys, x + 1, c) - px(ys, x - 1, c));
+            let at = |r: &[u8], x: usize| r[x * cn + c] as i32;
+            let g = 2 * (at(&rc, x + 1) - at(&rc, x - 1)) + (at(&rn, x + 1) - at(&rn, x - 1)) + (at(&rs, x + 1) - at(&rs, x - 1));
             let xo = if reversed { w - 1 - x } else { x };
             out.value[c * w + xo] = (g.clamp(-ftz, ftz) + ftz) as u8;
-            out.value[(cn + c) * w + xo] = img[[y, x, c]];
+            out.value[(cn + c) * w + xo] = rc[x * cn + c];
         }
     }
     out.lo.resize(planes * w, 0);

@@ -6,7 +6,7 @@
 use super::block_sum::{BoxRules, CostRows};
 use super::path::{reset_row, step, Penalties};
 use super::saturate::{sat_add, wrap16};
-use super::winner::{decide_row, RightMap};
+use super::winner::{Decision, RightMap, RowDecider};
 use super::Setup;
 use crate::error::Result;
 use ndarray::{Array2, ArrayView3};
@@ -94,9 +94,8 @@ fn stripe(
     for y in start..end {
         rows.fill(&mut c);
         let bufs = RowBuffers { hor: &mut hor, top: &mut top, top_min: &mut top_min, tmp: &mut tmp, rprev: &mut rprev, rcur: &mut rcur };
-        row_paths(&c, bufs, &mut s, nd, pen);
         let r = dst_offset + (y - start);
-        decide_row(&s, &mut disp[r * w..(r + 1) * w], &st.decision, &mut map);
+        row_paths(&c, bufs, &mut s, nd, pen, &mut disp[r * w..(r + 1) * w], &st.decision, &mut map);
     }
     Ok(disp)
 }
@@ -111,11 +110,13 @@ struct RowBuffers<'a> {
     rcur: &'a mut [i16],
 }
 
-crate::multiversion!(fn row_paths(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &Penalties) => row_paths_body);
+crate::multiversion!(fn row_paths(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &Penalties, out: &mut [i16], dec: &Decision, map: &mut RightMap) => row_paths_body);
 
-/// Left and top paths of one row, then the right path and the sums (cv2's order).
+/// Left and top paths of one row, then the right path, the sums (cv2's order) and each
+/// column's decisions while its sums are in cache.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &Penalties) {
+fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &Penalties, out: &mut [i16], dec: &Decision, map: &mut RightMap) {
     let RowBuffers { hor, top, top_min, tmp, rprev, rcur } = b;
     let pad = nd + 2;
     let w1 = c.len() / nd;
@@ -131,13 +132,24 @@ fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &
     reset_row(rcur);
     let (mut rprev, mut rcur) = (rprev, rcur);
     let mut m = 0i16;
+    let mut row = RowDecider::new(dec, map, out);
     for x in (0..w1).rev() {
         m = step(rprev, m, &c[x * nd..(x + 1) * nd], rcur, None, pen);
         let (l, t) = (&hor[(x + 1) * pad + 1..(x + 2) * pad - 1], &top[x * pad + 1..(x + 1) * pad - 1]);
         let (r, sx) = (&rcur[1..nd + 1], &mut s[x * nd..(x + 1) * nd]);
-        for d in 0..nd.min(l.len()).min(t.len()).min(r.len()).min(sx.len()) {
-            sx[d] = sat_add(sat_add(r[d], l[d]), t[d]);
-        }
+        sum3(sx, r, l, t);
+        row.column(x, sx);
         std::mem::swap(&mut rprev, &mut rcur);
+    }
+    row.finish();
+}
+
+/// `out = sat(sat(a + b) + c)`, written with equal-length slices so it vectorises.
+#[inline(always)]
+fn sum3(out: &mut [i16], a: &[i16], b: &[i16], c: &[i16]) {
+    let n = out.len().min(a.len()).min(b.len()).min(c.len());
+    let (out, a, b, c) = (&mut out[..n], &a[..n], &b[..n], &c[..n]);
+    for i in 0..n {
+        out[i] = sat_add(sat_add(a[i], b[i]), c[i]);
     }
 }

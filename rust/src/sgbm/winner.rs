@@ -70,19 +70,21 @@ fn first_min(s: &[i16]) -> (i32, i16) {
 fn lane_min(s: &[i16]) -> (i32, i16) {
     const LANES: usize = 8;
     let mut cost = [MAX_COST; LANES];
-    let mut pos = [0i32; LANES];
-    for (base, chunk) in s.chunks(LANES).enumerate() {
-        for (l, &v) in chunk.iter().enumerate() {
+    let mut pos = [0i16; LANES];
+    // 3WAY runs with numDisparities % 8 == 0 only, so every chunk is whole.
+    for (base, chunk) in s.chunks_exact(LANES).enumerate() {
+        let b = (base * LANES) as i16;
+        for l in 0..LANES {
             // cv2: cost = min(cost, v); pos = (cost == v) ? base : pos
-            let le = v <= cost[l];
-            cost[l] = if le { v } else { cost[l] };
-            pos[l] = if le { (base * LANES) as i32 } else { pos[l] };
+            let le = chunk[l] <= cost[l];
+            cost[l] = if le { chunk[l] } else { cost[l] };
+            pos[l] = if le { b } else { pos[l] };
         }
     }
     let m = cost.iter().copied().min().unwrap_or(MAX_COST);
     let best = (0..LANES)
         .filter(|&l| cost[l] == m)
-        .map(|l| pos[l] + l as i32)
+        .map(|l| pos[l] as i32 + l as i32)
         .min()
         .unwrap_or(0);
     (best, m)
@@ -144,27 +146,31 @@ fn not_unique(row: &[i16], best: i32, min_s: i16, u: i32) -> bool {
     }
 }
 
-crate::multiversion!(pub fn decide_row(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMap) => decide_row_body);
+/// Decisions for one output row, fed column by column from right to left (so a mode can
+/// decide each column while its path sums are still in cache), then finished with the
+/// left-right check.
+pub struct RowDecider<'a> {
+    dec: &'a Decision,
+    map: &'a mut RightMap,
+    out: &'a mut [i16],
+}
 
-/// Fills `out` (one output row of `width` pixels) from the summed path costs `s`
-/// (`width1 * nd`, column-major in disparity).
-#[inline(always)]
-fn decide_row_body(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMap) {
-    let (nd, w) = (dec.nd, dec.width);
-    let inv = dec.invalid();
-    out.fill(wrap16(inv));
-    map.disp2.clear();
-    map.disp2.resize(w, wrap16(inv));
-    map.cost2.clear();
-    map.cost2.resize(w, MAX_COST);
-    let u = dec.uniqueness;
-    for x in (0..dec.width1).rev() {
-        let row = &s[x * nd..(x + 1) * nd];
-        let (best, min_s) = if dec.three_way {
-            lane_min(row)
-        } else {
-            first_min(row)
-        };
+impl<'a> RowDecider<'a> {
+    pub fn new(dec: &'a Decision, map: &'a mut RightMap, out: &'a mut [i16]) -> Self {
+        let (w, inv) = (dec.width, wrap16(dec.invalid()));
+        out.fill(inv);
+        map.disp2.clear();
+        map.disp2.resize(w, inv);
+        map.cost2.clear();
+        map.cost2.resize(w, MAX_COST);
+        RowDecider { dec, map, out }
+    }
+
+    /// Column `x` (0-based among the computed columns) with its summed costs `row`.
+    #[inline(always)]
+    pub fn column(&mut self, x: usize, row: &[i16]) {
+        let (dec, nd, w, u) = (self.dec, self.dec.nd, self.dec.width, self.dec.uniqueness);
+        let (best, min_s) = if dec.three_way { lane_min(row) } else { first_min(row) };
         let ambiguous = if dec.three_way {
             // thresh+1 is cast to int16 (cv2's SIMD compare): S[d] < t for some far d
             u > 0 && far_min(row, best).is_some_and(|mn| mn < wrap16((100 * min_s as i32).wrapping_div(100i32.wrapping_sub(u)) + 1))
@@ -172,12 +178,12 @@ fn decide_row_body(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMa
             not_unique(row, best, min_s, u)
         };
         if ambiguous {
-            continue;
+            return;
         }
         let x2 = (x + dec.min_x1) as i64 - best as i64 - dec.min_d as i64;
-        if (0..w as i64).contains(&x2) && map.cost2[x2 as usize] > min_s {
-            map.cost2[x2 as usize] = min_s;
-            map.disp2[x2 as usize] = wrap16(best + dec.min_d);
+        if (0..w as i64).contains(&x2) && self.map.cost2[x2 as usize] > min_s {
+            self.map.cost2[x2 as usize] = min_s;
+            self.map.disp2[x2 as usize] = wrap16(best + dec.min_d);
         }
         let d = if 0 < best && best < nd as i32 - 1 {
             let b = best as usize;
@@ -187,24 +193,43 @@ fn decide_row_body(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMa
         } else {
             best * 16
         };
-        out[x + dec.min_x1] = wrap16(d + dec.min_d * 16);
+        self.out[x + dec.min_x1] = wrap16(d + dec.min_d * 16);
     }
-    // Left-right check in whole pixels; a right pixel without a match still counts as
-    // matched when its initial value passes `>= minD` (cv2's quirk for minD >= 2).
-    let fails = |xc: i64, dc: i32| {
-        (0..w as i64).contains(&xc) && {
-            let d2 = map.disp2[xc as usize] as i32;
-            d2 >= dec.min_d && (d2 - dc).abs() > dec.disp12_max_diff
-        }
-    };
-    for x in dec.min_x1..dec.min_x1 + dec.width1 {
-        let d1 = out[x] as i32;
-        if d1 == inv {
-            continue;
-        }
-        let (lo, hi) = (d1 >> 4, (d1 + 15) >> 4);
-        if fails(x as i64 - lo as i64, lo) && fails(x as i64 - hi as i64, hi) {
-            out[x] = wrap16(inv);
+
+    /// Left-right check in whole pixels; a right pixel without a match still counts as
+    /// matched when its initial value passes `>= minD` (cv2's quirk for minD >= 2).
+    pub fn finish(self) {
+        let (dec, w, inv) = (self.dec, self.dec.width, self.dec.invalid());
+        let disp2 = &self.map.disp2;
+        let fails = |xc: i64, dc: i32| {
+            (0..w as i64).contains(&xc) && {
+                let d2 = disp2[xc as usize] as i32;
+                d2 >= dec.min_d && (d2 - dc).abs() > dec.disp12_max_diff
+            }
+        };
+        for x in dec.min_x1..dec.min_x1 + dec.width1 {
+            let d1 = self.out[x] as i32;
+            if d1 == inv {
+                continue;
+            }
+            let (lo, hi) = (d1 >> 4, (d1 + 15) >> 4);
+            if fails(x as i64 - lo as i64, lo) && fails(x as i64 - hi as i64, hi) {
+                self.out[x] = wrap16(inv);
+            }
         }
     }
+}
+
+crate::multiversion!(pub fn decide_row(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMap) => decide_row_body);
+
+/// Fills `out` (one output row of `width` pixels) from the summed path costs `s`
+/// (`width1 * nd`, column-major in disparity).
+#[inline(always)]
+fn decide_row_body(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMap) {
+    let nd = dec.nd;
+    let mut row = RowDecider::new(dec, map, out);
+    for x in (0..dec.width1).rev() {
+        row.column(x, &s[x * nd..(x + 1) * nd]);
+    }
+    row.finish();
 }
