@@ -128,3 +128,41 @@ fn step_acc(prev: &[i16], cost: &[i16], out: &mut [i16], acc: &mut [i16], p1: i1
     }
     m
 }
+
+/// Three paths into the same pixel at once (MODE_SGBM/HH's directions from the previous
+/// row): `acc = sat(sat(sat(acc + L1) + L2) + L3)`, the per-element order of cv2, with one
+/// pass over `acc`. Returns (M1, M2, M3).
+#[inline(always)]
+pub fn step3(prev: [&[i16]; 3], m_prev: [i16; 3], cost: &[i16], out: [&mut [i16]; 3], acc: &mut [i16], pen: &Penalties) -> [i16; 3] {
+    let nd = cost.len();
+    let dv = pen.simd_len.min(nd);
+    let [o1, o2, o3] = out;
+    let (p1, d) = (pen.simd_p1(), m_prev.map(|m| pen.simd_delta(m)));
+    let mut m = [MAX_COST; 3];
+    {
+        let n = dv.min(acc.len()).min(o1.len().saturating_sub(2)).min(o2.len().saturating_sub(2)).min(o3.len().saturating_sub(2));
+        let n = n.min(prev[0].len().saturating_sub(2)).min(prev[1].len().saturating_sub(2)).min(prev[2].len().saturating_sub(2));
+        let (a, c) = (&mut acc[..n], &cost[..n]);
+        let (q1, q2, q3) = (&prev[0][..n + 2], &prev[1][..n + 2], &prev[2][..n + 2]);
+        let (w1, w2, w3) = (&mut o1[1..n + 1], &mut o2[1..n + 1], &mut o3[1..n + 1]);
+        for i in 0..n {
+            let l1 = q1[i + 1].min(q1[i].saturating_add(p1)).min(q1[i + 2].saturating_add(p1)).min(d[0]).saturating_sub(d[0]).saturating_add(c[i]);
+            let l2 = q2[i + 1].min(q2[i].saturating_add(p1)).min(q2[i + 2].saturating_add(p1)).min(d[1]).saturating_sub(d[1]).saturating_add(c[i]);
+            let l3 = q3[i + 1].min(q3[i].saturating_add(p1)).min(q3[i + 2].saturating_add(p1)).min(d[2]).saturating_sub(d[2]).saturating_add(c[i]);
+            w1[i] = l1;
+            w2[i] = l2;
+            w3[i] = l3;
+            m[0] = m[0].min(l1);
+            m[1] = m[1].min(l2);
+            m[2] = m[2].min(l3);
+            a[i] = a[i].saturating_add(l1).saturating_add(l2).saturating_add(l3);
+        }
+    }
+    if dv < nd {
+        // per element the order is still L1, L2, L3
+        m[0] = tail(prev[0], m_prev[0], cost, o1, Some(&mut *acc), pen, dv, m[0]);
+        m[1] = tail(prev[1], m_prev[1], cost, o2, Some(&mut *acc), pen, dv, m[1]);
+        m[2] = tail(prev[2], m_prev[2], cost, o3, Some(&mut *acc), pen, dv, m[2]);
+    }
+    m
+}

@@ -2,7 +2,7 @@
 //! one row (sequential in x), and the three paths from the previous row (from x-1, x and
 //! x+1), which are independent across x and run in parallel.
 
-use super::path::{reset_row, step, Penalties};
+use super::path::{reset_row, step, step3, Penalties};
 use super::winner::{Decision, RightMap, RowDecider};
 use rayon::prelude::*;
 
@@ -97,15 +97,14 @@ crate::multiversion!(fn vertical_chunk(prev: &[i16], m_prev: &[i16], c: &[i16], 
 #[inline(always)]
 fn vertical_chunk_body(prev: &[i16], m_prev: &[i16], c: &[i16], s: &mut [i16], cur: &mut [i16], m_cur: &mut [i16], x0: usize, nd: usize, pen: &Penalties) {
     let col = 3 * (nd + 2);
-    for j in 0..c.len() / nd {
+    let pad = nd + 2;
+    for (j, ((cx, sx), (cur, m_cur))) in c.chunks_exact(nd).zip(s.chunks_exact_mut(nd)).zip(cur.chunks_exact_mut(col).zip(m_cur.chunks_exact_mut(3))).enumerate() {
         let x = x0 + j; // padded predecessor column of direction k: x + k
-        let cx = &c[j * nd..(j + 1) * nd];
-        let sx = &mut s[j * nd..(j + 1) * nd];
-        for k in 0..3 {
-            let q = (x + k) * col + k * (nd + 2);
-            let out = &mut cur[j * col + k * (nd + 2)..j * col + (k + 1) * (nd + 2)];
-            m_cur[3 * j + k] = step(&prev[q..q + nd + 2], m_prev[(x + k) * 3 + k], cx, out, Some(&mut *sx), pen);
-        }
+        let q = |k: usize| &prev[(x + k) * col + k * pad..(x + k) * col + (k + 1) * pad];
+        let (o1, rest) = cur.split_at_mut(pad);
+        let (o2, o3) = rest.split_at_mut(pad);
+        let m = step3([q(0), q(1), q(2)], [m_prev[x * 3], m_prev[(x + 1) * 3 + 1], m_prev[(x + 2) * 3 + 2]], cx, [o1, o2, o3], sx, pen);
+        m_cur.copy_from_slice(&m);
     }
 }
 
