@@ -46,22 +46,45 @@ pub fn median3(img: ArrayView2<i16>) -> Array2<i16> {
     if h == 0 || w == 0 {
         return out;
     }
-    let Some(dst) = out.as_slice_mut() else {
-        return out;
+    let src = img.as_standard_layout();
+    let (Some(src), Some(dst)) = (src.as_slice(), out.as_slice_mut()) else {
+        return out; // unreachable: both are standard layout
     };
     for_each_stripe(dst, w, stripe_rows(h, 3), |y0, stripe| {
         for (i, row) in stripe.chunks_mut(w).enumerate() {
             let y = y0 + i;
-            let ys = [y.saturating_sub(1), y, (y + 1).min(h - 1)];
-            for (x, o) in row.iter_mut().enumerate() {
-                let xs = [x.saturating_sub(1), x, (x + 1).min(w - 1)];
-                let mut p = [0i16; 9];
-                for (k, v) in p.iter_mut().enumerate() {
-                    *v = img[[ys[k / 3], xs[k % 3]]];
-                }
-                *o = median9(p);
-            }
+            let r = |yy: usize| &src[yy * w..(yy + 1) * w];
+            median_row(r(y.saturating_sub(1)), r(y), r((y + 1).min(h - 1)), row);
         }
     });
     out
+}
+
+crate::multiversion!(fn median_row(up: &[i16], mid: &[i16], down: &[i16], out: &mut [i16]) => median_row_body);
+
+/// One output row from its three (border-replicated) source rows.
+#[inline(always)]
+fn median_row_body(up: &[i16], mid: &[i16], down: &[i16], out: &mut [i16]) {
+    let w = out.len().min(up.len()).min(mid.len()).min(down.len());
+    let at = |x: usize| {
+        let (a, b) = (x.saturating_sub(1), (x + 1).min(w - 1));
+        median9([up[a], up[x], up[b], mid[a], mid[x], mid[b], down[a], down[x], down[b]])
+    };
+    if w < 3 {
+        for x in 0..w {
+            out[x] = at(x);
+        }
+        return;
+    }
+    out[0] = at(0);
+    out[w - 1] = at(w - 1);
+    // Interior: shifted slices of equal length, so the min/max network vectorises.
+    let n = w - 2;
+    let (u0, u1, u2) = (&up[..n], &up[1..n + 1], &up[2..n + 2]);
+    let (m0, m1, m2) = (&mid[..n], &mid[1..n + 1], &mid[2..n + 2]);
+    let (d0, d1, d2) = (&down[..n], &down[1..n + 1], &down[2..n + 2]);
+    let o = &mut out[1..n + 1];
+    for i in 0..n {
+        o[i] = median9([u0[i], u1[i], u2[i], m0[i], m1[i], m2[i], d0[i], d1[i], d2[i]]);
+    }
 }

@@ -21,6 +21,8 @@ fn params(mode: i32) -> SgbmParams {
         disp12_max_diff: 1,
         pre_filter_cap: 63,
         uniqueness_ratio: 0,
+        speckle_window_size: 0,
+        speckle_range: 0,
         mode,
     }
 }
