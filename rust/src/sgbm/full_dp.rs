@@ -12,12 +12,13 @@ use crate::error::Result;
 use ndarray::{Array2, ArrayView3};
 use rayon::prelude::*;
 
-/// Rows whose costs MODE_SGBM keeps at once: enough rows to share between cores, few
-/// enough that its memory stays near cv2's single cost row.
-const SGBM_BLOCK_ROWS: usize = 4;
+/// Rows whose costs MODE_SGBM keeps at once: one per core of a 2-core robot computer for
+/// the row-parallel phases, few enough that its memory stays at cv2's (a few cost rows).
+const SGBM_BLOCK_ROWS: usize = 2;
 
-/// Rows per batch of horizontal sums when MODE_HH fills its full-image cost volume.
-const HH_BATCH_ROWS: usize = 16;
+/// Rows per batch of horizontal sums (computed in parallel) when MODE_HH fills its
+/// full-image cost volume; the batch's ring of sums is the only memory beyond cv2's volumes.
+const HH_BATCH_ROWS: usize = 4;
 
 pub fn run(
     left: ArrayView3<u8>,

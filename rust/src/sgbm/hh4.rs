@@ -12,7 +12,7 @@ use crate::error::Result;
 use ndarray::{Array2, ArrayView3};
 use rayon::prelude::*;
 
-const BATCH_ROWS: usize = 16;
+const BATCH_ROWS: usize = 4;
 /// cv2's `parallel_for_(..., nstripes = 8)` over the computed columns.
 const COLUMN_RANGES: usize = 8;
 /// Columns per task of the vertical passes (each column's paths are independent).

@@ -106,8 +106,8 @@ fn check_memory(geom: &Geometry, sh2: usize, mode: SgbmMode) -> Result<()> {
     let h = geom.height as u128;
     let paths = 2 * (geom.width1 as u128 + 2) * 3 * (geom.nd as u128 + 2) * 2;
     let bytes = match mode {
-        SgbmMode::Sgbm => ring(4) + 8 * row + paths,
-        SgbmMode::Hh | SgbmMode::Hh4 => ring(16) + 2 * h * row + paths,
+        SgbmMode::Sgbm => ring(2) + 4 * row + paths,
+        SgbmMode::Hh | SgbmMode::Hh4 => ring(4) + 2 * h * row + paths,
         SgbmMode::ThreeWay => 4 * (ring(1) + 6 * row),
     };
     let limit = available_memory().map_or(MAX_VOLUME_BYTES as u128, |a| {
