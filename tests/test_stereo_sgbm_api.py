@@ -122,6 +122,7 @@ def test_errors_where_cv2_raises():
         ({"mode": 2, "minDisparity": 40}, (20, 40), "minDisparity"),
         ({"minDisparity": -30, "numDisparities": 16, "blockSize": 21}, (20, 40), "blockSize"),
         ({"minDisparity": 30000}, (20, 40), "minDisparity"),
+        ({"mode": 2, "blockSize": -40}, (20, 40), "blockSize"),
     ],
 )
 def test_stereo_error_where_cv2_crashes_or_reads_garbage(kw, left_shape, match):

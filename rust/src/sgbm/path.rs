@@ -84,11 +84,12 @@ pub fn step(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], acc: Optio
 fn tail(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], mut acc: Option<&mut [i16]>, pen: &Penalties, dv: usize, mut m: i16) -> i16 {
     let delta = pen.delta(m_prev);
     for d in dv..cost.len() {
+        // C int arithmetic (wrapping, as the hardware does for cv2's huge penalties)
         let best = (prev[d + 1] as i32)
-            .min(prev[d] as i32 + pen.p1)
-            .min(prev[d + 2] as i32 + pen.p1)
+            .min((prev[d] as i32).wrapping_add(pen.p1))
+            .min((prev[d + 2] as i32).wrapping_add(pen.p1))
             .min(delta);
-        let l = wrap16(cost[d] as i32 + best - delta);
+        let l = wrap16((cost[d] as i32).wrapping_add(best).wrapping_sub(delta));
         out[d + 1] = l;
         m = m.min(l);
         if let Some(acc) = acc.as_deref_mut() {

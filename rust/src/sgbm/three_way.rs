@@ -15,10 +15,18 @@ use rayon::prelude::*;
 const STRIPES: usize = 4;
 
 /// cv2's stripe size and overlap (the overlap uses the raw blockSize).
-pub fn stripes(height: usize, block_size: i32) -> (usize, usize) {
+pub fn stripes(height: usize, block_size: i32) -> Result<(usize, usize)> {
     let ss = height.div_ceil(STRIPES);
     let ov = (block_size / 2 + 1) as i64 + (0.1 * ss as f64).ceil() as i64;
-    (ss, ov.max(0) as usize)
+    if ov < 0 {
+        // cv2 would index its stripe buffers with a negative row.
+        return Err(crate::error::StereoError::InvalidParameter {
+            name: "blockSize",
+            value: block_size.to_string(),
+            expected: "large enough that MODE_SGBM_3WAY's stripe overlap blockSize/2 + 1 + ceil(0.1 * ceil(rows/4)) is not negative",
+        });
+    }
+    Ok((ss, ov as usize))
 }
 
 pub fn run(
@@ -29,7 +37,7 @@ pub fn run(
 ) -> Result<Array2<i16>> {
     let g = st.geom;
     let (h, w) = (g.height, g.width);
-    let (ss, ov) = stripes(h, block_size);
+    let (ss, ov) = stripes(h, block_size)?;
     let bufs: Vec<Result<Vec<i16>>> = (0..STRIPES)
         .into_par_iter()
         .map(|i| stripe(left, right, st, i, ss, ov))
