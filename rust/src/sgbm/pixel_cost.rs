@@ -35,34 +35,53 @@ fn fill_planes(img: &ArrayView3<u8>, y: usize, ftz: i32, reversed: bool, out: &m
         }
     };
     let (rc, rn, rs) = (row(y), row(yn), row(ys));
+    out.lo.resize(planes * w, 0);
+    out.hi.resize(planes * w, 0);
+    planes_row(&rc, &rn, &rs, cn, ftz, reversed, out);
+}
+
+crate::multiversion!(fn planes_row(rc: &[u8], rn: &[u8], rs: &[u8], cn: usize, ftz: i32, reversed: bool, out: &mut RowPlanes) => planes_row_body);
+
+#[inline(always)]
+fn planes_row_body(rc: &[u8], rn: &[u8], rs: &[u8], cn: usize, ftz: i32, reversed: bool, out: &mut RowPlanes) {
+    let w = rc.len() / cn.max(1);
     for c in 0..cn {
         for x in 1..w.saturating_sub(1) {
             let at = |r: &[u8], x: usize| r[x * cn + c] as i32;
-            let g = 2 * (at(&rc, x + 1) - at(&rc, x - 1)) + (at(&rn, x + 1) - at(&rn, x - 1)) + (at(&rs, x + 1) - at(&rs, x - 1));
+            let g = 2 * (at(rc, x + 1) - at(rc, x - 1)) + (at(rn, x + 1) - at(rn, x - 1)) + (at(rs, x + 1) - at(rs, x - 1));
             let xo = if reversed { w - 1 - x } else { x };
             out.value[c * w + xo] = (g.clamp(-ftz, ftz) + ftz) as u8;
             out.value[(cn + c) * w + xo] = rc[x * cn + c];
         }
     }
-    out.lo.resize(planes * w, 0);
-    out.hi.resize(planes * w, 0);
-    for p in 0..planes {
-        let v = &out.value[p * w..(p + 1) * w];
-        for x in 0..w {
-            let c = v[x] as u16;
-            let l = if x > 0 {
-                ((c + v[x - 1] as u16) / 2) as u8
-            } else {
-                v[x]
-            };
-            let r = if x + 1 < w {
-                ((c + v[x + 1] as u16) / 2) as u8
-            } else {
-                v[x]
-            };
-            out.lo[p * w + x] = v[x].min(l).min(r);
-            out.hi[p * w + x] = v[x].max(l).max(r);
-        }
+    for p in 0..2 * cn {
+        let span = p * w..(p + 1) * w;
+        envelopes(&out.value[span.clone()], &mut out.lo[span.clone()], &mut out.hi[span]);
+    }
+}
+
+/// BT's half-sample envelopes: lo/hi = min/max(v, (v + left)/2, (v + right)/2), the
+/// missing neighbour at either end replaced by v itself.
+#[inline(always)]
+fn envelopes(v: &[u8], lo: &mut [u8], hi: &mut [u8]) {
+    let w = v.len().min(lo.len()).min(hi.len());
+    if w == 0 {
+        return;
+    }
+    let half = |a: u8, b: u8| ((a as u16 + b as u16) / 2) as u8;
+    let edge = |x: usize, l: u8, r: u8| (v[x].min(l).min(r), v[x].max(l).max(r));
+    (lo[0], hi[0]) = edge(0, v[0], if w > 1 { half(v[0], v[1]) } else { v[0] });
+    if w == 1 {
+        return;
+    }
+    (lo[w - 1], hi[w - 1]) = edge(w - 1, half(v[w - 1], v[w - 2]), v[w - 1]);
+    let n = w - 2;
+    let (a, b, c) = (&v[..n], &v[1..n + 1], &v[2..n + 2]);
+    let (lo, hi) = (&mut lo[1..n + 1], &mut hi[1..n + 1]);
+    for i in 0..n {
+        let (l, r) = (half(b[i], a[i]), half(b[i], c[i]));
+        lo[i] = b[i].min(l).min(r);
+        hi[i] = b[i].max(l).max(r);
     }
 }
 
