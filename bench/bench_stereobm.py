@@ -2,8 +2,8 @@
 
 For each thread count (default 2, then 1) a child process is started with RAYON_NUM_THREADS
 set (rayon's pool is fixed at first use) and cv2.setNumThreads set to the same number. In it,
-both libraries run on the same inputs, calls interleaved (cv2, stereors, cv2, ...) so that
-machine load hits both alike; each time is the median of --runs calls after a warm-up. The
+both libraries run on the same inputs, calls interleaved (cv2, stereors, stereors, cv2, ...)
+so that machine load hits both alike; each time is the median of --runs calls after a warm-up. The
 outputs are checked identical before timing.
 
 Prints, per configuration and image pair: cv2 ms, stereors ms (medians), ratio cv2/stereors of
@@ -59,14 +59,12 @@ def child(threads: int, runs: int) -> None:
             if not np.array_equal(ours.compute(left, right), theirs.compute(left, right)):
                 raise SystemExit(f"outputs differ for {pair} {w}x{h} nd{nd} bs{bs}")
             t_cv, t_rs = [], []
-            for _ in range(runs):
-                t0 = time.perf_counter()
-                theirs.compute(left, right)
-                t1 = time.perf_counter()
-                ours.compute(left, right)
-                t2 = time.perf_counter()
-                t_cv.append(t1 - t0)
-                t_rs.append(t2 - t1)
+            for i in range(runs):
+                # Alternate which library goes first, so neither always follows the other.
+                for lib, times in ((theirs, t_cv), (ours, t_rs))[:: 1 if i % 2 == 0 else -1]:
+                    t0 = time.perf_counter()
+                    lib.compute(left, right)
+                    times.append(time.perf_counter() - t0)
             rows.append(
                 {
                     "config": f"{w}x{h} nd{nd} bs{bs}",
