@@ -24,6 +24,9 @@ Divergences from cv2, where cv2's own result is undefined or racy (spec section 
 * NORMALIZED_RESPONSE outside cv2's defined domain (image height < preFilterSize/2,
   preFilterSize 51 or 73..89 with extreme contrast): stereors clamps.
 * A huge uniquenessRatio that overflows cv2's int arithmetic: stereors computes exactly.
+* Disparities whose x16 value does not fit int16 (minDisparity below about -2047 or
+  minDisparity + numDisparities above about 2047, on images wider than that): cv2 mixes
+  wrapped and saturated values; stereors saturates the invalid value and wraps disparities.
 """
 
 from __future__ import annotations
@@ -54,6 +57,8 @@ DISP_SHIFT = 4
 DISP_SCALE = 16
 
 _NAME = "StereoMatcher.BM"
+# The kernel's parameter tuple (see _core.pyi).
+_Params = tuple[int, int, int, int, int, int, int, int, int, int, int]
 # FileStorage keys in cv2's order, with the attribute each one stores.
 _FIELDS = (
     ("minDisparity", "_min_disparity"),
@@ -129,7 +134,7 @@ class StereoBM:
 
     # -- compute -------------------------------------------------------------------------
 
-    def _checked(self, left: Any, right: Any) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    def _checked(self, left: Any, right: Any) -> tuple[np.ndarray, np.ndarray, _Params]:
         """cv2's checks of compute, in its order and with its messages."""
         lsize, lok, lview = image_size(left, "left", "compute")
         rsize, rok, rview = image_size(right, "right", "compute")
@@ -157,7 +162,7 @@ class StereoBM:
             raise cv_error(-211, "texture threshold must be non-negative", "compute")
         if self._uniqueness_ratio < 0:
             raise cv_error(-211, "uniqueness ratio must be non-negative", "compute")
-        params = (
+        params: _Params = (
             nd,
             bs,
             self._min_disparity,
