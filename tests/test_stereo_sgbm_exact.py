@@ -13,7 +13,7 @@ import threading
 import cv2
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reference_sgbm as ref
@@ -76,6 +76,7 @@ def undefined_in_cv2(p: dict, width: int) -> bool:
     return (mode == 2 and width1 <= 0) or (mode != 3 and 0 < width1 <= sw2)
 
 
+@settings(max_examples=4 * settings().max_examples)  # the main property; each draw is cheap
 @given(configs())
 def test_identical_to_cv2(case):
     p, (left, right) = case
