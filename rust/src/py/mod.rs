@@ -10,6 +10,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 mod synthetic;
+mod sgbm;
 mod stereo_bm;
 
 create_exception!(
@@ -172,6 +173,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(grid_reduce, m)?)?;
     m.add_function(wrap_pyfunction!(fuse_occupancy, m)?)?;
     synthetic::register(m)?;
+    sgbm::register(m)?;
     stereo_bm::register(m)?;
     Ok(())
 }

@@ -1,0 +1,171 @@
+//! Per-row matching cost of cv2.StereoSGBM: Birchfield-Tomasi sampling-insensitive
+//! differences on two "planes" per channel (a clipped horizontal Sobel and the raw
+//! intensity), summed over planes. Units: grey levels (raw planes divided by 4).
+//! `cost[x*nd + d]` is the cost of left column `min_x1 + x` against right column
+//! `min_x1 + x - (min_d + d)`.
+
+use ndarray::ArrayView3;
+
+/// The planes of one image row, each `width` bytes, with the BT lower/upper half-sample
+/// envelopes. Right-image rows are stored reversed so that increasing disparity walks
+/// forward in memory (vectorisable over disparities).
+#[derive(Default)]
+pub struct RowPlanes {
+    value: Vec<u8>,
+    lo: Vec<u8>,
+    hi: Vec<u8>,
+}
+
+/// Fills the `2*cn` planes of row `y`: Sobel planes first, then raw planes (cv2's order,
+/// which only matters for the `>> 2` of raw planes). Columns 0 and W-1 hold `ftz` in every
+/// plane (cv2 fills them from its clip table), wrapped to a byte as cv2's uint8 table does.
+fn fill_planes(img: &ArrayView3<u8>, y: usize, ftz: i32, reversed: bool, out: &mut RowPlanes) {
+    let (h, w, cn) = img.dim();
+    let planes = 2 * cn;
+    out.value.clear();
+    out.value.resize(planes * w, ftz as u8);
+    let yn = if y > 0 { y - 1 } else { y };
+    let ys = if y + 1 < h { y + 1 } else { y };
+    // The three source rows as (W*cn) slices: borrowed when the image rows are contiguous.
+    let row = |yy: usize| -> std::borrow::Cow<'_, [u8]> {
+        let r = img.slice(ndarray::s![yy, .., ..]);
+        match r.to_slice() {
+            Some(sl) => std::borrow::Cow::Borrowed(sl),
+            None => std::borrow::Cow::Owned(r.iter().copied().collect()),
+        }
+    };
+    let (rc, rn, rs) = (row(y), row(yn), row(ys));
+    out.lo.resize(planes * w, 0);
+    out.hi.resize(planes * w, 0);
+    planes_row(&rc, &rn, &rs, cn, ftz, reversed, out);
+}
+
+crate::multiversion!(fn planes_row(rc: &[u8], rn: &[u8], rs: &[u8], cn: usize, ftz: i32, reversed: bool, out: &mut RowPlanes) => planes_row_body);
+
+#[inline(always)]
+fn planes_row_body(rc: &[u8], rn: &[u8], rs: &[u8], cn: usize, ftz: i32, reversed: bool, out: &mut RowPlanes) {
+    let w = rc.len() / cn.max(1);
+    for c in 0..cn {
+        for x in 1..w.saturating_sub(1) {
+            let at = |r: &[u8], x: usize| r[x * cn + c] as i32;
+            let g = 2 * (at(rc, x + 1) - at(rc, x - 1)) + (at(rn, x + 1) - at(rn, x - 1)) + (at(rs, x + 1) - at(rs, x - 1));
+            let xo = if reversed { w - 1 - x } else { x };
+            out.value[c * w + xo] = (g.clamp(-ftz, ftz) + ftz) as u8;
+            out.value[(cn + c) * w + xo] = rc[x * cn + c];
+        }
+    }
+    for p in 0..2 * cn {
+        let span = p * w..(p + 1) * w;
+        envelopes(&out.value[span.clone()], &mut out.lo[span.clone()], &mut out.hi[span]);
+    }
+}
+
+/// BT's half-sample envelopes: lo/hi = min/max(v, (v + left)/2, (v + right)/2), the
+/// missing neighbour at either end replaced by v itself.
+#[inline(always)]
+fn envelopes(v: &[u8], lo: &mut [u8], hi: &mut [u8]) {
+    let w = v.len().min(lo.len()).min(hi.len());
+    if w == 0 {
+        return;
+    }
+    let half = |a: u8, b: u8| ((a as u16 + b as u16) / 2) as u8;
+    let edge = |x: usize, l: u8, r: u8| (v[x].min(l).min(r), v[x].max(l).max(r));
+    (lo[0], hi[0]) = edge(0, v[0], if w > 1 { half(v[0], v[1]) } else { v[0] });
+    if w == 1 {
+        return;
+    }
+    (lo[w - 1], hi[w - 1]) = edge(w - 1, half(v[w - 1], v[w - 2]), v[w - 1]);
+    let n = w - 2;
+    let (a, b, c) = (&v[..n], &v[1..n + 1], &v[2..n + 2]);
+    let (lo, hi) = (&mut lo[1..n + 1], &mut hi[1..n + 1]);
+    for i in 0..n {
+        let (l, r) = (half(b[i], a[i]), half(b[i], c[i]));
+        lo[i] = b[i].min(l).min(r);
+        hi[i] = b[i].max(l).max(r);
+    }
+}
+
+/// Reusable buffers for one thread computing cost rows.
+#[derive(Default)]
+pub struct PixelCostScratch {
+    left: RowPlanes,
+    right: RowPlanes,
+    acc: Vec<u16>,
+}
+
+/// Geometry shared by the cost kernels.
+#[derive(Clone, Copy, Debug)]
+pub struct Geometry {
+    pub height: usize,
+    pub width: usize,
+    pub channels: usize,
+    pub min_d: i32,
+    pub nd: usize,
+    /// First computed column, `max(min_d + nd, 0)`.
+    pub min_x1: usize,
+    /// Number of computed columns.
+    pub width1: usize,
+}
+
+/// `cost[x*nd + d]` for row `y` (length `width1 * nd`).
+pub fn pixel_cost_row(
+    left: &ArrayView3<u8>,
+    right: &ArrayView3<u8>,
+    y: usize,
+    geom: &Geometry,
+    ftz: i32,
+    scratch: &mut PixelCostScratch,
+    cost: &mut [i16],
+) {
+    let (w, nd, cn) = (geom.width, geom.nd, geom.channels);
+    fill_planes(left, y, ftz, false, &mut scratch.left);
+    fill_planes(right, y, ftz, true, &mut scratch.right);
+    scratch.acc.clear();
+    scratch.acc.resize(geom.width1 * nd, 0);
+    for p in 0..2 * cn {
+        let shift = if p < cn { 0 } else { 2 };
+        let (l, r) = (&scratch.left, &scratch.right);
+        let span = p * w..(p + 1) * w;
+        let left_planes = [&l.value[span.clone()], &l.lo[span.clone()], &l.hi[span.clone()]];
+        let right_planes = [&r.value[span.clone()], &r.lo[span.clone()], &r.hi[span]];
+        accumulate_plane(left_planes, right_planes, geom.min_x1, geom.min_d, nd, shift, &mut scratch.acc);
+    }
+    for (c, &a) in cost.iter_mut().zip(&scratch.acc) {
+        *c = a as i16;
+    }
+}
+
+crate::multiversion!(fn accumulate_plane(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min_d: i32, nd: usize, shift: u32, acc: &mut [u16]) => accumulate_plane_body);
+
+/// One plane's BT costs for every computed column of the row.
+#[inline(always)]
+fn accumulate_plane_body(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min_d: i32, nd: usize, shift: u32, acc: &mut [u16]) {
+    let w = left[0].len();
+    for (x, acc) in acc.chunks_exact_mut(nd).enumerate() {
+        let xi = min_x1 + x;
+        // Reversed right column of disparity min_d: w-1-(xi-min_d); in range because
+        // min_x1 >= min_d + nd and xi < w + min(min_d, 0).
+        let j0 = (w as i64 - 1 - xi as i64 + min_d as i64) as usize;
+        let rr = j0..j0 + nd;
+        accumulate_bt_body(
+            [left[0][xi], left[1][xi], left[2][xi]],
+            &right[0][rr.clone()],
+            &right[1][rr.clone()],
+            &right[2][rr],
+            shift,
+            acc,
+        );
+    }
+}
+
+#[inline(always)]
+fn accumulate_bt_body(u: [u8; 3], v: &[u8], v0: &[u8], v1: &[u8], shift: u32, acc: &mut [u16]) {
+    let [u, u0, u1] = u;
+    let n = acc.len().min(v.len()).min(v0.len()).min(v1.len());
+    let (v, v0, v1, acc) = (&v[..n], &v0[..n], &v1[..n], &mut acc[..n]);
+    for i in 0..n {
+        let c0 = u.saturating_sub(v1[i]).max(v0[i].saturating_sub(u));
+        let c1 = v[i].saturating_sub(u1).max(u0.saturating_sub(v[i]));
+        acc[i] += (c0.min(c1) >> shift) as u16;
+    }
+}
