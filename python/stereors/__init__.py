@@ -21,9 +21,13 @@ from .calibration import (
 from .depth import disparity_to_depth, reproject_image_to_3d
 from .disparity import sad_disparity
 from .edges import sobel_edges
+from .gap import GapFrame, GapMeasurement, measure_gap
+from .matching import compute_disparity, resolve_matcher
+from .objects import ObjectMeasurement, ObjectMeasurements, measure_objects
 from .grid import edge_depth, grid_reduce
 from .occupancy import fuse_occupancy
 from .rig import StereoRig
+from .terrain import DistanceBin, TerrainMapper
 
 __version__ = "0.1.0"
 
@@ -38,7 +42,17 @@ __all__ = [
     "find_corners",
     "StereoError",
     "StereoRig",
+    "DistanceBin",
+    "GapFrame",
+    "GapMeasurement",
+    "ObjectMeasurement",
+    "ObjectMeasurements",
+    "TerrainMapper",
+    "compute_disparity",
     "disparity_to_depth",
+    "measure_gap",
+    "measure_objects",
+    "resolve_matcher",
     "edge_depth",
     "fuse_occupancy",
     "grid_reduce",
