@@ -337,8 +337,10 @@ def _measure_along(line: tuple[int, int, int, int], pts: np.ndarray, rng: np.nda
     mid_far = int(np.argsort(np.abs(widths - width))[0])
     return GapFrame(
         True, "", width=width,
-        near_range=float(np.median(np.linalg.norm(edge, axis=1))),
-        far_range=float(np.median(np.linalg.norm(np.array(far_pts), axis=1))),
+        # The ranges of the two marked points: the line's middle and the far wall's column
+        # whose width is the median.
+        near_range=float(np.linalg.norm(edge[mid])),
+        far_range=float(np.linalg.norm(far_pts[mid_far])),
         spread=float(np.std(widths)), columns=len(widths), line=line,
         near_point=(float(xs[mid]), float(ys[mid])), far_point=far_pix[mid_far], candidates=n_lines,
     )
