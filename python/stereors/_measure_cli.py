@@ -211,13 +211,14 @@ def _terrain(args: argparse.Namespace) -> int:
         views = synthetic.turret_sweep(angles, seed=args.seed)
         rig, pairs = views[0].rig, [(v.left_bgr, v.right_bgr) for v in views]
         yaws = angles
-        offset, pitch = (0.0, 0.0, 0.3), math.radians(3.0)
+        offset, pitch, min_range = (0.0, 0.0, 0.3), math.radians(3.0), 0.5
     else:
         items = yaw_pairs(args.source)
         rig, pairs = _load_pairs(args, [(str(l), str(r)) for l, r, _ in items])
         yaws = [y for _, _, y in items]
-        offset, pitch = (args.offset_x, 0.0, args.height), math.radians(args.pitch)
-    mapper = TerrainMapper(rig, turret_offset=offset, pitch=pitch, matcher=args.matcher, max_range=args.max_range)
+        offset, pitch, min_range = (args.offset_x, 0.0, args.height), math.radians(args.pitch), args.min_range
+    mapper = TerrainMapper(rig, turret_offset=offset, pitch=pitch, matcher=args.matcher, min_range=min_range,
+                           max_range=args.max_range)
     with _progress(len(pairs), "terrain", args.quiet) as bar:
         for (left, right), yaw in zip(pairs, yaws):
             mapper.add(left, right, yaw)
@@ -283,6 +284,7 @@ def add_measure_commands(sub: Any) -> None:
     ter.add_argument("--height", type=float, default=0.3, help="camera height above the floor, metres")
     ter.add_argument("--offset-x", type=float, default=0.0, help="rig centre ahead of the turret axis, metres")
     ter.add_argument("--pitch", type=float, default=0.0, help="downward tilt of the rig, degrees")
+    ter.add_argument("--min-range", type=float, default=0.3, help="nearest point kept, metres (sets the disparity search)")
     ter.add_argument("--max-range", type=float, default=3.0, help="farthest point kept, metres")
-    ter.add_argument("--positions", type=int, default=8, help="synthetic turret positions (default: %(default)s)")
+    ter.add_argument("--positions", type=int, default=12, help="synthetic turret positions (default: %(default)s)")
     ter.set_defaults(func=_guarded(_terrain, "terrain"))

@@ -346,7 +346,7 @@ def _check_bins(bins: Sequence[DistanceBin]) -> tuple[DistanceBin, ...]:
     if any(not b > a for a, b in zip(limits, limits[1:])) or limits[0] <= 0:
         raise ValueError(f"bins must have increasing positive limits, got {limits}")
     if math.isfinite(limits[-1]):
-        raise ValueError(f"the last bin must be unbounded (below = inf), got {limits[-1]}")
+        raise ValueError(f"bins: the last bin must be unbounded (below = inf), got {limits[-1]}")
     return out
 
 
