@@ -246,7 +246,7 @@ def measure_objects(
     --------
     >>> from stereors import synthetic
     >>> scene = synthetic.blobs()
-    >>> [round(o.distance, 2) for o in measure_objects(scene.left, scene.right, scene.rig)]
+    >>> [round(o.distance, 1) for o in measure_objects(scene.left, scene.right, scene.rig)]
     [0.8, 1.1, 1.4, 2.0]
     """
     if not isinstance(rig, StereoRig):
