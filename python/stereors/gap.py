@@ -41,7 +41,7 @@ _MIN_PLANE_POINTS = 200
 _MIN_GAP_POINTS = 30
 _MIN_COLUMNS = 8
 _SAMPLE_STEP = 4  # columns between samples along a line
-_RANSAC_TRIALS = 300
+_RANSAC_TRIALS = 200
 _MAX_PLANE_RANGE = 2.5  # metres: farther points are too noisy to pin the plane
 _PLANE_TOLERANCE = 0.012  # metres: inlier distance of the platform plane
 
@@ -219,7 +219,7 @@ def _fit_platform(band: np.ndarray, scene: np.ndarray, tolerance: float, rng: np
     if not floorlike.any():
         return None
     normals, offsets = normals[floorlike], offsets[floorlike]
-    sample = scene if len(scene) <= 4000 else scene[rng.choice(len(scene), 4000, replace=False)]
+    sample = scene if len(scene) <= 3000 else scene[rng.choice(len(scene), 3000, replace=False)]
     band_sample = band if len(band) <= 2000 else band[rng.choice(len(band), 2000, replace=False)]
     score = (np.abs(sample @ normals.T - offsets) < tolerance).sum(axis=0)
     score += (np.abs(band_sample @ normals.T - offsets) < tolerance).sum(axis=0)
@@ -295,54 +295,49 @@ def _measure_along(line: tuple[int, int, int, int], pts: np.ndarray, rng: np.nda
     if ahead @ (edge.mean(axis=0) - c * n) < 0:  # point away from the camera's foot
         ahead = -ahead
     origin = edge.mean(axis=0)
-    # Above the edge: height below the platform plane and distance beyond the edge.
-    col_width = []
-    far_pix = []
-    far_pts = []
-    for x, y in zip(xs, ys):
-        top = max(0, int(math.floor(y)) - 1)
-        col = pts[:top, x]
-        ok = np.all(np.isfinite(col), axis=1)
-        if ok.sum() < 3:
-            continue
-        rows = np.nonzero(ok)[0]
-        p = col[ok]
-        depth_below = p @ n - c  # > 0 below the platform surface
-        s = (p - origin) @ ahead
-        # Walk up from the edge through the gap: it ends where the surface is level again.
-        in_gap = depth_below > tol
-        order = np.argsort(-rows)  # nearest the edge first
-        g = in_gap[order]
-        if not g[: min(len(g), 6)].any():
-            continue
-        run_end = int(np.argmin(g)) if not g.all() else len(g)
-        gap_idx = order[:run_end]
-        gap_idx = gap_idx[in_gap[gap_idx]]
-        if len(gap_idx) < 2:
-            continue
-        deepest = float(np.max(depth_below[gap_idx]))
-        wall = gap_idx[depth_below[gap_idx] <= 0.5 * deepest + 0.5 * tol]
-        if len(wall) == 0:
-            wall = gap_idx
-        col_width.append(float(np.median(s[wall])))
-        k = wall[len(wall) // 2]
-        far_pix.append((float(x), float(rows[k])))
-        far_pts.append(p[k])
-    if len(col_width) < _MIN_COLUMNS:
+    # Above the edge, column by column (rows index the image, columns the line's pixels):
+    # how far below the platform plane each point is, and how far beyond the edge.
+    tops = np.maximum(0, np.floor(ys).astype(int) - 1)
+    height = int(tops.max())
+    if height < 3:
+        return GapFrame(False, "the edge is at the top of the image: nothing beyond it", candidates=n_lines, line=line)
+    block = pts[:height, xs].astype(np.float64)
+    rows = np.arange(height)[:, None]
+    valid = np.all(np.isfinite(block), axis=2) & (rows < tops[None, :])
+    block = np.where(valid[:, :, None], block, 0.0)
+    below = block @ n - c  # > 0 below the platform surface
+    beyond = (block - origin) @ ahead
+    in_gap = valid & (below > tol)
+    level = valid & ~in_gap
+    # Walking up from the edge, the gap ends at the first point level with the platform.
+    last_level = np.where(level, rows, -1).max(axis=0)
+    run = in_gap & (rows > last_level[None, :])
+    starts_at_edge = (in_gap & (rows >= tops[None, :] - 8)).any(axis=0)
+    ok = starts_at_edge & (run.sum(axis=0) >= 2)
+    if ok.sum() < _MIN_COLUMNS:
         return GapFrame(False, "no surface drops below the platform above the edge (no gap)",
                         candidates=n_lines, line=line)
-    widths = np.array(col_width)
+    run, below, beyond, cols = run[:, ok], below[:, ok], beyond[:, ok], np.flatnonzero(ok)
+    # The upper half of the drop is the far wall (the floor of a deep gap is the lower half).
+    deepest = np.where(run, below, -np.inf).max(axis=0)
+    wall = run & (below <= 0.5 * deepest + 0.5 * tol)
+    wall = np.where(wall.any(axis=0)[None, :], wall, run)
+    widths = np.nanmedian(np.where(wall, beyond, np.nan), axis=0)
     width = float(np.median(widths))
     mid = len(xs) // 2
-    mid_far = int(np.argsort(np.abs(widths - width))[0])
+    k = int(np.argmin(np.abs(widths - width)))
+    wall_rows = np.flatnonzero(wall[:, k])
+    far_row = int(wall_rows[len(wall_rows) // 2])
+    far_col = int(xs[cols[k]])
+    far_pt = pts[far_row, far_col]
     return GapFrame(
         True, "", width=width,
         # The ranges of the two marked points: the line's middle and the far wall's column
         # whose width is the median.
         near_range=float(np.linalg.norm(edge[mid])),
-        far_range=float(np.linalg.norm(far_pts[mid_far])),
+        far_range=float(np.linalg.norm(far_pt)),
         spread=float(np.std(widths)), columns=len(widths), line=line,
-        near_point=(float(xs[mid]), float(ys[mid])), far_point=far_pix[mid_far], candidates=n_lines,
+        near_point=(float(xs[mid]), float(ys[mid])), far_point=(float(far_col), float(far_row)), candidates=n_lines,
     )
 
 

@@ -1,0 +1,65 @@
+"""Benchmark of the measurement applications: median wall time per frame of measure_gap,
+measure_objects and TerrainMapper.add on 320 x 240 synthetic pairs, side by side in one run
+with the cv2.StereoSGBM call each of them makes (same parameters, same pair), so the ratio
+shows what the application adds on top of the matcher. Seed 003 reports 15 frames/s.
+
+Run: .venv/bin/python bench/bench_applications.py [--repeats N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+
+from stereors import synthetic
+from stereors.gap import measure_gap
+from stereors.matching import resolve_matcher
+from stereors.objects import measure_objects
+from stereors.terrain import TerrainMapper
+
+
+def median_s(fn, repeats: int) -> float:
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeats", type=int, default=7)
+    args = parser.parse_args()
+    r = args.repeats
+
+    g = synthetic.gap(0.33, 0.38)
+    num_g, _ = g.rig.disparity_range(0.25)
+    b = synthetic.blobs()
+    num_b, _ = b.rig.disparity_range(0.2)
+    t = synthetic.turret_sweep([0.0])[0]
+    num_t, _ = t.rig.disparity_range(0.5)
+
+    def terrain_add() -> None:
+        TerrainMapper(t.rig, turret_offset=(0.0, 0.0, 0.3), pitch=math.radians(3), min_range=0.5).add(
+            t.left, t.right, 0.0)
+
+    rows = [
+        ("measure_gap (1 frame)", lambda: measure_gap(g.left, g.right, g.rig), num_g, g),
+        ("measure_objects", lambda: measure_objects(b.left, b.right, b.rig), num_b, b),
+        ("TerrainMapper.add", terrain_add, num_t, t),
+    ]
+    print("320 x 240 synthetic pairs; median of", r, "runs")
+    print(f"{'application':<24}{'ms/frame':>10}{'frames/s':>10}{'SGBM ms':>10}{'app/SGBM':>10}")
+    for name, fn, num, frame in rows:
+        sgbm = resolve_matcher("sgbm", num_disparities=num, block_size=5)
+        t_app = median_s(fn, r)
+        t_sgbm = median_s(lambda s=sgbm, f=frame: s(f.left, f.right), r)
+        print(f"{name:<24}{t_app * 1e3:>10.1f}{1 / t_app:>10.1f}{t_sgbm * 1e3:>10.1f}{t_app / t_sgbm:>10.2f}")
+
+
+if __name__ == "__main__":
+    main()
