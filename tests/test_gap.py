@@ -37,10 +37,17 @@ def test_edge_found_and_class_correct_over_widths_and_distances(sweep):
 
 def test_widths_before_quantisation(sweep):
     err = np.array([m.width - w for w, _, _, _, m in sweep if m.found])
-    # Measured: all within 3.1 cm, 80 % within 2 cm (the widest gaps seen from farthest
-    # lose up to 3 cm to the matcher's sub-pixel bias on the far wall).
-    assert np.max(np.abs(err)) <= 0.035
-    assert np.mean(np.abs(err) <= 0.02) >= 0.75
+    # Measured with the sub-pixel refinement: all within 1.5 cm (without it, up to 3 cm:
+    # the matcher's pull towards whole pixels on the far wall of the widest gaps).
+    assert np.max(np.abs(err)) <= 0.02
+
+
+def test_without_subpixel_refinement_the_far_wall_bias_shows():
+    f = synthetic.gap(0.44, 0.5, seed=0)
+    plain = measure_gap(f.left, f.right, f.rig, subpixel=False)
+    refined = measure_gap(f.left, f.right, f.rig)
+    assert plain.found and refined.found
+    assert abs(refined.width - 0.44) < abs(plain.width - 0.44)
 
 
 def test_chosen_line_is_the_near_edge(sweep):
@@ -141,6 +148,7 @@ L, R, RIG = F.left, F.right, F.rig
         ((L, R, RIG), {"matcher": 3}, TypeError, "matcher"),
         ((L, R, RIG), {"kernel": 5}, TypeError, "kernel"),
         ((L, R, RIG), {"depth_tolerance": 0}, ValueError, "depth_tolerance"),
+        ((L, R, RIG), {"subpixel": "yes"}, TypeError, "subpixel"),
     ],
 )
 def test_bad_input(args, kwargs, exc, needle):

@@ -53,3 +53,13 @@ def render_view(
 def cast_rays(
     primitives: npt.NDArray[np.float64], origins: npt.NDArray[np.float64], directions: npt.NDArray[np.float64]
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int32]]: ...
+def refine_disparity(
+    left: npt.NDArray[np.uint8],
+    right: npt.NDArray[np.uint8],
+    disparity: npt.NDArray[np.float32],
+    radius_x: int,
+    radius_y: int,
+    iterations: int,
+    max_step: float,
+    max_shift: float,
+) -> npt.NDArray[np.float32]: ...

@@ -359,6 +359,7 @@ def measure_gap(
     min_range: float = 0.25,
     kernel: tuple[int, int] = (15, 5),
     depth_tolerance: float = 0.02,
+    subpixel: bool = True,
 ) -> GapMeasurement:
     """Measure the width of the gap ahead from one or more rectified stereo pairs.
 
@@ -383,6 +384,10 @@ def measure_gap(
         Width and height of the rectangular closing element, pixels.
     depth_tolerance : float
         How far below the platform a point must be to count as inside the gap, metres.
+    subpixel : bool
+        Refine the disparity with :func:`stereors.subpixel.refine_disparity` first: the
+        matchers' pull towards whole pixels would otherwise cost up to 3 cm of width on the
+        far wall of a wide gap.
 
     Returns
     -------
@@ -419,7 +424,9 @@ def measure_gap(
         raise TypeError(f"kernel must be a (width, height) pair of ints, got {kernel!r}")
     kw, kh = positive_int(kernel[0], "kernel[0]"), positive_int(kernel[1], "kernel[1]")
     num, _ = rig.disparity_range(zmin)
-    fn = resolve_matcher(matcher, num_disparities=num, block_size=5)
+    if not isinstance(subpixel, bool):
+        raise TypeError(f"subpixel must be a bool, got {type(subpixel).__name__}")
+    fn = resolve_matcher(matcher, num_disparities=num, block_size=5, refine=subpixel)
     results = tuple(_measure_frame(l, r, rig, fn, num, angle, (kw, kh), tol)[0] for l, r in pairs)
     return _combine(results, mod)
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from ._validate import image_u8, positive_int, same_shape
 from .disparity import sad_disparity
+from .subpixel import refine_disparity
 
 __all__ = ["Matcher", "MATCHER_NAMES", "resolve_matcher", "compute_disparity"]
 
@@ -69,7 +70,9 @@ def _clean(d: Any, shape: tuple[int, ...]) -> np.ndarray:
     return np.where(np.isfinite(d) & (d > 0), d, np.nan).astype(np.float32)
 
 
-def resolve_matcher(matcher: Matcher, *, num_disparities: int = 64, block_size: int = 5) -> DisparityFn:
+def resolve_matcher(
+    matcher: Matcher, *, num_disparities: int = 64, block_size: int = 5, refine: bool = False
+) -> DisparityFn:
     """The function ``(left, right) -> float32 disparity (pixels, NaN invalid)`` for ``matcher``.
 
     Parameters
@@ -80,6 +83,9 @@ def resolve_matcher(matcher: Matcher, *, num_disparities: int = 64, block_size: 
         Disparities searched by the named matchers (rounded up to a multiple of 16), pixels.
     block_size : int
         Odd window side of the named matchers, pixels.
+    refine : bool
+        Refine the matcher's output with :func:`stereors.subpixel.refine_disparity`
+        (removes the pull towards whole pixels; about as costly as SGBM itself).
 
     Examples
     --------
@@ -90,6 +96,15 @@ def resolve_matcher(matcher: Matcher, *, num_disparities: int = 64, block_size: 
     >>> float(np.nanmedian(d))
     7.0
     """
+    if not isinstance(refine, bool):
+        raise TypeError(f"refine must be a bool, got {type(refine).__name__}")
+    fn = _resolve(matcher, num_disparities, block_size)
+    if not refine:
+        return fn
+    return lambda left, right: refine_disparity(left, right, fn(left, right))
+
+
+def _resolve(matcher: Matcher, num_disparities: int, block_size: int) -> DisparityFn:
     n = positive_int(num_disparities, "num_disparities")
     n = -(-n // 16) * 16
     b = positive_int(block_size, "block_size")

@@ -9,6 +9,7 @@ pub mod grid;
 pub mod occupancy;
 pub mod parallel;
 pub mod raycast;
+pub mod refine;
 pub mod render;
 pub mod simd;
 pub mod texture;
