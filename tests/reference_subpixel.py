@@ -5,7 +5,8 @@ Semantics: for each pixel (x, y) whose starting disparity d0 is finite, d = d0, 
 image, skipping window pixels whose xs = u - d is outside [0, W-1] (and every pixel when
 W < 2): i = min(floor(xs), W-2), t = xs - i, r = R[v,i] + (R[v,i+1]-R[v,i]) t,
 g = R[v,i+1]-R[v,i], e = L[v,u] - r; sum g*e and g*g in float64 in row-major window order.
-Stop if sum g*g < 1e-9, else d -= clip(sum ge / sum gg, -max_step, max_step). The result is
+Stop if sum g*g < 1e-9, else d -= step = clip(sum ge / sum gg, -max_step, max_step), and
+stop after a step with |step| < 1e-3. The result is
 float32(d), or d0 when |d - d0| > max_shift; NaN stays NaN.
 """
 
@@ -43,6 +44,9 @@ def refine_disparity(left, right, disparity, rx, ry, iterations, max_step, max_s
                         gg += (b - a) * (b - a)
                 if gg < 1e-9:
                     break
-                d -= min(max(ge / gg, -max_step), max_step)
+                step = min(max(ge / gg, -max_step), max_step)
+                d -= step
+                if abs(step) < 1e-3:
+                    break
             out[y, x] = d0 if abs(d - float(d0)) > max_shift else np.float32(d)
     return out

@@ -35,8 +35,8 @@ def test_walls_and_boxes_within_3cm_up_to_2m(sweep):
     near = obs[np.hypot(obs[:, 0], obs[:, 1]) <= 2.0]
     sample = near[np.random.default_rng(0).choice(len(near), 1500, replace=False)]
     d = _distance_to_truth(views[0].scene, sample)
-    # Measured: median 5 mm, 99.5 % within 3 cm.
-    assert np.median(d) < 0.01
+    # Measured: median 0.6 mm (5.6 mm without the sub-pixel refinement), 99 % within 3 cm.
+    assert np.median(d) < 0.003
     assert np.mean(d <= 0.03) >= 0.98
 
 
@@ -140,6 +140,8 @@ def test_bad_input():
         TerrainMapper(v.rig, turret_offset=(0.0, 0.0))
     with pytest.raises(ValueError, match="pitch"):
         TerrainMapper(v.rig, pitch=2.0)
+    with pytest.raises(TypeError, match="subpixel"):
+        TerrainMapper(v.rig, subpixel=1)
     with pytest.raises(ValueError, match="max_range"):
         TerrainMapper(v.rig, min_range=2.0, max_range=1.0)
     assert len(m.frames) == 1  # failed adds leave the map as it was

@@ -11,14 +11,17 @@
 //!
 //! Window pixels outside the image, or whose u - d falls outside [0, width - 1], are left out;
 //! at u - d = width - 1 the last segment's slope is used. A pixel stops early when sum(g^2)
-//! is below 1e-9 (no texture). The result keeps d0 where it moves more than `max_shift`
-//! pixels from d0 (the alignment slid to another minimum) and stays NaN where d0 is not
+//! is below 1e-9 (no texture), or after a step smaller than 0.001 px (converged). The result
+//! keeps d0 where it moves more than `max_shift` pixels from d0 (the alignment slid to another minimum) and stays NaN where d0 is not
 //! finite. Units: pixels. Sums are f64 over the window in row-major order, so the answer
 //! does not depend on the thread count.
 
 use crate::error::{Result, StereoError};
 use crate::parallel::{for_each_stripe, stripe_rows};
 use ndarray::{Array2, ArrayView2};
+
+/// A step smaller than this (pixels) ends the iterations: the result no longer moves.
+pub const CONVERGED: f64 = 1e-3;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefineParams {
@@ -104,7 +107,11 @@ fn refine_pixel(img: &Images, x: usize, y: usize, d0: f32, p: &RefineParams) -> 
         if gg < 1e-9 {
             break;
         }
-        d -= (ge / gg).clamp(-p.max_step, p.max_step);
+        let step = (ge / gg).clamp(-p.max_step, p.max_step);
+        d -= step;
+        if step.abs() < CONVERGED {
+            break;
+        }
     }
     if (d - start).abs() > p.max_shift {
         d0
