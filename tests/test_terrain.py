@@ -35,9 +35,9 @@ def test_walls_and_boxes_within_3cm_up_to_2m(sweep):
     near = obs[np.hypot(obs[:, 0], obs[:, 1]) <= 2.0]
     sample = near[np.random.default_rng(0).choice(len(near), 1500, replace=False)]
     d = _distance_to_truth(views[0].scene, sample)
-    # Measured: median 0.6 mm (5.6 mm without the sub-pixel refinement), 99 % within 3 cm.
+    # Measured: median 0.5 mm (6 mm without the sub-pixel refinement), 99.9 % within 3 cm.
     assert np.median(d) < 0.003
-    assert np.mean(d <= 0.03) >= 0.98
+    assert np.mean(d <= 0.03) >= 0.995
 
 
 def test_every_box_within_2m_is_on_the_map(sweep):

@@ -182,7 +182,7 @@ class TerrainMapper:
         if gl.shape != (self.rig.height, self.rig.width):
             raise ValueError(f"left must have the rig's size {(self.rig.height, self.rig.width)}, got {gl.shape}")
         d = self._disparity(gl, gr)
-        valid = np.isfinite(d)
+        valid = np.isfinite(d) & ~_at_depth_edge(d)
         pts = reproject_image_to_3d(np.where(valid, d, 0.0).astype(np.float32), self.rig.Q).astype(np.float64)
         rot = self._rotation(y)
         # The turret turns the rig's centre about the robot's z axis; the left camera sits half
@@ -339,6 +339,16 @@ class TerrainMapper:
         picture = np.where(grid == OCCUPIED, 0, np.where(grid == FREE, 254, 205)).astype(np.uint8)
         files["occupancy"] = write_image(out / "terrain_occupancy.png", picture[::-1, ::-1])
         return files
+
+
+def _at_depth_edge(disparity: np.ndarray, jump: float = 1.0) -> np.ndarray:
+    """Pixels whose 5 x 5 neighbourhood spans more than ``jump`` pixels of disparity: at a
+    silhouette the matcher smears foreground and background into points floating between
+    them, which a map should not show as obstacles."""
+    filled = np.nan_to_num(disparity, nan=0.0).astype(np.float32)
+    element = np.ones((5, 5), np.uint8)
+    spread = cv2.dilate(filled, element) - cv2.erode(filled, element)
+    return spread > jump
 
 
 def _check_bins(bins: Sequence[DistanceBin]) -> tuple[DistanceBin, ...]:
