@@ -78,7 +78,7 @@ fn sums(img: &Images, x: usize, y: usize, d: f64, p: &RefineParams) -> (f64, f64
     for v in v0..=v1 {
         let lrow = &img.left[v * w..(v + 1) * w];
         let rrow = &img.right[v * w..(v + 1) * w];
-        for u in u0..=u1 {
+        for (u, &lv) in lrow.iter().enumerate().take(u1 + 1).skip(u0) {
             let xs = u as f64 - d;
             if !(0.0..=last).contains(&xs) || w < 2 {
                 continue;
@@ -88,7 +88,7 @@ fn sums(img: &Images, x: usize, y: usize, d: f64, p: &RefineParams) -> (f64, f64
             let (a, b) = (rrow[i] as f64, rrow[i + 1] as f64);
             let r = a + (b - a) * t;
             let g = b - a;
-            let e = lrow[u] as f64 - r;
+            let e = lv as f64 - r;
             ge += g * e;
             gg += g * g;
         }
