@@ -95,7 +95,15 @@ def test_pictures(sweep, tmp_path):
     assert tuple(top[200, 200]) == (255, 0, 0)  # the robot, a blue dot at the centre
     colours = {tuple(c) for c in top.reshape(-1, 3)}
     assert {b.bgr for b in PAPER_BINS} & colours
+    views = sweep[0]
     assert mapper.overlay(0).shape == (480, 640, 3)
+    np.testing.assert_array_equal(mapper.overlay(views[3].left_bgr), mapper.overlay(3))
+    with pytest.raises(ValueError, match="not the left image"):
+        mapper.overlay(np.zeros_like(views[0].left))
+    with pytest.raises(ValueError, match="index"):
+        mapper.overlay(99)
+    with pytest.raises(TypeError, match="left"):
+        mapper.overlay("first")
     files = mapper.save_pictures(tmp_path)
     assert all(p.stat().st_size > 0 for p in files.values())
 

@@ -34,7 +34,7 @@ from .depth import reproject_image_to_3d
 from .matching import Matcher, resolve_matcher
 from .rig import StereoRig
 
-__all__ = ["GapMeasurement", "GapFrame", "measure_gap", "draw_gap"]
+__all__ = ["GapMeasurement", "GapFrame", "measure_gap", "draw_gap", "save_gap_picture"]
 
 _BAND_BELOW = (3, 25)  # rows below the edge line used for the platform plane
 _MIN_PLANE_POINTS = 200
@@ -254,7 +254,7 @@ def _measure_frame(
     if not scored:
         return GapFrame(False, "no line with a depth jump across it (no gap edge in view)",
                         candidates=len(lines)), disparity
-    # Lines on the same edge overlap: join the collinear ones around the best line.
+    # The most convincing edge: the widest span of columns that see a drop behind the line.
     best = max(scored)[1]
     return _measure_along(best, pts, rng, rig, depth_tolerance, len(lines)), disparity
 

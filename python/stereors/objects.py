@@ -30,7 +30,8 @@ from ._validate import integer, positive_finite, positive_int, real, same_shape
 from .matching import Matcher, resolve_matcher
 from .rig import StereoRig
 
-__all__ = ["ObjectMeasurement", "ObjectMeasurements", "Blob", "detect_blobs", "measure_objects", "draw_objects"]
+__all__ = ["ObjectMeasurement", "ObjectMeasurements", "Blob", "detect_blobs", "measure_objects", "draw_objects",
+           "save_objects_picture"]
 
 _THRESHOLDS = ("otsu", "triangle")
 

@@ -22,7 +22,7 @@ def refine_disparity(
     right: np.ndarray,
     disparity: np.ndarray,
     *,
-    window: tuple[int, int] = (11, 7),
+    window: tuple[int, int] = (7, 5),
     iterations: int = 5,
     max_step: float = 0.5,
     max_shift: float = 1.0,

@@ -24,7 +24,7 @@ import cv2
 import numpy as np
 
 from ._io import write_bytes_atomic, write_image
-from ._validate import image_u8, positive_finite, real, same_shape
+from ._validate import image_u8, positive_finite, positive_int, real, same_shape
 from .depth import reproject_image_to_3d
 from .matching import Matcher, resolve_matcher
 from .occupancy import FREE, OCCUPIED, UNKNOWN
@@ -106,7 +106,7 @@ class TerrainMapper:
         Side of an occupancy cell, metres.
     subpixel : bool
         Refine each disparity map with :func:`stereors.subpixel.refine_disparity` (on the
-        synthetic room: median error 0.6 mm instead of 5.6 mm, at twice the time per frame).
+        synthetic room: median error 0.6 mm instead of 6 mm, for about 15 ms more per frame).
 
     Examples
     --------
@@ -285,12 +285,27 @@ class TerrainMapper:
             cv2.putText(img, label, (26, 19 + 16 * k), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
         return img
 
-    def overlay(self, index: int = -1, *, rows: int = 4, cols: int = 6) -> np.ndarray:
-        """Frame ``index``'s left image with distances written on it (the paper's figure 7c):
-        in each of rows x cols cells, the nearest obstacle distance (10th percentile of the
-        horizontal distances of its obstacle pixels), coloured by the paper's bins."""
+    def overlay(self, left: int | np.ndarray = -1, *, rows: int = 4, cols: int = 6) -> np.ndarray:
+        """A left image with distances written on it (the paper's figure 7c): in each of
+        rows x cols cells, how near the cell's surfaces come (10th percentile of the horizontal
+        distances of its pixels from the turret axis), coloured by the paper's bins.
+
+        ``left`` is the index of an added frame, or the left image (gray or BGR) of one.
+        """
         self._need_frames()
-        frame = self.frames[index]
+        rows, cols = positive_int(rows, "rows"), positive_int(cols, "cols")
+        if isinstance(left, np.ndarray):
+            bgr = left if left.ndim == 3 else cv2.cvtColor(np.ascontiguousarray(left), cv2.COLOR_GRAY2BGR)
+            matches = [f for f in self.frames if f.left_bgr.shape == bgr.shape and np.array_equal(f.left_bgr, bgr)]
+            if not matches:
+                raise ValueError("left is not the left image of any frame added to this map")
+            frame = matches[-1]
+        elif isinstance(left, (int, np.integer)) and not isinstance(left, bool):
+            if not -len(self.frames) <= int(left) < len(self.frames):
+                raise ValueError(f"left must index one of the {len(self.frames)} frames, got {left}")
+            frame = self.frames[int(left)]
+        else:
+            raise TypeError(f"left must be a frame index or a left image, got {type(left).__name__}")
         img = frame.left_bgr.copy()
         scale = max(1, 640 // img.shape[1])
         img = cv2.resize(img, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
