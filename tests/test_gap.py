@@ -163,3 +163,11 @@ def test_matcher_returning_wrong_shape_is_an_error():
 
 def test_public_names():
     assert stereors.measure_gap is measure_gap
+
+
+@pytest.mark.parametrize(("width", "near_edge"), [(0.11, 0.27), (0.33, 0.38), (0.55, 0.5)])
+def test_sensor_noise_and_a_gain_difference(width, near_edge):
+    f = synthetic.gap(width, near_edge, seed=3, noise=2.0, right_gain=1.1)
+    m = measure_gap(f.left, f.right, f.rig)
+    assert m.found and m.width_class == pytest.approx(width)
+    assert abs(m.width - width) <= 0.02
