@@ -11,13 +11,21 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import sys
 import time
+from pathlib import Path
+
+import numpy as np
 
 from stereors import synthetic
 from stereors.gap import measure_gap
 from stereors.matching import resolve_matcher
 from stereors.objects import measure_objects
+from stereors.subpixel import refine_disparity
 from stereors.terrain import TerrainMapper
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import reference_subpixel  # noqa: E402
 
 
 def median_s(fn, repeats: int) -> float:
@@ -59,6 +67,16 @@ def main() -> None:
         t_app = median_s(fn, r)
         t_sgbm = median_s(lambda s=sgbm, f=frame: s(f.left, f.right), r)
         print(f"{name:<24}{t_app * 1e3:>10.1f}{1 / t_app:>10.1f}{t_sgbm * 1e3:>10.1f}{t_app / t_sgbm:>10.2f}")
+
+    # The one Rust kernel of the applications against its plain-loop reference, on a crop
+    # small enough for the reference.
+    crop = (slice(100, 130), slice(120, 160))
+    left, right = g.left[crop].copy(), g.right[crop].copy()
+    start = np.full(left.shape, 12.0, np.float32)
+    t_kernel = median_s(lambda: refine_disparity(left, right, start), r)
+    t_ref = median_s(lambda: reference_subpixel.refine_disparity(left, right, start, 3, 2, 5, 0.5, 1.0), 3)
+    print(f"\nrefine_disparity 40 x 30, window 7 x 5: kernel {t_kernel * 1e3:.3f} ms, "
+          f"numpy reference {t_ref * 1e3:.1f} ms, ratio {t_ref / t_kernel:.0f}x")
 
 
 if __name__ == "__main__":
