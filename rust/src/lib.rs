@@ -2,6 +2,7 @@
 //! The Python bindings live in `py/` behind the `python` feature and only translate.
 
 pub mod block_matching;
+pub mod bm_rows;
 pub mod depth;
 pub mod edges;
 pub mod error;
@@ -13,6 +14,12 @@ pub mod refine;
 pub mod render;
 pub mod simd;
 pub mod texture;
+pub mod prefilter;
+pub mod roi;
+pub mod speckle;
+pub mod stereo_bm;
+pub mod validate_disparity;
+pub mod window;
 
 pub use error::{Result, StereoError};
 

@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 
 mod refine;
 mod synthetic;
+mod stereo_bm;
 
 create_exception!(
     _core,
@@ -173,5 +174,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fuse_occupancy, m)?)?;
     synthetic::register(m)?;
     refine::register(m)?;
+    stereo_bm::register(m)?;
     Ok(())
 }
