@@ -58,3 +58,14 @@ def test_bad_images():
         compute_disparity(F.left, F.right[:, :100])
     with pytest.raises(ValueError, match="shape"):
         compute_disparity(F.left, F.right, lambda l, r: np.zeros((2, 2)))
+
+
+def test_the_stereors_stereobm_drop_in_plugs_in():
+    import stereors
+
+    ours = stereors.StereoBM.create(numDisparities=32, blockSize=9)
+    peer = cv2.StereoBM.create(numDisparities=32, blockSize=9)
+    np.testing.assert_array_equal(compute_disparity(F.left, F.right, ours), compute_disparity(F.left, F.right, peer))
+    g = synthetic.gap(0.33, 0.38)
+    m = stereors.measure_gap(g.left, g.right, g.rig, matcher=stereors.StereoBM.create(numDisparities=48, blockSize=9))
+    assert m.found and m.width_class == pytest.approx(0.33)
