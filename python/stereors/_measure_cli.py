@@ -71,7 +71,7 @@ def _pairs_from_globs(globs: list[str]) -> list[tuple[str, str]]:
 
 
 def _load_pairs(args: argparse.Namespace, pairs: list[tuple[str, str]]) -> tuple[StereoRig, list[tuple[np.ndarray, np.ndarray]]]:
-    images = []
+    images: list[tuple[np.ndarray, np.ndarray]] = []
     for lp, rp in pairs:
         left, right = _read(lp, "LEFT"), _read(rp, "RIGHT")
         if left.shape != right.shape:

@@ -236,7 +236,7 @@ def _fit_platform(band: np.ndarray, scene: np.ndarray, tolerance: float, rng: np
 def _measure_frame(
     left: np.ndarray, right: np.ndarray, rig: StereoRig, fn: Any, num_disparities: int,
     max_angle_deg: float, kernel: tuple[int, int], depth_tolerance: float,
-) -> tuple[GapFrame, np.ndarray]:
+) -> GapFrame:
     disparity = fn(left, right)
     pts = reproject_image_to_3d(np.nan_to_num(disparity, nan=0.0).astype(np.float32), rig.Q)
     pts[~np.isfinite(disparity)] = np.nan
@@ -244,7 +244,7 @@ def _measure_frame(
     closed = _disparity_image(disparity, num_disparities, kernel)
     lines = _candidate_lines(closed, max_angle_deg)
     if not lines:
-        return GapFrame(False, "no near-horizontal line in the closed disparity map"), disparity
+        return GapFrame(False, "no near-horizontal line in the closed disparity map")
     scored = []
     for line in lines:
         frac, jump = _jump_score(line, rng, 4)
@@ -253,10 +253,10 @@ def _measure_frame(
             scored.append((frac * length, line))
     if not scored:
         return GapFrame(False, "no line with a depth jump across it (no gap edge in view)",
-                        candidates=len(lines)), disparity
+                        candidates=len(lines))
     # The most convincing edge: the widest span of columns that see a drop behind the line.
     best = max(scored)[1]
-    return _measure_along(best, pts, rng, rig, depth_tolerance, len(lines)), disparity
+    return _measure_along(best, pts, rng, rig, depth_tolerance, len(lines))
 
 
 def _measure_along(line: tuple[int, int, int, int], pts: np.ndarray, rng: np.ndarray, rig: StereoRig,
@@ -427,7 +427,7 @@ def measure_gap(
     if not isinstance(subpixel, bool):
         raise TypeError(f"subpixel must be a bool, got {type(subpixel).__name__}")
     fn = resolve_matcher(matcher, num_disparities=num, block_size=5, refine=subpixel)
-    results = tuple(_measure_frame(l, r, rig, fn, num, angle, (kw, kh), tol)[0] for l, r in pairs)
+    results = tuple(_measure_frame(l, r, rig, fn, num, angle, (kw, kh), tol) for l, r in pairs)
     return _combine(results, mod)
 
 

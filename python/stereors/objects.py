@@ -262,8 +262,8 @@ def measure_objects(
     zmin = positive_finite(min_distance, "min_distance")
     if not isinstance(dense, bool):
         raise TypeError(f"dense must be a bool, got {type(dense).__name__}")
-    opts = dict(scale=scale, median=median, threshold=threshold, morphology=morphology, min_area=min_area)
-    bl, br = detect_blobs(gl, **opts), detect_blobs(gr, **opts)
+    bl, br = (detect_blobs(g, scale=scale, median=median, threshold=threshold, morphology=morphology,
+                           min_area=min_area) for g in (gl, gr))
     fb = rig.focal_px * rig.baseline
     pairs = _match(bl, br, tol, fb / zmin)
     disparity = None
