@@ -32,6 +32,9 @@ from .disparity_post import (
     validateDisparity,
 )
 from .edges import sobel_edges
+from .gap import GapFrame, GapMeasurement, measure_gap
+from .matching import compute_disparity, resolve_matcher
+from .objects import ObjectMeasurement, ObjectMeasurements, measure_objects
 from .grid import edge_depth, grid_reduce
 from .occupancy import fuse_occupancy
 from .rig import StereoRig
@@ -44,6 +47,7 @@ from .stereo_sgbm import (
     StereoSGBM_MODE_SGBM,
     StereoSGBM_MODE_SGBM_3WAY,
 )
+from .terrain import DistanceBin, TerrainMapper
 
 __version__ = "0.1.0"
 
@@ -66,7 +70,17 @@ __all__ = [
     "StereoSGBM_MODE_SGBM",
     "StereoSGBM_MODE_SGBM_3WAY",
     "StereoSGBM_create",
+    "DistanceBin",
+    "GapFrame",
+    "GapMeasurement",
+    "ObjectMeasurement",
+    "ObjectMeasurements",
+    "TerrainMapper",
+    "compute_disparity",
     "disparity_to_depth",
+    "measure_gap",
+    "measure_objects",
+    "resolve_matcher",
     "edge_depth",
     "filterSpeckles",
     "filter_speckles",

@@ -102,3 +102,13 @@ def stereo_sgbm(
     speckle_range: int,
     mode: int,
 ) -> npt.NDArray[np.int16]: ...
+def refine_disparity(
+    left: npt.NDArray[np.uint8],
+    right: npt.NDArray[np.uint8],
+    disparity: npt.NDArray[np.float32],
+    radius_x: int,
+    radius_y: int,
+    iterations: int,
+    max_step: float,
+    max_shift: float,
+) -> npt.NDArray[np.float32]: ...

@@ -12,6 +12,7 @@ pub mod occupancy;
 pub mod parallel;
 pub mod prefilter;
 pub mod raycast;
+pub mod refine;
 pub mod render;
 pub mod roi;
 pub mod sgbm;

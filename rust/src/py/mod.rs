@@ -9,6 +9,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+mod refine;
 mod synthetic;
 mod sgbm;
 mod stereo_bm;
@@ -174,6 +175,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fuse_occupancy, m)?)?;
     synthetic::register(m)?;
     sgbm::register(m)?;
+    refine::register(m)?;
     stereo_bm::register(m)?;
     Ok(())
 }
