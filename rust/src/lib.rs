@@ -8,7 +8,10 @@ pub mod error;
 pub mod grid;
 pub mod occupancy;
 pub mod parallel;
+pub mod raycast;
+pub mod render;
 pub mod simd;
+pub mod texture;
 
 pub use error::{Result, StereoError};
 
