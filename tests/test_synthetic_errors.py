@@ -40,9 +40,10 @@ def _box_scene():
         (lambda: syn.plane_at(1.0, noise=NAN), ValueError, "noise"),
         (lambda: syn.plane_at(1.0, right_gain=0.0), ValueError, "right_gain"),
         (lambda: syn.room_with_obstacles(width=-320), ValueError, "width"),
-        (lambda: syn.gap(0.0), ValueError, "width_m"),
+        (lambda: syn.gap(0.0), ValueError, "width"),
         (lambda: syn.gap(0.22, -0.27), ValueError, "near_edge"),
-        (lambda: syn.gap(NAN), ValueError, "width_m"),
+        (lambda: syn.gap(NAN), ValueError, "width"),
+        (lambda: syn.gap(0.22, image_width=0), ValueError, "width"),
         (lambda: syn.table_above_lidar(lidar_height=0.0), ValueError, "lidar_height"),
         (lambda: syn.table_above_lidar(lidar_height=0.6), ValueError, "lidar_height"),
         (lambda: syn.turret_sweep([]), ValueError, "angles"),
@@ -183,6 +184,7 @@ def test_obstacle_footprint_rejects_bad_parameters(kwargs, exc, word):
         (dict(fx=0.0), ValueError, "fx"),
         (dict(cy=NAN), ValueError, "cy"),
         (dict(width=0), ValueError, "width"),
+        (dict(width=1 << 20, height=1 << 20), ValueError, "size"),
         (dict(scene=None), TypeError, "scene"),
     ],
 )
@@ -199,6 +201,20 @@ def test_render_stereo_rejects_wrong_types():
         syn.render_stereo(_box_scene(), syn.seed000_rig())
     with pytest.raises(TypeError, match="scene"):
         syn.render_stereo([Plane()], StereoCamera(syn.seed000_rig()))
+
+
+@pytest.mark.parametrize(
+    "points, exc", [(np.zeros((4, 2)), ValueError), ([[0, 0, NAN]], ValueError), ("xyz", TypeError), (np.zeros((2, 2, 3)), ValueError)]
+)
+def test_projection_rejects_bad_points(points, exc):
+    with pytest.raises(exc, match="points"):
+        StereoCamera(syn.seed000_rig()).project_left(points)
+
+
+def test_projection_puts_a_point_ahead_on_the_principal_point():
+    cam = StereoCamera(syn.seed000_rig(), camera_height=0.5)
+    u, v, z = cam.project_left(cam.left_origin + np.array([2.0, 0.0, 0.0]))
+    assert (u[0], v[0], z[0]) == pytest.approx((159.5, 119.5, 2.0))
 
 
 def test_frame_lookup_of_unknown_object_is_a_key_error():
