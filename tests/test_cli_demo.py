@@ -25,19 +25,29 @@ def test_demo_command_writes_pictures_and_summary(tmp_path):
     proc = subprocess.run(_stereors_command() + ["demo", "-o", str(out)], capture_output=True, text=True, check=True)
     assert str(out.resolve()) in proc.stdout
     assert "GED grid" in proc.stdout and "sad_disparity" in proc.stdout
-    for name in ("disparity.png", "depth.png", "ged_grid.png"):
+    for name in ("disparity.png", "depth.png", "ged_grid.png", "lidar_grid.png", "stereo_grid.png", "fused_grid.png"):
         img = cv2.imread(str(out / name))
         assert img is not None and img.size > 0, name
+    for name in ("lidar_grid", "stereo_grid", "fused_grid"):
+        assert stereors.OccupancyGrid.load(out / f"{name}.yaml").shape == (60, 100)
+    assert "cells the fusion added that the LIDAR missed" in proc.stdout
     assert not list(out.glob("*.tmp")), "no temporary files left behind"
 
 
-def test_demo_measures_the_scene_it_renders(tmp_path):
+def test_demo_measures_the_scenes_it_renders(tmp_path):
     result = run_demo(tmp_path)
-    # Ground truth: the nearest object is what the grid's minimum must find.
-    nearest = min(o["depth"] for o in result.objects)
-    assert abs(float(np.min(result.grid)) - nearest) < 0.05
+    # GED against the true nearest depth of walls and obstacles, in the cells the matcher
+    # sees (the left 60 columns are blind with 48 disparities and a 25 px block).
+    seen = (result.true_grid < 2.0) & (np.arange(5)[None, :] > 0)
+    err = np.abs(result.grid - result.true_grid)[seen]
+    assert seen.sum() >= 8 and np.median(err) < 0.05
     assert result.within_one_px > 0.9
     assert result.grid.shape == (5, 5)
+    # The table scene: LIDAR alone misses the tabletop, the fusion adds it.
+    assert result.fusion["lidar_on_tabletop"] == 0.0
+    assert result.fusion["fused_on_tabletop"] >= 0.9
+    assert abs(result.ground["height"] - result.ground["true_height"]) < 0.02
+    assert abs(result.ground["pitch_deg"] - result.ground["true_pitch_deg"]) < 1.0
 
 
 def test_stub_matches_the_extension():

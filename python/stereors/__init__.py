@@ -20,10 +20,16 @@ from .calibration import (
 )
 from .depth import disparity_to_depth, reproject_image_to_3d
 from .disparity import sad_disparity
+from .disparity_filter import bilateral_smooth, wls_filter
 from .edges import sobel_edges
+from .ged import GEDMap, GEDMapper
 from .grid import edge_depth, grid_reduce
-from .occupancy import fuse_occupancy
+from .ground import GroundFit, GroundPlane, fit_ground_plane
+from .lidar import HokuyoLog, read_hokuyo_log, read_scan_csv
+from .matchers import register_matcher
+from .occupancy import OccupancyGrid, fuse_occupancy
 from .rig import StereoRig
+from .stereo_occupancy import StereoOccupancy, StereoOccupancyMapper
 
 __version__ = "0.1.0"
 
@@ -38,6 +44,20 @@ __all__ = [
     "find_corners",
     "StereoError",
     "StereoRig",
+    "GEDMap",
+    "GEDMapper",
+    "GroundFit",
+    "GroundPlane",
+    "HokuyoLog",
+    "OccupancyGrid",
+    "StereoOccupancy",
+    "StereoOccupancyMapper",
+    "bilateral_smooth",
+    "fit_ground_plane",
+    "read_hokuyo_log",
+    "read_scan_csv",
+    "register_matcher",
+    "wls_filter",
     "disparity_to_depth",
     "edge_depth",
     "fuse_occupancy",

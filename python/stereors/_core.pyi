@@ -53,3 +53,54 @@ def render_view(
 def cast_rays(
     primitives: npt.NDArray[np.float64], origins: npt.NDArray[np.float64], directions: npt.NDArray[np.float64]
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int32]]: ...
+
+# Mapping kernels (rust/src/py/maps.rs).
+def wls_filter(
+    disparity: npt.NDArray[np.float32],
+    guide: npt.NDArray[np.uint8],
+    lam: float,
+    sigma_color: float,
+    iterations: int,
+    attenuation: float,
+) -> npt.NDArray[np.float32]: ...
+def fit_plane_ransac(
+    points: npt.NDArray[np.float64], iterations: int, threshold: float, seed: int, min_slope: float
+) -> tuple[tuple[float, float, float], float, float, npt.NDArray[np.bool_]]: ...
+def fit_plane_lsq(points: npt.NDArray[np.float64]) -> tuple[tuple[float, float, float], float]: ...
+def classify_disparity(
+    disparity: npt.NDArray[np.float32], normal: list[float], offset: float, low: float, high: float
+) -> npt.NDArray[np.uint8]: ...
+def integrate_scans(
+    log_odds: npt.NDArray[np.float32],
+    origin: tuple[float, float],
+    resolution: float,
+    angles: npt.NDArray[np.float64],
+    ranges: npt.NDArray[np.float64],
+    poses: npt.NDArray[np.float64],
+    max_range: float,
+    hit: float,
+    miss: float,
+    min: float,
+    max: float,
+) -> npt.NDArray[np.float32]: ...
+def integrate_observation(
+    log_odds: npt.NDArray[np.float32], observation: npt.NDArray[np.int8], hit: float, miss: float, min: float, max: float
+) -> npt.NDArray[np.float32]: ...
+def log_odds_to_occupancy(log_odds: npt.NDArray[np.float32]) -> npt.NDArray[np.int8]: ...
+def stereo_grid(
+    disparity: npt.NDArray[np.float32],
+    labels: npt.NDArray[np.uint8],
+    camera: tuple[float, float, float, float],
+    rotation: list[list[float]],
+    translation: list[float],
+    heights: tuple[float, float],
+    max_range: float,
+    origin: tuple[float, float],
+    resolution: float,
+    shape: tuple[int, int],
+    min_points: int,
+    free_rays: bool,
+) -> npt.NDArray[np.int8]: ...
+def grid_kth_smallest(
+    values: npt.NDArray[np.float32] | npt.NDArray[np.float64], rows: int, cols: int, k: int
+) -> npt.NDArray[np.float64]: ...

@@ -171,6 +171,45 @@ pub fn edge_depth(depth: ArrayView2<f32>, edges: ArrayView2<bool>, far: f32) -> 
     Ok(out)
 }
 
+/// Per cell, the k-th smallest (k >= 1) non-NaN value, NaN when the cell holds fewer: a
+/// minimum that ignores up to k - 1 isolated outliers (the robust GED cell value).
+pub fn grid_kth_smallest<T: Sample>(values: ArrayView2<T>, rows: usize, cols: usize, k: usize) -> Result<Array2<f64>> {
+    if k == 0 {
+        return Err(StereoError::InvalidParameter { name: "k", value: "0".into(), expected: "at least 1" });
+    }
+    let (h, w) = values.dim();
+    for (name, n, size) in [("rows", rows, h), ("cols", cols, w)] {
+        if n == 0 || n > size {
+            return Err(StereoError::InvalidParameter {
+                name,
+                value: n.to_string(),
+                expected: if name == "rows" { "between 1 and the image height" } else { "between 1 and the image width" },
+            });
+        }
+    }
+    let src = values.as_standard_layout();
+    let src = src.as_slice().unwrap_or(&[]);
+    let mut out = Array2::<f64>::zeros((rows, cols));
+    let dst = out.as_slice_mut().expect("a new array is contiguous");
+    for_each_stripe(dst, cols, 1, |band, cells| {
+        let (y0, y1) = (cell_start(h, rows, band), cell_start(h, rows, band + 1));
+        let mut buf = Vec::new();
+        for (j, c) in cells.iter_mut().enumerate() {
+            let (x0, x1) = (cell_start(w, cols, j), cell_start(w, cols, j + 1));
+            buf.clear();
+            for y in y0..y1 {
+                buf.extend(src[y * w + x0..y * w + x1].iter().map(|v| v.to_f64()).filter(|v| !v.is_nan()));
+            }
+            *c = if buf.len() < k {
+                f64::NAN
+            } else {
+                *buf.select_nth_unstable_by(k - 1, f64::total_cmp).1
+            };
+        }
+    });
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,5 +238,16 @@ mod tests {
         let e = array![[true, true], [false, true]];
         let z = edge_depth(v.view(), e.view(), 5.0).unwrap();
         assert_eq!(z, array![[5.0, 2.0], [5.0, 5.0]]);
+    }
+
+    #[test]
+    fn kth_smallest_skips_outliers() {
+        let v = array![[9.0f32, 1.0, 7.0, 7.0], [f32::NAN, 3.0, 7.0, f32::NAN]];
+        assert_eq!(grid_kth_smallest(v.view(), 1, 2, 1).unwrap(), array![[1.0, 7.0]]);
+        assert_eq!(grid_kth_smallest(v.view(), 1, 2, 2).unwrap(), array![[3.0, 7.0]]);
+        let four = grid_kth_smallest(v.view(), 1, 2, 4).unwrap();
+        assert!(four[[0, 0]].is_nan() && four[[0, 1]].is_nan());
+        assert!(grid_kth_smallest(v.view(), 1, 2, 0).is_err());
+        assert!(grid_kth_smallest(v.view(), 3, 2, 1).is_err());
     }
 }

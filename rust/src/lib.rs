@@ -6,12 +6,16 @@ pub mod depth;
 pub mod edges;
 pub mod error;
 pub mod grid;
+pub mod log_odds;
 pub mod occupancy;
 pub mod parallel;
+pub mod plane;
 pub mod raycast;
 pub mod render;
 pub mod simd;
+pub mod stereo_grid;
 pub mod texture;
+pub mod wls;
 
 pub use error::{Result, StereoError};
 

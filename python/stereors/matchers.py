@@ -1,0 +1,108 @@
+"""The stereo matchers the mapping pipelines can use, by name.
+
+A matcher takes a rectified uint8 gray pair, ``num_disparities`` and ``block_size`` and
+returns the left-view disparity as float32 pixels with NaN where invalid. Built in:
+
+* ``"sad"`` - stereors' SAD block matcher (seed 000), with sub-pixel refinement;
+* ``"sad_integer"`` - the same without sub-pixel refinement (the paper's whole pixels);
+* ``"cv2_bm"`` - cv2.StereoBM (numDisparities rounded up to a multiple of 16, blockSize
+  clipped to 5..255);
+* ``"cv2_sgbm"`` - cv2.StereoSGBM, 3-way mode, P1 = 8 b^2, P2 = 32 b^2.
+
+:func:`register_matcher` adds another (e.g. ``stereors.StereoBM`` once it lands).
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import cv2
+import numpy as np
+
+from .disparity import sad_disparity
+
+__all__ = ["Matcher", "MATCHERS", "register_matcher", "get_matcher", "from_cv2_disparity", "right_disparity", "left_right_check"]
+
+Matcher = Callable[[np.ndarray, np.ndarray, int, int], np.ndarray]
+
+
+def from_cv2_disparity(raw: np.ndarray, min_disparity: int = 0) -> np.ndarray:
+    """cv2's int16 fixed-point disparity (1/16 px) as float32 pixels, NaN where cv2 marked
+    the pixel invalid (below ``min_disparity``)."""
+    d = raw.astype(np.float32) / 16.0
+    d[raw < min_disparity * 16] = np.nan
+    return d
+
+
+def _sad(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
+    return sad_disparity(left, right, num_disparities=n, block_size=b, subpixel=True)
+
+
+def _sad_integer(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
+    return sad_disparity(left, right, num_disparities=n, block_size=b, subpixel=False)
+
+
+def _cv2_bm(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
+    bm = cv2.StereoBM.create(numDisparities=-(-n // 16) * 16, blockSize=min(255, max(5, b)))
+    return from_cv2_disparity(bm.compute(left, right))
+
+
+def _cv2_sgbm(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
+    sgbm = cv2.StereoSGBM.create(
+        minDisparity=0,
+        numDisparities=-(-n // 16) * 16,
+        blockSize=b,
+        P1=8 * b * b,
+        P2=32 * b * b,
+        mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY,
+    )
+    return from_cv2_disparity(sgbm.compute(left, right))
+
+
+MATCHERS: dict[str, Matcher] = {
+    "sad": _sad,
+    "sad_integer": _sad_integer,
+    "cv2_bm": _cv2_bm,
+    "cv2_sgbm": _cv2_sgbm,
+}
+
+
+def register_matcher(name: str, matcher: Matcher) -> None:
+    """Make ``matcher(left, right, num_disparities, block_size) -> float32 disparity`` (NaN
+    invalid) available to the pipelines as ``name``."""
+    if not isinstance(name, str) or not name:
+        raise TypeError(f"name must be a non-empty str, got {name!r}")
+    if not callable(matcher):
+        raise TypeError(f"matcher must be callable, got {type(matcher).__name__}")
+    MATCHERS[name] = matcher
+
+
+def get_matcher(name: str) -> Matcher:
+    if not isinstance(name, str):
+        raise TypeError(f"matcher must be a str naming a matcher, got {type(name).__name__}")
+    if name not in MATCHERS:
+        raise ValueError(f"matcher must be one of {sorted(MATCHERS)}, got {name!r}")
+    return MATCHERS[name]
+
+
+def right_disparity(matcher: Matcher, left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
+    """The right view's disparity with any left-reference matcher: match the mirrored pair
+    (the mirrored right image is the left image of a rig with the same baseline), mirror back."""
+    flipped = matcher(np.ascontiguousarray(right[:, ::-1]), np.ascontiguousarray(left[:, ::-1]), n, b)
+    return np.ascontiguousarray(flipped[:, ::-1])
+
+
+def left_right_check(left_disparity: np.ndarray, right_disparity: np.ndarray, tolerance: float = 1.0) -> np.ndarray:
+    """``left_disparity`` with NaN where it disagrees with the right view's disparity at the
+    matched pixel (x - round(d)) by more than ``tolerance`` pixels, or has no match there:
+    occlusions and mismatches, which a single view cannot tell from surfaces."""
+    h, w = left_disparity.shape
+    ok = np.isfinite(left_disparity)
+    cols = np.arange(w)[None, :] - np.rint(np.where(ok, left_disparity, 0)).astype(np.int64)
+    ok &= (cols >= 0) & (cols < w)
+    rows = np.broadcast_to(np.arange(h)[:, None], (h, w))
+    other = np.full((h, w), np.nan, np.float32)
+    other[ok] = right_disparity[rows[ok], cols[ok]]
+    with np.errstate(invalid="ignore"):
+        agree = ok & (np.abs(left_disparity - other) <= tolerance)
+    return np.where(agree, left_disparity, np.float32(np.nan)).astype(np.float32)

@@ -1,0 +1,190 @@
+//! Bindings of the mapping kernels (wls.rs, plane.rs, log_odds.rs, stereo_grid.rs, and
+//! grid.rs's k-th smallest): translate only.
+
+use super::to_py;
+use crate::log_odds::{GridGeometry, LogOddsParams};
+use crate::stereo_grid as sgrid;
+use crate::{grid, log_odds, plane, wls};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+
+type PlaneOut<'py> = ([f64; 3], f64, f64, Bound<'py, PyArray1<bool>>);
+
+#[pyfunction]
+#[pyo3(signature = (disparity, guide, lam, sigma_color, iterations, attenuation))]
+fn wls_filter<'py>(
+    py: Python<'py>,
+    disparity: PyReadonlyArray2<'py, f32>,
+    guide: PyReadonlyArray2<'py, u8>,
+    lam: f64,
+    sigma_color: f64,
+    iterations: usize,
+    attenuation: f64,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let (d, g) = (disparity.as_array(), guide.as_array());
+    let p = wls::WlsParams { lambda: lam, sigma_color, iterations, attenuation };
+    let out = py.detach(|| wls::wls_filter(d, g, p)).map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+#[pyfunction]
+#[pyo3(signature = (points, iterations, threshold, seed, min_slope))]
+fn fit_plane_ransac<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    iterations: usize,
+    threshold: f64,
+    seed: u64,
+    min_slope: f64,
+) -> PyResult<PlaneOut<'py>> {
+    let pts = points.as_array();
+    let p = plane::RansacParams { iterations, threshold, seed, min_slope };
+    let fit = py.detach(|| plane::fit_plane_ransac(pts, p)).map_err(to_py)?;
+    Ok((fit.plane.normal, fit.plane.offset, fit.inlier_ratio, fit.inliers.into_pyarray(py)))
+}
+
+#[pyfunction]
+#[pyo3(signature = (points,))]
+fn fit_plane_lsq(py: Python<'_>, points: PyReadonlyArray2<'_, f64>) -> PyResult<([f64; 3], f64)> {
+    let pts: Vec<[f64; 3]> = points.as_array().rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+    let fit = py.detach(|| plane::fit_plane_lsq(&pts)).map_err(to_py)?;
+    Ok((fit.normal, fit.offset))
+}
+
+#[pyfunction]
+#[pyo3(signature = (disparity, normal, offset, low, high))]
+fn classify_disparity<'py>(
+    py: Python<'py>,
+    disparity: PyReadonlyArray2<'py, f32>,
+    normal: [f64; 3],
+    offset: f64,
+    low: f64,
+    high: f64,
+) -> PyResult<Bound<'py, PyArray2<u8>>> {
+    let d = disparity.as_array();
+    let pl = plane::Plane { normal, offset };
+    let out = py.detach(|| plane::classify_disparity(d, &pl, low, high)).map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+#[pyfunction]
+#[pyo3(signature = (log_odds, origin, resolution, angles, ranges, poses, max_range, hit, miss, min, max))]
+#[allow(clippy::too_many_arguments)]
+fn integrate_scans<'py>(
+    py: Python<'py>,
+    log_odds: PyReadonlyArray2<'py, f32>,
+    origin: (f64, f64),
+    resolution: f64,
+    angles: PyReadonlyArray1<'py, f64>,
+    ranges: PyReadonlyArray2<'py, f64>,
+    poses: PyReadonlyArray2<'py, f64>,
+    max_range: f64,
+    hit: f32,
+    miss: f32,
+    min: f32,
+    max: f32,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let l = log_odds.as_array();
+    let (rows, cols) = l.dim();
+    let g = GridGeometry { origin_x: origin.0, origin_y: origin.1, resolution, rows, cols };
+    let p = LogOddsParams { hit, miss, min, max };
+    let (a, r, q) = (angles.as_array(), ranges.as_array(), poses.as_array());
+    let out = py.detach(|| log_odds::integrate_scans(l, g, a, r, q, max_range, p)).map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+#[pyfunction]
+#[pyo3(signature = (log_odds, observation, hit, miss, min, max))]
+fn integrate_observation<'py>(
+    py: Python<'py>,
+    log_odds: PyReadonlyArray2<'py, f32>,
+    observation: PyReadonlyArray2<'py, i8>,
+    hit: f32,
+    miss: f32,
+    min: f32,
+    max: f32,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let (l, o) = (log_odds.as_array(), observation.as_array());
+    let p = LogOddsParams { hit, miss, min, max };
+    let out = py.detach(|| log_odds::integrate_observation(l, o, p)).map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+#[pyfunction]
+#[pyo3(signature = (log_odds,))]
+fn log_odds_to_occupancy<'py>(py: Python<'py>, log_odds: PyReadonlyArray2<'py, f32>) -> Bound<'py, PyArray2<i8>> {
+    let l = log_odds.as_array();
+    py.detach(|| log_odds::log_odds_to_occupancy(l)).into_pyarray(py)
+}
+
+#[pyfunction]
+#[pyo3(signature = (disparity, labels, camera, rotation, translation, heights, max_range, origin, resolution, shape, min_points, free_rays))]
+#[allow(clippy::too_many_arguments)]
+fn stereo_grid<'py>(
+    py: Python<'py>,
+    disparity: PyReadonlyArray2<'py, f32>,
+    labels: PyReadonlyArray2<'py, u8>,
+    camera: (f64, f64, f64, f64),
+    rotation: [[f64; 3]; 3],
+    translation: [f64; 3],
+    heights: (f64, f64),
+    max_range: f64,
+    origin: (f64, f64),
+    resolution: f64,
+    shape: (usize, usize),
+    min_points: u32,
+    free_rays: bool,
+) -> PyResult<Bound<'py, PyArray2<i8>>> {
+    let (d, l) = (disparity.as_array(), labels.as_array());
+    let (focal_px, baseline, cx, cy) = camera;
+    let p = sgrid::StereoProjection {
+        focal_px,
+        baseline,
+        cx,
+        cy,
+        rotation,
+        translation,
+        min_height: heights.0,
+        max_height: heights.1,
+        max_range,
+    };
+    let g = GridGeometry { origin_x: origin.0, origin_y: origin.1, resolution, rows: shape.0, cols: shape.1 };
+    let out = py.detach(|| sgrid::stereo_grid(d, l, p, g, min_points, free_rays)).map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+#[derive(FromPyObject)]
+enum FloatImage<'py> {
+    F32(PyReadonlyArray2<'py, f32>),
+    F64(PyReadonlyArray2<'py, f64>),
+}
+
+#[pyfunction]
+#[pyo3(signature = (values, rows, cols, k))]
+fn grid_kth_smallest<'py>(py: Python<'py>, values: FloatImage<'py>, rows: usize, cols: usize, k: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let out = match &values {
+        FloatImage::F32(a) => {
+            let v = a.as_array();
+            py.detach(|| grid::grid_kth_smallest(v, rows, cols, k))
+        }
+        FloatImage::F64(a) => {
+            let v = a.as_array();
+            py.detach(|| grid::grid_kth_smallest(v, rows, cols, k))
+        }
+    }
+    .map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(wls_filter, m)?)?;
+    m.add_function(wrap_pyfunction!(fit_plane_ransac, m)?)?;
+    m.add_function(wrap_pyfunction!(fit_plane_lsq, m)?)?;
+    m.add_function(wrap_pyfunction!(classify_disparity, m)?)?;
+    m.add_function(wrap_pyfunction!(integrate_scans, m)?)?;
+    m.add_function(wrap_pyfunction!(integrate_observation, m)?)?;
+    m.add_function(wrap_pyfunction!(log_odds_to_occupancy, m)?)?;
+    m.add_function(wrap_pyfunction!(stereo_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(grid_kth_smallest, m)?)?;
+    Ok(())
+}

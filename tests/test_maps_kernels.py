@@ -1,0 +1,182 @@
+"""The mapping kernels (Rust) against their numpy references, plus metamorphic properties."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import reference_maps as ref
+from stereors import _core
+from stereors.disparity_filter import wls_filter
+
+
+@st.composite
+def disparity_and_guide(draw):
+    h = draw(st.integers(1, 7))
+    w = draw(st.integers(1, 7))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    d = rng.uniform(0, 40, (h, w)).astype(np.float32)
+    d[rng.random((h, w)) < draw(st.floats(0, 0.6))] = np.nan
+    g = rng.integers(0, 256, (h, w), dtype=np.uint8)
+    return d, g
+
+
+@given(disparity_and_guide(), st.floats(0.5, 500), st.floats(0.5, 50), st.integers(1, 3), st.floats(0.1, 1.0))
+def test_wls_matches_reference(dg, lam, sigma, iterations, attenuation):
+    d, g = dg
+    got = wls_filter(d, g, lam=lam, sigma_color=sigma, iterations=iterations, attenuation=attenuation)
+    want = ref.wls_filter(d, g, lam, sigma, iterations, attenuation)
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+    np.testing.assert_allclose(got[~np.isnan(got)], want[~np.isnan(want)], rtol=1e-4, atol=1e-3)
+
+
+def test_wls_keeps_a_constant_map_and_stops_at_guide_edges():
+    d = np.full((30, 40), 12.0, np.float32)
+    d[::3, ::5] = np.nan
+    g = (np.arange(40)[None] * 2 + np.arange(30)[:, None]).astype(np.uint8)  # smooth: holes fill
+    np.testing.assert_allclose(wls_filter(d, g), 12.0, atol=1e-3)
+    # A guide of strong texture isolates each hole: it stays invalid rather than guessed.
+    noisy = np.random.default_rng(0).integers(0, 256, d.shape, dtype=np.uint8)
+    out = wls_filter(d, noisy)
+    np.testing.assert_allclose(out[np.isfinite(out)], 12.0, atol=1e-3)
+    # Two plateaus split by a guide edge: the filled values stay on their own side.
+    d2 = np.where(np.arange(40) < 20, 10.0, 30.0).astype(np.float32)[None].repeat(30, 0)
+    d2[:, 15:25] = np.nan
+    g2 = np.where(np.arange(40) < 20, 50, 200).astype(np.uint8)[None].repeat(30, 0)
+    out = wls_filter(d2, g2)
+    assert np.all(np.abs(out[:, 15:20] - 10) < 0.5) and np.all(np.abs(out[:, 20:25] - 30) < 0.5)
+
+
+@st.composite
+def plane_points(draw):
+    n = draw(st.integers(20, 120))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    u = rng.uniform(0, 320, n)
+    v = rng.uniform(120, 240, n)
+    slope = draw(st.floats(0.05, 0.4))
+    d = slope * (v - 100) + rng.normal(0, 0.1, n)
+    out = rng.random(n) < draw(st.floats(0, 0.4))
+    d[out] += rng.uniform(3, 20, out.sum())
+    return np.stack([u, v, d], axis=1)
+
+
+@given(plane_points(), st.integers(1, 40), st.floats(0.2, 2.0), st.integers(0, 2**64 - 1))
+def test_ransac_matches_reference(pts, iterations, threshold, seed):
+    min_slope = 0.01
+    try:
+        want = ref.ransac_plane(pts, iterations, threshold, seed, min_slope)
+    except AssertionError:
+        with pytest.raises(ValueError):
+            _core.fit_plane_ransac(pts, iterations, threshold, seed, min_slope)
+        return
+    normal, offset, ratio, mask = _core.fit_plane_ransac(pts, iterations, threshold, seed, min_slope)
+    np.testing.assert_allclose(normal, want[0], atol=1e-7)
+    assert math.isclose(offset, want[1], rel_tol=1e-7, abs_tol=1e-6)
+    assert math.isclose(ratio, want[2], abs_tol=2.0 / len(pts))
+    assert mask.dtype == np.bool_ and mask.shape == (len(pts),)
+
+
+@given(plane_points())
+def test_lsq_plane_matches_eigh_and_ignores_order(pts):
+    normal, offset = _core.fit_plane_lsq(pts)
+    want_n, want_o = ref.plane_lsq(pts)
+    np.testing.assert_allclose(normal, want_n, atol=1e-8)
+    assert math.isclose(offset, want_o, rel_tol=1e-8, abs_tol=1e-8)
+    perm = np.random.default_rng(0).permutation(len(pts))
+    np.testing.assert_allclose(_core.fit_plane_lsq(pts[perm])[0], normal, atol=1e-9)
+
+
+@given(disparity_and_guide(), st.floats(-2, 2), st.floats(0, 5), st.floats(0.1, 0.5))
+def test_classify_matches_reference(dg, low, span, slope):
+    d, _ = dg
+    n = np.array([0.0, -slope, 1.0])
+    n /= np.linalg.norm(n)
+    off = -3.0 / np.linalg.norm([0.0, -slope, 1.0])
+    got = _core.classify_disparity(d, n.tolist(), off, low, low + span)
+    np.testing.assert_array_equal(got, ref.classify(d, n, off, low, low + span))
+
+
+@st.composite
+def scans_inside(draw):
+    rows, cols = draw(st.integers(5, 30)), draw(st.integers(5, 30))
+    res = draw(st.sampled_from([0.05, 0.1, 0.25]))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    s, n = draw(st.integers(1, 3)), draw(st.integers(1, 12))
+    origin = (-cols * res / 2, -rows * res / 3)
+    poses = np.stack([rng.uniform(origin[0] + res, origin[0] + (cols - 1) * res, s),
+                      rng.uniform(origin[1] + res, origin[1] + (rows - 1) * res, s),
+                      rng.uniform(-math.pi, math.pi, s)], axis=1)
+    angles = rng.uniform(-math.pi, math.pi, n)
+    # Ranges that keep every beam end inside the grid (the reference does no clipping).
+    ranges = np.empty((s, n))
+    for k in range(s):
+        for b in range(n):
+            a = poses[k, 2] + angles[b]
+            limit = []
+            for comp, lo, hi in ((math.cos(a), origin[0], origin[0] + cols * res), (math.sin(a), origin[1], origin[1] + rows * res)):
+                p = poses[k, 0] if lo == origin[0] else poses[k, 1]
+                if comp > 1e-9:
+                    limit.append((hi - p) / comp)
+                elif comp < -1e-9:
+                    limit.append((lo - p) / comp)
+            ranges[k, b] = rng.uniform(0.01, 0.98) * min(limit)
+    ranges[rng.random((s, n)) < 0.1] = np.nan
+    return (rows, cols), origin, res, angles, ranges, poses
+
+
+@given(scans_inside(), st.floats(0.1, 2.0), st.floats(-2.0, -0.1))
+def test_integrate_scans_matches_reference(case, hit, miss):
+    shape, origin, res, angles, ranges, poses = case
+    max_range = float(np.nanmax(ranges)) + 1.0 if np.isfinite(ranges).any() else 1.0
+    got = _core.integrate_scans(np.zeros(shape, np.float32), origin, res, angles, ranges, poses, max_range, hit, miss, -2.0, 3.5)
+    want = ref.integrate_scans(shape, origin, res, angles, ranges, poses, max_range, np.float32(hit), np.float32(miss), -2.0, 3.5)
+    np.testing.assert_allclose(got, want, atol=1e-5)
+    np.testing.assert_array_equal(_core.log_odds_to_occupancy(got), ref.log_odds_to_occupancy(got))
+
+
+def test_integration_clamps_and_clipped_beams_stay_inside():
+    l = np.zeros((3, 40), np.float32)
+    poses = np.tile([[0.05, 0.15, 0.0]], (20, 1))
+    out = _core.integrate_scans(l, (0.0, 0.0), 0.1, np.array([0.0]), np.full((20, 1), 2.05), poses, 10.0, 0.85, -0.4, -2.0, 3.5)
+    assert out[1, 20] == pytest.approx(3.5) and out[1, 5] == pytest.approx(-2.0)
+    # A beam far beyond the grid frees its row up to the edge and marks nothing occupied.
+    far = _core.integrate_scans(l, (0.0, 0.0), 0.1, np.array([0.0]), np.array([[1e4]]), poses[:1], 2e4, 0.85, -0.4, -2.0, 3.5)
+    assert (far[1] < 0).all() and (far[0] == 0).all() and (far[2] == 0).all()
+
+
+@st.composite
+def labelled_disparity(draw):
+    h, w = draw(st.integers(2, 16)), draw(st.integers(2, 16))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    d = rng.uniform(1, 40, (h, w)).astype(np.float32)
+    d[rng.random((h, w)) < 0.1] = np.nan
+    labels = rng.integers(0, 4, (h, w)).astype(np.uint8)
+    return d, labels
+
+
+@given(labelled_disparity(), st.floats(0, 0.3), st.integers(1, 3))
+def test_stereo_grid_matches_reference(dl, pitch, min_points):
+    d, labels = dl
+    h, w = d.shape
+    c, s = math.cos(pitch), math.sin(pitch)
+    # camera (x right, y down, z forward), tilted down by pitch -> robot (x fwd, y left, z up)
+    rot = np.array([[0.0, s, c], [-1.0, 0.0, 0.0], [0.0, -c, s]])
+    t = [0.0, 0.0, 0.4]
+    args = (100.0, 0.1, (w - 1) / 2, (h - 1) / 2)
+    got = _core.stereo_grid(d, labels, args, rot.tolist(), t, (0.05, 1.5), 4.0, (0.0, -2.0), 0.1, (40, 45), min_points, False)
+    want = ref.stereo_grid(d, labels, *args, rot, t, 0.05, 1.5, 4.0, (0.0, -2.0), 0.1, (40, 45), min_points)
+    np.testing.assert_array_equal(got, want)
+
+
+@given(st.integers(1, 20), st.integers(1, 20), st.integers(0, 2**32 - 1), st.integers(1, 6))
+def test_grid_kth_smallest_matches_reference(h, w, seed, k):
+    rng = np.random.default_rng(seed)
+    v = rng.uniform(0, 5, (h, w)).astype(np.float32)
+    v[rng.random((h, w)) < 0.2] = np.nan
+    rows, cols = rng.integers(1, h + 1), rng.integers(1, w + 1)
+    got = _core.grid_kth_smallest(v, int(rows), int(cols), k)
+    np.testing.assert_array_equal(got, ref.grid_kth_smallest(v, int(rows), int(cols), k))
