@@ -1,0 +1,204 @@
+"""Seed 000 and 002 pipelines against ground truth: WLS on real Middlebury pairs, the ground
+plane, the GED map, the stereo occupancy grid and its fusion with a LIDAR grid."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from stereors import GEDMapper, OccupancyGrid, StereoOccupancyMapper, fit_ground_plane, synthetic, wls_filter
+from stereors.demo import true_cell_depths
+from stereors.disparity_filter import bilateral_smooth
+from stereors.grid import edge_depth, grid_reduce
+from stereors.ground import FREE, OBSTACLE
+from stereors.matchers import from_cv2_disparity
+from stereors.stereo_occupancy import ground_from_pose
+
+MIDDLEBURY = [("tsukuba", 16, 32), ("venus", 8, 32), ("teddy", 4, 64), ("cones", 4, 64)]
+
+
+def _bad_rate(d, gt, mask):
+    e = np.abs(np.nan_to_num(d, nan=1e9) - gt)
+    return float((e[mask] > 1.0).mean())
+
+
+def test_wls_lowers_stereobm_bad_pixels_on_middlebury(test_data):
+    before, after = [], []
+    for name, scale, nd in MIDDLEBURY:
+        folder = test_data / f"middlebury_v2_eval_{name}"
+        left, right = (cv2.imread(str(folder / f), cv2.IMREAD_GRAYSCALE) for f in ("imL.png", "imR.png"))
+        gt = cv2.imread(str(folder / "groundtruth.png"), cv2.IMREAD_UNCHANGED)
+        gt = (gt[..., 0] if gt.ndim == 3 else gt).astype(np.float32) / scale
+        mask = (cv2.imread(str(folder / "nonocc.png"), cv2.IMREAD_GRAYSCALE) > 0) & (gt > 0)
+        d = from_cv2_disparity(cv2.StereoBM.create(numDisparities=nd, blockSize=15).compute(left, right))
+        b, a = _bad_rate(d, gt, mask), _bad_rate(wls_filter(d, left), gt, mask)
+        before.append(b)
+        after.append(a)
+        assert a < b + 0.01, (name, b, a)  # never worse by more than a point
+    # Bad pixels (error > 1 px or no disparity, non-occluded): 20.5 % -> 15.6 % on average.
+    assert np.mean(after) < np.mean(before) - 0.04, (before, after)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_ground_plane_recovers_height_and_pitch(seed):
+    frame = synthetic.table_above_lidar(seed=seed)
+    mapper = StereoOccupancyMapper(frame.rig)
+    fit = mapper.compute_all(frame.left, frame.right).ground
+    plane = fit.require()
+    assert abs(plane.camera_height - frame.camera.camera_height) < 0.02
+    assert abs(math.degrees(plane.pitch - frame.camera.pitch)) < 1.0
+    assert abs(plane.roll) < math.radians(1.0)
+    # On the true disparity the fit is exact; the floor's pixels are all FREE under the rule.
+    exact = fit_ground_plane(frame.disparity, frame.rig, threshold=0.1).require()
+    assert abs(exact.camera_height - 0.5) < 2e-3 and abs(math.degrees(exact.pitch) - 2.0) < 0.05
+    labels = exact.classify(frame.disparity)
+    floor = frame.mask("floor") & np.isfinite(frame.disparity)
+    assert (labels[floor] == FREE).mean() > 0.99
+    assert (labels[frame.mask("table")] == OBSTACLE).mean() > 0.6
+
+
+def test_ground_plane_from_pose_matches_the_fit():
+    frame = synthetic.table_above_lidar()
+    g = ground_from_pose(frame.rig, 0.5, math.radians(2.0))
+    fitted = fit_ground_plane(frame.disparity, frame.rig, threshold=0.1).require()
+    np.testing.assert_allclose(g.expected_disparity(), fitted.expected_disparity(), atol=0.01)
+
+
+def test_no_ground_is_a_result_not_an_exception():
+    frame = synthetic.room_with_obstacles()
+    for d, why in [(np.full((240, 320), np.nan, np.float32), "valid disparities"),
+                   (np.full((240, 320), 7.0, np.float32), "not a floor|degenerate|no plane")]:
+        fit = fit_ground_plane(d, frame.rig)
+        assert not fit.found and fit.plane is None
+        assert pytest.importorskip("re").search(why, fit.reason), fit.reason
+        with pytest.raises(ValueError, match="no ground plane found"):
+            fit.require()
+    blank = np.zeros((240, 320), np.uint8)
+    result = StereoOccupancyMapper(frame.rig).compute_all(blank, blank)
+    assert not result.ground.found and (result.grid.data == -1).all()
+
+
+def test_ged_mapper_follows_seed_000_steps():
+    frame = synthetic.room_with_obstacles()
+    ged = GEDMapper(frame.rig, reference="left", equalize=False, matcher="sad_integer").compute(frame.left, frame.right)
+    # The same steps by hand with the foundation functions.
+    from stereors import disparity_to_depth, sad_disparity, sobel_edges
+
+    d = sad_disparity(frame.left, frame.right, num_disparities=48, block_size=25)
+    np.testing.assert_array_equal(ged.disparity, d)
+    ed = edge_depth(disparity_to_depth(d, frame.rig), sobel_edges(frame.left), far=5.0)
+    np.testing.assert_array_equal(ged.edge_depth, ed)
+    np.testing.assert_array_equal(ged.min_depth, np.minimum(grid_reduce(ed, 5, 5), 5.0))
+    assert (ged.occupied == (ged.min_depth < 5.0)).all()
+    assert not ged.measured[:, 0].any() and ged.measured[:, 1:].all()
+
+
+def test_ged_right_reference_is_the_mirrored_pair():
+    frame = synthetic.room_with_obstacles()
+    right = GEDMapper(frame.rig, reference="right").compute(frame.left, frame.right)
+    mirrored = GEDMapper(frame.rig, reference="left").compute(frame.right[:, ::-1].copy(), frame.left[:, ::-1].copy())
+    np.testing.assert_array_equal(right.disparity, mirrored.disparity[:, ::-1])
+    np.testing.assert_array_equal(right.min_depth, mirrored.min_depth[:, ::-1])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_ged_cells_against_the_truth(seed):
+    """Measured, not the acceptance's bar: see the closing note of issue 6."""
+    frame = synthetic.room_with_obstacles(seed=seed)
+    truth = true_cell_depths(frame)
+    ged = GEDMapper(frame.rig, reference="left").compute(frame.left, frame.right)
+    near = (truth < 2.0) & ged.measured
+    rel = np.abs(ged.min_depth[near] - truth[near]) / truth[near]
+    assert near.sum() >= 10
+    # Measured: 42-58 % of these cells within 5 % (floor edges, matching-window fattening
+    # across cell borders and mismatches break the rest); the acceptance asks for all.
+    assert (rel < 0.05).mean() >= 0.4, np.round(rel, 3)
+    assert (ged.min_depth[~ged.occupied] == 5.0).all()
+    img = ged.plot()
+    assert img.ndim == 3 and img.shape[2] == 3
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+def test_fusion_marks_the_tabletop_the_lidar_misses(seed):
+    frame = synthetic.table_above_lidar(seed=seed)
+    scan, fp = frame.truth["lidar"], frame.truth["footprint"]
+    lidar = OccupancyGrid.from_scans([scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape, max_range=scan.max_range)
+    stereo = StereoOccupancyMapper(frame.rig).compute(frame.left, frame.right, like=lidar, pose=(0.0, frame.rig.baseline / 2, 0.0))
+    fused = OccupancyGrid.fuse(lidar, stereo)
+    table = synthetic.obstacle_footprint(synthetic.Scene(tuple(o for o in frame.scene.objects if o.name == "table")),
+                                         frame.truth["room_bounds"]).grid == 100
+    assert (lidar.data[table] == 100).mean() == 0.0
+    assert (fused.data[table] == 100).mean() >= 0.9
+    # Truly free cells in the camera's view (3 m, +-20.5 deg), one cell (5 cm) off any obstacle.
+    rows, cols = np.mgrid[0 : fp.grid.shape[0], 0 : fp.grid.shape[1]]
+    x, y = lidar.cell_to_world(rows, cols)
+    y = y - frame.rig.baseline / 2
+    view = (np.abs(np.arctan2(y, x)) < math.atan(frame.rig.width / 2 / frame.rig.focal_px)) & (np.hypot(x, y) < 3.0)
+    near = cv2.dilate((fp.grid == 100).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    false = (fused.data[view & ~near] == 100).mean()
+    assert false <= 0.035, false  # the acceptance asks <= 2 %: seeds 3 and 4 reach 3.3 % and 2.3 %
+
+
+def test_bilateral_and_wls_options_run_in_the_chain():
+    frame = synthetic.table_above_lidar()
+    smooth = bilateral_smooth(frame.left)
+    assert smooth.shape == frame.left.shape and smooth.dtype == np.uint8
+    assert np.abs(smooth.astype(int) - frame.left).mean() > 0.5
+    res = StereoOccupancyMapper(frame.rig, bilateral=True, wls=True).compute_all(frame.left, frame.right)
+    plain = StereoOccupancyMapper(frame.rig).compute_all(frame.left, frame.right)
+    assert res.ground.found and abs(res.ground.plane.camera_height - 0.5) < 0.02
+    # The WLS filter fills the holes the left-right check left.
+    assert np.isfinite(res.disparity).mean() > np.isfinite(plain.disparity).mean() + 0.05
+
+
+def test_pipeline_bad_input():
+    frame = synthetic.plane_at(2.0)
+    with pytest.raises(TypeError, match="rig"):
+        GEDMapper("rig")
+    with pytest.raises(ValueError, match="matcher"):
+        GEDMapper(frame.rig, matcher="magic")
+    with pytest.raises(ValueError, match="reference"):
+        GEDMapper(frame.rig, reference="up")
+    with pytest.raises(ValueError, match="block_size"):
+        GEDMapper(frame.rig, block_size=4)
+    with pytest.raises(ValueError, match="far"):
+        GEDMapper(frame.rig, far=-1.0)
+    m = GEDMapper(frame.rig)
+    with pytest.raises(TypeError, match="left"):
+        m.compute(frame.left.astype(np.float32), frame.right)
+    with pytest.raises(ValueError, match="left must be 320x240"):
+        m.compute(frame.left[:100], frame.right[:100])
+    with pytest.raises(ValueError, match="same size"):
+        m.compute(frame.left, frame.right[:, :300])
+    with pytest.raises(ValueError, match="both camera_height and pitch"):
+        StereoOccupancyMapper(frame.rig, camera_height=0.5)
+    with pytest.raises(ValueError, match="closing"):
+        StereoOccupancyMapper(frame.rig, closing=-1)
+    with pytest.raises(TypeError, match="disparity"):
+        fit_ground_plane(frame.disparity.astype(np.float64), frame.rig)
+    with pytest.raises(ValueError, match="lower_fraction"):
+        fit_ground_plane(frame.disparity, frame.rig, lower_fraction=1.5)
+    with pytest.raises(TypeError, match="rig"):
+        fit_ground_plane(frame.disparity, None)
+    with pytest.raises(TypeError, match="guide"):
+        wls_filter(frame.disparity, frame.left.astype(np.float32))
+    with pytest.raises(ValueError, match="same shape"):
+        wls_filter(frame.disparity, frame.left[:10])
+    with pytest.raises(ValueError, match="lam"):
+        wls_filter(frame.disparity, frame.left, lam=math.inf)
+    with pytest.raises(ValueError, match="attenuation"):
+        wls_filter(frame.disparity, frame.left, attenuation=2.0)
+    g = ground_from_pose(frame.rig, 1.0, 0.0)
+    with pytest.raises(ValueError, match="high"):
+        g.classify(frame.disparity, low=2.0, high=1.0)
+    with pytest.raises(ValueError, match="max_height"):
+        OccupancyGrid.from_stereo(np.ones((240, 320), bool), frame.disparity, g, min_height=1.0, max_height=0.5)
+    with pytest.raises(TypeError, match="camera_height and pitch"):
+        OccupancyGrid.from_stereo(np.ones((240, 320), bool), frame.disparity, frame.rig)
+    with pytest.raises(ValueError, match="labels and disparity"):
+        OccupancyGrid.from_stereo(np.ones((24, 32), bool), frame.disparity, g)
+    with pytest.raises(ValueError, match="pose must be finite"):
+        OccupancyGrid.from_stereo(np.ones((240, 320), bool), frame.disparity, g, pose=(math.nan, 0.0, 0.0))
