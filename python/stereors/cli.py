@@ -25,6 +25,9 @@ def build_parser() -> argparse.ArgumentParser:
     from ._calibration_cli import add_calibration_commands
 
     add_calibration_commands(sub)
+    from ._maps_cli import add_map_commands
+
+    add_map_commands(sub)
     return parser
 
 
