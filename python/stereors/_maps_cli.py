@@ -16,7 +16,7 @@ from typing import Any
 
 import cv2
 import numpy as np
-import yaml
+import yaml  # type: ignore[import-untyped]
 
 from ._core import StereoError
 from ._io import write_image
