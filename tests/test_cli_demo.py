@@ -40,7 +40,8 @@ def test_demo_measures_the_scenes_it_renders(tmp_path):
     # sees (the left 60 columns are blind with 48 disparities and a 25 px block).
     seen = (result.true_grid < 2.0) & (np.arange(5)[None, :] > 0)
     err = np.abs(result.grid - result.true_grid)[seen]
-    assert seen.sum() >= 8 and np.median(err) < 0.05
+    assert seen.sum() >= 10 and err.mean() < 0.02 and (err / result.true_grid[seen]).max() < 0.05
+    assert (result.grid[np.isinf(result.true_grid)] == 5.0).all()
     assert result.within_one_px > 0.9
     assert result.grid.shape == (5, 5)
     # The table scene: LIDAR alone misses the tabletop, the fusion adds it.

@@ -121,6 +121,33 @@ def test_ged_cells_against_the_truth(seed):
     assert img.ndim == 3 and img.shape[2] == 3
 
 
+def _room(seed: int, pitch_deg: float):
+    base = synthetic.room_with_obstacles(seed=seed)
+    camera = synthetic.StereoCamera(base.rig, camera_height=0.3, pitch=math.radians(pitch_deg))
+    return synthetic.render_stereo(base.scene, camera, seed=seed)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("pitch_deg", [-2.0, 0.0, 3.0, 4.0])
+def test_ged_meets_the_accuracy_bar_with_the_robot_settings(seed, pitch_deg):
+    """Issue 6's GED acceptance: obstacle cells within 2 m average within 2 cm of the true
+    nearest depth and each is within 5 %; empty cells report far. SAD matcher as the paper.
+    Only the image columns the matcher cannot search (the first 48 + 12) are left out. At
+    5-6 degrees of pitch one cell per frame fails (its obstacle shows only the 2-3 rows where
+    it meets the floor, which the floor removal drops): examples/ged_accuracy.py."""
+    frame = _room(seed, pitch_deg)
+    truth = true_cell_depths(frame)
+    ged = GEDMapper.for_robot(frame.rig, camera_height=0.3, pitch=math.radians(pitch_deg), reference="left").compute(frame.left, frame.right)
+    near = truth < 2.0
+    near[:, 0] = False  # x < 60 px: no disparity can be searched there
+    err = np.abs(ged.min_depth[near] - truth[near])
+    assert near.sum() >= 10
+    assert err.mean() < 0.02, np.round(err, 3)
+    assert (err / truth[near]).max() < 0.05, np.round(err / truth[near], 3)
+    empty = np.isinf(truth) & ged.measured
+    assert (ged.min_depth[empty] == ged.far).all()
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
 def test_fusion_marks_the_tabletop_the_lidar_misses(seed):
     frame = synthetic.table_above_lidar(seed=seed)

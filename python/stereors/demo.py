@@ -44,6 +44,7 @@ class DemoResult:
     files: dict[str, Path]
     timings_ms: dict[str, float]
     grid: np.ndarray
+    paper_grid: np.ndarray
     true_grid: np.ndarray
     valid_fraction: float
     within_one_px: float
@@ -84,8 +85,11 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
     edges, timings["sobel_edges"] = _timed(lambda: sobel_edges(room.left))
     ged, timings["edge_depth"] = _timed(lambda: edge_depth(depth, edges, far=FAR_M))
     grid, timings["grid_reduce (5x5 min)"] = _timed(lambda: grid_reduce(ged, 5, 5, reduce="min"))
-    mapper = GEDMapper(rig, reference="left")
-    ged_map, timings["GEDMapper.compute (whole GED)"] = _timed(lambda: mapper.compute(room.left, room.right))
+    paper = GEDMapper(rig, reference="left")
+    paper_map, timings["GEDMapper.compute (paper's settings)"] = _timed(lambda: paper.compute(room.left, room.right))
+    # The robot knows how its camera is mounted: the floor can be removed with that plane.
+    mapper = GEDMapper.for_robot(rig, camera_height=room.camera.camera_height, pitch=room.camera.pitch, reference="left")
+    ged_map, timings["GEDMapper.for_robot(...).compute"] = _timed(lambda: mapper.compute(room.left, room.right))
 
     valid = np.isfinite(disparity) & np.isfinite(room.disparity)
     err = np.abs(disparity[valid] - room.disparity[valid])
@@ -98,6 +102,8 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
         "ged_grid": out / "ged_grid.png",
     }
     ged_map.plot(files["ged_grid"])
+    files["ged_grid_paper"] = out / "ged_grid_paper.png"
+    paper_map.plot(files["ged_grid_paper"])
 
     table = table_above_lidar(seed=seed)
     truth = table.truth
@@ -141,6 +147,7 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
         files=files,
         timings_ms=timings,
         grid=ged_map.min_depth,
+        paper_grid=paper_map.min_depth,
         true_grid=true_cell_depths(room),
         valid_fraction=float(np.isfinite(disparity).mean()),
         within_one_px=float((err <= 1.0).mean()) if err.size else 0.0,
@@ -170,8 +177,11 @@ def format_summary(result: DemoResult) -> str:
         f" within 1 px of ground truth: {100 * result.within_one_px:.1f} %",
         "obstacles (ground truth): " + ", ".join(f"{o['name']} at {o['depth']:.2f} m" for o in result.objects),
         "",
-        "GED grid, nearest edge depth per cell (m; 'far' = nothing nearer than 5 m):",
+        "GED grid, nearest edge depth per cell (m; 'far' = nothing nearer than 5 m),",
+        "GEDMapper.for_robot: left-right check, floor removed with the camera's known pose:",
         *_cells(result.grid),
+        "the paper's settings (every Sobel edge counts, the textured floor's too):",
+        *_cells(result.paper_grid),
         "true nearest depth of walls and obstacles per cell (the floor's texture also has edges):",
         *_cells(result.true_grid),
     ]

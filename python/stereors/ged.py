@@ -22,8 +22,8 @@ from .calibration import Rectifier, StereoCalibration
 from .depth import disparity_to_depth
 from .edges import sobel_edges
 from .grid import edge_depth, grid_reduce
-from .ground import FREE, GroundFit, fit_ground_plane
-from .matchers import get_matcher, right_disparity
+from .ground import FREE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
+from .matchers import get_matcher, left_right_check, right_disparity
 from .rig import StereoRig
 from .visualize import draw_grid
 
@@ -132,14 +132,21 @@ class GEDMapper:
         fewer edge pixels than that as ``far``.
     edge_threshold : float, optional
         Sobel threshold in MATLAB's units (``None``: MATLAB's automatic one).
-    ground : {"keep", "remove"}
+    ground : {"keep", "remove"} or GroundPlane
         ``"keep"`` (the paper): every edge counts, the floor's texture included. ``"remove"``:
         fit the ground plane to the disparity (seed 002, :func:`stereors.ground.fit_ground_plane`)
         and drop edge pixels within ``ground_tolerance`` pixels of the floor's disparity, so
         a textured floor is not reported as an obstacle; when no ground is found every edge
-        is kept and ``GEDMap.ground`` says why.
+        is kept and ``GEDMap.ground`` says why. A :class:`~stereors.ground.GroundPlane`
+        (e.g. :func:`stereors.stereo_occupancy.ground_from_pose` of the camera's mounting
+        height and pitch) removes the floor with that plane instead of fitting one.
     ground_tolerance : float
         Disparity margin above the floor plane still counted as floor, pixels.
+    lr_check : float, optional
+        Left-right consistency tolerance, pixels (``None``, the paper: no check). With it the
+        other view's disparity is computed too and reference disparities it does not confirm
+        are dropped: mismatches and the pixels a wide window drags across a depth edge,
+        which otherwise become the minimum of a cell (the GED takes the nearest value).
 
     Examples
     --------
@@ -164,8 +171,9 @@ class GEDMapper:
         matcher: str = "sad",
         min_edge_pixels: int = 1,
         edge_threshold: float | None = None,
-        ground: str = "keep",
-        ground_tolerance: float = 1.0,
+        ground: str | GroundPlane = "keep",
+        ground_tolerance: float = 1.5,
+        lr_check: float | None = None,
     ) -> None:
         if isinstance(rig, StereoCalibration):
             self._rectifier: Rectifier | None = Rectifier(rig)
@@ -192,15 +200,41 @@ class GEDMapper:
             self.edge_threshold: float | None = t
         else:
             self.edge_threshold = None
-        if ground not in ("keep", "remove"):
-            raise ValueError(f"ground must be 'keep' or 'remove', got {ground!r}")
+        if not isinstance(ground, GroundPlane) and ground not in ("keep", "remove"):
+            raise ValueError(f"ground must be 'keep', 'remove' or a GroundPlane, got {ground!r}")
         self.ground = ground
         self.ground_tolerance = positive_finite(ground_tolerance, "ground_tolerance")
+        self.lr_check = None if lr_check is None else positive_finite(lr_check, "lr_check")
+
+    @classmethod
+    def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, **options: Any) -> GEDMapper:
+        """The GED settings that meet issue 6's accuracy bar on the synthetic living room
+        (every obstacle cell within 2 m inside 5 % of the truth, mean error under 1 cm, empty
+        cells ``far``): the paper's SAD matcher and 25 px block with a 1 px left-right check,
+        the floor removed with the plane of a camera ``camera_height`` metres above it tilted
+        down by ``pitch`` radians, a Sobel threshold of 0.02 (so the faint texture of an
+        obstacle's face counts, not only its outline) and the 3rd-smallest edge depth per cell.
+        ``options`` override any of them.
+        """
+        plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
+        settings: dict[str, Any] = dict(
+            ground=ground_from_pose(plain_rig, camera_height, pitch), lr_check=1.0, edge_threshold=0.02, min_edge_pixels=3
+        )
+        settings.update(options)
+        return cls(rig, **settings)
 
     def _disparity(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        n, b = self.num_disparities, self.block_size
+        d_left = self._match(left, right, n, b) if self.reference == "left" or self.lr_check else None
+        d_right = right_disparity(self._match, left, right, n, b) if self.reference == "right" or self.lr_check else None
+        if self.lr_check is None:
+            return d_left if self.reference == "left" else d_right  # type: ignore[return-value]
+        assert d_left is not None and d_right is not None
         if self.reference == "left":
-            return self._match(left, right, self.num_disparities, self.block_size)
-        return right_disparity(self._match, left, right, self.num_disparities, self.block_size)
+            return left_right_check(d_left, d_right, self.lr_check)
+        # The right view's check is the left view's check of the mirrored pair.
+        mirrored = left_right_check(np.ascontiguousarray(d_right[:, ::-1]), np.ascontiguousarray(d_left[:, ::-1]), self.lr_check)
+        return np.ascontiguousarray(mirrored[:, ::-1])
 
     def compute(self, left: np.ndarray, right: np.ndarray) -> GEDMap:
         """The GED map of one pair (uint8 gray or BGR images of the rig's size).
@@ -223,8 +257,11 @@ class GEDMapper:
         reference = right_g if self.reference == "right" else left_g
         edges = sobel_edges(reference, threshold=self.edge_threshold)
         ground_fit = None
-        if self.ground == "remove":
+        if isinstance(self.ground, GroundPlane):
+            ground_fit = GroundFit(True, self.ground, "given", 0)
+        elif self.ground == "remove":
             ground_fit = fit_ground_plane(disparity, self.rig)
+        if ground_fit is not None:
             if ground_fit.plane is not None:
                 labels = ground_fit.plane.classify(disparity, low=self.ground_tolerance)
                 edges = edges & (labels != FREE)

@@ -28,6 +28,7 @@ __all__ = [
     "GroundPlane",
     "GroundFit",
     "fit_ground_plane",
+    "ground_from_pose",
     "FREE",
     "OBSTACLE",
     "ABOVE_HIGH",
@@ -235,3 +236,28 @@ def fit_ground_plane(
     if isinstance(plane, str):
         return GroundFit(False, None, plane, int(pts.shape[0]))
     return GroundFit(True, plane, "", int(pts.shape[0]))
+
+
+def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float) -> GroundPlane:
+    """The ground plane of a camera ``camera_height`` metres above a flat floor, tilted down by
+    ``pitch`` radians (no roll)."""
+    h = positive_finite(camera_height, "camera_height")
+    p = real(pitch, "pitch")
+    if not -math.pi / 2 < p < math.pi / 2:
+        raise ValueError(f"pitch must be in (-pi/2, pi/2) radians, got {p}")
+    down = np.array([0.0, math.cos(p), math.sin(p)])
+    # d = (B / h) (n . (u - cx, v - cy, f)) = alpha u + beta v + gamma.
+    alpha, beta = 0.0, rig.baseline * down[1] / h
+    gamma = rig.baseline / h * (down[2] * rig.focal_px - down[1] * rig.cy)
+    n = np.array([-alpha, -beta, 1.0])
+    scale = float(np.linalg.norm(n))
+    return GroundPlane(
+        normal=tuple(float(v) for v in n / scale),  # type: ignore[arg-type]
+        offset=gamma / scale,
+        inlier_ratio=math.nan,
+        camera_height=h,
+        pitch=p,
+        roll=0.0,
+        down=(float(down[0]), float(down[1]), float(down[2])),
+        rig=rig,
+    )

@@ -94,8 +94,11 @@ def right_disparity(matcher: Matcher, left: np.ndarray, right: np.ndarray, n: in
 
 def left_right_check(left_disparity: np.ndarray, right_disparity: np.ndarray, tolerance: float = 1.0) -> np.ndarray:
     """``left_disparity`` with NaN where it disagrees with the right view's disparity at the
-    matched pixel (x - round(d)) by more than ``tolerance`` pixels, or has no match there:
-    occlusions and mismatches, which a single view cannot tell from surfaces."""
+    matched pixel (x - round(d)) by more than ``tolerance`` pixels, or where that pixel is
+    outside the image: occlusions and mismatches, which a single view cannot tell from
+    surfaces. Where the right view has no disparity at the matched pixel (e.g. the strip at
+    its right border that a block matcher cannot search) the left value cannot be checked
+    and is kept."""
     h, w = left_disparity.shape
     ok = np.isfinite(left_disparity)
     cols = np.arange(w)[None, :] - np.rint(np.where(ok, left_disparity, 0)).astype(np.int64)
@@ -104,5 +107,5 @@ def left_right_check(left_disparity: np.ndarray, right_disparity: np.ndarray, to
     other = np.full((h, w), np.nan, np.float32)
     other[ok] = right_disparity[rows[ok], cols[ok]]
     with np.errstate(invalid="ignore"):
-        agree = ok & (np.abs(left_disparity - other) <= tolerance)
+        agree = ok & (np.isnan(other) | (np.abs(left_disparity - other) <= tolerance))
     return np.where(agree, left_disparity, np.float32(np.nan)).astype(np.float32)

@@ -22,37 +22,12 @@ import numpy as np
 from . import _core
 from ._validate import array_2d, flag, odd_block, positive_finite, positive_int, real, same_shape
 from .disparity_filter import bilateral_smooth, wls_filter
-from .ground import OBSTACLE, GroundFit, GroundPlane, fit_ground_plane
+from .ground import OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
 from .matchers import get_matcher, left_right_check, right_disparity
 from .occupancy import OccupancyGrid
 from .rig import StereoRig
 
 __all__ = ["StereoOccupancyMapper", "StereoOccupancy", "occupancy_from_stereo", "ground_from_pose"]
-
-
-def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float) -> GroundPlane:
-    """The ground plane of a camera ``camera_height`` metres above a flat floor, tilted down by
-    ``pitch`` radians (no roll)."""
-    h = positive_finite(camera_height, "camera_height")
-    p = real(pitch, "pitch")
-    if not -math.pi / 2 < p < math.pi / 2:
-        raise ValueError(f"pitch must be in (-pi/2, pi/2) radians, got {p}")
-    down = np.array([0.0, math.cos(p), math.sin(p)])
-    # d = (B / h) (n . (u - cx, v - cy, f)) = alpha u + beta v + gamma.
-    alpha, beta = 0.0, rig.baseline * down[1] / h
-    gamma = rig.baseline / h * (down[2] * rig.focal_px - down[1] * rig.cy)
-    n = np.array([-alpha, -beta, 1.0])
-    scale = float(np.linalg.norm(n))
-    return GroundPlane(
-        normal=tuple(float(v) for v in n / scale),  # type: ignore[arg-type]
-        offset=gamma / scale,
-        inlier_ratio=math.nan,
-        camera_height=h,
-        pitch=p,
-        roll=0.0,
-        down=(float(down[0]), float(down[1]), float(down[2])),
-        rig=rig,
-    )
 
 
 def _pose(pose: Any) -> tuple[float, float, float]:
