@@ -178,3 +178,16 @@ def test_log_readers_reject_bad_files(tmp_path):
     (tmp_path / "bad.csv").write_text("0.1,0.5\nzero,1\n")
     with pytest.raises(ValueError, match="line 2"):
         read_scan_csv(tmp_path / "bad.csv")
+
+
+def test_observations_integrate_in_log_odds_and_check_their_grids():
+    occupied = OccupancyGrid(np.array([[100, -1, 0]], np.int8), 0.05)
+    free = OccupancyGrid(np.array([[0, -1, 0]], np.int8), 0.05)
+    g = OccupancyGrid.from_observations([occupied] * 3 + [free])
+    assert g.data[0, 0] > 80 and g.data[0, 1] == -1 and g.data[0, 2] < 20
+    with pytest.raises(ValueError, match=r"grids\[1\] must have the shape"):
+        OccupancyGrid.from_observations([occupied, OccupancyGrid(np.zeros((2, 3), np.int8), 0.05)])
+    with pytest.raises(TypeError, match=r"grids\[0\]"):
+        OccupancyGrid.from_observations([occupied.data])
+    with pytest.raises(TypeError, match="non-empty"):
+        OccupancyGrid.from_observations([])

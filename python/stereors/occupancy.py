@@ -325,6 +325,41 @@ class OccupancyGrid:
             raise TypeError(f"rig must be a GroundPlane or a StereoRig, got {type(rig).__name__}")
         return occupancy_from_stereo(obstacle_pixels, disparity, ground, **kwargs)
 
+    @classmethod
+    def from_observations(
+        cls,
+        grids: Any,
+        *,
+        hit: float = LOG_ODDS_HIT,
+        miss: float = LOG_ODDS_MISS,
+        clamp: tuple[float, float] = LOG_ODDS_CLAMP,
+    ) -> OccupancyGrid:
+        """Integrate several grids over the same cells (e.g. one stereo grid per frame) in
+        log-odds: each grid's occupied cells (> 50) add ``hit``, its free cells (< 50) add
+        ``miss``, unknown cells nothing; the sum is clamped to ``clamp`` after every grid (in
+        Rust). Cells no grid observed are -1, the others round(100 p)."""
+        if not isinstance(grids, (list, tuple)) or not grids:
+            raise TypeError("grids must be a non-empty list of OccupancyGrid")
+        first = grids[0]
+        for k, g in enumerate(grids):
+            if not isinstance(g, OccupancyGrid):
+                raise TypeError(f"grids[{k}] must be an OccupancyGrid, got {type(g).__name__}")
+            if not g.same_geometry(first):
+                raise ValueError(
+                    f"grids[{k}] must have the shape, resolution and origin of grids[0]: "
+                    f"{g.shape}, {g.resolution}, {g.origin} vs {first.shape}, {first.resolution}, {first.origin}"
+                )
+        lo, hi = _clamp(clamp)
+        h_v, m_v = real(hit, "hit"), real(miss, "miss")
+        if not (math.isfinite(h_v) and h_v > 0):
+            raise ValueError(f"hit must be a finite log-odds > 0, got {h_v}")
+        if not (math.isfinite(m_v) and m_v < 0):
+            raise ValueError(f"miss must be a finite log-odds < 0, got {m_v}")
+        log_odds = np.zeros(first.shape, np.float32)
+        for g in grids:
+            log_odds = _core.integrate_observation(log_odds, g.data, h_v, m_v, lo, hi)
+        return replace(first, data=_core.log_odds_to_occupancy(log_odds))
+
     def save(self, path: str | os.PathLike[str], *, mode: str = "trinary") -> Path:
         """Write the map as map_server files: ``path`` (YAML; ``.yaml`` added if missing) and
         the PGM beside it, each atomically, the image first. Returns the YAML path.
