@@ -79,13 +79,16 @@ def main() -> None:
 
     ours_left = GEDMapper(rig, reference="left")
     ours_right = GEDMapper(rig, reference="right")
+    robot = GEDMapper.for_robot(rig, camera_height=room.camera.camera_height, pitch=room.camera.pitch, reference="left")
     bm = cv2.StereoBM.create(numDisparities=48, blockSize=25)
     t_left = median_ms(lambda: ours_left.compute(left, right), args.repeats)
     t_right = median_ms(lambda: ours_right.compute(left, right), args.repeats)
+    t_robot = median_ms(lambda: robot.compute(left, right), args.repeats)
     t_cv2 = median_ms(lambda: cv2_numpy_ged(left, right, bm, fb), args.repeats)
     print("\nwhole GED pipeline (no rectification):")
     print(f"  {'stereors GEDMapper, reference left':<42}{t_left:8.3f} ms  {1e3 / t_left:7.0f} fps")
     print(f"  {'stereors GEDMapper, reference right':<42}{t_right:8.3f} ms  {1e3 / t_right:7.0f} fps")
+    print(f"  {'stereors GEDMapper.for_robot (LR check)':<42}{t_robot:8.3f} ms  {1e3 / t_robot:7.0f} fps")
     print(f"  {'cv2 + numpy (StereoBM), left reference':<42}{t_cv2:8.3f} ms  {1e3 / t_cv2:7.0f} fps")
     print(f"  ratio cv2+numpy / stereors (left reference): {t_cv2 / t_left:.2f}x")
 

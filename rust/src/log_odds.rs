@@ -26,6 +26,13 @@ pub struct GridGeometry {
 
 impl GridGeometry {
     pub fn check(&self) -> Result<()> {
+        if self.rows == 0 || self.cols == 0 {
+            return Err(StereoError::TooSmall {
+                name: "grid",
+                shape: vec![self.rows, self.cols],
+                expected: "at least one cell".into(),
+            });
+        }
         if !(self.resolution.is_finite() && self.resolution > 0.0) {
             return Err(StereoError::InvalidParameter {
                 name: "resolution",
@@ -107,6 +114,9 @@ fn clip(x0: f64, y0: f64, x1: f64, y1: f64, cols: f64, rows: f64) -> Option<(f64
 /// (x0, y0) to the cell holding (x1, y1) (world metres), clipped to the grid; `is_last` is
 /// true only for the end cell, and only when the end point itself is inside the grid.
 pub fn trace(g: &GridGeometry, x0: f64, y0: f64, x1: f64, y1: f64, mut visit: impl FnMut(usize, usize, bool)) {
+    if g.rows == 0 || g.cols == 0 || ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) {
+        return;
+    }
     let ((ax, ay), (bx, by)) = (g.to_cell(x0, y0), g.to_cell(x1, y1));
     let (cols, rows) = (g.cols as f64, g.rows as f64);
     let Some((t0, t1)) = clip(ax, ay, bx, by, cols, rows) else {
@@ -285,7 +295,13 @@ mod tests {
         assert!(out.iter().all(|&(i, j, last)| i == 5 && j < 10 && !last));
         let mut none = 0;
         trace(&g, -5.0, -5.0, -1.0, -20.0, |_, _, _| none += 1);
+        trace(&g, 0.5, 0.5, f64::NAN, 3.0, |_, _, _| none += 1);
+        trace(&geometry(0, 4), 0.5, 0.5, 2.5, 0.5, |_, _, _| none += 1);
         assert_eq!(none, 0);
+        let empty = Array2::<f32>::zeros((0, 4));
+        let p = LogOddsParams { hit: 0.9, miss: -0.4, min: -2.0, max: 3.5 };
+        let r = integrate_scans(empty.view(), geometry(0, 4), Array1::from(vec![0.0]).view(), array![[1.0]].view(), array![[0.5, 0.5, 0.0]].view(), 8.0, p);
+        assert!(r.is_err());
     }
 
     #[test]

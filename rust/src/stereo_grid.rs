@@ -85,7 +85,8 @@ pub fn stereo_grid(
             continue;
         }
         let q = point(&p, u as f64, v as f64, d as f64);
-        if (q[0] - cam_x).hypot(q[1] - cam_y) > p.max_range {
+        // A subnormal disparity gives an infinite depth: no point to place.
+        if !q.iter().all(|c| c.is_finite()) || (q[0] - cam_x).hypot(q[1] - cam_y) > p.max_range {
             continue;
         }
         if label == LABEL_OCCUPIED {
