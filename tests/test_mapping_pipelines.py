@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
+import stereors
 from stereors import GEDMapper, OccupancyGrid, StereoOccupancyMapper, fit_ground_plane, synthetic, wls_filter
 from stereors.demo import true_cell_depths
 from stereors.disparity_filter import bilateral_smooth
@@ -229,3 +230,23 @@ def test_pipeline_bad_input():
         OccupancyGrid.from_stereo(np.ones((24, 32), bool), frame.disparity, g)
     with pytest.raises(ValueError, match="pose must be finite"):
         OccupancyGrid.from_stereo(np.ones((240, 320), bool), frame.disparity, g, pose=(math.nan, 0.0, 0.0))
+
+
+def test_ged_rectifies_with_a_calibration():
+    frame = synthetic.room_with_obstacles()
+    r = frame.rig
+    k = np.array([[r.focal_px, 0, r.cx], [0, r.focal_px, r.cy], [0, 0, 1.0]])
+    d = np.zeros((1, 5))
+    t = np.array([[-r.baseline], [0.0], [0.0]])
+    r1, r2, p1, p2, q, roi1, roi2 = cv2.stereoRectify(k, d, k, d, r.size, np.eye(3), t, flags=cv2.CALIB_ZERO_DISPARITY, alpha=0)
+    calib = stereors.StereoCalibration(
+        image_size=r.size, pattern=(9, 6), square_size=1.0, K1=k, D1=d, K2=k, D2=d, R=np.eye(3), T=t,
+        E=np.zeros((3, 3)), F=np.zeros((3, 3)), R1=r1, R2=r2, P1=p1, P2=p2, Q=q, roi_left=tuple(roi1),
+        roi_right=tuple(roi2), rms_left=0.1, rms_right=0.1, rms=0.1,
+    )
+    # An ideal rig's rectification is the identity: the same map as without a calibration.
+    with_calib = GEDMapper(calib, reference="left").compute(frame.left, frame.right)
+    plain = GEDMapper(r, reference="left").compute(frame.left, frame.right)
+    np.testing.assert_array_equal(with_calib.min_depth, plain.min_depth)
+    with pytest.raises(ValueError, match="like the calibration images"):
+        GEDMapper(calib).compute(frame.left[:200], frame.right[:200])
