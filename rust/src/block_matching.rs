@@ -175,7 +175,7 @@ fn match_stripe_with<C: Cost>(img: &Images, p: &SadParams, (x_lo, x_hi): (usize,
                 *wk = wk.add(ck);
             }
         }
-        for x in x_lo..=x_hi {
+        for (x, o) in out_row.iter_mut().enumerate().take(x_hi + 1).skip(x_lo) {
             if x > x_lo {
                 let i_in = x + r - x_start;
                 let i_out = x - r - 1 - x_start;
@@ -184,7 +184,7 @@ fn match_stripe_with<C: Cost>(img: &Images, p: &SadParams, (x_lo, x_hi): (usize,
                     *wk = wk.add(a).sub(b);
                 }
             }
-            out_row[x] = winner(&win, d_min, p.subpixel);
+            *o = winner(&win, d_min, p.subpixel);
         }
     }
 }
@@ -317,6 +317,21 @@ mod tests {
         let valid: Vec<f32> = d.iter().copied().filter(|v| !v.is_nan()).collect();
         assert!(!valid.is_empty());
         assert!(valid.iter().all(|&v| v == k as f32));
+    }
+
+    #[test]
+    fn the_thread_count_does_not_change_the_answer() {
+        let left = texture(130, 170, 5);
+        let right = texture(130, 170, 6);
+        let p = SadParams { num_disparities: 24, block_size: 9, min_disparity: -4, subpixel: true };
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| sad_disparity(left.view(), right.view(), p).unwrap())
+        };
+        let one = run(1);
+        for threads in [2, 3, 8] {
+            assert!(same(&one, &run(threads)), "{threads} threads");
+        }
     }
 
     #[test]
