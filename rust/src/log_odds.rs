@@ -51,14 +51,14 @@ impl GridGeometry {
     }
 
     /// Continuous cell coordinates (column, row) of a world point.
-    fn to_cell(&self, x: f64, y: f64) -> (f64, f64) {
+    fn to_cell(self, x: f64, y: f64) -> (f64, f64) {
         ((x - self.origin_x) / self.resolution, (y - self.origin_y) / self.resolution)
     }
 
     pub fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
         let (cx, cy) = self.to_cell(x, y);
         let (j, i) = (cx.floor(), cy.floor());
-        (j >= 0.0 && i >= 0.0 && (j as usize) < self.cols && (i as usize) < self.rows).then(|| (i as usize, j as usize))
+        (j >= 0.0 && i >= 0.0 && (j as usize) < self.cols && (i as usize) < self.rows).then_some((i as usize, j as usize))
     }
 }
 

@@ -109,7 +109,8 @@ fn plane_through(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Option<Plane> {
     let n = (b - a).cross(&(c - a));
     let len = n.norm();
     let scale = (b - a).norm() * (c - a).norm();
-    if !(len > 1e-9 * scale.max(1e-300)) {
+    // NaN-safe: a NaN length is degenerate too.
+    if len.is_nan() || len <= 1e-9 * scale.max(1e-300) {
         return None;
     }
     let n = n / len;
@@ -154,7 +155,7 @@ pub fn fit_plane_lsq(pts: &[[f64; 3]]) -> Result<Plane> {
     // A line (two vanishing eigenvalues) has no unique plane.
     let (smallest, middle) = (eig.eigenvalues[order[0]], eig.eigenvalues[order[1]]);
     let largest = eig.eigenvalues[order[2]];
-    if !(middle > 1e-12 * largest.max(1e-300)) {
+    if middle.is_nan() || middle <= 1e-12 * largest.max(1e-300) {
         return Err(StereoError::InvalidParameter {
             name: "points",
             value: format!("eigenvalues {smallest:.3e}, {middle:.3e}, {largest:.3e}"),

@@ -32,7 +32,7 @@ fn check(p: &StereoProjection, g: &GridGeometry, min_points: u32) -> Result<()> 
     g.check()?;
     let finite = p.rotation.iter().flatten().chain(&p.translation).all(|v| v.is_finite())
         && [p.focal_px, p.baseline, p.cx, p.cy, p.min_height].iter().all(|v| v.is_finite());
-    if !finite || !(p.focal_px > 0.0 && p.baseline > 0.0) {
+    if !finite || p.focal_px <= 0.0 || p.baseline <= 0.0 {
         return Err(StereoError::InvalidParameter {
             name: "rig",
             value: format!("{p:?}"),
@@ -42,7 +42,8 @@ fn check(p: &StereoProjection, g: &GridGeometry, min_points: u32) -> Result<()> 
     if p.max_height.is_nan() || p.max_height < p.min_height {
         return Err(StereoError::InvalidParameter { name: "max_height", value: p.max_height.to_string(), expected: ">= min_height" });
     }
-    if !(p.max_range > 0.0) || !(p.max_range / g.resolution <= 1e6) {
+    let cells = p.max_range / g.resolution;
+    if p.max_range.is_nan() || p.max_range <= 0.0 || cells.is_nan() || cells > 1e6 {
         return Err(StereoError::InvalidParameter {
             name: "max_range",
             value: p.max_range.to_string(),
