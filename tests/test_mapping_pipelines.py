@@ -250,3 +250,14 @@ def test_ged_rectifies_with_a_calibration():
     np.testing.assert_array_equal(with_calib.min_depth, plain.min_depth)
     with pytest.raises(ValueError, match="like the calibration images"):
         GEDMapper(calib).compute(frame.left[:200], frame.right[:200])
+
+
+def test_ged_cleanup_options_are_off_by_default_and_run():
+    frame = synthetic.room_with_obstacles()
+    plain = GEDMapper(frame.rig, reference="left")
+    assert not plain.bilateral and not plain.wls
+    base = plain.compute(frame.left, frame.right)
+    cleaned = GEDMapper(frame.rig, reference="left", bilateral=True, wls=True).compute(frame.left, frame.right)
+    # WLS fills holes next to valid disparities (the blind border strip stays out of reach).
+    assert np.isfinite(cleaned.disparity).mean() > np.isfinite(base.disparity).mean() + 0.02
+    assert cleaned.min_depth.shape == (5, 5) and not np.array_equal(cleaned.disparity, base.disparity)

@@ -20,6 +20,7 @@ from ._io import write_image
 from ._validate import flag, integer, odd_block, positive_finite, positive_int
 from .calibration import Rectifier, StereoCalibration
 from .depth import disparity_to_depth
+from .disparity_filter import bilateral_smooth, wls_filter
 from .edges import sobel_edges
 from .grid import edge_depth, grid_reduce
 from .ground import FREE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
@@ -142,6 +143,11 @@ class GEDMapper:
         height and pitch) removes the floor with that plane instead of fitting one.
     ground_tolerance : float
         Disparity margin above the floor plane still counted as floor, pixels.
+    bilateral : bool
+        Seed 002's bilateral pre-smoothing of both images before matching (off, as in the paper).
+    wls : bool
+        Seed 002's edge-aware WLS post-filter of the disparity, guided by the reference image
+        (off, as in the paper); it fills holes, so cells become "measured" where it reaches.
     lr_check : float, optional
         Left-right consistency tolerance, pixels (``None``, the paper: no check). With it the
         other view's disparity is computed too and reference disparities it does not confirm
@@ -174,6 +180,8 @@ class GEDMapper:
         ground: str | GroundPlane = "keep",
         ground_tolerance: float = 1.5,
         lr_check: float | None = None,
+        bilateral: bool = False,
+        wls: bool = False,
     ) -> None:
         if isinstance(rig, StereoCalibration):
             self._rectifier: Rectifier | None = Rectifier(rig)
@@ -205,6 +213,8 @@ class GEDMapper:
         self.ground = ground
         self.ground_tolerance = positive_finite(ground_tolerance, "ground_tolerance")
         self.lr_check = None if lr_check is None else positive_finite(lr_check, "lr_check")
+        self.bilateral = flag(bilateral, "bilateral")
+        self.wls = flag(wls, "wls")
 
     @classmethod
     def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, **options: Any) -> GEDMapper:
@@ -252,9 +262,13 @@ class GEDMapper:
             left_g, right_g = self._rectifier.rectify(left_g, right_g)
         if self.block_size > min(left_g.shape):
             raise ValueError(f"block_size {self.block_size} does not fit in images of shape {left_g.shape}")
-        disparity = self._disparity(left_g, right_g)
-        depth = disparity_to_depth(disparity, self.rig)
         reference = right_g if self.reference == "right" else left_g
+        if self.bilateral:
+            left_g, right_g = bilateral_smooth(left_g), bilateral_smooth(right_g)
+        disparity = self._disparity(left_g, right_g)
+        if self.wls:
+            disparity = wls_filter(disparity, reference)
+        depth = disparity_to_depth(disparity, self.rig)
         edges = sobel_edges(reference, threshold=self.edge_threshold)
         ground_fit = None
         if isinstance(self.ground, GroundPlane):
