@@ -167,7 +167,7 @@ def test_fusion_marks_the_tabletop_the_lidar_misses(seed):
     view = (np.abs(np.arctan2(y, x)) < math.atan(frame.rig.width / 2 / frame.rig.focal_px)) & (np.hypot(x, y) < 3.0)
     near = cv2.dilate((fp.grid == 100).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     false = (fused.data[view & ~near] == 100).mean()
-    assert false <= 0.035, false  # the acceptance asks <= 2 %: seeds 3 and 4 reach 3.3 % and 2.3 %
+    assert false <= 0.02, false
 
 
 def test_bilateral_and_wls_options_run_in_the_chain():
@@ -261,3 +261,18 @@ def test_ged_cleanup_options_are_off_by_default_and_run():
     # WLS fills holes next to valid disparities (the blind border strip stays out of reach).
     assert np.isfinite(cleaned.disparity).mean() > np.isfinite(base.disparity).mean() + 0.02
     assert cleaned.min_depth.shape == (5, 5) and not np.array_equal(cleaned.disparity, base.disparity)
+
+
+def test_filter_speckles_drops_small_patches_only():
+    from stereors.matchers import filter_speckles
+
+    d = np.full((40, 40), 10.0, np.float32)
+    d[5:9, 5:9] = 30.0  # a 16-pixel patch
+    d[20:40, 20:40] = 20.0  # a 400-pixel surface
+    d[0, 0] = np.nan
+    out = filter_speckles(d, 100, 1.0)
+    assert np.isnan(out[5:9, 5:9]).all() and (out[20:, 20:] == 20.0).all() and out[15, 15] == 10.0
+    assert np.isnan(out[0, 0])
+    np.testing.assert_array_equal(filter_speckles(d, 10, 1.0)[5:9, 5:9], 30.0)
+    with pytest.raises(ValueError, match="speckle_size"):
+        StereoOccupancyMapper(synthetic.plane_at(2.0).rig, speckle_size=-1)

@@ -21,7 +21,7 @@ import numpy as np
 
 from .disparity import sad_disparity
 
-__all__ = ["Matcher", "MATCHERS", "register_matcher", "get_matcher", "from_cv2_disparity", "right_disparity", "left_right_check"]
+__all__ = ["Matcher", "MATCHERS", "register_matcher", "get_matcher", "from_cv2_disparity", "right_disparity", "left_right_check", "filter_speckles"]
 
 Matcher = Callable[[np.ndarray, np.ndarray, int, int], np.ndarray]
 
@@ -109,3 +109,12 @@ def left_right_check(left_disparity: np.ndarray, right_disparity: np.ndarray, to
     with np.errstate(invalid="ignore"):
         agree = ok & (np.isnan(other) | (np.abs(left_disparity - other) <= tolerance))
     return np.where(agree, left_disparity, np.float32(np.nan)).astype(np.float32)
+
+
+def filter_speckles(disparity: np.ndarray, max_size: int, max_diff: float) -> np.ndarray:
+    """``disparity`` (float32 pixels, NaN invalid) with NaN over each connected blob of at most
+    ``max_size`` pixels whose neighbours differ by at most ``max_diff`` pixels within it
+    (cv2.filterSpeckles on the 1/16-pixel map): isolated patches of a wrong disparity."""
+    raw = np.where(np.isfinite(disparity), np.rint(np.clip(disparity, -2047, 2047) * 16), -32768).astype(np.int16)
+    cv2.filterSpeckles(raw, -32768, int(max_size), int(round(max_diff * 16)))
+    return np.where(raw == -32768, np.float32(np.nan), raw.astype(np.float32) / 16).astype(np.float32)

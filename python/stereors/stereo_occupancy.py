@@ -23,7 +23,7 @@ from . import _core
 from ._validate import array_2d, flag, odd_block, positive_finite, positive_int, real, same_shape
 from .disparity_filter import bilateral_smooth, wls_filter
 from .ground import OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
-from .matchers import get_matcher, left_right_check, right_disparity
+from .matchers import filter_speckles, get_matcher, left_right_check, right_disparity
 from .occupancy import OccupancyGrid
 from .rig import StereoRig
 
@@ -151,9 +151,15 @@ class StereoOccupancyMapper:
     matcher : str
         A name from :data:`stereors.matchers.MATCHERS`. The default ``"cv2_sgbm"`` (block 5)
         is the one that meets the table test (>= 90 % of a tabletop the LIDAR misses, <= 2 %
-        false cells); ``"sad"`` with block 11 reaches about 85 % and 2 %.
+        false cells); ``"sad"`` with block 11 reaches 81 % and 1.7 % (worst of seeds 0-4).
     num_disparities, block_size : int
         Matcher search range and window.
+    speckle_size, speckle_range : int, float
+        Blobs of at most ``speckle_size`` pixels whose disparity differs from their
+        surroundings (neighbours within ``speckle_range`` pixels of each other) are dropped
+        from both views before the left-right check: the patches a matcher carries from a
+        near edge onto the background, which would project to obstacles in free space.
+        ``speckle_size=0`` turns it off.
     lr_check : float or None
         Left-right consistency tolerance, pixels: disparities the right view's disparity does
         not confirm are dropped (they are occlusions and mismatches, which otherwise project
@@ -184,6 +190,8 @@ class StereoOccupancyMapper:
         num_disparities: int = 48,
         block_size: int = 5,
         lr_check: float | None = 1.0,
+        speckle_size: int = 100,
+        speckle_range: float = 1.0,
         bilateral: bool = False,
         wls: bool = False,
         low: float = 1.0,
@@ -208,6 +216,10 @@ class StereoOccupancyMapper:
         self.num_disparities = positive_int(num_disparities, "num_disparities")
         self.block_size = odd_block(block_size, "block_size", maximum=255)
         self.lr_check = None if lr_check is None else positive_finite(lr_check, "lr_check")
+        if isinstance(speckle_size, bool) or not isinstance(speckle_size, int) or speckle_size < 0:
+            raise ValueError(f"speckle_size must be an integer >= 0 (pixels), got {speckle_size!r}")
+        self.speckle_size = speckle_size
+        self.speckle_range = positive_finite(speckle_range, "speckle_range")
         self.bilateral = flag(bilateral, "bilateral")
         self.wls = flag(wls, "wls")
         self.low, self.high = real(low, "low"), real(high, "high")
@@ -222,6 +234,10 @@ class StereoOccupancyMapper:
         if c is None or not isinstance(c, int) or c < 0:
             raise ValueError(f"closing must be an integer >= 0 (cells), got {closing!r}")
         self.closing = c
+
+    def _matched(self, left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
+        d = self._match(left, right, n, b)
+        return filter_speckles(d, self.speckle_size, self.speckle_range) if self.speckle_size else d
 
     def compute_all(
         self, left: np.ndarray, right: np.ndarray, *, like: OccupancyGrid | None = None,
@@ -239,9 +255,9 @@ class StereoOccupancyMapper:
             raise ValueError(f"left and right must have the same size, got {lg.shape} and {rg.shape}")
         if self.bilateral:
             lg, rg = bilateral_smooth(lg), bilateral_smooth(rg)
-        disparity = self._match(lg, rg, self.num_disparities, self.block_size)
+        disparity = self._matched(lg, rg, self.num_disparities, self.block_size)
         if self.lr_check is not None:
-            other = right_disparity(self._match, lg, rg, self.num_disparities, self.block_size)
+            other = right_disparity(self._matched, lg, rg, self.num_disparities, self.block_size)
             disparity = left_right_check(disparity, other, self.lr_check)
         if self.wls:
             disparity = wls_filter(disparity, lg)
