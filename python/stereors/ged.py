@@ -287,9 +287,11 @@ class GEDMapper:
         else:
             cells = _core.grid_kth_smallest(ed, self.rows, self.cols, self.min_edge_pixels)
         cells = np.minimum(np.nan_to_num(cells, nan=self.far), self.far)
-        coverage = grid_reduce(disparity, self.rows, self.cols, reduce="count_finite") / grid_reduce(
-            np.ones(disparity.shape, np.float32), self.rows, self.cols, reduce="count_finite"
-        )
+        h, w = disparity.shape
+        # Pixels per cell, split as numpy.array_split does (the first cells one pixel longer).
+        heights = np.full(self.rows, h // self.rows) + (np.arange(self.rows) < h % self.rows)
+        widths = np.full(self.cols, w // self.cols) + (np.arange(self.cols) < w % self.cols)
+        coverage = grid_reduce(disparity, self.rows, self.cols, reduce="count_finite") / np.outer(heights, widths)
         return GEDMap(
             min_depth=cells,
             occupied=cells < self.far,
