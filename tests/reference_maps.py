@@ -185,3 +185,20 @@ def grid_kth_smallest(values: np.ndarray, rows: int, cols: int, k: int) -> np.nd
             if v.size >= k:
                 out[i, j] = v[k - 1]
     return out
+
+
+def left_right_check(dl: np.ndarray, dr: np.ndarray, tol: float) -> np.ndarray:
+    """Keep dl(x) where x' = x - round_half_away(dl(x)) is inside the row and dr(x') is NaN or
+    within tol of dl(x); NaN elsewhere."""
+    h, w = dl.shape
+    out = np.full((h, w), np.nan, np.float32)
+    for y in range(h):
+        for x in range(w):
+            d = dl[y, x]
+            if not np.isfinite(d):
+                continue
+            xr = x - int(math.copysign(math.floor(abs(float(d)) + 0.5), float(d)))
+            # float32 arithmetic, as the kernel.
+            if 0 <= xr < w and (np.isnan(dr[y, xr]) or np.abs(np.float32(d) - np.float32(dr[y, xr])) <= np.float32(tol)):
+                out[y, x] = d
+    return out

@@ -194,3 +194,16 @@ def test_integrating_observations_matches_reference(h, w, n, seed):
         l = np.clip(l, -2.0, 3.5).astype(np.float32)
     got = OccupancyGrid.from_observations(grids)
     np.testing.assert_array_equal(got.data, ref.log_odds_to_occupancy(l))
+
+
+@given(disparity_and_guide(), st.floats(0, 3), st.booleans())
+def test_left_right_check_matches_reference(dg, tol, negative):
+    from stereors.matchers import left_right_check
+
+    dl, _ = dg
+    dl = (dl / 4 - (5 if negative else 0)).astype(np.float32)
+    rng = np.random.default_rng(int(np.nansum(dl) * 1000) % 2**32)
+    dr = (dl + rng.choice(np.array([0.0, 0.4, 2.0], np.float32), dl.shape)).astype(np.float32)
+    dr[rng.random(dl.shape) < 0.2] = np.nan
+    got = left_right_check(dl, dr, tol)
+    np.testing.assert_array_equal(got, ref.left_right_check(dl, dr, tol))

@@ -104,3 +104,6 @@ def stereo_grid(
 def grid_kth_smallest(
     values: npt.NDArray[np.float32] | npt.NDArray[np.float64], rows: int, cols: int, k: int
 ) -> npt.NDArray[np.float64]: ...
+def left_right_check(
+    left_disparity: npt.NDArray[np.float32], right_disparity: npt.NDArray[np.float32], tolerance: float
+) -> npt.NDArray[np.float32]: ...

@@ -16,9 +16,13 @@ from __future__ import annotations
 
 from typing import Callable
 
+import math
+
 import cv2
 import numpy as np
 
+from . import _core
+from ._validate import array_2d, real, same_shape
 from .disparity import sad_disparity
 
 __all__ = ["Matcher", "MATCHERS", "register_matcher", "get_matcher", "from_cv2_disparity", "right_disparity", "left_right_check", "filter_speckles"]
@@ -94,21 +98,21 @@ def right_disparity(matcher: Matcher, left: np.ndarray, right: np.ndarray, n: in
 
 def left_right_check(left_disparity: np.ndarray, right_disparity: np.ndarray, tolerance: float = 1.0) -> np.ndarray:
     """``left_disparity`` with NaN where it disagrees with the right view's disparity at the
-    matched pixel (x - round(d)) by more than ``tolerance`` pixels, or where that pixel is
-    outside the image: occlusions and mismatches, which a single view cannot tell from
-    surfaces. Where the right view has no disparity at the matched pixel (e.g. the strip at
-    its right border that a block matcher cannot search) the left value cannot be checked
-    and is kept."""
-    h, w = left_disparity.shape
-    ok = np.isfinite(left_disparity)
-    cols = np.arange(w)[None, :] - np.rint(np.where(ok, left_disparity, 0)).astype(np.int64)
-    ok &= (cols >= 0) & (cols < w)
-    rows = np.broadcast_to(np.arange(h)[:, None], (h, w))
-    other = np.full((h, w), np.nan, np.float32)
-    other[ok] = right_disparity[rows[ok], cols[ok]]
-    with np.errstate(invalid="ignore"):
-        agree = ok & (np.isnan(other) | (np.abs(left_disparity - other) <= tolerance))
-    return np.where(agree, left_disparity, np.float32(np.nan)).astype(np.float32)
+    matched pixel (x - round(d), rounding half away from zero) by more than ``tolerance``
+    pixels, or where that pixel is outside the image: occlusions and mismatches, which a
+    single view cannot tell from surfaces. Where the right view has no disparity at the
+    matched pixel (e.g. the strip at its right border that a block matcher cannot search) the
+    left value cannot be checked and is kept. Rust kernel (rust/src/lr_check.rs).
+
+    Both maps are float32 (H, W) pixels with NaN invalid; ``tolerance`` >= 0 pixels.
+    """
+    left = array_2d(left_disparity, "left_disparity", (np.float32,))
+    right = array_2d(right_disparity, "right_disparity", (np.float32,))
+    same_shape(left, "left_disparity", right, "right_disparity")
+    tol = real(tolerance, "tolerance")
+    if not (tol >= 0 and math.isfinite(tol)):
+        raise ValueError(f"tolerance must be a finite number of pixels >= 0, got {tol}")
+    return _core.left_right_check(left, right, tol)
 
 
 def filter_speckles(disparity: np.ndarray, max_size: int, max_diff: float) -> np.ndarray:

@@ -7,6 +7,7 @@ pub mod edges;
 pub mod error;
 pub mod grid;
 pub mod log_odds;
+pub mod lr_check;
 pub mod occupancy;
 pub mod parallel;
 pub mod plane;

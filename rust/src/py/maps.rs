@@ -4,7 +4,7 @@
 use super::to_py;
 use crate::log_odds::{GridGeometry, LogOddsParams};
 use crate::stereo_grid as sgrid;
-use crate::{grid, log_odds, plane, wls};
+use crate::{grid, log_odds, lr_check, plane, wls};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
@@ -153,6 +153,19 @@ fn stereo_grid<'py>(
     Ok(out.into_pyarray(py))
 }
 
+#[pyfunction]
+#[pyo3(signature = (left_disparity, right_disparity, tolerance))]
+fn left_right_check<'py>(
+    py: Python<'py>,
+    left_disparity: PyReadonlyArray2<'py, f32>,
+    right_disparity: PyReadonlyArray2<'py, f32>,
+    tolerance: f32,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let (l, r) = (left_disparity.as_array(), right_disparity.as_array());
+    let out = py.detach(|| lr_check::left_right_check(l, r, tolerance)).map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
 #[derive(FromPyObject)]
 enum FloatImage<'py> {
     F32(PyReadonlyArray2<'py, f32>),
@@ -186,5 +199,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(log_odds_to_occupancy, m)?)?;
     m.add_function(wrap_pyfunction!(stereo_grid, m)?)?;
     m.add_function(wrap_pyfunction!(grid_kth_smallest, m)?)?;
+    m.add_function(wrap_pyfunction!(left_right_check, m)?)?;
     Ok(())
 }
