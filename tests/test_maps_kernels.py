@@ -190,7 +190,7 @@ def test_integrating_observations_matches_reference(h, w, n, seed):
     grids = [OccupancyGrid(rng.choice(np.array([-1, 0, 30, 50, 70, 100], np.int8), (h, w)), 0.05) for _ in range(n)]
     l = np.zeros((h, w))
     for g in grids:
-        l = np.where(g.data > 50, l + np.float32(0.85), np.where((g.data >= 0) & (g.data < 50), l + np.float32(-0.4), l))
+        l = np.where(g.data > 50, l + np.float32(0.85), np.where((g.data >= 0) & (g.data < 50), l + np.float32(-1.5), l))
         l = np.clip(l, -2.0, 3.5).astype(np.float32)
     got = OccupancyGrid.from_observations(grids)
     np.testing.assert_array_equal(got.data, ref.log_odds_to_occupancy(l))

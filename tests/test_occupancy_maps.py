@@ -184,7 +184,8 @@ def test_observations_integrate_in_log_odds_and_check_their_grids():
     occupied = OccupancyGrid(np.array([[100, -1, 0]], np.int8), 0.05)
     free = OccupancyGrid(np.array([[0, -1, 0]], np.int8), 0.05)
     g = OccupancyGrid.from_observations([occupied] * 3 + [free])
-    assert g.data[0, 0] > 80 and g.data[0, 1] == -1 and g.data[0, 2] < 20
+    # 3 x 0.85 - 1.5 = 1.05 in log-odds: 74 %, still occupied; one free pass alone is 18 %.
+    assert g.data[0, 0] == 74 and g.data[0, 1] == -1 and g.data[0, 2] < 19.6
     with pytest.raises(ValueError, match=r"grids\[1\] must have the shape"):
         OccupancyGrid.from_observations([occupied, OccupancyGrid(np.zeros((2, 3), np.int8), 0.05)])
     with pytest.raises(TypeError, match=r"grids\[0\]"):

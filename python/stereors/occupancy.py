@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _core, _map_io
 from ._io import write_image
-from ._validate import array_2d, positive_finite, positive_int, real, same_shape
+from ._validate import array_2d, flag, positive_finite, positive_int, real, same_shape
 
 __all__ = ["fuse_occupancy", "OccupancyGrid", "OCCUPIED", "FREE", "UNKNOWN"]
 
@@ -80,10 +80,11 @@ def fuse_occupancy(
     return _core.fuse_occupancy(lid, cam, occ, free)
 
 
-# Log-odds of the inverse sensor model: a return makes a cell ~70 % occupied, a pass ~40 %;
-# clamping keeps a cell able to change its mind within a few scans.
+# Log-odds of the inverse sensor model, chosen so one clean observation already reads as
+# map_server reads a map: a return makes a cell 70 % occupied (> occupied_thresh 0.65), a pass
+# 18 % (< free_thresh 0.196); clamping keeps a cell able to change its mind within a few scans.
 LOG_ODDS_HIT = 0.85
-LOG_ODDS_MISS = -0.4
+LOG_ODDS_MISS = -1.5
 LOG_ODDS_CLAMP = (-2.0, 3.5)
 
 
@@ -381,9 +382,12 @@ class OccupancyGrid:
         m = _map_io.read_map(path)
         return cls(m.data, m.resolution, (m.origin[0], m.origin[1]), frame, m.origin[2])
 
-    def plot(self, path: str | os.PathLike[str] | None = None, *, scale: int | None = None) -> np.ndarray:
-        """A BGR picture: free white, occupied black, unknown grey, in-between shades, +y up
-        (as map_server shows it). Written to ``path`` (atomically) when given.
+    def plot(
+        self, path: str | os.PathLike[str] | None = None, *, scale: int | None = None, trinary: bool = True
+    ) -> np.ndarray:
+        """A BGR picture, +y up: with ``trinary`` (default) as map_server reads the map - free
+        (p < 0.196) white, occupied (p > 0.65) black, everything else grey; otherwise the
+        occupancy as shades (unknown mid-grey). Written to ``path`` (atomically) when given.
 
         ``scale`` is pixels per cell (default: enough for about 600 pixels on the long side).
         """
@@ -391,7 +395,12 @@ class OccupancyGrid:
         s = scale if scale is not None else max(1, 600 // max(rows, cols))
         s = positive_int(s, "scale")
         d = self.data
-        gray = np.where(d < 0, 160, 255 - np.clip(d, 0, 100).astype(np.int32) * 255 // 100).astype(np.uint8)
+        if flag(trinary, "trinary"):
+            gray = np.full(d.shape, 160, np.uint8)
+            gray[self.free()] = 255
+            gray[self.occupied()] = 0
+        else:
+            gray = np.where(d < 0, 160, 255 - np.clip(d, 0, 100).astype(np.int32) * 255 // 100).astype(np.uint8)
         img = cv2.cvtColor(np.flipud(gray), cv2.COLOR_GRAY2BGR)
         img = cv2.resize(img, (cols * s, rows * s), interpolation=cv2.INTER_NEAREST)
         if path is not None:
