@@ -21,7 +21,7 @@ import numpy as np
 from stereors import GEDMapper, synthetic
 from stereors.demo import true_cell_depths
 
-MATCHERS = [("sad", 25), ("sad_integer", 25), ("cv2_bm", 25), ("cv2_sgbm", 7)]
+MATCHERS = [("sad", 25), ("sad_integer", 25), ("stereors_bm", 25), ("cv2_bm", 25), ("cv2_sgbm", 7)]
 
 
 def main() -> None:

@@ -263,16 +263,16 @@ def test_ged_cleanup_options_are_off_by_default_and_run():
     assert cleaned.min_depth.shape == (5, 5) and not np.array_equal(cleaned.disparity, base.disparity)
 
 
-def test_filter_speckles_drops_small_patches_only():
-    from stereors.matchers import filter_speckles
+def test_drop_speckles_drops_small_patches_only():
+    from stereors.matchers import drop_speckles
 
     d = np.full((40, 40), 10.0, np.float32)
     d[5:9, 5:9] = 30.0  # a 16-pixel patch
     d[20:40, 20:40] = 20.0  # a 400-pixel surface
     d[0, 0] = np.nan
-    out = filter_speckles(d, 100, 1.0)
+    out = drop_speckles(d, 100, 1.0)
     assert np.isnan(out[5:9, 5:9]).all() and (out[20:, 20:] == 20.0).all() and out[15, 15] == 10.0
     assert np.isnan(out[0, 0])
-    np.testing.assert_array_equal(filter_speckles(d, 10, 1.0)[5:9, 5:9], 30.0)
+    np.testing.assert_array_equal(drop_speckles(d, 10, 1.0)[5:9, 5:9], 30.0)
     with pytest.raises(ValueError, match="speckle_size"):
         StereoOccupancyMapper(synthetic.plane_at(2.0).rig, speckle_size=-1)

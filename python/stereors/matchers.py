@@ -5,11 +5,12 @@ returns the left-view disparity as float32 pixels with NaN where invalid. Built 
 
 * ``"sad"`` - stereors' SAD block matcher (seed 000), with sub-pixel refinement;
 * ``"sad_integer"`` - the same without sub-pixel refinement (the paper's whole pixels);
+* ``"stereors_bm"`` - :class:`stereors.StereoBM`, the drop-in with cv2.StereoBM's numbers;
 * ``"cv2_bm"`` - cv2.StereoBM (numDisparities rounded up to a multiple of 16, blockSize
   clipped to 5..255);
 * ``"cv2_sgbm"`` - cv2.StereoSGBM, 3-way mode, P1 = 8 b^2, P2 = 32 b^2.
 
-:func:`register_matcher` adds another (e.g. ``stereors.StereoBM`` once it lands).
+:func:`register_matcher` adds another.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from . import _core
 from ._validate import array_2d, real, same_shape
 from .disparity import sad_disparity
 
-__all__ = ["Matcher", "MATCHERS", "register_matcher", "get_matcher", "from_cv2_disparity", "right_disparity", "left_right_check", "filter_speckles"]
+__all__ = ["Matcher", "MATCHERS", "register_matcher", "get_matcher", "from_cv2_disparity", "right_disparity", "left_right_check", "drop_speckles"]
 
 Matcher = Callable[[np.ndarray, np.ndarray, int, int], np.ndarray]
 
@@ -63,9 +64,17 @@ def _cv2_sgbm(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray
     return from_cv2_disparity(sgbm.compute(left, right))
 
 
+def _stereors_bm(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
+    from .stereo_bm import StereoBM
+
+    bm = StereoBM.create(numDisparities=-(-n // 16) * 16, blockSize=min(255, max(5, b)))
+    return from_cv2_disparity(bm.compute(left, right))
+
+
 MATCHERS: dict[str, Matcher] = {
     "sad": _sad,
     "sad_integer": _sad_integer,
+    "stereors_bm": _stereors_bm,
     "cv2_bm": _cv2_bm,
     "cv2_sgbm": _cv2_sgbm,
 }
@@ -115,10 +124,13 @@ def left_right_check(left_disparity: np.ndarray, right_disparity: np.ndarray, to
     return _core.left_right_check(left, right, tol)
 
 
-def filter_speckles(disparity: np.ndarray, max_size: int, max_diff: float) -> np.ndarray:
+def drop_speckles(disparity: np.ndarray, max_size: int, max_diff: float) -> np.ndarray:
     """``disparity`` (float32 pixels, NaN invalid) with NaN over each connected blob of at most
     ``max_size`` pixels whose neighbours differ by at most ``max_diff`` pixels within it
-    (cv2.filterSpeckles on the 1/16-pixel map): isolated patches of a wrong disparity."""
+    (:func:`stereors.filterSpeckles` on the 1/16-pixel map): isolated patches of a wrong
+    disparity."""
+    from .disparity_post import filterSpeckles
+
     raw = np.where(np.isfinite(disparity), np.rint(np.clip(disparity, -2047, 2047) * 16), -32768).astype(np.int16)
-    cv2.filterSpeckles(raw, -32768, int(max_size), int(round(max_diff * 16)))
+    filterSpeckles(raw, -32768, int(max_size), int(round(max_diff * 16)))
     return np.where(raw == -32768, np.float32(np.nan), raw.astype(np.float32) / 16).astype(np.float32)

@@ -23,7 +23,7 @@ from . import _core
 from ._validate import array_2d, flag, odd_block, positive_finite, positive_int, real, same_shape
 from .disparity_filter import bilateral_smooth, wls_filter
 from .ground import OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
-from .matchers import filter_speckles, get_matcher, left_right_check, right_disparity
+from .matchers import drop_speckles, get_matcher, left_right_check, right_disparity
 from .occupancy import OccupancyGrid
 from .rig import StereoRig
 
@@ -237,7 +237,7 @@ class StereoOccupancyMapper:
 
     def _matched(self, left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
         d = self._match(left, right, n, b)
-        return filter_speckles(d, self.speckle_size, self.speckle_range) if self.speckle_size else d
+        return drop_speckles(d, self.speckle_size, self.speckle_range) if self.speckle_size else d
 
     def compute_all(
         self, left: np.ndarray, right: np.ndarray, *, like: OccupancyGrid | None = None,

@@ -2,6 +2,7 @@
 //! The Python bindings live in `py/` behind the `python` feature and only translate.
 
 pub mod block_matching;
+pub mod bm_rows;
 pub mod depth;
 pub mod edges;
 pub mod error;
@@ -11,11 +12,17 @@ pub mod lr_check;
 pub mod occupancy;
 pub mod parallel;
 pub mod plane;
+pub mod prefilter;
 pub mod raycast;
 pub mod render;
+pub mod roi;
 pub mod simd;
+pub mod speckle;
+pub mod stereo_bm;
 pub mod stereo_grid;
 pub mod texture;
+pub mod validate_disparity;
+pub mod window;
 pub mod wls;
 
 pub use error::{Result, StereoError};
