@@ -276,3 +276,19 @@ def test_drop_speckles_drops_small_patches_only():
     np.testing.assert_array_equal(drop_speckles(d, 10, 1.0)[5:9, 5:9], 30.0)
     with pytest.raises(ValueError, match="speckle_size"):
         StereoOccupancyMapper(synthetic.plane_at(2.0).rig, speckle_size=-1)
+
+
+def test_every_builtin_matcher_runs_and_stereors_bm_equals_cv2_bm():
+    from stereors.matchers import MATCHERS, get_matcher, register_matcher
+
+    frame = synthetic.room_with_obstacles()
+    out = {name: get_matcher(name)(frame.left, frame.right, 48, 15) for name in MATCHERS}
+    for name, d in out.items():
+        assert d.dtype == np.float32 and d.shape == frame.left.shape, name
+        valid = np.isfinite(d) & np.isfinite(frame.disparity)
+        assert (np.abs(d[valid] - frame.disparity[valid]) < 1).mean() > 0.7, name
+    np.testing.assert_array_equal(out["stereors_bm"], out["cv2_bm"])
+    with pytest.raises(TypeError, match="callable"):
+        register_matcher("x", 3)
+    with pytest.raises(ValueError, match="matcher must be one of"):
+        get_matcher("nope")
