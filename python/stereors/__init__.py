@@ -42,6 +42,14 @@ from .occupancy import OccupancyGrid, fuse_occupancy
 from .rig import StereoRig
 from .stereo_occupancy import StereoOccupancy, StereoOccupancyMapper
 from .stereo_bm import StereoBM, StereoBM_create
+from .stereo_sgbm import (
+    StereoSGBM,
+    StereoSGBM_create,
+    StereoSGBM_MODE_HH,
+    StereoSGBM_MODE_HH4,
+    StereoSGBM_MODE_SGBM,
+    StereoSGBM_MODE_SGBM_3WAY,
+)
 
 __version__ = "0.1.0"
 
@@ -72,6 +80,12 @@ __all__ = [
     "read_scan_csv",
     "register_matcher",
     "wls_filter",
+    "StereoSGBM",
+    "StereoSGBM_MODE_HH",
+    "StereoSGBM_MODE_HH4",
+    "StereoSGBM_MODE_SGBM",
+    "StereoSGBM_MODE_SGBM_3WAY",
+    "StereoSGBM_create",
     "disparity_to_depth",
     "edge_depth",
     "filterSpeckles",

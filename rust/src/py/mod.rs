@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 
 mod maps;
 mod synthetic;
+mod sgbm;
 mod stereo_bm;
 
 create_exception!(
@@ -174,6 +175,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fuse_occupancy, m)?)?;
     synthetic::register(m)?;
     maps::register(m)?;
+    sgbm::register(m)?;
     stereo_bm::register(m)?;
     Ok(())
 }
