@@ -288,6 +288,7 @@ def test_every_builtin_matcher_runs_and_stereors_bm_equals_cv2_bm():
         valid = np.isfinite(d) & np.isfinite(frame.disparity)
         assert (np.abs(d[valid] - frame.disparity[valid]) < 1).mean() > 0.7, name
     np.testing.assert_array_equal(out["stereors_bm"], out["cv2_bm"])
+    np.testing.assert_array_equal(out["stereors_sgbm"], out["cv2_sgbm"])
     with pytest.raises(TypeError, match="callable"):
         register_matcher("x", 3)
     with pytest.raises(ValueError, match="matcher must be one of"):

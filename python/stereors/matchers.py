@@ -8,6 +8,7 @@ returns the left-view disparity as float32 pixels with NaN where invalid. Built 
 * ``"stereors_bm"`` - :class:`stereors.StereoBM`, the drop-in with cv2.StereoBM's numbers;
 * ``"cv2_bm"`` - cv2.StereoBM (numDisparities rounded up to a multiple of 16, blockSize
   clipped to 5..255);
+* ``"stereors_sgbm"`` - :class:`stereors.StereoSGBM` with the settings of ``"cv2_sgbm"``;
 * ``"cv2_sgbm"`` - cv2.StereoSGBM, 3-way mode, P1 = 8 b^2, P2 = 32 b^2.
 
 :func:`register_matcher` adds another.
@@ -71,11 +72,26 @@ def _stereors_bm(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndar
     return from_cv2_disparity(bm.compute(left, right))
 
 
+def _stereors_sgbm(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
+    from .stereo_sgbm import StereoSGBM
+
+    sgbm = StereoSGBM.create(
+        minDisparity=0,
+        numDisparities=-(-n // 16) * 16,
+        blockSize=b,
+        P1=8 * b * b,
+        P2=32 * b * b,
+        mode=StereoSGBM.MODE_SGBM_3WAY,
+    )
+    return from_cv2_disparity(sgbm.compute(left, right))
+
+
 MATCHERS: dict[str, Matcher] = {
     "sad": _sad,
     "sad_integer": _sad_integer,
     "stereors_bm": _stereors_bm,
     "cv2_bm": _cv2_bm,
+    "stereors_sgbm": _stereors_sgbm,
     "cv2_sgbm": _cv2_sgbm,
 }
 
