@@ -25,26 +25,30 @@ def test_demo_command_writes_pictures_and_summary(tmp_path):
     proc = subprocess.run(_stereors_command() + ["demo", "-o", str(out)], capture_output=True, text=True, check=True)
     assert str(out.resolve()) in proc.stdout
     assert "GED grid" in proc.stdout and "sad_disparity" in proc.stdout
-    for name in ("disparity.png", "depth.png", "ged_grid.png"):
+    for name in ("disparity.png", "depth.png", "ged_grid.png", "lidar_grid.png", "stereo_grid.png", "fused_grid.png"):
         img = cv2.imread(str(out / name))
         assert img is not None and img.size > 0, name
+    for name in ("lidar_grid", "stereo_grid", "fused_grid"):
+        assert stereors.OccupancyGrid.load(out / f"{name}.yaml").shape == (60, 100)
+    assert "cells the fusion added that the LIDAR missed" in proc.stdout
     assert not list(out.glob("*.tmp")), "no temporary files left behind"
 
 
-def test_demo_measures_the_scene_it_renders(tmp_path):
+def test_demo_measures_the_scenes_it_renders(tmp_path):
     result = run_demo(tmp_path)
-    # Ground truth: the same grid computed from the renderer's true depth on the same edges.
-    frame = stereors.synthetic.room_with_obstacles(seed=0)
-    edges = stereors.sobel_edges(frame.left)
-    truth_depth = np.where(np.isfinite(frame.depth), frame.depth, np.inf).astype(np.float32)
-    truth = stereors.grid_reduce(stereors.edge_depth(truth_depth, edges, far=5.0), 5, 5)
-    assert result.grid.shape == truth.shape == (5, 5)
-    # Plain SAD with seed 000's 25 px block fattens near objects over far cells and cannot see
-    # the left border strip; where both see something the typical cell is within 10 %.
-    seen = (result.grid < 5.0) & (truth < 5.0)
-    assert seen.sum() >= 15
-    assert float(np.median(np.abs(result.grid[seen] - truth[seen]) / truth[seen])) < 0.10, (result.grid, truth)
+    # GED against the true nearest depth of walls and obstacles, in the cells the matcher
+    # sees (the left 60 columns are blind with 48 disparities and a 25 px block).
+    seen = (result.true_grid < 2.0) & (np.arange(5)[None, :] > 0)
+    err = np.abs(result.grid - result.true_grid)[seen]
+    assert seen.sum() >= 10 and err.mean() < 0.02 and (err / result.true_grid[seen]).max() < 0.05
+    assert (result.grid[np.isinf(result.true_grid)] == 5.0).all()
     assert result.within_one_px > 0.9
+    assert result.grid.shape == (5, 5)
+    # The table scene: LIDAR alone misses the tabletop, the fusion adds it.
+    assert result.fusion["lidar_on_tabletop"] == 0.0
+    assert result.fusion["fused_on_tabletop"] >= 0.9
+    assert abs(result.ground["height"] - result.ground["true_height"]) < 0.02
+    assert abs(result.ground["pitch_deg"] - result.ground["true_pitch_deg"]) < 1.0
 
 
 def test_stub_matches_the_extension():

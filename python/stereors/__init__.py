@@ -23,6 +23,7 @@ from .calibration import (
 )
 from .depth import disparity_to_depth, reproject_image_to_3d
 from .disparity import sad_disparity
+from .disparity_filter import bilateral_smooth, wls_filter
 from .disparity_post import (
     filter_speckles,
     filterSpeckles,
@@ -35,9 +36,14 @@ from .edges import sobel_edges
 from .gap import GapFrame, GapMeasurement, measure_gap
 from .matching import compute_disparity, resolve_matcher
 from .objects import ObjectMeasurement, ObjectMeasurements, measure_objects
+from .ged import GEDMap, GEDMapper
 from .grid import edge_depth, grid_reduce
-from .occupancy import fuse_occupancy
+from .ground import GroundFit, GroundPlane, fit_ground_plane
+from .lidar import HokuyoLog, read_hokuyo_log, read_scan_csv
+from .matchers import register_matcher
+from .occupancy import OccupancyGrid, fuse_occupancy
 from .rig import StereoRig
+from .stereo_occupancy import StereoOccupancy, StereoOccupancyMapper
 from .stereo_bm import StereoBM, StereoBM_create
 from .stereo_sgbm import (
     StereoSGBM,
@@ -64,6 +70,20 @@ __all__ = [
     "StereoBM_create",
     "StereoError",
     "StereoRig",
+    "GEDMap",
+    "GEDMapper",
+    "GroundFit",
+    "GroundPlane",
+    "HokuyoLog",
+    "OccupancyGrid",
+    "StereoOccupancy",
+    "StereoOccupancyMapper",
+    "bilateral_smooth",
+    "fit_ground_plane",
+    "read_hokuyo_log",
+    "read_scan_csv",
+    "register_matcher",
+    "wls_filter",
     "StereoSGBM",
     "StereoSGBM_MODE_HH",
     "StereoSGBM_MODE_HH4",

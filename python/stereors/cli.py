@@ -28,6 +28,9 @@ def build_parser() -> argparse.ArgumentParser:
     from ._measure_cli import add_measure_commands
 
     add_measure_commands(sub)
+    from ._maps_cli import add_map_commands
+
+    add_map_commands(sub)
     return parser
 
 

@@ -7,9 +7,12 @@ pub mod depth;
 pub mod edges;
 pub mod error;
 pub mod grid;
+pub mod log_odds;
+pub mod lr_check;
 pub mod median;
 pub mod occupancy;
 pub mod parallel;
+pub mod plane;
 pub mod prefilter;
 pub mod raycast;
 pub mod refine;
@@ -19,9 +22,11 @@ pub mod sgbm;
 pub mod simd;
 pub mod speckle;
 pub mod stereo_bm;
+pub mod stereo_grid;
 pub mod texture;
 pub mod validate_disparity;
 pub mod window;
+pub mod wls;
 
 pub use error::{Result, StereoError};
 
