@@ -217,7 +217,7 @@ pub fn stereo_sgbm(
     if width1 <= 0 || h == 0 {
         if mode == SgbmMode::ThreeWay && h > 0 {
             return Err(cv_error(
-                "smaller than the image width (cv2: assertion count > 0)",
+                "smaller than the image width in MODE_SGBM_3WAY (cv2 crashes or fails to allocate)",
                 format!("{min_d}+{nd} for width {w}"),
                 "minDisparity+numDisparities",
             ));

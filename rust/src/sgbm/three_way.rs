@@ -90,20 +90,22 @@ fn stripe(
     let pad = nd + 2;
     let mut c = super::alloc_i16(n, "cost row")?;
     let mut hor = super::alloc_i16((w1 + 1) * pad, "left paths")?; // column 0: no predecessor
+    // The top path's previous and current rows, swapped after each row.
+    let mut top_prev = super::alloc_i16(w1 * pad, "top paths")?;
     let mut top = super::alloc_i16(w1 * pad, "top paths")?;
     let mut top_min = vec![0i16; w1];
-    let mut tmp = vec![0i16; pad];
     let (mut rprev, mut rcur) = (vec![0i16; pad], vec![0i16; pad]);
     let mut s = super::alloc_i16(n, "path sums")?;
     let mut map = RightMap::default();
     hor.chunks_mut(pad).for_each(reset_row);
     top.chunks_mut(pad).for_each(reset_row);
-    reset_row(&mut tmp);
+    top_prev.chunks_mut(pad).for_each(reset_row);
     for y in start..end {
         rows.fill(&mut c);
-        let bufs = RowBuffers { hor: &mut hor, top: &mut top, top_min: &mut top_min, tmp: &mut tmp, rprev: &mut rprev, rcur: &mut rcur };
+        let bufs = RowBuffers { hor: &mut hor, top_prev: &top_prev, top: &mut top, top_min: &mut top_min, rprev: &mut rprev, rcur: &mut rcur };
         let r = dst_offset + (y - start);
         row_paths(&c, bufs, &mut s, nd, pen, &mut disp[r * w..(r + 1) * w], &st.decision, &mut map);
+        std::mem::swap(&mut top, &mut top_prev);
     }
     Ok(disp)
 }
@@ -111,9 +113,9 @@ fn stripe(
 /// The per-row path buffers of a stripe.
 struct RowBuffers<'a> {
     hor: &'a mut [i16],
+    top_prev: &'a [i16],
     top: &'a mut [i16],
     top_min: &'a mut [i16],
-    tmp: &'a mut [i16],
     rprev: &'a mut [i16],
     rcur: &'a mut [i16],
 }
@@ -125,16 +127,15 @@ crate::multiversion!(fn row_paths(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], n
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &Penalties, out: &mut [i16], dec: &Decision, map: &mut RightMap) {
-    let RowBuffers { hor, top, top_min, tmp, rprev, rcur } = b;
+    let RowBuffers { hor, top_prev, top, top_min, rprev, rcur } = b;
     let pad = nd + 2;
     let w1 = c.len() / nd;
     let mut m = 0i16;
     for x in 0..w1 {
         let (done, rest) = hor.split_at_mut((x + 1) * pad);
         m = step(&done[x * pad..], m, &c[x * nd..(x + 1) * nd], &mut rest[..pad], None, pen);
-        let t = &mut top[x * pad..(x + 1) * pad];
-        top_min[x] = step(t, top_min[x], &c[x * nd..(x + 1) * nd], tmp, None, pen);
-        t.copy_from_slice(tmp);
+        let (tp, t) = (&top_prev[x * pad..(x + 1) * pad], &mut top[x * pad..(x + 1) * pad]);
+        top_min[x] = step(tp, top_min[x], &c[x * nd..(x + 1) * nd], t, None, pen);
     }
     reset_row(rprev);
     reset_row(rcur);
