@@ -83,3 +83,32 @@ fn the_median_matches_a_sort() {
         }
     }
 }
+
+#[test]
+fn the_avx2_and_portable_builds_of_a_path_give_identical_numbers() {
+    // `horizontal` dispatches to its AVX2 build where the CPU has it; the loop below runs
+    // the same step compiled for the baseline target. Saturating costs and penalties
+    // included, and a disparity count with a scalar tail.
+    let mut seed = 99u64;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 33) as i64
+    };
+    for &(nd, p1, p2) in &[(64usize, 72i32, 288i32), (24, 16000, 64000), (13, 5, 30000)] {
+        let w1 = 37;
+        let c: Vec<i16> = (0..w1 * nd).map(|_| (next() % 40000 - 5000).clamp(-32768, 32767) as i16).collect();
+        let pen = path::Penalties { p1, p2, saturating_casts: false, simd_len: nd - nd % 8 };
+        let mut s_simd = vec![0i16; w1 * nd];
+        paths_rows::horizontal(&c, &mut s_simd, nd, true, &pen, &mut Vec::new());
+        let mut s_plain = vec![0i16; w1 * nd];
+        let (mut prev, mut cur) = (vec![0i16; nd + 2], vec![0i16; nd + 2]);
+        path::reset_row(&mut prev);
+        path::reset_row(&mut cur);
+        let mut m = 0i16;
+        for x in 0..w1 {
+            m = path::step(&prev, m, &c[x * nd..(x + 1) * nd], &mut cur, Some(&mut s_plain[x * nd..(x + 1) * nd]), &pen);
+            std::mem::swap(&mut prev, &mut cur);
+        }
+        assert_eq!(s_simd, s_plain, "nd {nd}");
+    }
+}
