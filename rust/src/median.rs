@@ -1,9 +1,7 @@
 //! 3x3 median filter of an int16 image with replicated borders (cv2.medianBlur, ksize 3).
-//! Rows are filtered in parallel stripes; every output pixel is a pure function of its
-//! neighbourhood, so the thread count never changes the result.
+//! In place, row by row.
 
-use crate::parallel::{for_each_stripe, stripe_rows};
-use ndarray::{Array2, ArrayView2};
+use ndarray::ArrayViewMut2;
 
 #[inline(always)]
 fn sort2(a: &mut i16, b: &mut i16) {
@@ -40,24 +38,30 @@ fn median9(mut p: [i16; 9]) -> i16 {
     m[1]
 }
 
-pub fn median3(img: ArrayView2<i16>) -> Array2<i16> {
+/// Filters `img` in place, keeping copies of only two source rows (the matchers' peak
+/// memory stays at one disparity map). Rows are done in order; each is vectorised.
+pub fn median3_in_place(mut img: ArrayViewMut2<i16>) {
     let (h, w) = img.dim();
-    let mut out = Array2::<i16>::zeros((h, w));
     if h == 0 || w == 0 {
-        return out;
+        return;
     }
-    let src = img.as_standard_layout();
-    let (Some(src), Some(dst)) = (src.as_slice(), out.as_slice_mut()) else {
-        return out; // unreachable: both are standard layout
-    };
-    for_each_stripe(dst, w, stripe_rows(h, 3), |y0, stripe| {
-        for (i, row) in stripe.chunks_mut(w).enumerate() {
-            let y = y0 + i;
-            let r = |yy: usize| &src[yy * w..(yy + 1) * w];
-            median_row(r(y.saturating_sub(1)), r(y), r((y + 1).min(h - 1)), row);
-        }
-    });
-    out
+    let mut above: Vec<i16> = img.row(0).to_vec();
+    let mut current = vec![0i16; w];
+    let mut below = vec![0i16; w];
+    let mut out = vec![0i16; w];
+    for y in 0..h {
+        current.iter_mut().zip(img.row(y)).for_each(|(d, &s)| *d = s);
+        let down = if y + 1 < h {
+            below.iter_mut().zip(img.row(y + 1)).for_each(|(d, &s)| *d = s);
+            &below
+        } else {
+            &current
+        };
+        let up = if y == 0 { &current } else { &above };
+        median_row(up, &current, down, &mut out);
+        img.row_mut(y).iter_mut().zip(&out).for_each(|(d, &s)| *d = s);
+        std::mem::swap(&mut above, &mut current);
+    }
 }
 
 crate::multiversion!(fn median_row(up: &[i16], mid: &[i16], down: &[i16], out: &mut [i16]) => median_row_body);

@@ -298,7 +298,8 @@ pub fn stereo_sgbm(
         SgbmMode::Hh4 => hh4::run(left, right, &st),
         SgbmMode::ThreeWay => three_way::run(left, right, &st, p.block_size),
     })?;
-    let mut disp = crate::median::median3(raw.view());
+    let mut disp = raw;
+    crate::median::median3_in_place(disp.view_mut());
     if p.speckle_window_size > 0 {
         // cv2 passes 16*speckleRange as the difference; its IPP path casts it to int16.
         let max_diff = wrap16_i64(16i32.wrapping_mul(p.speckle_range));

@@ -90,7 +90,6 @@ fn envelopes(v: &[u8], lo: &mut [u8], hi: &mut [u8]) {
 pub struct PixelCostScratch {
     left: RowPlanes,
     right: RowPlanes,
-    acc: Vec<u16>,
 }
 
 /// Geometry shared by the cost kernels.
@@ -120,26 +119,24 @@ pub fn pixel_cost_row(
     let (w, nd, cn) = (geom.width, geom.nd, geom.channels);
     fill_planes(left, y, ftz, false, &mut scratch.left);
     fill_planes(right, y, ftz, true, &mut scratch.right);
-    scratch.acc.clear();
-    scratch.acc.resize(geom.width1 * nd, 0);
+    // At most 2*cn planes of 255 each: the sums fit int16, so they go straight into `cost`.
+    let cost = &mut cost[..geom.width1 * nd];
+    cost.fill(0);
     for p in 0..2 * cn {
         let shift = if p < cn { 0 } else { 2 };
         let (l, r) = (&scratch.left, &scratch.right);
         let span = p * w..(p + 1) * w;
         let left_planes = [&l.value[span.clone()], &l.lo[span.clone()], &l.hi[span.clone()]];
         let right_planes = [&r.value[span.clone()], &r.lo[span.clone()], &r.hi[span]];
-        accumulate_plane(left_planes, right_planes, geom.min_x1, geom.min_d, nd, shift, &mut scratch.acc);
-    }
-    for (c, &a) in cost.iter_mut().zip(&scratch.acc) {
-        *c = a as i16;
+        accumulate_plane(left_planes, right_planes, geom.min_x1, geom.min_d, nd, shift, cost);
     }
 }
 
-crate::multiversion!(fn accumulate_plane(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min_d: i32, nd: usize, shift: u32, acc: &mut [u16]) => accumulate_plane_body);
+crate::multiversion!(fn accumulate_plane(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min_d: i32, nd: usize, shift: u32, acc: &mut [i16]) => accumulate_plane_body);
 
 /// One plane's BT costs for every computed column of the row.
 #[inline(always)]
-fn accumulate_plane_body(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min_d: i32, nd: usize, shift: u32, acc: &mut [u16]) {
+fn accumulate_plane_body(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min_d: i32, nd: usize, shift: u32, acc: &mut [i16]) {
     let w = left[0].len();
     for (x, acc) in acc.chunks_exact_mut(nd).enumerate() {
         let xi = min_x1 + x;
@@ -159,13 +156,13 @@ fn accumulate_plane_body(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min
 }
 
 #[inline(always)]
-fn accumulate_bt_body(u: [u8; 3], v: &[u8], v0: &[u8], v1: &[u8], shift: u32, acc: &mut [u16]) {
+fn accumulate_bt_body(u: [u8; 3], v: &[u8], v0: &[u8], v1: &[u8], shift: u32, acc: &mut [i16]) {
     let [u, u0, u1] = u;
     let n = acc.len().min(v.len()).min(v0.len()).min(v1.len());
     let (v, v0, v1, acc) = (&v[..n], &v0[..n], &v1[..n], &mut acc[..n]);
     for i in 0..n {
         let c0 = u.saturating_sub(v1[i]).max(v0[i].saturating_sub(u));
         let c1 = v[i].saturating_sub(u1).max(u0.saturating_sub(v[i]));
-        acc[i] += (c0.min(c1) >> shift) as u16;
+        acc[i] += (c0.min(c1) >> shift) as i16;
     }
 }

@@ -67,7 +67,8 @@ fn bad_arguments_are_errors_not_panics() {
 #[test]
 fn the_median_matches_a_sort() {
     let img = Array2::from_shape_fn((7, 9), |(y, x)| ((y * 31 + x * 17) % 23) as i16 - 11);
-    let m = crate::median::median3(img.view());
+    let mut m = img.clone();
+    crate::median::median3_in_place(m.view_mut());
     for y in 0..7usize {
         for x in 0..9usize {
             let mut v: Vec<i16> = (0..9)
