@@ -19,7 +19,7 @@ import numpy as np
 
 from stereors import synthetic
 from stereors.gap import measure_gap
-from stereors.matching import resolve_matcher
+from stereors.matchers import resolve_matcher
 from stereors.objects import measure_objects
 from stereors.subpixel import refine_disparity
 from stereors.terrain import TerrainMapper

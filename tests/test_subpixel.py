@@ -11,7 +11,7 @@ from hypothesis.extra import numpy as hnp
 
 import reference_subpixel as ref
 from stereors import synthetic
-from stereors.matching import resolve_matcher
+from stereors.matchers import resolve_matcher
 from stereors.subpixel import refine_disparity
 
 

@@ -34,7 +34,7 @@ from .disparity_post import (
 )
 from .edges import sobel_edges
 from .gap import GapFrame, GapMeasurement, measure_gap
-from .matching import compute_disparity, resolve_matcher
+from .matchers import compute_disparity, resolve_matcher
 from .objects import ObjectMeasurement, ObjectMeasurements, measure_objects
 from .ged import GEDMap, GEDMapper
 from .grid import edge_depth, grid_reduce

@@ -1,6 +1,6 @@
 """Seed 001: how wide is the gap in front of the robot (metres)?
 
-The steps follow the paper: disparity (a matcher of :mod:`stereors.matching`), a
+The steps follow the paper: disparity (a matcher of :mod:`stereors.matchers`), a
 morphological closing of the disparity map with a wide rectangular kernel (it fills holes
 and favours horizontal structure), Canny, probabilistic Hough lines, only near-horizontal
 lines kept. Where the paper kept the longest line (31 % automatic detection), each
@@ -31,7 +31,7 @@ import numpy as np
 from ._io import write_image
 from ._validate import image_u8, positive_finite, positive_int, real, same_shape
 from .depth import reproject_image_to_3d
-from .matching import Matcher, resolve_matcher
+from .matchers import Matcher, resolve_matcher
 from .rig import StereoRig
 
 __all__ = ["GapMeasurement", "GapFrame", "measure_gap", "draw_gap", "save_gap_picture"]
@@ -377,7 +377,7 @@ def measure_gap(
     frames : sequence of (left, right), optional
         More pairs of the same scene; the width is the median over all frames.
     matcher : None, str, cv2-style matcher or callable
-        See :mod:`stereors.matching` (default cv2.StereoSGBM).
+        See :mod:`stereors.matchers` (default cv2.StereoSGBM).
     min_range : float
         Nearest range the matcher must reach, metres (sets the disparity search).
     kernel : (int, int)

@@ -9,7 +9,7 @@ centroids gives the distance Z = B * f / d and the pinhole model the size, width
 Where the paper used the centroids of binary blobs, the centroid here is weighted by how
 bright each pixel is above the background (the anti-aliased rim carries sub-pixel position),
 and the extents are the largest row / column sums of that brightness fraction. A dense
-disparity map (any matcher of :mod:`stereors.matching`) gives the robust alternative: the
+disparity map (any matcher of :mod:`stereors.matchers`) gives the robust alternative: the
 median disparity inside the blob, and its spread the error bar ``sigma``.
 
 Units: metres for distances and sizes, pixels for boxes and disparities (left image).
@@ -27,7 +27,7 @@ import numpy as np
 
 from ._io import write_image
 from ._validate import integer, positive_finite, positive_int, real, same_shape
-from .matching import Matcher, resolve_matcher
+from .matchers import Matcher, resolve_matcher
 from .rig import StereoRig
 
 __all__ = ["ObjectMeasurement", "ObjectMeasurements", "Blob", "detect_blobs", "measure_objects", "draw_objects",

@@ -1,6 +1,6 @@
 """Seed 004: a 360-degree terrain map from a stereo rig on a turning turret.
 
-Each turret position gives a disparity map (a matcher of :mod:`stereors.matching`), points by
+Each turret position gives a disparity map (a matcher of :mod:`stereors.matchers`), points by
 reprojection with Q in the left camera frame, and those points turned into the robot frame
 by the turret's yaw. The merged cloud gives the paper's top-down picture (robot at the
 centre, points coloured by distance bins), the distances written on each left image, a
@@ -26,7 +26,7 @@ import numpy as np
 from ._io import write_bytes_atomic, write_image
 from ._validate import image_u8, positive_finite, positive_int, real, same_shape
 from .depth import reproject_image_to_3d
-from .matching import Matcher, resolve_matcher
+from .matchers import Matcher, resolve_matcher
 from .occupancy import FREE, OCCUPIED, UNKNOWN
 from .rig import StereoRig
 
@@ -95,7 +95,7 @@ class TerrainMapper:
     pitch : float
         Downward tilt of the rig on the turret, radians.
     matcher : None, str, cv2-style matcher or callable
-        See :mod:`stereors.matching` (default cv2.StereoSGBM).
+        See :mod:`stereors.matchers` (default cv2.StereoSGBM).
     min_range, max_range : float
         Points nearer or farther than this (metres, along the floor) are dropped: the
         matcher's search covers ``min_range``; beyond ``max_range`` depth is too coarse.
