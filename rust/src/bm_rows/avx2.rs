@@ -198,7 +198,8 @@ unsafe fn decide_fixed<const N: usize>(ctx: &RowCtx, costs: &[u16; 128], vmin: _
     for k in 0..N {
         eq[k] = _mm256_cmpeq_epi16(cur[k], vbest);
     }
-    let kstar = lane_bits(&eq).trailing_zeros() as usize;
+    // (Up to 64 lanes, the common nd <= 64, in 64-bit words: cheaper than 128-bit ones.)
+    let kstar = if N <= 4 { (lane_bits(&eq) as u64).trailing_zeros() } else { lane_bits(&eq).trailing_zeros() } as usize;
     let s = best as i64;
     // The uniqueness outcome is data-dependent and known late, so it is not a branch:
     // the record is always built and then kept or dropped.
@@ -211,8 +212,13 @@ unsafe fn decide_fixed<const N: usize>(ctx: &RowCtx, costs: &[u16; 128], vmin: _
             le[k] = _mm256_cmpeq_epi16(_mm256_min_epu16(cur[k], vthr), cur[k]);
         }
         // Ambiguous if a cost within the threshold lies outside k*-1 ..= k*+1.
-        let exempt = if kstar == 0 { 0b11u128 } else { 0b111u128 << (kstar - 1) };
-        ambiguous = lane_bits(&le) & !exempt != 0;
+        ambiguous = if N <= 4 {
+            let exempt = if kstar == 0 { 0b11u64 } else { 0b111u64 << (kstar - 1) };
+            (lane_bits(&le) as u64) & !exempt != 0
+        } else {
+            let exempt = if kstar == 0 { 0b11u128 } else { 0b111u128 << (kstar - 1) };
+            lane_bits(&le) & !exempt != 0
+        };
     }
     let m = decide_tail(&costs[..16 * N], kstar, s);
     if ambiguous {
