@@ -6,9 +6,10 @@ both libraries run on the same inputs, calls interleaved (cv2, stereors, stereor
 so that machine load hits both alike; each time is the median of --runs calls after a warm-up. The
 outputs are checked identical before timing.
 
-Prints, per configuration and image pair: cv2 ms, stereors ms (medians), ratio cv2/stereors of
-the medians (and, for reference, of the fastest calls); then the 1 -> 2 thread scaling of each
-library.
+Prints, per configuration and image pair: cv2 ms and stereors ms (medians), the ratio of the
+medians, and the median over rounds of each round's ratio cv2/stereors (the two calls of a round
+run back to back, under the same load: the steadier figure on a shared machine); then the
+1 -> 2 thread scaling of each library (ratio of medians).
 
     python bench/bench_stereobm.py [--runs 15] [--threads 2 1]
 """
@@ -71,8 +72,8 @@ def child(threads: int, runs: int) -> None:
                     "pair": pair,
                     "cv2": statistics.median(t_cv),
                     "rs": statistics.median(t_rs),
-                    "cv2_min": min(t_cv),
-                    "rs_min": min(t_rs),
+                    # Each round's two calls ran back to back under the same machine load.
+                    "paired": statistics.median(a / b for a, b in zip(t_cv, t_rs)),
                 }
             )
     print(json.dumps(rows))
@@ -97,15 +98,15 @@ def main() -> None:
         )
         results[n] = json.loads(out.stdout)
         print(f"\n== {n} thread(s): median of {args.runs} interleaved calls ==")
-        print(f"{'config':<24}{'pair':<12}{'cv2 ms':>9}{'stereors ms':>13}{'cv2/stereors':>14}{'(of minima)':>13}")
+        print(f"{'config':<24}{'pair':<12}{'cv2 ms':>9}{'stereors ms':>13}{'ratio of medians':>18}{'median paired ratio':>21}")
         by_config: dict[str, list[float]] = {}
         for r in results[n]:
             ratio = r["cv2"] / r["rs"]
-            by_config.setdefault(r["config"], []).append(ratio)
-            ratio_min = r["cv2_min"] / r["rs_min"]
-            print(f"{r['config']:<24}{r['pair']:<12}{r['cv2'] * 1e3:>9.2f}{r['rs'] * 1e3:>13.2f}{ratio:>14.2f}{ratio_min:>13.2f}")
+            by_config.setdefault(r["config"], []).append(r["paired"])
+            print(f"{r['config']:<24}{r['pair']:<12}{r['cv2'] * 1e3:>9.2f}{r['rs'] * 1e3:>13.2f}{ratio:>18.2f}{r['paired']:>21.2f}")
+        print("cv2/stereors (median paired ratio) per configuration over the three pairs:")
         for config, ratios in by_config.items():
-            print(f"  {config:<22} ratio min {min(ratios):.2f}  median {statistics.median(ratios):.2f}")
+            print(f"  {config:<22} min {min(ratios):.2f}  median {statistics.median(ratios):.2f}")
     if 1 in results and 2 in results:
         print("\n== scaling 1 -> 2 threads (time with 1 / time with 2) ==")
         print(f"{'config':<24}{'pair':<12}{'cv2':>8}{'stereors':>10}")
