@@ -36,6 +36,9 @@ pub struct RowCtx<'a> {
     pub max_disp: i64,
     pub texture_threshold: i64,
     pub uniqueness_ratio: i64,
+    /// Output columns whose decision is needed; the others are reported FILTERED (None)
+    /// without deciding (their sums are still kept, the window slides over them).
+    pub decide_cols: std::ops::Range<usize>,
 }
 
 /// One pixel that passed the texture and uniqueness tests: the winning index k (disparity
@@ -370,6 +373,7 @@ mod tests {
             max_disp: 19,
             texture_threshold: 0,
             uniqueness_ratio: 10,
+            decide_cols: 0..usize::MAX,
         };
         let mut c: Vec<u16> = (0..20).map(|i| 100 + 10 * i).collect();
         c[3] = 50;

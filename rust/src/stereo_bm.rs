@@ -266,6 +266,9 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
         max_disp,
         texture_threshold: p.texture_threshold as i64,
         uniqueness_ratio: p.uniqueness_ratio as i64,
+        // Without a left-right check and virtual columns (md > 0), only columns inside V
+        // survive: the decisions of the others would be overwritten with FILTERED.
+        decide_cols: if p.disp12_max_diff < 0 && md <= 0 { x0.saturating_sub(lofs)..x1.saturating_sub(lofs) } else { 0..width1 },
     };
     let overflow_cols = if md > 0 { md as usize } else { 0 };
     let float_output = opts.float_output;

@@ -150,7 +150,7 @@ pub unsafe fn row_pass_fixed<const N: usize>(
     macro_rules! decide {
         ($p:expr) => {
             if let Some((jp, vmin, t)) = $p {
-                out[jp] = decide_fixed::<N>(ctx, &spill[jp & 3], vmin, t);
+                out[jp] = if ctx.decide_cols.contains(&jp) { decide_fixed::<N>(ctx, &spill[jp & 3], vmin, t) } else { None };
             }
         };
     }
