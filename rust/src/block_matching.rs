@@ -194,8 +194,30 @@ fn match_stripe_with<C: Cost>(img: &Images, p: &SadParams, (x_lo, x_hi): (usize,
 trait Cost: Copy + Ord + Default + Into<u32> + Send {
     fn add(self, c: u16) -> Self;
     fn sub(self, c: u16) -> Self;
+    /// Index of the first minimum.
+    fn first_min(costs: &[Self]) -> usize;
 }
+
+/// First minimum by a min-reduction over (cost << 32 | index) keys: one branch-free pass that
+/// vectorises (a running argmin or an early-exit search does not), ties to the smaller index.
+#[inline(always)]
+fn first_min_packed64(costs: &[u32]) -> usize {
+    let key = costs.iter().enumerate().map(|(k, &c)| ((c as u64) << 32) | k as u64).fold(u64::MAX, u64::min);
+    (key & 0xffff_ffff) as usize
+}
+
 impl Cost for u16 {
+    #[inline(always)]
+    fn first_min(costs: &[Self]) -> usize {
+        if costs.len() <= 1 << 16 {
+            // 16-bit costs and indices pack into one u32 key: twice the lanes of u64.
+            let key = costs.iter().enumerate().map(|(k, &c)| ((c as u32) << 16) | k as u32).fold(u32::MAX, u32::min);
+            (key & 0xffff) as usize
+        } else {
+            let best = costs.iter().copied().fold(u16::MAX, u16::min);
+            costs.iter().position(|&c| c == best).unwrap_or(0)
+        }
+    }
     #[inline(always)]
     fn add(self, c: u16) -> Self {
         self.wrapping_add(c)
@@ -206,6 +228,10 @@ impl Cost for u16 {
     }
 }
 impl Cost for u32 {
+    #[inline(always)]
+    fn first_min(costs: &[Self]) -> usize {
+        first_min_packed64(costs)
+    }
     #[inline(always)]
     fn add(self, c: u16) -> Self {
         self.wrapping_add(c as u32)
@@ -219,9 +245,8 @@ impl Cost for u32 {
 /// The winning disparity for one pixel's costs: the first minimum, optionally refined.
 #[inline(always)]
 fn winner<C: Cost>(cost: &[C], d_min: i64, subpixel: bool) -> f32 {
-    // Two passes (minimum, then its first position) vectorise where a running argmin does not.
-    let best_cost = cost.iter().copied().fold(cost[0], Ord::min);
-    let best = cost.iter().position(|&c| c == best_cost).unwrap_or(0);
+    let best = C::first_min(cost);
+    let best_cost = cost[best];
     let d = (d_min + best as i64) as f64;
     if subpixel && best > 0 && best + 1 < cost.len() {
         let (c0, c1, c2) = (cost[best - 1].into() as f64, best_cost.into() as f64, cost[best + 1].into() as f64);
