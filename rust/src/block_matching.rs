@@ -230,7 +230,14 @@ impl Cost for u16 {
 impl Cost for u32 {
     #[inline(always)]
     fn first_min(costs: &[Self]) -> usize {
-        first_min_packed64(costs)
+        if costs.len() <= 1 << 8 {
+            // Window sums stay below 255 * 255^2 < 2^24 (block_size <= 255), so with up to 256
+            // disparities cost and index pack into one u32 key (AVX2 has no u64 minimum).
+            let key = costs.iter().enumerate().map(|(k, &c)| (c << 8) | k as u32).fold(u32::MAX, u32::min);
+            (key & 0xff) as usize
+        } else {
+            first_min_packed64(costs)
+        }
     }
     #[inline(always)]
     fn add(self, c: u16) -> Self {
