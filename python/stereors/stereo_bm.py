@@ -31,8 +31,6 @@ Divergences from cv2, where cv2's own result is undefined or racy (spec section 
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 from typing import Any
 
 import cv2
@@ -40,7 +38,7 @@ import numpy as np
 
 from . import _core
 from ._cvcompat import c_int, cv_error, image_size, output_layout_ok, rect
-from ._io import write_bytes_atomic
+from ._filestorage import CvFileStorage
 
 __all__ = [
     "DISP_SCALE",
@@ -75,7 +73,7 @@ _FIELDS = (
 )
 
 
-class StereoBM:
+class StereoBM(CvFileStorage):
     """Block matching stereo correspondence, output identical to ``cv2.StereoBM``.
 
     Parameters
@@ -105,6 +103,9 @@ class StereoBM:
     PREFILTER_XSOBEL = PREFILTER_XSOBEL
     DISP_SHIFT = DISP_SHIFT
     DISP_SCALE = DISP_SCALE
+
+    _CV_NAME = _NAME
+    _CV_FIELDS = _FIELDS
 
     def __init__(self, numDisparities: int = 0, blockSize: int = 21) -> None:
         nd = c_int(numDisparities, "numDisparities")
@@ -328,70 +329,13 @@ class StereoBM:
     def setROI2(self, roi2: Any) -> None:
         self._roi2 = rect(roi2, "roi2")
 
-    # -- cv::Algorithm -------------------------------------------------------------------
-
-    def getDefaultName(self) -> str:
-        return "my_object"
-
-    def empty(self) -> bool:
-        return False
-
-    def clear(self) -> None:
-        """Nothing to clear (cv2's StereoBM keeps only scratch buffers)."""
-
-    def write(self, fs: cv2.FileStorage, name: str | None = None) -> None:
-        """Write the parameters to an open ``cv2.FileStorage`` as cv2 does (under ``name`` when given)."""
-        if not isinstance(fs, cv2.FileStorage):
-            raise TypeError(f"fs must be a cv2.FileStorage, got {type(fs).__name__}")
-        if name is not None:
-            if not isinstance(name, str):
-                raise TypeError(f"name must be a str, got {type(name).__name__}")
-            fs.startWriteStruct(name, cv2.FileNode_MAP)
-        fs.write("format", 3)
-        fs.write("name", _NAME)
-        for key, attr in _FIELDS:
-            fs.write(key, getattr(self, attr))
-        if name is not None:
-            fs.endWriteStruct()
+    # -- cv::Algorithm (write/save/load from CvFileStorage) ----------------------------
 
     def read(self, fn: cv2.FileNode) -> None:
         """Read the parameters from a ``cv2.FileNode`` written by cv2 or :meth:`write`
         (as cv2, ROI1 and ROI2 are reset; a missing key reads as 0)."""
-        if not isinstance(fn, cv2.FileNode):
-            raise TypeError(f"fn must be a cv2.FileNode, got {type(fn).__name__}")
-        n = fn.getNode("name") if fn.isMap() else None
-        if n is None or not n.isString() or n.string() != _NAME:
-            raise cv_error(-215, "n.isString() && String(n) == name_", "read")
-        values = {}
-        for key, attr in _FIELDS:
-            node = fn.getNode(key)
-            values[attr] = int(node.real()) if node.isInt() or node.isReal() else 0
-        self.__dict__.update(values)
+        super().read(fn)
         self._roi1 = self._roi2 = (0, 0, 0, 0)
-
-    def save(self, filename: str | os.PathLike[str]) -> None:
-        """Save to a FileStorage file (format by extension: .yml/.yaml, .xml, .json) exactly as
-        cv2's ``save`` writes it, atomically (a temporary file renamed into place)."""
-        path = Path(os.fspath(filename))
-        fs = cv2.FileStorage(path.suffix or ".xml", cv2.FILE_STORAGE_WRITE | cv2.FILE_STORAGE_MEMORY)
-        self.write(fs, self.getDefaultName())
-        text = fs.releaseAndGetString()
-        write_bytes_atomic(path, text.encode("utf-8"))
-
-    @classmethod
-    def load(cls, filename: str | os.PathLike[str], objname: str = "") -> StereoBM:
-        """A matcher read from a file saved by cv2 or :meth:`save` (node ``objname``, default the first)."""
-        path = os.fspath(filename)
-        if not os.path.isfile(path):
-            raise FileNotFoundError(f"filename {path!r} does not exist")
-        fs = cv2.FileStorage(path, cv2.FILE_STORAGE_READ)
-        try:
-            node = fs.getNode(objname) if objname else fs.getFirstTopLevelNode()
-            bm = cls()
-            bm.read(node)
-        finally:
-            fs.release()
-        return bm
 
 
 def StereoBM_create(numDisparities: int = 0, blockSize: int = 21) -> StereoBM:
