@@ -38,7 +38,7 @@ import numpy as np
 
 from . import _core
 from ._cvcompat import c_int, cv_error, image_size, output_layout_ok, rect
-from ._filestorage import CvFileStorage
+from ._stereo_matcher import StereoMatcher
 
 __all__ = [
     "DISP_SCALE",
@@ -73,7 +73,7 @@ _FIELDS = (
 )
 
 
-class StereoBM(CvFileStorage):
+class StereoBM(StereoMatcher):
     """Block matching stereo correspondence, output identical to ``cv2.StereoBM``.
 
     Parameters
@@ -245,24 +245,6 @@ class StereoBM(CvFileStorage):
 
     # -- getters and setters (cv2's: setters store without checking) ----------------------
 
-    def getNumDisparities(self) -> int:
-        return self._num_disparities
-
-    def setNumDisparities(self, numDisparities: int) -> None:
-        self._num_disparities = c_int(numDisparities, "numDisparities")
-
-    def getBlockSize(self) -> int:
-        return self._block_size
-
-    def setBlockSize(self, blockSize: int) -> None:
-        self._block_size = c_int(blockSize, "blockSize")
-
-    def getMinDisparity(self) -> int:
-        return self._min_disparity
-
-    def setMinDisparity(self, minDisparity: int) -> None:
-        self._min_disparity = c_int(minDisparity, "minDisparity")
-
     def getPreFilterType(self) -> int:
         return self._prefilter_type
 
@@ -292,24 +274,6 @@ class StereoBM(CvFileStorage):
 
     def setUniquenessRatio(self, uniquenessRatio: int) -> None:
         self._uniqueness_ratio = c_int(uniquenessRatio, "uniquenessRatio")
-
-    def getSpeckleWindowSize(self) -> int:
-        return self._speckle_window_size
-
-    def setSpeckleWindowSize(self, speckleWindowSize: int) -> None:
-        self._speckle_window_size = c_int(speckleWindowSize, "speckleWindowSize")
-
-    def getSpeckleRange(self) -> int:
-        return self._speckle_range
-
-    def setSpeckleRange(self, speckleRange: int) -> None:
-        self._speckle_range = c_int(speckleRange, "speckleRange")
-
-    def getDisp12MaxDiff(self) -> int:
-        return self._disp12_max_diff
-
-    def setDisp12MaxDiff(self, disp12MaxDiff: int) -> None:
-        self._disp12_max_diff = c_int(disp12MaxDiff, "disp12MaxDiff")
 
     def getSmallerBlockSize(self) -> int:
         return 0  # cv2's getter always answers 0

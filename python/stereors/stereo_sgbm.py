@@ -42,7 +42,7 @@ import numpy as np
 
 from . import _core
 from ._cvcompat import c_int, cv_error
-from ._filestorage import CvFileStorage
+from ._stereo_matcher import StereoMatcher
 from .stereo_bm import StereoBM
 
 __all__ = [
@@ -79,7 +79,7 @@ def _image(value: Any, name: str) -> np.ndarray:
     return value[:, :, None] if value.ndim == 2 else value
 
 
-class StereoSGBM(CvFileStorage):
+class StereoSGBM(StereoMatcher):
     """Semi-global block matching, output identical to ``cv2.StereoSGBM``.
 
     Parameters
@@ -262,24 +262,6 @@ class StereoSGBM(CvFileStorage):
 
     # -- getters and setters (cv2's: setters store without checking) ----------------------
 
-    def getMinDisparity(self) -> int:
-        return self._min_disparity
-
-    def setMinDisparity(self, minDisparity: int) -> None:
-        self._min_disparity = c_int(minDisparity, "minDisparity")
-
-    def getNumDisparities(self) -> int:
-        return self._num_disparities
-
-    def setNumDisparities(self, numDisparities: int) -> None:
-        self._num_disparities = c_int(numDisparities, "numDisparities")
-
-    def getBlockSize(self) -> int:
-        return self._block_size
-
-    def setBlockSize(self, blockSize: int) -> None:
-        self._block_size = c_int(blockSize, "blockSize")
-
     def getP1(self) -> int:
         return self._p1
 
@@ -292,12 +274,6 @@ class StereoSGBM(CvFileStorage):
     def setP2(self, P2: int) -> None:
         self._p2 = c_int(P2, "P2")
 
-    def getDisp12MaxDiff(self) -> int:
-        return self._disp12_max_diff
-
-    def setDisp12MaxDiff(self, disp12MaxDiff: int) -> None:
-        self._disp12_max_diff = c_int(disp12MaxDiff, "disp12MaxDiff")
-
     def getPreFilterCap(self) -> int:
         return self._pre_filter_cap
 
@@ -309,18 +285,6 @@ class StereoSGBM(CvFileStorage):
 
     def setUniquenessRatio(self, uniquenessRatio: int) -> None:
         self._uniqueness_ratio = c_int(uniquenessRatio, "uniquenessRatio")
-
-    def getSpeckleWindowSize(self) -> int:
-        return self._speckle_window_size
-
-    def setSpeckleWindowSize(self, speckleWindowSize: int) -> None:
-        self._speckle_window_size = c_int(speckleWindowSize, "speckleWindowSize")
-
-    def getSpeckleRange(self) -> int:
-        return self._speckle_range
-
-    def setSpeckleRange(self, speckleRange: int) -> None:
-        self._speckle_range = c_int(speckleRange, "speckleRange")
 
     def getMode(self) -> int:
         return self._mode
