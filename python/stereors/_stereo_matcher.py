@@ -1,4 +1,5 @@
-"""cv::StereoMatcher: the parameters StereoBM and StereoSGBM share, with cv2's getters and
+"""cv::StereoMatcher: the parameters StereoBM and StereoSGBM share (cv2's StereoMatcher
+fields plus uniquenessRatio, which both declare), with cv2's getters and
 setters (setters store any int without checking, as cv2's do; compute() checks)."""
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ class StereoMatcher(CvFileStorage):
     _speckle_window_size: int
     _speckle_range: int
     _disp12_max_diff: int
+    _uniqueness_ratio: int
 
     def getMinDisparity(self) -> int:
         return self._min_disparity
@@ -48,6 +50,12 @@ class StereoMatcher(CvFileStorage):
 
     def setSpeckleRange(self, speckleRange: int) -> None:
         self._speckle_range = c_int(speckleRange, "speckleRange")
+
+    def getUniquenessRatio(self) -> int:
+        return self._uniqueness_ratio
+
+    def setUniquenessRatio(self, uniquenessRatio: int) -> None:
+        self._uniqueness_ratio = c_int(uniquenessRatio, "uniquenessRatio")
 
     def getDisp12MaxDiff(self) -> int:
         return self._disp12_max_diff

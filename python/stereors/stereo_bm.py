@@ -269,12 +269,6 @@ class StereoBM(StereoMatcher):
     def setTextureThreshold(self, textureThreshold: int) -> None:
         self._texture_threshold = c_int(textureThreshold, "textureThreshold")
 
-    def getUniquenessRatio(self) -> int:
-        return self._uniqueness_ratio
-
-    def setUniquenessRatio(self, uniquenessRatio: int) -> None:
-        self._uniqueness_ratio = c_int(uniquenessRatio, "uniquenessRatio")
-
     def getSmallerBlockSize(self) -> int:
         return 0  # cv2's getter always answers 0
 

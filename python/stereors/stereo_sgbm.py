@@ -280,12 +280,6 @@ class StereoSGBM(StereoMatcher):
     def setPreFilterCap(self, preFilterCap: int) -> None:
         self._pre_filter_cap = c_int(preFilterCap, "preFilterCap")
 
-    def getUniquenessRatio(self) -> int:
-        return self._uniqueness_ratio
-
-    def setUniquenessRatio(self, uniquenessRatio: int) -> None:
-        self._uniqueness_ratio = c_int(uniquenessRatio, "uniquenessRatio")
-
     def getMode(self) -> int:
         return self._mode
 
@@ -293,21 +287,5 @@ class StereoSGBM(StereoMatcher):
         self._mode = c_int(mode, "mode")
 
 
-def StereoSGBM_create(
-    minDisparity: int = 0,
-    numDisparities: int = 16,
-    blockSize: int = 3,
-    P1: int = 0,
-    P2: int = 0,
-    disp12MaxDiff: int = 0,
-    preFilterCap: int = 0,
-    uniquenessRatio: int = 0,
-    speckleWindowSize: int = 0,
-    speckleRange: int = 0,
-    mode: int = MODE_SGBM,
-) -> StereoSGBM:
-    """A new :class:`StereoSGBM` (cv2.StereoSGBM_create)."""
-    return StereoSGBM(
-        minDisparity, numDisparities, blockSize, P1, P2, disp12MaxDiff, preFilterCap,
-        uniquenessRatio, speckleWindowSize, speckleRange, mode,
-    )  # fmt: skip
+# cv2's module-level alias of the factory (one definition, two names, as in cv2).
+StereoSGBM_create = StereoSGBM.create
