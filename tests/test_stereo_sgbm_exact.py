@@ -168,6 +168,21 @@ def test_identical_for_1_2_and_4_threads():
     assert len(set(digests.values())) == 1, digests
 
 
+def test_identical_with_avx512_avx2_and_portable_kernels():
+    # STEREORS_SIMD caps the instruction set the kernels are dispatched to; the portable
+    # build must give the same bytes as the vector builds (on a CPU without AVX-512 the
+    # capped runs coincide, and the test still compares what the CPU has).
+    def digest(level: str | None) -> str:
+        env = {k: v for k, v in os.environ.items() if k != "STEREORS_SIMD"}
+        if level:
+            env["STEREORS_SIMD"] = level
+        return subprocess.run([sys.executable, "-c", _THREADS_SCRIPT], env=env, capture_output=True, text=True,
+                              check=True).stdout.strip()  # fmt: skip
+
+    digests = {level: digest(level) for level in (None, "avx2", "portable")}
+    assert len(set(digests.values())) == 1, digests
+
+
 def test_one_matcher_shared_by_python_threads_gives_the_sequential_results():
     matcher = stereors.StereoSGBM.create(0, 32, 5, 200, 800, 1, 31, 10, 50, 2, stereors.StereoSGBM.MODE_HH)
     pairs = [textured_pair(s, 60, 140, 1 + 2 * (s % 2), 3 + s, 3) for s in range(6)]

@@ -27,8 +27,11 @@ enum Order {
     SubThenAdd,
 }
 
-/// Produces the C' rows of one image (or one 3WAY stripe) in order.
-pub struct CostRows<'a> {
+/// How C' rows are formed from the images: one row of horizontal sums H(k) (the pixel
+/// costs of row k summed over the window's columns) and one row of C' from the previous
+/// C' row and two H rows. Each call is self-contained, so rows can be produced by
+/// different threads as long as each C' row follows the previous one.
+pub struct BoxSum<'a> {
     left: ArrayView3<'a, u8>,
     right: ArrayView3<'a, u8>,
     geom: Geometry,
@@ -38,15 +41,16 @@ pub struct CostRows<'a> {
     p2: i16,
     rules: BoxRules,
     start: usize,
-    parallel: bool,
-    ring: Vec<i16>,
-    ring_rows: usize,
-    computed: usize,
-    next_row: usize,
-    cprev: Vec<i16>,
 }
 
-impl<'a> CostRows<'a> {
+/// Per-thread buffers of [`BoxSum::hsum_row`].
+#[derive(Default)]
+pub struct HsumScratch {
+    planes: PixelCostScratch,
+    pix: Vec<i16>,
+}
+
+impl<'a> BoxSum<'a> {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         left: ArrayView3<'a, u8>,
@@ -57,89 +61,34 @@ impl<'a> CostRows<'a> {
         p2: i16,
         rules: BoxRules,
         start: usize,
-        max_block_rows: usize,
-        parallel: bool,
-    ) -> Result<Self> {
-        let row_len = geom.width1 * geom.nd;
-        let ring_rows = max_block_rows + 2 * sh2 + 2;
-        Ok(CostRows {
-            left,
-            right,
-            geom,
-            ftz,
-            sw2,
-            sh2,
-            p2,
-            rules,
-            start,
-            parallel,
-            ring: super::alloc_i16(ring_rows * row_len, "horizontal sums")?,
-            ring_rows,
-            computed: start,
-            next_row: start,
-            cprev: super::alloc_i16(row_len, "cost row")?,
-        })
+    ) -> Self {
+        BoxSum { left, right, geom, ftz, sw2, sh2, p2, rules, start }
     }
 
-    fn row_len(&self) -> usize {
+    pub fn row_len(&self) -> usize {
         self.geom.width1 * self.geom.nd
     }
 
-    fn hsum(&self, k: usize) -> &[i16] {
-        let n = self.row_len();
-        let s = (k % self.ring_rows) * n;
-        &self.ring[s..s + n]
-    }
-
-    /// Horizontal sums of rows `[computed, end)`.
-    fn compute_hsums(&mut self, end: usize) {
-        let (first, n, ring_rows) = (self.computed, self.row_len(), self.ring_rows);
-        if end <= first {
-            return;
-        }
-        let mut ring = std::mem::take(&mut self.ring);
-        let this = &*self;
-        let job = |slot: usize, out: &mut [i16], scratch: &mut (PixelCostScratch, Vec<i16>)| {
-            // The row held by this slot among the new ones.
-            let k = first + (slot + ring_rows - first % ring_rows) % ring_rows;
-            if k >= end {
-                return;
-            }
-            let (pcs, pix) = scratch;
-            pix.resize(n, 0);
-            pixel_cost_row(&this.left, &this.right, k, &this.geom, this.ftz, pcs, pix);
-            this.hsum_row(k, pix, out);
-        };
-        if this.parallel {
-            ring.par_chunks_mut(n).enumerate().for_each_init(
-                || (PixelCostScratch::default(), Vec::new()),
-                |s, (i, out)| job(i, out, s),
-            );
-        } else {
-            let mut s = (PixelCostScratch::default(), Vec::new());
-            ring.chunks_mut(n)
-                .enumerate()
-                .for_each(|(i, out)| job(i, out, &mut s));
-        }
-        self.ring = ring;
-        self.computed = end;
-    }
-
-    /// cv2 computes row k's sums while producing output row `k - SH2` (or the first row):
-    /// that row decides the operation order.
-    fn hsum_row(&self, k: usize, pix: &[i16], out: &mut [i16]) {
+    /// H(k) into `out`. cv2 computes row k's sums while producing output row `k - SH2` (or
+    /// the first row): that row decides the operation order.
+    pub fn hsum_row(&self, k: usize, scratch: &mut HsumScratch, out: &mut [i16]) {
         let (nd, w1, sw2) = (self.geom.nd, self.geom.width1, self.sw2);
+        let pix = &mut scratch.pix;
+        pix.resize(self.row_len(), 0);
+        pixel_cost_row(&self.left, &self.right, k, &self.geom, self.ftz, &mut scratch.planes, pix);
+        let pix = &scratch.pix[..];
         let order = match self.rules {
             BoxRules::ThreeWay => Order::AddThenSub,
             _ if k > self.start + self.sh2 => Order::SubThenAdd,
             _ => Order::AddThenSub,
         };
         let col = |x: usize| &pix[x * nd..(x + 1) * nd];
+        let whole = [(0, w1)];
         let ranges = match &self.rules {
-            BoxRules::Hh4 { ranges } => ranges.clone(),
-            _ => vec![(0, w1)],
+            BoxRules::Hh4 { ranges } => &ranges[..],
+            _ => &whole[..],
         };
-        for &(x1, x2) in &ranges {
+        for &(x1, x2) in ranges {
             if x1 >= x2 {
                 continue;
             }
@@ -150,114 +99,190 @@ impl<'a> CostRows<'a> {
                     first.fill(0);
                     for j in x1 as i64 - sw2 as i64..=(x1 + sw2) as i64 {
                         let xb = j.clamp(0, w1 as i64 - 1) as usize;
-                        first
-                            .iter_mut()
-                            .zip(col(xb))
-                            .for_each(|(a, &b)| *a = sat_add(*a, b));
+                        first.iter_mut().zip(col(xb)).for_each(|(a, &b)| *a = sat_add(*a, b));
                     }
                 }
                 _ => {
                     // pix[0]*(SW2+1) + pix[1..=SW2]; SW2 < width1 is checked by the caller.
-                    first
-                        .iter_mut()
-                        .zip(col(0))
-                        .for_each(|(a, &b)| *a = sat_mul(b, sw2 as i32 + 1));
+                    first.iter_mut().zip(col(0)).for_each(|(a, &b)| *a = sat_mul(b, sw2 as i32 + 1));
                     for j in 1..=sw2 {
-                        first
-                            .iter_mut()
-                            .zip(col(j))
-                            .for_each(|(a, &b)| *a = sat_add(*a, b));
+                        first.iter_mut().zip(col(j)).for_each(|(a, &b)| *a = sat_add(*a, b));
                     }
                 }
             }
-            for x in x1 + 1..x2 {
-                let (done, rest) = out.split_at_mut(x * nd);
-                let prev = &done[(x - 1) * nd..];
-                let add = col((x + sw2).min(w1 - 1));
-                let sub = col(x.saturating_sub(sw2 + 1));
-                slide(&mut rest[..nd], prev, add, sub, order);
+            if order == Order::AddThenSub {
+                slide_columns_add_sub(out, pix, nd, w1, sw2, x1, x2);
+            } else {
+                slide_columns_sub_add(out, pix, nd, w1, sw2, x1, x2);
             }
         }
     }
 
-    /// Writes C' for rows `[next_row, next_row + out.len()/row_len)` into `out`.
-    pub fn fill(&mut self, out: &mut [i16]) {
-        let n = self.row_len();
-        let rows = out.len() / n;
-        let (h, sh2, start) = (self.geom.height, self.sh2, self.start);
-        let last = self.next_row + rows;
-        self.compute_hsums((last - 1 + sh2 + 1).min(h).max(self.computed));
-        for (i, c) in out.chunks_mut(n).enumerate() {
-            let y = self.next_row + i;
-            if y == start {
-                c.fill(self.p2);
-                for k in start..=start + sh2 {
-                    if k < h {
-                        let scale = if k == start { sh2 as i32 + 1 } else { 1 };
-                        c.iter_mut()
-                            .zip(self.hsum(k))
-                            .for_each(|(a, &b)| *a = sat_add(*a, sat_mul(b, scale)));
-                    } else {
-                        c.iter_mut()
-                            .zip(self.hsum(h - 1))
-                            .for_each(|(a, &b)| *a = sat_add(*a, b));
-                    }
-                }
-            } else {
-                let k = y + sh2;
-                let sub = self.hsum((y as i64 - sh2 as i64 - 1).max(start as i64) as usize);
-                let add = self.hsum(k.min(h - 1));
-                match (&self.rules, k < h) {
-                    (BoxRules::Full, true) => {
-                        let nd = self.geom.nd;
-                        slide(
-                            &mut c[..nd],
-                            &self.cprev[..nd],
-                            &add[..nd],
-                            &sub[..nd],
-                            Order::AddThenSub,
-                        );
-                        slide(
-                            &mut c[nd..],
-                            &self.cprev[nd..],
-                            &add[nd..],
-                            &sub[nd..],
-                            Order::SubThenAdd,
-                        );
-                    }
-                    (BoxRules::Full, false) => slide(c, &self.cprev, add, sub, Order::SubThenAdd),
-                    (BoxRules::ThreeWay, _) => slide(c, &self.cprev, add, sub, Order::AddThenSub),
-                    (BoxRules::Hh4 { ranges }, true) => {
-                        let nd = self.geom.nd;
-                        for &(x1, x2) in ranges {
-                            if x1 >= x2 {
-                                continue;
-                            }
-                            let (a, b) = (x1 * nd, (x1 + 1) * nd);
-                            slide(
-                                &mut c[a..b],
-                                &self.cprev[a..b],
-                                &add[a..b],
-                                &sub[a..b],
-                                Order::AddThenSub,
-                            );
-                            let e = x2 * nd;
-                            slide(
-                                &mut c[b..e],
-                                &self.cprev[b..e],
-                                &add[b..e],
-                                &sub[b..e],
-                                Order::SubThenAdd,
-                            );
-                        }
-                    }
-                    // cv2's HH4 never accumulates the bottom rows (spec 3.4).
-                    (BoxRules::Hh4 { .. }, false) => c.fill(self.p2),
+    /// The H rows C'(y) needs that no earlier C' row needed: all of `start..=start+SH2`
+    /// for the first row, then row `y + SH2` while it lies in the image.
+    pub fn new_hsum_rows(&self, y: usize) -> std::ops::Range<usize> {
+        let h = self.geom.height;
+        if y == self.start {
+            self.start..(self.start + self.sh2 + 1).min(h)
+        } else if y + self.sh2 < h {
+            y + self.sh2..y + self.sh2 + 1
+        } else {
+            0..0
+        }
+    }
+
+    /// The oldest H row C'(y) reads.
+    pub fn oldest_hsum_row(&self, y: usize) -> usize {
+        if y == self.start {
+            self.start
+        } else {
+            (y as i64 - self.sh2 as i64 - 1).max(self.start as i64) as usize
+        }
+    }
+
+    /// C'(y) into `out` from C'(y-1) = `prev` (unused for the first row) and the H rows
+    /// given by `hsum(k)`.
+    pub fn cost_row<'h>(&self, y: usize, prev: &[i16], hsum: impl Fn(usize) -> &'h [i16], out: &mut [i16]) {
+        let (h, sh2, start, nd) = (self.geom.height, self.sh2, self.start, self.geom.nd);
+        let c = out;
+        if y == start {
+            c.fill(self.p2);
+            for k in start..=start + sh2 {
+                if k < h {
+                    let scale = if k == start { sh2 as i32 + 1 } else { 1 };
+                    c.iter_mut().zip(hsum(k)).for_each(|(a, &b)| *a = sat_add(*a, sat_mul(b, scale)));
+                } else {
+                    c.iter_mut().zip(hsum(h - 1)).for_each(|(a, &b)| *a = sat_add(*a, b));
                 }
             }
-            self.cprev.copy_from_slice(c);
+            return;
         }
+        let k = y + sh2;
+        let sub = hsum(self.oldest_hsum_row(y));
+        let add = hsum(k.min(h - 1));
+        match (&self.rules, k < h) {
+            (BoxRules::Full, true) => {
+                slide(&mut c[..nd], &prev[..nd], &add[..nd], &sub[..nd], Order::AddThenSub);
+                slide(&mut c[nd..], &prev[nd..], &add[nd..], &sub[nd..], Order::SubThenAdd);
+            }
+            (BoxRules::Full, false) => slide(c, prev, add, sub, Order::SubThenAdd),
+            (BoxRules::ThreeWay, _) => slide(c, prev, add, sub, Order::AddThenSub),
+            (BoxRules::Hh4 { ranges }, true) => {
+                for &(x1, x2) in ranges {
+                    if x1 >= x2 {
+                        continue;
+                    }
+                    let (a, b, e) = (x1 * nd, (x1 + 1) * nd, x2 * nd);
+                    slide(&mut c[a..b], &prev[a..b], &add[a..b], &sub[a..b], Order::AddThenSub);
+                    slide(&mut c[b..e], &prev[b..e], &add[b..e], &sub[b..e], Order::SubThenAdd);
+                }
+            }
+            // cv2's HH4 never accumulates the bottom rows (spec 3.4).
+            (BoxRules::Hh4 { .. }, false) => c.fill(self.p2),
+        }
+    }
+}
+
+/// Produces the C' rows of one image (or one 3WAY stripe) in order, keeping a ring of the
+/// H rows still needed.
+pub struct CostRows<'a> {
+    sums: BoxSum<'a>,
+    parallel: bool,
+    ring: Vec<i16>,
+    ring_rows: usize,
+    computed: usize,
+    next_row: usize,
+    cprev: Vec<i16>,
+}
+
+impl<'a> CostRows<'a> {
+    /// Rows are produced `max_block_rows` at a time at most; with `parallel`, the H rows of
+    /// a block are computed in parallel.
+    pub fn new(sums: BoxSum<'a>, max_block_rows: usize, parallel: bool) -> Result<Self> {
+        let row_len = sums.row_len();
+        let ring_rows = max_block_rows + 2 * sums.sh2 + 2;
+        let start = sums.start;
+        Ok(CostRows {
+            sums,
+            parallel,
+            ring: super::alloc_i16(ring_rows * row_len, "horizontal sums")?,
+            ring_rows,
+            computed: start,
+            next_row: start,
+            cprev: super::alloc_i16(row_len, "cost row")?,
+        })
+    }
+
+    fn hsum(&self, k: usize) -> &[i16] {
+        let n = self.sums.row_len();
+        let s = (k % self.ring_rows) * n;
+        &self.ring[s..s + n]
+    }
+
+    /// Horizontal sums of rows `[computed, end)`.
+    fn compute_hsums(&mut self, end: usize) {
+        let (first, n, ring_rows) = (self.computed, self.sums.row_len(), self.ring_rows);
+        if end <= first {
+            return;
+        }
+        let mut ring = std::mem::take(&mut self.ring);
+        let sums = &self.sums;
+        let job = |slot: usize, out: &mut [i16], scratch: &mut HsumScratch| {
+            // The row held by this slot among the new ones.
+            let k = first + (slot + ring_rows - first % ring_rows) % ring_rows;
+            if k < end {
+                sums.hsum_row(k, scratch, out);
+            }
+        };
+        if self.parallel {
+            ring.par_chunks_mut(n).enumerate().for_each_init(HsumScratch::default, |s, (i, out)| job(i, out, s));
+        } else {
+            let mut s = HsumScratch::default();
+            ring.chunks_mut(n).enumerate().for_each(|(i, out)| job(i, out, &mut s));
+        }
+        self.ring = ring;
+        self.computed = end;
+    }
+
+    /// Writes C' for rows `[next_row, next_row + out.len()/row_len)` into `out`.
+    pub fn fill(&mut self, out: &mut [i16]) {
+        let n = self.sums.row_len();
+        let rows = out.len() / n;
+        let (h, sh2) = (self.sums.geom.height, self.sums.sh2);
+        let last = self.next_row + rows;
+        self.compute_hsums((last - 1 + sh2 + 1).min(h).max(self.computed));
+        let mut cprev = std::mem::take(&mut self.cprev);
+        for (i, c) in out.chunks_mut(n).enumerate() {
+            self.sums.cost_row(self.next_row + i, &cprev, |k| self.hsum(k), c);
+            cprev.copy_from_slice(c);
+        }
+        self.cprev = cprev;
         self.next_row = last;
+    }
+}
+
+crate::multiversion!(fn slide_columns_add_sub(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize) => slide_columns_add_sub_body);
+crate::multiversion!(fn slide_columns_sub_add(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize) => slide_columns_sub_add_body);
+
+#[inline(always)]
+fn slide_columns_add_sub_body(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize) {
+    slide_columns(out, pix, nd, w1, sw2, x1, x2, slide_add_sub_body)
+}
+
+#[inline(always)]
+fn slide_columns_sub_add_body(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize) {
+    slide_columns(out, pix, nd, w1, sw2, x1, x2, slide_sub_add_body)
+}
+
+/// The horizontal window slid along columns `x1 + 1..x2` of one row (column x1 is set).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn slide_columns(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16])) {
+    let col = |x: usize| &pix[x * nd..(x + 1) * nd];
+    for x in x1 + 1..x2 {
+        let (done, rest) = out.split_at_mut(x * nd);
+        let prev = &done[(x - 1) * nd..];
+        slide(&mut rest[..nd], prev, col((x + sw2).min(w1 - 1)), col(x.saturating_sub(sw2 + 1)));
     }
 }
 

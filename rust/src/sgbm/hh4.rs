@@ -3,7 +3,7 @@
 //! (its multi-threaded split; this matters only once sums saturate) and never accumulates
 //! the bottom SH2 rows (spec 3.4); both are reproduced.
 
-use super::block_sum::{BoxRules, CostRows};
+use super::block_sum::{BoxRules, BoxSum, CostRows};
 use super::path::{reset_row, step, Penalties};
 use super::paths_rows::horizontal;
 use super::winner::{decide_row, RightMap};
@@ -30,18 +30,7 @@ pub fn run(left: ArrayView3<u8>, right: ArrayView3<u8>, st: &Setup) -> Result<Ar
     let rules = BoxRules::Hh4 {
         ranges: column_ranges(g.width1),
     };
-    let mut rows = CostRows::new(
-        left,
-        right,
-        g,
-        st.ftz,
-        (st.sw2, st.sh2),
-        st.p2_init,
-        rules,
-        0,
-        BATCH_ROWS,
-        true,
-    )?;
+    let mut rows = CostRows::new(BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, rules, 0), BATCH_ROWS, true)?;
     let mut c = super::alloc_i16(h * n, "MODE_HH4 cost volume")?;
     let mut s = super::alloc_i16(h * n, "MODE_HH4 path sums")?;
     for chunk in c.chunks_mut(BATCH_ROWS * n) {

@@ -12,6 +12,7 @@ mod paths_rows;
 mod pixel_cost;
 mod saturate;
 mod three_way;
+mod wavefront;
 mod winner;
 
 use crate::error::{Result, StereoError};

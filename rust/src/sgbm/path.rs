@@ -10,7 +10,7 @@
 //! Path rows are stored padded: `l[0]` and `l[nd+1]` are i16::MAX (cv2's L(q,-1) and
 //! L(q,nd)), `l[1 + d]` holds disparity d.
 
-use super::saturate::{sat16, wrap16};
+use super::saturate::{lanes, min_lanes32, min_lanes8, sat16, wrap16};
 
 pub const MAX_COST: i16 = i16::MAX;
 
@@ -63,18 +63,9 @@ pub fn reset_row(l: &mut [i16]) {
 /// row drivers, which are compiled per instruction set (`crate::multiversion!`).
 #[inline(always)]
 pub fn step(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], acc: Option<&mut [i16]>, pen: &Penalties) -> i16 {
-    let nd = cost.len();
-    let dv = pen.simd_len.min(nd);
-    let (p1, delta) = (pen.simd_p1(), pen.simd_delta(m_prev));
     match acc {
-        Some(acc) => {
-            let m = step_acc(&prev[..dv + 2], &cost[..dv], &mut out[1..dv + 1], &mut acc[..dv], p1, delta);
-            if dv < nd { tail(prev, m_prev, cost, out, Some(acc), pen, dv, m) } else { m }
-        }
-        None => {
-            let m = step_plain(&prev[..dv + 2], &cost[..dv], &mut out[1..dv + 1], p1, delta);
-            if dv < nd { tail(prev, m_prev, cost, out, None, pen, dv, m) } else { m }
-        }
+        Some(acc) => paths::<1, true, false>([prev], [m_prev], cost, [out], acc, pen)[0],
+        None => paths::<1, false, false>([prev], [m_prev], cost, [out], &mut [], pen)[0],
     }
 }
 
@@ -99,71 +90,92 @@ fn tail(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], mut acc: Optio
     m
 }
 
+/// The four paths into one pixel of a forward pass at once: from the previous pixel of
+/// the row (`prev[0]`) and from the previous row's pixels at x-1, x and x+1
+/// (`prev[1..]`). `acc = sat(sat(sat(sat(acc + L0) + L1) + L2) + L3)`, the per-element
+/// order of cv2, in one pass over `acc`; with `FRESH`, `acc` starts at 0 (cv2's first
+/// pass writes its sums). Returns the four minima.
 #[inline(always)]
-fn step_plain(prev: &[i16], cost: &[i16], out: &mut [i16], p1: i16, delta: i16) -> i16 {
-    let n = cost.len().min(out.len()).min(prev.len().saturating_sub(2));
-    let (lo, mid, hi) = (&prev[..n], &prev[1..n + 1], &prev[2..n + 2]);
-    let (cost, out) = (&cost[..n], &mut out[..n]);
-    let mut m = MAX_COST;
-    for i in 0..n {
-        let best = mid[i].min(lo[i].saturating_add(p1)).min(hi[i].saturating_add(p1)).min(delta);
-        let l = best.saturating_sub(delta).saturating_add(cost[i]);
-        out[i] = l;
-        m = m.min(l);
-    }
-    m
+pub fn step4<const FRESH: bool>(prev: [&[i16]; 4], m_prev: [i16; 4], cost: &[i16], out: [&mut [i16]; 4], acc: &mut [i16], pen: &Penalties) -> [i16; 4] {
+    paths::<4, true, FRESH>(prev, m_prev, cost, out, acc, pen)
 }
 
+/// K paths into one pixel; with `ACC`, `acc = sat(...sat(acc + L0)... + L(K-1))` (from 0
+/// with `FRESH`). The SIMD part runs in fixed chunks of 32 and then 8 lanes, each lane
+/// operation written once per chunk so that it compiles to whole vector instructions
+/// (a plain loop over 64 disparities would leave the widest vectors unused).
 #[inline(always)]
-fn step_acc(prev: &[i16], cost: &[i16], out: &mut [i16], acc: &mut [i16], p1: i16, delta: i16) -> i16 {
-    let n = cost.len().min(out.len()).min(acc.len()).min(prev.len().saturating_sub(2));
-    let (lo, mid, hi) = (&prev[..n], &prev[1..n + 1], &prev[2..n + 2]);
-    let (cost, out, acc) = (&cost[..n], &mut out[..n], &mut acc[..n]);
-    let mut m = MAX_COST;
-    for i in 0..n {
-        let best = mid[i].min(lo[i].saturating_add(p1)).min(hi[i].saturating_add(p1)).min(delta);
-        let l = best.saturating_sub(delta).saturating_add(cost[i]);
-        out[i] = l;
-        m = m.min(l);
-        acc[i] = acc[i].saturating_add(l);
-    }
-    m
-}
-
-/// Three paths into the same pixel at once (MODE_SGBM/HH's directions from the previous
-/// row): `acc = sat(sat(sat(acc + L1) + L2) + L3)`, the per-element order of cv2, with one
-/// pass over `acc`. Returns (M1, M2, M3).
-#[inline(always)]
-pub fn step3(prev: [&[i16]; 3], m_prev: [i16; 3], cost: &[i16], out: [&mut [i16]; 3], acc: &mut [i16], pen: &Penalties) -> [i16; 3] {
+fn paths<const K: usize, const ACC: bool, const FRESH: bool>(prev: [&[i16]; K], m_prev: [i16; K], cost: &[i16], out: [&mut [i16]; K], acc: &mut [i16], pen: &Penalties) -> [i16; K] {
     let nd = cost.len();
     let dv = pen.simd_len.min(nd);
-    let [o1, o2, o3] = out;
     let (p1, d) = (pen.simd_p1(), m_prev.map(|m| pen.simd_delta(m)));
-    let mut m = [MAX_COST; 3];
+    let mut out = out;
+    let n = out.iter().map(|r| r.len()).chain(prev.iter().map(|r| r.len())).fold(dv + 2, usize::min).saturating_sub(2);
+    let n = if ACC { n.min(acc.len()) } else { n };
+    let mut m = [MAX_COST; K];
     {
-        let n = dv.min(acc.len()).min(o1.len().saturating_sub(2)).min(o2.len().saturating_sub(2)).min(o3.len().saturating_sub(2));
-        let n = n.min(prev[0].len().saturating_sub(2)).min(prev[1].len().saturating_sub(2)).min(prev[2].len().saturating_sub(2));
-        let (a, c) = (&mut acc[..n], &cost[..n]);
-        let (q1, q2, q3) = (&prev[0][..n + 2], &prev[1][..n + 2], &prev[2][..n + 2]);
-        let (w1, w2, w3) = (&mut o1[1..n + 1], &mut o2[1..n + 1], &mut o3[1..n + 1]);
-        for i in 0..n {
-            let l1 = q1[i + 1].min(q1[i].saturating_add(p1)).min(q1[i + 2].saturating_add(p1)).min(d[0]).saturating_sub(d[0]).saturating_add(c[i]);
-            let l2 = q2[i + 1].min(q2[i].saturating_add(p1)).min(q2[i + 2].saturating_add(p1)).min(d[1]).saturating_sub(d[1]).saturating_add(c[i]);
-            let l3 = q3[i + 1].min(q3[i].saturating_add(p1)).min(q3[i + 2].saturating_add(p1)).min(d[2]).saturating_sub(d[2]).saturating_add(c[i]);
-            w1[i] = l1;
-            w2[i] = l2;
-            w3[i] = l3;
-            m[0] = m[0].min(l1);
-            m[1] = m[1].min(l2);
-            m[2] = m[2].min(l3);
-            a[i] = a[i].saturating_add(l1).saturating_add(l2).saturating_add(l3);
+        let q = prev.map(|p| &p[..n + 2]);
+        let c = &cost[..n];
+        let mut w: [&mut [i16]; K] = out.each_mut().map(|o| &mut o[1..n + 1]);
+        let a: &mut [i16] = if ACC { &mut acc[..n] } else { &mut [] };
+        let mut i = 0;
+        let mut m32 = [[MAX_COST; 32]; K];
+        while i + 32 <= n {
+            chunk::<32, K, ACC, FRESH>(i, &q, c, &mut w, a, p1, &d, &mut m32);
+            i += 32;
+        }
+        let mut m8 = [[MAX_COST; 8]; K];
+        while i + 8 <= n {
+            chunk::<8, K, ACC, FRESH>(i, &q, c, &mut w, a, p1, &d, &mut m8);
+            i += 8;
+        }
+        for k in 0..K {
+            m[k] = min_lanes32(m32[k]).min(min_lanes8(m8[k]));
+        }
+        // (n is a multiple of 8 unless the rows were short; finish any rest lane by lane)
+        while i < n {
+            chunk::<1, K, ACC, FRESH>(i, &q, c, &mut w, a, p1, &d, &mut [[MAX_COST; 1]; K]);
+            for k in 0..K {
+                m[k] = m[k].min(w[k][i]);
+            }
+            i += 1;
         }
     }
     if dv < nd {
-        // per element the order is still L1, L2, L3
-        m[0] = tail(prev[0], m_prev[0], cost, o1, Some(&mut *acc), pen, dv, m[0]);
-        m[1] = tail(prev[1], m_prev[1], cost, o2, Some(&mut *acc), pen, dv, m[1]);
-        m[2] = tail(prev[2], m_prev[2], cost, o3, Some(&mut *acc), pen, dv, m[2]);
+        if ACC && FRESH {
+            acc[dv..nd].fill(0);
+        }
+        // per element the order is still L0, L1, ...
+        for (k, o) in out.into_iter().enumerate() {
+            let acc = if ACC { Some(&mut *acc) } else { None };
+            m[k] = tail(prev[k], m_prev[k], cost, o, acc, pen, dv, m[k]);
+        }
     }
     m
+}
+
+#[inline(always)]
+fn load<const L: usize>(s: &[i16], i: usize) -> [i16; L] {
+    s[i..i + L].try_into().expect("chunk in bounds")
+}
+
+/// Lanes `i..i + L` of the K paths.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn chunk<const L: usize, const K: usize, const ACC: bool, const FRESH: bool>(i: usize, q: &[&[i16]; K], c: &[i16], w: &mut [&mut [i16]; K], a: &mut [i16], p1: i16, d: &[i16; K], m: &mut [[i16; L]; K]) {
+    let cv = load::<L>(c, i);
+    let mut s = if ACC && !FRESH { load::<L>(a, i) } else { [0; L] };
+    for k in 0..K {
+        let (lo, mid, hi) = (load::<L>(q[k], i), load::<L>(q[k], i + 1), load::<L>(q[k], i + 2));
+        let dk = d[k];
+        let l: [i16; L] = lanes(|j| mid[j].min(lo[j].saturating_add(p1)).min(hi[j].saturating_add(p1)).min(dk).saturating_sub(dk).saturating_add(cv[j]));
+        w[k][i..i + L].copy_from_slice(&l);
+        m[k] = lanes(|j| m[k][j].min(l[j]));
+        if ACC {
+            s = if FRESH && k == 0 { l } else { lanes(|j| s[j].saturating_add(l[j])) };
+        }
+    }
+    if ACC {
+        a[i..i + L].copy_from_slice(&s);
+    }
 }

@@ -2,13 +2,8 @@
 //! one row (sequential in x), and the three paths from the previous row (from x-1, x and
 //! x+1), which are independent across x and run in parallel.
 
-use super::path::{reset_row, step, step3, Penalties};
+use super::path::{reset_row, step, step4, Penalties};
 use super::winner::{Decision, RightMap, RowDecider};
-use rayon::prelude::*;
-
-/// Columns per parallel task of the vertical step: enough work per task (a few hundred
-/// disparity vectors) that scheduling costs stay small.
-const COLUMNS_PER_TASK: usize = 32;
 
 crate::multiversion!(pub fn horizontal(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &Penalties, buf: &mut Vec<i16>) => horizontal_body);
 
@@ -35,76 +30,80 @@ fn horizontal_body(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &P
     }
 }
 
-/// Path rows of the three vertical-ish directions: `(width1 + 2)` columns (one zero column
-/// each side for predecessors outside the image) x 3 directions x `(nd + 2)` padded values.
-pub struct VerticalRows {
-    nd: usize,
-    width1: usize,
+/// Values per padded column of a pass's path rows: the three directions from the
+/// previous row, each `nd + 2` values with the MAX guards (`path::reset_row`).
+pub fn path_column_len(nd: usize) -> usize {
+    3 * (nd + 2)
+}
+
+/// A padded path row of `width1 + 2` columns (a column of "no predecessor" each side)
+/// with no predecessor anywhere: the state before a pass's first row.
+pub fn reset_path_row(row: &mut [i16], nd: usize) {
+    row.chunks_mut(nd + 2).for_each(reset_row);
+}
+
+/// The horizontal path of a row in progress, carried from one block of columns to the next.
+pub struct RowPath {
     prev: Vec<i16>,
     cur: Vec<i16>,
-    m_prev: Vec<i16>,
-    m_cur: Vec<i16>,
+    m: i16,
 }
 
-impl VerticalRows {
-    pub fn new(width1: usize, nd: usize) -> crate::Result<Self> {
-        let n = (width1 + 2) * 3 * (nd + 2);
-        let mut v = VerticalRows {
-            nd,
-            width1,
-            prev: super::alloc_i16(n, "path rows")?,
-            cur: super::alloc_i16(n, "path rows")?,
-            m_prev: vec![0; (width1 + 2) * 3],
-            m_cur: vec![0; (width1 + 2) * 3],
-        };
-        v.reset();
-        Ok(v)
+impl RowPath {
+    pub fn new(nd: usize) -> Self {
+        let mut p = RowPath { prev: vec![0; nd + 2], cur: vec![0; nd + 2], m: 0 };
+        p.reset();
+        p
     }
 
-    /// No predecessor row (the start of a pass).
+    /// No predecessor: the start of a row.
     pub fn reset(&mut self) {
-        for buf in [&mut self.prev, &mut self.cur] {
-            buf.chunks_mut(self.nd + 2).for_each(reset_row);
-        }
-        self.m_prev.fill(0);
-        self.m_cur.fill(0);
-    }
-
-    /// One row: `s[x] += L1, L2, L3` in that order (predecessors at x-1, x, x+1 of the
-    /// previous row of the pass), then this row becomes the previous one.
-    pub fn advance(&mut self, c: &[i16], s: &mut [i16], pen: &Penalties) {
-        let (nd, w1) = (self.nd, self.width1);
-        let col = 3 * (nd + 2);
-        let prev = &self.prev[..];
-        let m_prev = &self.m_prev[..];
-        let cur = &mut self.cur[col..(w1 + 1) * col];
-        let m_cur = &mut self.m_cur[3..(w1 + 1) * 3];
-        cur.par_chunks_mut(col * COLUMNS_PER_TASK)
-            .zip(m_cur.par_chunks_mut(3 * COLUMNS_PER_TASK))
-            .zip(c.par_chunks(nd * COLUMNS_PER_TASK))
-            .zip(s.par_chunks_mut(nd * COLUMNS_PER_TASK))
-            .enumerate()
-            .for_each(|(t, (((cur, m_cur), c), s))| vertical_chunk(prev, m_prev, c, s, cur, m_cur, t * COLUMNS_PER_TASK, nd, pen));
-        std::mem::swap(&mut self.prev, &mut self.cur);
-        std::mem::swap(&mut self.m_prev, &mut self.m_cur);
+        reset_row(&mut self.prev);
+        reset_row(&mut self.cur);
+        self.m = 0;
     }
 }
 
-crate::multiversion!(fn vertical_chunk(prev: &[i16], m_prev: &[i16], c: &[i16], s: &mut [i16], cur: &mut [i16], m_cur: &mut [i16], x0: usize, nd: usize, pen: &Penalties) => vertical_chunk_body);
+/// A block of columns `[xa, xe)` of one row of a forward pass.
+pub struct Block<'a> {
+    /// The previous row's padded path columns `xa..xe + 2` (columns xa-1..=xe) and their
+    /// minima (3 per column).
+    pub prev: &'a [i16],
+    pub m_prev: &'a [i16],
+    /// This row's padded path columns `xa + 1..xe + 1` (columns xa..xe) and minima.
+    pub cur: &'a mut [i16],
+    pub m_cur: &'a mut [i16],
+    pub xa: usize,
+    pub xe: usize,
+    /// Columns are visited from xe-1 down to xa (the path along the row comes from the
+    /// right); otherwise from xa up.
+    pub descending: bool,
+}
 
-/// The three vertical-ish paths for the columns `x0..` of one task.
-#[allow(clippy::too_many_arguments)]
+crate::multiversion!(pub fn forward_block(c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut RowPath, fresh: bool, pen: &Penalties) => forward_block_body);
+
+/// The four paths of a forward pass for one block of a row: along the row (`row`) and from
+/// the previous row's columns x-1, x and x+1; `s[x] (+)= L0 + L1 + L2 + L3` in that order
+/// (`fresh`: the sums start here).
 #[inline(always)]
-fn vertical_chunk_body(prev: &[i16], m_prev: &[i16], c: &[i16], s: &mut [i16], cur: &mut [i16], m_cur: &mut [i16], x0: usize, nd: usize, pen: &Penalties) {
-    let col = 3 * (nd + 2);
-    let pad = nd + 2;
-    for (j, ((cx, sx), (cur, m_cur))) in c.chunks_exact(nd).zip(s.chunks_exact_mut(nd)).zip(cur.chunks_exact_mut(col).zip(m_cur.chunks_exact_mut(3))).enumerate() {
-        let x = x0 + j; // padded predecessor column of direction k: x + k
-        let q = |k: usize| &prev[(x + k) * col + k * pad..(x + k) * col + (k + 1) * pad];
-        let (o1, rest) = cur.split_at_mut(pad);
+fn forward_block_body(c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut RowPath, fresh: bool, pen: &Penalties) {
+    let nd = row.prev.len() - 2;
+    let (pad, col) = (nd + 2, path_column_len(nd));
+    let Block { prev, m_prev, cur, m_cur, xa, xe, descending } = b;
+    for t in 0..xe.saturating_sub(xa) {
+        let x = if descending { xe - 1 - t } else { xa + t };
+        let j = x - xa; // padded predecessor column of direction k: j + k
+        let q = |k: usize| &prev[(j + k) * col + k * pad..(j + k) * col + (k + 1) * pad];
+        let mq = [row.m, m_prev[j * 3], m_prev[(j + 1) * 3 + 1], m_prev[(j + 2) * 3 + 2]];
+        let (o1, rest) = cur[j * col..(j + 1) * col].split_at_mut(pad);
         let (o2, o3) = rest.split_at_mut(pad);
-        let m = step3([q(0), q(1), q(2)], [m_prev[x * 3], m_prev[(x + 1) * 3 + 1], m_prev[(x + 2) * 3 + 2]], cx, [o1, o2, o3], sx, pen);
-        m_cur.copy_from_slice(&m);
+        let (cx, sx) = (&c[x * nd..(x + 1) * nd], &mut s[x * nd..(x + 1) * nd]);
+        let ins = [&row.prev[..], q(0), q(1), q(2)];
+        let outs = [&mut row.cur[..], o1, o2, o3];
+        let m = if fresh { step4::<true>(ins, mq, cx, outs, sx, pen) } else { step4::<false>(ins, mq, cx, outs, sx, pen) };
+        row.m = m[0];
+        m_cur[j * 3..j * 3 + 3].copy_from_slice(&m[1..]);
+        std::mem::swap(&mut row.prev, &mut row.cur);
     }
 }
 

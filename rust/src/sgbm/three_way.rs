@@ -3,7 +3,7 @@
 //! and box sums start afresh at each stripe's first (overlapping) row (spec 3.5). The
 //! stripes are independent, so they run in parallel with identical results.
 
-use super::block_sum::{BoxRules, CostRows};
+use super::block_sum::{BoxRules, BoxSum, CostRows};
 use super::path::{reset_row, step, Penalties};
 use super::saturate::{sat_add, wrap16};
 use super::winner::{Decision, RightMap, RowDecider};
@@ -74,18 +74,7 @@ fn stripe(
     if start >= end {
         return Ok(disp);
     }
-    let mut rows = CostRows::new(
-        left,
-        right,
-        g,
-        st.ftz,
-        (st.sw2, st.sh2),
-        st.p2_init,
-        BoxRules::ThreeWay,
-        start,
-        1,
-        false,
-    )?;
+    let mut rows = CostRows::new(BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, BoxRules::ThreeWay, start), 1, false)?;
     let pen = &st.pen;
     let pad = nd + 2;
     let mut c = super::alloc_i16(n, "cost row")?;

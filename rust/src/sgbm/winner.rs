@@ -3,7 +3,7 @@
 //! int16 in 1/16 px; invalid pixels hold `16 * (minDisparity - 1)`.
 
 use super::path::MAX_COST;
-use super::saturate::wrap16;
+use super::saturate::{lanes, min_lanes32, wrap16};
 
 /// Parameters of the decisions, already coerced as cv2 does.
 #[derive(Clone, Copy, Debug)]
@@ -33,35 +33,36 @@ pub struct RightMap {
 }
 
 /// The first disparity of minimal cost; -1 if every cost is saturated (cv2's SIMD
-/// search starts from MAX_COST and keeps only strictly smaller values). One pass over 16
-/// lanes that each keep their first minimum, then a reduction over lanes.
+/// search starts from MAX_COST and keeps only strictly smaller values). The minimum, then
+/// the first lane equal to it: two passes of whole-vector operations.
 #[inline(always)]
 fn first_min(s: &[i16]) -> (i32, i16) {
-    const L: usize = 16;
-    let mut val = [MAX_COST; L];
-    let mut pos = [i16::MAX; L];
-    let chunks = s.chunks_exact(L);
-    let rest = chunks.remainder();
-    for (k, ch) in chunks.enumerate() {
-        for l in 0..L {
-            let lt = ch[l] < val[l];
-            val[l] = if lt { ch[l] } else { val[l] };
-            pos[l] = if lt { (k * L + l) as i16 } else { pos[l] };
-        }
-    }
-    let mut m = val.iter().copied().fold(MAX_COST, i16::min);
-    let mut p = (0..L).filter(|&l| val[l] == m && m < MAX_COST).map(|l| pos[l]).min().unwrap_or(i16::MAX) as i32;
-    let base = s.len() - rest.len();
-    for (i, &v) in rest.iter().enumerate() {
-        if v < m {
-            m = v;
-            p = (base + i) as i32;
-        }
-    }
+    let m = far_fold(s, i32::MIN / 2, MAX_COST, i16::min);
     if m == MAX_COST {
         return (-1, MAX_COST);
     }
-    (p, m)
+    (first_equal(s, m), m)
+}
+
+/// The first index holding `v` (`s.len()` if none): the smallest index among equal lanes,
+/// by the same masked-minimum pattern as [`far_fold`].
+#[inline(always)]
+fn first_equal(s: &[i16], v: i16) -> i32 {
+    const L: usize = 32;
+    let chunks = s.chunks_exact(L);
+    let rest = chunks.remainder();
+    let mut acc = [i16::MAX; L];
+    for (k, ch) in chunks.enumerate() {
+        let base = (k * L) as i16;
+        let ch: &[i16; L] = ch.try_into().expect("whole chunk");
+        acc = lanes(|j| acc[j].min(if ch[j] == v { base + j as i16 } else { i16::MAX }));
+    }
+    let first = min_lanes32(acc);
+    if first != i16::MAX {
+        return first as i32;
+    }
+    let base = s.len() - rest.len();
+    rest.iter().position(|&x| x == v).map_or(s.len(), |i| base + i) as i32
 }
 
 /// 3WAY's winner on 8 int16 lanes: per lane the largest index attaining the lane
@@ -90,39 +91,56 @@ fn lane_min(s: &[i16]) -> (i32, i16) {
     (best, m)
 }
 
+/// Whether some disparity lies more than 1 away from `best`.
 #[inline(always)]
-fn slice_min(v: &[i16]) -> i16 {
-    v.iter().copied().fold(i16::MAX, i16::min)
+fn has_far(nd: usize, best: i32) -> bool {
+    best - 1 > 0 || best + 2 < nd as i32
 }
 
+/// `op` folded over the costs at disparities more than 1 away from `best`, starting from
+/// `init`: fixed chunks of 32 lanes with the near disparities masked out (one pass of whole
+/// vector instructions, where cutting the row around `best` would leave two short loops).
 #[inline(always)]
-fn slice_max(v: &[i16]) -> i16 {
-    v.iter().copied().fold(i16::MIN, i16::max)
-}
-
-/// The costs at disparities more than 1 away from `best`: the parts below and above.
-#[inline(always)]
-fn far_parts(row: &[i16], best: i32) -> (&[i16], &[i16]) {
-    let nd = row.len() as i32;
-    let (a, b) = ((best - 1).clamp(0, nd) as usize, (best + 2).clamp(0, nd) as usize);
-    (&row[..a], &row[b..])
+fn far_fold(row: &[i16], best: i32, init: i16, op: impl Fn(i16, i16) -> i16) -> i16 {
+    const L: usize = 32;
+    // best lies in [-1, nd) with nd <= 4000 (or far below 0: nothing is near), so the
+    // bounds fit i16 after clamping
+    let (lo, hi) = ((best - 1).max(-2) as i16, (best + 1).max(-2) as i16);
+    let mut acc = [init; L];
+    let chunks = row.chunks_exact(L);
+    let rest = chunks.remainder();
+    for (k, ch) in chunks.enumerate() {
+        let base = (k * L) as i16;
+        let ch: &[i16; L] = ch.try_into().expect("whole chunk");
+        acc = lanes(|j| {
+            let d = base + j as i16;
+            op(acc[j], if d < lo || d > hi { ch[j] } else { init })
+        });
+    }
+    let a: [i16; 16] = lanes(|j| op(acc[j], acc[j + 16]));
+    let b: [i16; 8] = lanes(|j| op(a[j], a[j + 8]));
+    let c: [i16; 4] = lanes(|j| op(b[j], b[j + 4]));
+    let mut r = op(op(c[0], c[2]), op(c[1], c[3]));
+    let base = row.len() - rest.len();
+    for (i, &v) in rest.iter().enumerate() {
+        let d = (base + i) as i32;
+        if (d - best).abs() > 1 {
+            r = op(r, v);
+        }
+    }
+    r
 }
 
 /// The smallest and largest far cost (None if there is no far disparity).
 #[inline(always)]
 fn far_range(row: &[i16], best: i32) -> Option<(i16, i16)> {
-    let (lo, hi) = far_parts(row, best);
-    if lo.is_empty() && hi.is_empty() {
-        return None;
-    }
-    Some((slice_min(lo).min(slice_min(hi)), slice_max(lo).max(slice_max(hi))))
+    has_far(row.len(), best).then(|| (far_fold(row, best, i16::MAX, i16::min), far_fold(row, best, i16::MIN, i16::max)))
 }
 
 /// The smallest far cost (None if there is no far disparity).
 #[inline(always)]
 fn far_min(row: &[i16], best: i32) -> Option<i16> {
-    let (lo, hi) = far_parts(row, best);
-    (!(lo.is_empty() && hi.is_empty())).then(|| slice_min(lo).min(slice_min(hi)))
+    has_far(row.len(), best).then(|| far_fold(row, best, i16::MAX, i16::min))
 }
 
 /// cv2's uniqueness test: some disparity more than 1 from `best` has
@@ -144,6 +162,50 @@ fn not_unique(row: &[i16], best: i32, min_s: i16, u: i32) -> bool {
     } else {
         far_range(row, best).is_some_and(|(_, mx)| (mx as i32) * f < rhs)
     }
+}
+
+/// The winner (first minimum) and its cost, or None when cv2's uniqueness test rejects it.
+/// For the usual ratios (0 < 100 - u <= 65535) the test is `S[d] < T` for some far d with
+/// T = ceil(100 minS / (100 - u)), decided with the winner's search in one pass that
+/// counts the disparities below T; the near ones are then taken off the count.
+#[inline(always)]
+fn unique_winner(row: &[i16], u: i32) -> Option<(i32, i16)> {
+    let nd = row.len();
+    let min_s = far_fold(row, i32::MIN / 2, MAX_COST, i16::min);
+    let f = 100i32.wrapping_sub(u);
+    if u == 0 || min_s == MAX_COST || !(1..=65535).contains(&f) {
+        let (best, min_s) = first_min(row);
+        return (!not_unique(row, best, min_s, u)).then_some((best, min_s));
+    }
+    let t = -(-(min_s as i32 * 100)).div_euclid(f);
+    if t > i16::MAX as i32 {
+        // every cost is below T: unique only when no disparity is far from the winner
+        let best = first_equal(row, min_s);
+        return (!has_far(nd, best)).then_some((best, min_s));
+    }
+    let t = t.max(i16::MIN as i32) as i16;
+    const L: usize = 32;
+    let chunks = row.chunks_exact(L);
+    let rest = chunks.remainder();
+    let (mut pos, mut below) = ([i16::MAX; L], [0i16; L]);
+    for (k, ch) in chunks.enumerate() {
+        let base = (k * L) as i16;
+        let ch: &[i16; L] = ch.try_into().expect("whole chunk");
+        pos = lanes(|j| pos[j].min(if ch[j] == min_s { base + j as i16 } else { i16::MAX }));
+        below = lanes(|j| below[j] + (ch[j] < t) as i16);
+    }
+    let mut best = min_lanes32(pos) as i32;
+    let mut count = below.iter().map(|&c| c as i32).sum::<i32>();
+    let base = nd - rest.len();
+    for (i, &v) in rest.iter().enumerate() {
+        if v == min_s && best == i16::MAX as i32 {
+            best = (base + i) as i32;
+        }
+        count += (v < t) as i32;
+    }
+    let near = (best - 1).max(0) as usize..(best as usize + 2).min(nd);
+    count -= row[near].iter().filter(|&&v| v < t).count() as i32;
+    (count == 0).then_some((best, min_s))
 }
 
 /// Decisions for one output row, fed column by column from right to left (so a mode can
@@ -170,16 +232,19 @@ impl<'a> RowDecider<'a> {
     #[inline(always)]
     pub fn column(&mut self, x: usize, row: &[i16]) {
         let (dec, nd, w, u) = (self.dec, self.dec.nd, self.dec.width, self.dec.uniqueness);
-        let (best, min_s) = if dec.three_way { lane_min(row) } else { first_min(row) };
-        let ambiguous = if dec.three_way {
+        let (best, min_s) = if dec.three_way {
+            let (best, min_s) = lane_min(row);
             // thresh+1 is cast to int16 (cv2's SIMD compare): S[d] < t for some far d
-            u > 0 && far_min(row, best).is_some_and(|mn| mn < wrap16((100 * min_s as i32).wrapping_div(100i32.wrapping_sub(u)) + 1))
+            if u > 0 && far_min(row, best).is_some_and(|mn| mn < wrap16((100 * min_s as i32).wrapping_div(100i32.wrapping_sub(u)) + 1)) {
+                return;
+            }
+            (best, min_s)
         } else {
-            not_unique(row, best, min_s, u)
+            match unique_winner(row, u) {
+                Some(w) => w,
+                None => return,
+            }
         };
-        if ambiguous {
-            return;
-        }
         let x2 = (x + dec.min_x1) as i64 - best as i64 - dec.min_d as i64;
         if (0..w as i64).contains(&x2) && self.map.cost2[x2 as usize] > min_s {
             self.map.cost2[x2 as usize] = min_s;

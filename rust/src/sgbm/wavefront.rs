@@ -1,0 +1,190 @@
+//! A pass over the rows of an image in which row i depends on row i-1 only through the
+//! columns it has finished (the semi-global paths from the previous row). Row i runs on
+//! thread i % T; it publishes how far it has got, and waits only until the previous row
+//! has got far enough for the columns it is about to compute. Which thread computes a
+//! row never changes what is computed, so results do not depend on the thread count.
+//!
+//! The participants must run at the same time (a row waits for another), which a
+//! work-stealing pool cannot promise while it is busy with other calls (a waiting job
+//! could sit in front of the job it waits for). A pass therefore runs on scoped OS
+//! threads, as many as rayon's pool has (RAYON_NUM_THREADS stays the one setting), the
+//! calling thread being one of them.
+
+use std::marker::PhantomData;
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// One row's published progress, alone on its cache line (rows of different threads
+/// would otherwise invalidate each other's line at every publish).
+#[repr(align(128))]
+struct Mark(AtomicUsize);
+
+/// The progress marks of one pass. A mark only grows; its meaning is the caller's
+/// (e.g. 1 = cost row ready, 1 + n = n columns done).
+pub struct Sync {
+    marks: Vec<Mark>,
+    failed: AtomicBool,
+}
+
+impl Sync {
+    fn new(rows: usize) -> Self {
+        Sync {
+            marks: (0..rows).map(|_| Mark(AtomicUsize::new(0))).collect(),
+            failed: AtomicBool::new(false),
+        }
+    }
+
+    /// Row `i` has reached `value`: everything it wrote before is visible to a thread
+    /// that sees the mark.
+    pub fn publish(&self, i: usize, value: usize) {
+        self.marks[i].0.store(value, Ordering::Release);
+    }
+
+    /// Waits until row `i` has reached `value`. Spins briefly (the previous row is
+    /// normally a block ahead), then yields the core.
+    pub fn wait(&self, i: usize, value: usize) {
+        let mark = &self.marks[i].0;
+        let mut spins = 0u32;
+        while mark.load(Ordering::Acquire) < value {
+            if self.failed.load(Ordering::Relaxed) {
+                panic!("another thread of the pass panicked");
+            }
+            if spins < 4096 {
+                spins += 1;
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+        }
+    }
+}
+
+/// Threads of a pass over `rows` rows: rayon's pool size, at most one per row.
+pub fn threads(rows: usize) -> usize {
+    rayon::current_num_threads().clamp(1, rows.max(1))
+}
+
+/// Runs `row(state, i, sync)` for i in 0..rows, row i on thread i % T with T from
+/// [`threads`]; each thread makes its `state` with `init` and keeps it for its rows.
+pub fn run<S, I, F>(rows: usize, init: I, row: F)
+where
+    I: Fn() -> S + std::marker::Sync,
+    F: Fn(&mut S, usize, &Sync) + std::marker::Sync,
+{
+    let t = threads(rows);
+    let sync = Sync::new(rows);
+    let worker = |k: usize| {
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            let mut state = init();
+            for i in (k..rows).step_by(t) {
+                row(&mut state, i, &sync);
+            }
+        }));
+        if let Err(e) = result {
+            // Rows waiting for this thread stop instead of waiting for ever.
+            sync.failed.store(true, Ordering::Relaxed);
+            resume_unwind(e);
+        }
+    };
+    if t == 1 {
+        return worker(0);
+    }
+    std::thread::scope(|s| {
+        let helpers: Vec<_> = (1..t).map(|k| s.spawn(move || worker(k))).collect();
+        worker(0);
+        for h in helpers {
+            if let Err(e) = h.join() {
+                resume_unwind(e);
+            }
+        }
+    });
+}
+
+/// A buffer of rows that several threads of a pass read and write, each part at a time
+/// when no other thread writes it (the marks of [`Sync`] order those times).
+pub struct SharedRows<'a> {
+    ptr: *mut i16,
+    row_len: usize,
+    rows: usize,
+    _buf: PhantomData<&'a mut [i16]>,
+}
+
+// SAFETY: the pointer comes from an exclusive borrow held for 'a; access to its elements
+// is only through the unsafe accessors, whose callers guarantee that no element is
+// written by one thread while another thread reads or writes it.
+unsafe impl std::marker::Sync for SharedRows<'_> {}
+unsafe impl Send for SharedRows<'_> {}
+
+impl<'a> SharedRows<'a> {
+    pub fn new(buf: &'a mut [i16], row_len: usize) -> Self {
+        let rows = buf.len() / row_len.max(1);
+        SharedRows {
+            ptr: buf.as_mut_ptr(),
+            row_len,
+            rows,
+            _buf: PhantomData,
+        }
+    }
+
+    fn check(&self, row: usize, range: &std::ops::Range<usize>) {
+        assert!(row < self.rows && range.start <= range.end && range.end <= self.row_len, "shared row access out of bounds");
+    }
+
+    /// Elements `range` of row `row`.
+    ///
+    /// # Safety
+    /// No thread writes these elements while the returned slice is alive.
+    pub unsafe fn get(&self, row: usize, range: std::ops::Range<usize>) -> &[i16] {
+        self.check(row, &range);
+        // SAFETY: in bounds (checked); no concurrent writer (the caller's promise).
+        unsafe { std::slice::from_raw_parts(self.ptr.add(row * self.row_len + range.start), range.len()) }
+    }
+
+    /// Elements `range` of row `row`, to write.
+    ///
+    /// # Safety
+    /// No other thread reads or writes these elements while the returned slice is alive.
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn get_mut(&self, row: usize, range: std::ops::Range<usize>) -> &mut [i16] {
+        self.check(row, &range);
+        // SAFETY: in bounds (checked); exclusive for its lifetime (the caller's promise).
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(row * self.row_len + range.start), range.len()) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_row_runs_once_after_its_predecessor() {
+        let rows = 50;
+        let order: Vec<AtomicUsize> = (0..rows).map(|_| AtomicUsize::new(0)).collect();
+        let clock = AtomicUsize::new(0);
+        run(rows, || (), |_, i, sync| {
+            if i > 0 {
+                sync.wait(i - 1, 1);
+            }
+            order[i].store(clock.fetch_add(1, Ordering::SeqCst) + 1, Ordering::SeqCst);
+            sync.publish(i, 1);
+        });
+        let t: Vec<usize> = order.iter().map(|a| a.load(Ordering::SeqCst)).collect();
+        assert!(t.windows(2).all(|w| w[0] < w[1]), "{t:?}");
+    }
+
+    #[test]
+    fn a_panicking_row_does_not_hang_the_others() {
+        let r = std::panic::catch_unwind(|| {
+            run(8, || (), |_, i, sync| {
+                if i == 3 {
+                    panic!("row 3");
+                }
+                if i > 0 {
+                    sync.wait(i - 1, 1);
+                }
+                sync.publish(i, 1);
+            })
+        });
+        assert!(r.is_err());
+    }
+}
