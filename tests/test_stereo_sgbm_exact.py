@@ -183,6 +183,19 @@ def test_identical_with_avx512_avx2_and_portable_kernels():
     assert len(set(digests.values())) == 1, digests
 
 
+def test_a_matcher_reused_across_sizes_and_modes_matches_cv2():
+    # the matcher keeps its large buffers between calls; their old contents must never leak
+    ours = stereors.StereoSGBM.create(0, 32, 5, 200, 800, 1, 31, 10, 50, 2)
+    theirs = cv2.StereoSGBM.create(0, 32, 5, 200, 800, 1, 31, 10, 50, 2)
+    for i, (h, w, mode, nd) in enumerate([(90, 200, 1, 32), (60, 150, 3, 16), (120, 260, 1, 48), (90, 200, 0, 32),
+                                          (40, 120, 3, 32), (120, 260, 3, 48), (60, 150, 1, 16)]):  # fmt: skip
+        left, right = textured_pair(40 + i, h, w, 1 + 2 * (i % 2), 5, 3)
+        for m in (ours, theirs):
+            m.setMode(mode)
+            m.setNumDisparities(nd)
+        np.testing.assert_array_equal(ours.compute(left, right), theirs.compute(left, right), err_msg=str(i))
+
+
 def test_one_matcher_shared_by_python_threads_gives_the_sequential_results():
     matcher = stereors.StereoSGBM.create(0, 32, 5, 200, 800, 1, 31, 10, 50, 2, stereors.StereoSGBM.MODE_HH)
     pairs = [textured_pair(s, 60, 140, 1 + 2 * (s % 2), 3 + s, 3) for s in range(6)]

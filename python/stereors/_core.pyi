@@ -154,7 +154,11 @@ def stereo_sgbm(
     speckle_window_size: int,
     speckle_range: int,
     mode: int,
+    workspace: SgbmWorkspace | None = None,
 ) -> npt.NDArray[np.int16]: ...
+@final
+class SgbmWorkspace:
+    def __init__(self) -> None: ...
 def refine_disparity(
     left: npt.NDArray[np.uint8],
     right: npt.NDArray[np.uint8],

@@ -168,6 +168,8 @@ class StereoSGBM(StereoMatcher):
         self._speckle_window_size = c_int(speckleWindowSize, "speckleWindowSize")
         self._speckle_range = c_int(speckleRange, "speckleRange")
         self._mode = c_int(mode, "mode")
+        # buffers kept between calls, as cv2 keeps its buffer in the matcher
+        self._workspace = _core.SgbmWorkspace()
 
     @staticmethod
     def create(
@@ -225,7 +227,7 @@ class StereoSGBM(StereoMatcher):
             raise _core.StereoError(f"left and right must have 1 or 3 channels, got {cn} (cv2 reads other counts as garbage)")
         return _core.stereo_sgbm(
             lv, rv, md, nd, bs, self._p1, self._p2, self._disp12_max_diff, self._pre_filter_cap,
-            self._uniqueness_ratio, self._speckle_window_size, self._speckle_range, self._mode,
+            self._uniqueness_ratio, self._speckle_window_size, self._speckle_range, self._mode, self._workspace,
         )  # fmt: skip
 
     def compute(self, left: np.ndarray, right: np.ndarray, disparity: np.ndarray | None = None) -> np.ndarray:

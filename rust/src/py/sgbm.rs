@@ -4,9 +4,26 @@ use super::to_py;
 use crate::sgbm;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
+use std::sync::{Mutex, TryLockError};
+
+/// The large buffers of one matcher, kept between its calls (as cv2 keeps its buffer). A
+/// call finding them in use by another thread works with buffers of its own.
+#[pyclass(frozen, module = "stereors._core")]
+#[derive(Default)]
+pub struct SgbmWorkspace {
+    inner: Mutex<sgbm::Workspace>,
+}
+
+#[pymethods]
+impl SgbmWorkspace {
+    #[new]
+    fn new() -> Self {
+        Self::default()
+    }
+}
 
 #[pyfunction]
-#[pyo3(signature = (left, right, min_disparity, num_disparities, block_size, p1, p2, disp12_max_diff, pre_filter_cap, uniqueness_ratio, speckle_window_size, speckle_range, mode))]
+#[pyo3(signature = (left, right, min_disparity, num_disparities, block_size, p1, p2, disp12_max_diff, pre_filter_cap, uniqueness_ratio, speckle_window_size, speckle_range, mode, workspace=None))]
 #[allow(clippy::too_many_arguments)]
 fn stereo_sgbm<'py>(
     py: Python<'py>,
@@ -23,6 +40,7 @@ fn stereo_sgbm<'py>(
     speckle_window_size: i32,
     speckle_range: i32,
     mode: i32,
+    workspace: Option<&SgbmWorkspace>,
 ) -> PyResult<Bound<'py, PyArray2<i16>>> {
     let (l, r) = (left.as_array(), right.as_array());
     let p = sgbm::SgbmParams {
@@ -38,10 +56,23 @@ fn stereo_sgbm<'py>(
         speckle_range,
         mode,
     };
-    let out = py.detach(|| sgbm::stereo_sgbm(l, r, &p)).map_err(to_py)?;
+    let out = py
+        .detach(|| {
+            let mut own = sgbm::Workspace::default();
+            // A poisoned lock only means an earlier call panicked; its buffers are still buffers.
+            let mut shared = workspace.and_then(|w| match w.inner.try_lock() {
+                Ok(g) => Some(g),
+                Err(TryLockError::Poisoned(e)) => Some(e.into_inner()),
+                Err(TryLockError::WouldBlock) => None,
+            });
+            let ws = shared.as_deref_mut().unwrap_or(&mut own);
+            sgbm::stereo_sgbm_with(l, r, &p, ws)
+        })
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<SgbmWorkspace>()?;
     m.add_function(wrap_pyfunction!(stereo_sgbm, m)?)
 }

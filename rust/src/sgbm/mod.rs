@@ -11,6 +11,7 @@ mod path;
 mod paths_rows;
 mod pixel_cost;
 mod saturate;
+mod sweep;
 mod three_way;
 mod wavefront;
 mod winner;
@@ -84,10 +85,61 @@ pub(crate) fn alloc_i16(len: usize, what: &'static str) -> Result<Vec<i16>> {
     if len.checked_mul(2).is_none_or(|b| b > MAX_VOLUME_BYTES) {
         return Err(too_big());
     }
-    let mut v = Vec::new();
-    v.try_reserve_exact(len).map_err(|_| too_big())?;
-    v.resize(len, 0);
-    Ok(v)
+    if len == 0 {
+        return Ok(Vec::new());
+    }
+    let layout = std::alloc::Layout::array::<i16>(len).map_err(|_| too_big())?;
+    // Zeroed pages straight from the allocator (fresh mappings are zero already, so a large
+    // buffer is not written twice).
+    // SAFETY: the layout has non-zero size.
+    let ptr = unsafe { std::alloc::alloc_zeroed(layout) } as *mut i16;
+    if ptr.is_null() {
+        return Err(too_big());
+    }
+    // SAFETY: `ptr` was allocated by the global allocator with the layout of `len` i16s,
+    // all initialised (zero); the Vec takes ownership with capacity `len`.
+    Ok(unsafe { Vec::from_raw_parts(ptr, len, len) })
+}
+
+/// Large buffers kept between the calls of one matcher, as cv2 keeps its buffer in the
+/// matcher: a call takes what it needs and gives it back, so repeated calls neither
+/// allocate nor fault in fresh pages (the full-image volumes of MODE_HH/HH4 are far above
+/// the size the C allocator recycles). Buffers come back holding old values: every user
+/// writes before it reads.
+#[derive(Default)]
+pub struct Workspace {
+    spare: Vec<Vec<i16>>,
+}
+
+/// Spare buffers a workspace keeps at most (a call takes a handful).
+const MAX_SPARE: usize = 8;
+
+impl Workspace {
+    /// A buffer of `len` values (old contents where reused, zeros where new).
+    pub(crate) fn take(&mut self, len: usize, what: &'static str) -> Result<Vec<i16>> {
+        let fit = (0..self.spare.len()).filter(|&i| self.spare[i].capacity() >= len).min_by_key(|&i| self.spare[i].capacity());
+        match fit {
+            Some(i) => {
+                let mut v = self.spare.swap_remove(i);
+                if v.len() >= len {
+                    v.truncate(len);
+                } else {
+                    v.resize(len, 0);
+                }
+                Ok(v)
+            }
+            None => alloc_i16(len, what),
+        }
+    }
+
+    /// Keeps `v` for a later call (the smallest spare goes when there are too many).
+    pub(crate) fn give(&mut self, v: Vec<i16>) {
+        self.spare.push(v);
+        if self.spare.len() > MAX_SPARE {
+            let i = (0..self.spare.len()).min_by_key(|&i| self.spare[i].capacity()).unwrap_or(0);
+            self.spare.swap_remove(i);
+        }
+    }
 }
 
 /// Memory the machine can give now (Linux: MemAvailable), or None where unknown.
@@ -139,11 +191,12 @@ fn cv_error(expected: &'static str, value: String, name: &'static str) -> Stereo
 
 /// Disparity map of cv2.StereoSGBM.compute. `left`/`right` are (H, W, channels) uint8 with
 /// 1 or 3 channels.
-pub fn stereo_sgbm(
-    left: ArrayView3<u8>,
-    right: ArrayView3<u8>,
-    p: &SgbmParams,
-) -> Result<Array2<i16>> {
+pub fn stereo_sgbm(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmParams) -> Result<Array2<i16>> {
+    stereo_sgbm_with(left, right, p, &mut Workspace::default())
+}
+
+/// [`stereo_sgbm`] with the large buffers taken from (and given back to) `ws`.
+pub fn stereo_sgbm_with(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmParams, ws: &mut Workspace) -> Result<Array2<i16>> {
     let (h, w, cn) = left.dim();
     if left.dim() != right.dim() {
         let (a, b) = (left.dim(), right.dim());
@@ -294,9 +347,9 @@ pub fn stereo_sgbm(
     // The whole call runs on a pool thread, so its many small parallel sections are handed
     // between pool threads instead of waking the pool from outside each time.
     let raw = rayon::scope(|_| match mode {
-        SgbmMode::Sgbm => full_dp::run(left, right, &st, false),
-        SgbmMode::Hh => full_dp::run(left, right, &st, true),
-        SgbmMode::Hh4 => hh4::run(left, right, &st),
+        SgbmMode::Sgbm => full_dp::run(left, right, &st, false, ws),
+        SgbmMode::Hh => full_dp::run(left, right, &st, true, ws),
+        SgbmMode::Hh4 => hh4::run(left, right, &st, ws),
         SgbmMode::ThreeWay => three_way::run(left, right, &st, p.block_size),
     })?;
     let mut disp = raw;

@@ -100,6 +100,12 @@ pub fn step4<const FRESH: bool>(prev: [&[i16]; 4], m_prev: [i16; 4], cost: &[i16
     paths::<4, true, FRESH>(prev, m_prev, cost, out, acc, pen)
 }
 
+/// One path into a pixel, added to `acc` (`FRESH`: `acc` starts at 0). Returns M(p).
+#[inline(always)]
+pub fn step_into<const FRESH: bool>(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], acc: &mut [i16], pen: &Penalties) -> i16 {
+    paths::<1, true, FRESH>([prev], [m_prev], cost, [out], acc, pen)[0]
+}
+
 /// K paths into one pixel; with `ACC`, `acc = sat(...sat(acc + L0)... + L(K-1))` (from 0
 /// with `FRESH`). The SIMD part runs in fixed chunks of 32 and then 8 lanes, each lane
 /// operation written once per chunk so that it compiles to whole vector instructions

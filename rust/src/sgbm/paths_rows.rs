@@ -1,8 +1,8 @@
 //! Row-level drivers of the path recurrence shared by the modes: a horizontal path along
-//! one row (sequential in x), and the three paths from the previous row (from x-1, x and
-//! x+1), which are independent across x and run in parallel.
+//! one row, the blocks of a wavefront sweep (`sweep`), and MODE_SGBM's last path fused
+//! with its decisions.
 
-use super::path::{reset_row, step, step4, Penalties};
+use super::path::{reset_row, step, step4, step_into, Penalties};
 use super::winner::{Decision, RightMap, RowDecider};
 
 crate::multiversion!(pub fn horizontal(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &Penalties, buf: &mut Vec<i16>) => horizontal_body);
@@ -30,18 +30,6 @@ fn horizontal_body(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &P
     }
 }
 
-/// Values per padded column of a pass's path rows: the three directions from the
-/// previous row, each `nd + 2` values with the MAX guards (`path::reset_row`).
-pub fn path_column_len(nd: usize) -> usize {
-    3 * (nd + 2)
-}
-
-/// A padded path row of `width1 + 2` columns (a column of "no predecessor" each side)
-/// with no predecessor anywhere: the state before a pass's first row.
-pub fn reset_path_row(row: &mut [i16], nd: usize) {
-    row.chunks_mut(nd + 2).for_each(reset_row);
-}
-
 /// The horizontal path of a row in progress, carried from one block of columns to the next.
 pub struct RowPath {
     prev: Vec<i16>,
@@ -66,11 +54,11 @@ impl RowPath {
 
 /// A block of columns `[xa, xe)` of one row of a forward pass.
 pub struct Block<'a> {
-    /// The previous row's padded path columns `xa..xe + 2` (columns xa-1..=xe) and their
-    /// minima (3 per column).
+    /// The previous row's path columns the block reads (xa-reach..xe+reach, see `sweep`)
+    /// and their minima (one per direction and column).
     pub prev: &'a [i16],
     pub m_prev: &'a [i16],
-    /// This row's padded path columns `xa + 1..xe + 1` (columns xa..xe) and minima.
+    /// This row's path columns xa..xe and their minima.
     pub cur: &'a mut [i16],
     pub m_cur: &'a mut [i16],
     pub xa: usize,
@@ -88,7 +76,7 @@ crate::multiversion!(pub fn forward_block(c: &[i16], s: &mut [i16], b: Block<'_>
 #[inline(always)]
 fn forward_block_body(c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut RowPath, fresh: bool, pen: &Penalties) {
     let nd = row.prev.len() - 2;
-    let (pad, col) = (nd + 2, path_column_len(nd));
+    let (pad, col) = (nd + 2, 3 * (nd + 2));
     let Block { prev, m_prev, cur, m_cur, xa, xe, descending } = b;
     for t in 0..xe.saturating_sub(xa) {
         let x = if descending { xe - 1 - t } else { xa + t };
@@ -104,6 +92,23 @@ fn forward_block_body(c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut RowPath,
         row.m = m[0];
         m_cur[j * 3..j * 3 + 3].copy_from_slice(&m[1..]);
         std::mem::swap(&mut row.prev, &mut row.cur);
+    }
+}
+
+crate::multiversion!(pub fn vertical_block(c: &[i16], s: &mut [i16], b: Block<'_>, fresh: bool, pen: &Penalties) => vertical_block_body);
+
+/// MODE_HH4's path from the previous row of the pass (same column) for one block:
+/// `s[x] (+)= L` (`fresh`: the sums start here).
+#[inline(always)]
+fn vertical_block_body(c: &[i16], s: &mut [i16], b: Block<'_>, fresh: bool, pen: &Penalties) {
+    let Block { prev, m_prev, cur, m_cur, xa, xe, .. } = b;
+    let nd = if xe > xa { cur.len() / (xe - xa) - 2 } else { return };
+    let pad = nd + 2;
+    for x in xa..xe {
+        let j = x - xa;
+        let (q, o) = (&prev[j * pad..(j + 1) * pad], &mut cur[j * pad..(j + 1) * pad]);
+        let (cx, sx) = (&c[x * nd..(x + 1) * nd], &mut s[x * nd..(x + 1) * nd]);
+        m_cur[j] = if fresh { step_into::<true>(q, m_prev[j], cx, o, sx, pen) } else { step_into::<false>(q, m_prev[j], cx, o, sx, pen) };
     }
 }
 

@@ -45,13 +45,35 @@ crate::multiversion!(fn planes_row(rc: &[u8], rn: &[u8], rs: &[u8], cn: usize, f
 #[inline(always)]
 fn planes_row_body(rc: &[u8], rn: &[u8], rs: &[u8], cn: usize, ftz: i32, reversed: bool, out: &mut RowPlanes) {
     let w = rc.len() / cn.max(1);
-    for c in 0..cn {
-        for x in 1..w.saturating_sub(1) {
-            let at = |r: &[u8], x: usize| r[x * cn + c] as i32;
-            let g = 2 * (at(rc, x + 1) - at(rc, x - 1)) + (at(rn, x + 1) - at(rn, x - 1)) + (at(rs, x + 1) - at(rs, x - 1));
-            let xo = if reversed { w - 1 - x } else { x };
-            out.value[c * w + xo] = (g.clamp(-ftz, ftz) + ftz) as u8;
-            out.value[(cn + c) * w + xo] = rc[x * cn + c];
+    if w >= 3 {
+        for c in 0..cn {
+            // In image order (a forward loop the compiler vectorises), reversed afterwards.
+            let at = |r: &[u8], x: usize| r[x * cn + c] as i16;
+            // |g| <= 1020, so a larger clip is no clip; the sum wraps to a byte like cv2's table
+            let (clip, offset) = (ftz.min(1024) as i16, ftz as u8);
+            let sobel = &mut out.value[c * w + 1..(c + 1) * w - 1];
+            let g = |d: [i16; 6]| 2 * (d[0] - d[1]) + (d[2] - d[3]) + (d[4] - d[5]);
+            let put = |g: i16| (g.clamp(-clip, clip) as u8).wrapping_add(offset);
+            if cn == 1 {
+                // equal-length slices: one vector loop
+                let n = w - 2;
+                let (c2, c0, n2, n0, s2, s0) = (&rc[2..n + 2], &rc[..n], &rn[2..n + 2], &rn[..n], &rs[2..n + 2], &rs[..n]);
+                for (i, o) in sobel[..n].iter_mut().enumerate() {
+                    *o = put(g([c2[i], c0[i], n2[i], n0[i], s2[i], s0[i]].map(|v| v as i16)));
+                }
+            } else {
+                for (i, o) in sobel.iter_mut().enumerate() {
+                    let x = i + 1;
+                    *o = put(g([at(rc, x + 1), at(rc, x - 1), at(rn, x + 1), at(rn, x - 1), at(rs, x + 1), at(rs, x - 1)]));
+                }
+            }
+            let raw = &mut out.value[(cn + c) * w..(cn + c + 1) * w];
+            for x in 1..w - 1 {
+                raw[x] = rc[x * cn + c];
+            }
+        }
+        if reversed {
+            out.value.chunks_mut(w).for_each(|p| p.reverse());
         }
     }
     for p in 0..2 * cn {
@@ -121,48 +143,55 @@ pub fn pixel_cost_row(
     fill_planes(right, y, ftz, true, &mut scratch.right);
     // At most 2*cn planes of 255 each: the sums fit int16, so they go straight into `cost`.
     let cost = &mut cost[..geom.width1 * nd];
-    cost.fill(0);
-    for p in 0..2 * cn {
-        let shift = if p < cn { 0 } else { 2 };
-        let (l, r) = (&scratch.left, &scratch.right);
-        let span = p * w..(p + 1) * w;
-        let left_planes = [&l.value[span.clone()], &l.lo[span.clone()], &l.hi[span.clone()]];
-        let right_planes = [&r.value[span.clone()], &r.lo[span.clone()], &r.hi[span]];
-        accumulate_plane(left_planes, right_planes, geom.min_x1, geom.min_d, nd, shift, cost);
-    }
+    all_planes(&scratch.left, &scratch.right, w, cn, geom.min_x1, geom.min_d, nd, cost);
 }
 
-crate::multiversion!(fn accumulate_plane(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min_d: i32, nd: usize, shift: u32, acc: &mut [i16]) => accumulate_plane_body);
+crate::multiversion!(fn all_planes(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, min_x1: usize, min_d: i32, nd: usize, cost: &mut [i16]) => all_planes_body);
 
-/// One plane's BT costs for every computed column of the row.
+/// Every computed column's BT costs summed over the planes (raw planes `>> 2`), written
+/// once per column in fixed chunks of disparities.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn accumulate_plane_body(left: [&[u8]; 3], right: [&[u8]; 3], min_x1: usize, min_d: i32, nd: usize, shift: u32, acc: &mut [i16]) {
-    let w = left[0].len();
-    for (x, acc) in acc.chunks_exact_mut(nd).enumerate() {
+fn all_planes_body(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, min_x1: usize, min_d: i32, nd: usize, cost: &mut [i16]) {
+    for (x, out) in cost.chunks_exact_mut(nd).enumerate() {
         let xi = min_x1 + x;
         // Reversed right column of disparity min_d: w-1-(xi-min_d); in range because
         // min_x1 >= min_d + nd and xi < w + min(min_d, 0).
         let j0 = (w as i64 - 1 - xi as i64 + min_d as i64) as usize;
-        let rr = j0..j0 + nd;
-        accumulate_bt_body(
-            [left[0][xi], left[1][xi], left[2][xi]],
-            &right[0][rr.clone()],
-            &right[1][rr.clone()],
-            &right[2][rr],
-            shift,
-            acc,
-        );
+        let mut d = 0;
+        while d + 32 <= nd {
+            bt_chunk::<32>(left, right, w, cn, xi, j0 + d, &mut out[d..d + 32]);
+            d += 32;
+        }
+        while d + 8 <= nd {
+            bt_chunk::<8>(left, right, w, cn, xi, j0 + d, &mut out[d..d + 8]);
+            d += 8;
+        }
+        while d < nd {
+            bt_chunk::<1>(left, right, w, cn, xi, j0 + d, &mut out[d..d + 1]);
+            d += 1;
+        }
     }
 }
 
+/// L consecutive disparities of one column: sum over planes of BT's
+/// min(max(u - v_hi, v_lo - u), max(v - u_hi, u_lo - v)), saturating at 0 (u8).
 #[inline(always)]
-fn accumulate_bt_body(u: [u8; 3], v: &[u8], v0: &[u8], v1: &[u8], shift: u32, acc: &mut [i16]) {
-    let [u, u0, u1] = u;
-    let n = acc.len().min(v.len()).min(v0.len()).min(v1.len());
-    let (v, v0, v1, acc) = (&v[..n], &v0[..n], &v1[..n], &mut acc[..n]);
-    for i in 0..n {
-        let c0 = u.saturating_sub(v1[i]).max(v0[i].saturating_sub(u));
-        let c1 = v[i].saturating_sub(u1).max(u0.saturating_sub(v[i]));
-        acc[i] += (c0.min(c1) >> shift) as i16;
+fn bt_chunk<const L: usize>(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, xi: usize, j: usize, out: &mut [i16]) {
+    let mut acc = [0i16; L];
+    for p in 0..2 * cn {
+        let shift = if p < cn { 0 } else { 2 };
+        let i = p * w + xi;
+        let (u, u0, u1) = (left.value[i], left.lo[i], left.hi[i]);
+        let r = p * w + j..p * w + j + L;
+        let v: &[u8; L] = right.value[r.clone()].try_into().expect("chunk in row");
+        let v0: &[u8; L] = right.lo[r.clone()].try_into().expect("chunk in row");
+        let v1: &[u8; L] = right.hi[r].try_into().expect("chunk in row");
+        for k in 0..L {
+            let c0 = u.saturating_sub(v1[k]).max(v0[k].saturating_sub(u));
+            let c1 = v[k].saturating_sub(u1).max(u0.saturating_sub(v[k]));
+            acc[k] += (c0.min(c1) >> shift) as i16;
+        }
     }
+    out.copy_from_slice(&acc);
 }
