@@ -100,6 +100,12 @@ pub fn step4<const FRESH: bool>(prev: [&[i16]; 4], m_prev: [i16; 4], cost: &[i16
     paths::<4, true, FRESH>(prev, m_prev, cost, out, acc, pen)
 }
 
+/// Two independent paths into one pixel (no sums): their dependency chains overlap.
+#[inline(always)]
+pub fn step2(prev: [&[i16]; 2], m_prev: [i16; 2], cost: &[i16], out: [&mut [i16]; 2], pen: &Penalties) -> [i16; 2] {
+    paths::<2, false, false>(prev, m_prev, cost, out, &mut [], pen)
+}
+
 /// One path into a pixel, added to `acc` (`FRESH`: `acc` starts at 0). Returns M(p).
 #[inline(always)]
 pub fn step_into<const FRESH: bool>(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], acc: &mut [i16], pen: &Penalties) -> i16 {
@@ -130,13 +136,19 @@ fn paths<const K: usize, const ACC: bool, const FRESH: bool>(prev: [&[i16]; K], 
             chunk::<32, K, ACC, FRESH>(i, &q, c, &mut w, a, p1, &d, &mut m32);
             i += 32;
         }
-        let mut m8 = [[MAX_COST; 8]; K];
-        while i + 8 <= n {
-            chunk::<8, K, ACC, FRESH>(i, &q, c, &mut w, a, p1, &d, &mut m8);
-            i += 8;
-        }
         for k in 0..K {
-            m[k] = min_lanes32(m32[k]).min(min_lanes8(m8[k]));
+            m[k] = min_lanes32(m32[k]);
+        }
+        if i + 8 <= n {
+            // (only when nd is not a multiple of 32: no second reduction otherwise)
+            let mut m8 = [[MAX_COST; 8]; K];
+            while i + 8 <= n {
+                chunk::<8, K, ACC, FRESH>(i, &q, c, &mut w, a, p1, &d, &mut m8);
+                i += 8;
+            }
+            for k in 0..K {
+                m[k] = m[k].min(min_lanes8(m8[k]));
+            }
         }
         // (n is a multiple of 8 unless the rows were short; finish any rest lane by lane)
         while i < n {

@@ -4,7 +4,7 @@
 //! stripes are independent, so they run in parallel with identical results.
 
 use super::block_sum::{BoxRules, BoxSum, CostRows};
-use super::path::{reset_row, step, Penalties};
+use super::path::{reset_row, step, step2, Penalties};
 use super::saturate::{sat_add, wrap16};
 use super::winner::{Decision, RightMap, RowDecider};
 use super::Setup;
@@ -121,10 +121,10 @@ fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &
     let w1 = c.len() / nd;
     let mut m = 0i16;
     for x in 0..w1 {
+        // the left and the top path together (independent recurrences)
         let (done, rest) = hor.split_at_mut((x + 1) * pad);
-        m = step(&done[x * pad..], m, &c[x * nd..(x + 1) * nd], &mut rest[..pad], None, pen);
         let (tp, t) = (&top_prev[x * pad..(x + 1) * pad], &mut top[x * pad..(x + 1) * pad]);
-        top_min[x] = step(tp, top_min[x], &c[x * nd..(x + 1) * nd], t, None, pen);
+        [m, top_min[x]] = step2([&done[x * pad..(x + 1) * pad], tp], [m, top_min[x]], &c[x * nd..(x + 1) * nd], [&mut rest[..pad], t], pen);
     }
     reset_row(rprev);
     reset_row(rcur);
