@@ -97,7 +97,7 @@ impl SharedPaths<'_> {
 /// Sweeps pass row `i` of a row `width1` columns wide in blocks (from the right with
 /// `descending`): each block waits until row i-1 is `reach` columns past it, then
 /// `kernel` computes it; the row's progress is published after each block.
-pub fn sweep(i: usize, paths: &SharedPaths<'_>, sync: &wavefront::Sync, width1: usize, descending: bool, mut kernel: impl FnMut(Block<'_>)) {
+pub fn sweep(i: usize, paths: &SharedPaths<'_>, sync: &wavefront::Progress, width1: usize, descending: bool, mut kernel: impl FnMut(Block<'_>)) {
     for a in (0..width1).step_by(BLOCK_COLUMNS) {
         let e = (a + BLOCK_COLUMNS).min(width1);
         if i > 0 {

@@ -21,14 +21,14 @@ struct Mark(AtomicUsize);
 
 /// The progress marks of one pass. A mark only grows; its meaning is the caller's
 /// (e.g. 1 = cost row ready, 1 + n = n columns done).
-pub struct Sync {
+pub struct Progress {
     marks: Vec<Mark>,
     failed: AtomicBool,
 }
 
-impl Sync {
+impl Progress {
     fn new(rows: usize) -> Self {
-        Sync {
+        Progress {
             marks: (0..rows).map(|_| Mark(AtomicUsize::new(0))).collect(),
             failed: AtomicBool::new(false),
         }
@@ -68,11 +68,11 @@ pub fn threads(rows: usize) -> usize {
 /// [`threads`]; each thread makes its `state` with `init` and keeps it for its rows.
 pub fn run<S, I, F>(rows: usize, init: I, row: F)
 where
-    I: Fn() -> S + std::marker::Sync,
-    F: Fn(&mut S, usize, &Sync) + std::marker::Sync,
+    I: Fn() -> S + Sync,
+    F: Fn(&mut S, usize, &Progress) + Sync,
 {
     let t = threads(rows);
-    let sync = Sync::new(rows);
+    let sync = Progress::new(rows);
     let worker = |k: usize| {
         let result = catch_unwind(AssertUnwindSafe(|| {
             let mut state = init();
@@ -101,7 +101,7 @@ where
 }
 
 /// A buffer of rows that several threads of a pass read and write, each part at a time
-/// when no other thread writes it (the marks of [`Sync`] order those times).
+/// when no other thread writes it (the marks of [`Progress`] order those times).
 pub struct SharedRows<'a> {
     ptr: *mut i16,
     row_len: usize,
@@ -112,7 +112,7 @@ pub struct SharedRows<'a> {
 // SAFETY: the pointer comes from an exclusive borrow held for 'a; access to its elements
 // is only through the unsafe accessors, whose callers guarantee that no element is
 // written by one thread while another thread reads or writes it.
-unsafe impl std::marker::Sync for SharedRows<'_> {}
+unsafe impl Sync for SharedRows<'_> {}
 unsafe impl Send for SharedRows<'_> {}
 
 impl<'a> SharedRows<'a> {
