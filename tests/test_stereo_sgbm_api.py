@@ -155,3 +155,11 @@ def test_a_huge_cost_volume_is_refused_with_its_size():
     a = np.zeros((8, 300_000), np.uint8)
     with pytest.raises(stereors.StereoError, match="MiB"):
         StereoSGBM.create(0, 1024, 3, mode=StereoSGBM.MODE_HH4).compute(a, a)
+
+
+def test_the_kernel_refuses_a_workspace_of_another_type():
+    left = np.zeros((20, 60, 1), np.uint8)
+    args = (left, left, 0, 16, 3, 0, 0, 0, 0, 0, 0, 0, 0)
+    assert stereors._core.stereo_sgbm(*args, workspace=stereors._core.SgbmWorkspace()).shape == (20, 60)
+    with pytest.raises(TypeError, match="workspace"):
+        stereors._core.stereo_sgbm(*args, workspace=3)

@@ -7,7 +7,7 @@
 
 use super::block_sum::{BoxRules, BoxSum, HsumScratch};
 use super::paths_rows::{forward_block, right_path_and_decide, RowPath};
-use super::sweep::{sweep, PathRows, COST_READY};
+use super::sweep::{sweep, CostWavefront, PathRows, COST_READY};
 use super::wavefront::{self, SharedRows};
 use super::winner::{decide_row, RightMap};
 use super::{Setup, Workspace};
@@ -21,11 +21,26 @@ struct Scratch {
     map: RightMap,
 }
 
-pub fn run(left: ArrayView3<u8>, right: ArrayView3<u8>, st: &Setup, hh: bool, ws: &mut Workspace) -> Result<Array2<i16>> {
+pub fn run(
+    left: ArrayView3<u8>,
+    right: ArrayView3<u8>,
+    st: &Setup,
+    hh: bool,
+    ws: &mut Workspace,
+) -> Result<Array2<i16>> {
     let g = st.geom;
     let (h, w, nd, w1) = (g.height, g.width, g.nd, g.width1);
     let n = w1 * nd;
-    let sums = BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, BoxRules::Full, 0);
+    let sums = BoxSum::new(
+        left,
+        right,
+        g,
+        st.ftz,
+        (st.sw2, st.sh2),
+        st.p2_init,
+        BoxRules::Full,
+        0,
+    );
     let t = wavefront::threads(h);
     // H rows: a row's own new one, the 2*SH2+1 its cost row reads, and one per other thread
     // (rows still reading older ones).
@@ -34,56 +49,82 @@ pub fn run(left: ArrayView3<u8>, right: ArrayView3<u8>, st: &Setup, hh: bool, ws
     // MODE_SGBM a ring of C' rows (row y reads C'(y-1)) and one S row per thread.
     let (c_rows, s_rows) = if hh { (h, h) } else { (t + 1, t) };
     let mut ring_buf = ws.take(ring_rows * n, "horizontal sums")?;
-    let mut c_buf = ws.take(c_rows * n, if hh { "MODE_HH cost volume" } else { "cost rows" })?;
-    let mut s_buf = ws.take(s_rows * n, if hh { "MODE_HH path sums" } else { "path sums" })?;
+    let mut c_buf = ws.take(
+        c_rows * n,
+        if hh {
+            "MODE_HH cost volume"
+        } else {
+            "cost rows"
+        },
+    )?;
+    let mut s_buf = ws.take(
+        s_rows * n,
+        if hh { "MODE_HH path sums" } else { "path sums" },
+    )?;
     let mut paths = PathRows::new(w1, nd, 3, 1)?;
     let mut out = Array2::<i16>::zeros((h, w));
     let out_rows = SharedRows::new(out.as_slice_mut().expect("fresh array is contiguous"), w);
     {
-    let (ring, cbuf, sbuf) = (SharedRows::new(&mut ring_buf, n), SharedRows::new(&mut c_buf, n), SharedRows::new(&mut s_buf, n));
-    let init = || Scratch { hsum: HsumScratch::default(), row: RowPath::new(nd), map: RightMap::default() };
-    let (c_slot, s_slot) = (|y: usize| if hh { y } else { y % (t + 1) }, |y: usize| if hh { y } else { y % t });
-    {
-        let shared = paths.share();
-        wavefront::run(h, init, |sc, y, sync| {
-            // SAFETY (all the accesses below): H row k lives in slot k % ring_rows; it is
-            // written by the one row that first needs it, and its slot is reused only after
-            // every row reading it has its cost row (t rows back, ordered by the COST_READY
-            // marks). C' slot and S slot of row y belong to row y until rows t later, which
-            // are on this thread or wait for this row's cost mark.
-            for k in sums.new_hsum_rows(y) {
-                sums.hsum_row(k, &mut sc.hsum, unsafe { ring.get_mut(k % ring_rows, 0..n) });
-            }
-            if y > 0 {
-                sync.wait(y - 1, COST_READY);
-            }
-            let prev: &[i16] = if y > 0 { unsafe { cbuf.get(c_slot(y - 1), 0..n) } } else { &[] };
-            let c = unsafe { cbuf.get_mut(c_slot(y), 0..n) };
-            sums.cost_row(y, prev, |k| unsafe { ring.get(k % ring_rows, 0..n) }, c);
-            sync.publish(y, COST_READY);
-            let c = &*c;
-            let s = unsafe { sbuf.get_mut(s_slot(y), 0..n) };
-            sc.row.reset();
-            sweep(y, &shared, sync, w1, false, |b| forward_block(c, s, b, &mut sc.row, true, &st.pen));
-            if !hh {
-                let o = unsafe { out_rows.get_mut(y, 0..w) };
-                right_path_and_decide(c, s, &st.pen, o, &st.decision, &mut sc.map);
-            }
-        });
-    }
-    if hh {
-        paths.reset();
-        let shared = paths.share();
-        wavefront::run(h, init, |sc, i, sync| {
-            let y = h - 1 - i;
-            // SAFETY: the first pass is over; row y of C', S and the output is this row's.
-            let (c, s, o) = unsafe { (cbuf.get(y, 0..n), sbuf.get_mut(y, 0..n), out_rows.get_mut(y, 0..w)) };
-            sync.publish(i, COST_READY);
-            sc.row.reset();
-            sweep(i, &shared, sync, w1, true, |b| forward_block(c, s, b, &mut sc.row, false, &st.pen));
-            decide_row(s, o, &st.decision, &mut sc.map);
-        });
-    }
+        let (ring, cbuf, sbuf) = (
+            SharedRows::new(&mut ring_buf, n),
+            SharedRows::new(&mut c_buf, n),
+            SharedRows::new(&mut s_buf, n),
+        );
+        let init = || Scratch {
+            hsum: HsumScratch::default(),
+            row: RowPath::new(nd),
+            map: RightMap::default(),
+        };
+        let (c_slot, s_slot) = (
+            |y: usize| if hh { y } else { y % (t + 1) },
+            |y: usize| if hh { y } else { y % t },
+        );
+        {
+            let shared = paths.share();
+            let costs = CostWavefront {
+                sums: &sums,
+                ring: &ring,
+                ring_rows,
+                c_rows: &cbuf,
+                c_slot,
+            };
+            wavefront::run(h, init, |sc, y, sync| {
+                // SAFETY: ring_rows = 2*SH2 + 2 + t; C' slot y % (t+1) (or y) is next used by row
+                // y+t+1, which waits for row y+t's mark, set after row y is done on this thread.
+                // S slot y % t (or y) is row y's until this thread's next row.
+                let c = &*unsafe { costs.row(y, &mut sc.hsum, sync) };
+                let s = unsafe { sbuf.get_mut(s_slot(y), 0..n) };
+                sc.row.reset();
+                sweep(y, &shared, sync, w1, false, |b| {
+                    forward_block(c, s, b, &mut sc.row, true, &st.pen)
+                });
+                if !hh {
+                    let o = unsafe { out_rows.get_mut(y, 0..w) };
+                    right_path_and_decide(c, s, &st.pen, o, &st.decision, &mut sc.map);
+                }
+            });
+        }
+        if hh {
+            paths.reset();
+            let shared = paths.share();
+            wavefront::run(h, init, |sc, i, sync| {
+                let y = h - 1 - i;
+                // SAFETY: the first pass is over; row y of C', S and the output is this row's.
+                let (c, s, o) = unsafe {
+                    (
+                        cbuf.get(y, 0..n),
+                        sbuf.get_mut(y, 0..n),
+                        out_rows.get_mut(y, 0..w),
+                    )
+                };
+                sync.publish(i, COST_READY);
+                sc.row.reset();
+                sweep(i, &shared, sync, w1, true, |b| {
+                    forward_block(c, s, b, &mut sc.row, false, &st.pen)
+                });
+                decide_row(s, o, &st.decision, &mut sc.map);
+            });
+        }
     }
     for b in [ring_buf, c_buf, s_buf] {
         ws.give(b);

@@ -7,7 +7,7 @@
 
 use super::block_sum::{BoxRules, BoxSum, HsumScratch};
 use super::paths_rows::{horizontal, vertical_block};
-use super::sweep::{sweep, PathRows, COST_READY};
+use super::sweep::{sweep, CostWavefront, PathRows, COST_READY};
 use super::wavefront::{self, SharedRows};
 use super::winner::{decide_row, RightMap};
 use super::{Setup, Workspace};
@@ -23,11 +23,27 @@ pub fn column_ranges(width1: usize) -> Vec<(usize, usize)> {
     (0..COLUMN_RANGES).map(|i| (b(i), b(i + 1))).collect()
 }
 
-pub fn run(left: ArrayView3<u8>, right: ArrayView3<u8>, st: &Setup, ws: &mut Workspace) -> Result<Array2<i16>> {
+pub fn run(
+    left: ArrayView3<u8>,
+    right: ArrayView3<u8>,
+    st: &Setup,
+    ws: &mut Workspace,
+) -> Result<Array2<i16>> {
     let g = st.geom;
     let (nd, w1, n, h, w) = (g.nd, g.width1, g.width1 * g.nd, g.height, g.width);
-    let rules = BoxRules::Hh4 { ranges: column_ranges(w1) };
-    let sums = BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, rules, 0);
+    let rules = BoxRules::Hh4 {
+        ranges: column_ranges(w1),
+    };
+    let sums = BoxSum::new(
+        left,
+        right,
+        g,
+        st.ftz,
+        (st.sw2, st.sh2),
+        st.p2_init,
+        rules,
+        0,
+    );
     let t = wavefront::threads(h);
     // H rows: a row's own new one, the 2*SH2+1 its cost row reads, one per other thread.
     let ring_rows = 2 * st.sh2 + 2 + t;
@@ -38,42 +54,56 @@ pub fn run(left: ArrayView3<u8>, right: ArrayView3<u8>, st: &Setup, ws: &mut Wor
     let mut out = Array2::<i16>::zeros((h, w));
     let out_rows = SharedRows::new(out.as_slice_mut().expect("fresh array is contiguous"), w);
     {
-    let (ring, cbuf, sbuf) = (SharedRows::new(&mut ring_buf, n), SharedRows::new(&mut c_buf, n), SharedRows::new(&mut s_buf, n));
-    let pen = &st.pen;
-    {
-        // Top-down: cost rows and the path from the top.
+        let (ring, cbuf, sbuf) = (
+            SharedRows::new(&mut ring_buf, n),
+            SharedRows::new(&mut c_buf, n),
+            SharedRows::new(&mut s_buf, n),
+        );
+        let pen = &st.pen;
+        {
+            // Top-down: cost rows and the path from the top.
+            let shared = paths.share();
+            let costs = CostWavefront {
+                sums: &sums,
+                ring: &ring,
+                ring_rows,
+                c_rows: &cbuf,
+                c_slot: |y| y,
+            };
+            wavefront::run(h, HsumScratch::default, |sc, y, sync| {
+                // SAFETY: ring_rows = 2*SH2 + 2 + t; C' and S rows y are row y's alone.
+                let c = &*unsafe { costs.row(y, sc, sync) };
+                let s = unsafe { sbuf.get_mut(y, 0..n) };
+                sweep(y, &shared, sync, w1, false, |b| {
+                    vertical_block(c, s, b, true, pen)
+                });
+            });
+        }
+        paths.reset();
         let shared = paths.share();
-        wavefront::run(h, HsumScratch::default, |sc, y, sync| {
-            // SAFETY: as in `full_dp::run`: H row k is written by the row that first needs
-            // it into slot k % ring_rows, reused only once every reader has its cost row;
-            // C' and S rows y are row y's.
-            for k in sums.new_hsum_rows(y) {
-                sums.hsum_row(k, sc, unsafe { ring.get_mut(k % ring_rows, 0..n) });
-            }
-            if y > 0 {
-                sync.wait(y - 1, COST_READY);
-            }
-            let prev: &[i16] = if y > 0 { unsafe { cbuf.get(y - 1, 0..n) } } else { &[] };
-            let c = unsafe { cbuf.get_mut(y, 0..n) };
-            sums.cost_row(y, prev, |k| unsafe { ring.get(k % ring_rows, 0..n) }, c);
-            sync.publish(y, COST_READY);
-            let (c, s) = (&*c, unsafe { sbuf.get_mut(y, 0..n) });
-            sweep(y, &shared, sync, w1, false, |b| vertical_block(c, s, b, true, pen));
-        });
-    }
-    paths.reset();
-    let shared = paths.share();
-    // Bottom-up: the path from the bottom, then each row's horizontal paths and decisions.
-    wavefront::run(h, || (Vec::new(), RightMap::default()), |(buf, map), i, sync| {
-        let y = h - 1 - i;
-        // SAFETY: the first pass is over; row y of C', S and the output is this row's.
-        let (c, s, o) = unsafe { (cbuf.get(y, 0..n), sbuf.get_mut(y, 0..n), out_rows.get_mut(y, 0..w)) };
-        sync.publish(i, COST_READY);
-        sweep(i, &shared, sync, w1, false, |b| vertical_block(c, s, b, false, pen));
-        horizontal(c, s, nd, true, pen, buf);
-        horizontal(c, s, nd, false, pen, buf);
-        decide_row(s, o, &st.decision, map);
-    });
+        // Bottom-up: the path from the bottom, then each row's horizontal paths and decisions.
+        wavefront::run(
+            h,
+            || (Vec::new(), RightMap::default()),
+            |(buf, map), i, sync| {
+                let y = h - 1 - i;
+                // SAFETY: the first pass is over; row y of C', S and the output is this row's.
+                let (c, s, o) = unsafe {
+                    (
+                        cbuf.get(y, 0..n),
+                        sbuf.get_mut(y, 0..n),
+                        out_rows.get_mut(y, 0..w),
+                    )
+                };
+                sync.publish(i, COST_READY);
+                sweep(i, &shared, sync, w1, false, |b| {
+                    vertical_block(c, s, b, false, pen)
+                });
+                horizontal(c, s, nd, true, pen, buf);
+                horizontal(c, s, nd, false, pen, buf);
+                decide_row(s, o, &st.decision, map);
+            },
+        );
     }
     for b in [ring_buf, c_buf, s_buf] {
         ws.give(b);

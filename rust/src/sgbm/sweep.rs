@@ -3,6 +3,7 @@
 //! x + reach (reach 1 for the diagonal directions of MODE_SGBM/HH, 0 for MODE_HH4's
 //! vertical path), so a block waits until the previous row is `reach` columns past it.
 
+use super::block_sum::{BoxSum, HsumScratch};
 use super::path::reset_row;
 use super::paths_rows::Block;
 use super::wavefront::{self, SharedRows};
@@ -84,7 +85,9 @@ impl SharedPaths<'_> {
             Block {
                 prev: self.paths.get(r, xa * col..(xe + 2 * reach) * col),
                 m_prev: self.minima.get(r, xa * k..(xe + 2 * reach) * k),
-                cur: self.paths.get_mut(w, (xa + reach) * col..(xe + reach) * col),
+                cur: self
+                    .paths
+                    .get_mut(w, (xa + reach) * col..(xe + reach) * col),
                 m_cur: self.minima.get_mut(w, (xa + reach) * k..(xe + reach) * k),
                 xa,
                 xe,
@@ -97,16 +100,76 @@ impl SharedPaths<'_> {
 /// Sweeps pass row `i` of a row `width1` columns wide in blocks (from the right with
 /// `descending`): each block waits until row i-1 is `reach` columns past it, then
 /// `kernel` computes it; the row's progress is published after each block.
-pub fn sweep(i: usize, paths: &SharedPaths<'_>, sync: &wavefront::Progress, width1: usize, descending: bool, mut kernel: impl FnMut(Block<'_>)) {
+pub fn sweep(
+    i: usize,
+    paths: &SharedPaths<'_>,
+    sync: &wavefront::Progress,
+    width1: usize,
+    descending: bool,
+    mut kernel: impl FnMut(Block<'_>),
+) {
     for a in (0..width1).step_by(BLOCK_COLUMNS) {
         let e = (a + BLOCK_COLUMNS).min(width1);
         if i > 0 {
             sync.wait(i - 1, COST_READY + (e + paths.reach).min(width1));
         }
-        let (xa, xe) = if descending { (width1 - e, width1 - a) } else { (a, e) };
+        let (xa, xe) = if descending {
+            (width1 - e, width1 - a)
+        } else {
+            (a, e)
+        };
         // SAFETY: row i-1 is done up to `reach` columns past this block (just waited for),
         // and row i+1 waits for this row in the same way.
         kernel(unsafe { paths.block(i, xa, xe, descending) });
         sync.publish(i, COST_READY + e);
+    }
+}
+
+/// The cost rows of a top-down wavefront: H rows in a ring of `ring_rows` slots (row k in
+/// slot k % ring_rows), C' rows in `c_rows`, row y in slot `c_slot(y)`.
+pub struct CostWavefront<'r, 'b, F: Fn(usize) -> usize> {
+    pub sums: &'r BoxSum<'b>,
+    pub ring: &'r SharedRows<'b>,
+    pub ring_rows: usize,
+    pub c_rows: &'r SharedRows<'b>,
+    pub c_slot: F,
+}
+
+impl<F: Fn(usize) -> usize> CostWavefront<'_, '_, F> {
+    /// C'(y): the H rows only row y needs, then (after row y-1's COST_READY mark) its C' row
+    /// from C'(y-1); publishes row y's COST_READY.
+    ///
+    /// # Safety
+    /// `ring_rows >= 2 * SH2 + 2 + T` (T threads of the pass), and C' slot `c_slot(y)` is
+    /// reused only by rows on this thread or by rows waiting for row y's mark. Then an H
+    /// row's slot is rewritten only after every row reading it has its C' row (T rows back,
+    /// ordered by the marks), and nothing else touches row y's C' slot while it is written.
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn row(
+        &self,
+        y: usize,
+        scratch: &mut HsumScratch,
+        sync: &wavefront::Progress,
+    ) -> &mut [i16] {
+        let n = self.sums.row_len();
+        let (ring, ring_rows) = (self.ring, self.ring_rows);
+        // SAFETY (all accesses): the caller's promise above.
+        for k in self.sums.new_hsum_rows(y) {
+            self.sums
+                .hsum_row(k, scratch, unsafe { ring.get_mut(k % ring_rows, 0..n) });
+        }
+        if y > 0 {
+            sync.wait(y - 1, COST_READY);
+        }
+        let prev: &[i16] = if y > 0 {
+            unsafe { self.c_rows.get((self.c_slot)(y - 1), 0..n) }
+        } else {
+            &[]
+        };
+        let c = unsafe { self.c_rows.get_mut((self.c_slot)(y), 0..n) };
+        self.sums
+            .cost_row(y, prev, |k| unsafe { ring.get(k % ring_rows, 0..n) }, c);
+        sync.publish(y, COST_READY);
+        c
     }
 }

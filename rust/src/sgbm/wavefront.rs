@@ -127,7 +127,10 @@ impl<'a> SharedRows<'a> {
     }
 
     fn check(&self, row: usize, range: &std::ops::Range<usize>) {
-        assert!(row < self.rows && range.start <= range.end && range.end <= self.row_len, "shared row access out of bounds");
+        assert!(
+            row < self.rows && range.start <= range.end && range.end <= self.row_len,
+            "shared row access out of bounds"
+        );
     }
 
     /// Elements `range` of row `row`.
@@ -137,7 +140,9 @@ impl<'a> SharedRows<'a> {
     pub unsafe fn get(&self, row: usize, range: std::ops::Range<usize>) -> &[i16] {
         self.check(row, &range);
         // SAFETY: in bounds (checked); no concurrent writer (the caller's promise).
-        unsafe { std::slice::from_raw_parts(self.ptr.add(row * self.row_len + range.start), range.len()) }
+        unsafe {
+            std::slice::from_raw_parts(self.ptr.add(row * self.row_len + range.start), range.len())
+        }
     }
 
     /// Elements `range` of row `row`, to write.
@@ -148,7 +153,12 @@ impl<'a> SharedRows<'a> {
     pub unsafe fn get_mut(&self, row: usize, range: std::ops::Range<usize>) -> &mut [i16] {
         self.check(row, &range);
         // SAFETY: in bounds (checked); exclusive for its lifetime (the caller's promise).
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(row * self.row_len + range.start), range.len()) }
+        unsafe {
+            std::slice::from_raw_parts_mut(
+                self.ptr.add(row * self.row_len + range.start),
+                range.len(),
+            )
+        }
     }
 }
 
@@ -161,13 +171,17 @@ mod tests {
         let rows = 50;
         let order: Vec<AtomicUsize> = (0..rows).map(|_| AtomicUsize::new(0)).collect();
         let clock = AtomicUsize::new(0);
-        run(rows, || (), |_, i, sync| {
-            if i > 0 {
-                sync.wait(i - 1, 1);
-            }
-            order[i].store(clock.fetch_add(1, Ordering::SeqCst) + 1, Ordering::SeqCst);
-            sync.publish(i, 1);
-        });
+        run(
+            rows,
+            || (),
+            |_, i, sync| {
+                if i > 0 {
+                    sync.wait(i - 1, 1);
+                }
+                order[i].store(clock.fetch_add(1, Ordering::SeqCst) + 1, Ordering::SeqCst);
+                sync.publish(i, 1);
+            },
+        );
         let t: Vec<usize> = order.iter().map(|a| a.load(Ordering::SeqCst)).collect();
         assert!(t.windows(2).all(|w| w[0] < w[1]), "{t:?}");
     }
@@ -175,15 +189,19 @@ mod tests {
     #[test]
     fn a_panicking_row_does_not_hang_the_others() {
         let r = std::panic::catch_unwind(|| {
-            run(8, || (), |_, i, sync| {
-                if i == 3 {
-                    panic!("row 3");
-                }
-                if i > 0 {
-                    sync.wait(i - 1, 1);
-                }
-                sync.publish(i, 1);
-            })
+            run(
+                8,
+                || (),
+                |_, i, sync| {
+                    if i == 3 {
+                        panic!("row 3");
+                    }
+                    if i > 0 {
+                        sync.wait(i - 1, 1);
+                    }
+                    sync.publish(i, 1);
+                },
+            )
         });
         assert!(r.is_err());
     }
