@@ -85,3 +85,64 @@ macro_rules! multiversion {
         }
     };
 }
+
+/// Bit `j` set where `v[j] == x` (`LT`: `v[j] < x`). The compiler turns a plain loop of
+/// this into a vector OR-reduction rather than a mask move, so the levels that have one
+/// use it directly; all levels give the same bits.
+#[inline(always)]
+pub fn mask32<const LT: bool>(v: &[i16; 32], x: i16) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        let l = level();
+        if l == AVX512 {
+            // SAFETY: the CPU has AVX-512 BW (level), the load is of 64 valid bytes.
+            unsafe {
+                let a = _mm512_loadu_si512(v.as_ptr().cast());
+                let b = _mm512_set1_epi16(x);
+                return if LT { _mm512_cmplt_epi16_mask(a, b) } else { _mm512_cmpeq_epi16_mask(a, b) };
+            }
+        }
+        if l == AVX2 {
+            // SAFETY: the CPU has AVX2 (level), the loads are of 2 x 32 valid bytes.
+            unsafe {
+                let b = _mm256_set1_epi16(x);
+                let cmp = |p: *const i16| {
+                    let a = _mm256_loadu_si256(p.cast());
+                    if LT { _mm256_cmpgt_epi16(b, a) } else { _mm256_cmpeq_epi16(a, b) }
+                };
+                let (lo, hi) = (cmp(v.as_ptr()), cmp(v.as_ptr().add(16)));
+                // packs interleaves 128-bit halves: reorder the 64-bit quarters to 0, 2, 1, 3
+                let bytes = _mm256_permute4x64_epi64(_mm256_packs_epi16(lo, hi), 0b11_01_10_00);
+                return _mm256_movemask_epi8(bytes) as u32;
+            }
+        }
+    }
+    let mut m = 0u32;
+    for (j, &a) in v.iter().enumerate() {
+        m |= ((if LT { a < x } else { a == x }) as u32) << j;
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn lane_masks_are_the_lane_comparisons() {
+        let mut v = [0i16; 32];
+        for k in 0..200i32 {
+            for (j, x) in v.iter_mut().enumerate() {
+                *x = ((j as i32 * 7919 + k * 104729) % 9 - 4) as i16 * if k % 3 == 0 { 8191 } else { 1 };
+            }
+            for x in [-4i16, 0, 3, i16::MIN, i16::MAX] {
+                let (mut eq, mut lt) = (0u32, 0u32);
+                for (j, &a) in v.iter().enumerate() {
+                    eq |= ((a == x) as u32) << j;
+                    lt |= ((a < x) as u32) << j;
+                }
+                assert_eq!(super::mask32::<false>(&v, x), eq);
+                assert_eq!(super::mask32::<true>(&v, x), lt);
+            }
+        }
+    }
+}

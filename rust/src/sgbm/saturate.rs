@@ -42,11 +42,11 @@ pub fn min_lanes8(v: [i16; 8]) -> i16 {
     c[0].min(c[1])
 }
 
-/// An array of int16 lanes from a per-lane expression: a plain counted loop that is always
+/// An array of lanes from a per-lane expression: a plain counted loop that is always
 /// inlined (`std::array::from_fn` is sometimes left as a call, which defeats vectorising).
 #[inline(always)]
-pub fn lanes<const L: usize>(f: impl Fn(usize) -> i16) -> [i16; L] {
-    let mut v = [0i16; L];
+pub fn lanes<T: Copy + Default, const L: usize>(f: impl Fn(usize) -> T) -> [T; L] {
+    let mut v = [T::default(); L];
     for (j, x) in v.iter_mut().enumerate() {
         *x = f(j);
     }

@@ -3,7 +3,7 @@
 //! int16 in 1/16 px; invalid pixels hold `16 * (minDisparity - 1)`.
 
 use super::path::MAX_COST;
-use super::saturate::{lanes, min_lanes32, wrap16};
+use super::saturate::{lanes, wrap16};
 
 /// Parameters of the decisions, already coerced as cv2 does.
 #[derive(Clone, Copy, Debug)]
@@ -32,37 +32,93 @@ pub struct RightMap {
     cost2: Vec<i16>,
 }
 
-/// The first disparity of minimal cost; -1 if every cost is saturated (cv2's SIMD
-/// search starts from MAX_COST and keeps only strictly smaller values). The minimum, then
-/// the first lane equal to it: two passes of whole-vector operations.
+/// Lanes of the vertical passes below (one AVX-512 register of int16).
+const L: usize = 32;
+
+/// The smallest cost of a column: a vertical minimum over 32-lane chunks, one horizontal
+/// reduction, then any rest.
 #[inline(always)]
-fn first_min(s: &[i16]) -> (i32, i16) {
-    let m = far_fold(s, i32::MIN / 2, MAX_COST, i16::min);
-    if m == MAX_COST {
-        return (-1, MAX_COST);
+fn min_cost(s: &[i16]) -> i16 {
+    let mut acc = [MAX_COST; L];
+    let mut i = 0;
+    while i + L <= s.len() {
+        let ch: &[i16; L] = s[i..i + L].try_into().expect("whole chunk");
+        acc = lanes(|j| acc[j].min(ch[j]));
+        i += L;
     }
-    (first_equal(s, m), m)
+    let mut m = acc.iter().copied().fold(MAX_COST, i16::min);
+    for &v in &s[i..] {
+        m = m.min(v);
+    }
+    m
 }
 
-/// The first index holding `v` (`s.len()` if none): the smallest index among equal lanes,
-/// by the same masked-minimum pattern as [`far_fold`].
+/// Bit `j` set where `s[base + j] == v` (`LT`: `< v`), for the (up to) 64 costs from
+/// `base`.
 #[inline(always)]
-fn first_equal(s: &[i16], v: i16) -> i32 {
-    const L: usize = 32;
-    let chunks = s.chunks_exact(L);
-    let rest = chunks.remainder();
-    let mut acc = [i16::MAX; L];
-    for (k, ch) in chunks.enumerate() {
-        let base = (k * L) as i16;
-        let ch: &[i16; L] = ch.try_into().expect("whole chunk");
-        acc = lanes(|j| acc[j].min(if ch[j] == v { base + j as i16 } else { i16::MAX }));
+fn bits64<const LT: bool>(s: &[i16], base: usize, v: i16) -> u64 {
+    let end = (base + 64).min(s.len());
+    let mut bits = 0u64;
+    let mut i = base;
+    while i + L <= end {
+        let ch: &[i16; L] = s[i..i + L].try_into().expect("whole chunk");
+        bits |= (crate::simd::mask32::<LT>(ch, v) as u64) << (i - base);
+        i += L;
     }
-    let first = min_lanes32(acc);
-    if first != i16::MAX {
-        return first as i32;
+    for (j, &x) in s[i..end].iter().enumerate() {
+        bits |= ((if LT { x < v } else { x == v }) as u64) << (i - base + j);
     }
-    let base = s.len() - rest.len();
-    rest.iter().position(|&x| x == v).map_or(s.len(), |i| base + i) as i32
+    bits
+}
+
+/// Whether some disparity lies more than 1 away from `best`.
+#[inline(always)]
+fn has_far(nd: usize, best: i32) -> bool {
+    best - 1 > 0 || best + 2 < nd as i32
+}
+
+/// The bits of the 64-disparity word starting at `base` that lie within 1 of `best`.
+#[inline(always)]
+fn near_bits(best: i32, base: usize) -> u64 {
+    let sh = best as i64 - 1 - base as i64;
+    match sh {
+        0..=63 => 7u64 << sh,
+        -2..=-1 => 7u64 >> -sh,
+        _ => 0,
+    }
+}
+
+/// Whether some disparity more than 1 away from `best` has `S[d] < t`.
+#[inline(always)]
+fn any_far_below(s: &[i16], best: i32, t: i16) -> bool {
+    // (plain loops here: iterator adaptors may stay out of line, outside the SIMD build)
+    let mut base = 0;
+    while base < s.len() {
+        if bits64::<true>(s, base, t) & !near_bits(best, base) != 0 {
+            return true;
+        }
+        base += 64;
+    }
+    false
+}
+
+/// The first disparity of minimal cost; -1 if every cost is saturated (cv2's SIMD
+/// search starts from MAX_COST and keeps only strictly smaller values).
+#[inline(always)]
+fn first_min(s: &[i16]) -> (i32, i16) {
+    let m = min_cost(s);
+    if m == MAX_COST {
+        return (-1, m);
+    }
+    let mut base = 0;
+    loop {
+        let e = bits64::<false>(s, base, m);
+        if e != 0 || base + 64 >= s.len() {
+            // (e != 0 always holds by the last word: m is one of the costs)
+            return ((base + e.trailing_zeros() as usize) as i32, m);
+        }
+        base += 64;
+    }
 }
 
 /// 3WAY's winner on 8 int16 lanes: per lane the largest index attaining the lane
@@ -91,61 +147,9 @@ fn lane_min(s: &[i16]) -> (i32, i16) {
     (best, m)
 }
 
-/// Whether some disparity lies more than 1 away from `best`.
-#[inline(always)]
-fn has_far(nd: usize, best: i32) -> bool {
-    best - 1 > 0 || best + 2 < nd as i32
-}
-
-/// `op` folded over the costs at disparities more than 1 away from `best`, starting from
-/// `init`: fixed chunks of 32 lanes with the near disparities masked out (one pass of whole
-/// vector instructions, where cutting the row around `best` would leave two short loops).
-#[inline(always)]
-fn far_fold(row: &[i16], best: i32, init: i16, op: impl Fn(i16, i16) -> i16) -> i16 {
-    const L: usize = 32;
-    // best lies in [-1, nd) with nd <= 4000 (or far below 0: nothing is near), so the
-    // bounds fit i16 after clamping
-    let (lo, hi) = ((best - 1).max(-2) as i16, (best + 1).max(-2) as i16);
-    let mut acc = [init; L];
-    let chunks = row.chunks_exact(L);
-    let rest = chunks.remainder();
-    for (k, ch) in chunks.enumerate() {
-        let base = (k * L) as i16;
-        let ch: &[i16; L] = ch.try_into().expect("whole chunk");
-        acc = lanes(|j| {
-            let d = base + j as i16;
-            op(acc[j], if d < lo || d > hi { ch[j] } else { init })
-        });
-    }
-    let a: [i16; 16] = lanes(|j| op(acc[j], acc[j + 16]));
-    let b: [i16; 8] = lanes(|j| op(a[j], a[j + 8]));
-    let c: [i16; 4] = lanes(|j| op(b[j], b[j + 4]));
-    let mut r = op(op(c[0], c[2]), op(c[1], c[3]));
-    let base = row.len() - rest.len();
-    for (i, &v) in rest.iter().enumerate() {
-        let d = (base + i) as i32;
-        if (d - best).abs() > 1 {
-            r = op(r, v);
-        }
-    }
-    r
-}
-
-/// The smallest and largest far cost (None if there is no far disparity).
-#[inline(always)]
-fn far_range(row: &[i16], best: i32) -> Option<(i16, i16)> {
-    has_far(row.len(), best).then(|| (far_fold(row, best, i16::MAX, i16::min), far_fold(row, best, i16::MIN, i16::max)))
-}
-
-/// The smallest far cost (None if there is no far disparity).
-#[inline(always)]
-fn far_min(row: &[i16], best: i32) -> Option<i16> {
-    has_far(row.len(), best).then(|| far_fold(row, best, i16::MAX, i16::min))
-}
-
-/// cv2's uniqueness test: some disparity more than 1 from `best` has
-/// `S[d] * (100 - u) < minS * 100` (int arithmetic). For |100 - u| <= 65535 the product
-/// cannot overflow, so the test only needs the far minimum (or maximum when 100 - u < 0).
+/// Whether cv2's uniqueness test rejects `best`: some disparity more than 1 from it has
+/// `S[d] * (100 - u) < minS * 100` (int arithmetic). For 0 < 100 - u <= 65535 that is
+/// `S[d] < T` with T = ceil(100 minS / (100 - u)), one compare per disparity.
 #[inline(always)]
 fn not_unique(row: &[i16], best: i32, min_s: i16, u: i32) -> bool {
     if u == 0 {
@@ -153,59 +157,18 @@ fn not_unique(row: &[i16], best: i32, min_s: i16, u: i32) -> bool {
     }
     let f = 100i32.wrapping_sub(u);
     let rhs = (min_s as i32) * 100;
-    let far = |d: usize| (best - d as i32).abs() > 1;
-    if f.unsigned_abs() > 65535 {
+    if !(1..=65535).contains(&f) {
+        let far = |d: usize| (best - d as i32).abs() > 1;
         return (0..row.len()).any(|d| (row[d] as i32).wrapping_mul(f) < rhs && far(d));
     }
-    if f >= 0 {
-        far_min(row, best).is_some_and(|mn| (mn as i32) * f < rhs)
-    } else {
-        far_range(row, best).is_some_and(|(_, mx)| (mx as i32) * f < rhs)
-    }
-}
-
-/// The winner (first minimum) and its cost, or None when cv2's uniqueness test rejects it.
-/// For the usual ratios (0 < 100 - u <= 65535) the test is `S[d] < T` for some far d with
-/// T = ceil(100 minS / (100 - u)), decided with the winner's search in one pass that
-/// counts the disparities below T; the near ones are then taken off the count.
-#[inline(always)]
-fn unique_winner(row: &[i16], u: i32) -> Option<(i32, i16)> {
-    let nd = row.len();
-    let min_s = far_fold(row, i32::MIN / 2, MAX_COST, i16::min);
-    let f = 100i32.wrapping_sub(u);
-    if u == 0 || min_s == MAX_COST || !(1..=65535).contains(&f) {
-        let (best, min_s) = first_min(row);
-        return (!not_unique(row, best, min_s, u)).then_some((best, min_s));
-    }
-    let t = -(-(min_s as i32 * 100)).div_euclid(f);
+    let t = -(-rhs).div_euclid(f);
+    let t = t.clamp(i16::MIN as i32, i16::MAX as i32 + 1);
     if t > i16::MAX as i32 {
-        // every cost is below T: unique only when no disparity is far from the winner
-        let best = first_equal(row, min_s);
-        return (!has_far(nd, best)).then_some((best, min_s));
+        // every cost is below T
+        return has_far(row.len(), best);
     }
-    let t = t.max(i16::MIN as i32) as i16;
-    const L: usize = 32;
-    let chunks = row.chunks_exact(L);
-    let rest = chunks.remainder();
-    let (mut pos, mut below) = ([i16::MAX; L], [0i16; L]);
-    for (k, ch) in chunks.enumerate() {
-        let base = (k * L) as i16;
-        let ch: &[i16; L] = ch.try_into().expect("whole chunk");
-        pos = lanes(|j| pos[j].min(if ch[j] == min_s { base + j as i16 } else { i16::MAX }));
-        below = lanes(|j| below[j] + (ch[j] < t) as i16);
-    }
-    let mut best = min_lanes32(pos) as i32;
-    let mut count = below.iter().map(|&c| c as i32).sum::<i32>();
-    let base = nd - rest.len();
-    for (i, &v) in rest.iter().enumerate() {
-        if v == min_s && best == i16::MAX as i32 {
-            best = (base + i) as i32;
-        }
-        count += (v < t) as i32;
-    }
-    let near = (best - 1).max(0) as usize..(best as usize + 2).min(nd);
-    count -= row[near].iter().filter(|&&v| v < t).count() as i32;
-    (count == 0).then_some((best, min_s))
+    let t = t as i16;
+    any_far_below(row, best, t)
 }
 
 /// Decisions for one output row, fed column by column from right to left (so a mode can
@@ -221,44 +184,48 @@ impl<'a> RowDecider<'a> {
     pub fn new(dec: &'a Decision, map: &'a mut RightMap, out: &'a mut [i16]) -> Self {
         let (w, inv) = (dec.width, wrap16(dec.invalid()));
         out.fill(inv);
+        // one spare slot past the row takes the updates of rejected columns
         map.disp2.clear();
-        map.disp2.resize(w, inv);
+        map.disp2.resize(w + 1, inv);
         map.cost2.clear();
-        map.cost2.resize(w, MAX_COST);
+        map.cost2.resize(w + 1, MAX_COST);
         RowDecider { dec, map, out }
     }
 
     /// Column `x` (0-based among the computed columns) with its summed costs `row`.
+    /// Branch-free past the winner's search: a rejected column writes the invalid value
+    /// and sends its right-map update to a spare slot past the row, since which columns
+    /// are rejected follows the image and cannot be predicted.
     #[inline(always)]
     pub fn column(&mut self, x: usize, row: &[i16]) {
         let (dec, nd, w, u) = (self.dec, self.dec.nd, self.dec.width, self.dec.uniqueness);
-        let (best, min_s) = if dec.three_way {
+        let (best, min_s, unique) = if dec.three_way {
             let (best, min_s) = lane_min(row);
             // thresh+1 is cast to int16 (cv2's SIMD compare): S[d] < t for some far d
-            if u > 0 && far_min(row, best).is_some_and(|mn| mn < wrap16((100 * min_s as i32).wrapping_div(100i32.wrapping_sub(u)) + 1)) {
-                return;
-            }
-            (best, min_s)
+            let t = wrap16((100 * min_s as i32).checked_div(100i32.wrapping_sub(u)).unwrap_or(0) + 1);
+            (best, min_s, u <= 0 || !any_far_below(row, best, t))
         } else {
-            match unique_winner(row, u) {
-                Some(w) => w,
-                None => return,
-            }
+            let (best, min_s) = first_min(row);
+            (best, min_s, !not_unique(row, best, min_s, u))
         };
-        let x2 = (x + dec.min_x1) as i64 - best as i64 - dec.min_d as i64;
-        if (0..w as i64).contains(&x2) && self.map.cost2[x2 as usize] > min_s {
-            self.map.cost2[x2 as usize] = min_s;
-            self.map.disp2[x2 as usize] = wrap16(best + dec.min_d);
+        if !unique {
+            return;
         }
-        let d = if 0 < best && best < nd as i32 - 1 {
-            let b = best as usize;
-            let (sm, s0, sp) = (row[b - 1] as i32, row[b] as i32, row[b + 1] as i32);
-            let den = (sm + sp - 2 * s0).max(1);
-            best * 16 + ((sm - sp) * 16 + den) / (den * 2)
-        } else {
-            best * 16
-        };
-        self.out[x + dec.min_x1] = wrap16(d + dec.min_d * 16);
+        let x2 = (x + dec.min_x1) as i64 - best as i64 - dec.min_d as i64;
+        let slot = if (0..w as i64).contains(&x2) { x2 as usize } else { w };
+        let (c2, d2) = (self.map.cost2[slot], self.map.disp2[slot]);
+        let better = c2 > min_s;
+        self.map.cost2[slot] = if better { min_s } else { c2 };
+        self.map.disp2[slot] = if better { wrap16(best + dec.min_d) } else { d2 };
+        // sub-pixel from the clamped neighbours, kept only when best has both
+        let b = best.clamp(1, (nd as i32 - 2).max(1)) as usize;
+        let at = |i: usize| row[i.min(nd - 1)] as i32;
+        let (sm, s0, sp) = (at(b - 1), at(b), at(b + 1));
+        let den = (sm + sp - 2 * s0).max(1);
+        let frac = ((sm - sp) * 16 + den) / (den * 2);
+        let d = best * 16 + if 0 < best && best < nd as i32 - 1 { frac } else { 0 };
+        let inv = wrap16(dec.invalid());
+        self.out[x + dec.min_x1] = if unique { wrap16(d + dec.min_d * 16) } else { inv };
     }
 
     /// Left-right check in whole pixels; a right pixel without a match still counts as
@@ -297,4 +264,48 @@ fn decide_row_body(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMa
         row.column(x, &s[x * nd..(x + 1) * nd]);
     }
     row.finish();
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows of every length up to 200 with few distinct values (many ties), some saturated.
+    fn rows() -> Vec<Vec<i16>> {
+        let mut seed = 99u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) as i32
+        };
+        (1..=200)
+            .flat_map(|n| (0..6).map(move |k| (n, k)))
+            .map(|(n, k)| (0..n).map(|_| if k == 5 { MAX_COST } else { (300 + next() % (3 + 40 * k)) as i16 }).collect())
+            .collect()
+    }
+
+    #[test]
+    fn the_winner_search_is_cv2s_scalar_loop() {
+        for row in rows() {
+            let (mut best, mut m) = (-1i32, MAX_COST);
+            for (d, &v) in row.iter().enumerate() {
+                if v < m {
+                    (best, m) = (d as i32, v);
+                }
+            }
+            assert_eq!(first_min(&row), (best, m), "{row:?}");
+        }
+    }
+
+    #[test]
+    fn the_uniqueness_test_is_cv2s_scalar_loop() {
+        for row in rows() {
+            let (best, m) = first_min(&row);
+            for u in [0, 1, 5, 10, 15, 50, 99, 100, 150] {
+                let f = 100 - u;
+                let cv2 = u > 0 && (0..row.len()).any(|d| (row[d] as i32) * f < m as i32 * 100 && (best - d as i32).abs() > 1);
+                assert_eq!(not_unique(&row, best, m, u), cv2, "u {u}, {row:?}");
+            }
+        }
+    }
 }
