@@ -38,24 +38,21 @@ pub fn run(
     let g = st.geom;
     let (h, w) = (g.height, g.width);
     let (ss, ov) = stripes(h, block_size)?;
-    let bufs: Vec<Result<Vec<i16>>> = (0..STRIPES)
-        .into_par_iter()
-        .map(|i| stripe(left, right, st, i, ss, ov))
-        .collect();
-    let mut bufs_ok = Vec::with_capacity(STRIPES);
-    for b in bufs {
-        bufs_ok.push(b?);
-    }
     let mut out = Array2::<i16>::zeros((h, w));
-    for (i, mut row) in out.rows_mut().into_iter().enumerate() {
-        let src = (ov + i % ss) * w;
-        for (o, &v) in row.iter_mut().zip(&bufs_ok[i / ss][src..src + w]) {
-            *o = v;
-        }
-    }
+    // Each stripe writes its own output rows (stripes past the image's last row have none).
+    let rows = out.as_slice_mut().expect("fresh array is contiguous");
+    rows.par_chunks_mut(ss * w)
+        .enumerate()
+        .map(|(i, own)| stripe(left, right, st, i, ss, ov, own))
+        .collect::<Result<Vec<()>>>()?;
     Ok(out)
 }
 
+/// Stripe `i`: rows `start..end` (the overlap first), written into `own`, the output rows
+/// `i * ss..` of this stripe. cv2 keeps a stripe's rows in a buffer of `ss + ov` rows at
+/// row `dst_offset + (y - start)`, and takes output row `i * ss + k` from buffer row
+/// `ov + k`; rows that land outside `own` (the overlap) are computed and dropped.
+#[allow(clippy::too_many_arguments)]
 fn stripe(
     left: ArrayView3<u8>,
     right: ArrayView3<u8>,
@@ -63,16 +60,18 @@ fn stripe(
     i: usize,
     ss: usize,
     ov: usize,
-) -> Result<Vec<i16>> {
+    own: &mut [i16],
+) -> Result<()> {
     let g = st.geom;
     let (h, w, nd, w1) = (g.height, g.width, g.nd, g.width1);
     let n = w1 * nd;
     let start = ((i * ss) as i64 - ov as i64).clamp(0, h as i64) as usize;
     let end = ((i + 1) * ss).min(h);
     let dst_offset = if i == 0 { ov } else { 0 };
-    let mut disp = vec![wrap16(st.decision.invalid()); (ss + ov) * w];
+    let own_rows = own.len() / w;
+    own.fill(wrap16(st.decision.invalid()));
     if start >= end {
-        return Ok(disp);
+        return Ok(());
     }
     let mut rows = CostRows::new(BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, BoxRules::ThreeWay, start), 1, false)?;
     let pen = &st.pen;
@@ -85,6 +84,7 @@ fn stripe(
     let mut top_min = vec![0i16; w1];
     let (mut rprev, mut rcur) = (vec![0i16; pad], vec![0i16; pad]);
     let mut s = super::alloc_i16(n, "path sums")?;
+    let mut dropped = vec![0i16; w];
     let mut map = RightMap::default();
     hor.chunks_mut(pad).for_each(reset_row);
     top.chunks_mut(pad).for_each(reset_row);
@@ -93,10 +93,14 @@ fn stripe(
         rows.fill(&mut c);
         let bufs = RowBuffers { hor: &mut hor, top_prev: &top_prev, top: &mut top, top_min: &mut top_min, rprev: &mut rprev, rcur: &mut rcur };
         let r = dst_offset + (y - start);
-        row_paths(&c, bufs, &mut s, nd, pen, &mut disp[r * w..(r + 1) * w], &st.decision, &mut map);
+        let dst = match r.checked_sub(ov) {
+            Some(k) if k < own_rows => &mut own[k * w..(k + 1) * w],
+            _ => &mut dropped[..],
+        };
+        row_paths(&c, bufs, &mut s, nd, pen, dst, &st.decision, &mut map);
         std::mem::swap(&mut top, &mut top_prev);
     }
-    Ok(disp)
+    Ok(())
 }
 
 /// The per-row path buffers of a stripe.
