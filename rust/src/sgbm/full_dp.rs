@@ -42,12 +42,13 @@ pub fn run(
         0,
     );
     let t = wavefront::threads(h);
-    // H rows: a row's own new one, the 2*SH2+1 its cost row reads, and one per other thread
-    // (rows still reading older ones).
-    let ring_rows = 2 * st.sh2 + 2 + t;
+    // H rows: the 2*SH2+1 a cost row reads, and one per other thread (rows on other threads
+    // still read older ones; this thread's previous row is done).
+    let ring_rows = 2 * st.sh2 + 1 + t;
     // C' and S rows: MODE_HH keeps the whole image (its second pass reads them again);
-    // MODE_SGBM a ring of C' rows (row y reads C'(y-1)) and one S row per thread.
-    let (c_rows, s_rows) = if hh { (h, h) } else { (t + 1, t) };
+    // MODE_SGBM one C' and one S row per thread (row y reads C'(y-1), so at least two C').
+    let sgbm_c_rows = t.max(2);
+    let (c_rows, s_rows) = if hh { (h, h) } else { (sgbm_c_rows, t) };
     let mut ring_buf = ws.take(ring_rows * n, "horizontal sums")?;
     let mut c_buf = ws.take(
         c_rows * n,
@@ -76,7 +77,7 @@ pub fn run(
             map: RightMap::default(),
         };
         let (c_slot, s_slot) = (
-            |y: usize| if hh { y } else { y % (t + 1) },
+            |y: usize| if hh { y } else { y % sgbm_c_rows },
             |y: usize| if hh { y } else { y % t },
         );
         {
@@ -89,9 +90,11 @@ pub fn run(
                 c_slot,
             };
             wavefront::run(h, init, |sc, y, sync| {
-                // SAFETY: ring_rows = 2*SH2 + 2 + t; C' slot y % (t+1) (or y) is next used by row
-                // y+t+1, which waits for row y+t's mark, set after row y is done on this thread.
-                // S slot y % t (or y) is row y's until this thread's next row.
+                // SAFETY: ring_rows = 2*SH2 + 1 + t (see CostWavefront::row). C' slot
+                // y % max(t, 2) (or y) is next written by row y+t (or y+2 on one thread) on
+                // this thread, after row y is done and after row y+1 (its other reader) has
+                // published its own C' row, which that write waits for. S slot y % t (or y)
+                // is row y's until this thread's next row.
                 let c = &*unsafe { costs.row(y, &mut sc.hsum, sync) };
                 let s = unsafe { sbuf.get_mut(s_slot(y), 0..n) };
                 sc.row.reset();

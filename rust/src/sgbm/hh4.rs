@@ -45,8 +45,8 @@ pub fn run(
         0,
     );
     let t = wavefront::threads(h);
-    // H rows: a row's own new one, the 2*SH2+1 its cost row reads, one per other thread.
-    let ring_rows = 2 * st.sh2 + 2 + t;
+    // H rows: the 2*SH2+1 a cost row reads, and one per other thread.
+    let ring_rows = 2 * st.sh2 + 1 + t;
     let mut ring_buf = ws.take(ring_rows * n, "horizontal sums")?;
     let mut c_buf = ws.take(h * n, "MODE_HH4 cost volume")?;
     let mut s_buf = ws.take(h * n, "MODE_HH4 path sums")?;
@@ -71,7 +71,8 @@ pub fn run(
                 c_slot: |y| y,
             };
             wavefront::run(h, HsumScratch::default, |sc, y, sync| {
-                // SAFETY: ring_rows = 2*SH2 + 2 + t; C' and S rows y are row y's alone.
+                // SAFETY: ring_rows = 2*SH2 + 1 + t (see CostWavefront::row); C' and S rows y are
+                // row y's alone.
                 let c = &*unsafe { costs.row(y, sc, sync) };
                 let s = unsafe { sbuf.get_mut(y, 0..n) };
                 sweep(y, &shared, sync, w1, false, |b| {

@@ -140,10 +140,12 @@ impl<F: Fn(usize) -> usize> CostWavefront<'_, '_, F> {
     /// from C'(y-1); publishes row y's COST_READY.
     ///
     /// # Safety
-    /// `ring_rows >= 2 * SH2 + 2 + T` (T threads of the pass), and C' slot `c_slot(y)` is
-    /// reused only by rows on this thread or by rows waiting for row y's mark. Then an H
-    /// row's slot is rewritten only after every row reading it has its C' row (T rows back,
-    /// ordered by the marks), and nothing else touches row y's C' slot while it is written.
+    /// `ring_rows >= 2 * SH2 + 1 + T` (T threads of the pass, row y on thread y % T), and
+    /// C' slot `c_slot(y)` is reused only by rows on this thread or by rows waiting for row
+    /// y's mark. An H row k is last read by row k + SH2 + 1; its slot is next written by
+    /// row Y = k + ring_rows - SH2 before Y waits for anything, when this thread has done row
+    /// Y - T and so (through the marks) every row up to Y - T >= k + SH2 + 1 has its C'
+    /// row. Nothing else touches row y's C' slot while it is written.
     #[allow(clippy::mut_from_ref)]
     pub unsafe fn row(
         &self,
