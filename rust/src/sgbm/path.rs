@@ -186,7 +186,9 @@ fn chunk<const L: usize, const K: usize, const ACC: bool, const FRESH: bool>(i: 
     for k in 0..K {
         let (lo, mid, hi) = (load::<L>(q[k], i), load::<L>(q[k], i + 1), load::<L>(q[k], i + 2));
         let dk = d[k];
-        let l: [i16; L] = lanes(|j| mid[j].min(lo[j].saturating_add(p1)).min(hi[j].saturating_add(p1)).min(dk).saturating_sub(dk).saturating_add(cv[j]));
+        // min(lo + P1, hi + P1) as min(lo, hi) + P1: a saturating add of a constant is
+        // monotone, so the two agree exactly, with one add fewer
+        let l: [i16; L] = lanes(|j| mid[j].min(lo[j].min(hi[j]).saturating_add(p1)).min(dk).saturating_sub(dk).saturating_add(cv[j]));
         w[k][i..i + L].copy_from_slice(&l);
         m[k] = lanes(|j| m[k][j].min(l[j]));
         if ACC {
