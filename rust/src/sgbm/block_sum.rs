@@ -275,15 +275,33 @@ fn slide_columns_sub_add_body(out: &mut [i16], pix: &[i16], nd: usize, w1: usize
 }
 
 /// The horizontal window slid along columns `x1 + 1..x2` of one row (column x1 is set).
+/// Disparities go in fixed chunks of 32 (then 8, then 1) lanes with the columns inside, so
+/// that a chunk's running sum stays in a register instead of being stored at column x and
+/// loaded back at column x + 1.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn slide_columns(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16])) {
-    let col = |x: usize| &pix[x * nd..(x + 1) * nd];
-    for x in x1 + 1..x2 {
-        let (done, rest) = out.split_at_mut(x * nd);
-        let prev = &done[(x - 1) * nd..];
-        slide(&mut rest[..nd], prev, col((x + sw2).min(w1 - 1)), col(x.saturating_sub(sw2 + 1)));
+fn slide_columns(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16]) + Copy) {
+    let mut d = 0;
+    d = slide_chunks::<32>(d, out, pix, nd, w1, sw2, x1, x2, slide);
+    d = slide_chunks::<8>(d, out, pix, nd, w1, sw2, x1, x2, slide);
+    slide_chunks::<1>(d, out, pix, nd, w1, sw2, x1, x2, slide);
+}
+
+/// Chunks of `L` disparities from `d` while whole ones fit; returns where they stop.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn slide_chunks<const L: usize>(mut d: usize, out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16])) -> usize {
+    while d + L <= nd {
+        let mut acc: [i16; L] = out[x1 * nd + d..x1 * nd + d + L].try_into().expect("chunk");
+        for x in x1 + 1..x2 {
+            let (a, b) = ((x + sw2).min(w1 - 1) * nd + d, x.saturating_sub(sw2 + 1) * nd + d);
+            let prev = acc;
+            slide(&mut acc, &prev, &pix[a..a + L], &pix[b..b + L]);
+            out[x * nd + d..x * nd + d + L].copy_from_slice(&acc);
+        }
+        d += L;
     }
+    d
 }
 
 /// `out = prev + add - sub` with int16 saturation after each operation, in `order`.
