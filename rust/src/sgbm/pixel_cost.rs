@@ -159,6 +159,11 @@ fn all_planes_body(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, min
         // min_x1 >= min_d + nd and xi < w + min(min_d, 0).
         let j0 = (w as i64 - 1 - xi as i64 + min_d as i64) as usize;
         let mut d = 0;
+        // (64 byte lanes fill an AVX-512 register; the int16 sums take two)
+        while d + 64 <= nd {
+            bt_chunk::<64>(left, right, w, cn, xi, j0 + d, &mut out[d..d + 64]);
+            d += 64;
+        }
         while d + 32 <= nd {
             bt_chunk::<32>(left, right, w, cn, xi, j0 + d, &mut out[d..d + 32]);
             d += 32;
