@@ -9,10 +9,13 @@ first. Parameters are the typical ones: P1 = 8*cn*bs^2, P2 = 32*cn*bs^2, uniquen
 speckleWindowSize 100, speckleRange 2, disp12MaxDiff 1.
 
 Peak memory: each (library, mode, size) call also runs alone in a fresh process, which reports
-its peak resident memory minus its resident memory just before the call (inputs loaded).
+its peak resident memory minus its resident memory just before the call (inputs loaded): "cold"
+as the first call of the process, "warm" after one call of another matcher of the same library
+on a small crop (the steady state of a program that calls compute repeatedly; the cold figure
+also holds the library's one-time costs, such as its code pages faulted in).
 
 Prints one table: mode, size, cv2 ms, stereors ms, ratio cv2/stereors (medians), and the peak
-memory of each call in MiB.
+memory of each call in MiB, cold and warm.
 
     python bench/bench_stereosgbm.py [--runs 7] [--threads 2] [--channels 1] [--no-memory]
 """
@@ -85,10 +88,17 @@ def timing_child(threads: int, runs: int, channels: int) -> None:
     print(json.dumps(rows))
 
 
-def memory_child(lib: str, mode: int, config: int, threads: int, channels: int) -> None:
+def memory_child(lib: str, mode: int, config: int, threads: int, channels: int, warm: bool) -> None:
     cv2.setNumThreads(threads)
     w, h, nd, bs, pair = CONFIGS[config]
     left, right = load(pair, (w, h), channels)
+    if warm:
+        # One call of another matcher on a small crop first: the library's one-time costs
+        # (code pages faulted in, thread pools) then fall before the measured call.
+        crop_l, crop_r = (np.ascontiguousarray(i[:64, : nd + 96]) for i in (left, right))
+        warm_m = matchers(nd, bs, channels, mode)[0 if lib == "cv2" else 1]
+        warm_m.compute(crop_l, crop_r)
+        del warm_m
     theirs, ours = matchers(nd, bs, channels, mode)
     m = theirs if lib == "cv2" else ours
     with open("/proc/self/statm") as f:
@@ -111,24 +121,26 @@ def main() -> None:
     ap.add_argument("--channels", type=int, choices=(1, 3), default=1)
     ap.add_argument("--no-memory", action="store_true")
     ap.add_argument("--timing-child", action="store_true", help=argparse.SUPPRESS)
-    ap.add_argument("--memory-child", nargs=3, help=argparse.SUPPRESS)
+    ap.add_argument("--memory-child", nargs=4, help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.timing_child:
         return timing_child(a.threads, a.runs, a.channels)
     if a.memory_child:
-        lib, mode, config = a.memory_child
-        return memory_child(lib, int(mode), int(config), a.threads, a.channels)
+        lib, mode, config, warm = a.memory_child
+        return memory_child(lib, int(mode), int(config), a.threads, a.channels, warm == "warm")
     common = ["--threads", str(a.threads), "--channels", str(a.channels)]
     rows = json.loads(run_child(["--timing-child", "--runs", str(a.runs), *common], a.threads))
     print(f"threads {a.threads}, channels {a.channels}, median of {a.runs} interleaved calls; load: {os.getloadavg()}")
-    print(f"{'mode':5} {'size':22} {'cv2 ms':>8} {'ours ms':>8} {'ratio':>6} {'cv2 MiB':>8} {'ours MiB':>8}")
+    print(f"{'mode':5} {'size':22} {'cv2 ms':>8} {'ours ms':>8} {'ratio':>6} {'cv2 MiB':>8} {'ours MiB':>8}"
+          f" {'cv2 warm':>8} {'ours warm':>9}")  # fmt: skip
     for r in rows:
-        mem = ["", ""]
+        mem = ["", "", "", ""]
         if not a.no_memory:
             config = next(i for i, c in enumerate(CONFIGS) if r["size"].startswith(f"{c[0]}x{c[1]}"))
-            mem = [f"{int(run_child(['--memory-child', lib, str(MODES[r['mode']]), str(config), *common], a.threads)) / 2**20:8.1f}"
-                   for lib in ("cv2", "ours")]  # fmt: skip
-        print(f"{r['mode']:5} {r['size']:22} {r['cv2'] * 1e3:8.1f} {r['ours'] * 1e3:8.1f} {r['cv2'] / r['ours']:6.2f} {mem[0]:>8} {mem[1]:>8}")
+            mem = [f"{int(run_child(['--memory-child', lib, str(MODES[r['mode']]), str(config), warm, *common], a.threads)) / 2**20:8.1f}"
+                   for warm in ("cold", "warm") for lib in ("cv2", "ours")]  # fmt: skip
+        print(f"{r['mode']:5} {r['size']:22} {r['cv2'] * 1e3:8.1f} {r['ours'] * 1e3:8.1f} {r['cv2'] / r['ours']:6.2f}"
+              f" {mem[0]:>8} {mem[1]:>8} {mem[2]:>8} {mem[3]:>9}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -34,10 +34,24 @@ pub struct SpeckleScratch {
 
 /// Filters `img` in place. `max_diff` < 0 makes every pixel its own blob.
 pub fn filter_speckles<T: SpeckleValue>(
+    img: ArrayViewMut2<T>,
+    new_val: T,
+    max_size: i64,
+    max_diff: i64,
+    scratch: &mut SpeckleScratch,
+) -> Result<()> {
+    filter_speckles_with(img, new_val, max_size, max_diff, None, scratch)
+}
+
+/// [`filter_speckles`] with the per-pixel labels in `labels` (at least one per pixel) in
+/// place of the scratch's own: a caller holding a large idle buffer lends it, as cv2's
+/// StereoSGBM lends its matcher buffer, so the filter adds no memory of its own.
+pub fn filter_speckles_with<T: SpeckleValue>(
     mut img: ArrayViewMut2<T>,
     new_val: T,
     max_size: i64,
     max_diff: i64,
+    labels: Option<&mut [u32]>,
     scratch: &mut SpeckleScratch,
 ) -> Result<()> {
     let (h, w) = img.dim();
@@ -45,51 +59,64 @@ pub fn filter_speckles<T: SpeckleValue>(
         return Ok(());
     }
     // Pixel indices and labels are u32.
-    if h.checked_mul(w).map_or(true, |n| n >= u32::MAX as usize) {
-        return Err(StereoError::TooSmall { name: "img", shape: vec![h, w], expected: "fewer than 2**32 pixels".into() });
-    }
+    let n = match h.checked_mul(w) {
+        Some(n) if n < u32::MAX as usize => n,
+        _ => return Err(StereoError::TooSmall { name: "img", shape: vec![h, w], expected: "fewer than 2**32 pixels".into() }),
+    };
+    let SpeckleScratch { label, small, stack } = scratch;
+    let labels = match labels {
+        Some(l) if l.len() >= n => {
+            l[..n].fill(0);
+            &mut l[..n]
+        }
+        _ => {
+            label.clear();
+            label.resize(n, 0);
+            &mut label[..]
+        }
+    };
+    let mut run = |data: &mut [T]| fill(data, w, new_val, max_size, max_diff, labels, small, stack);
     match img.as_slice_mut() {
-        Some(data) => fill(data, w, new_val, max_size, max_diff, scratch),
+        Some(data) => run(data),
         None => {
             // A strided view is filtered on a contiguous copy, then written back.
             let mut data: Vec<T> = img.iter().copied().collect();
-            fill(&mut data, w, new_val, max_size, max_diff, scratch);
+            run(&mut data);
             img.iter_mut().zip(data).for_each(|(dst, src)| *dst = src);
         }
     }
     Ok(())
 }
 
-fn fill<T: SpeckleValue>(data: &mut [T], w: usize, new_val: T, max_size: i64, max_diff: i64, s: &mut SpeckleScratch) {
+/// The flood fill over `data` (rows of `w`), with `label` zeroed, one per pixel.
+#[allow(clippy::too_many_arguments)]
+fn fill<T: SpeckleValue>(data: &mut [T], w: usize, new_val: T, max_size: i64, max_diff: i64, label: &mut [u32], small: &mut Vec<bool>, stack: &mut Vec<u32>) {
     let n = data.len();
     let h = n / w;
-    s.label.clear();
-    s.label.resize(n, 0);
-    s.small.clear();
-    s.small.push(false); // label 0 = not yet visited
+    small.clear();
+    small.push(false); // label 0 = not yet visited
     let mut next_label: u32 = 1;
     for start in 0..n {
         if data[start] == new_val {
             continue;
         }
-        if s.label[start] != 0 {
-            if s.small[s.label[start] as usize] {
+        if label[start] != 0 {
+            if small[label[start] as usize] {
                 data[start] = new_val;
             }
             continue;
         }
         let lab = next_label;
         next_label += 1;
-        s.label[start] = lab;
-        s.stack.clear();
-        s.stack.push(start as u32);
+        label[start] = lab;
+        stack.clear();
+        stack.push(start as u32);
         let mut count: i64 = 0;
-        while let Some(p) = s.stack.pop() {
+        while let Some(p) = stack.pop() {
             count += 1;
             let p = p as usize;
             let (y, x) = (p / w, p % w);
             let v = data[p].widen();
-            let (label, stack) = (&mut s.label, &mut s.stack);
             let mut visit = |q: usize| {
                 if label[q] == 0 && data[q] != new_val && (data[q].widen() - v).abs() <= max_diff {
                     label[q] = lab;
@@ -109,9 +136,9 @@ fn fill<T: SpeckleValue>(data: &mut [T], w: usize, new_val: T, max_size: i64, ma
                 visit(p + 1);
             }
         }
-        let small = count <= max_size;
-        s.small.push(small);
-        if small {
+        let is_small = count <= max_size;
+        small.push(is_small);
+        if is_small {
             data[start] = new_val;
         }
     }

@@ -358,13 +358,22 @@ pub fn stereo_sgbm_with(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmPar
         // cv2 passes 16*speckleRange as the difference; its IPP path casts it to int16.
         let max_diff = wrap16_i64(16i32.wrapping_mul(p.speckle_range));
         let new_val = invalid as i16;
-        crate::speckle::filter_speckles(
+        // The labels go in a spare buffer of the matcher (MODE_HH/HH4's volumes are idle by
+        // now), as cv2 lends its matcher buffer to its speckle filter.
+        let mut lend = ws.take(2 * disp.len() + 2, "speckle labels")?;
+        // SAFETY: every bit pattern is a valid u32; align_to_mut keeps the part of the
+        // buffer that is aligned for u32, at least disp.len() values of 2 * len + 2 i16s.
+        let (_, labels, _) = unsafe { lend.align_to_mut::<u32>() };
+        let filtered = crate::speckle::filter_speckles_with(
             disp.view_mut(),
             new_val,
             p.speckle_window_size as i64,
             max_diff,
+            Some(labels),
             &mut Default::default(),
-        )?;
+        );
+        ws.give(lend);
+        filtered?;
     }
     Ok(disp)
 }
