@@ -27,6 +27,7 @@ pub fn run(
     st: &Setup,
     hh: bool,
     ws: &mut Workspace,
+    reserve: usize,
 ) -> Result<Array2<i16>> {
     let g = st.geom;
     let (h, w, nd, w1) = (g.height, g.width, g.nd, g.width1);
@@ -49,27 +50,38 @@ pub fn run(
     // MODE_SGBM one C' and one S row per thread (row y reads C'(y-1), so at least two C').
     let sgbm_c_rows = t.max(2);
     let (c_rows, s_rows) = if hh { (h, h) } else { (sgbm_c_rows, t) };
-    let mut ring_buf = ws.take(ring_rows * n, "horizontal sums")?;
-    let mut c_buf = ws.take(
-        c_rows * n,
-        if hh {
-            "MODE_HH cost volume"
-        } else {
-            "cost rows"
-        },
-    )?;
-    let mut s_buf = ws.take(
-        s_rows * n,
-        if hh { "MODE_HH path sums" } else { "path sums" },
-    )?;
+    // MODE_SGBM's rows go in one buffer, at least `reserve` long: the speckle filter then
+    // finds it idle and large enough for its labels (the part past the rows stays untouched
+    // until then), as cv2's filter reuses its matcher buffer.
+    let mut work = if hh {
+        Vec::new()
+    } else {
+        ws.take(((ring_rows + c_rows + s_rows) * n).max(reserve), "MODE_SGBM buffers")?
+    };
+    let (mut ring_buf, mut c_buf, mut s_buf) = if hh {
+        (
+            ws.take(ring_rows * n, "horizontal sums")?,
+            ws.take(c_rows * n, "MODE_HH cost volume")?,
+            ws.take(s_rows * n, "MODE_HH path sums")?,
+        )
+    } else {
+        (Vec::new(), Vec::new(), Vec::new())
+    };
+    let (ring_part, c_part, s_part) = if hh {
+        (&mut ring_buf[..], &mut c_buf[..], &mut s_buf[..])
+    } else {
+        let (ring, rest) = work.split_at_mut(ring_rows * n);
+        let (c, rest) = rest.split_at_mut(c_rows * n);
+        (ring, c, &mut rest[..s_rows * n])
+    };
     let mut paths = PathRows::new(w1, nd, 3, 1)?;
     let mut out = Array2::<i16>::zeros((h, w));
     let out_rows = SharedRows::new(out.as_slice_mut().expect("fresh array is contiguous"), w);
     {
         let (ring, cbuf, sbuf) = (
-            SharedRows::new(&mut ring_buf, n),
-            SharedRows::new(&mut c_buf, n),
-            SharedRows::new(&mut s_buf, n),
+            SharedRows::new(ring_part, n),
+            SharedRows::new(c_part, n),
+            SharedRows::new(s_part, n),
         );
         let init = || Scratch {
             hsum: HsumScratch::default(),
@@ -129,8 +141,10 @@ pub fn run(
             });
         }
     }
-    for b in [ring_buf, c_buf, s_buf] {
-        ws.give(b);
+    for b in [work, ring_buf, c_buf, s_buf] {
+        if b.capacity() > 0 {
+            ws.give(b);
+        }
     }
     Ok(out)
 }

@@ -344,11 +344,13 @@ pub fn stereo_sgbm_with(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmPar
             three_way: mode == SgbmMode::ThreeWay,
         },
     };
+    // i16s of a buffer that holds one u32 label per pixel (whatever its alignment)
+    let speckle_labels = if p.speckle_window_size > 0 { h.saturating_mul(w).saturating_mul(2).saturating_add(2) } else { 0 };
     // The whole call runs on a pool thread, so its many small parallel sections are handed
     // between pool threads instead of waking the pool from outside each time.
     let raw = rayon::scope(|_| match mode {
-        SgbmMode::Sgbm => full_dp::run(left, right, &st, false, ws),
-        SgbmMode::Hh => full_dp::run(left, right, &st, true, ws),
+        SgbmMode::Sgbm => full_dp::run(left, right, &st, false, ws, speckle_labels),
+        SgbmMode::Hh => full_dp::run(left, right, &st, true, ws, speckle_labels),
         SgbmMode::Hh4 => hh4::run(left, right, &st, ws),
         SgbmMode::ThreeWay => three_way::run(left, right, &st, p.block_size),
     })?;
@@ -360,9 +362,9 @@ pub fn stereo_sgbm_with(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmPar
         let new_val = invalid as i16;
         // The labels go in a spare buffer of the matcher (MODE_HH/HH4's volumes are idle by
         // now), as cv2 lends its matcher buffer to its speckle filter.
-        let mut lend = ws.take(2 * disp.len() + 2, "speckle labels")?;
+        let mut lend = ws.take(speckle_labels, "speckle labels")?;
         // SAFETY: every bit pattern is a valid u32; align_to_mut keeps the part of the
-        // buffer that is aligned for u32, at least disp.len() values of 2 * len + 2 i16s.
+        // buffer that is aligned for u32: of 2 * pixels + 2 i16s, at least one per pixel.
         let (_, labels, _) = unsafe { lend.align_to_mut::<u32>() };
         let filtered = crate::speckle::filter_speckles_with(
             disp.view_mut(),
