@@ -6,7 +6,6 @@
 
 use super::pixel_cost::{pixel_cost_row, Geometry, PixelCostScratch};
 use super::saturate::{sat_add, sat_mul, sat_sub};
-use crate::error::Result;
 use ndarray::ArrayView3;
 use rayon::prelude::*;
 
@@ -184,33 +183,35 @@ impl<'a> BoxSum<'a> {
 }
 
 /// Produces the C' rows of one image (or one 3WAY stripe) in order, keeping a ring of the
-/// H rows still needed.
-pub struct CostRows<'a> {
+/// H rows still needed (in a caller's buffer of [`CostRows::buffer_len`] values).
+pub struct CostRows<'a, 'b> {
     sums: BoxSum<'a>,
     parallel: bool,
-    ring: Vec<i16>,
+    ring: &'b mut [i16],
     ring_rows: usize,
     computed: usize,
     next_row: usize,
-    cprev: Vec<i16>,
+    cprev: &'b mut [i16],
 }
 
-impl<'a> CostRows<'a> {
+impl<'a, 'b> CostRows<'a, 'b> {
+    fn ring_rows(sums: &BoxSum<'_>, max_block_rows: usize) -> usize {
+        max_block_rows + 2 * sums.sh2 + 2
+    }
+
+    /// Values of the buffer [`CostRows::new`] needs.
+    pub fn buffer_len(sums: &BoxSum<'_>, max_block_rows: usize) -> usize {
+        (Self::ring_rows(sums, max_block_rows) + 1) * sums.row_len()
+    }
+
     /// Rows are produced `max_block_rows` at a time at most; with `parallel`, the H rows of
-    /// a block are computed in parallel.
-    pub fn new(sums: BoxSum<'a>, max_block_rows: usize, parallel: bool) -> Result<Self> {
+    /// a block are computed in parallel. `buf` holds at least `buffer_len` values (any).
+    pub fn new(sums: BoxSum<'a>, max_block_rows: usize, parallel: bool, buf: &'b mut [i16]) -> Self {
         let row_len = sums.row_len();
-        let ring_rows = max_block_rows + 2 * sums.sh2 + 2;
+        let ring_rows = Self::ring_rows(&sums, max_block_rows);
         let start = sums.start;
-        Ok(CostRows {
-            sums,
-            parallel,
-            ring: super::alloc_i16(ring_rows * row_len, "horizontal sums")?,
-            ring_rows,
-            computed: start,
-            next_row: start,
-            cprev: super::alloc_i16(row_len, "cost row")?,
-        })
+        let (ring, rest) = buf.split_at_mut(ring_rows * row_len);
+        CostRows { sums, parallel, ring, ring_rows, computed: start, next_row: start, cprev: &mut rest[..row_len] }
     }
 
     fn hsum(&self, k: usize) -> &[i16] {
@@ -225,7 +226,7 @@ impl<'a> CostRows<'a> {
         if end <= first {
             return;
         }
-        let mut ring = std::mem::take(&mut self.ring);
+        let ring = std::mem::take(&mut self.ring);
         let sums = &self.sums;
         let job = |slot: usize, out: &mut [i16], scratch: &mut HsumScratch| {
             // The row held by this slot among the new ones.
@@ -251,7 +252,7 @@ impl<'a> CostRows<'a> {
         let (h, sh2) = (self.sums.geom.height, self.sums.sh2);
         let last = self.next_row + rows;
         self.compute_hsums((last - 1 + sh2 + 1).min(h).max(self.computed));
-        let mut cprev = std::mem::take(&mut self.cprev);
+        let cprev = std::mem::take(&mut self.cprev);
         for (i, c) in out.chunks_mut(n).enumerate() {
             self.sums.cost_row(self.next_row + i, &cprev, |k| self.hsum(k), c);
             cprev.copy_from_slice(c);

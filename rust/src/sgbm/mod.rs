@@ -352,7 +352,7 @@ pub fn stereo_sgbm_with(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmPar
         SgbmMode::Sgbm => full_dp::run(left, right, &st, false, ws, speckle_labels),
         SgbmMode::Hh => full_dp::run(left, right, &st, true, ws, speckle_labels),
         SgbmMode::Hh4 => hh4::run(left, right, &st, ws),
-        SgbmMode::ThreeWay => three_way::run(left, right, &st, p.block_size),
+        SgbmMode::ThreeWay => three_way::run(left, right, &st, p.block_size, ws, speckle_labels),
     })?;
     let mut disp = raw;
     crate::median::median3_in_place(disp.view_mut());

@@ -7,7 +7,8 @@ use super::block_sum::{BoxRules, BoxSum, CostRows};
 use super::path::{reset_row, step, step2, Penalties};
 use super::saturate::{sat_add, wrap16};
 use super::winner::{Decision, RightMap, RowDecider};
-use super::Setup;
+use super::{Setup, Workspace};
+use std::sync::Mutex;
 use crate::error::Result;
 use ndarray::{Array2, ArrayView3};
 use rayon::prelude::*;
@@ -34,18 +35,67 @@ pub fn run(
     right: ArrayView3<u8>,
     st: &Setup,
     block_size: i32,
+    ws: &mut Workspace,
+    reserve: usize,
 ) -> Result<Array2<i16>> {
     let g = st.geom;
     let (h, w) = (g.height, g.width);
     let (ss, ov) = stripes(h, block_size)?;
+    let sums = |start: usize| BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, BoxRules::ThreeWay, start);
+    let layout = StripeBuffers::new(&sums(0), g.nd);
+    // One buffer per stripe running at once, at least `reserve` long (the speckle filter
+    // then finds one idle and large enough for its labels; the part past a stripe's own
+    // stays untouched until then).
+    let len = layout.total.max(reserve);
+    let pool = Mutex::new(Vec::new());
+    for _ in 0..rayon::current_num_threads().min(STRIPES) {
+        lock(&pool).push(ws.take(len, "MODE_SGBM_3WAY stripe buffers")?);
+    }
     let mut out = Array2::<i16>::zeros((h, w));
     // Each stripe writes its own output rows (stripes past the image's last row have none).
     let rows = out.as_slice_mut().expect("fresh array is contiguous");
-    rows.par_chunks_mut(ss * w)
+    let done = rows
+        .par_chunks_mut(ss * w)
         .enumerate()
-        .map(|(i, own)| stripe(left, right, st, i, ss, ov, own))
-        .collect::<Result<Vec<()>>>()?;
+        .map(|(i, own)| {
+            let taken = lock(&pool).pop();
+            let mut buf = match taken {
+                Some(b) => b,
+                None => super::alloc_i16(len, "MODE_SGBM_3WAY stripe buffers")?,
+            };
+            let r = stripe(sums, st, i, ss, ov, own, &layout, &mut buf);
+            lock(&pool).push(buf);
+            r
+        })
+        .collect::<Result<Vec<()>>>();
+    for b in pool.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        ws.give(b);
+    }
+    done?;
     Ok(out)
+}
+
+/// The buffer pool (held only to push or pop, so a poisoned lock still holds whole buffers).
+fn lock(pool: &Mutex<Vec<Vec<i16>>>) -> std::sync::MutexGuard<'_, Vec<Vec<i16>>> {
+    pool.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The sizes of a stripe's buffers, in this order in its one buffer: cost rows, C', S, the
+/// left paths, the two rows of top paths.
+struct StripeBuffers {
+    cost_rows: usize,
+    n: usize,
+    total: usize,
+}
+
+impl StripeBuffers {
+    fn new(sums: &BoxSum<'_>, nd: usize) -> Self {
+        let (n, w1) = (sums.row_len(), sums.row_len() / nd.max(1));
+        let cost_rows = CostRows::buffer_len(sums, 1);
+        // the left paths have a column 0 of no predecessor; the top paths two rows
+        let paths = (w1 + 1) * (nd + 2) + 2 * w1 * (nd + 2);
+        StripeBuffers { cost_rows, n, total: cost_rows + 2 * n + paths }
+    }
 }
 
 /// Stripe `i`: rows `start..end` (the overlap first), written into `own`, the output rows
@@ -53,14 +103,15 @@ pub fn run(
 /// row `dst_offset + (y - start)`, and takes output row `i * ss + k` from buffer row
 /// `ov + k`; rows that land outside `own` (the overlap) are computed and dropped.
 #[allow(clippy::too_many_arguments)]
-fn stripe(
-    left: ArrayView3<u8>,
-    right: ArrayView3<u8>,
+fn stripe<'a>(
+    sums: impl Fn(usize) -> BoxSum<'a>,
     st: &Setup,
     i: usize,
     ss: usize,
     ov: usize,
     own: &mut [i16],
+    layout: &StripeBuffers,
+    buf: &mut [i16],
 ) -> Result<()> {
     let g = st.geom;
     let (h, w, nd, w1) = (g.height, g.width, g.nd, g.width1);
@@ -73,31 +124,34 @@ fn stripe(
     if start >= end {
         return Ok(());
     }
-    let mut rows = CostRows::new(BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, BoxRules::ThreeWay, start), 1, false)?;
-    let pen = &st.pen;
     let pad = nd + 2;
-    let mut c = super::alloc_i16(n, "cost row")?;
-    let mut hor = super::alloc_i16((w1 + 1) * pad, "left paths")?; // column 0: no predecessor
+    // (every part is written before it is read: the cost rows and sums row by row, the
+    // path rows reset here)
+    let (cost_buf, rest) = buf[..layout.total].split_at_mut(layout.cost_rows);
+    let (c, rest) = rest.split_at_mut(layout.n);
+    let (s, rest) = rest.split_at_mut(layout.n);
+    let (hor, rest) = rest.split_at_mut((w1 + 1) * pad); // column 0: no predecessor
     // The top path's previous and current rows, swapped after each row.
-    let mut top_prev = super::alloc_i16(w1 * pad, "top paths")?;
-    let mut top = super::alloc_i16(w1 * pad, "top paths")?;
+    let (mut top_prev, mut top) = rest.split_at_mut(w1 * pad);
+    let mut rows = CostRows::new(sums(start), 1, false, cost_buf);
+    let pen = &st.pen;
     let mut top_min = vec![0i16; w1];
     let (mut rprev, mut rcur) = (vec![0i16; pad], vec![0i16; pad]);
-    let mut s = super::alloc_i16(n, "path sums")?;
     let mut dropped = vec![0i16; w];
     let mut map = RightMap::default();
     hor.chunks_mut(pad).for_each(reset_row);
     top.chunks_mut(pad).for_each(reset_row);
     top_prev.chunks_mut(pad).for_each(reset_row);
+    debug_assert_eq!(n, layout.n);
     for y in start..end {
-        rows.fill(&mut c);
-        let bufs = RowBuffers { hor: &mut hor, top_prev: &top_prev, top: &mut top, top_min: &mut top_min, rprev: &mut rprev, rcur: &mut rcur };
+        rows.fill(c);
+        let bufs = RowBuffers { hor, top_prev, top, top_min: &mut top_min, rprev: &mut rprev, rcur: &mut rcur };
         let r = dst_offset + (y - start);
         let dst = match r.checked_sub(ov) {
             Some(k) if k < own_rows => &mut own[k * w..(k + 1) * w],
             _ => &mut dropped[..],
         };
-        row_paths(&c, bufs, &mut s, nd, pen, dst, &st.decision, &mut map);
+        row_paths(c, bufs, s, nd, pen, dst, &st.decision, &mut map);
         std::mem::swap(&mut top, &mut top_prev);
     }
     Ok(())
