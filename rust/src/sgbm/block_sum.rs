@@ -254,7 +254,7 @@ impl<'a, 'b> CostRows<'a, 'b> {
         self.compute_hsums((last - 1 + sh2 + 1).min(h).max(self.computed));
         let cprev = std::mem::take(&mut self.cprev);
         for (i, c) in out.chunks_mut(n).enumerate() {
-            self.sums.cost_row(self.next_row + i, &cprev, |k| self.hsum(k), c);
+            self.sums.cost_row(self.next_row + i, cprev, |k| self.hsum(k), c);
             cprev.copy_from_slice(c);
         }
         self.cprev = cprev;
