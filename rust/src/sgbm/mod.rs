@@ -115,19 +115,13 @@ pub struct Workspace {
 const MAX_SPARE: usize = 8;
 
 impl Workspace {
-    /// A buffer of `len` values (old contents where reused, zeros where new).
+    /// A buffer of at least `len` values (old contents where reused, zeros where new). A
+    /// reused buffer keeps its whole length: cutting it to `len` would make the next call
+    /// that needs all of it fill the rest again (for MODE_HH's volumes, hundreds of MB).
     pub(crate) fn take(&mut self, len: usize, what: &'static str) -> Result<Vec<i16>> {
-        let fit = (0..self.spare.len()).filter(|&i| self.spare[i].capacity() >= len).min_by_key(|&i| self.spare[i].capacity());
+        let fit = (0..self.spare.len()).filter(|&i| self.spare[i].len() >= len).min_by_key(|&i| self.spare[i].len());
         match fit {
-            Some(i) => {
-                let mut v = self.spare.swap_remove(i);
-                if v.len() >= len {
-                    v.truncate(len);
-                } else {
-                    v.resize(len, 0);
-                }
-                Ok(v)
-            }
+            Some(i) => Ok(self.spare.swap_remove(i)),
             None => alloc_i16(len, what),
         }
     }
@@ -136,7 +130,7 @@ impl Workspace {
     pub(crate) fn give(&mut self, v: Vec<i16>) {
         self.spare.push(v);
         if self.spare.len() > MAX_SPARE {
-            let i = (0..self.spare.len()).min_by_key(|&i| self.spare[i].capacity()).unwrap_or(0);
+            let i = (0..self.spare.len()).min_by_key(|&i| self.spare[i].len()).unwrap_or(0);
             self.spare.swap_remove(i);
         }
     }
