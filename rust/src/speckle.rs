@@ -43,8 +43,8 @@ pub fn filter_speckles<T: SpeckleValue>(
     filter_speckles_with(img, new_val, max_size, max_diff, None, scratch)
 }
 
-/// [`filter_speckles`] with the per-pixel labels in `labels` (at least one per pixel) in
-/// place of the scratch's own: a caller holding a large idle buffer lends it, as cv2's
+/// [`filter_speckles`] with the per-pixel labels in `labels` (any contents; at least one
+/// per pixel, or the scratch's own are used) in place of the scratch's own: a caller holding a large idle buffer lends it, as cv2's
 /// StereoSGBM lends its matcher buffer, so the filter adds no memory of its own.
 pub fn filter_speckles_with<T: SpeckleValue>(
     mut img: ArrayViewMut2<T>,
@@ -148,6 +148,20 @@ fn fill<T: SpeckleValue>(data: &mut [T], w: usize, new_val: T, max_size: i64, ma
 mod tests {
     use super::*;
     use ndarray::{arr2, Array2};
+
+    #[test]
+    fn lent_labels_with_old_contents_give_the_same_result() {
+        let img = Array2::from_shape_fn((9, 13), |(y, x)| ((y * 7 + x * 3) % 5) as i16 * 4);
+        let mut own = img.clone();
+        filter_speckles(own.view_mut(), 0, 3, 4, &mut SpeckleScratch::default()).unwrap();
+        for lent_len in [img.len(), img.len() + 5, img.len() - 1] {
+            let mut lent = vec![0xdead_beef_u32; lent_len];
+            let mut got = img.clone();
+            filter_speckles_with(got.view_mut(), 0, 3, 4, Some(&mut lent), &mut SpeckleScratch::default()).unwrap();
+            assert_eq!(got, own, "lent {lent_len}");
+        }
+        assert_ne!(own, img, "the case must filter something");
+    }
 
     #[test]
     fn small_blobs_go_large_ones_stay() {

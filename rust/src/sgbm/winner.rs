@@ -184,7 +184,7 @@ impl<'a> RowDecider<'a> {
     pub fn new(dec: &'a Decision, map: &'a mut RightMap, out: &'a mut [i16]) -> Self {
         let (w, inv) = (dec.width, wrap16(dec.invalid()));
         out.fill(inv);
-        // one spare slot past the row takes the updates of rejected columns
+        // one spare slot past the row takes the updates that fall outside it
         map.disp2.clear();
         map.disp2.resize(w + 1, inv);
         map.cost2.clear();
@@ -192,10 +192,10 @@ impl<'a> RowDecider<'a> {
         RowDecider { dec, map, out }
     }
 
-    /// Column `x` (0-based among the computed columns) with its summed costs `row`.
-    /// Branch-free past the winner's search: a rejected column writes the invalid value
-    /// and sends its right-map update to a spare slot past the row, since which columns
-    /// are rejected follows the image and cannot be predicted.
+    /// Column `x` (0-based among the computed columns) with its summed costs `row`. A
+    /// column the uniqueness test rejects keeps the invalid value. A winner whose right
+    /// column lies outside the image updates a spare slot past the row, so that the update
+    /// needs no branch.
     #[inline(always)]
     pub fn column(&mut self, x: usize, row: &[i16]) {
         let (dec, nd, w, u) = (self.dec, self.dec.nd, self.dec.width, self.dec.uniqueness);
@@ -224,8 +224,7 @@ impl<'a> RowDecider<'a> {
         let den = (sm + sp - 2 * s0).max(1);
         let frac = ((sm - sp) * 16 + den) / (den * 2);
         let d = best * 16 + if 0 < best && best < nd as i32 - 1 { frac } else { 0 };
-        let inv = wrap16(dec.invalid());
-        self.out[x + dec.min_x1] = if unique { wrap16(d + dec.min_d * 16) } else { inv };
+        self.out[x + dec.min_x1] = wrap16(d + dec.min_d * 16);
     }
 
     /// Left-right check in whole pixels; a right pixel without a match still counts as
@@ -265,7 +264,6 @@ fn decide_row_body(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMa
     }
     row.finish();
 }
-
 
 #[cfg(test)]
 mod tests {
