@@ -19,17 +19,22 @@ pub const AVX512: u8 = 3;
 static LEVEL: AtomicU8 = AtomicU8::new(0);
 
 /// The level kernels run at: the best the CPU has, capped by `STEREORS_SIMD`. Detected
-/// once; afterwards one relaxed load.
-#[inline]
+/// once; afterwards one relaxed load, inlined (a call inside a vector loop makes the
+/// compiler save the vector registers around it).
+#[inline(always)]
 pub fn level() -> u8 {
     match LEVEL.load(Ordering::Relaxed) {
-        0 => {
-            let l = detect();
-            LEVEL.store(l, Ordering::Relaxed);
-            l
-        }
+        0 => detect_once(),
         l => l,
     }
+}
+
+#[cold]
+#[inline(never)]
+fn detect_once() -> u8 {
+    let l = detect();
+    LEVEL.store(l, Ordering::Relaxed);
+    l
 }
 
 fn detect() -> u8 {

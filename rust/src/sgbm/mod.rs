@@ -10,6 +10,7 @@ mod hh4;
 mod path;
 mod paths_rows;
 mod pixel_cost;
+mod row_path_avx512;
 mod saturate;
 mod sweep;
 mod three_way;

@@ -27,7 +27,7 @@ pub struct Penalties {
 
 impl Penalties {
     #[inline]
-    fn simd_p1(&self) -> i16 {
+    pub fn simd_p1(&self) -> i16 {
         if self.saturating_casts {
             sat16(self.p1)
         } else {
@@ -39,7 +39,7 @@ impl Penalties {
         self.p2.wrapping_add(m_prev as i32)
     }
     #[inline]
-    fn simd_delta(&self, m_prev: i16) -> i16 {
+    pub fn simd_delta(&self, m_prev: i16) -> i16 {
         if self.saturating_casts {
             sat16(self.delta(m_prev))
         } else {
@@ -90,14 +90,11 @@ fn tail(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], mut acc: Optio
     m
 }
 
-/// The four paths into one pixel of a forward pass at once: from the previous pixel of
-/// the row (`prev[0]`) and from the previous row's pixels at x-1, x and x+1
-/// (`prev[1..]`). `acc = sat(sat(sat(sat(acc + L0) + L1) + L2) + L3)`, the per-element
-/// order of cv2, in one pass over `acc`; with `FRESH`, `acc` starts at 0 (cv2's first
-/// pass writes its sums). Returns the four minima.
+/// The three paths from the previous row into one pixel of a forward pass, added to
+/// `acc` after the path along the row (cv2's order). Returns their minima.
 #[inline(always)]
-pub fn step4<const FRESH: bool>(prev: [&[i16]; 4], m_prev: [i16; 4], cost: &[i16], out: [&mut [i16]; 4], acc: &mut [i16], pen: &Penalties) -> [i16; 4] {
-    paths::<4, true, FRESH>(prev, m_prev, cost, out, acc, pen)
+pub fn step3_into(prev: [&[i16]; 3], m_prev: [i16; 3], cost: &[i16], out: [&mut [i16]; 3], acc: &mut [i16], pen: &Penalties) -> [i16; 3] {
+    paths::<3, true, false>(prev, m_prev, cost, out, acc, pen)
 }
 
 /// Two independent paths into one pixel (no sums): their dependency chains overlap.
