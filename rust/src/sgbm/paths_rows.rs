@@ -42,10 +42,8 @@ unsafe fn along_row_in_registers(c: &[i16], s: &mut [i16], nd: usize, from_left:
     unsafe fn run<const K: usize>(c: &[i16], s: &mut [i16], from_left: bool, pen: &Penalties, mut decide: Option<&mut RowDecider<'_>>) {
         let nd = 32 * K;
         let w1 = c.len() / nd;
-        let mut start = vec![0i16; nd + 2];
-        reset_row(&mut start);
-        // SAFETY (all): the caller's promise; rows of nd + 2 and nd values.
-        let mut h = unsafe { RowRegs::<K>::load(&start, 0) };
+        // SAFETY (all): the caller's promise; rows of nd values.
+        let mut h = unsafe { RowRegs::<K>::start() };
         for i in 0..w1 {
             let x = if from_left { i } else { w1 - 1 - i };
             let sx = &mut s[x * nd..(x + 1) * nd];

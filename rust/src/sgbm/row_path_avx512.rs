@@ -37,6 +37,16 @@ impl<const K: usize> RowRegs<K> {
         RowRegs { l: std::array::from_fn(|i| unsafe { _mm512_loadu_si512(l.as_ptr().add(1 + 32 * i).cast()) }), m }
     }
 
+    /// No predecessor (the start of a row): zeros, M = 0, as `path::reset_row`.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512 BW.
+    #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
+    #[inline]
+    pub unsafe fn start() -> Self {
+        RowRegs { l: [_mm512_setzero_si512(); K], m: 0 }
+    }
+
     /// Back into a padded path row, and the minimum.
     ///
     /// # Safety
@@ -59,9 +69,45 @@ impl<const K: usize> RowRegs<K> {
     /// The CPU has AVX-512 BW; `cost` and `acc` hold 32 K values.
     #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
     #[inline]
-    #[allow(clippy::needless_range_loop)] // (chunk i reads chunks i-1 and i+1 too)
     pub unsafe fn step(&mut self, cost: &[i16], acc: &mut [i16], fresh: bool, pen: &Penalties) {
-        assert!(cost.len() >= 32 * K && acc.len() >= 32 * K);
+        assert!(acc.len() >= 32 * K);
+        // SAFETY: the caller's promise.
+        unsafe { self.advance(cost, pen) };
+        for (i, &l) in self.l.iter().enumerate() {
+            // SAFETY: in bounds (asserted); unaligned loads and stores.
+            unsafe {
+                let a = acc.as_mut_ptr().add(32 * i).cast();
+                let s = if fresh { l } else { _mm512_adds_epi16(_mm512_loadu_si512(a), l) };
+                _mm512_storeu_si512(a, s);
+            }
+        }
+    }
+
+    /// One step whose L(p) is written to `out` (nd values).
+    ///
+    /// # Safety
+    /// The CPU has AVX-512 BW; `cost` and `out` hold 32 K values.
+    #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
+    #[inline]
+    pub unsafe fn step_to(&mut self, cost: &[i16], out: &mut [i16], pen: &Penalties) {
+        assert!(out.len() >= 32 * K);
+        // SAFETY: the caller's promise.
+        unsafe { self.advance(cost, pen) };
+        for (i, &l) in self.l.iter().enumerate() {
+            // SAFETY: in bounds (asserted); unaligned stores.
+            unsafe { _mm512_storeu_si512(out.as_mut_ptr().add(32 * i).cast(), l) };
+        }
+    }
+
+    /// The registers become L(p) from C'(p) = `cost`.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512 BW; `cost` holds 32 K values.
+    #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
+    #[inline]
+    #[allow(clippy::needless_range_loop)] // (chunk i reads chunks i-1 and i+1 too)
+    unsafe fn advance(&mut self, cost: &[i16], pen: &Penalties) {
+        assert!(cost.len() >= 32 * K);
         let max = _mm512_set1_epi16(MAX_COST);
         let p1 = _mm512_set1_epi16(pen.simd_p1());
         let delta = _mm512_set1_epi16(pen.simd_delta(self.m));
@@ -85,15 +131,9 @@ impl<const K: usize> RowRegs<K> {
             let hi = _mm512_permutex2var_epi16(self.l[i], hi_idx, after);
             // as in path::chunk: min(L, min(lo, hi) + P1, delta) - delta + C'
             let q = _mm512_min_epi16(self.l[i], _mm512_adds_epi16(_mm512_min_epi16(lo, hi), p1));
-            // SAFETY: in bounds (asserted); unaligned loads and stores.
-            unsafe {
-                let c = _mm512_loadu_si512(cost.as_ptr().add(32 * i).cast());
-                let l = _mm512_adds_epi16(_mm512_subs_epi16(_mm512_min_epi16(q, delta), delta), c);
-                let a = acc.as_mut_ptr().add(32 * i).cast();
-                let s = if fresh { l } else { _mm512_adds_epi16(_mm512_loadu_si512(a), l) };
-                _mm512_storeu_si512(a, s);
-                next[i] = l;
-            }
+            // SAFETY: in bounds (asserted); unaligned load.
+            let c = unsafe { _mm512_loadu_si512(cost.as_ptr().add(32 * i).cast()) };
+            next[i] = _mm512_adds_epi16(_mm512_subs_epi16(_mm512_min_epi16(q, delta), delta), c);
             m = _mm512_min_epi16(m, next[i]);
         }
         self.l = next;

@@ -5,6 +5,8 @@
 
 use super::block_sum::{BoxRules, BoxSum, CostRows};
 use super::path::{reset_row, step, step2, Penalties};
+#[cfg(target_arch = "x86_64")]
+use super::row_path_avx512::{self, RowRegs};
 use super::saturate::{sat_add, wrap16};
 use super::winner::{Decision, RightMap, RowDecider};
 use super::{Setup, Workspace};
@@ -174,6 +176,20 @@ crate::multiversion!(fn row_paths(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], n
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &Penalties, out: &mut [i16], dec: &Decision, map: &mut RightMap) {
+    let mut row = RowDecider::new(dec, map, out);
+    #[cfg(target_arch = "x86_64")]
+    if row_path_avx512::applies(nd, pen) {
+        // SAFETY: `applies` found AVX-512 BW, the one requirement of `row_paths_in_registers`.
+        unsafe {
+            match nd / 32 {
+                1 => row_paths_in_registers::<1>(c, b, s, pen, &mut row),
+                2 => row_paths_in_registers::<2>(c, b, s, pen, &mut row),
+                3 => row_paths_in_registers::<3>(c, b, s, pen, &mut row),
+                _ => row_paths_in_registers::<4>(c, b, s, pen, &mut row),
+            }
+        }
+        return row.finish();
+    }
     let RowBuffers { hor, top_prev, top, top_min, rprev, rcur } = b;
     let pad = nd + 2;
     let w1 = c.len() / nd;
@@ -188,16 +204,51 @@ fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &
     reset_row(rcur);
     let (mut rprev, mut rcur) = (rprev, rcur);
     let mut m = 0i16;
-    let mut row = RowDecider::new(dec, map, out);
     for x in (0..w1).rev() {
         m = step(rprev, m, &c[x * nd..(x + 1) * nd], rcur, None, pen);
-        let (l, t) = (&hor[(x + 1) * pad + 1..(x + 2) * pad - 1], &top[x * pad + 1..(x + 1) * pad - 1]);
-        let (r, sx) = (&rcur[1..nd + 1], &mut s[x * nd..(x + 1) * nd]);
-        sum3(sx, r, l, t);
+        let (l, t) = left_and_top(hor, top, x, nd);
+        let sx = &mut s[x * nd..(x + 1) * nd];
+        sum3(sx, &rcur[1..nd + 1], l, t);
         row.column(x, sx);
         std::mem::swap(&mut rprev, &mut rcur);
     }
     row.finish();
+}
+
+/// `row_paths` with the paths along the row in registers (nd = 32 K).
+///
+/// # Safety
+/// The CPU has AVX-512 BW; `row_path_avx512::applies(32 K, pen)`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
+unsafe fn row_paths_in_registers<const K: usize>(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], pen: &Penalties, row: &mut RowDecider<'_>) {
+    let RowBuffers { hor, top_prev, top, top_min, .. } = b;
+    let (nd, pad) = (32 * K, 32 * K + 2);
+    let w1 = c.len() / nd;
+    // SAFETY (all): the caller's promise; slices of nd values.
+    let mut left = unsafe { RowRegs::<K>::start() };
+    for x in 0..w1 {
+        let cx = &c[x * nd..(x + 1) * nd];
+        unsafe { left.step_to(cx, &mut hor[(x + 1) * pad + 1..(x + 2) * pad - 1], pen) };
+        top_min[x] = step(&top_prev[x * pad..(x + 1) * pad], top_min[x], cx, &mut top[x * pad..(x + 1) * pad], None, pen);
+    }
+    let mut right = unsafe { RowRegs::<K>::start() };
+    let mut r = [0i16; 32 * 4];
+    for x in (0..w1).rev() {
+        unsafe { right.step_to(&c[x * nd..(x + 1) * nd], &mut r[..nd], pen) };
+        let (l, t) = left_and_top(hor, top, x, nd);
+        let sx = &mut s[x * nd..(x + 1) * nd];
+        sum3(sx, &r[..nd], l, t);
+        row.column(x, sx);
+    }
+}
+
+/// Column x of the left paths (padded, after the column of no predecessor) and of the top
+/// paths (padded).
+#[inline(always)]
+fn left_and_top<'a>(hor: &'a [i16], top: &'a [i16], x: usize, nd: usize) -> (&'a [i16], &'a [i16]) {
+    let pad = nd + 2;
+    (&hor[(x + 1) * pad + 1..(x + 2) * pad - 1], &top[x * pad + 1..(x + 1) * pad - 1])
 }
 
 /// `out = sat(sat(a + b) + c)`, written with equal-length slices so it vectorises.
