@@ -151,7 +151,7 @@ fn lane_min(s: &[i16]) -> (i32, i16) {
 /// `S[d] * (100 - u) < minS * 100` (int arithmetic). For 0 < 100 - u <= 65535 that is
 /// `S[d] < T` with T = ceil(100 minS / (100 - u)), one compare per disparity.
 #[inline(always)]
-fn not_unique(row: &[i16], best: i32, min_s: i16, u: i32) -> bool {
+fn not_unique(row: &[i16], best: i32, min_s: i16, u: i32, magic: u64) -> bool {
     if u == 0 {
         return false; // S[d] * 100 < minS * 100 is impossible
     }
@@ -161,14 +161,180 @@ fn not_unique(row: &[i16], best: i32, min_s: i16, u: i32) -> bool {
         let far = |d: usize| (best - d as i32).abs() > 1;
         return (0..row.len()).any(|d| (row[d] as i32).wrapping_mul(f) < rhs && far(d));
     }
-    let t = -(-rhs).div_euclid(f);
-    let t = t.clamp(i16::MIN as i32, i16::MAX as i32 + 1);
+    let t = div_ceil_small(rhs, f, magic).clamp(i16::MIN as i32, i16::MAX as i32 + 1);
     if t > i16::MAX as i32 {
         // every cost is below T
         return has_far(row.len(), best);
     }
-    let t = t as i16;
-    any_far_below(row, best, t)
+    any_far_below(row, best, t as i16)
+}
+
+/// floor(a / f) for 0 <= a < 2^23 and 0 < f <= 65535, with `magic` = `magic(f)`: the
+/// product a * ceil(2^40 / f) / 2^40 overshoots a / f by less than 2^-17, less than the
+/// 1/f by which a quotient's fraction stays below 1. (An integer division here was the
+/// slowest step of a column's decision.)
+#[inline(always)]
+fn div_small(a: i32, magic: u64) -> i32 {
+    ((a as u64 * magic) >> 40) as i32
+}
+
+/// The multiplier of `div_small` for f.
+fn magic(f: i32) -> u64 {
+    (1u64 << 40).div_ceil(f.clamp(1, 65535) as u64)
+}
+
+/// ceil(n / f) for |n| < 2^22 (n = 100 minS) and 0 < f <= 65535.
+#[inline(always)]
+fn div_ceil_small(n: i32, f: i32, magic: u64) -> i32 {
+    if n < 0 {
+        -div_small(-n, magic)
+    } else {
+        div_small(n + f - 1, magic)
+    }
+}
+
+/// n / f truncated (C division) for |n| < 2^22 and 0 < f <= 65535.
+#[inline(always)]
+fn div_trunc_small(n: i32, magic: u64) -> i32 {
+    if n < 0 {
+        -div_small(-n, magic)
+    } else {
+        div_small(n, magic)
+    }
+}
+
+/// 3WAY's winner and uniqueness (nd <= 128, u <= 0 or 0 < 100 - u <= 65535) from one
+/// `scan`: the winner is the one disparity of minimal cost, or by cv2's lane rule among
+/// several; rejected when some disparity more than 1 from it has S[d] < thresh + 1, cast to
+/// int16 (cv2's SIMD compare), thresh = 100 minS / (100 - u) truncated.
+#[inline(always)]
+fn three_way_decision(row: &[i16], u: i32, magic: u64) -> (i32, i16, bool) {
+    let t = |m: i16| wrap16(div_trunc_small(100 * m as i32, magic) + 1) as i32;
+    let (m, eq, below) = scan(row, t);
+    let best = if eq.count_ones() == 1 { eq.trailing_zeros() as i32 } else { lane_rule(eq) };
+    // d = best - 1 ..= best + 1 (best + 1 <= 127)
+    let near = (7u128 << (best + 1) as u32) >> 2;
+    (best, m, u <= 0 || below & !near == 0)
+}
+
+/// MODE_SGBM/HH/HH4's winner and uniqueness (nd <= 128, u = 0 or 0 < 100 - u <= 65535)
+/// from one `scan`, as `first_min` and `not_unique`.
+#[inline(always)]
+fn winner_decision(row: &[i16], u: i32, magic: u64) -> (i32, i16, bool) {
+    let f = 100i32.wrapping_sub(u);
+    let (m, eq, below) = scan(row, |m| div_ceil_small(100 * m as i32, f, magic));
+    let best = if m == MAX_COST { -1 } else { eq.trailing_zeros() as i32 };
+    let near = (7u128 << (best + 1) as u32) >> 2;
+    (best, m, u == 0 || below & !near == 0)
+}
+
+/// cv2 3WAY's tie-break among the disparities of minimal cost (bits `eq`): in each of its 8
+/// SIMD lanes (d mod 8) the last, then the first of those (see `lane_min`).
+fn lane_rule(eq: u128) -> i32 {
+    const LANE: u128 = u128::MAX / 255; // bit 0 of every byte
+    (0..8)
+        .filter_map(|l| {
+            let b = eq & (LANE << l);
+            (b != 0).then(|| 127 - b.leading_zeros() as i32)
+        })
+        .min()
+        .unwrap_or(0)
+}
+
+/// Bits 0..n set.
+#[inline(always)]
+fn low_bits(n: usize) -> u128 {
+    if n >= 128 {
+        u128::MAX
+    } else {
+        (1u128 << n) - 1
+    }
+}
+
+/// Bit `d` set where `s[d] == v` (`LT`: `< v`), for rows of at most 128 costs.
+#[inline(always)]
+fn bits128<const LT: bool>(s: &[i16], v: i16) -> u128 {
+    let mut bits = 0u128;
+    let mut i = 0;
+    while i + L <= s.len() {
+        let ch: &[i16; L] = s[i..i + L].try_into().expect("whole chunk");
+        bits |= (crate::simd::mask32::<LT>(ch, v) as u128) << i;
+        i += L;
+    }
+    for (j, &x) in s[i..].iter().enumerate() {
+        bits |= ((if LT { x < v } else { x == v }) as u128) << (i + j);
+    }
+    bits
+}
+
+/// One pass over a column of at most 128 costs: its minimum m, the bits
+/// of the disparities attaining it, and the bits of those below `t(m)` (an int threshold:
+/// below i16::MIN none is, above i16::MAX every one is).
+#[inline(always)]
+fn scan(row: &[i16], t: impl Fn(i16) -> i32) -> (i16, u128, u128) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::level() == crate::simd::AVX512 {
+        // SAFETY: the CPU has AVX-512 BW (level); row holds at most 128 costs.
+        return unsafe { scan_avx512(row, t) };
+    }
+    scan_lanes(row, t)
+}
+
+/// `scan` on any level.
+#[inline(always)]
+fn scan_lanes(row: &[i16], t: impl Fn(i16) -> i32) -> (i16, u128, u128) {
+    let m = min_cost(row);
+    let t = t(m);
+    let every = 0u128.wrapping_sub((t > i16::MAX as i32) as u128) & low_bits(row.len());
+    let below = bits128::<true>(row, t.clamp(i16::MIN as i32, i16::MAX as i32) as i16);
+    (m, bits128::<false>(row, m), below | every)
+}
+
+/// `scan` in AVX-512 registers: four chunks of 32 lanes, the lanes past the row masked off
+/// (read as MAX, never compared), and a minimum by halving and `minpos`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
+unsafe fn scan_avx512(row: &[i16], t: impl Fn(i16) -> i32) -> (i16, u128, u128) {
+    use std::arch::x86_64::*;
+    let n = row.len();
+    let live = |i: usize| -> __mmask32 { low_bits(n.saturating_sub(i * L).min(L)) as u32 };
+    let (p, max) = (row.as_ptr(), _mm512_set1_epi16(MAX_COST));
+    // SAFETY: lanes are read only where their mask bit is set, i.e. inside `row`; masked-off
+    // lanes touch no memory.
+    let (v0, v1, v2, v3) = unsafe {
+        (
+            _mm512_mask_loadu_epi16(max, live(0), p),
+            _mm512_mask_loadu_epi16(max, live(1), p.wrapping_add(L)),
+            _mm512_mask_loadu_epi16(max, live(2), p.wrapping_add(2 * L)),
+            _mm512_mask_loadu_epi16(max, live(3), p.wrapping_add(3 * L)),
+        )
+    };
+    let m4 = _mm512_min_epi16(_mm512_min_epi16(v0, v1), _mm512_min_epi16(v2, v3));
+    let m2 = _mm256_min_epi16(_mm512_castsi512_si256(m4), _mm512_extracti64x4_epi64::<1>(m4));
+    let m1 = _mm_min_epi16(_mm256_castsi256_si128(m2), _mm256_extracti128_si256::<1>(m2));
+    // minpos orders lanes as unsigned: flipping the sign bit maps the signed order onto it
+    let flip = _mm_set1_epi16(i16::MIN);
+    let m = (_mm_cvtsi128_si32(_mm_minpos_epu16(_mm_xor_si128(m1, flip))) as i16) ^ i16::MIN;
+    let join = |a: __mmask32, b: __mmask32, c: __mmask32, d: __mmask32| {
+        a as u128 | (b as u128) << 32 | (c as u128) << 64 | (d as u128) << 96
+    };
+    let mv = _mm512_set1_epi16(m);
+    let eq = join(
+        _mm512_mask_cmpeq_epi16_mask(live(0), v0, mv),
+        _mm512_mask_cmpeq_epi16_mask(live(1), v1, mv),
+        _mm512_mask_cmpeq_epi16_mask(live(2), v2, mv),
+        _mm512_mask_cmpeq_epi16_mask(live(3), v3, mv),
+    );
+    let t = t(m);
+    let every = 0u128.wrapping_sub((t > i16::MAX as i32) as u128) & low_bits(row.len());
+    let tv = _mm512_set1_epi16(t.clamp(i16::MIN as i32, i16::MAX as i32) as i16);
+    let below = join(
+        _mm512_mask_cmplt_epi16_mask(live(0), v0, tv),
+        _mm512_mask_cmplt_epi16_mask(live(1), v1, tv),
+        _mm512_mask_cmplt_epi16_mask(live(2), v2, tv),
+        _mm512_mask_cmplt_epi16_mask(live(3), v3, tv),
+    );
+    (m, eq, below | every)
 }
 
 /// Decisions for one output row, fed column by column from right to left (so a mode can
@@ -178,6 +344,12 @@ pub struct RowDecider<'a> {
     dec: &'a Decision,
     map: &'a mut RightMap,
     out: &'a mut [i16],
+    /// `magic(100 - u)`.
+    magic: u64,
+    /// 3WAY decides through `three_way_decision`, the other modes through
+    /// `winner_decision`.
+    three_way_scan: bool,
+    winner_scan: bool,
 }
 
 impl<'a> RowDecider<'a> {
@@ -189,7 +361,10 @@ impl<'a> RowDecider<'a> {
         map.disp2.resize(w + 1, inv);
         map.cost2.clear();
         map.cost2.resize(w + 1, MAX_COST);
-        RowDecider { dec, map, out }
+        let f = 100i32.wrapping_sub(dec.uniqueness);
+        let three_way_scan = dec.three_way && dec.nd <= 128 && (dec.uniqueness <= 0 || (1..=65535).contains(&f));
+        let winner_scan = !dec.three_way && dec.nd <= 128 && (dec.uniqueness == 0 || (1..=65535).contains(&f));
+        RowDecider { dec, map, out, magic: magic(f), three_way_scan, winner_scan }
     }
 
     /// Column `x` (0-based among the computed columns) with its summed costs `row`. A
@@ -199,14 +374,18 @@ impl<'a> RowDecider<'a> {
     #[inline(always)]
     pub fn column(&mut self, x: usize, row: &[i16]) {
         let (dec, nd, w, u) = (self.dec, self.dec.nd, self.dec.width, self.dec.uniqueness);
-        let (best, min_s, unique) = if dec.three_way {
+        let (best, min_s, unique) = if self.winner_scan {
+            winner_decision(row, u, self.magic)
+        } else if self.three_way_scan {
+            three_way_decision(row, u, self.magic)
+        } else if dec.three_way {
             let (best, min_s) = lane_min(row);
             // thresh+1 is cast to int16 (cv2's SIMD compare): S[d] < t for some far d
             let t = wrap16((100 * min_s as i32).checked_div(100i32.wrapping_sub(u)).unwrap_or(0) + 1);
             (best, min_s, u <= 0 || !any_far_below(row, best, t))
         } else {
             let (best, min_s) = first_min(row);
-            (best, min_s, !not_unique(row, best, min_s, u))
+            (best, min_s, !not_unique(row, best, min_s, u, self.magic))
         };
         if !unique {
             return;
@@ -302,7 +481,56 @@ mod tests {
             for u in [0, 1, 5, 10, 15, 50, 99, 100, 150] {
                 let f = 100 - u;
                 let cv2 = u > 0 && (0..row.len()).any(|d| (row[d] as i32) * f < m as i32 * 100 && (best - d as i32).abs() > 1);
-                assert_eq!(not_unique(&row, best, m, u), cv2, "u {u}, {row:?}");
+                assert_eq!(not_unique(&row, best, m, u, magic(f)), cv2, "u {u}, {row:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn small_divisions_are_the_integer_ones() {
+        for f in (1..=300).chain([999, 1000, 4096, 32767, 32768, 65534, 65535]) {
+            let k = magic(f);
+            for m in i16::MIN..=i16::MAX {
+                let n = m as i32 * 100;
+                assert_eq!(div_ceil_small(n, f, k), n / f + (n % f > 0) as i32, "ceil {n} / {f}");
+                assert_eq!(div_trunc_small(n, k), n / f, "trunc {n} / {f}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_scan_is_the_lane_loops() {
+        for row in rows().into_iter().filter(|r| r.len() <= 128) {
+            for dt in [-40000, -5, 0, 1, 7, 40000] {
+                let t = |m: i16| m as i32 + dt;
+                let m = row.iter().copied().fold(MAX_COST, i16::min);
+                let bits = |f: &dyn Fn(i16) -> bool| row.iter().enumerate().fold(0u128, |b, (d, &v)| b | (f(v) as u128) << d);
+                let want = (m, bits(&|v| v == m), bits(&|v| (v as i32) < t(m)));
+                assert_eq!(scan(&row, t), want, "{row:?} {dt}");
+                assert_eq!(scan_lanes(&row, t), want, "{row:?} {dt}");
+            }
+        }
+    }
+
+    #[test]
+    fn three_way_decisions_from_a_scan_are_cv2s_lane_loops() {
+        for row in rows().into_iter().filter(|r| r.len() <= 128 && r.len() % 8 == 0) {
+            for u in [0, 1, 5, 10, 15, 50, 99, -20] {
+                let (best, m) = lane_min(&row);
+                let t = wrap16((100 * m as i32) / (100 - u) + 1);
+                let unique = u <= 0 || !any_far_below(&row, best, t);
+                assert_eq!(three_way_decision(&row, u, magic(100 - u)), (best, m, unique), "u {u}, {row:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn winner_decisions_from_a_scan_are_cv2s_loops() {
+        for row in rows().into_iter().filter(|r| r.len() <= 128) {
+            for u in [0, 1, 5, 10, 15, 50, 99, -20] {
+                let (best, m) = first_min(&row);
+                let unique = !not_unique(&row, best, m, u, magic(100 - u));
+                assert_eq!(winner_decision(&row, u, magic(100 - u)), (best, m, unique), "u {u}, {row:?}");
             }
         }
     }
