@@ -131,12 +131,13 @@ def _real_pairs(test_data):
 
 @pytest.mark.parametrize("mode", [0, 1, 2, 3])
 @pytest.mark.parametrize("channels", [1, 3])
-def test_real_pairs_identical_with_typical_parameters(test_data, mode, channels):
+@pytest.mark.parametrize("nd", [64, 128])  # 128: winners at the last disparities too
+def test_real_pairs_identical_with_typical_parameters(test_data, mode, channels, nd):
     for name, left, right in _real_pairs(test_data):
         if channels == 1:
             left, right = cv2.cvtColor(left, cv2.COLOR_BGR2GRAY), cv2.cvtColor(right, cv2.COLOR_BGR2GRAY)
         bs = 5
-        p = dict(minDisparity=0, numDisparities=64, blockSize=bs, P1=8 * channels * bs * bs, P2=32 * channels * bs * bs,
+        p = dict(minDisparity=0, numDisparities=nd, blockSize=bs, P1=8 * channels * bs * bs, P2=32 * channels * bs * bs,
                  disp12MaxDiff=1, uniquenessRatio=10, speckleWindowSize=100, speckleRange=2, mode=mode)  # fmt: skip
         expected = cv2.StereoSGBM.create(**p).compute(left, right)
         np.testing.assert_array_equal(stereors.StereoSGBM.create(**p).compute(left, right), expected, err_msg=name)

@@ -212,8 +212,7 @@ fn three_way_decision(row: &[i16], u: i32, magic: u64) -> (i32, i16, bool) {
     let t = |m: i16| wrap16(div_trunc_small(100 * m as i32, magic) + 1) as i32;
     let (m, eq, below) = scan(row, t);
     let best = if eq.count_ones() == 1 { eq.trailing_zeros() as i32 } else { lane_rule(eq) };
-    // d = best - 1 ..= best + 1 (best + 1 <= 127)
-    let near = (7u128 << (best + 1) as u32) >> 2;
+    let near = near128(best);
     (best, m, u <= 0 || below & !near == 0)
 }
 
@@ -224,8 +223,14 @@ fn winner_decision(row: &[i16], u: i32, magic: u64) -> (i32, i16, bool) {
     let f = 100i32.wrapping_sub(u);
     let (m, eq, below) = scan(row, |m| div_ceil_small(100 * m as i32, f, magic));
     let best = if m == MAX_COST { -1 } else { eq.trailing_zeros() as i32 };
-    let near = (7u128 << (best + 1) as u32) >> 2;
+    let near = near128(best);
     (best, m, u == 0 || below & !near == 0)
+}
+
+/// The bits of d = best - 1 ..= best + 1 within 0..128 (best from -1 to 127).
+#[inline(always)]
+fn near128(best: i32) -> u128 {
+    low_bits((best + 2).clamp(0, 128) as usize) & !low_bits((best - 1).max(0) as usize)
 }
 
 /// cv2 3WAY's tie-break among the disparities of minimal cost (bits `eq`): in each of its 8
@@ -531,6 +536,37 @@ mod tests {
                 let (best, m) = first_min(&row);
                 let unique = !not_unique(&row, best, m, u, magic(100 - u));
                 assert_eq!(winner_decision(&row, u, magic(100 - u)), (best, m, unique), "u {u}, {row:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn decisions_from_a_scan_hold_for_wide_rows_and_minima_at_the_ends() {
+        let mut seed = 7u64;
+        let mut next = move |m: u64| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) % m) as i32
+        };
+        for n in [8usize, 64, 96, 120, 127, 128] {
+            for k in 0..3000 {
+                let base = next(30000);
+                let mut row: Vec<i16> = (0..n).map(|_| (base + next(2700)).min(32767) as i16).collect();
+                // put the minimum at either end, or next to it, now and then
+                let at = [0, 1, n - 2, n - 1][k % 4];
+                if k % 3 == 0 {
+                    row[at] = (base - 1) as i16;
+                }
+                for u in [0, 5, 10, 50] {
+                    let (best, m) = first_min(&row);
+                    let cv2 = u > 0 && (0..n).any(|d| (row[d] as i32) * (100 - u) < m as i32 * 100 && (best - d as i32).abs() > 1);
+                    assert_eq!(winner_decision(&row, u, magic(100 - u)), (best, m, !cv2), "u {u} {row:?}");
+                    if n % 8 == 0 {
+                        let (best, m) = lane_min(&row);
+                        let t = wrap16((100 * m as i32) / (100 - u) + 1);
+                        let unique = u <= 0 || !(0..n).any(|d| row[d] < t && (best - d as i32).abs() > 1);
+                        assert_eq!(three_way_decision(&row, u, magic(100 - u)), (best, m, unique), "3WAY u {u} {row:?}");
+                    }
+                }
             }
         }
     }
