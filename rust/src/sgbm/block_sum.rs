@@ -2,12 +2,11 @@
 //! pixel costs, with the box clamped to the computed columns and to the rows
 //! `[start, H)`, evaluated in int16 with saturation in exactly cv2's order of adds and
 //! subtracts per mode (the order matters once the sums saturate, spec 3.4 and 3.8).
-//! Rows are produced in order; horizontal sums of new rows are computed in parallel.
+//! Rows are produced in order, each C' row from the one before.
 
 use super::pixel_cost::{pixel_cost_row, Geometry, PixelCostScratch};
 use super::saturate::{sat_add, sat_mul, sat_sub};
 use ndarray::ArrayView3;
-use rayon::prelude::*;
 
 /// Which of cv2's three implementations of the box sum to mirror.
 #[derive(Clone, Debug)]
@@ -139,9 +138,9 @@ impl<'a> BoxSum<'a> {
         }
     }
 
-    /// C'(y) into `out` from C'(y-1) = `prev` (unused for the first row) and the H rows
-    /// given by `hsum(k)`.
-    pub fn cost_row<'h>(&self, y: usize, prev: &[i16], hsum: impl Fn(usize) -> &'h [i16], out: &mut [i16]) {
+    /// C'(y) into `out` from C'(y-1) = `prev`, or in place from C'(y-1) in `out` when
+    /// `prev` is None (unused for the first row), and the H rows given by `hsum(k)`.
+    pub fn cost_row<'h>(&self, y: usize, prev: Option<&[i16]>, hsum: impl Fn(usize) -> &'h [i16], out: &mut [i16]) {
         let (h, sh2, start, nd) = (self.geom.height, self.sh2, self.start, self.geom.nd);
         let c = out;
         if y == start {
@@ -159,21 +158,27 @@ impl<'a> BoxSum<'a> {
         let k = y + sh2;
         let sub = hsum(self.oldest_hsum_row(y));
         let add = hsum(k.min(h - 1));
+        // c[r] = prev[r] + add[r] - sub[r] in `order`
+        let part = |c: &mut [i16], r: std::ops::Range<usize>, order: Order| match prev {
+            Some(prev) => slide(&mut c[r.clone()], &prev[r.clone()], &add[r.clone()], &sub[r], order),
+            None => slide_in_place(&mut c[r.clone()], &add[r.clone()], &sub[r], order),
+        };
+        let n = c.len();
         match (&self.rules, k < h) {
             (BoxRules::Full, true) => {
-                slide(&mut c[..nd], &prev[..nd], &add[..nd], &sub[..nd], Order::AddThenSub);
-                slide(&mut c[nd..], &prev[nd..], &add[nd..], &sub[nd..], Order::SubThenAdd);
+                part(c, 0..nd, Order::AddThenSub);
+                part(c, nd..n, Order::SubThenAdd);
             }
-            (BoxRules::Full, false) => slide(c, prev, add, sub, Order::SubThenAdd),
-            (BoxRules::ThreeWay, _) => slide(c, prev, add, sub, Order::AddThenSub),
+            (BoxRules::Full, false) => part(c, 0..n, Order::SubThenAdd),
+            (BoxRules::ThreeWay, _) => part(c, 0..n, Order::AddThenSub),
             (BoxRules::Hh4 { ranges }, true) => {
                 for &(x1, x2) in ranges {
                     if x1 >= x2 {
                         continue;
                     }
                     let (a, b, e) = (x1 * nd, (x1 + 1) * nd, x2 * nd);
-                    slide(&mut c[a..b], &prev[a..b], &add[a..b], &sub[a..b], Order::AddThenSub);
-                    slide(&mut c[b..e], &prev[b..e], &add[b..e], &sub[b..e], Order::SubThenAdd);
+                    part(c, a..b, Order::AddThenSub);
+                    part(c, b..e, Order::SubThenAdd);
                 }
             }
             // cv2's HH4 never accumulates the bottom rows (spec 3.4).
@@ -182,83 +187,63 @@ impl<'a> BoxSum<'a> {
     }
 }
 
-/// Produces the C' rows of one image (or one 3WAY stripe) in order, keeping a ring of the
-/// H rows still needed (in a caller's buffer of [`CostRows::buffer_len`] values).
+/// Produces the C' rows of one image (or one 3WAY stripe) one by one, in order, keeping a
+/// ring of the H rows still needed and the last C' row (updated in place) in a caller's
+/// buffer of [`CostRows::buffer_len`] values.
 pub struct CostRows<'a, 'b> {
     sums: BoxSum<'a>,
-    parallel: bool,
     ring: &'b mut [i16],
     ring_rows: usize,
     computed: usize,
     next_row: usize,
-    cprev: &'b mut [i16],
+    c: &'b mut [i16],
+    scratch: HsumScratch,
 }
 
 impl<'a, 'b> CostRows<'a, 'b> {
-    fn ring_rows(sums: &BoxSum<'_>, max_block_rows: usize) -> usize {
-        max_block_rows + 2 * sums.sh2 + 2
+    fn ring_rows(sums: &BoxSum<'_>) -> usize {
+        2 * sums.sh2 + 3
     }
 
     /// Values of the buffer [`CostRows::new`] needs.
-    pub fn buffer_len(sums: &BoxSum<'_>, max_block_rows: usize) -> usize {
-        (Self::ring_rows(sums, max_block_rows) + 1) * sums.row_len()
+    pub fn buffer_len(sums: &BoxSum<'_>) -> usize {
+        (Self::ring_rows(sums) + 1) * sums.row_len()
     }
 
-    /// Rows are produced `max_block_rows` at a time at most; with `parallel`, the H rows of
-    /// a block are computed in parallel. `buf` holds at least `buffer_len` values (any).
-    pub fn new(sums: BoxSum<'a>, max_block_rows: usize, parallel: bool, buf: &'b mut [i16]) -> Self {
+    /// `buf` holds at least `buffer_len` values (any).
+    pub fn new(sums: BoxSum<'a>, buf: &'b mut [i16]) -> Self {
         let row_len = sums.row_len();
-        let ring_rows = Self::ring_rows(&sums, max_block_rows);
+        let ring_rows = Self::ring_rows(&sums);
         let start = sums.start;
         let (ring, rest) = buf.split_at_mut(ring_rows * row_len);
-        CostRows { sums, parallel, ring, ring_rows, computed: start, next_row: start, cprev: &mut rest[..row_len] }
+        let c = &mut rest[..row_len];
+        CostRows { sums, ring, ring_rows, computed: start, next_row: start, c, scratch: HsumScratch::default() }
     }
 
-    fn hsum(&self, k: usize) -> &[i16] {
-        let n = self.sums.row_len();
-        let s = (k % self.ring_rows) * n;
-        &self.ring[s..s + n]
+    fn hsum(ring: &[i16], ring_rows: usize, n: usize, k: usize) -> &[i16] {
+        let s = (k % ring_rows) * n;
+        &ring[s..s + n]
     }
 
-    /// Horizontal sums of rows `[computed, end)`.
+    /// The H rows up to (not including) `end`.
     fn compute_hsums(&mut self, end: usize) {
-        let (first, n, ring_rows) = (self.computed, self.sums.row_len(), self.ring_rows);
-        if end <= first {
-            return;
+        let (n, ring_rows) = (self.sums.row_len(), self.ring_rows);
+        for k in self.computed..end {
+            let s = (k % ring_rows) * n;
+            self.sums.hsum_row(k, &mut self.scratch, &mut self.ring[s..s + n]);
         }
-        let ring = std::mem::take(&mut self.ring);
-        let sums = &self.sums;
-        let job = |slot: usize, out: &mut [i16], scratch: &mut HsumScratch| {
-            // The row held by this slot among the new ones.
-            let k = first + (slot + ring_rows - first % ring_rows) % ring_rows;
-            if k < end {
-                sums.hsum_row(k, scratch, out);
-            }
-        };
-        if self.parallel {
-            ring.par_chunks_mut(n).enumerate().for_each_init(HsumScratch::default, |s, (i, out)| job(i, out, s));
-        } else {
-            let mut s = HsumScratch::default();
-            ring.chunks_mut(n).enumerate().for_each(|(i, out)| job(i, out, &mut s));
-        }
-        self.ring = ring;
-        self.computed = end;
+        self.computed = self.computed.max(end);
     }
 
-    /// Writes C' for rows `[next_row, next_row + out.len()/row_len)` into `out`.
-    pub fn fill(&mut self, out: &mut [i16]) {
-        let n = self.sums.row_len();
-        let rows = out.len() / n;
-        let (h, sh2) = (self.sums.geom.height, self.sums.sh2);
-        let last = self.next_row + rows;
-        self.compute_hsums((last - 1 + sh2 + 1).min(h).max(self.computed));
-        let cprev = std::mem::take(&mut self.cprev);
-        for (i, c) in out.chunks_mut(n).enumerate() {
-            self.sums.cost_row(self.next_row + i, cprev, |k| self.hsum(k), c);
-            cprev.copy_from_slice(c);
-        }
-        self.cprev = cprev;
-        self.next_row = last;
+    /// C' of the next row.
+    pub fn next_row(&mut self) -> &[i16] {
+        let y = self.next_row;
+        let (h, sh2, n) = (self.sums.geom.height, self.sums.sh2, self.sums.row_len());
+        self.compute_hsums((y + sh2 + 1).min(h));
+        let (ring, ring_rows) = (&*self.ring, self.ring_rows);
+        self.sums.cost_row(y, None, |k| Self::hsum(ring, ring_rows, n, k), self.c);
+        self.next_row += 1;
+        self.c
     }
 }
 
@@ -311,6 +296,36 @@ fn slide(out: &mut [i16], prev: &[i16], add: &[i16], sub: &[i16], order: Order) 
         slide_add_sub(out, prev, add, sub)
     } else {
         slide_sub_add(out, prev, add, sub)
+    }
+}
+
+/// `out = out + add - sub`, as `slide`.
+fn slide_in_place(out: &mut [i16], add: &[i16], sub: &[i16], order: Order) {
+    if order == Order::AddThenSub {
+        slide_add_sub_in_place(out, add, sub)
+    } else {
+        slide_sub_add_in_place(out, add, sub)
+    }
+}
+
+crate::multiversion!(fn slide_add_sub_in_place(out: &mut [i16], add: &[i16], sub: &[i16]) => slide_add_sub_in_place_body);
+crate::multiversion!(fn slide_sub_add_in_place(out: &mut [i16], add: &[i16], sub: &[i16]) => slide_sub_add_in_place_body);
+
+#[inline(always)]
+fn slide_add_sub_in_place_body(out: &mut [i16], add: &[i16], sub: &[i16]) {
+    let n = out.len().min(add.len()).min(sub.len());
+    let (out, add, sub) = (&mut out[..n], &add[..n], &sub[..n]);
+    for i in 0..n {
+        out[i] = sat_sub(sat_add(out[i], add[i]), sub[i]);
+    }
+}
+
+#[inline(always)]
+fn slide_sub_add_in_place_body(out: &mut [i16], add: &[i16], sub: &[i16]) {
+    let n = out.len().min(add.len()).min(sub.len());
+    let (out, add, sub) = (&mut out[..n], &add[..n], &sub[..n]);
+    for i in 0..n {
+        out[i] = sat_add(sat_sub(out[i], sub[i]), add[i]);
     }
 }
 

@@ -168,6 +168,7 @@ impl<F: Fn(usize) -> usize> CostWavefront<'_, '_, F> {
         } else {
             &[]
         };
+        let prev = Some(prev);
         let c = unsafe { self.c_rows.get_mut((self.c_slot)(y), 0..n) };
         self.sums
             .cost_row(y, prev, |k| unsafe { ring.get(k % ring_rows, 0..n) }, c);

@@ -82,8 +82,8 @@ fn lock(pool: &Mutex<Vec<Vec<i16>>>) -> std::sync::MutexGuard<'_, Vec<Vec<i16>>>
     pool.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// The sizes of a stripe's buffers, in this order in its one buffer: cost rows, C', S, the
-/// left paths, the two rows of top paths.
+/// The sizes of a stripe's buffers, in this order in its one buffer: cost rows (H rows and
+/// the C' row), S, the left paths, the two rows of top paths.
 struct StripeBuffers {
     cost_rows: usize,
     n: usize,
@@ -93,10 +93,10 @@ struct StripeBuffers {
 impl StripeBuffers {
     fn new(sums: &BoxSum<'_>, nd: usize) -> Self {
         let (n, w1) = (sums.row_len(), sums.row_len() / nd.max(1));
-        let cost_rows = CostRows::buffer_len(sums, 1);
+        let cost_rows = CostRows::buffer_len(sums);
         // the left paths have a column 0 of no predecessor; the top paths two rows
         let paths = (w1 + 1) * (nd + 2) + 2 * w1 * (nd + 2);
-        StripeBuffers { cost_rows, n, total: cost_rows + 2 * n + paths }
+        StripeBuffers { cost_rows, n, total: cost_rows + n + paths }
     }
 }
 
@@ -130,12 +130,11 @@ fn stripe<'a>(
     // (every part is written before it is read: the cost rows and sums row by row, the
     // path rows reset here)
     let (cost_buf, rest) = buf[..layout.total].split_at_mut(layout.cost_rows);
-    let (c, rest) = rest.split_at_mut(layout.n);
     let (s, rest) = rest.split_at_mut(layout.n);
     let (hor, rest) = rest.split_at_mut((w1 + 1) * pad); // column 0: no predecessor
     // The top path's previous and current rows, swapped after each row.
     let (mut top_prev, mut top) = rest.split_at_mut(w1 * pad);
-    let mut rows = CostRows::new(sums(start), 1, false, cost_buf);
+    let mut rows = CostRows::new(sums(start), cost_buf);
     let pen = &st.pen;
     let mut top_min = vec![0i16; w1];
     let (mut rprev, mut rcur) = (vec![0i16; pad], vec![0i16; pad]);
@@ -146,7 +145,7 @@ fn stripe<'a>(
     top_prev.chunks_mut(pad).for_each(reset_row);
     debug_assert_eq!(n, layout.n);
     for y in start..end {
-        rows.fill(c);
+        let c = rows.next_row();
         let bufs = RowBuffers { hor, top_prev, top, top_min: &mut top_min, rprev: &mut rprev, rcur: &mut rcur };
         let r = dst_offset + (y - start);
         let dst = match r.checked_sub(ov) {
