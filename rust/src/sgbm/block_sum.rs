@@ -5,7 +5,7 @@
 //! Rows are produced in order, each C' row from the one before.
 
 use super::pixel_cost::{pixel_cost_row, Geometry, PixelCostScratch};
-use super::saturate::{sat_add, sat_mul, sat_sub};
+use super::saturate::{lanes, sat_add, sat_mul, sat_sub};
 use ndarray::ArrayView3;
 
 /// Which of cv2's three implementations of the box sum to mirror.
@@ -45,7 +45,10 @@ pub struct BoxSum<'a> {
 #[derive(Default)]
 pub struct HsumScratch {
     planes: PixelCostScratch,
+    /// HH4's row of pixel costs.
     pix: Vec<i16>,
+    /// The latest original pixel costs of an in-place row (see `slide_row_in_place`).
+    ring: Vec<i16>,
 }
 
 impl<'a> BoxSum<'a> {
@@ -71,15 +74,27 @@ impl<'a> BoxSum<'a> {
     /// the first row): that row decides the operation order.
     pub fn hsum_row(&self, k: usize, scratch: &mut HsumScratch, out: &mut [i16]) {
         let (nd, w1, sw2) = (self.geom.nd, self.geom.width1, self.sw2);
-        let pix = &mut scratch.pix;
-        pix.resize(self.row_len(), 0);
-        pixel_cost_row(&self.left, &self.right, k, &self.geom, self.ftz, &mut scratch.planes, pix);
-        let pix = &scratch.pix[..];
         let order = match self.rules {
             BoxRules::ThreeWay => Order::AddThenSub,
             _ if k > self.start + self.sh2 => Order::SubThenAdd,
             _ => Order::AddThenSub,
         };
+        if !matches!(self.rules, BoxRules::Hh4 { .. }) {
+            // The pixel costs go into `out` and are summed there (no row of scratch per
+            // thread; HH4's ranges read across each other, so it keeps one).
+            pixel_cost_row(&self.left, &self.right, k, &self.geom, self.ftz, &mut scratch.planes, out);
+            let ring = &mut scratch.ring;
+            if order == Order::AddThenSub {
+                slide_row_in_place_add_sub(out, nd, w1, sw2, ring);
+            } else {
+                slide_row_in_place_sub_add(out, nd, w1, sw2, ring);
+            }
+            return;
+        }
+        let pix = &mut scratch.pix;
+        pix.resize(self.row_len(), 0);
+        pixel_cost_row(&self.left, &self.right, k, &self.geom, self.ftz, &mut scratch.planes, pix);
+        let pix = &scratch.pix[..];
         let col = |x: usize| &pix[x * nd..(x + 1) * nd];
         let whole = [(0, w1)];
         let ranges = match &self.rules {
@@ -284,6 +299,67 @@ fn slide_chunks<const L: usize>(mut d: usize, out: &mut [i16], pix: &[i16], nd: 
             let prev = acc;
             slide(&mut acc, &prev, &pix[a..a + L], &pix[b..b + L]);
             out[x * nd + d..x * nd + d + L].copy_from_slice(&acc);
+        }
+        d += L;
+    }
+    d
+}
+
+crate::multiversion!(fn slide_row_in_place_add_sub(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>) => slide_row_in_place_add_sub_body);
+crate::multiversion!(fn slide_row_in_place_sub_add(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>) => slide_row_in_place_sub_add_body);
+
+#[inline(always)]
+fn slide_row_in_place_add_sub_body(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>) {
+    slide_row_in_place(row, nd, w1, sw2, ring, slide_add_sub_body)
+}
+
+#[inline(always)]
+fn slide_row_in_place_sub_add_body(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>) {
+    slide_row_in_place(row, nd, w1, sw2, ring, slide_sub_add_body)
+}
+
+/// A row of pixel costs P (`w1` columns of `nd`) replaced by its horizontal box sums, as
+/// `hsum_row` computes them from a separate row: H(0) = P(0) (SW2+1) + P(1) + ... + P(SW2),
+/// then H(x) = H(x-1) + P(min(x+SW2, W1-1)) - P(max(x-SW2-1, 0)) in the slide's order.
+/// H(x) overwrites P(x), which later columns still subtract: the SW2+2 latest originals
+/// of the chunk are kept in `ring`. Chunks of disparities as in `slide_columns`.
+#[inline(always)]
+fn slide_row_in_place(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16]) + Copy) {
+    if w1 == 0 {
+        return;
+    }
+    ring.resize((sw2 + 2) * 32, 0);
+    let mut d = 0;
+    d = in_place_chunks::<32>(d, row, nd, w1, sw2, ring, slide);
+    d = in_place_chunks::<8>(d, row, nd, w1, sw2, ring, slide);
+    in_place_chunks::<1>(d, row, nd, w1, sw2, ring, slide);
+}
+
+/// Chunks of `L` disparities from `d` while whole ones fit; returns where they stop.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn in_place_chunks<const L: usize>(mut d: usize, row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut [i16], slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16])) -> usize {
+    let r = sw2 + 2;
+    while d + L <= nd {
+        let at = |x: usize| x * nd + d;
+        let col = |row: &[i16], x: usize| -> [i16; L] { row[at(x)..at(x) + L].try_into().expect("chunk") };
+        let p0 = col(row, 0);
+        let mut acc: [i16; L] = lanes(|j| sat_mul(p0[j], sw2 as i32 + 1));
+        for x in 1..=sw2 {
+            let p = col(row, x);
+            acc = lanes(|j| sat_add(acc[j], p[j]));
+        }
+        ring[..L].copy_from_slice(&p0);
+        row[at(0)..at(0) + L].copy_from_slice(&acc);
+        for x in 1..w1 {
+            // column x's original, kept before H(x) replaces it; columns past x are untouched
+            let slot = (x % r) * L;
+            ring[slot..slot + L].copy_from_slice(&row[at(x)..at(x) + L]);
+            let add = col(row, (x + sw2).min(w1 - 1));
+            let b = (x.saturating_sub(sw2 + 1) % r) * L;
+            let prev = acc;
+            slide(&mut acc, &prev, &add, &ring[b..b + L]);
+            row[at(x)..at(x) + L].copy_from_slice(&acc);
         }
         d += L;
     }
