@@ -45,10 +45,10 @@ pub struct BoxSum<'a> {
 #[derive(Default)]
 pub struct HsumScratch {
     planes: PixelCostScratch,
-    /// HH4's row of pixel costs.
-    pix: Vec<i16>,
-    /// The latest original pixel costs of an in-place row (see `slide_row_in_place`).
+    /// The latest original pixel costs of a row being summed (see `slide_row_in_place`).
     ring: Vec<i16>,
+    /// The columns where the sums start afresh.
+    starts: Vec<usize>,
 }
 
 impl<'a> BoxSum<'a> {
@@ -79,55 +79,24 @@ impl<'a> BoxSum<'a> {
             _ if k > self.start + self.sh2 => Order::SubThenAdd,
             _ => Order::AddThenSub,
         };
-        if !matches!(self.rules, BoxRules::Hh4 { .. }) {
-            // The pixel costs go into `out` and are summed there (no row of scratch per
-            // thread; HH4's ranges read across each other, so it keeps one).
-            pixel_cost_row(&self.left, &self.right, k, &self.geom, self.ftz, &mut scratch.planes, out);
-            let ring = &mut scratch.ring;
-            if order == Order::AddThenSub {
-                slide_row_in_place_add_sub(out, nd, w1, sw2, ring);
-            } else {
-                slide_row_in_place_sub_add(out, nd, w1, sw2, ring);
+        // The pixel costs go into `out` and are summed there (no row of scratch per thread).
+        pixel_cost_row(&self.left, &self.right, k, &self.geom, self.ftz, &mut scratch.planes, out);
+        let HsumScratch { ring, starts, .. } = scratch;
+        starts.clear();
+        let hh4 = match &self.rules {
+            BoxRules::Hh4 { ranges } => {
+                starts.extend(ranges.iter().filter(|(a, b)| a < b).map(|&(a, _)| a));
+                true
             }
-            return;
-        }
-        let pix = &mut scratch.pix;
-        pix.resize(self.row_len(), 0);
-        pixel_cost_row(&self.left, &self.right, k, &self.geom, self.ftz, &mut scratch.planes, pix);
-        let pix = &scratch.pix[..];
-        let col = |x: usize| &pix[x * nd..(x + 1) * nd];
-        let whole = [(0, w1)];
-        let ranges = match &self.rules {
-            BoxRules::Hh4 { ranges } => &ranges[..],
-            _ => &whole[..],
+            _ => {
+                starts.push(0);
+                false
+            }
         };
-        for &(x1, x2) in ranges {
-            if x1 >= x2 {
-                continue;
-            }
-            let first = &mut out[x1 * nd..(x1 + 1) * nd];
-            match self.rules {
-                BoxRules::Hh4 { .. } => {
-                    // Sequential adds over the clamped window.
-                    first.fill(0);
-                    for j in x1 as i64 - sw2 as i64..=(x1 + sw2) as i64 {
-                        let xb = j.clamp(0, w1 as i64 - 1) as usize;
-                        first.iter_mut().zip(col(xb)).for_each(|(a, &b)| *a = sat_add(*a, b));
-                    }
-                }
-                _ => {
-                    // pix[0]*(SW2+1) + pix[1..=SW2]; SW2 < width1 is checked by the caller.
-                    first.iter_mut().zip(col(0)).for_each(|(a, &b)| *a = sat_mul(b, sw2 as i32 + 1));
-                    for j in 1..=sw2 {
-                        first.iter_mut().zip(col(j)).for_each(|(a, &b)| *a = sat_add(*a, b));
-                    }
-                }
-            }
-            if order == Order::AddThenSub {
-                slide_columns_add_sub(out, pix, nd, w1, sw2, x1, x2);
-            } else {
-                slide_columns_sub_add(out, pix, nd, w1, sw2, x1, x2);
-            }
+        if order == Order::AddThenSub {
+            slide_row_in_place_add_sub(out, nd, w1, sw2, ring, starts, hh4);
+        } else {
+            slide_row_in_place_sub_add(out, nd, w1, sw2, ring, starts, hh4);
         }
     }
 
@@ -262,103 +231,82 @@ impl<'a, 'b> CostRows<'a, 'b> {
     }
 }
 
-crate::multiversion!(fn slide_columns_add_sub(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize) => slide_columns_add_sub_body);
-crate::multiversion!(fn slide_columns_sub_add(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize) => slide_columns_sub_add_body);
+crate::multiversion!(fn slide_row_in_place_add_sub(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, starts: &[usize], hh4: bool) => slide_row_in_place_add_sub_body);
+crate::multiversion!(fn slide_row_in_place_sub_add(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, starts: &[usize], hh4: bool) => slide_row_in_place_sub_add_body);
 
 #[inline(always)]
-fn slide_columns_add_sub_body(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize) {
-    slide_columns(out, pix, nd, w1, sw2, x1, x2, slide_add_sub_body)
+fn slide_row_in_place_add_sub_body(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, starts: &[usize], hh4: bool) {
+    slide_row_in_place(row, nd, w1, sw2, ring, starts, hh4, slide_add_sub_body)
 }
 
 #[inline(always)]
-fn slide_columns_sub_add_body(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize) {
-    slide_columns(out, pix, nd, w1, sw2, x1, x2, slide_sub_add_body)
+fn slide_row_in_place_sub_add_body(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, starts: &[usize], hh4: bool) {
+    slide_row_in_place(row, nd, w1, sw2, ring, starts, hh4, slide_sub_add_body)
 }
 
-/// The horizontal window slid along columns `x1 + 1..x2` of one row (column x1 is set).
-/// Disparities go in fixed chunks of 32 (then 8, then 1) lanes with the columns inside, so
-/// that a chunk's running sum stays in a register instead of being stored at column x and
-/// loaded back at column x + 1.
+/// A row of pixel costs P (`w1` columns of `nd`) replaced by its horizontal box sums, in
+/// place. At each column of `starts` (sorted, the first 0) the sum starts afresh: MODE_HH4
+/// (`hh4`) adds P(clamp(x + j)) for j = -SW2..=SW2 one by one from 0, the other modes take
+/// P(0) (SW2+1) + P(1) + ... + P(SW2); between starts H(x) = H(x-1) plus
+/// P(min(x+SW2, W1-1)) minus P(max(x-SW2-1, 0)), in the slide's order. H(x) overwrites P(x), which later columns
+/// still read: the SW2+2 latest originals of the chunk are kept in `ring`. Chunks of
+/// disparities (32, then 8, then 1) outside and columns inside, so that a chunk's
+/// running sum stays in a register.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn slide_columns(out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16]) + Copy) {
-    let mut d = 0;
-    d = slide_chunks::<32>(d, out, pix, nd, w1, sw2, x1, x2, slide);
-    d = slide_chunks::<8>(d, out, pix, nd, w1, sw2, x1, x2, slide);
-    slide_chunks::<1>(d, out, pix, nd, w1, sw2, x1, x2, slide);
-}
-
-/// Chunks of `L` disparities from `d` while whole ones fit; returns where they stop.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn slide_chunks<const L: usize>(mut d: usize, out: &mut [i16], pix: &[i16], nd: usize, w1: usize, sw2: usize, x1: usize, x2: usize, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16])) -> usize {
-    while d + L <= nd {
-        let mut acc: [i16; L] = out[x1 * nd + d..x1 * nd + d + L].try_into().expect("chunk");
-        for x in x1 + 1..x2 {
-            let (a, b) = ((x + sw2).min(w1 - 1) * nd + d, x.saturating_sub(sw2 + 1) * nd + d);
-            let prev = acc;
-            slide(&mut acc, &prev, &pix[a..a + L], &pix[b..b + L]);
-            out[x * nd + d..x * nd + d + L].copy_from_slice(&acc);
-        }
-        d += L;
-    }
-    d
-}
-
-crate::multiversion!(fn slide_row_in_place_add_sub(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>) => slide_row_in_place_add_sub_body);
-crate::multiversion!(fn slide_row_in_place_sub_add(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>) => slide_row_in_place_sub_add_body);
-
-#[inline(always)]
-fn slide_row_in_place_add_sub_body(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>) {
-    slide_row_in_place(row, nd, w1, sw2, ring, slide_add_sub_body)
-}
-
-#[inline(always)]
-fn slide_row_in_place_sub_add_body(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>) {
-    slide_row_in_place(row, nd, w1, sw2, ring, slide_sub_add_body)
-}
-
-/// A row of pixel costs P (`w1` columns of `nd`) replaced by its horizontal box sums, as
-/// `hsum_row` computes them from a separate row: H(0) = P(0) (SW2+1) + P(1) + ... + P(SW2),
-/// then H(x) = H(x-1) + P(min(x+SW2, W1-1)) - P(max(x-SW2-1, 0)) in the slide's order.
-/// H(x) overwrites P(x), which later columns still subtract: the SW2+2 latest originals
-/// of the chunk are kept in `ring`. Chunks of disparities as in `slide_columns`.
-#[inline(always)]
-fn slide_row_in_place(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16]) + Copy) {
+fn slide_row_in_place(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, starts: &[usize], hh4: bool, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16]) + Copy) {
     if w1 == 0 {
         return;
     }
     ring.resize((sw2 + 2) * 32, 0);
     let mut d = 0;
-    d = in_place_chunks::<32>(d, row, nd, w1, sw2, ring, slide);
-    d = in_place_chunks::<8>(d, row, nd, w1, sw2, ring, slide);
-    in_place_chunks::<1>(d, row, nd, w1, sw2, ring, slide);
+    d = in_place_chunks::<32>(d, row, nd, w1, sw2, ring, starts, hh4, slide);
+    d = in_place_chunks::<8>(d, row, nd, w1, sw2, ring, starts, hh4, slide);
+    in_place_chunks::<1>(d, row, nd, w1, sw2, ring, starts, hh4, slide);
 }
 
 /// Chunks of `L` disparities from `d` while whole ones fit; returns where they stop.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn in_place_chunks<const L: usize>(mut d: usize, row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut [i16], slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16])) -> usize {
+fn in_place_chunks<const L: usize>(mut d: usize, row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut [i16], starts: &[usize], hh4: bool, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16])) -> usize {
     let r = sw2 + 2;
     while d + L <= nd {
         let at = |x: usize| x * nd + d;
-        let col = |row: &[i16], x: usize| -> [i16; L] { row[at(x)..at(x) + L].try_into().expect("chunk") };
-        let p0 = col(row, 0);
-        let mut acc: [i16; L] = lanes(|j| sat_mul(p0[j], sw2 as i32 + 1));
-        for x in 1..=sw2 {
-            let p = col(row, x);
-            acc = lanes(|j| sat_add(acc[j], p[j]));
-        }
-        ring[..L].copy_from_slice(&p0);
-        row[at(0)..at(0) + L].copy_from_slice(&acc);
-        for x in 1..w1 {
-            // column x's original, kept before H(x) replaces it; columns past x are untouched
+        // P(j) while column x is being summed: columns before x from the ring, the others
+        // (x included) still in the row
+        let orig = |row: &[i16], ring: &[i16], x: usize, j: usize| -> [i16; L] {
+            let s = if j < x { &ring[(j % r) * L..(j % r + 1) * L] } else { &row[at(j)..at(j) + L] };
+            s.try_into().expect("chunk")
+        };
+        let mut acc = [0i16; L];
+        let mut next_start = 0;
+        for x in 0..w1 {
+            if next_start < starts.len() && starts[next_start] == x {
+                next_start += 1;
+                if hh4 {
+                    acc = [0; L];
+                    for j in x as i64 - sw2 as i64..=(x + sw2) as i64 {
+                        let p = orig(row, ring, x, j.clamp(0, w1 as i64 - 1) as usize);
+                        acc = lanes(|l| sat_add(acc[l], p[l]));
+                    }
+                } else {
+                    // (x = 0; SW2 < width1 is checked by the caller)
+                    let p0 = orig(row, ring, x, 0);
+                    acc = lanes(|l| sat_mul(p0[l], sw2 as i32 + 1));
+                    for j in 1..=sw2 {
+                        let p = orig(row, ring, x, j);
+                        acc = lanes(|l| sat_add(acc[l], p[l]));
+                    }
+                }
+            } else {
+                let add = orig(row, ring, x, (x + sw2).min(w1 - 1));
+                let sub = orig(row, ring, x, x.saturating_sub(sw2 + 1));
+                let prev = acc;
+                slide(&mut acc, &prev, &add, &sub);
+            }
+            // column x's original, kept before H(x) replaces it
             let slot = (x % r) * L;
             ring[slot..slot + L].copy_from_slice(&row[at(x)..at(x) + L]);
-            let add = col(row, (x + sw2).min(w1 - 1));
-            let b = (x.saturating_sub(sw2 + 1) % r) * L;
-            let prev = acc;
-            slide(&mut acc, &prev, &add, &ring[b..b + L]);
             row[at(x)..at(x) + L].copy_from_slice(&acc);
         }
         d += L;
