@@ -18,10 +18,10 @@ import math
 import numpy as np
 
 from stereors import synthetic
-from stereors.gap import measure_gap
-from stereors.objects import measure_objects
+from stereors.measure.gap import measure_gap
+from stereors.measure.objects import measure_objects
 from stereors.synthetic import Disc, Material, Plane, Rectangle, Scene, SceneObject, StereoCamera, render_stereo
-from stereors.terrain import TerrainMapper
+from stereors.measure.terrain import TerrainMapper
 
 
 def gap(seeds: int) -> None:

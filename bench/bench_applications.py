@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from stereors import synthetic
-from stereors.gap import measure_gap
-from stereors.matchers import resolve_matcher
-from stereors.objects import measure_objects
-from stereors.subpixel import refine_disparity
-from stereors.terrain import TerrainMapper
+from stereors.measure.gap import measure_gap
+from stereors.matching import resolve_matcher
+from stereors.measure.objects import measure_objects
+from stereors.kernels.subpixel import refine_disparity
+from stereors.measure.terrain import TerrainMapper
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import reference_subpixel  # noqa: E402

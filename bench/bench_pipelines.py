@@ -20,8 +20,8 @@ import numpy as np
 
 import stereors
 from stereors import GEDMapper, OccupancyGrid, StereoOccupancyMapper, synthetic
-from stereors.ground import fit_ground_plane
-from stereors.stereo_occupancy import occupancy_from_stereo
+from stereors.maps.ground import fit_ground_plane
+from stereors.maps.stereo_occupancy import occupancy_from_stereo
 
 
 def median_ms(fn, repeats: int) -> float:

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from stereors import GEDMapper, synthetic
-from stereors.demo import true_cell_depths
+from stereors.cli.demo import true_cell_depths
 
 MATCHERS = [("sad", 25), ("sad_integer", 25), ("stereors_bm", 25), ("cv2_bm", 25), ("cv2_sgbm", 7)]
 

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from stereors import wls_filter
-from stereors.matchers import from_cv2_disparity
+from stereors.matching import from_cv2_disparity
 
 PAIRS = [("tsukuba", 16, 32), ("venus", 8, 32), ("teddy", 4, 64), ("cones", 4, 64)]
 

@@ -1,4 +1,4 @@
-"""Plain-loop reference of rust/src/refine.rs (shares no code with the package).
+"""Plain-loop reference of rust/src/post/refine.rs (shares no code with the package).
 
 Semantics: for each pixel (x, y) whose starting disparity d0 is finite, d = d0, then up to
 ``iterations`` times: over the window rows y-ry..y+ry and columns x-rx..x+rx clipped to the

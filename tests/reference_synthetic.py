@@ -1,4 +1,4 @@
-"""Plain numpy references of the synthetic-scene kernels (rust/src/raycast.rs, texture.rs,
+"""Plain numpy references of the synthetic-scene kernels (rust/src/synthetic/raycast.rs, texture.rs,
 render.rs), sharing no code with the package; the hypothesis tests check kernel == reference.
 
 Semantics:

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 
 import stereors
-from stereors.demo import run_demo
+from stereors.cli.demo import run_demo
 
 
 def _stereors_command() -> list[str]:

@@ -1,4 +1,4 @@
-"""stereors.gap on seed 001's synthetic gap: acceptance figures against the renderer's truth,
+"""stereors.measure.gap on seed 001's synthetic gap: acceptance figures against the renderer's truth,
 honest "not found" results and bad input."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import pytest
 
 import stereors
 from stereors import synthetic
-from stereors.gap import draw_gap, measure_gap
+from stereors.measure.gap import draw_gap, measure_gap
 
 WIDTHS = (0.11, 0.22, 0.33, 0.44, 0.55)
 NEAR_EDGES = (0.27, 0.38, 0.5)
@@ -109,7 +109,7 @@ def test_picture_marks_line_and_points(tmp_path):
     assert img.shape == (480, 640, 3)
     x1, y1, x2, y2 = m.frames[0].line
     assert tuple(img[y1 * 2, (x1 + x2)]) != tuple(np.repeat(f.left[y1, (x1 + x2) // 2], 3))
-    from stereors.gap import save_gap_picture
+    from stereors.measure.gap import save_gap_picture
 
     path = save_gap_picture(tmp_path / "g.png", f.left, m)
     assert path.stat().st_size > 0 and not list(tmp_path.glob(".*.tmp"))

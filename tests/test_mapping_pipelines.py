@@ -11,12 +11,12 @@ import pytest
 
 import stereors
 from stereors import GEDMapper, OccupancyGrid, StereoOccupancyMapper, fit_ground_plane, synthetic, wls_filter
-from stereors.demo import true_cell_depths
-from stereors.disparity_filter import bilateral_smooth
-from stereors.grid import edge_depth, grid_reduce
-from stereors.ground import FREE, OBSTACLE
-from stereors.matchers import from_cv2_disparity
-from stereors.stereo_occupancy import ground_from_pose
+from stereors.cli.demo import true_cell_depths
+from stereors.kernels.smoothing import bilateral_smooth
+from stereors.kernels.grid import edge_depth, grid_reduce
+from stereors.maps.ground import FREE, OBSTACLE
+from stereors.matching import from_cv2_disparity
+from stereors.maps.stereo_occupancy import ground_from_pose
 
 MIDDLEBURY = [("tsukuba", 16, 32), ("venus", 8, 32), ("teddy", 4, 64), ("cones", 4, 64)]
 
@@ -264,7 +264,7 @@ def test_ged_cleanup_options_are_off_by_default_and_run():
 
 
 def test_drop_speckles_drops_small_patches_only():
-    from stereors.matchers import drop_speckles
+    from stereors.matching import drop_speckles
 
     d = np.full((40, 40), 10.0, np.float32)
     d[5:9, 5:9] = 30.0  # a 16-pixel patch
@@ -279,7 +279,7 @@ def test_drop_speckles_drops_small_patches_only():
 
 
 def test_every_builtin_matcher_runs_and_stereors_bm_equals_cv2_bm():
-    from stereors.matchers import MATCHERS, get_matcher, register_matcher
+    from stereors.matching import MATCHERS, get_matcher, register_matcher
 
     frame = synthetic.room_with_obstacles()
     out = {name: get_matcher(name)(frame.left, frame.right, 48, 15) for name in MATCHERS}

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import reference_maps as ref
 from stereors import _core
-from stereors.disparity_filter import wls_filter
+from stereors.kernels.smoothing import wls_filter
 
 
 @st.composite
@@ -198,7 +198,7 @@ def test_integrating_observations_matches_reference(h, w, n, seed):
 
 @given(disparity_and_guide(), st.floats(0, 3), st.booleans())
 def test_left_right_check_matches_reference(dg, tol, negative):
-    from stereors.matchers import left_right_check
+    from stereors.matching import left_right_check
 
     dl, _ = dg
     dl = (dl / 4 - (5 if negative else 0)).astype(np.float32)

@@ -1,4 +1,4 @@
-"""stereors.matchers: every way of naming a matcher gives disparity in pixels with NaN for
+"""stereors.matching: every way of naming a matcher gives disparity in pixels with NaN for
 invalid, and a wrong matcher is rejected."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from stereors import synthetic
-from stereors.matchers import compute_disparity, resolve_matcher
+from stereors.matching import compute_disparity, resolve_matcher
 
 F = synthetic.plane_at(1.5)
 TRUTH = F.truth["disparity"]  # 19.97 px

@@ -1,4 +1,4 @@
-"""stereors.objects on seed 003's bright blobs: distance within 1 % and size within 3 % from
+"""stereors.measure.objects on seed 003's bright blobs: distance within 1 % and size within 3 % from
 0.3 to 2 m, honest results for no blob and unmatched blobs, bad input."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from stereors import synthetic
-from stereors.objects import ObjectMeasurements, detect_blobs, draw_objects, measure_objects
+from stereors.measure.objects import ObjectMeasurements, detect_blobs, draw_objects, measure_objects
 from stereors.synthetic import Disc, Material, Plane, Rectangle, Scene, SceneObject, StereoCamera, render_stereo
 
 GLOW = Material((1.0, 1.0, 1.0), None, emissive=True)
@@ -110,7 +110,7 @@ def test_picture(tmp_path):
     res = measure_objects(f.left, f.right, f.rig)
     img = draw_objects(f.left, res)
     assert img.shape == (480, 640, 3) and img.dtype == np.uint8
-    from stereors.objects import save_objects_picture
+    from stereors.measure.objects import save_objects_picture
 
     assert save_objects_picture(tmp_path / "o.png", f.left, res).stat().st_size > 0
 

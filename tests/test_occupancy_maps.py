@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from stereors import OccupancyGrid, read_hokuyo_log, read_scan_csv
-from stereors._map_io import read_pgm
+from stereors.maps.map_files import read_pgm
 
 
 def test_cell_geometry_round_trips():

@@ -1,4 +1,4 @@
-"""stereors.subpixel.refine_disparity: kernel == plain-loop reference, it removes the pull
+"""stereors.kernels.subpixel.refine_disparity: kernel == plain-loop reference, it removes the pull
 towards whole pixels on a rendered plane, and bad input is rejected."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from hypothesis.extra import numpy as hnp
 
 import reference_subpixel as ref
 from stereors import synthetic
-from stereors.matchers import resolve_matcher
-from stereors.subpixel import refine_disparity
+from stereors.matching import resolve_matcher
+from stereors.kernels.subpixel import refine_disparity
 
 
 @st.composite
@@ -87,7 +87,7 @@ def test_result_does_not_depend_on_thread_count():
     import sys
 
     code = (
-        "import numpy as np; from stereors import synthetic; from stereors.subpixel import refine_disparity;"
+        "import numpy as np; from stereors import synthetic; from stereors.kernels.subpixel import refine_disparity;"
         "f = synthetic.plane_at(1.2); d = np.full(f.left.shape, 25.0, np.float32);"
         "print(refine_disparity(f.left, f.right, d).tobytes().hex()[:4000], np.nansum(refine_disparity(f.left, f.right, d)))"
     )

@@ -276,7 +276,7 @@ def test_occlusion_mask_marks_the_strip_hidden_behind_a_box():
 
 
 def test_demo_uses_the_synthetic_room(tmp_path):
-    from stereors.demo import format_summary, run_demo
+    from stereors.cli.demo import format_summary, run_demo
 
     result = run_demo(tmp_path)
     names = {o["name"] for o in result.objects}

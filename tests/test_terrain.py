@@ -1,4 +1,4 @@
-"""stereors.terrain on seed 004's turret sweep of the synthetic room: map accuracy against
+"""stereors.measure.terrain on seed 004's turret sweep of the synthetic room: map accuracy against
 the scene's true surfaces, PLY round trip, occupancy, bad input."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from stereors import synthetic
-from stereors._measure_cli import yaw_pairs
-from stereors.terrain import PAPER_BINS, DistanceBin, TerrainMapper
+from stereors.cli.measure import yaw_pairs
+from stereors.measure.terrain import PAPER_BINS, DistanceBin, TerrainMapper
 
 ANGLES = [k * math.pi / 6 for k in range(12)]  # 30-degree steps: the views overlap
 

@@ -21,10 +21,10 @@ from .calibration import (
     calibrate_stereo,
     find_corners,
 )
-from .depth import disparity_to_depth, reproject_image_to_3d
-from .disparity import sad_disparity
-from .disparity_filter import bilateral_smooth, wls_filter
-from .disparity_post import (
+from .kernels.depth import disparity_to_depth, reproject_image_to_3d
+from .matching.sad import sad_disparity
+from .kernels.smoothing import bilateral_smooth, wls_filter
+from .cv.postfilter import (
     filter_speckles,
     filterSpeckles,
     get_valid_disparity_roi,
@@ -32,20 +32,20 @@ from .disparity_post import (
     validate_disparity,
     validateDisparity,
 )
-from .edges import sobel_edges
-from .gap import GapFrame, GapMeasurement, measure_gap
-from .matchers import compute_disparity, resolve_matcher
-from .objects import ObjectMeasurement, ObjectMeasurements, measure_objects
-from .ged import GEDMap, GEDMapper
-from .grid import edge_depth, grid_reduce
-from .ground import GroundFit, GroundPlane, fit_ground_plane
-from .lidar import HokuyoLog, read_hokuyo_log, read_scan_csv
-from .matchers import register_matcher
-from .occupancy import OccupancyGrid, fuse_occupancy
+from .kernels.edges import sobel_edges
+from .measure.gap import GapFrame, GapMeasurement, measure_gap
+from .matching.registry import compute_disparity, resolve_matcher
+from .measure.objects import ObjectMeasurement, ObjectMeasurements, measure_objects
+from .maps.ged import GEDMap, GEDMapper
+from .kernels.grid import edge_depth, grid_reduce
+from .maps.ground import GroundFit, GroundPlane, fit_ground_plane
+from .maps.lidar import HokuyoLog, read_hokuyo_log, read_scan_csv
+from .matching.registry import register_matcher
+from .maps.occupancy import OccupancyGrid, fuse_occupancy
 from .rig import StereoRig
-from .stereo_occupancy import StereoOccupancy, StereoOccupancyMapper
-from .stereo_bm import StereoBM, StereoBM_create
-from .stereo_sgbm import (
+from .maps.stereo_occupancy import StereoOccupancy, StereoOccupancyMapper
+from .cv.stereo_bm import StereoBM, StereoBM_create
+from .cv.stereo_sgbm import (
     StereoSGBM,
     StereoSGBM_create,
     StereoSGBM_MODE_HH,
@@ -53,7 +53,7 @@ from .stereo_sgbm import (
     StereoSGBM_MODE_SGBM,
     StereoSGBM_MODE_SGBM_3WAY,
 )
-from .terrain import DistanceBin, TerrainMapper
+from .measure.terrain import DistanceBin, TerrainMapper
 
 __version__ = "0.1.0"
 

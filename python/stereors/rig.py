@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validate import integer, positive_finite, real
+from .kernels.validate import integer, positive_finite, real
 
 __all__ = ["StereoRig", "focal_and_baseline"]
 

@@ -1,32 +1,18 @@
 //! stereors' Rust core: pure pixel kernels over ndarray views, with no Python types.
 //! The Python bindings live in `py/` behind the `python` feature and only translate.
+//!
+//! Layers: `matching` (disparity) and `post` (its filters) feed `mapping` (depth, edges,
+//! grids, planes, occupancy); `synthetic` renders test scenes. `parallel`, `simd`, `window`
+//! and `error` are shared by all of them.
 
-pub mod block_matching;
-pub mod bm_rows;
-pub mod depth;
-pub mod edges;
 pub mod error;
-pub mod grid;
-pub mod log_odds;
-pub mod lr_check;
-pub mod median;
-pub mod occupancy;
+pub mod mapping;
+pub mod matching;
 pub mod parallel;
-pub mod plane;
-pub mod prefilter;
-pub mod raycast;
-pub mod refine;
-pub mod render;
-pub mod roi;
-pub mod sgbm;
+pub mod post;
 pub mod simd;
-pub mod speckle;
-pub mod stereo_bm;
-pub mod stereo_grid;
-pub mod texture;
-pub mod validate_disparity;
+pub mod synthetic;
 pub mod window;
-pub mod wls;
 
 pub use error::{Result, StereoError};
 

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 
 from .._core import StereoError
-from .._validate import flag, integer, positive_finite, real
+from ..kernels.validate import flag, integer, positive_finite, real
 from ._corners import _load_gray, _pattern, find_corners, image_sharpness, saturated_fraction
 from ._result import CalibrationView, RejectedView, RejectionReason, StereoCalibration
 

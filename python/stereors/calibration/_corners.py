@@ -14,7 +14,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .._validate import integer, positive_int
+from ..kernels.validate import integer, positive_int
 
 # findChessboardCorners' own defaults; FAST_CHECK is left out because it misses boards in
 # low-contrast views that the full search finds.

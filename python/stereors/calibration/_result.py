@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .._core import StereoError
-from .._validate import integer, positive_finite, real
+from ..kernels.validate import integer, positive_finite, real
 from ..rig import StereoRig
 from ._corners import _pattern
 

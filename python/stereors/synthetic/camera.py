@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import integer, positive_finite, real
+from ..kernels.validate import integer, positive_finite, real
 from ..rig import StereoRig
 
 __all__ = ["StereoCamera", "seed000_rig", "rig_with_fov", "SEED000_FOCAL_PX", "SEED000_BASELINE"]

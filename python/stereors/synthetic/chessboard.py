@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from .._validate import integer, positive_finite
+from ..kernels.validate import integer, positive_finite
 from .camera import SEED000_BASELINE, SEED000_FOCAL_PX
 from .primitives import Rectangle
 from .render import render_view

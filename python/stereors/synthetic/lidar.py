@@ -3,7 +3,7 @@
 The scanner sweeps a horizontal plane at ``height`` metres above the floor; angles are
 radians counter-clockwise from the scanner's heading (ROS LaserScan convention), ranges are
 metres along the beam, ``inf`` where nothing is hit within ``max_range``. Beams are cast by
-the same Rust ray caster that renders the images (rust/src/raycast.rs), so the scan and the
+the same Rust ray caster that renders the images (rust/src/synthetic/raycast.rs), so the scan and the
 pictures show one world.
 """
 
@@ -17,7 +17,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from .. import _core
-from .._validate import positive_finite, real
+from ..kernels.validate import positive_finite, real
 from .primitives import Box, Cylinder
 from .scene import Scene
 

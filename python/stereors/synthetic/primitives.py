@@ -2,7 +2,7 @@
 
 Planes (floor, walls), rectangles and discs (boards, bright blobs), oriented boxes (chairs,
 tables, platforms) and vertical capped cylinders (legs). Each knows its packed row for the
-Rust ray caster (rust/src/raycast.rs: kind, centre, frame rows, half sizes, material), the
+Rust ray caster (rust/src/synthetic/raycast.rs: kind, centre, frame rows, half sizes, material), the
 point of it nearest to a camera, and whether a point is inside it.
 """
 
@@ -14,7 +14,7 @@ from typing import Union
 
 import numpy as np
 
-from .._validate import positive_finite, real
+from ..kernels.validate import positive_finite, real
 from .textures import Material
 
 __all__ = ["Plane", "Rectangle", "Disc", "Box", "Cylinder", "Primitive", "ROW_LEN"]

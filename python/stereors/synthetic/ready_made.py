@@ -13,7 +13,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .._validate import integer, positive_finite, real
+from ..kernels.validate import integer, positive_finite, real
 from ..rig import StereoRig
 from .camera import StereoCamera, rig_with_fov, seed000_rig
 from .frame import StereoFrame

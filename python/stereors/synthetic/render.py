@@ -1,7 +1,7 @@
 """Rendering of synthetic scenes: one pinhole view (any pose, any intrinsics) or a rectified
 stereo pair with ground truth.
 
-The ray casting runs in Rust (rust/src/render.rs, GIL released): each pixel's colour is the
+The ray casting runs in Rust (rust/src/synthetic/render.rs, GIL released): each pixel's colour is the
 mean of supersample^2 rays (anti-aliasing); depth and object come from the pixel-centre ray.
 Sensor noise (Gaussian, grey levels) and a gain difference between the cameras are applied
 here, after rendering, from a seeded generator.
@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from .. import _core
-from .._validate import integer, positive_finite, real
+from ..kernels.validate import integer, positive_finite, real
 from .camera import StereoCamera
 from .frame import ObjectTruth, StereoFrame
 from .scene import Scene

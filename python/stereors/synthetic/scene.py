@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import real
+from ..kernels.validate import real
 from .primitives import ROW_LEN, Box, Cylinder, Disc, Plane, Primitive, Rectangle
 
 __all__ = ["SceneObject", "Scene"]

@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Union
 
-from .._validate import integer, positive_finite, real
+from ..kernels.validate import integer, positive_finite, real
 
 __all__ = ["NoiseTexture", "CheckerTexture", "Material", "Texture"]
 
@@ -87,7 +87,7 @@ class Material:
         return self.texture is not None and self.texture.contrast > 0
 
     def packed(self) -> list[float]:
-        """The material fields of a packed primitive row (see rust/src/raycast.rs)."""
+        """The material fields of a packed primitive row (see rust/src/synthetic/raycast.rs)."""
         t = self.texture
         if isinstance(t, NoiseTexture):
             tex = [1.0, t.scale, t.contrast, float(t.seed)]

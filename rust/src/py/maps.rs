@@ -2,9 +2,9 @@
 //! grid.rs's k-th smallest): translate only.
 
 use super::to_py;
-use crate::log_odds::{GridGeometry, LogOddsParams};
-use crate::stereo_grid as sgrid;
-use crate::{grid, log_odds, lr_check, plane, wls};
+use crate::mapping::log_odds::{GridGeometry, LogOddsParams};
+use crate::mapping::stereo_grid as sgrid;
+use crate::{mapping::grid, mapping::log_odds, post::lr_check, mapping::plane, post::wls};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 

@@ -3,7 +3,7 @@
 //! python/stereors/); dtype dispatch goes through the small enums below.
 
 use crate::error::StereoError as KernelError;
-use crate::{block_matching, depth, edges, grid, occupancy};
+use crate::{matching::block_matching, mapping::depth, mapping::edges, mapping::grid, mapping::occupancy};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;

@@ -1,7 +1,7 @@
 //! Binding of the sub-pixel disparity refinement (refine.rs): translate only.
 
 use super::to_py;
-use crate::refine;
+use crate::post::refine;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 

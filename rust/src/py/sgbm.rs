@@ -1,7 +1,7 @@
 //! Binding of the StereoSGBM kernel: (H, W, C) uint8 views in, int16 disparities out.
 
 use super::to_py;
-use crate::sgbm;
+use crate::matching::sgbm;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use std::sync::{Mutex, TryLockError};

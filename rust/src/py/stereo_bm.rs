@@ -2,10 +2,10 @@
 //! They only translate: take views, run the kernel with the GIL released, map the error.
 
 use super::to_py;
-use crate::roi::{valid_disparity_roi as roi_kernel, Rect};
-use crate::speckle::{filter_speckles as speckle_kernel, SpeckleScratch};
-use crate::stereo_bm::{BmParams, ComputeOptions, StereoBm};
-use crate::validate_disparity::validate_disparity as validate_kernel;
+use crate::matching::roi::{valid_disparity_roi as roi_kernel, Rect};
+use crate::post::speckle::{filter_speckles as speckle_kernel, SpeckleScratch};
+use crate::matching::stereo_bm::{BmParams, ComputeOptions, StereoBm};
+use crate::post::validate_disparity::validate_disparity as validate_kernel;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyReadwriteArray2};
 use pyo3::prelude::*;
 

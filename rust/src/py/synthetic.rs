@@ -1,7 +1,7 @@
 //! Bindings of the synthetic-scene kernels (raycast.rs, render.rs): translate only.
 
 use super::to_py;
-use crate::{raycast, render};
+use crate::{synthetic::raycast, synthetic::render};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::prelude::*;
 

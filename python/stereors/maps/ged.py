@@ -1,0 +1,307 @@
+"""Seed 000's grid-edge-depth (GED) obstacle map.
+
+The steps, in the paper's order: histogram equalisation, gray, rectification (when given a
+calibration), disparity (SAD by default), depth Z = f B / d, Sobel edges of the reference
+image, edge-depth substitution (depth on edge pixels, ``far`` elsewhere), and the rows x cols
+grid of per-cell minimum depth: the nearest obstacle edge in each cell. Depths in metres.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+
+from .. import _core
+from .._io import write_image
+from ..kernels.validate import flag, integer, odd_block, positive_finite, positive_int
+from ..calibration import Rectifier, StereoCalibration
+from ..kernels.depth import disparity_to_depth
+from ..kernels.smoothing import bilateral_smooth, wls_filter
+from ..kernels.edges import sobel_edges
+from ..kernels.grid import edge_depth, grid_reduce
+from .ground import FREE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
+from ..matching.registry import get_matcher, left_right_check, right_disparity
+from ..rig import StereoRig
+from ..visualize import draw_grid
+
+__all__ = ["GEDMapper", "GEDMap"]
+
+
+@dataclass(frozen=True, eq=False)
+class GEDMap:
+    """A grid-edge-depth map and the images it was made from.
+
+    Attributes
+    ----------
+    min_depth : numpy.ndarray
+        float64 (rows, cols): per cell, the nearest edge depth in metres, ``far`` where no
+        edge nearer than ``far`` was found.
+    occupied : numpy.ndarray
+        bool (rows, cols): the cell holds an obstacle edge nearer than ``far``.
+    edge_depth, disparity, depth : numpy.ndarray
+        float32 (H, W) images of the reference view: edge-depth (metres, ``far`` off edges),
+        disparity (pixels, NaN invalid), depth (metres, inf invalid).
+    edges : numpy.ndarray
+        bool (H, W) Sobel edges of the reference image.
+    image : numpy.ndarray
+        uint8 (H, W) the rectified, equalised reference image.
+    far : float
+        The "nothing found" value, metres.
+    coverage : numpy.ndarray
+        float64 (rows, cols): fraction of the cell's pixels with a valid disparity.
+    measured : numpy.ndarray
+        bool (rows, cols): coverage >= 0.5. A cell with less (e.g. over the
+        ``num_disparities + block_size // 2`` image columns on the side of the reference view
+        that the other camera cannot see) is mostly blind: ``far`` there says little.
+    ground : GroundFit or None
+        The ground-plane fit when the mapper removes the floor, else None.
+    """
+
+    min_depth: np.ndarray
+    occupied: np.ndarray
+    edge_depth: np.ndarray
+    disparity: np.ndarray
+    depth: np.ndarray
+    edges: np.ndarray
+    image: np.ndarray
+    far: float
+    coverage: np.ndarray
+    measured: np.ndarray
+    ground: GroundFit | None = None
+
+    def plot(self, path: str | os.PathLike[str] | None = None) -> np.ndarray:
+        """The grid over the reference image with the distance written in each cell (BGR);
+        written to ``path`` atomically when given."""
+        img = draw_grid(self.image, self.min_depth, far=self.far)
+        if path is not None:
+            write_image(path, img)
+        return img
+
+
+def _gray(image: Any, name: str) -> np.ndarray:
+    if not isinstance(image, np.ndarray):
+        raise TypeError(f"{name} must be a numpy.ndarray, got {type(image).__name__}")
+    if image.dtype != np.uint8:
+        raise TypeError(f"{name} must have dtype uint8, got {image.dtype}")
+    if image.ndim == 3 and image.shape[2] == 1:
+        image = image[:, :, 0]
+    if image.ndim == 3 and image.shape[2] in (3, 4):
+        return cv2.cvtColor(image, cv2.COLOR_BGR2GRAY if image.shape[2] == 3 else cv2.COLOR_BGRA2GRAY)
+    if image.ndim != 2:
+        raise TypeError(f"{name} must be an (H, W) gray or (H, W, 3) BGR image, got shape {image.shape}")
+    if image.size == 0:
+        raise ValueError(f"{name} must not be empty")
+    return image
+
+
+
+
+class GEDMapper:
+    """Seed 000's GED map of a stereo pair.
+
+    Parameters
+    ----------
+    rig : StereoRig or StereoCalibration
+        A rectified rig (the pair is taken as rectified), or a calibration: then each pair is
+        rectified with :class:`~stereors.Rectifier` first and its rig is used.
+    num_disparities : int
+        Disparities searched (the paper's 48: nearest measurable depth f B / 48).
+    block_size : int
+        Odd matching window side, pixels (the paper's 25).
+    rows, cols : int
+        Grid size (5 x 5).
+    far : float
+        Value of cells and pixels with nothing nearer, metres (the paper's 500 cm).
+    equalize : bool
+        Histogram-equalise both images first (the paper's first step).
+    reference : {"right", "left"}
+        The view whose edges are used and whose disparity map is computed. The paper takes
+        the right image's edges; with ``"right"`` the disparity is computed for the right view
+        (matching the mirrored pair), so its edges and depths line up pixel for pixel.
+    matcher : str
+        A name from :data:`stereors.matching.MATCHERS`: ``"sad"`` (default: the paper's SAD,
+        refined to sub-pixel; at 2 m one whole pixel is 13 cm), ``"sad_integer"`` (the paper's
+        whole pixels), ``"cv2_bm"``, ``"cv2_sgbm"``, or any registered one.
+    min_edge_pixels : int
+        The cell value is the ``min_edge_pixels``-th smallest edge depth of the cell: 1 is the
+        paper's plain minimum; larger values ignore up to ``min_edge_pixels - 1`` isolated
+        outliers (mismatched pixels) at the cost of reporting a cell whose obstacle shows
+        fewer edge pixels than that as ``far``.
+    edge_threshold : float, optional
+        Sobel threshold in MATLAB's units (``None``: MATLAB's automatic one).
+    ground : {"keep", "remove"} or GroundPlane
+        ``"keep"`` (the paper): every edge counts, the floor's texture included. ``"remove"``:
+        fit the ground plane to the disparity (seed 002, :func:`stereors.maps.ground.fit_ground_plane`)
+        and drop edge pixels within ``ground_tolerance`` pixels of the floor's disparity, so
+        a textured floor is not reported as an obstacle; when no ground is found every edge
+        is kept and ``GEDMap.ground`` says why. A :class:`~stereors.maps.ground.GroundPlane`
+        (e.g. :func:`stereors.maps.stereo_occupancy.ground_from_pose` of the camera's mounting
+        height and pitch) removes the floor with that plane instead of fitting one.
+    ground_tolerance : float
+        Disparity margin above the floor plane still counted as floor, pixels.
+    bilateral : bool
+        Seed 002's bilateral pre-smoothing of both images before matching (off, as in the paper).
+    wls : bool
+        Seed 002's edge-aware WLS post-filter of the disparity, guided by the reference image
+        (off, as in the paper); it fills holes, so cells become "measured" where it reaches.
+    lr_check : float, optional
+        Left-right consistency tolerance, pixels (``None``, the paper: no check). With it the
+        other view's disparity is computed too and reference disparities it does not confirm
+        are dropped: mismatches and the pixels a wide window drags across a depth edge,
+        which otherwise become the minimum of a cell (the GED takes the nearest value).
+
+    Examples
+    --------
+    >>> from stereors import synthetic
+    >>> frame = synthetic.room_with_obstacles()
+    >>> ged = GEDMapper(frame.rig).compute(frame.left, frame.right)
+    >>> ged.min_depth.shape, bool(ged.occupied.any())
+    ((5, 5), True)
+    """
+
+    def __init__(
+        self,
+        rig: StereoRig | StereoCalibration,
+        *,
+        num_disparities: int = 48,
+        block_size: int = 25,
+        rows: int = 5,
+        cols: int = 5,
+        far: float = 5.0,
+        equalize: bool = True,
+        reference: str = "right",
+        matcher: str = "sad",
+        min_edge_pixels: int = 1,
+        edge_threshold: float | None = None,
+        ground: str | GroundPlane = "keep",
+        ground_tolerance: float = 1.5,
+        lr_check: float | None = None,
+        bilateral: bool = False,
+        wls: bool = False,
+    ) -> None:
+        if isinstance(rig, StereoCalibration):
+            self._rectifier: Rectifier | None = Rectifier(rig)
+            self.rig = rig.rig
+        elif isinstance(rig, StereoRig):
+            self._rectifier = None
+            self.rig = rig
+        else:
+            raise TypeError(f"rig must be a StereoRig or a StereoCalibration, got {type(rig).__name__}")
+        self.num_disparities = positive_int(num_disparities, "num_disparities")
+        self.block_size = odd_block(block_size, "block_size", maximum=255)
+        self.rows = positive_int(rows, "rows")
+        self.cols = positive_int(cols, "cols")
+        self.far = positive_finite(far, "far")
+        self.equalize = flag(equalize, "equalize")
+        if reference not in ("right", "left"):
+            raise ValueError(f"reference must be 'right' or 'left', got {reference!r}")
+        self.reference = reference
+        self._match = get_matcher(matcher)
+        self.matcher = matcher
+        self.min_edge_pixels = positive_int(min_edge_pixels, "min_edge_pixels")
+        if edge_threshold is not None:
+            t = positive_finite(edge_threshold, "edge_threshold") if edge_threshold != 0 else 0.0
+            self.edge_threshold: float | None = t
+        else:
+            self.edge_threshold = None
+        if not isinstance(ground, GroundPlane) and ground not in ("keep", "remove"):
+            raise ValueError(f"ground must be 'keep', 'remove' or a GroundPlane, got {ground!r}")
+        self.ground = ground
+        self.ground_tolerance = positive_finite(ground_tolerance, "ground_tolerance")
+        self.lr_check = None if lr_check is None else positive_finite(lr_check, "lr_check")
+        self.bilateral = flag(bilateral, "bilateral")
+        self.wls = flag(wls, "wls")
+
+    @classmethod
+    def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, **options: Any) -> GEDMapper:
+        """The GED settings that meet issue 6's accuracy bar on the synthetic living room
+        (every obstacle cell within 2 m inside 5 % of the truth, mean error under 1 cm, empty
+        cells ``far``): the paper's SAD matcher and 25 px block with a 1 px left-right check,
+        the floor removed with the plane of a camera ``camera_height`` metres above it tilted
+        down by ``pitch`` radians, a Sobel threshold of 0.02 (so the faint texture of an
+        obstacle's face counts, not only its outline) and the 3rd-smallest edge depth per cell.
+        ``options`` override any of them.
+        """
+        plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
+        settings: dict[str, Any] = dict(
+            ground=ground_from_pose(plain_rig, camera_height, pitch), lr_check=1.0, edge_threshold=0.02, min_edge_pixels=3
+        )
+        settings.update(options)
+        return cls(rig, **settings)
+
+    def _disparity(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        n, b = self.num_disparities, self.block_size
+        d_left = self._match(left, right, n, b) if self.reference == "left" or self.lr_check else None
+        d_right = right_disparity(self._match, left, right, n, b) if self.reference == "right" or self.lr_check else None
+        if self.lr_check is None:
+            return d_left if self.reference == "left" else d_right  # type: ignore[return-value]
+        assert d_left is not None and d_right is not None
+        if self.reference == "left":
+            return left_right_check(d_left, d_right, self.lr_check)
+        # The right view's check is the left view's check of the mirrored pair.
+        mirrored = left_right_check(np.ascontiguousarray(d_right[:, ::-1]), np.ascontiguousarray(d_left[:, ::-1]), self.lr_check)
+        return np.ascontiguousarray(mirrored[:, ::-1])
+
+    def compute(self, left: np.ndarray, right: np.ndarray) -> GEDMap:
+        """The GED map of one pair (uint8 gray or BGR images of the rig's size).
+
+        Raises TypeError / ValueError naming ``left`` or ``right`` for wrong images.
+        """
+        left_g, right_g = _gray(left, "left"), _gray(right, "right")
+        if self._rectifier is None and left_g.shape != (self.rig.height, self.rig.width):
+            raise ValueError(f"left must be {self.rig.width}x{self.rig.height} like the rig, got {left_g.shape[1]}x{left_g.shape[0]}")
+        if right_g.shape != left_g.shape:
+            raise ValueError(f"left and right must have the same size, got {left_g.shape} and {right_g.shape}")
+        if self.equalize:
+            left_g, right_g = cv2.equalizeHist(left_g), cv2.equalizeHist(right_g)
+        if self._rectifier is not None:
+            left_g, right_g = self._rectifier.rectify(left_g, right_g)
+        if self.block_size > min(left_g.shape):
+            raise ValueError(f"block_size {self.block_size} does not fit in images of shape {left_g.shape}")
+        reference = right_g if self.reference == "right" else left_g
+        if self.bilateral:
+            left_g, right_g = bilateral_smooth(left_g), bilateral_smooth(right_g)
+        disparity = self._disparity(left_g, right_g)
+        if self.wls:
+            disparity = wls_filter(disparity, reference)
+        depth = disparity_to_depth(disparity, self.rig)
+        edges = sobel_edges(reference, threshold=self.edge_threshold)
+        ground_fit = None
+        if isinstance(self.ground, GroundPlane):
+            ground_fit = GroundFit(True, self.ground, "given", 0)
+        elif self.ground == "remove":
+            ground_fit = fit_ground_plane(disparity, self.rig)
+        if ground_fit is not None:
+            if ground_fit.plane is not None:
+                labels = ground_fit.plane.classify(disparity, low=self.ground_tolerance)
+                edges = edges & (labels != FREE)
+        ed = edge_depth(depth, edges, far=self.far)
+        if self.rows > ed.shape[0] or self.cols > ed.shape[1]:
+            raise ValueError(f"a {self.rows} x {self.cols} grid does not fit in images of shape {ed.shape}")
+        if self.min_edge_pixels == 1:
+            cells = grid_reduce(ed, self.rows, self.cols, reduce="min")
+        else:
+            cells = _core.grid_kth_smallest(ed, self.rows, self.cols, self.min_edge_pixels)
+        cells = np.minimum(np.nan_to_num(cells, nan=self.far), self.far)
+        h, w = disparity.shape
+        # Pixels per cell, split as numpy.array_split does (the first cells one pixel longer).
+        heights = np.full(self.rows, h // self.rows) + (np.arange(self.rows) < h % self.rows)
+        widths = np.full(self.cols, w // self.cols) + (np.arange(self.cols) < w % self.cols)
+        coverage = grid_reduce(disparity, self.rows, self.cols, reduce="count_finite") / np.outer(heights, widths)
+        return GEDMap(
+            min_depth=cells,
+            occupied=cells < self.far,
+            edge_depth=ed,
+            disparity=disparity,
+            depth=depth,
+            edges=edges,
+            image=reference,
+            far=self.far,
+            coverage=coverage,
+            measured=coverage >= 0.5,
+            ground=ground_fit,
+        )

@@ -1,0 +1,10 @@
+//! From disparity to maps: depth and reprojection, Sobel edges, grid reduction, ground-plane
+//! fitting, occupancy fusion, LIDAR log-odds grids and the stereo occupancy grid.
+
+pub mod depth;
+pub mod edges;
+pub mod grid;
+pub mod log_odds;
+pub mod occupancy;
+pub mod plane;
+pub mod stereo_grid;

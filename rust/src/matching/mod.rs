@@ -1,0 +1,9 @@
+//! Disparity by matching: the SAD block matcher, the cv2.StereoBM and cv2.StereoSGBM
+//! reproductions, and what they share (prefilters, the valid-disparity region).
+
+pub mod block_matching;
+pub mod bm_rows;
+pub mod prefilter;
+pub mod roi;
+pub mod sgbm;
+pub mod stereo_bm;
