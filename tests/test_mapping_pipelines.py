@@ -282,7 +282,7 @@ def test_every_builtin_matcher_runs_and_stereors_bm_equals_cv2_bm():
     from stereors.matching import MATCHERS, get_matcher, register_matcher
 
     frame = synthetic.room_with_obstacles()
-    out = {name: get_matcher(name)(frame.left, frame.right, 48, 15) for name in MATCHERS}
+    out = {name: get_matcher(name)(48, 15)(frame.left, frame.right) for name in MATCHERS}
     for name, d in out.items():
         assert d.dtype == np.float32 and d.shape == frame.left.shape, name
         valid = np.isfinite(d) & np.isfinite(frame.disparity)

@@ -69,3 +69,67 @@ def test_the_stereors_stereobm_drop_in_plugs_in():
     g = synthetic.gap(0.33, 0.38)
     m = stereors.measure_gap(g.left, g.right, g.rig, matcher=stereors.StereoBM.create(numDisparities=48, blockSize=9))
     assert m.found and m.width_class == pytest.approx(0.33)
+
+
+def test_names_are_case_insensitive_everywhere():
+    from user_matchers import ConstantMatcher
+
+    from stereors import GEDMapper, StereoOccupancyMapper
+    from stereors.matching import MATCHERS, get_matcher, register_matcher, unregister_matcher
+
+    register_matcher("Census", ConstantMatcher)
+    try:
+        _check_case_insensitive(ConstantMatcher, get_matcher)
+    finally:
+        unregister_matcher("CENSUS")
+    assert "census" not in MATCHERS
+    for name in ("SGBM", "Sad", "stereors_BM"):
+        GEDMapper(F.rig, matcher=name)
+        StereoOccupancyMapper(F.rig, matcher=name)
+        resolve_matcher(name)
+    with pytest.raises(ValueError, match="matcher"):
+        GEDMapper(F.rig, matcher="no-such-matcher")
+
+
+def _check_case_insensitive(ConstantMatcher, get_matcher):
+    for name in ("Census", "census", "CENSUS"):
+        assert get_matcher(name) is ConstantMatcher
+        np.testing.assert_array_equal(resolve_matcher(name, num_disparities=32)(F.left, F.right), 8.0)
+
+
+def test_a_matcher_named_by_path_resolves_in_a_fresh_process(tmp_path):
+    """What a Dask worker or a spawned pool process sees: a new interpreter in which the
+    user's registration never ran. A matcher resolved by importable path, or pickled after
+    resolving a registered name, must still run there and give the same disparity."""
+    import pickle
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from stereors.matching import register_matcher, unregister_matcher
+
+    register_matcher("users_own", "user_matchers:ConstantMatcher")
+    try:
+        by_name = resolve_matcher("users_own", num_disparities=48)
+    finally:
+        unregister_matcher("users_own")
+    blob = tmp_path / "matcher.pkl"
+    blob.write_bytes(pickle.dumps(by_name))
+    script = (
+        "import pickle, sys, numpy as np\n"
+        "from stereors.matching import resolve_matcher, MATCHERS\n"
+        "assert 'users_own' not in MATCHERS\n"
+        "img = np.zeros((20, 30), np.uint8)\n"
+        f"m = pickle.loads(open({str(blob)!r}, 'rb').read())\n"
+        "a = m(img, img)\n"
+        "b = resolve_matcher('user_matchers:ConstantMatcher', num_disparities=48)(img, img)\n"
+        "print(float(a[0, 0]), float(b[0, 0]), a.shape)\n"
+    )
+    tests_dir = str(Path(__file__).resolve().parent)
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env={"PYTHONPATH": tests_dir, "PATH": ""}, timeout=60
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["12.0", "12.0", "(20,", "30)"]
+    with pytest.raises(ValueError, match="cannot be imported"):
+        resolve_matcher("user_matchers:NoSuchThing")

@@ -387,3 +387,32 @@ def test_constructors_and_file_methods_reject_wrong_types(tmp_path):
     with pytest.raises(StereoError, match="name_"):
         (tmp_path / "other.yml").write_text("%YAML:1.0\n---\nmy_object:\n   name: StereoMatcher.SGBM\n")
         stereors.StereoBM.load(tmp_path / "other.yml")
+
+
+def test_module_constants_equal_cv2s():
+    import cv2
+
+    import stereors
+
+    names = [n for n in dir(cv2) if n.startswith(("STEREO_BM_", "STEREO_SGBM_", "STEREO_MATCHER_", "StereoBM_P", "StereoSGBM_MODE", "StereoMatcher_"))]
+    assert len(names) == 16  # 2 spellings of: 2 prefilters, 4 modes, 2 fixed-point constants
+    for n in names:
+        assert getattr(stereors, n) == getattr(cv2, n), n
+    for cls, cv_cls in ((stereors.StereoBM, cv2.StereoBM), (stereors.StereoSGBM, cv2.StereoSGBM)):
+        for n in dir(cv_cls):
+            if n.isupper() and not n.startswith("_"):
+                assert getattr(cls, n) == getattr(cv_cls, n), (cls.__name__, n)
+
+
+def test_filter_speckles_returns_cv2s_buffer():
+    import cv2
+
+    import stereors
+
+    for shape in ((10, 10), (30, 40), (7, 3)):
+        ours = stereors.filterSpeckles(np.zeros(shape, np.int16), 0, 10, 2)[1]
+        theirs = cv2.filterSpeckles(np.zeros(shape, np.int16), 0, 10, 2)[1]
+        assert ours.shape == theirs.shape and ours.dtype == theirs.dtype
+    big = np.zeros((1, 20000), np.uint8)
+    assert stereors.filterSpeckles(np.zeros((30, 40), np.int16), 0, 10, 2, big)[1] is big
+    assert cv2.filterSpeckles(np.zeros((30, 40), np.int16), 0, 10, 2, big)[1] is big

@@ -163,3 +163,36 @@ def test_the_kernel_refuses_a_workspace_of_another_type():
     assert stereors._core.stereo_sgbm(*args, workspace=stereors._core.SgbmWorkspace()).shape == (20, 60)
     with pytest.raises(TypeError, match="workspace"):
         stereors._core.stereo_sgbm(*args, workspace=3)
+
+
+@pytest.mark.parametrize("bad", [None, [[1, 2]], 3, "left.png"])
+def test_except_cv2_error_catches_every_matcher_error(bad):
+    """Code written for cv2 catches ``cv2.error``: every error of both drop-ins is one."""
+    import cv2
+
+    import stereors
+
+    img = np.zeros((40, 60), np.uint8)
+    for matcher in (stereors.StereoBM_create(16, 9), stereors.StereoSGBM_create(0, 16, 5)):
+        for args in ((bad, img), (img, bad)):
+            with pytest.raises(cv2.error) as info:
+                matcher.compute(*args)
+            assert isinstance(info.value, stereors.StereoError)
+            assert isinstance(info.value.code, int) and info.value.func and info.value.file and info.value.line > 0
+    with pytest.raises(cv2.error):
+        stereors.StereoSGBM_create(0, 0, 5).compute(img, img)
+    with pytest.raises(cv2.error):
+        stereors.StereoBM_create(16, 4).compute(img, img)
+    with pytest.raises(cv2.error):
+        stereors.sad_disparity(img, img[:, :50])
+
+
+def test_factories_document_every_parameter():
+    import inspect
+    import pydoc
+
+    for factory in (stereors.StereoSGBM_create, stereors.StereoSGBM.create, stereors.StereoBM_create, stereors.StereoBM.create):
+        text = pydoc.render_doc(factory, renderer=pydoc.plaintext)
+        documented = {n.strip() for line in text.splitlines() if " : " in line for n in line.split(" : ")[0].split(",")}
+        missing = set(inspect.signature(factory).parameters) - documented
+        assert not missing, (factory.__qualname__, missing)

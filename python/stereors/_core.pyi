@@ -5,7 +5,7 @@ from typing import final
 import numpy as np
 import numpy.typing as npt
 
-class StereoError(ValueError): ...
+from .errors import StereoError as StereoError
 
 def sad_disparity(
     left: npt.NDArray[np.uint8],

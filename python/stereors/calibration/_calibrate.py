@@ -11,10 +11,11 @@ from typing import Any, Union
 import cv2
 import numpy as np
 
-from .._core import StereoError
+from ..errors import StereoError
 from ..kernels.validate import flag, integer, positive_finite, real
 from ._corners import _load_gray, _pattern, find_corners, image_sharpness, saturated_fraction
-from ._result import CalibrationView, RejectedView, RejectionReason, StereoCalibration
+from ._result import StereoCalibration
+from ._views import CalibrationView, RejectedView, RejectionReason
 
 ImageInput = Union[np.ndarray, str, "os.PathLike[str]"]
 

@@ -17,8 +17,9 @@ from typing import TYPE_CHECKING, Any
 import cv2
 import numpy as np
 
-from .._core import StereoError
+from ..errors import StereoError
 from .._io import write_bytes_atomic
+from ._views import CalibrationView, RejectedView, RejectionReason
 
 if TYPE_CHECKING:
     from ._result import StereoCalibration
@@ -158,8 +159,9 @@ class _Reader:
         return [n.at(i) for i in range(n.size())]
 
 
-def read_calibration(path: str | os.PathLike[str]) -> StereoCalibration:
-    from ._result import CalibrationView, RejectedView, RejectionReason, StereoCalibration
+def read_calibration(path: str | os.PathLike[str], build: type[StereoCalibration]) -> StereoCalibration:
+    """The calibration in ``path``, made by ``build(**fields)`` (the StereoCalibration class,
+    passed in so that this codec does not import the class that uses it)."""
 
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
@@ -228,7 +230,7 @@ def read_calibration(path: str | os.PathLike[str]) -> StereoCalibration:
                 raise rd.fail(f"key {key!r} must hold 4 integers (x, y, width, height)")
             rois.append(tuple(int(v) for v in roi))
         try:
-            return StereoCalibration(
+            return build(
                 image_size=(rd.int("image_width"), rd.int("image_height")),
                 pattern=(rd.int("board_width"), rd.int("board_height")),
                 square_size=rd.number("square_size"),

@@ -7,76 +7,17 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from enum import Enum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._core import StereoError
-from ..kernels.validate import integer, positive_finite, real
+from ..errors import StereoError
+from ..kernels.validate import ReadOnlyArrays, integer, positive_finite, real
 from ..rig import StereoRig
 from ._corners import _pattern
-
-
-class RejectionReason(str, Enum):
-    """Why a view was left out of the calibration."""
-
-    NOT_FOUND = "board not found"
-    BLURRED = "blurred"
-    OVER_EXPOSED = "over-exposed"
-    OUTLIER = "outlier error"
-
-
-@dataclass(frozen=True)
-class RejectedView:
-    """A view left out: its index in the input, the two image labels, why, and the measured value."""
-
-    index: int
-    left_name: str
-    right_name: str
-    reason: RejectionReason
-    detail: str
-
-
-def _frozen(a: Any, dtype: type, shape: tuple[int, ...] | None, name: str) -> np.ndarray:
-    arr: np.ndarray = np.array(a, dtype=dtype)  # a private copy
-    if shape is not None and arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    arr.setflags(write=False)
-    return arr
-
-
-@dataclass(frozen=True, eq=False)
-class CalibrationView:
-    """A view used in the calibration: its corners and its re-projection errors in the stereo fit (pixels)."""
-
-    index: int
-    left_name: str
-    right_name: str
-    left_corners: np.ndarray
-    right_corners: np.ndarray
-    rms_left: float
-    rms_right: float
-
-    def __post_init__(self) -> None:
-        left = _frozen(self.left_corners, np.float32, None, "left_corners")
-        if left.ndim != 2 or left.shape[1] != 2:
-            raise ValueError(f"left_corners must have shape (N, 2), got {left.shape}")
-        object.__setattr__(self, "left_corners", left)
-        object.__setattr__(self, "right_corners", _frozen(self.right_corners, np.float32, left.shape, "right_corners"))
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, CalibrationView):
-            return NotImplemented
-        return (
-            (self.index, self.left_name, self.right_name, self.rms_left, self.rms_right)
-            == (other.index, other.left_name, other.right_name, other.rms_left, other.rms_right)
-            and np.array_equal(self.left_corners, other.left_corners)
-            and np.array_equal(self.right_corners, other.right_corners)
-        )
-
-    __hash__ = None  # type: ignore[assignment]
+from ._file import read_calibration, write_calibration
+from ._views import CalibrationView, RejectedView, RejectionReason, frozen_array
 
 
 _MATRIX_SHAPES: dict[str, tuple[int, ...] | None] = {
@@ -99,7 +40,7 @@ _DISTORTION_LENGTHS = (4, 5, 8, 12, 14)
 
 
 @dataclass(frozen=True, eq=False)
-class StereoCalibration:
+class StereoCalibration(ReadOnlyArrays):
     """A calibrated and rectified stereo pair (the result of :func:`calibrate_stereo`).
 
     Attributes
@@ -159,7 +100,7 @@ class StereoCalibration:
 
     def __post_init__(self) -> None:
         for name, shape in _MATRIX_SHAPES.items():
-            arr = _frozen(getattr(self, name), np.float64, shape, name)
+            arr = frozen_array(getattr(self, name), np.float64, shape, name)
             if shape is None and (arr.ndim != 2 or arr.shape[0] != 1 or arr.shape[1] not in _DISTORTION_LENGTHS):
                 raise ValueError(f"{name} must have shape (1, N) with N in {_DISTORTION_LENGTHS}, got {arr.shape}")
             if not np.all(np.isfinite(arr)):
@@ -231,13 +172,9 @@ class StereoCalibration:
         and the views used and rejected, so ``cv2.FileStorage`` reads it and :meth:`load`
         restores an equal object. A kill during the write leaves any previous file intact.
         """
-        from ._file import write_calibration
-
         return write_calibration(self, path)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> StereoCalibration:
         """Read a file written by :meth:`save`; ``StereoError`` names the file and the bad key."""
-        from ._file import read_calibration
-
-        return read_calibration(path)
+        return read_calibration(path, cls)

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 import yaml  # type: ignore[import-untyped]
 
-from .._core import StereoError
+from ..errors import StereoError
 from .._io import write_image
 from ..calibration import StereoCalibration
 from ..maps.ged import GEDMapper

@@ -5,6 +5,20 @@ cv2.StereoBM / cv2.StereoSGBM (OpenCV 5.1) bit for bit; the post-filters
 (:func:`filterSpeckles`, :func:`validateDisparity`, :func:`getValidDisparityROI`) likewise.
 """
 
+from .constants import (
+    STEREO_BM_PREFILTER_NORMALIZED_RESPONSE,
+    STEREO_BM_PREFILTER_XSOBEL,
+    STEREO_MATCHER_DISP_SCALE,
+    STEREO_MATCHER_DISP_SHIFT,
+    STEREO_SGBM_MODE_HH,
+    STEREO_SGBM_MODE_HH4,
+    STEREO_SGBM_MODE_SGBM,
+    STEREO_SGBM_MODE_SGBM_3WAY,
+    StereoBM_PREFILTER_NORMALIZED_RESPONSE,
+    StereoBM_PREFILTER_XSOBEL,
+    StereoMatcher_DISP_SCALE,
+    StereoMatcher_DISP_SHIFT,
+)
 from .postfilter import (
     filter_speckles,
     filterSpeckles,
@@ -24,6 +38,18 @@ from .stereo_sgbm import (
 )
 
 __all__ = [
+    "STEREO_BM_PREFILTER_NORMALIZED_RESPONSE",
+    "STEREO_BM_PREFILTER_XSOBEL",
+    "STEREO_MATCHER_DISP_SCALE",
+    "STEREO_MATCHER_DISP_SHIFT",
+    "STEREO_SGBM_MODE_HH",
+    "STEREO_SGBM_MODE_HH4",
+    "STEREO_SGBM_MODE_SGBM",
+    "STEREO_SGBM_MODE_SGBM_3WAY",
+    "StereoBM_PREFILTER_NORMALIZED_RESPONSE",
+    "StereoBM_PREFILTER_XSOBEL",
+    "StereoMatcher_DISP_SCALE",
+    "StereoMatcher_DISP_SHIFT",
     "StereoBM",
     "StereoBM_create",
     "StereoSGBM",

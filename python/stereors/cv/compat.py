@@ -10,15 +10,17 @@ attributes ``code``, ``err`` and ``func`` that ``cv2.error`` has; :class:`Stereo
 from __future__ import annotations
 
 import numbers
+import sys
 from typing import Any
 
 import numpy as np
 
-from .._core import StereoError
+from ..errors import StereoError
 
 __all__ = [
     "StereoTypeError",
     "cv_error",
+    "not_an_array",
     "c_int",
     "rect",
     "image_size",
@@ -47,7 +49,21 @@ def cv_error(code: int, err: str, func: str, *, type_error: bool = False, hint: 
         text += f" ({hint})"
     e: StereoError = (StereoTypeError if type_error else StereoError)(text)
     e.code, e.err, e.func, e.msg = code, err, func, text  # type: ignore[attr-defined]
+    # cv2.error's file and line name the C++ check; ours name the Python line that raised.
+    caller = sys._getframe(1)
+    if caller.f_code.co_name == "not_an_array":
+        caller = caller.f_back or caller
+    e.file, e.line = caller.f_code.co_filename, caller.f_lineno  # type: ignore[attr-defined]
     return e
+
+
+def not_an_array(value: Any, name: str) -> StereoError:
+    """cv2's error for an image argument that is not a numpy array: its argument conversion
+    fails with Bad argument (-5); ours also names the argument. A cv2.error and a TypeError."""
+    return cv_error(
+        -5, f"Overload resolution failed: {name} must be a numpy.ndarray (a uint8 image), got {type(value).__name__}",
+        "compute", type_error=True,
+    )
 
 
 def c_int(value: Any, name: str) -> int:
@@ -91,7 +107,7 @@ def image_size(value: Any, name: str, func: str) -> tuple[tuple[int, int], bool,
     if value is None:
         return (0, 0), True, np.zeros((0, 0), np.uint8)
     if not isinstance(value, np.ndarray):
-        raise TypeError(f"{name} must be a numpy.ndarray (a uint8 image), got {type(value).__name__}")
+        raise not_an_array(value, name)
     if value.ndim > 3:
         raise cv_error(-215, "m->dims <= 2", "size_", type_error=True, hint=f"{name} has shape {value.shape}")
     if value.ndim == 0:

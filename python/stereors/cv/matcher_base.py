@@ -4,10 +4,12 @@ setters (setters store any int without checking, as cv2's do; compute() checks).
 
 from __future__ import annotations
 
+import inspect
+
 from .compat import c_int
 from .filestorage import CvFileStorage
 
-__all__ = ["StereoMatcher"]
+__all__ = ["StereoMatcher", "factory_doc"]
 
 
 class StereoMatcher(CvFileStorage):
@@ -20,6 +22,19 @@ class StereoMatcher(CvFileStorage):
     _speckle_range: int
     _disp12_max_diff: int
     _uniqueness_ratio: int
+    # Attributes that hold kernel buffers (a cache, rebuilt by _fresh_buffers after
+    # unpickling or copying): a matcher crosses a process boundary as its parameters only.
+    _BUFFERS: tuple[str, ...] = ()
+
+    def _fresh_buffers(self) -> None:
+        """Give the matcher new, empty kernel buffers."""
+
+    def __getstate__(self) -> dict[str, object]:
+        return {k: v for k, v in self.__dict__.items() if k not in self._BUFFERS}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._fresh_buffers()
 
     def getMinDisparity(self) -> int:
         return self._min_disparity
@@ -62,3 +77,12 @@ class StereoMatcher(CvFileStorage):
 
     def setDisp12MaxDiff(self, disp12MaxDiff: int) -> None:
         self._disp12_max_diff = c_int(disp12MaxDiff, "disp12MaxDiff")
+
+
+def factory_doc(cls: type, summary: str) -> str:
+    """``summary`` followed by the Parameters (and what follows) of ``cls``'s docstring: the
+    factories take the class's parameters, and ``help(stereors.StereoSGBM_create)`` should
+    show them as cv2's does."""
+    doc = inspect.getdoc(cls) or ""
+    at = doc.find("Parameters\n")
+    return summary if at < 0 else f"{summary}\n\n{doc[at:]}"

@@ -77,12 +77,14 @@ def filterSpeckles(
         4-neighbours belong to one blob when their values differ by at most this (rounded and
         cast to the image type, as cv2), in the image's units (1/16 px for matcher output).
     buf : numpy.ndarray, optional
-        Accepted for cv2 compatibility; scratch memory is managed internally.
+        cv2's scratch buffer. The kernel keeps its own scratch memory; ``buf`` is returned as
+        cv2 returns it: the same array when it is a (1, N) uint8 row large enough for cv2
+        (N >= 13 H W + 64 bytes), otherwise a new zeroed row of that size.
 
     Returns
     -------
     (numpy.ndarray, numpy.ndarray)
-        ``img`` itself and ``buf`` (an empty uint8 array when none was given), as cv2 returns.
+        ``img`` itself and the buffer, as cv2 returns them.
 
     Examples
     --------
@@ -97,7 +99,19 @@ def filterSpeckles(
     size = c_int(maxSpeckleSize, "maxSpeckleSize")
     diff = _wrap(_c_round(maxDiff, "maxDiff"), signed)
     _core.filter_speckles(view, nv, size, diff)
-    return img, (buf if isinstance(buf, np.ndarray) else np.zeros((1, 0), np.uint8))
+    return img, _speckle_buffer(buf, view.shape[0] * view.shape[1])
+
+
+def _speckle_buffer(buf: Any, pixels: int) -> np.ndarray:
+    """The scratch row cv2.filterSpeckles hands back: 13 bytes a pixel (a Point2s, an int
+    label and a uint8 flag, each rounded up to cv2's alignment) plus 64 bytes of padding."""
+    need = 13 * pixels + 64
+    if (
+        isinstance(buf, np.ndarray) and buf.dtype == np.uint8 and buf.ndim == 2 and buf.shape[0] == 1
+        and buf.shape[1] >= need and buf.flags.c_contiguous and buf.flags.writeable
+    ):
+        return buf
+    return np.zeros((1, need), np.uint8)
 
 
 def validateDisparity(

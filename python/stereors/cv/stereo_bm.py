@@ -37,8 +37,9 @@ import cv2
 import numpy as np
 
 from .. import _core
+from .constants import DISP_SCALE, DISP_SHIFT, PREFILTER_NORMALIZED_RESPONSE, PREFILTER_XSOBEL
 from .compat import c_int, cv_error, image_size, output_layout_ok, rect
-from .matcher_base import StereoMatcher
+from .matcher_base import StereoMatcher, factory_doc
 
 __all__ = [
     "DISP_SCALE",
@@ -49,10 +50,6 @@ __all__ = [
     "StereoBM_create",
 ]
 
-PREFILTER_NORMALIZED_RESPONSE = 0
-PREFILTER_XSOBEL = 1
-DISP_SHIFT = 4
-DISP_SCALE = 16
 
 _NAME = "StereoMatcher.BM"
 # The kernel's parameter tuple (see _core.pyi).
@@ -122,6 +119,11 @@ class StereoBM(StereoMatcher):
         self._disp12_max_diff = -1
         self._roi1 = (0, 0, 0, 0)
         self._roi2 = (0, 0, 0, 0)
+        self._fresh_buffers()
+
+    _BUFFERS = ("_core",)
+
+    def _fresh_buffers(self) -> None:
         self._core = _core.StereoBmMatcher()
 
     @staticmethod
@@ -299,3 +301,7 @@ class StereoBM(StereoMatcher):
 def StereoBM_create(numDisparities: int = 0, blockSize: int = 21) -> StereoBM:
     """A new :class:`StereoBM` (cv2.StereoBM_create)."""
     return StereoBM(numDisparities, blockSize)
+
+
+StereoBM.create.__doc__ = factory_doc(StereoBM, "A new matcher (cv2.StereoBM.create).")
+StereoBM_create.__doc__ = factory_doc(StereoBM, "A new :class:`StereoBM` (cv2.StereoBM_create).")

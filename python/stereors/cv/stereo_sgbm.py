@@ -41,8 +41,21 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from .compat import c_int, cv_error
-from .matcher_base import StereoMatcher
+from ..errors import StereoError
+from .compat import c_int, cv_error, not_an_array
+from .constants import (
+    DISP_SCALE,
+    DISP_SHIFT,
+    MODE_HH,
+    MODE_HH4,
+    MODE_SGBM,
+    MODE_SGBM_3WAY,
+    StereoSGBM_MODE_HH,
+    StereoSGBM_MODE_HH4,
+    StereoSGBM_MODE_SGBM,
+    StereoSGBM_MODE_SGBM_3WAY,
+)
+from .matcher_base import StereoMatcher, factory_doc
 from .stereo_bm import StereoBM
 
 __all__ = [
@@ -54,24 +67,19 @@ __all__ = [
     "StereoSGBM_create",
 ]
 
-MODE_SGBM = 0
-MODE_HH = 1
-MODE_SGBM_3WAY = 2
-MODE_HH4 = 3
-DISP_SHIFT = 4
-DISP_SCALE = 16
-# cv2 5.x's module-level names for the modes.
-StereoSGBM_MODE_SGBM, StereoSGBM_MODE_HH = MODE_SGBM, MODE_HH
-StereoSGBM_MODE_SGBM_3WAY, StereoSGBM_MODE_HH4 = MODE_SGBM_3WAY, MODE_HH4
 
 _INPUT_ASSERTION = "left.size() == right.size() && left.type() == right.type() && left.depth() == CV_8U"
 _SGBM_FUNC = "void cv::computeDisparitySGBM(const Mat&, const Mat&, Mat&, const StereoSGBMParams&)"
 
 
 def _image(value: Any, name: str) -> np.ndarray:
-    """An input image as cv2 sees it, viewed as (H, W, channels) without copying."""
+    """An input image as cv2 sees it, viewed as (H, W, channels) without copying: ``None`` is
+    an empty image (cv2's size assertion then fails), other non-arrays fail as cv2's
+    argument conversion does."""
+    if value is None:
+        return np.zeros((0, 0, 1), np.uint8)
     if not isinstance(value, np.ndarray):
-        raise TypeError(f"{name} must be a numpy.ndarray (a uint8 image), got {type(value).__name__}")
+        raise not_an_array(value, name)
     if value.ndim == 0 or value.ndim > 3:
         raise cv_error(-215, "m->dims <= 2", "size_", type_error=True, hint=f"{name} has shape {value.shape}")
     if value.ndim == 1:
@@ -168,7 +176,12 @@ class StereoSGBM(StereoMatcher):
         self._speckle_window_size = c_int(speckleWindowSize, "speckleWindowSize")
         self._speckle_range = c_int(speckleRange, "speckleRange")
         self._mode = c_int(mode, "mode")
-        # buffers kept between calls, as cv2 keeps its buffer in the matcher
+        self._fresh_buffers()
+
+    # buffers kept between calls, as cv2 keeps its buffer in the matcher
+    _BUFFERS = ("_workspace",)
+
+    def _fresh_buffers(self) -> None:
         self._workspace = _core.SgbmWorkspace()
 
     @staticmethod
@@ -224,7 +237,7 @@ class StereoSGBM(StereoMatcher):
         if nd == 0:
             raise cv_error(-215, "count > 0", "allocate")
         if cn not in (1, 3):
-            raise _core.StereoError(f"left and right must have 1 or 3 channels, got {cn} (cv2 reads other counts as garbage)")
+            raise StereoError(f"left and right must have 1 or 3 channels, got {cn} (cv2 reads other counts as garbage)")
         return _core.stereo_sgbm(
             lv, rv, md, nd, bs, self._p1, self._p2, self._disp12_max_diff, self._pre_filter_cap,
             self._uniqueness_ratio, self._speckle_window_size, self._speckle_range, self._mode, self._workspace,
@@ -291,3 +304,4 @@ class StereoSGBM(StereoMatcher):
 
 # cv2's module-level alias of the factory (one definition, two names, as in cv2).
 StereoSGBM_create = StereoSGBM.create
+StereoSGBM.create.__doc__ = factory_doc(StereoSGBM, "A new matcher (cv2.StereoSGBM.create, also StereoSGBM_create).")

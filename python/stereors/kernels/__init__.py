@@ -3,21 +3,11 @@
 Each function validates its arguments (naming the argument in TypeError / ValueError), takes a
 contiguous view of the arrays without copying where it can, and runs its kernel with the GIL
 released. Units: pixels for disparity and image coordinates, metres for depth and baseline.
+
+Modules: :mod:`.depth` (disparity to depth, reprojection), :mod:`.edges` (Sobel edges),
+:mod:`.grid` (edge depth, grid reduction), :mod:`.smoothing` (bilateral, WLS),
+:mod:`.subpixel` (sub-pixel refinement), :mod:`.validate` (the input rules). The public
+functions are also at the top of the package (``stereors.disparity_to_depth``, ...). This
+file imports none of them, so that the lowest layers (``stereors.rig``) can use the input
+rules without loading every kernel.
 """
-
-from .depth import disparity_to_depth, reproject_image_to_3d
-from .edges import sobel_edges
-from .grid import edge_depth, grid_reduce
-from .smoothing import bilateral_smooth, wls_filter
-from .subpixel import refine_disparity
-
-__all__ = [
-    "bilateral_smooth",
-    "disparity_to_depth",
-    "edge_depth",
-    "grid_reduce",
-    "refine_disparity",
-    "reproject_image_to_3d",
-    "sobel_edges",
-    "wls_filter",
-]

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .._core import StereoError
+from ..errors import StereoError
 
 __all__ = [
     "StereoError",
@@ -54,7 +54,7 @@ def array_2d(value: Any, name: str, dtypes: tuple[type, ...], *, allow_channel: 
         shape = "(H, W) or (H, W, 1)" if allow_channel else "(H, W)"
         raise TypeError(f"{name} must be a 2-D array of shape {shape}, got {value.ndim}-D shape {value.shape}")
     if value.size == 0:
-        raise ValueError(f"{name} must not be empty, got shape {value.shape}")
+        raise StereoError(f"{name} must not be empty, got shape {value.shape}")
     return _native(value)
 
 
@@ -65,7 +65,7 @@ def image_u8(value: Any, name: str) -> np.ndarray:
 
 def same_shape(a: np.ndarray, a_name: str, b: np.ndarray, b_name: str) -> None:
     if a.shape != b.shape:
-        raise ValueError(f"{a_name} and {b_name} must have the same shape, got {a.shape} and {b.shape}")
+        raise StereoError(f"{a_name} and {b_name} must have the same shape, got {a.shape} and {b.shape}")
 
 
 def integer(value: Any, name: str) -> int:
@@ -78,14 +78,14 @@ def integer(value: Any, name: str) -> int:
 def positive_int(value: Any, name: str) -> int:
     v = integer(value, name)
     if v <= 0:
-        raise ValueError(f"{name} must be a positive integer, got {v}")
+        raise StereoError(f"{name} must be a positive integer, got {v}")
     return v
 
 
 def odd_block(value: Any, name: str, *, maximum: int) -> int:
     v = integer(value, name)
     if v < 1 or v % 2 == 0 or v > maximum:
-        raise ValueError(f"{name} must be an odd integer from 1 to {maximum}, got {v}")
+        raise StereoError(f"{name} must be an odd integer from 1 to {maximum}, got {v}")
     return v
 
 
@@ -99,7 +99,7 @@ def real(value: Any, name: str) -> float:
 def positive_finite(value: Any, name: str) -> float:
     v = real(value, name)
     if not math.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {v}")
+        raise StereoError(f"{name} must be a finite number > 0, got {v}")
     return v
 
 
@@ -107,3 +107,20 @@ def flag(value: Any, name: str) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise TypeError(f"{name} must be a bool, got {type(value).__name__}")
     return bool(value)
+
+
+class ReadOnlyArrays:
+    """Mixin for frozen result classes whose arrays are read-only: pickling keeps them
+    read-only (numpy restores every array writeable, which would let a "frozen" object be
+    changed in place after it crossed a process boundary)."""
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["__readonly__"] = [k for k, v in state.items() if isinstance(v, np.ndarray) and not v.flags.writeable]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        readonly = state.pop("__readonly__", ())
+        self.__dict__.update(state)
+        for k in readonly:
+            self.__dict__[k].setflags(write=False)

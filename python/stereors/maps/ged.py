@@ -24,7 +24,7 @@ from ..kernels.smoothing import bilateral_smooth, wls_filter
 from ..kernels.edges import sobel_edges
 from ..kernels.grid import edge_depth, grid_reduce
 from .ground import FREE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
-from ..matching.registry import get_matcher, left_right_check, right_disparity
+from ..matching.registry import build_matcher, left_right_check, resolve_matcher, right_disparity
 from ..rig import StereoRig
 from ..visualize import draw_grid
 
@@ -200,8 +200,8 @@ class GEDMapper:
         if reference not in ("right", "left"):
             raise ValueError(f"reference must be 'right' or 'left', got {reference!r}")
         self.reference = reference
-        self._match = get_matcher(matcher)
-        self.matcher = matcher
+        self.matcher = "sad" if matcher is None else matcher
+        resolve_matcher(self.matcher)  # an unknown name or object fails here, not at the first frame
         self.min_edge_pixels = positive_int(min_edge_pixels, "min_edge_pixels")
         if edge_threshold is not None:
             t = positive_finite(edge_threshold, "edge_threshold") if edge_threshold != 0 else 0.0
@@ -235,8 +235,9 @@ class GEDMapper:
 
     def _disparity(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
         n, b = self.num_disparities, self.block_size
-        d_left = self._match(left, right, n, b) if self.reference == "left" or self.lr_check else None
-        d_right = right_disparity(self._match, left, right, n, b) if self.reference == "right" or self.lr_check else None
+        match = build_matcher(self.matcher, n, b)
+        d_left = match(left, right) if self.reference == "left" or self.lr_check else None
+        d_right = right_disparity(match, left, right) if self.reference == "right" or self.lr_check else None
         if self.lr_check is None:
             return d_left if self.reference == "left" else d_right  # type: ignore[return-value]
         assert d_left is not None and d_right is not None

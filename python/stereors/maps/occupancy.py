@@ -21,9 +21,11 @@ import numpy as np
 from .. import _core
 from . import map_files as _map_io
 from .._io import write_image
-from ..kernels.validate import array_2d, flag, positive_finite, positive_int, real, same_shape
+from ..rig import StereoRig
+from .ground import OBSTACLE, GroundPlane, ground_from_pose
+from ..kernels.validate import ReadOnlyArrays, array_2d, flag, positive_finite, positive_int, real, same_shape
 
-__all__ = ["fuse_occupancy", "OccupancyGrid", "OCCUPIED", "FREE", "UNKNOWN"]
+__all__ = ["fuse_occupancy", "occupancy_from_stereo", "OccupancyGrid", "OCCUPIED", "FREE", "UNKNOWN"]
 
 OCCUPIED, FREE, UNKNOWN = 100, 0, -1
 
@@ -98,8 +100,101 @@ def _origin(value: Any, name: str = "origin") -> tuple[float, float]:
     return (x, y)
 
 
+def _pose(pose: Any) -> tuple[float, float, float]:
+    if not isinstance(pose, (tuple, list, np.ndarray)) or len(pose) != 3:
+        raise TypeError(f"pose must be (x, y, yaw) in metres and radians, got {pose!r}")
+    p = tuple(real(v, "pose") for v in pose)
+    if not all(math.isfinite(v) for v in p):
+        raise ValueError(f"pose must be finite, got {p}")
+    return p  # type: ignore[return-value]
+
+
+def occupancy_from_stereo(
+    labels: np.ndarray,
+    disparity: np.ndarray,
+    ground: GroundPlane,
+    *,
+    resolution: float = 0.05,
+    max_range: float = 3.0,
+    min_height: float = 0.05,
+    max_height: float = 2.0,
+    min_points: int = 3,
+    free_rays: bool = False,
+    like: OccupancyGrid | None = None,
+    pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> OccupancyGrid:
+    """Project labelled pixels into a 2D grid (the kernel is Rust: rust/src/mapping/stereo_grid.rs).
+
+    Parameters
+    ----------
+    labels : numpy.ndarray
+        uint8 (H, W) labels of :meth:`GroundPlane.classify` (``OBSTACLE`` pixels are projected,
+        ``FREE`` ones open rays with ``free_rays``), or a bool mask of obstacle pixels.
+    disparity : numpy.ndarray
+        float32 (H, W) disparity in pixels, NaN invalid.
+    ground : GroundPlane
+        Gives the rig and the camera's pose above the floor.
+    resolution : float
+        Cell side, metres.
+    max_range : float
+        Farthest point used, horizontal metres from the camera.
+    min_height, max_height : float
+        Heights above the floor an obstacle point must lie between, metres (the robot's
+        height bounds what it can bump into).
+    min_points : int
+        Points a cell needs to be occupied (isolated mismatches stay unknown).
+    free_rays : bool
+        Mark cells between the camera and each floor pixel free.
+    like : OccupancyGrid, optional
+        Produce a grid over the same cells as ``like`` (e.g. the LIDAR map), with ``pose``
+        = (x, y, yaw) of the robot frame's origin in that grid's frame. Without it, the grid
+        is in the robot frame and covers 0..max_range ahead and +-max_range to the sides.
+
+    Returns
+    -------
+    OccupancyGrid
+        int8 100 occupied, 0 free, -1 unknown.
+    """
+    d = array_2d(disparity, "disparity", (np.float32,))
+    if isinstance(labels, np.ndarray) and labels.dtype == np.bool_:
+        labels = np.where(labels, np.uint8(OBSTACLE), np.uint8(0))
+    lab = array_2d(labels, "labels", (np.uint8,))
+    same_shape(lab, "labels", d, "disparity")
+    if not isinstance(ground, GroundPlane):
+        raise TypeError(f"ground must be a GroundPlane, got {type(ground).__name__}")
+    res = positive_finite(resolution, "resolution")
+    reach = positive_finite(max_range, "max_range")
+    lo, hi = real(min_height, "min_height"), real(max_height, "max_height")
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ValueError(f"max_height must be finite and above min_height = {lo}, got {hi}")
+    k = positive_int(min_points, "min_points")
+    x, y, yaw = _pose(pose)
+    rot, t = ground.camera_to_robot()
+    c, s = math.cos(yaw), math.sin(yaw)
+    to_map = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    rot = to_map @ rot
+    t = to_map @ t + np.array([x, y, 0.0])
+    if like is None:
+        cells = int(math.ceil(reach / res))
+        grid = OccupancyGrid.empty((2 * cells, cells), resolution=res, origin=(0.0, -cells * res), frame="robot")
+        if (x, y, yaw) != (0.0, 0.0, 0.0):
+            grid = OccupancyGrid.empty((2 * cells, cells), resolution=res, origin=(x, y - cells * res), frame="map")
+    else:
+        if not isinstance(like, OccupancyGrid):
+            raise TypeError(f"like must be an OccupancyGrid, got {type(like).__name__}")
+        if not math.isclose(like.resolution, res, rel_tol=1e-9):
+            raise ValueError(f"resolution must equal like.resolution = {like.resolution} m, got {res}")
+        grid = OccupancyGrid.empty(like.shape, resolution=res, origin=like.origin, frame=like.frame)
+    rig = ground.rig
+    data = _core.stereo_grid(
+        d, lab, (rig.focal_px, rig.baseline, rig.cx, rig.cy), rot.tolist(), t.tolist(), (lo, hi), reach,
+        grid.origin, res, grid.shape, k, flag(free_rays, "free_rays"),
+    )
+    return OccupancyGrid(data, res, grid.origin, grid.frame)
+
+
 @dataclass(frozen=True, eq=False)
-class OccupancyGrid:
+class OccupancyGrid(ReadOnlyArrays):
     """A 2D occupancy grid in the ROS OccupancyGrid convention.
 
     Attributes
@@ -313,10 +408,6 @@ class OccupancyGrid:
         height and pitch), or a :class:`~stereors.StereoRig` with ``camera_height`` and
         ``pitch`` keywords. Other keywords: see :func:`stereors.maps.stereo_occupancy.occupancy_from_stereo`.
         """
-        from .ground import GroundPlane
-        from ..rig import StereoRig
-        from .stereo_occupancy import ground_from_pose, occupancy_from_stereo
-
         if isinstance(rig, StereoRig):
             if "camera_height" not in kwargs or "pitch" not in kwargs:
                 raise TypeError("camera_height and pitch are required when rig is a StereoRig (or pass a GroundPlane)")

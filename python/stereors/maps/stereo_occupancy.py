@@ -23,104 +23,11 @@ from .. import _core
 from ..kernels.validate import array_2d, flag, odd_block, positive_finite, positive_int, real, same_shape
 from ..kernels.smoothing import bilateral_smooth, wls_filter
 from .ground import OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
-from ..matching.registry import drop_speckles, get_matcher, left_right_check, right_disparity
-from .occupancy import OccupancyGrid
+from ..matching.registry import build_matcher, drop_speckles, left_right_check, resolve_matcher, right_disparity
+from .occupancy import OccupancyGrid, occupancy_from_stereo
 from ..rig import StereoRig
 
 __all__ = ["StereoOccupancyMapper", "StereoOccupancy", "occupancy_from_stereo", "ground_from_pose"]
-
-
-def _pose(pose: Any) -> tuple[float, float, float]:
-    if not isinstance(pose, (tuple, list, np.ndarray)) or len(pose) != 3:
-        raise TypeError(f"pose must be (x, y, yaw) in metres and radians, got {pose!r}")
-    p = tuple(real(v, "pose") for v in pose)
-    if not all(math.isfinite(v) for v in p):
-        raise ValueError(f"pose must be finite, got {p}")
-    return p  # type: ignore[return-value]
-
-
-def occupancy_from_stereo(
-    labels: np.ndarray,
-    disparity: np.ndarray,
-    ground: GroundPlane,
-    *,
-    resolution: float = 0.05,
-    max_range: float = 3.0,
-    min_height: float = 0.05,
-    max_height: float = 2.0,
-    min_points: int = 3,
-    free_rays: bool = False,
-    like: OccupancyGrid | None = None,
-    pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
-) -> OccupancyGrid:
-    """Project labelled pixels into a 2D grid (the kernel is Rust: rust/src/mapping/stereo_grid.rs).
-
-    Parameters
-    ----------
-    labels : numpy.ndarray
-        uint8 (H, W) labels of :meth:`GroundPlane.classify` (``OBSTACLE`` pixels are projected,
-        ``FREE`` ones open rays with ``free_rays``), or a bool mask of obstacle pixels.
-    disparity : numpy.ndarray
-        float32 (H, W) disparity in pixels, NaN invalid.
-    ground : GroundPlane
-        Gives the rig and the camera's pose above the floor.
-    resolution : float
-        Cell side, metres.
-    max_range : float
-        Farthest point used, horizontal metres from the camera.
-    min_height, max_height : float
-        Heights above the floor an obstacle point must lie between, metres (the robot's
-        height bounds what it can bump into).
-    min_points : int
-        Points a cell needs to be occupied (isolated mismatches stay unknown).
-    free_rays : bool
-        Mark cells between the camera and each floor pixel free.
-    like : OccupancyGrid, optional
-        Produce a grid over the same cells as ``like`` (e.g. the LIDAR map), with ``pose``
-        = (x, y, yaw) of the robot frame's origin in that grid's frame. Without it, the grid
-        is in the robot frame and covers 0..max_range ahead and +-max_range to the sides.
-
-    Returns
-    -------
-    OccupancyGrid
-        int8 100 occupied, 0 free, -1 unknown.
-    """
-    d = array_2d(disparity, "disparity", (np.float32,))
-    if isinstance(labels, np.ndarray) and labels.dtype == np.bool_:
-        labels = np.where(labels, np.uint8(OBSTACLE), np.uint8(0))
-    lab = array_2d(labels, "labels", (np.uint8,))
-    same_shape(lab, "labels", d, "disparity")
-    if not isinstance(ground, GroundPlane):
-        raise TypeError(f"ground must be a GroundPlane, got {type(ground).__name__}")
-    res = positive_finite(resolution, "resolution")
-    reach = positive_finite(max_range, "max_range")
-    lo, hi = real(min_height, "min_height"), real(max_height, "max_height")
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ValueError(f"max_height must be finite and above min_height = {lo}, got {hi}")
-    k = positive_int(min_points, "min_points")
-    x, y, yaw = _pose(pose)
-    rot, t = ground.camera_to_robot()
-    c, s = math.cos(yaw), math.sin(yaw)
-    to_map = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    rot = to_map @ rot
-    t = to_map @ t + np.array([x, y, 0.0])
-    if like is None:
-        cells = int(math.ceil(reach / res))
-        grid = OccupancyGrid.empty((2 * cells, cells), resolution=res, origin=(0.0, -cells * res), frame="robot")
-        if (x, y, yaw) != (0.0, 0.0, 0.0):
-            grid = OccupancyGrid.empty((2 * cells, cells), resolution=res, origin=(x, y - cells * res), frame="map")
-    else:
-        if not isinstance(like, OccupancyGrid):
-            raise TypeError(f"like must be an OccupancyGrid, got {type(like).__name__}")
-        if not math.isclose(like.resolution, res, rel_tol=1e-9):
-            raise ValueError(f"resolution must equal like.resolution = {like.resolution} m, got {res}")
-        grid = OccupancyGrid.empty(like.shape, resolution=res, origin=like.origin, frame=like.frame)
-    rig = ground.rig
-    data = _core.stereo_grid(
-        d, lab, (rig.focal_px, rig.baseline, rig.cx, rig.cy), rot.tolist(), t.tolist(), (lo, hi), reach,
-        grid.origin, res, grid.shape, k, flag(free_rays, "free_rays"),
-    )
-    return OccupancyGrid(data, res, grid.origin, grid.frame)
 
 
 @dataclass(frozen=True, eq=False)
@@ -212,7 +119,8 @@ class StereoOccupancyMapper:
             raise ValueError("give both camera_height and pitch, or neither (then both come from the ground fit)")
         self.resolution = positive_finite(resolution, "resolution")
         self.max_range = positive_finite(max_range, "max_range")
-        self._match = get_matcher(matcher)
+        self.matcher = "cv2_sgbm" if matcher is None else matcher
+        resolve_matcher(self.matcher)  # an unknown name or object fails here, not at the first frame
         self.num_disparities = positive_int(num_disparities, "num_disparities")
         self.block_size = odd_block(block_size, "block_size", maximum=255)
         self.lr_check = None if lr_check is None else positive_finite(lr_check, "lr_check")
@@ -235,8 +143,8 @@ class StereoOccupancyMapper:
             raise ValueError(f"closing must be an integer >= 0 (cells), got {closing!r}")
         self.closing = c
 
-    def _matched(self, left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
-        d = self._match(left, right, n, b)
+    def _matched(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        d = build_matcher(self.matcher, self.num_disparities, self.block_size)(left, right)
         return drop_speckles(d, self.speckle_size, self.speckle_range) if self.speckle_size else d
 
     def compute_all(
@@ -255,9 +163,9 @@ class StereoOccupancyMapper:
             raise ValueError(f"left and right must have the same size, got {lg.shape} and {rg.shape}")
         if self.bilateral:
             lg, rg = bilateral_smooth(lg), bilateral_smooth(rg)
-        disparity = self._matched(lg, rg, self.num_disparities, self.block_size)
+        disparity = self._matched(lg, rg)
         if self.lr_check is not None:
-            other = right_disparity(self._matched, lg, rg, self.num_disparities, self.block_size)
+            other = right_disparity(self._matched, lg, rg)
             disparity = left_right_check(disparity, other, self.lr_check)
         if self.wls:
             disparity = wls_filter(disparity, lg)

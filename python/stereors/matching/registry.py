@@ -1,44 +1,58 @@
-"""The stereo matchers every pipeline and application can use: one registry of names, and
-:func:`resolve_matcher` for anything a user may pass as ``matcher``.
+"""One contract for stereo matchers and one registry of their names.
 
-A named matcher takes a rectified uint8 gray pair, ``num_disparities`` and ``block_size`` and
-returns the left-view disparity as float32 pixels with NaN where invalid. Built in:
+A **matcher** is any callable ``matcher(left, right) -> disparity``: a rectified uint8 gray
+pair in, the left view's disparity out as float32 pixels with NaN where invalid
+(:class:`Matcher`). A **factory** builds one from the two settings every pipeline has,
+``factory(num_disparities, block_size) -> Matcher``; the built-in factories are the frozen
+dataclasses of :mod:`stereors.matching.builtin` (or partials of them), so what they build
+pickles and reaches process pools and Dask workers as plain data.
 
-* ``"sgbm"`` - cv2.StereoSGBM, full 8-path mode, P1 = 8 b^2, P2 = 32 b^2, uniqueness 5,
-  speckle filter, disp12MaxDiff 1 (seed 001's choice; the measurement applications' default);
-* ``"bm"`` - cv2.StereoBM with uniqueness 10 and a speckle filter;
-* ``"sad"`` - stereors' SAD block matcher (seed 000), with sub-pixel refinement;
-* ``"sad_integer"`` - the same without sub-pixel refinement (the paper's whole pixels);
-* ``"stereors_bm"`` - :class:`stereors.StereoBM`, the drop-in with cv2.StereoBM's numbers;
-* ``"cv2_bm"`` - cv2.StereoBM (numDisparities rounded up to a multiple of 16, blockSize
-  clipped to 5..255);
-* ``"stereors_sgbm"`` - :class:`stereors.StereoSGBM` with the settings of ``"cv2_sgbm"``;
-* ``"cv2_sgbm"`` - cv2.StereoSGBM, 3-way mode, P1 = 8 b^2, P2 = 32 b^2.
+Names are case-insensitive. Built in:
 
-:func:`register_matcher` adds another.
+* ``"sgbm"`` - cv2.StereoSGBM, full 8-path mode (MODE_HH), P1 = 8 b², P2 = 32 b²,
+  uniqueness 5, speckle filter 50 px / 2 px, disp12MaxDiff 1 (the measurement applications'
+  default);
+* ``"bm"`` - cv2.StereoBM with uniqueness 10 and a speckle filter 50 px / 2 px;
+* ``"sad"`` - stereors' SAD block matcher with sub-pixel fitting;
+* ``"sad_integer"`` - the same without sub-pixel fitting (whole pixels);
+* ``"stereors_bm"`` / ``"cv2_bm"`` - :class:`stereors.StereoBM` / cv2.StereoBM with cv2's
+  defaults (the same numbers);
+* ``"stereors_sgbm"`` / ``"cv2_sgbm"`` - :class:`stereors.StereoSGBM` / cv2.StereoSGBM,
+  3-way mode, P1 = 8 b², P2 = 32 b² (the same numbers).
+
+:func:`register_matcher` adds a factory under a name, or under an importable path
+``"package.module:factory"`` that any process (a Dask worker too) resolves by importing it.
+:func:`resolve_matcher` turns whatever a user passes as ``matcher`` into a :class:`Matcher`;
+every pipeline and application goes through it.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, Union
-
+import importlib
 import math
+from dataclasses import dataclass
+from functools import partial
+from types import MappingProxyType
+from typing import Any, Callable, Mapping, Protocol, Union, runtime_checkable
 
 import cv2
 import numpy as np
 
 from .. import _core
 from ..kernels.validate import array_2d, image_u8, positive_int, real, same_shape
-from .sad import sad_disparity
-from ..kernels.subpixel import refine_disparity
+from .builtin import BlockMatcher, Refined, SadMatcher, SemiGlobalMatcher, cv_disparities, from_cv2_disparity
 
 __all__ = [
-    "NamedMatcher",
     "Matcher",
+    "MatcherFactory",
+    "MatcherLike",
     "MATCHERS",
+    "DEFAULT_MATCHER",
     "register_matcher",
+    "unregister_matcher",
     "get_matcher",
     "resolve_matcher",
+    "build_matcher",
     "compute_disparity",
     "from_cv2_disparity",
     "right_disparity",
@@ -46,119 +60,192 @@ __all__ = [
     "drop_speckles",
 ]
 
-NamedMatcher = Callable[[np.ndarray, np.ndarray, int, int], np.ndarray]
-# What a user may pass as ``matcher``: None, a registered name, a cv2-style object with
-# compute(left, right), or a callable (left, right) -> disparity in pixels.
-Matcher = Union[None, str, Callable[[np.ndarray, np.ndarray], np.ndarray], Any]
-DisparityFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
-_CV2_SCALE = 16.0  # cv2 matchers return disparity in 1/16 pixel
+
+@runtime_checkable
+class Matcher(Protocol):
+    """``(left, right) -> float32 disparity`` of the left view in pixels, NaN invalid."""
+
+    def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray: ...
 
 
-def from_cv2_disparity(raw: np.ndarray, min_disparity: int = 0) -> np.ndarray:
-    """cv2's int16 fixed-point disparity (1/16 px) as float32 pixels, NaN where cv2 marked
-    the pixel invalid (below ``min_disparity``)."""
-    d = raw.astype(np.float32) / 16.0
-    d[raw < min_disparity * 16] = np.nan
-    return d
+MatcherFactory = Callable[[int, int], Matcher]
+# What a user may pass as ``matcher``: None, a registered name or importable path, a
+# cv2-style object with compute(left, right), or a Matcher callable.
+MatcherLike = Union[None, str, Matcher, Any]
 
+DEFAULT_MATCHER = "sgbm"
 
-def _sad(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
-    return sad_disparity(left, right, num_disparities=n, block_size=b, subpixel=True)
-
-
-def _sad_integer(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
-    return sad_disparity(left, right, num_disparities=n, block_size=b, subpixel=False)
-
-
-def _cv2_bm(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
-    bm = cv2.StereoBM.create(numDisparities=-(-n // 16) * 16, blockSize=min(255, max(5, b)))
-    return from_cv2_disparity(bm.compute(left, right))
-
-
-def _cv2_sgbm(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
-    sgbm = cv2.StereoSGBM.create(
-        minDisparity=0,
-        numDisparities=-(-n // 16) * 16,
-        blockSize=b,
-        P1=8 * b * b,
-        P2=32 * b * b,
-        mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY,
-    )
-    return from_cv2_disparity(sgbm.compute(left, right))
-
-
-def _stereors_bm(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
-    from ..cv.stereo_bm import StereoBM
-
-    bm = StereoBM.create(numDisparities=-(-n // 16) * 16, blockSize=min(255, max(5, b)))
-    return from_cv2_disparity(bm.compute(left, right))
-
-
-def _stereors_sgbm(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
-    from ..cv.stereo_sgbm import StereoSGBM
-
-    sgbm = StereoSGBM.create(
-        minDisparity=0,
-        numDisparities=-(-n // 16) * 16,
-        blockSize=b,
-        P1=8 * b * b,
-        P2=32 * b * b,
-        mode=StereoSGBM.MODE_SGBM_3WAY,
-    )
-    return from_cv2_disparity(sgbm.compute(left, right))
-
-
-def _cv2_sgbm_filtered(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
-    sgbm = cv2.StereoSGBM.create(
-        minDisparity=0, numDisparities=-(-n // 16) * 16, blockSize=b, P1=8 * b * b, P2=32 * b * b,
-        disp12MaxDiff=1, uniquenessRatio=5, speckleWindowSize=50, speckleRange=2,
+_REGISTRY: dict[str, MatcherFactory | str] = {
+    "sgbm": partial(
+        SemiGlobalMatcher,
         mode=cv2.STEREO_SGBM_MODE_HH,
-    )
-    return from_cv2_disparity(sgbm.compute(left, right))
-
-
-def _cv2_bm_filtered(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
-    bm = cv2.StereoBM.create(numDisparities=-(-n // 16) * 16, blockSize=min(255, max(5, b | 1)))
-    bm.setUniquenessRatio(10)
-    bm.setSpeckleWindowSize(50)
-    bm.setSpeckleRange(2)
-    return from_cv2_disparity(bm.compute(left, right))
-
-
-MATCHERS: dict[str, NamedMatcher] = {
-    "sgbm": _cv2_sgbm_filtered,
-    "bm": _cv2_bm_filtered,
-    "sad": _sad,
-    "sad_integer": _sad_integer,
-    "stereors_bm": _stereors_bm,
-    "cv2_bm": _cv2_bm,
-    "stereors_sgbm": _stereors_sgbm,
-    "cv2_sgbm": _cv2_sgbm,
+        uniqueness_ratio=5,
+        disp12_max_diff=1,
+        speckle_window_size=50,
+        speckle_range=2,
+    ),
+    "bm": partial(BlockMatcher, uniqueness_ratio=10, speckle_window_size=50, speckle_range=2),
+    "sad": SadMatcher,
+    "sad_integer": partial(SadMatcher, subpixel=False),
+    "stereors_bm": partial(BlockMatcher, implementation="stereors"),
+    "cv2_bm": BlockMatcher,
+    "stereors_sgbm": partial(SemiGlobalMatcher, implementation="stereors"),
+    "cv2_sgbm": SemiGlobalMatcher,
 }
+#: The registered names (case-folded) and their factories, read-only; add with
+#: :func:`register_matcher`.
+MATCHERS: Mapping[str, MatcherFactory | str] = MappingProxyType(_REGISTRY)
 
 
-def register_matcher(name: str, matcher: NamedMatcher) -> None:
-    """Make ``matcher(left, right, num_disparities, block_size) -> float32 disparity`` (NaN
-    invalid) available to the pipelines as ``name``."""
-    if not isinstance(name, str) or not name:
+def register_matcher(name: str, factory: MatcherFactory | str) -> None:
+    """Make ``factory(num_disparities, block_size) -> Matcher`` available to every pipeline
+    as ``name`` (case-insensitive).
+
+    ``factory`` may also be an importable path ``"package.module:attribute"``: it is imported
+    when first used, in whichever process uses it, so the name works on process-pool and Dask
+    workers as long as they are given the path. A factory object given directly reaches such
+    workers only if it pickles (a module-level function or class does; a lambda does not).
+    """
+    if not isinstance(name, str) or not name.strip():
         raise TypeError(f"name must be a non-empty str, got {name!r}")
-    if not callable(matcher):
-        raise TypeError(f"matcher must be callable, got {type(matcher).__name__}")
-    MATCHERS[name] = matcher
+    if isinstance(factory, str):
+        if ":" not in factory:
+            raise ValueError(f"factory must be callable or a 'package.module:attribute' path, got {factory!r}")
+    elif not callable(factory):
+        raise TypeError(f"factory must be callable (num_disparities, block_size) -> matcher, got {type(factory).__name__}")
+    _REGISTRY[name.strip().casefold()] = factory
 
 
-def get_matcher(name: str) -> NamedMatcher:
+def unregister_matcher(name: str) -> None:
+    """Remove the matcher registered as ``name`` (case-insensitive); a KeyError if none is."""
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a str, got {type(name).__name__}")
+    key = name.strip().casefold()
+    if key not in _REGISTRY:
+        raise KeyError(f"no matcher is registered as {name!r}")
+    del _REGISTRY[key]
+
+
+def _import_path(path: str, what: str) -> Any:
+    module, _, attr = path.partition(":")
+    try:
+        obj: Any = importlib.import_module(module)
+        for part in attr.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError) as e:
+        raise ValueError(f"{what} {path!r} cannot be imported: {e}") from None
+    if not callable(obj):
+        raise TypeError(f"{what} {path!r} is not callable")
+    return obj
+
+
+def get_matcher(name: str) -> MatcherFactory:
+    """The factory registered as ``name`` (case-insensitive), or imported from a
+    ``"package.module:factory"`` path."""
     if not isinstance(name, str):
         raise TypeError(f"matcher must be a str naming a matcher, got {type(name).__name__}")
-    if name not in MATCHERS:
-        raise ValueError(f"matcher must be one of {sorted(MATCHERS)}, got {name!r}")
-    return MATCHERS[name]
+    key = name.strip().casefold()
+    if key in _REGISTRY:
+        entry = _REGISTRY[key]
+        return _import_path(entry, f"matcher {name!r} factory") if isinstance(entry, str) else entry
+    if ":" in name:
+        return _import_path(name, "matcher")
+    raise ValueError(
+        f"matcher must be one of {sorted(_REGISTRY)} or a 'package.module:factory' path, got {name!r}"
+    )
 
 
-def right_disparity(matcher: NamedMatcher, left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
+@dataclass(frozen=True)
+class _Checked:
+    """Any matcher's output held to the contract: float32 (H, W) like the input, NaN where
+    the matcher marked no match (non-finite, or <= 0: cv2 writes minDisparity - 1, and zero
+    disparity has no finite depth)."""
+
+    matcher: Any
+    cv_compute: bool = False
+
+    def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        if self.cv_compute:
+            raw = np.asarray(self.matcher.compute(left, right))
+            d = raw.astype(np.float32) / np.float32(16) if raw.dtype == np.int16 else raw
+        else:
+            d = self.matcher(left, right)
+        d = np.asarray(d, dtype=np.float32)
+        if d.ndim == 3 and d.shape[2] == 1:
+            d = d[:, :, 0]
+        if d.shape != left.shape[:2]:
+            raise ValueError(f"matcher must return a disparity map of shape {left.shape[:2]}, got {d.shape}")
+        return np.where(np.isfinite(d) & (d > 0), d, np.float32(np.nan)).astype(np.float32)
+
+
+def resolve_matcher(
+    matcher: MatcherLike, *, num_disparities: int = 64, block_size: int = 5, refine: bool = False
+) -> Matcher:
+    """The :class:`Matcher` for whatever a user passes as ``matcher``.
+
+    Parameters
+    ----------
+    matcher : None, str, cv2-style matcher or callable
+        ``None`` (``"sgbm"``), a registered name (any case) or ``"package.module:factory"``
+        path, an object with a cv2-style ``compute(left, right)`` (int16 output is read as
+        1/16 pixel), or a callable ``f(left, right)`` returning disparity in pixels (values
+        <= 0 or NaN are invalid).
+    num_disparities : int
+        Disparities searched by the named matchers (cv2's rounded up to a multiple of 16), pixels.
+    block_size : int
+        Odd window side of the named matchers, pixels.
+    refine : bool
+        Refine the matcher's output with :func:`stereors.kernels.refine_disparity`
+        (removes the pull towards whole pixels; about as costly as SGBM itself).
+
+    Returns
+    -------
+    Matcher
+        A picklable callable ``(left, right) -> float32 disparity`` (pixels, NaN invalid),
+        when what it wraps pickles.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(1)
+    >>> right = rng.integers(0, 256, (60, 120), dtype=np.uint8)
+    >>> left = np.roll(right, 7, axis=1)
+    >>> d = resolve_matcher("SGBM", num_disparities=16)(left, right)
+    >>> float(np.nanmedian(d))
+    7.0
+    """
+    if not isinstance(refine, bool):
+        raise TypeError(f"refine must be a bool, got {type(refine).__name__}")
+    n = positive_int(num_disparities, "num_disparities")
+    b = positive_int(block_size, "block_size")
+    if b % 2 == 0:
+        raise ValueError(f"block_size must be odd, got {b}")
+    if matcher is None or isinstance(matcher, str):
+        fn: Any = _Checked(get_matcher(DEFAULT_MATCHER if matcher is None else matcher)(cv_disparities(n), b))
+    elif hasattr(matcher, "compute") and callable(matcher.compute):
+        fn = _Checked(matcher, cv_compute=True)
+    elif callable(matcher):
+        fn = _Checked(matcher)
+    else:
+        raise TypeError(
+            f"matcher must be None, a name in {sorted(_REGISTRY)}, an object with compute(left, right) "
+            f"or a callable, got {type(matcher).__name__}"
+        )
+    return Refined(fn) if refine else fn
+
+
+def build_matcher(matcher: MatcherLike, num_disparities: int, block_size: int) -> Matcher:
+    """The matcher a map pipeline runs: a registered name (or None) is built by its factory
+    with exactly these settings, keeping its raw output (e.g. SAD's zero disparities, which a
+    map reads as "far"); anything else goes through :func:`resolve_matcher`."""
+    if matcher is None or isinstance(matcher, str):
+        return get_matcher(DEFAULT_MATCHER if matcher is None else matcher)(int(num_disparities), int(block_size))
+    return resolve_matcher(matcher)
+
+
+def right_disparity(matcher: Matcher, left: np.ndarray, right: np.ndarray) -> np.ndarray:
     """The right view's disparity with any left-reference matcher: match the mirrored pair
     (the mirrored right image is the left image of a rig with the same baseline), mirror back."""
-    flipped = matcher(np.ascontiguousarray(right[:, ::-1]), np.ascontiguousarray(left[:, ::-1]), n, b)
+    flipped = matcher(np.ascontiguousarray(right[:, ::-1]), np.ascontiguousarray(left[:, ::-1]))
     return np.ascontiguousarray(flipped[:, ::-1])
 
 
@@ -193,86 +280,7 @@ def drop_speckles(disparity: np.ndarray, max_size: int, max_diff: float) -> np.n
     return np.where(raw == -32768, np.float32(np.nan), raw.astype(np.float32) / 16).astype(np.float32)
 
 
-def _from_compute(matcher: Any) -> DisparityFn:
-    def run(left: np.ndarray, right: np.ndarray) -> np.ndarray:
-        raw = np.asarray(matcher.compute(left, right))
-        d = raw.astype(np.float32) / _CV2_SCALE if raw.dtype == np.int16 else raw.astype(np.float32)
-        return _clean(d, left.shape)
-
-    return run
-
-
-def _clean(d: Any, shape: tuple[int, ...]) -> np.ndarray:
-    d = np.asarray(d, dtype=np.float32)
-    if d.ndim == 3 and d.shape[2] == 1:
-        d = d[:, :, 0]
-    if d.shape != shape:
-        raise ValueError(f"matcher must return a disparity map of shape {shape}, got {d.shape}")
-    # cv2 marks invalid pixels with minDisparity - 1; zero disparity has no finite depth.
-    return np.where(np.isfinite(d) & (d > 0), d, np.nan).astype(np.float32)
-
-
-def resolve_matcher(
-    matcher: Matcher, *, num_disparities: int = 64, block_size: int = 5, refine: bool = False
-) -> DisparityFn:
-    """The function ``(left, right) -> float32 disparity (pixels, NaN invalid)`` for ``matcher``.
-
-    Parameters
-    ----------
-    matcher : None, str, cv2-style matcher or callable
-        ``None`` (``"sgbm"``), a name in :data:`MATCHERS`, an object with a cv2-style
-        ``compute(left, right)`` (int16 output is read as 1/16 pixel), or a callable
-        ``f(left, right)`` returning disparity in pixels (values <= 0 or NaN are invalid).
-    num_disparities : int
-        Disparities searched by the named matchers (rounded up to a multiple of 16), pixels.
-    block_size : int
-        Odd window side of the named matchers, pixels.
-    refine : bool
-        Refine the matcher's output with :func:`stereors.kernels.subpixel.refine_disparity`
-        (removes the pull towards whole pixels; about as costly as SGBM itself).
-
-    Examples
-    --------
-    >>> rng = np.random.default_rng(1)
-    >>> right = rng.integers(0, 256, (60, 120), dtype=np.uint8)
-    >>> left = np.roll(right, 7, axis=1)
-    >>> d = resolve_matcher("sgbm", num_disparities=16)(left, right)
-    >>> float(np.nanmedian(d))
-    7.0
-    """
-    if not isinstance(refine, bool):
-        raise TypeError(f"refine must be a bool, got {type(refine).__name__}")
-    fn = _resolve(matcher, num_disparities, block_size)
-    if not refine:
-        return fn
-    return lambda left, right: refine_disparity(left, right, fn(left, right))
-
-
-def _resolve(matcher: Matcher, num_disparities: int, block_size: int) -> DisparityFn:
-    n = positive_int(num_disparities, "num_disparities")
-    n = -(-n // 16) * 16
-    b = positive_int(block_size, "block_size")
-    if b % 2 == 0:
-        raise ValueError(f"block_size must be odd, got {b}")
-    if matcher is None or isinstance(matcher, str):
-        name = "sgbm" if matcher is None else matcher.lower()
-        if name not in MATCHERS:
-            raise ValueError(
-                f"matcher must be one of {sorted(MATCHERS)}, a cv2-style matcher or a callable, got {matcher!r}"
-            )
-        named = MATCHERS[name]
-        return lambda left, right: _clean(named(left, right, n, b), left.shape)
-    if hasattr(matcher, "compute") and callable(matcher.compute):
-        return _from_compute(matcher)
-    if callable(matcher):
-        return lambda left, right: _clean(matcher(left, right), left.shape)
-    raise TypeError(
-        f"matcher must be None, a name in {sorted(MATCHERS)}, an object with compute(left, right) "
-        f"or a callable, got {type(matcher).__name__}"
-    )
-
-
-def compute_disparity(left: Any, right: Any, matcher: Matcher = None, **options: Any) -> np.ndarray:
+def compute_disparity(left: Any, right: Any, matcher: MatcherLike = None, **options: Any) -> np.ndarray:
     """Disparity of a rectified pair (float32 pixels, NaN invalid) with ``matcher``.
 
     ``left`` and ``right`` are uint8 gray (H, W) images of equal shape; ``options`` go to

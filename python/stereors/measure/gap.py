@@ -31,7 +31,7 @@ import numpy as np
 from .._io import write_image
 from ..kernels.validate import image_u8, positive_finite, positive_int, real, same_shape
 from ..kernels.depth import reproject_image_to_3d
-from ..matching.registry import Matcher, resolve_matcher
+from ..matching.registry import MatcherLike, resolve_matcher
 from ..rig import StereoRig
 
 __all__ = ["GapMeasurement", "GapFrame", "measure_gap", "draw_gap", "save_gap_picture"]
@@ -355,7 +355,7 @@ def measure_gap(
     module: float | None = 0.11,
     max_angle_deg: float = 5.0,
     frames: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
-    matcher: Matcher = None,
+    matcher: MatcherLike = None,
     min_range: float = 0.25,
     kernel: tuple[int, int] = (15, 5),
     depth_tolerance: float = 0.02,

@@ -27,7 +27,7 @@ import numpy as np
 
 from .._io import write_image
 from ..kernels.validate import integer, positive_finite, positive_int, real, same_shape
-from ..matching.registry import Matcher, resolve_matcher
+from ..matching.registry import MatcherLike, resolve_matcher
 from ..rig import StereoRig
 
 __all__ = ["ObjectMeasurement", "ObjectMeasurements", "Blob", "detect_blobs", "measure_objects", "draw_objects",
@@ -214,7 +214,7 @@ def measure_objects(
     min_area: int = 30,
     row_tolerance: float = 2.0,
     min_distance: float = 0.2,
-    matcher: Matcher = None,
+    matcher: MatcherLike = None,
     dense: bool = True,
 ) -> ObjectMeasurements:
     """Distance and size of each bright object seen in both rectified images (seed 003).

@@ -26,7 +26,7 @@ import numpy as np
 from .._io import write_bytes_atomic, write_image
 from ..kernels.validate import image_u8, positive_finite, positive_int, real, same_shape
 from ..kernels.depth import reproject_image_to_3d
-from ..matching.registry import Matcher, resolve_matcher
+from ..matching.registry import MatcherLike, resolve_matcher
 from ..maps.occupancy import FREE, OCCUPIED, UNKNOWN
 from ..rig import StereoRig
 
@@ -126,7 +126,7 @@ class TerrainMapper:
         turret_offset: Sequence[float] = (0.0, 0.0, 0.3),
         *,
         pitch: float = 0.0,
-        matcher: Matcher = None,
+        matcher: MatcherLike = None,
         min_range: float = 0.3,
         max_range: float = 3.0,
         floor_tolerance: float = 0.05,

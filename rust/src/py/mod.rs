@@ -5,8 +5,6 @@
 use crate::error::StereoError as KernelError;
 use crate::{matching::block_matching, mapping::depth, mapping::edges, mapping::grid, mapping::occupancy};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
-use pyo3::create_exception;
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 mod refine;
@@ -15,12 +13,9 @@ mod synthetic;
 mod sgbm;
 mod stereo_bm;
 
-create_exception!(
-    _core,
-    StereoError,
-    PyValueError,
-    "A stereo kernel rejected its arguments (a ValueError: bad shape, range or parameter)."
-);
+// The Python class (stereors.errors.StereoError, a ValueError and a cv2.error) so that
+// kernels and Python code raise one type, which pickles as `stereors.StereoError`.
+pyo3::import_exception!(stereors.errors, StereoError);
 
 /// Runs `$body` with `$view` bound to the array view of whichever dtype `$arr` holds, with
 /// the GIL released. One generic kernel serves every dtype; only this dispatch is repeated.
