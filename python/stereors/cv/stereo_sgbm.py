@@ -74,10 +74,10 @@ _SGBM_FUNC = "void cv::computeDisparitySGBM(const Mat&, const Mat&, Mat&, const 
 
 def _image(value: Any, name: str) -> np.ndarray:
     """An input image as cv2 sees it, viewed as (H, W, channels) without copying: ``None`` is
-    an empty image (cv2's size assertion then fails), other non-arrays fail as cv2's
-    argument conversion does."""
+    an empty image, which fails cv2's input assertion (-215); other non-arrays fail as cv2's
+    argument conversion does (-5). Both errors are also TypeErrors naming the argument."""
     if value is None:
-        return np.zeros((0, 0, 1), np.uint8)
+        raise cv_error(-215, _INPUT_ASSERTION, "compute", type_error=True, hint=f"{name} is None, an empty image")
     if not isinstance(value, np.ndarray):
         raise not_an_array(value, name)
     if value.ndim == 0 or value.ndim > 3:
