@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
-import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -25,18 +23,8 @@ from stereors.kernels.subpixel import refine_disparity
 from stereors.measure.terrain import TerrainMapper
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-import reference_subpixel  # noqa: E402
-
-
-def median_s(fn, repeats: int) -> float:
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
-
+import reference_subpixel  # noqa: E402  (tests/ is put on the path just above)
+from _timing import compare  # noqa: E402
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
@@ -64,8 +52,8 @@ def main() -> None:
     print(f"{'application':<24}{'ms/frame':>10}{'frames/s':>10}{'SGBM ms':>10}{'app/SGBM':>10}")
     for name, fn, num, frame in rows:
         sgbm = resolve_matcher("sgbm", num_disparities=num, block_size=5)
-        t_app = median_s(fn, r)
-        t_sgbm = median_s(lambda s=sgbm, f=frame: s(f.left, f.right), r)
+        timed = compare(lambda s=sgbm, f=frame: s(f.left, f.right), fn, r)
+        t_app, t_sgbm = timed.ours_s, timed.peer_s
         print(f"{name:<24}{t_app * 1e3:>10.1f}{1 / t_app:>10.1f}{t_sgbm * 1e3:>10.1f}{t_app / t_sgbm:>10.2f}")
 
     # The one Rust kernel of the applications against its plain-loop reference, on a crop
@@ -73,8 +61,10 @@ def main() -> None:
     crop = (slice(100, 130), slice(120, 160))
     left, right = g.left[crop].copy(), g.right[crop].copy()
     start = np.full(left.shape, 12.0, np.float32)
-    t_kernel = median_s(lambda: refine_disparity(left, right, start), r)
-    t_ref = median_s(lambda: reference_subpixel.refine_disparity(left, right, start, 3, 2, 5, 0.5, 1.0), 3)
+    # The plain-loop reference is slow: three rounds.
+    timed = compare(lambda: reference_subpixel.refine_disparity(left, right, start, 3, 2, 5, 0.5, 1.0),
+                    lambda: refine_disparity(left, right, start), min(r, 3))  # fmt: skip
+    t_kernel, t_ref = timed.ours_s, timed.peer_s
     print(f"\nrefine_disparity 40 x 30, window 7 x 5: kernel {t_kernel * 1e3:.3f} ms, "
           f"numpy reference {t_ref * 1e3:.1f} ms, ratio {t_ref / t_kernel:.0f}x")
 

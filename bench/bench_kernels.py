@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import sys
-import time
+from functools import partial
 from pathlib import Path
 
 import cv2
@@ -22,19 +21,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-import reference as ref  # noqa: E402
+import reference as ref  # noqa: E402  (tests/ is put on the path just above)
 
-import stereors  # noqa: E402
-
-
-def median_ms(fn, repeats: int) -> float:
-    fn()  # warm-up: page in buffers, start thread pools
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times) * 1e3
+import stereors  # noqa: E402  (after the tests folder is on the path)
+from _timing import Comparison, compare, print_ratio, ratio_header  # noqa: E402
 
 
 def real_pair(size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, str]:
@@ -57,17 +47,17 @@ def main() -> None:
     cv2.setNumThreads(threads)
     print(f"threads: stereors (rayon) {threads}, cv2 {cv2.getNumThreads()}; median of {args.repeats} runs\n")
 
-    rows: list[tuple[str, float, float, str]] = []
-    print(f"{'kernel':<44}{'stereors ms':>12}{'peer ms':>11}{'peer/ours':>11}  peer")
+    rows: list[tuple[str, Comparison, str]] = []
+    print(ratio_header())
     for (w, h, nd, bs) in [(320, 240, 48, 25), (640, 480, 128, 15)]:
         left, right, source = real_pair((w, h))
-        ours = median_ms(lambda: stereors.sad_disparity(left, right, num_disparities=nd, block_size=bs), args.repeats)
+        ours = partial(stereors.sad_disparity, left, right, num_disparities=nd, block_size=bs)
         bm = cv2.StereoBM_create(numDisparities=nd, blockSize=bs)
-        peer = median_ms(lambda: bm.compute(left, right), args.repeats)
-        rows.append((f"sad_disparity {w}x{h} nd{nd} b{bs}", ours, peer, f"cv2.StereoBM ({source})"))
+        label = f"sad_disparity {w}x{h} nd{nd} b{bs}"
+        rows.append((label, compare(partial(bm.compute, left, right), ours, args.repeats), f"cv2.StereoBM ({source})"))
+        # The numpy reference is slow: fewer rounds.
         reps = max(1, min(3, args.repeats))
-        peer = median_ms(lambda: ref.sad_disparity(left, right, nd, bs), reps)
-        rows.append((f"sad_disparity {w}x{h} nd{nd} b{bs}", ours, peer, "numpy reference"))
+        rows.append((label, compare(partial(ref.sad_disparity, left, right, nd, bs), ours, reps), "numpy reference"))
 
     left, right, _ = real_pair((640, 480))
     disp = stereors.sad_disparity(left, right, num_disparities=64, block_size=15, subpixel=True)
@@ -91,10 +81,10 @@ def main() -> None:
     del fb
     for name, ours_fn, peer_fn in cases:
         peer_name = "cv2.reprojectImageTo3D" if "vs cv2" in name else "numpy reference"
-        rows.append((name, median_ms(ours_fn, args.repeats), median_ms(peer_fn, args.repeats), peer_name))
+        rows.append((name, compare(peer_fn, ours_fn, args.repeats), peer_name))
 
-    for name, ours, peer, peer_name in rows:
-        print(f"{name:<44}{ours:>12.3f}{peer:>11.3f}{peer / ours:>10.1f}x  {peer_name}")
+    for name, result, peer_name in rows:
+        print_ratio(name, result, peer_name)
 
 
 if __name__ == "__main__":

@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 
 import cv2
 import numpy as np
@@ -23,15 +21,7 @@ from stereors import GEDMapper, OccupancyGrid, StereoOccupancyMapper, synthetic
 from stereors.maps.ground import fit_ground_plane
 from stereors.maps.stereo_occupancy import occupancy_from_stereo
 
-
-def median_ms(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times) * 1e3
+from _timing import compare, median_ms
 
 
 def cv2_numpy_ged(left: np.ndarray, right: np.ndarray, bm, fb: float) -> np.ndarray:
@@ -81,10 +71,11 @@ def main() -> None:
     ours_right = GEDMapper(rig, reference="right")
     robot = GEDMapper.for_robot(rig, camera_height=room.camera.camera_height, pitch=room.camera.pitch, reference="left")
     bm = cv2.StereoBM.create(numDisparities=48, blockSize=25)
-    t_left = median_ms(lambda: ours_left.compute(left, right), args.repeats)
+    # The peer and our left-reference pipeline interleaved: their ratio is the figure to trust.
+    timed = compare(lambda: cv2_numpy_ged(left, right, bm, fb), lambda: ours_left.compute(left, right), args.repeats)
+    t_left, t_cv2 = timed.ours_s * 1e3, timed.peer_s * 1e3
     t_right = median_ms(lambda: ours_right.compute(left, right), args.repeats)
     t_robot = median_ms(lambda: robot.compute(left, right), args.repeats)
-    t_cv2 = median_ms(lambda: cv2_numpy_ged(left, right, bm, fb), args.repeats)
     print("\nwhole GED pipeline (no rectification):")
     print(f"  {'stereors GEDMapper, reference left':<42}{t_left:8.3f} ms  {1e3 / t_left:7.0f} fps")
     print(f"  {'stereors GEDMapper, reference right':<42}{t_right:8.3f} ms  {1e3 / t_right:7.0f} fps")

@@ -22,11 +22,12 @@ import os
 import statistics
 import subprocess
 import sys
-import time
+from functools import partial
 from pathlib import Path
 
 import cv2
 import numpy as np
+from _timing import compare
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(os.environ.get("STEREORS_TEST_DATA", ROOT.parent / "shared" / "data")).resolve()
@@ -59,21 +60,15 @@ def child(threads: int, runs: int) -> None:
             ours, theirs = stereors.StereoBM_create(nd, bs), cv2.StereoBM_create(nd, bs)
             if not np.array_equal(ours.compute(left, right), theirs.compute(left, right)):
                 raise SystemExit(f"outputs differ for {pair} {w}x{h} nd{nd} bs{bs}")
-            t_cv, t_rs = [], []
-            for i in range(runs):
-                # Alternate which library goes first, so neither always follows the other.
-                for lib, times in ((theirs, t_cv), (ours, t_rs))[:: 1 if i % 2 == 0 else -1]:
-                    t0 = time.perf_counter()
-                    lib.compute(left, right)
-                    times.append(time.perf_counter() - t0)
+            timed = compare(partial(theirs.compute, left, right), partial(ours.compute, left, right), runs)
             rows.append(
                 {
                     "config": f"{w}x{h} nd{nd} bs{bs}",
                     "pair": pair,
-                    "cv2": statistics.median(t_cv),
-                    "rs": statistics.median(t_rs),
+                    "cv2": timed.peer_s,
+                    "rs": timed.ours_s,
                     # Each round's two calls ran back to back under the same machine load.
-                    "paired": statistics.median(a / b for a, b in zip(t_cv, t_rs)),
+                    "paired": timed.paired_ratio,
                 }
             )
     print(json.dumps(rows))

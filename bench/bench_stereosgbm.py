@@ -26,14 +26,14 @@ import argparse
 import json
 import os
 import resource
-import statistics
 import subprocess
 import sys
-import time
+from functools import partial
 from pathlib import Path
 
 import cv2
 import numpy as np
+from _timing import compare
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(os.environ.get("STEREORS_TEST_DATA", ROOT.parent / "shared" / "data")).resolve()
@@ -77,14 +77,9 @@ def timing_child(threads: int, runs: int, channels: int) -> None:
             theirs, ours = matchers(nd, bs, channels, mode)
             if not np.array_equal(theirs.compute(left, right), ours.compute(left, right)):
                 raise SystemExit(f"outputs differ: {name} {w}x{h}")
-            t_cv, t_us = [], []
-            for _ in range(runs):
-                for m, acc in ((theirs, t_cv), (ours, t_us)):
-                    t0 = time.perf_counter()
-                    m.compute(left, right)
-                    acc.append(time.perf_counter() - t0)
-            rows.append({"mode": name, "size": f"{w}x{h} nd{nd} bs{bs}", "cv2": statistics.median(t_cv),
-                         "ours": statistics.median(t_us)})  # fmt: skip
+            timed = compare(partial(theirs.compute, left, right), partial(ours.compute, left, right), runs)
+            rows.append({"mode": name, "size": f"{w}x{h} nd{nd} bs{bs}", "cv2": timed.peer_s,
+                         "ours": timed.ours_s})  # fmt: skip
     print(json.dumps(rows))
 
 

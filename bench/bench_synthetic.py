@@ -9,9 +9,7 @@ Run: .venv/bin/python bench/bench_synthetic.py [--repeats N]
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 from pathlib import Path
 
 import cv2
@@ -19,20 +17,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-import reference_synthetic as ref  # noqa: E402
+import reference_synthetic as ref  # noqa: E402  (tests/ is put on the path just above)
+from _timing import compare, median_s  # noqa: E402
 
 from stereors import _core  # noqa: E402
 from stereors import synthetic as syn  # noqa: E402
-
-
-def median_s(fn, repeats: int) -> float:
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:
@@ -49,8 +38,9 @@ def main() -> None:
 
     frame = syn.room_with_obstacles(width=640, height=480)
     sgbm = cv2.StereoSGBM.create(0, 96, 5, P1=200, P2=800, mode=cv2.STEREO_SGBM_MODE_SGBM)
-    t_render = median_s(lambda: syn.room_with_obstacles(width=640, height=480), args.repeats)
-    t_sgbm = median_s(lambda: sgbm.compute(frame.left, frame.right), args.repeats)
+    timed = compare(lambda: sgbm.compute(frame.left, frame.right), lambda: syn.room_with_obstacles(width=640, height=480),
+                    args.repeats)  # fmt: skip
+    t_render, t_sgbm = timed.ours_s, timed.peer_s
     print(f"\ndefault render (supersample {syn.render.DEFAULT_SUPERSAMPLE}) {t_render:.3f} s"
           f" vs cv2.StereoSGBM (96 disparities, block 5) on it {t_sgbm:.3f} s: ratio {t_render / t_sgbm:.2f}")
 
@@ -59,8 +49,10 @@ def main() -> None:
     cam, r = small.camera, small.rig
     view = (cam.rotation.tolist(), cam.left_origin.tolist(), r.focal_px, r.focal_px, r.cx, r.cy, r.width, r.height, 2,
             list(small.scene.light), small.scene.ambient, small.scene.background)
-    t_kernel = median_s(lambda: _core.render_view(rows, *view), args.repeats)
-    t_ref = median_s(lambda: ref.render_view(rows, *view), max(1, args.repeats // 2))
+    # The numpy reference is slow: half the rounds.
+    timed = compare(lambda: ref.render_view(rows, *view), lambda: _core.render_view(rows, *view),
+                    max(1, args.repeats // 2))  # fmt: skip
+    t_kernel, t_ref = timed.ours_s, timed.peer_s
     print(f"one 64 x 48 view, supersample 2: Rust kernel {t_kernel * 1e3:.2f} ms,"
           f" numpy reference {t_ref * 1e3:.1f} ms: speed-up {t_ref / t_kernel:.0f}x")
 

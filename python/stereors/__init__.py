@@ -9,6 +9,8 @@ Drop-in for cv2 (cv2's names and numbers): :class:`StereoBM` / :func:`StereoBM_c
 :func:`filterSpeckles`, :func:`validateDisparity`, :func:`getValidDisparityROI`.
 """
 
+from importlib.metadata import version as _distribution_version
+
 from . import synthetic
 from ._core import StereoError
 from .calibration import (
@@ -55,7 +57,8 @@ from .cv.stereo_sgbm import (
 )
 from .measure.terrain import DistanceBin, TerrainMapper
 
-__version__ = "0.1.0"
+# Cargo.toml holds the one version; maturin writes it into the installed distribution's metadata.
+__version__: str = _distribution_version("stereors")
 
 __all__ = [
     "CalibrationView",
