@@ -1,6 +1,9 @@
 # Fresh machine to running demo or full test suite in one command each:
 #   make demo   - virtual environment, dependencies, release build of the extension, `stereors demo`
-#   make test   - the same set-up, then `cargo test` and `pytest`
+#   make test   - the same set-up, then `cargo test` and `pytest` (which also builds the release
+#                 wheel, installs it in a fresh venv outside the repo and runs it: tests/test_wheel.py)
+#   make lint   - the Python gates: ruff (lint + format check) and mypy
+#   make docs   - the API reference from the numpydoc docstrings into docs/api/ (not committed)
 # Each step is a file target, so a second run only redoes what changed.
 
 PYTHON  ?= python3
@@ -12,7 +15,7 @@ RUST_SRC := $(shell find rust -name '*.rs') Cargo.toml Cargo.lock pyproject.toml
 PY_SRC  := $(shell find python -name '*.py' -o -name '*.pyi')
 DEMO_OUT ?= stereors-demo
 
-.PHONY: demo test cargo-test pytest bench setup clean
+.PHONY: demo test cargo-test pytest bench setup clean lint lint-python stubtest docs sdist wheel-test
 
 demo: $(EXT)
 	$(BIN)/stereors demo -o $(DEMO_OUT)
@@ -41,8 +44,35 @@ cargo-test:
 pytest: $(EXT)
 	$(BIN)/python -m pytest -q
 
+wheel-test: $(EXT)
+	$(BIN)/python -m pytest -q tests/test_wheel.py
+
+# Python and Rust gates. The Rust gates (rustfmt, clippy) come as `lint-rust`; the lead joins them:
+#   lint: lint-python lint-rust
+lint: lint-python
+
+PY_LINT_PATHS := python tests bench examples
+
+lint-python: $(DEPS)
+	$(BIN)/ruff check $(PY_LINT_PATHS)
+	$(BIN)/ruff format --check $(PY_LINT_PATHS)
+	$(BIN)/mypy
+
+# The hand-written stub against the built extension (also run by tests/test_cli_demo.py).
+stubtest: $(EXT)
+	$(BIN)/python -m mypy.stubtest stereors._core
+
+# pdoc's warnings (unresolvable references, unparsable docstrings) are Python warnings: -W error
+# turns each into a failure.
+docs: $(EXT)
+	rm -rf docs/api
+	$(BIN)/python -W error -m pdoc -d numpy -o docs/api stereors
+
+sdist: $(DEPS)
+	$(BIN)/maturin sdist --out dist
+
 bench: $(EXT)
 	$(BIN)/python bench/bench_kernels.py
 
 clean:
-	rm -rf $(VENV) target python/stereors/_core*.so $(DEMO_OUT)
+	rm -rf $(VENV) target python/stereors/_core*.so $(DEMO_OUT) docs/api dist

@@ -1,9 +1,9 @@
 """Accuracy of the measurement applications on the synthetic scenes against their ground
-truth, the figures of issue 8's acceptance list (the tests assert them; this prints them):
+truth, the accuracy figures of the measurement applications (the tests assert them; this prints them):
 
 * gap: widths 11-55 cm x near edges 27 / 38 / 50 cm x seeds -> detection rate, width-class
   rate, width error before quantisation (with and without the sub-pixel refinement);
-* objects: seed 003's blobs (0.8-2 m) and a near scene (0.3, 0.5 m) -> distance and size errors;
+* objects: Arunakumari et al.'s blobs (0.8-2 m) and a near scene (0.3, 0.5 m) -> distance and size errors;
 * terrain: a 12-position 360-degree sweep of the room -> distance of the mapped wall and box
   points within 2 m to the true surfaces.
 

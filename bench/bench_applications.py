@@ -1,7 +1,7 @@
 """Benchmark of the measurement applications: median wall time per frame of measure_gap,
 measure_objects and TerrainMapper.add on 320 x 240 synthetic pairs, side by side in one run
 with the cv2.StereoSGBM call each of them makes (same parameters, same pair), so the ratio
-shows what the application adds on top of the matcher. Seed 003 reports 15 frames/s.
+shows what the application adds on top of the matcher. Arunakumari et al. reports 15 frames/s.
 
 Run: .venv/bin/python bench/bench_applications.py [--repeats N]
 """

@@ -1,4 +1,4 @@
-"""The seed-000 GED pipeline and the seed-002 occupancy chain at 320 x 240, stage by stage.
+"""The grid-edge-depth (GED) pipeline and the stereo occupancy chain at 320 x 240, stage by stage.
 
 Prints the median time of each stage, the whole GED pipeline's frames per second, and the
 same GED pipeline written with cv2 + numpy only (equalizeHist, StereoBM with the same 48
@@ -25,7 +25,7 @@ from _timing import compare, median_ms
 
 
 def cv2_numpy_ged(left: np.ndarray, right: np.ndarray, bm, fb: float) -> np.ndarray:
-    """Seed 000's steps with cv2 + numpy only (left reference)."""
+    """The GED steps with cv2 + numpy only (left reference)."""
     l, r = cv2.equalizeHist(left), cv2.equalizeHist(right)
     raw = bm.compute(l, r)
     d = raw.astype(np.float32) / 16.0
@@ -50,7 +50,7 @@ def main() -> None:
     fb = rig.focal_px * rig.baseline
     print(f"320 x 240, threads: stereors (rayon) {threads}, cv2 {cv2.getNumThreads()}; median of {args.repeats} runs\n")
 
-    print("seed 000 GED, stage by stage (stereors, left reference):")
+    print("GED map, stage by stage (stereors, left reference):")
     eq = cv2.equalizeHist(left), cv2.equalizeHist(right)
     d = stereors.sad_disparity(*eq, num_disparities=48, block_size=25, subpixel=True)
     z = stereors.disparity_to_depth(d, rig)
@@ -90,7 +90,7 @@ def main() -> None:
     plane = res.ground.require()
     labels = plane.classify(res.disparity)
     lidar = OccupancyGrid.from_scans([scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape)
-    print("\nseed 002 chain, stage by stage (table_above_lidar):")
+    print("\nstereo occupancy chain, stage by stage (table_above_lidar):")
     stages = {
         "matcher cv2_sgbm (one view; x2 with the LR check)": lambda: mapper._match(table.left, table.right, 48, 5),
         "fit_ground_plane (RANSAC 200 + LSQ)": lambda: fit_ground_plane(res.disparity, table.rig),

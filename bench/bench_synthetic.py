@@ -1,5 +1,5 @@
 """Benchmark of the synthetic renderer: median wall time of a 640 x 480 stereo pair of
-seed 000's room (the acceptance bar: well under a second), beside cv2.StereoSGBM on the same
+the living room of "Grid-Edge-Depth Map Building" (well under a second is the aim), beside cv2.StereoSGBM on the same
 pair for scale, and the Rust kernel against the numpy reference (tests/reference_synthetic.py)
 on the same small view, side by side in one run.
 

@@ -1,4 +1,4 @@
-"""Seed 002 on ``synthetic.table_above_lidar`` (issue 6's acceptance): per seed, the share of
+"""LIDAR + stereo fusion (Vyroubalová) on ``synthetic.table_above_lidar``: per seed, the share of
 the tabletop's footprint cells the LIDAR grid and the fused grid mark occupied, the share of
 truly free cells in the camera's view (within 3 m and +-20.5 degrees, one 5 cm cell away from
 any obstacle) the fused grid marks occupied, and the ground plane's camera height and pitch

@@ -1,4 +1,4 @@
-"""GED accuracy of each matcher on the synthetic living room (issue 6's acceptance bar).
+"""GED accuracy of each matcher on the synthetic living room (the bar tests/test_mapping_pipelines.py asserts).
 
 For seeds 0-2 and each camera pitch, over the cells whose true nearest wall or obstacle is
 within 2 m (all but the first cell column, whose 60 image columns no disparity can be

@@ -136,7 +136,7 @@ def grid_reduce(values, rows, cols, reduce):
 
 
 def fuse_occupancy(lidar, camera, occupied_thresh=0.65, free_thresh=0.196):
-    """Seed 002 eq. 12 on map_server-classified cells: occupied if either is occupied,
+    """Vyroubalová's fusion rule (eq. 12) on map_server-classified cells: occupied if either is occupied,
     free if the LIDAR is free (and the camera not occupied), unknown otherwise."""
 
     def classify(g):

@@ -1,5 +1,5 @@
-"""Plain numpy model of cv2.StereoSGBM (OpenCV 5.1.0), written from
-../shared/docs/opencv-stereo-spec.md section 3 and sharing no code with stereors. Slow: for
+"""Plain numpy model of cv2.StereoSGBM (OpenCV 5.1.0), written from a behavioural description
+of OpenCV's source (summarised in docs/dropins.md §3) and sharing no code with stereors. Slow: for
 the small images of the property tests only.
 
 Semantics (all integer):

@@ -1,8 +1,8 @@
-"""Plain numpy model of cv2.StereoBM (opencv-python-headless 5.1.0), written from
-shared/docs/opencv-stereo-spec.md section 2 only. It shares no code with stereors and is used
-only by the tests, on small images (it builds the whole cost volume at once).
+"""Plain numpy model of cv2.StereoBM (opencv-python-headless 5.1.0), written from a behavioural
+description of OpenCV's source alone (summarised in docs/dropins.md §2). It shares no code with
+stereors and is used only by the tests, on small images (it builds the whole cost volume at once).
 
-Semantics (spec section numbers in brackets):
+Semantics (docs/dropins.md section numbers in brackets):
 * Prefilter XSOBEL [2.4]: reflect-101 rows, g = row(y-1) + 2 row(y) + row(y+1) of the
   horizontal central difference, clamp to [-cap, cap] + cap; columns 0 and W-1 and, when H is
   odd, the whole last row are ``cap``.

@@ -1,5 +1,5 @@
-"""stereors.measure.gap on seed 001's synthetic gap: acceptance figures against the renderer's truth,
-honest "not found" results and bad input."""
+"""stereors.measure.gap on the synthetic gap ("Stereo vision in modular robots"): acceptance figures
+against the renderer's truth, honest "not found" results and bad input."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Seed 000 and 002 pipelines against ground truth: WLS on real Middlebury pairs, the ground
+"""The grid-edge-depth and stereo occupancy pipelines against ground truth: WLS on real Middlebury pairs, the ground
 plane, the GED map, the stereo occupancy grid and its fusion with a LIDAR grid."""
 
 from __future__ import annotations
@@ -107,7 +107,8 @@ def test_ged_right_reference_is_the_mirrored_pair():
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_ged_cells_against_the_truth(seed):
-    """Measured, not the acceptance's bar: see the closing note of issue 6."""
+    """The paper's plain pipeline (no floor removal, no left-right check): a measured floor, not the
+    accuracy bar, which GEDMapper.for_robot meets (below)."""
     frame = synthetic.room_with_obstacles(seed=seed)
     truth = true_cell_depths(frame)
     ged = GEDMapper(frame.rig, reference="left").compute(frame.left, frame.right)
@@ -131,7 +132,7 @@ def _room(seed: int, pitch_deg: float):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("pitch_deg", [-2.0, 0.0, 3.0, 4.0])
 def test_ged_meets_the_accuracy_bar_with_the_robot_settings(seed, pitch_deg):
-    """Issue 6's GED acceptance: obstacle cells within 2 m average within 2 cm of the true
+    """The GED accuracy bar: obstacle cells within 2 m average within 2 cm of the true
     nearest depth and each is within 5 %; empty cells report far. SAD matcher as the paper.
     Only the image columns the matcher cannot search (the first 48 + 12) are left out. At
     5-6 degrees of pitch one cell per frame fails (its obstacle shows only the 2-3 rows where

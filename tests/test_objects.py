@@ -1,4 +1,4 @@
-"""stereors.measure.objects on seed 003's bright blobs: distance within 1 % and size within 3 % from
+"""stereors.measure.objects on Arunakumari et al.'s bright blobs: distance within 1 % and size within 3 % from
 0.3 to 2 m, honest results for no blob and unmatched blobs, bad input."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The cv2.StereoBM API of stereors.StereoBM: defaults, setters, every error of spec 2.2 with
+"""The cv2.StereoBM API of stereors.StereoBM: defaults, setters, every error of docs/dropins.md §2.2 with
 cv2's message, output and input layout rules, FileStorage compatibility both ways,
 compute_float, sharing one matcher between threads, and a battery of bad inputs."""
 
@@ -358,7 +358,7 @@ def test_extreme_parameters_give_an_answer_not_a_crash(setting):
     assert d.shape == (40, 64) and d.dtype == np.int16
     if setting[0] in ("setNumDisparities", "setTextureThreshold"):
         # Where cv2 is well defined, the same numbers (a huge uniquenessRatio overflows cv2's
-        # int arithmetic, spec 2.12 f; stereors computes it exactly).
+        # int arithmetic, docs/dropins.md §2.12 f; stereors computes it exactly).
         theirs = cv2.StereoBM_create(16, 9)
         getattr(theirs, setting[0])(setting[1])
         np.testing.assert_array_equal(d, theirs.compute(left, right))

@@ -1,6 +1,6 @@
 """stereors.StereoBM == cv2.StereoBM (and the numpy reference == cv2) pixel for pixel:
 hypothesis-generated pairs and parameters, the real Middlebury / ETH3D / KITTI pairs, and
-1, 2 and 4 rayon threads. Outside the domains where cv2 is undefined (spec 2.12 b, e)."""
+1, 2 and 4 rayon threads. Outside the domains where cv2 is undefined (docs/dropins.md §2.12 b, e)."""
 
 from __future__ import annotations
 
@@ -72,7 +72,7 @@ def bm_case(draw):
     cap = draw(st.integers(1, 63))
     pft = draw(st.integers(0, 1))
     pfs = draw(st.sampled_from([5, 7, 9, 11, 13, 15, 21, 25, 31, 41, 49, 53, 61, 71]))
-    # cv2 reads outside the image when H < preFilterSize/2 (spec 2.5): undefined, not compared.
+    # cv2 reads outside the image when H < preFilterSize/2 (docs/dropins.md §2.5): undefined, not compared.
     if pft == 0:
         assume(h > pfs // 2 + 1)
     p = {
@@ -86,7 +86,7 @@ def bm_case(draw):
         "uniquenessRatio": draw(st.sampled_from([0, 1, 5, 15, 50, 200])),
         "speckleWindowSize": draw(st.sampled_from([0, 0, 1, 10, 50])),
         "speckleRange": draw(st.sampled_from([-1, 0, 1, 16, 64])),
-        # The 32-bit kernel's left-right check reads stale memory in cv2 (spec 2.12 b).
+        # The 32-bit kernel's left-right check reads stale memory in cv2 (docs/dropins.md §2.12 b).
         "disp12MaxDiff": draw(st.integers(-1, 3)) if cap <= 31 and bs <= 21 else -1,
         "ROI1": (0, 0, 0, 0),
         "ROI2": (0, 0, 0, 0),
@@ -135,7 +135,7 @@ def test_reference_equals_cv2_on_generated_pairs(case):
 
 
 def test_fresh_output_with_an_empty_valid_region_is_all_invalid():
-    # W=16, nd=16, bs=9: cv2 leaves its fresh output uninitialised (spec 2.12 c); ours is FILTERED.
+    # W=16, nd=16, bs=9: cv2 leaves its fresh output uninitialised (docs/dropins.md §2.12 c); ours is FILTERED.
     left = np.random.default_rng(0).integers(0, 256, (20, 16), dtype=np.uint8)
     bm = stereors.StereoBM_create(16, 9)
     assert np.all(bm.compute(left, left) == -16)
@@ -205,7 +205,7 @@ def test_real_pairs_equal_cv2(test_data, pair, pname):
     left, right = load_pair(test_data, pair)
     p = REAL_PARAMS[pname]
     got = configure(stereors.StereoBM_create(), p).compute(left, right)
-    # Several cv2 threads unless minDisparity > 0 (cv2's stripe-boundary race, spec 2.12 a).
+    # Several cv2 threads unless minDisparity > 0 (cv2's stripe-boundary race, docs/dropins.md §2.12 a).
     want = cv2_compute(left, right, p, threads=1 if p.get("minDisparity", 0) > 0 else 2)
     assert (want >= 0).mean() > 0.2, "a real pair should give many valid disparities"
     np.testing.assert_array_equal(got, want)

@@ -1,4 +1,4 @@
-"""stereors.measure.terrain on seed 004's turret sweep of the synthetic room: map accuracy against
+"""stereors.measure.terrain on the "Terrain Mapping System" turret sweep of the synthetic room: map accuracy against
 the scene's true surfaces, PLY round trip, occupancy, bad input."""
 
 from __future__ import annotations

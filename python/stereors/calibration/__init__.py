@@ -12,11 +12,21 @@ camera frame to the right one (``X_r = R X_l + T``), so a right camera at +x has
 Corners are ``(N, 2)`` float32 arrays of (x, y), row by row, ``pattern[0]`` corners per row,
 with pixel centres at integer coordinates.
 
-The procedure follows seed 001: chessboard corners with sub-pixel refinement, each camera
-calibrated on its own, then the stereo pair with the intrinsics fixed, then
+The procedure follows "Stereo vision in modular robots" [1]_: chessboard corners with sub-pixel
+refinement, each camera calibrated on its own, then the stereo pair with the intrinsics fixed, then
 ``cv2.stereoRectify`` with ``CALIB_ZERO_DISPARITY``. Views that are over-exposed, blurred,
 where the board is not found in both images, or whose re-projection error is an outlier, are
 set aside, and the result says which and why.
+
+References
+----------
+.. [1] "Stereo vision in self-reconfigurable modular robots" (the calibration procedure: each
+   camera alone, then the pair with the intrinsics fixed; rejecting blurred and over-exposed
+   views).
+.. [2] Z. Zhang, "A Flexible New Technique for Camera Calibration", IEEE Transactions on
+   Pattern Analysis and Machine Intelligence, 2000.
+.. [3] "Design of a Terrain Mapping System for Low-cost Exploration Robots based on Stereo
+   Vision" (Zhang calibration of a stereo turret with a chessboard).
 """
 
 from ._calibrate import calibrate_stereo

@@ -97,7 +97,7 @@ class _Fit:
 
 
 def _fit(usable: list[_Candidate], board: np.ndarray, size: tuple[int, int], camera_flags: int) -> _Fit:
-    """Each camera alone, then the pair with the intrinsics fixed (seed 001)."""
+    """Each camera alone, then the pair with the intrinsics fixed ("Stereo vision in modular robots")."""
     objects = [board] * len(usable)
     left = [c.left.reshape(-1, 1, 2) for c in usable]
     right = [c.right.reshape(-1, 1, 2) for c in usable]
@@ -139,7 +139,7 @@ def calibrate_stereo(
     """Calibrate a stereo pair from views of a chessboard and rectify it.
 
     Each camera is calibrated on its own first, then the pair with the intrinsics fixed
-    (``CALIB_FIX_INTRINSIC``; seed 001: a joint fit of all parameters may diverge), then
+    (``CALIB_FIX_INTRINSIC``; "Stereo vision in modular robots": a joint fit of all parameters may diverge), then
     ``cv2.stereoRectify`` with ``CALIB_ZERO_DISPARITY``.
 
     Parameters

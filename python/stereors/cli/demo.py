@@ -1,4 +1,4 @@
-"""``stereors demo``: seed 000's GED map and seed 002's occupancy chain on built-in scenes.
+"""``stereors demo``: the grid-edge-depth map and the LIDAR + stereo occupancy chain on built-in scenes.
 
 On :func:`synthetic.room_with_obstacles`: disparity, depth, Sobel edges, the 5 x 5 GED grid,
 compared cell by cell with the true nearest depth. On :func:`synthetic.table_above_lidar`:
@@ -167,7 +167,7 @@ def _cells(grid: np.ndarray) -> list[str]:
 
 def format_summary(result: DemoResult) -> str:
     """The terminal summary: timings, accuracy against ground truth, the grids."""
-    lines = ["stereors demo - seed 000 GED map and seed 002 LIDAR + stereo fusion on synthetic scenes", ""]
+    lines = ["stereors demo - grid-edge-depth (GED) map and LIDAR + stereo occupancy fusion on synthetic scenes", ""]
     lines.append(f"{'step':<40}{'median ms':>10}")
     for name, ms in result.timings_ms.items():
         lines.append(f"{name:<40}{ms:>10.3f}")

@@ -1,10 +1,10 @@
-"""``stereors ged`` and ``stereors occupancy``: seed 000's GED map and seed 002's stereo
+"""``stereors ged`` and ``stereors occupancy``: the grid-edge-depth map ("Grid-Edge-Depth Map Building") and the stereo
 occupancy grid (optionally fused with a LIDAR map) for one pair of image files.
 
 ``--rig`` names either a stereors calibration file (``stereors calibrate``; the pair is then
 rectified first) or a small YAML file with the rectified rig's ``focal_px``, ``baseline``
-(metres), ``cx``, ``cy``, ``width`` and ``height``. Without it, ``ged`` assumes seed 000's
-rig (f = 428 px at 320 px wide, B = 7 cm, centred principal point).
+(metres), ``cx``, ``cy``, ``width`` and ``height``. Without it, ``ged`` assumes the rig of
+"Grid-Edge-Depth Map Building" (f = 428 px at 320 px wide, B = 7 cm, centred principal point).
 """
 
 from __future__ import annotations
@@ -123,10 +123,10 @@ def _occupancy(args: argparse.Namespace) -> int:
 
 
 def add_map_commands(sub: Any) -> None:
-    ged = sub.add_parser("ged", help="seed 000's grid-edge-depth obstacle map of a stereo pair")
+    ged = sub.add_parser("ged", help="grid-edge-depth obstacle map of a stereo pair (SAD, Sobel, per-cell minimum)")
     ged.add_argument("left")
     ged.add_argument("right")
-    ged.add_argument("--rig", help="calibration file or rig YAML (default: seed 000's 320x240 rig scaled to the image)")
+    ged.add_argument("--rig", help="calibration file or rig YAML (default: f = 428 px at 320 px wide, B = 7 cm)")
     ged.add_argument("-o", "--output", default="stereors-ged", help="output folder (default: %(default)s)")
     ged.add_argument("--num-disparities", type=int, default=48)
     ged.add_argument("--block-size", type=int, default=25)
@@ -139,7 +139,7 @@ def add_map_commands(sub: Any) -> None:
     ged.add_argument("--ground", choices=("keep", "remove"), default="keep", help="drop floor edges found by the ground plane")
     ged.set_defaults(func=_ged)
 
-    occ = sub.add_parser("occupancy", help="seed 002's stereo occupancy grid, optionally fused with a LIDAR map")
+    occ = sub.add_parser("occupancy", help="stereo occupancy grid, optionally fused with a LIDAR map")
     occ.add_argument("left")
     occ.add_argument("right")
     occ.add_argument("--rig", required=True, help="calibration file or rig YAML")

@@ -260,7 +260,7 @@ def _guarded(fn: Callable[[argparse.Namespace], int], name: str) -> Callable[[ar
 
 def add_measure_commands(sub: Any) -> None:
     """Register ``gap``, ``objects`` and ``terrain`` on the ``stereors`` subparsers."""
-    gap = sub.add_parser("gap", help="measure the width of a gap ahead (seed 001)")
+    gap = sub.add_parser("gap", help="measure the width of a gap ahead (Canny + Hough edge, range before and after it)")
     gap.add_argument("globs", nargs="*", metavar="GLOB", help="quoted LEFT_GLOB RIGHT_GLOB of the pairs (several = averaged)")
     _common(gap)
     gap.add_argument("--module", type=float, default=0.11, help="quantise to multiples of this, metres; 0 = off (default: %(default)s)")
@@ -270,7 +270,7 @@ def add_measure_commands(sub: Any) -> None:
     gap.add_argument("--frames", type=int, default=3, help="synthetic frames to average (default: %(default)s)")
     gap.set_defaults(func=_guarded(_gap, "gap"))
 
-    obj = sub.add_parser("objects", help="distance and size of bright objects (seed 003)")
+    obj = sub.add_parser("objects", help="distance and size of bright objects (threshold, blobs, pinhole model)")
     obj.add_argument("globs", nargs="*", metavar="GLOB", help="quoted LEFT_GLOB RIGHT_GLOB of the pairs")
     _common(obj)
     obj.add_argument("--threshold", default="otsu", type=lambda t: int(t) if t.isdigit() else t,
@@ -278,7 +278,7 @@ def add_measure_commands(sub: Any) -> None:
     obj.add_argument("--scale", type=float, default=1.0, help="resize factor before detection, (0, 1]")
     obj.set_defaults(func=_guarded(_objects, "objects"))
 
-    ter = sub.add_parser("terrain", help="360-degree terrain map from a turret sweep (seed 004)")
+    ter = sub.add_parser("terrain", help="360-degree terrain map from a turret sweep (per-yaw depth, one map)")
     ter.add_argument("source", nargs="?", default="", help="folder of left_yawDEG/right_yawDEG images, or a CSV left,right,yaw_deg")
     _common(ter)
     ter.add_argument("--height", type=float, default=0.3, help="camera height above the floor, metres")

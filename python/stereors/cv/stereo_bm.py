@@ -8,7 +8,7 @@ replacing ``cv2.StereoBM_create`` with ``stereors.StereoBM_create`` changes noth
 Output: int16 disparity in 1/16 px (``DISP_SCALE``); invalid pixels are
 ``16 * (minDisparity - 1)``. :meth:`StereoBM.compute_float` gives float32 pixels with NaN.
 
-Divergences from cv2, where cv2's own result is undefined or racy (spec section 2.12):
+Divergences from cv2, where cv2's own result is undefined or racy (docs/dropins.md §2.12):
 
 * preFilterCap > 31 or blockSize > 21 with disp12MaxDiff >= 0: cv2 reads its 16-bit cost
   buffer with 32-bit costs (stale, call-dependent data); stereors uses the true costs.

@@ -11,7 +11,7 @@ Output: int16 disparity in 1/16 px (``DISP_SCALE``); invalid pixels are
 
 As in cv2, parameters are not validated when set; at compute time they are coerced as cv2
 does (P1 <= 0 means 2, P2 is at least P1 + 1, disp12MaxDiff <= 0 means 1 so the left-right
-check is always on, preFilterCap is raised to 15 and made odd, ...; spec section 3.1).
+check is always on, preFilterCap is raised to 15 and made odd, ...; docs/dropins.md §3.1).
 
 Where cv2 crashes, reads garbage or has undefined behaviour, stereors raises
 :class:`stereors.StereoError` instead:

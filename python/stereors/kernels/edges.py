@@ -1,4 +1,4 @@
-"""Sobel edges of a gray image, as MATLAB's ``edge(I, 'sobel')`` (seed 000 used MATLAB)."""
+"""Sobel edges of a gray image, as MATLAB's ``edge(I, 'sobel')`` (the tool "Grid-Edge-Depth Map Building" used)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,9 @@
-"""Seed 000's grid: edge-depth substitution and per-cell reductions (metres in, metres out)."""
+"""The GED grid: edge-depth substitution and per-cell reductions (metres in, metres out).
+
+References
+----------
+"Grid-Edge-Depth Map Building Employing SAD with Sobel Edge Detector" (the GED map).
+"""
 
 from __future__ import annotations
 
@@ -15,7 +20,7 @@ REDUCTIONS = ("min", "max", "mean", "count_finite")
 
 
 def edge_depth(depth: np.ndarray, edges: np.ndarray, *, far: float = 5.0) -> np.ndarray:
-    """Depth on edge pixels, ``far`` elsewhere (seed 000, equation 3).
+    """Depth on edge pixels, ``far`` elsewhere ("Grid-Edge-Depth Map Building", equation 3).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Seed 002's disparity clean-up: bilateral pre-smoothing of the pair and an edge-aware
+"""Vyroubalová's disparity clean-up: bilateral pre-smoothing of the pair and an edge-aware
 weighted-least-squares post-filter of the disparity (the fast global smoother that
 cv2.ximgproc's DisparityWLSFilter uses), guided by the left image.
 

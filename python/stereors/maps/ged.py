@@ -1,9 +1,18 @@
-"""Seed 000's grid-edge-depth (GED) obstacle map.
+"""The grid-edge-depth (GED) obstacle map.
 
 The steps, in the paper's order: histogram equalisation, gray, rectification (when given a
 calibration), disparity (SAD by default), depth Z = f B / d, Sobel edges of the reference
 image, edge-depth substitution (depth on edge pixels, ``far`` elsewhere), and the rows x cols
 grid of per-cell minimum depth: the nearest obstacle edge in each cell. Depths in metres.
+
+References
+----------
+.. [1] "Grid-Edge-Depth Map Building Employing SAD with Sobel Edge Detector" (the GED map: SAD
+   matching, Sobel edges, edge-depth substitution, the 5 x 5 grid of minimum depth).
+.. [2] J. Vyroubalová, "LIDAR and stereo camera data fusion in mobile robot mapping" (the
+   optional ground plane, bilateral pre-smoothing and WLS post-filter).
+.. [3] D. Min et al., "Fast Global Image Smoothing Based on Weighted Least Squares", IEEE
+   Transactions on Image Processing, 2014 (the WLS solver).
 """
 
 from __future__ import annotations
@@ -101,7 +110,7 @@ def _gray(image: Any, name: str) -> np.ndarray:
 
 
 class GEDMapper:
-    """Seed 000's GED map of a stereo pair.
+    """The grid-edge-depth map of a stereo pair.
 
     Parameters
     ----------
@@ -135,7 +144,7 @@ class GEDMapper:
         Sobel threshold in MATLAB's units (``None``: MATLAB's automatic one).
     ground : {"keep", "remove"} or GroundPlane
         ``"keep"`` (the paper): every edge counts, the floor's texture included. ``"remove"``:
-        fit the ground plane to the disparity (seed 002, :func:`stereors.maps.ground.fit_ground_plane`)
+        fit the ground plane to the disparity (Vyroubalová, :func:`stereors.maps.ground.fit_ground_plane`)
         and drop edge pixels within ``ground_tolerance`` pixels of the floor's disparity, so
         a textured floor is not reported as an obstacle; when no ground is found every edge
         is kept and ``GEDMap.ground`` says why. A :class:`~stereors.maps.ground.GroundPlane`
@@ -144,9 +153,9 @@ class GEDMapper:
     ground_tolerance : float
         Disparity margin above the floor plane still counted as floor, pixels.
     bilateral : bool
-        Seed 002's bilateral pre-smoothing of both images before matching (off, as in the paper).
+        Bilateral pre-smoothing (Tomasi and Manduchi) of both images before matching (off, as in the paper).
     wls : bool
-        Seed 002's edge-aware WLS post-filter of the disparity, guided by the reference image
+        Edge-aware WLS post-filter (Min et al.) of the disparity, guided by the reference image
         (off, as in the paper); it fills holes, so cells become "measured" where it reaches.
     lr_check : float, optional
         Left-right consistency tolerance, pixels (``None``, the paper: no check). With it the
@@ -218,7 +227,7 @@ class GEDMapper:
 
     @classmethod
     def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, **options: Any) -> GEDMapper:
-        """The GED settings that meet issue 6's accuracy bar on the synthetic living room
+        """The GED settings that meet the accuracy bar of tests/test_mapping_pipelines.py on the living room
         (every obstacle cell within 2 m inside 5 % of the truth, mean error under 1 cm, empty
         cells ``far``): the paper's SAD matcher and 25 px block with a 1 px left-right check,
         the floor removed with the plane of a camera ``camera_height`` metres above it tilted

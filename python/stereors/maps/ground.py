@@ -1,4 +1,4 @@
-"""Seed 002's ground plane (section 3.2) and obstacle rule (equation 11), in disparity space.
+"""The ground plane (Vyroubalová, section 3.2) and obstacle rule (equation 11), in disparity space.
 
 Points are (u, v, d): pixel column, pixel row, disparity in pixels, taken from the lower part
 of the disparity map. RANSAC finds the inliers, the least-squares plane of the inliers (the
@@ -11,6 +11,14 @@ asin n_z) and roll.
 
 The robot frame of the mapping modules: x forward, y left, z up, origin on the floor below
 the left camera.
+
+References
+----------
+.. [1] J. Vyroubalová, "LIDAR and stereo camera data fusion in mobile robot mapping" (RANSAC
+   and least-squares ground plane in the disparity map, equation 11's obstacle rule).
+.. [2] M. A. Fischler and R. C. Bolles, "Random Sample Consensus: A Paradigm for Model Fitting
+   with Applications to Image Analysis and Automated Cartography", Communications of the ACM,
+   1981.
 """
 
 from __future__ import annotations
@@ -81,7 +89,7 @@ class GroundPlane:
         return ((self.offset - a * u - b * v) / c).astype(np.float32)
 
     def classify(self, disparity: np.ndarray, *, low: float = 1.0, high: float = math.inf) -> np.ndarray:
-        """Seed 002's rule (equation 11) on Δd = measured - expected ground disparity.
+        """Vyroubalová's obstacle rule (equation 11) on Δd = measured - expected ground disparity.
 
         Returns uint8 labels: ``FREE`` (Δd < low: the floor), ``OBSTACLE`` (low <= Δd <= high),
         ``ABOVE_HIGH`` (Δd > high, which the paper also counts as free: nearer than its

@@ -3,7 +3,7 @@
 :class:`OccupancyGrid` holds a grid with its resolution (metres per cell) and origin (world
 x, y of the corner of cell (0, 0), metres); it is built from 2D LIDAR scans
 (:meth:`OccupancyGrid.from_scans`) or from a stereo pair (:mod:`stereors.maps.stereo_occupancy`),
-fused by seed 002's rule (:meth:`OccupancyGrid.fuse`), saved and loaded as ROS map_server
+fused by Vyroubalová's rule (:meth:`OccupancyGrid.fuse`), saved and loaded as ROS map_server
 files and drawn as a picture.
 """
 
@@ -35,7 +35,7 @@ def fuse_occupancy(
     occupied_thresh: float = 0.65,
     free_thresh: float = 0.196,
 ) -> np.ndarray:
-    """Fuse a LIDAR grid and a stereo-camera grid by seed 002's rule (equation 12).
+    """Fuse a LIDAR grid and a stereo-camera grid by Vyroubalová's rule (equation 12).
 
     Each cell of each grid is read as map_server reads a map: occupied if its probability
     (value / 100) is above ``occupied_thresh``, free if below ``free_thresh``, unknown
@@ -207,7 +207,7 @@ class OccupancyGrid:
 
     @staticmethod
     def fuse(lidar_grid: OccupancyGrid, camera_grid: OccupancyGrid, **thresholds: float) -> OccupancyGrid:
-        """Seed 002's fusion (equation 12) of two grids over the same cells: see :func:`fuse_occupancy`."""
+        """Vyroubalová's fusion (equation 12) of two grids over the same cells: see :func:`fuse_occupancy`."""
         for name, g in (("lidar_grid", lidar_grid), ("camera_grid", camera_grid)):
             if not isinstance(g, OccupancyGrid):
                 raise TypeError(f"{name} must be an OccupancyGrid, got {type(g).__name__}")
@@ -306,7 +306,7 @@ class OccupancyGrid:
 
     @classmethod
     def from_stereo(cls, obstacle_pixels: np.ndarray, disparity: np.ndarray, rig: Any, **kwargs: Any) -> OccupancyGrid:
-        """Grid of back-projected obstacle pixels (seed 002, section 3.4).
+        """Grid of back-projected obstacle pixels (Vyroubalová, section 3.4).
 
         ``obstacle_pixels`` is a bool mask or the labels of :meth:`GroundPlane.classify`;
         ``rig`` is a :class:`~stereors.maps.ground.GroundPlane` (it knows the rig and the camera's

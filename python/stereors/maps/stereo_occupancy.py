@@ -1,4 +1,4 @@
-"""Seed 002's stereo occupancy grid: ground plane, obstacle rule, back-projection, 2D grid.
+"""The stereo occupancy grid: ground plane, obstacle rule, back-projection, 2D grid.
 
 For one rectified pair: disparity (optionally bilateral pre-smoothing and the WLS
 post-filter), the ground plane fitted in the disparity map (or the camera height and pitch
@@ -8,6 +8,14 @@ robot frame (x forward, y left, z up, origin on the floor below the left camera)
 into a 2D grid: occupied where enough points between ``min_height`` and ``max_height`` fall,
 unknown elsewhere (the paper's two values), or free along the rays to floor pixels with
 ``free_rays``. Metres and radians throughout.
+
+References
+----------
+.. [1] J. Vyroubalová, "LIDAR and stereo camera data fusion in mobile robot mapping" (the
+   ground plane in the disparity map, the obstacle rule, back-projection, the 2D grid).
+.. [2] C. Tomasi and R. Manduchi, "Bilateral Filtering for Gray and Color Images", ICCV 1998.
+.. [3] D. Min et al., "Fast Global Image Smoothing Based on Weighted Least Squares", IEEE
+   Transactions on Image Processing, 2014.
 """
 
 from __future__ import annotations
@@ -134,7 +142,7 @@ class StereoOccupancy:
 
 
 class StereoOccupancyMapper:
-    """Seed 002's chain for one rectified pair: disparity -> ground plane -> obstacle rule ->
+    """Vyroubalová's chain for one rectified pair: disparity -> ground plane -> obstacle rule ->
     back-projection -> occupancy grid.
 
     Parameters
@@ -166,7 +174,7 @@ class StereoOccupancyMapper:
         to streaks along the viewing rays). ``None`` skips the check (one matcher run
         instead of two).
     bilateral : bool
-        Bilateral pre-smoothing of both images (seed 002's recommendation; off by default).
+        Bilateral pre-smoothing of both images (Vyroubalová's recommendation; off by default).
     wls : bool
         WLS post-filter of the disparity guided by the left image (off by default).
     low, high : float

@@ -5,9 +5,9 @@ A named matcher takes a rectified uint8 gray pair, ``num_disparities`` and ``blo
 returns the left-view disparity as float32 pixels with NaN where invalid. Built in:
 
 * ``"sgbm"`` - cv2.StereoSGBM, full 8-path mode, P1 = 8 b^2, P2 = 32 b^2, uniqueness 5,
-  speckle filter, disp12MaxDiff 1 (seed 001's choice; the measurement applications' default);
+  speckle filter, disp12MaxDiff 1 ("Stereo vision in modular robots"; the measurement applications' default);
 * ``"bm"`` - cv2.StereoBM with uniqueness 10 and a speckle filter;
-* ``"sad"`` - stereors' SAD block matcher (seed 000), with sub-pixel refinement;
+* ``"sad"`` - stereors' SAD block matcher ("Grid-Edge-Depth Map Building"), with sub-pixel refinement;
 * ``"sad_integer"`` - the same without sub-pixel refinement (the paper's whole pixels);
 * ``"stereors_bm"`` - :class:`stereors.StereoBM`, the drop-in with cv2.StereoBM's numbers;
 * ``"cv2_bm"`` - cv2.StereoBM (numDisparities rounded up to a multiple of 16, blockSize

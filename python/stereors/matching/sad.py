@@ -1,4 +1,4 @@
-"""Seed 000's SAD block matcher (winner-take-all, left image as reference).
+"""The SAD block matcher of "Grid-Edge-Depth Map Building" (winner-take-all, left image as reference).
 
 Disparities are in pixels (float32); NaN marks pixels whose window, or whose window shifted
 by any searched disparity, leaves the image.

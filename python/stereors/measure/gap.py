@@ -1,4 +1,4 @@
-"""Seed 001: how wide is the gap in front of the robot (metres)?
+"""How wide is the gap in front of the robot (metres)?
 
 The steps follow the paper: disparity (a matcher of :mod:`stereors.matching`), a
 morphological closing of the disparity map with a wide rectangular kernel (it fills holes
@@ -16,6 +16,15 @@ wall of the gap, whose distance from the near edge along the floor is the width.
 before and just after the edge".
 
 Camera frame: x right, y down, z forward (metres). Image rows grow downwards.
+
+References
+----------
+.. [1] "Stereo vision in self-reconfigurable modular robots" (semester project on Roombots: the
+   closing, Canny, probabilistic Hough, near-horizontal lines, 11 cm modules).
+.. [2] J. Canny, "A Computational Approach to Edge Detection", IEEE Transactions on Pattern
+   Analysis and Machine Intelligence, 1986.
+.. [3] J. Matas, C. Galambos and J. Kittler, "Robust Detection of Lines Using the Progressive
+   Probabilistic Hough Transform", Computer Vision and Image Understanding, 2000.
 """
 
 from __future__ import annotations
@@ -370,7 +379,7 @@ def measure_gap(
     rig : StereoRig
         The rectified rig (its ``Q`` reprojects the disparity); image size must match.
     module : float or None
-        Quantise the width to multiples of this many metres (seed 001: an 11 cm Roombot
+        Quantise the width to multiples of this many metres ("Stereo vision in modular robots": an 11 cm Roombot
         module); None for no quantisation.
     max_angle_deg : float
         Only lines within this many degrees of horizontal are candidate edges.

@@ -1,4 +1,4 @@
-"""Seed 003: how far away and how big are the bright objects in view (metres)?
+"""How far away and how big are the bright objects in view (metres)?
 
 The paper's steps on each image of a rectified pair: gray, optional resize, median filter,
 a global threshold (Otsu by default), a morphological opening and closing, blob detection
@@ -13,6 +13,14 @@ disparity map (any matcher of :mod:`stereors.matching`) gives the robust alterna
 median disparity inside the blob, and its spread the error bar ``sigma``.
 
 Units: metres for distances and sizes, pixels for boxes and disparities (left image).
+
+References
+----------
+.. [1] B. N. Arunakumari, R. Shashidhar, H. S. Naziya Farheen and M. Roopa, "Realtime Object
+   Distance Measurement Using Stereo Vision Image Processing", in Big Data, Machine Learning,
+   and Applications, Lecture Notes in Electrical Engineering 1053, Springer, 2024.
+.. [2] N. Otsu, "A Threshold Selection Method from Gray-Level Histograms", IEEE Transactions on
+   Systems, Man, and Cybernetics, 1979.
 """
 
 from __future__ import annotations
@@ -217,7 +225,7 @@ def measure_objects(
     matcher: Matcher = None,
     dense: bool = True,
 ) -> ObjectMeasurements:
-    """Distance and size of each bright object seen in both rectified images (seed 003).
+    """Distance and size of each bright object seen in both rectified images (Arunakumari et al.).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Seed 004: a 360-degree terrain map from a stereo rig on a turning turret.
+"""A 360-degree terrain map from a stereo rig on a turning turret.
 
 Each turret position gives a disparity map (a matcher of :mod:`stereors.matching`), points by
 reprojection with Q in the left camera frame, and those points turned into the robot frame
@@ -11,6 +11,11 @@ turret axis. Yaw is radians, counter-clockwise seen from above, 0 = looking alon
 turret carries the rig's centre (midpoint of the optical centres) at ``turret_offset`` and
 tilts it down by ``pitch`` radians. Occupancy grids are int8 in the ROS convention
 (-1 unknown, 0 free, 100 occupied).
+
+References
+----------
+.. [1] "Design of a Terrain Mapping System for Low-cost Exploration Robots based on Stereo
+   Vision" (the turret sweep, the merged 360-degree map, the distance colour bins).
 """
 
 from __future__ import annotations
@@ -42,7 +47,7 @@ class DistanceBin:
     name: str
 
 
-# Seed 004, figure 15: red < 50 cm, orange < 80, yellow < 120, lemon green < 160, green beyond.
+# "Terrain Mapping System", figure 15: red < 50 cm, orange < 80, yellow < 120, lemon green < 160, green beyond.
 PAPER_BINS = (
     DistanceBin(0.5, (0, 0, 255), "red"),
     DistanceBin(0.8, (0, 140, 255), "orange"),

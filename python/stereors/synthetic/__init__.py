@@ -5,7 +5,7 @@ pairs: planes, rectangles, discs, oriented boxes and cylinders with procedural t
 in the world, supersampled anti-aliasing, sensor noise and a gain difference between the
 cameras. A render is a :class:`StereoFrame`: images, true disparity and depth, the
 :class:`stereors.StereoRig`, and the truth of every object. Ready-made scenes follow the seed
-papers: :func:`plane_at`, :func:`room_with_obstacles` (seed 000), :func:`gap` (001),
+papers: :func:`plane_at`, :func:`room_with_obstacles` (grid-edge-depth map), :func:`gap` (gap width),
 :func:`table_above_lidar` (002), :func:`blobs` (003), :func:`turret_sweep` (004) and
 :func:`chessboard_views` (calibration). :func:`lidar_scan` simulates a 2D LIDAR.
 

@@ -19,7 +19,7 @@ from ..rig import StereoRig
 
 __all__ = ["StereoCamera", "seed000_rig", "rig_with_fov", "SEED000_FOCAL_PX", "SEED000_BASELINE"]
 
-SEED000_FOCAL_PX = 428.0  # at 320 px wide (seed 000, Logitech C270 pair)
+SEED000_FOCAL_PX = 428.0  # at 320 px wide (the Logitech C270 pair of "Grid-Edge-Depth Map Building")
 SEED000_BASELINE = 0.07  # metres
 
 # Camera axes (columns) in the world frame for yaw = pitch = 0: right = -y, down = -z, forward = +x.
@@ -35,7 +35,7 @@ def _image_size(width: object, height: object) -> tuple[int, int]:
 
 
 def seed000_rig(width: int = 320, height: int = 240, *, baseline: float = SEED000_BASELINE) -> StereoRig:
-    """Seed 000's rig: f = 428 px at 320 px wide (f scales with the width), B = 7 cm.
+    """The rig of "Grid-Edge-Depth Map Building": f = 428 px at 320 px wide (f scales with the width), B = 7 cm.
 
     The principal point is the image centre, ((width - 1) / 2, (height - 1) / 2) pixels.
     """

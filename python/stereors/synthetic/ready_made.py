@@ -3,7 +3,7 @@
 Each function returns a :class:`StereoFrame` (``turret_sweep`` a tuple of them), is
 deterministic for a given ``seed`` (the seed picks the textures and the sensor noise, never
 the geometry, so the truth is the same for every seed) and renders at ``width`` x
-``height`` = 320 x 240 by default through seed 000's rig (f = 428 px at 320 px wide, B = 7 cm).
+``height`` = 320 x 240 by default through the GED paper's rig (f = 428 px at 320 px wide, B = 7 cm).
 """
 
 from __future__ import annotations
@@ -25,13 +25,13 @@ from .textures import Material, NoiseTexture
 
 __all__ = ["plane_at", "room_with_obstacles", "table_above_lidar", "gap", "blobs", "turret_sweep", "ROOM_BOUNDS"]
 
-# Seed 000's living room: 5 m long, 3 m wide (x from -1.5 to 3.5 m, y from -1.5 to 1.5 m).
+# The living room of "Grid-Edge-Depth Map Building": 5 m long, 3 m wide (x from -1.5 to 3.5 m, y from -1.5 to 1.5 m).
 ROOM_BOUNDS = (-1.5, 3.5, -1.5, 1.5)
 _WALL_HEIGHT = 2.5
-CHAIR_SIZE = (0.40, 0.20, 0.45)  # seed 000: side chairs 40 cm deep, 20 cm wide
-TABLE_SIZE = (0.40, 0.30, 0.30)  # seed 000: folding tables 30 x 40 cm, 30 cm high
+CHAIR_SIZE = (0.40, 0.20, 0.45)  # "Grid-Edge-Depth Map Building": side chairs 40 cm deep, 20 cm wide
+TABLE_SIZE = (0.40, 0.30, 0.30)  # "Grid-Edge-Depth Map Building": folding tables 30 x 40 cm, 30 cm high
 # (name, size, x, y, yaw) of the room's obstacles: five ahead, 1.1 to 2.9 m from the camera
-# (seed 000 measured 63 to 200 cm), none hidden behind another, and three beside and behind
+# (the GED paper measured 63 to 200 cm), none hidden behind another, and three beside and behind
 # the robot for the turret.
 _ROOM_OBSTACLES = (
     ("table 1", TABLE_SIZE, 1.3, 0.0, 0.0),
@@ -135,7 +135,7 @@ def room_with_obstacles(
     noise: float = 0.0,
     right_gain: float = 1.0,
 ) -> StereoFrame:
-    """Seed 000's living room: a 5 x 3 m room (``ROOM_BOUNDS``) with side chairs (40 x 20 cm,
+    """The living room of "Grid-Edge-Depth Map Building": a 5 x 3 m room (``ROOM_BOUNDS``) with side chairs (40 x 20 cm,
     45 cm high) and folding tables (40 x 30 cm, 30 cm high) at known places, seen by a robot
     at (0, 0) with its camera 30 cm above the floor, tilted down 3 degrees, looking along +x.
 
@@ -160,7 +160,7 @@ def turret_sweep(
     noise: float = 0.0,
     right_gain: float = 1.0,
 ) -> tuple[StereoFrame, ...]:
-    """Seed 004's 360-degree turret: the room of :func:`room_with_obstacles` seen from the same
+    """The 360-degree turret of "Terrain Mapping System": the room of :func:`room_with_obstacles` seen from the same
     place at each turret yaw in ``angles`` (radians, counter-clockwise from +x); each frame's
     ``truth["yaw"]`` is its angle."""
     if isinstance(angles, (str, bytes)) or not isinstance(angles, Sequence | np.ndarray):
@@ -212,7 +212,7 @@ def table_above_lidar(
     noise: float = 0.0,
     right_gain: float = 1.0,
 ) -> StereoFrame:
-    """Seed 002's chair and table scenes: a 1.2 x 0.8 m table (top 75 cm up) and a chair (seat
+    """Vyroubalová's chair and table scenes: a 1.2 x 0.8 m table (top 75 cm up) and a chair (seat
     45 cm up) in the room; a 2D LIDAR at ``lidar_height`` metres on the robot sees only their
     legs, the camera (50 cm up, tilted down 2 degrees) sees the whole furniture.
 
@@ -253,7 +253,7 @@ def gap(
     noise: float = 0.0,
     right_gain: float = 1.0,
 ) -> StereoFrame:
-    """Seed 001's gap: two platforms with a ``width``-metre gap whose near edge is
+    """The gap of "Stereo vision in modular robots": two platforms with a ``width``-metre gap whose near edge is
     ``near_edge`` metres ahead, seen by a camera 25.5 cm above them tilted down 5 degrees.
 
     Here ``width`` is the gap's, so the image size is ``image_width`` x ``image_height``
@@ -299,7 +299,7 @@ def gap(
     return _render(scene, camera, opts, truth)
 
 
-# (name, shape, size in metres, x ahead, y left, z up) of seed 003's bright objects.
+# (name, shape, size in metres, x ahead, y left, z up) of Arunakumari et al.'s bright objects.
 _BLOBS = (
     ("disc 1", "disc", 0.05, 0.8, 0.2, 0.36),
     ("disc 2", "disc", 0.08, 1.4, -0.25, 0.2),
@@ -318,7 +318,7 @@ def blobs(
     noise: float = 0.0,
     right_gain: float = 1.0,
 ) -> StereoFrame:
-    """Seed 003's bright objects on a dark background: glowing discs (radius in metres) and a
+    """Arunakumari et al.'s bright objects on a dark background: glowing discs (radius in metres) and a
     square (side in metres) facing the camera at known distances, before a dark wall at 3 m.
 
     ``truth["blobs"]`` lists, per blob: ``name``, ``shape``, ``size`` (radius or side, m),

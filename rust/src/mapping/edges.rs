@@ -1,4 +1,4 @@
-//! Sobel edges with MATLAB's `edge(I, 'sobel')` semantics (seed 000 used MATLAB).
+//! Sobel edges with MATLAB's `edge(I, 'sobel')` semantics (the tool "Grid-Edge-Depth Map Building" used).
 //!
 //! Gradients: the 3x3 Sobel kernels on the uint8 image with replicated borders, in integers
 //! (gx, gy in [-1020, 1020]); MATLAB's magnitude is ((gx^2 + gy^2) / 2040^2) for an image

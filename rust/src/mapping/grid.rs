@@ -1,5 +1,5 @@
-//! Grid reductions of an image into rows x cols cells (seed 000's 5 x 5 grid) and the
-//! edge-depth substitution that feeds them (seed 000, equation 3).
+//! Grid reductions of an image into rows x cols cells ("Grid-Edge-Depth Map Building": 5 x 5) and the
+//! edge-depth substitution that feeds them (the GED paper, equation 3).
 //!
 //! Cells split like numpy.array_split: along an axis of n pixels in k cells, the first n % k
 //! cells are one pixel longer. NaN is ignored by every reduction; an all-NaN cell gives NaN

@@ -1,4 +1,4 @@
-//! Fusion of a LIDAR occupancy grid with a stereo camera grid (seed 002, equation 12).
+//! Fusion of a LIDAR occupancy grid with a stereo camera grid (Vyroubalová, equation 12).
 //!
 //! Grids are int8 in the ROS OccupancyGrid convention: -1 unknown, 0..100 the probability of
 //! occupancy in percent. Each cell is first classified as map_server does: occupied when

@@ -1,4 +1,4 @@
-//! Plane fitting for the ground plane of seed 002 (section 3.2) and the residual rule that
+//! Plane fitting for Vyroubalová's ground plane (section 3.2) and the residual rule that
 //! splits a disparity map into free and occupied pixels (equation 11).
 //!
 //! Points are (u, v, d): pixel column, pixel row, disparity in pixels. A plane is
@@ -228,7 +228,7 @@ pub fn fit_plane_ransac(points: ArrayView2<f64>, p: RansacParams) -> Result<Plan
     Ok(PlaneFit { plane, inlier_ratio: ratio, inliers: mask })
 }
 
-/// Labels of seed 002's rule (equation 11) on Δd = measured - expected disparity.
+/// Labels of Vyroubalová's obstacle rule (equation 11) on Δd = measured - expected disparity.
 pub const LABEL_INVALID: u8 = 0;
 pub const LABEL_FREE: u8 = 1;
 pub const LABEL_OCCUPIED: u8 = 2;

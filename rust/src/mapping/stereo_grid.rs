@@ -1,4 +1,4 @@
-//! Seed 002's stereo occupancy grid (section 3.4): pixels labelled by the ground-plane rule
+//! Vyroubalová's stereo occupancy grid (section 3.4): pixels labelled by the ground-plane rule
 //! are back-projected (z = f B / d, x = (u - cx) z / f, y = (v - cy) z / f, camera frame:
 //! x right, y down, z forward, metres) and moved into the robot frame by p = R c + t
 //! (x forward, y left, z up, origin on the floor). An obstacle pixel counts in the cell

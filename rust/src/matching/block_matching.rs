@@ -1,4 +1,4 @@
-//! Seed 000's matcher: winner-take-all SAD block matching on rectified uint8 images.
+//! The matcher of "Grid-Edge-Depth Map Building": winner-take-all SAD block matching on rectified uint8 images.
 //!
 //! For each left pixel (x, y) the disparity d in [min_disparity, min_disparity + num_disparities)
 //! minimising SAD(x, y, d) = sum over the block of |left(x+i, y+j) - right(x+i-d, y+j)| wins;

@@ -1,4 +1,4 @@
-//! The inner loop of StereoBM (spec 2.7, 2.8): for consecutive rows of one stripe, the SAD of
+//! The inner loop of StereoBM (docs/dropins.md §2.7, 2.8): for consecutive rows of one stripe, the SAD of
 //! every searched disparity by running sums, and the per-pixel decision (first minimum, texture,
 //! uniqueness, sub-pixel). Prefiltered images in, int16 disparities x16 (and their 1/256 values
 //! and costs) out.
@@ -315,7 +315,7 @@ fn row_pass<L: Lane>(
     }
 }
 
-/// The decision of spec 2.8 for one pixel with costs `cost` (k = 0 is disparity D) whose
+/// The decision of docs/dropins.md §2.8 for one pixel with costs `cost` (k = 0 is disparity D) whose
 /// minimum is `best` and texture sum `texture`.
 #[inline(always)]
 fn decide<L: Lane>(ctx: &RowCtx, cost: &[L], best: L, texture: i64) -> Option<Match> {

@@ -1,4 +1,4 @@
-//! StereoBM's two prefilters (spec 2.4, 2.5), uint8 in, uint8 out with values in [0, 2 cap]
+//! StereoBM's two prefilters (docs/dropins.md §2.4, 2.5), uint8 in, uint8 out with values in [0, 2 cap]
 //! (0 and 2 cap are the clipped responses, cap is "no signal"). Exact integer arithmetic, so
 //! the output is bit-identical to cv2's.
 //!

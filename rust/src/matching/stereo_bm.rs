@@ -1,4 +1,4 @@
-//! StereoBM, bit-identical to cv2.StereoBM of OpenCV 5.1.0 (shared/docs/opencv-stereo-spec.md
+//! StereoBM, bit-identical to cv2.StereoBM of OpenCV 5.1.0 (docs/dropins.md
 //! section 2): prefilter, SAD block matching with texture and uniqueness tests and parabolic
 //! sub-pixel refinement, left-right check, valid-region masking and speckle removal.
 //!
@@ -7,7 +7,7 @@
 //! Rows are split into stripes for rayon; every stripe reads its own window context, so the
 //! numbers do not depend on the stripe or thread count.
 //!
-//! Where OpenCV is undefined or racy (spec 2.12 b-f) this computes the intended result: true
+//! Where OpenCV is undefined or racy (docs/dropins.md §2.12 b-f) this computes the intended result: true
 //! costs for the left-right check in the 32-bit kernel, FILTERED (not uninitialised) rows
 //! outside a custom ROI, no int overflow in the uniqueness test. The deterministic part of the
 //! minDisparity > 0 row overflow (2.12 a) is reproduced when `row_overflow` is asked for.

@@ -1,5 +1,5 @@
 //! Left-right consistency check of a disparity map from its matching costs
-//! (cv2.validateDisparity, spec 2.10). Shared by StereoBM and StereoSGBM.
+//! (cv2.validateDisparity, docs/dropins.md §2.10). Shared by StereoBM and StereoSGBM.
 //!
 //! Disparities are int16 in 1/16 px; `invalid` = 16 (min_disparity - 1). Per row: every valid
 //! left pixel x votes for the right pixel xr = x - round(d) it matched; each right pixel keeps

@@ -1,5 +1,5 @@
 //! Edge-aware weighted-least-squares smoothing of a disparity map guided by an image
-//! (seed 002's post-filter; the fast global smoother of Min et al. 2014, the solver behind
+//! (Vyroubalová's post-filter; the fast global smoother of Min et al. 2014, the solver behind
 //! cv2.ximgproc's DisparityWLSFilter).
 //!
 //! One 1-D pass over a line of n samples f (a row or a column) solves

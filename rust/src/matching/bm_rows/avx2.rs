@@ -176,7 +176,7 @@ pub unsafe fn row_pass_fixed<const N: usize>(
     true
 }
 
-/// The decision of spec 2.8 for one pixel whose nd = 16 N costs are in `costs` (k = 0 is
+/// The decision of docs/dropins.md §2.8 for one pixel whose nd = 16 N costs are in `costs` (k = 0 is
 /// disparity D), with per-lane minimum `vmin` and texture sum `t`.
 #[target_feature(enable = "avx2,popcnt")]
 #[inline]

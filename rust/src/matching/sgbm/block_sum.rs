@@ -1,7 +1,7 @@
 //! The aggregated cost C'(y, x, d) = wrap16(P2) + the (2*SW2+1) x (2*SH2+1) box sum of the
 //! pixel costs, with the box clamped to the computed columns and to the rows
 //! `[start, H)`, evaluated in int16 with saturation in exactly cv2's order of adds and
-//! subtracts per mode (the order matters once the sums saturate, spec 3.4 and 3.8).
+//! subtracts per mode (the order matters once the sums saturate, docs/dropins.md §3.4 and 3.8).
 //! Rows are produced in order, each C' row from the one before.
 
 use super::pixel_cost::{pixel_cost_row, Geometry, PixelCostScratch};
@@ -165,7 +165,7 @@ impl<'a> BoxSum<'a> {
                     part(c, b..e, Order::SubThenAdd);
                 }
             }
-            // cv2's HH4 never accumulates the bottom rows (spec 3.4).
+            // cv2's HH4 never accumulates the bottom rows (docs/dropins.md §3.4).
             (BoxRules::Hh4 { .. }, false) => c.fill(self.p2),
         }
     }

@@ -1,7 +1,7 @@
 //! MODE_HH4: four paths (top, bottom, left, right, summed in that order) over a full-image
 //! cost volume. cv2 builds the volume in 8 column ranges that each start their sums afresh
 //! (its multi-threaded split; this matters only once sums saturate) and never accumulates
-//! the bottom SH2 rows (spec 3.4); both are reproduced. Both vertical passes are wavefronts
+//! the bottom SH2 rows (docs/dropins.md §3.4); both are reproduced. Both vertical passes are wavefronts
 //! over the rows (`wavefront`, `sweep`); the horizontal paths and decisions of a row follow
 //! its bottom-up sweep while the row is in cache.
 

@@ -1,4 +1,4 @@
-//! cv2.StereoSGBM, bit-exact with OpenCV 5.1.0 (docs/opencv-stereo-spec.md section 3):
+//! cv2.StereoSGBM, bit-exact with OpenCV 5.1.0 (docs/dropins.md §3):
 //! Birchfield-Tomasi costs, box aggregation, 5-, 8-, 3- or 4-path semi-global
 //! aggregation in cv2's saturating int16 arithmetic, winner/uniqueness/sub-pixel/LR rules,
 //! then a 3x3 median and the shared speckle filter (`crate::post::speckle`). Output: int16
@@ -59,7 +59,7 @@ pub struct SgbmParams {
     pub mode: i32,
 }
 
-/// Everything the mode drivers need, after cv2's silent coercions (spec 3.1).
+/// Everything the mode drivers need, after cv2's silent coercions (docs/dropins.md §3.1).
 pub(crate) struct Setup {
     geom: Geometry,
     ftz: i32,

@@ -1,4 +1,4 @@
-//! One step of the SGM path recurrence along a direction r (spec 3.5):
+//! One step of the SGM path recurrence along a direction r (docs/dropins.md §3.5):
 //!
 //!   L(p,d) = C'(p,d) + min(L(q,d), L(q,d-1)+P1, L(q,d+1)+P1, M(q)+P2) - (M(q)+P2)
 //!

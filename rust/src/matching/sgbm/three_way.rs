@@ -1,6 +1,6 @@
 //! MODE_SGBM_3WAY: paths from the left, the top and the right, total
 //! sat(sat(L_right + L_left) + L_top), run as cv2's 4 fixed row stripes whose vertical path
-//! and box sums start afresh at each stripe's first (overlapping) row (spec 3.5). The
+//! and box sums start afresh at each stripe's first (overlapping) row (docs/dropins.md §3.5). The
 //! stripes are independent, so they run in parallel with identical results.
 
 use super::block_sum::{BoxRules, BoxSum, CostRows};

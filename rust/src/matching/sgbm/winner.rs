@@ -1,4 +1,4 @@
-//! Per-row decisions of cv2.StereoSGBM (spec 3.6): winner, uniqueness, sub-pixel
+//! Per-row decisions of cv2.StereoSGBM (docs/dropins.md §3.6): winner, uniqueness, sub-pixel
 //! refinement, the right-image disparity map and the left-right check. Disparities are
 //! int16 in 1/16 px; invalid pixels hold `16 * (minDisparity - 1)`.
 
