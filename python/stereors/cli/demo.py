@@ -26,7 +26,7 @@ from ..maps.ged import GEDMapper
 from ..kernels.grid import edge_depth, grid_reduce
 from ..maps.occupancy import OccupancyGrid
 from ..maps.stereo_occupancy import StereoOccupancyMapper
-from ..synthetic import Scene, obstacle_footprint, room_with_obstacles, table_above_lidar
+from ..synthetic import Scene, StereoFrame, obstacle_footprint, room_with_obstacles, table_above_lidar
 from ..visualize import colorize_depth, colorize_disparity
 
 __all__ = ["DemoResult", "run_demo", "format_summary", "true_cell_depths"]
@@ -63,7 +63,7 @@ def _timed(fn: Callable[[], T], repeats: int = 5) -> tuple[T, float]:
     return result, float(np.median(times))
 
 
-def true_cell_depths(frame, rows: int = 5, cols: int = 5, *, kinds: tuple[str, ...] = ("obstacle", "wall")) -> np.ndarray:
+def true_cell_depths(frame: StereoFrame, rows: int = 5, cols: int = 5, *, kinds: tuple[str, ...] = ("obstacle", "wall")) -> np.ndarray:
     """Per grid cell of the left view, the smallest true depth over pixels of objects of
     ``kinds`` (inf where there is none), metres."""
     ids = [i for i, o in enumerate(frame.scene.objects) if o.kind in kinds]

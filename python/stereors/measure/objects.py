@@ -90,7 +90,7 @@ class ObjectMeasurement:
     centroid_right: tuple[float, float]
 
 
-class ObjectMeasurements(list):  # type: ignore[type-arg]
+class ObjectMeasurements(list[ObjectMeasurement]):
     """A list of :class:`ObjectMeasurement` (nearest first) that also says what it could not
     measure: ``unmatched_left`` / ``unmatched_right`` are the blobs without a partner in the
     other image, ``reason`` explains an empty list."""
