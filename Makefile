@@ -51,7 +51,7 @@ wheel-test: $(EXT)
 #   lint: lint-python lint-rust
 lint: lint-python
 
-PY_LINT_PATHS := python tests bench examples
+PY_LINT_PATHS := python tests bench examples docs
 
 lint-python: $(DEPS)
 	$(BIN)/ruff check $(PY_LINT_PATHS)
@@ -62,11 +62,10 @@ lint-python: $(DEPS)
 stubtest: $(EXT)
 	$(BIN)/python -m mypy.stubtest stereors._core
 
-# pdoc's warnings (unresolvable references, unparsable docstrings) are Python warnings: -W error
-# turns each into a failure.
+# pdoc -d numpy -o docs/api stereors, failing (after listing them all) on any pdoc warning:
+# an annotation it cannot resolve, a docstring it cannot parse.
 docs: $(EXT)
-	rm -rf docs/api
-	$(BIN)/python -W error -m pdoc -d numpy -o docs/api stereors
+	$(BIN)/python docs/make_api.py docs/api
 
 sdist: $(DEPS)
 	$(BIN)/maturin sdist --out dist

@@ -69,8 +69,7 @@ def compare(peer: Callable[[], object], ours: Callable[[], object], repeats: int
 def ratio_line(label: str, result: Comparison, peer_name: str, width: int = 44) -> str:
     """One printed row: label, stereors ms, peer ms, ratio peer/ours, the peer's name."""
     return (
-        f"{label:<{width}}{result.ours_s * 1e3:>12.3f}{result.peer_s * 1e3:>11.3f}"
-        f"{result.ratio:>10.1f}x  {peer_name}"
+        f"{label:<{width}}{result.ours_s * 1e3:>12.3f}{result.peer_s * 1e3:>11.3f}{result.ratio:>10.1f}x  {peer_name}"
     )
 
 

@@ -1,7 +1,8 @@
 """Rectification of image pairs with maps computed once from a StereoCalibration."""
 
-from __future__ import annotations
-
+# Annotations are evaluated here (no `from __future__ import annotations`): a NamedTuple's
+# generated __new__ lives outside this module, where the string "np.ndarray" cannot be resolved
+# by tools that read signatures (pdoc, typing.get_type_hints).
 from typing import Any, NamedTuple
 
 import cv2
