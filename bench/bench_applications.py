@@ -23,8 +23,8 @@ from stereors.kernels.subpixel import refine_disparity
 from stereors.measure.terrain import TerrainMapper
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-import reference_subpixel  # noqa: E402  (tests/ is put on the path just above)
-from _timing import compare  # noqa: E402
+import reference_subpixel
+from _timing import compare
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)

@@ -17,11 +17,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-import reference_synthetic as ref  # noqa: E402  (tests/ is put on the path just above)
-from _timing import compare, median_s  # noqa: E402
+import reference_synthetic as ref
+from _timing import compare, median_s
 
-from stereors import _core  # noqa: E402
-from stereors import synthetic as syn  # noqa: E402
+from stereors import _core
+from stereors import synthetic as syn
 
 
 def main() -> None:

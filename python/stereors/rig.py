@@ -72,7 +72,7 @@ class StereoRig:
         return (self.width, self.height)
 
     @property
-    def Q(self) -> np.ndarray:  # noqa: N802 - cv2's name for the matrix
+    def Q(self) -> np.ndarray:
         """The 4x4 disparity-to-depth matrix cv2.stereoRectify returns for this rig (float64).
 
         ``[X Y Z W] = Q @ [x y d 1]`` gives the point in the left camera frame, in the unit of
@@ -88,7 +88,7 @@ class StereoRig:
         )
 
     @classmethod
-    def from_Q(cls, Q: Any, size: tuple[int, int]) -> StereoRig:  # noqa: N802, N803
+    def from_Q(cls, Q: Any, size: tuple[int, int]) -> StereoRig:  # noqa: N802 - cv2's name for the matrix
         """The rig of a Q matrix from cv2.stereoRectify, for images of ``size`` = (width, height).
 
         Raises ``ValueError`` if Q is not 4x4, not finite, or describes principal points that

@@ -71,7 +71,7 @@ def disparity_to_depth(
 
 
 def reproject_image_to_3d(
-    disparity: np.ndarray, Q: Any, *, handle_missing_values: bool = False  # noqa: N803
+    disparity: np.ndarray, Q: Any, *, handle_missing_values: bool = False
 ) -> np.ndarray:
     """3-D point per pixel, with the same numbers as ``cv2.reprojectImageTo3D``.
 
