@@ -53,12 +53,14 @@ lint: lint-python
 
 PY_LINT_PATHS := python tests bench examples docs
 
-lint-python: $(DEPS)
+# mypy reads python/stereors with the shipped _core.pyi; stubtest checks that stub against the
+# built extension (so lint-python needs the build).
+lint-python: $(EXT)
 	$(BIN)/ruff check $(PY_LINT_PATHS)
 	$(BIN)/ruff format --check $(PY_LINT_PATHS)
 	$(BIN)/mypy
+	$(BIN)/python -m mypy.stubtest stereors._core
 
-# The hand-written stub against the built extension (also run by tests/test_cli_demo.py).
 stubtest: $(EXT)
 	$(BIN)/python -m mypy.stubtest stereors._core
 
