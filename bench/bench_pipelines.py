@@ -1,4 +1,4 @@
-"""The seed-000 GED pipeline and the seed-002 occupancy chain at 320 x 240, stage by stage.
+"""The grid-edge-depth (GED) pipeline and the stereo occupancy chain at 320 x 240, stage by stage.
 
 Prints the median time of each stage, the whole GED pipeline's frames per second, and the
 same GED pipeline written with cv2 + numpy only (equalizeHist, StereoBM with the same 48
@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 
 import cv2
 import numpy as np
@@ -23,19 +21,11 @@ from stereors import GEDMapper, OccupancyGrid, StereoOccupancyMapper, synthetic
 from stereors.maps.ground import fit_ground_plane
 from stereors.maps.stereo_occupancy import occupancy_from_stereo
 
-
-def median_ms(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times) * 1e3
+from _timing import compare, median_ms
 
 
 def cv2_numpy_ged(left: np.ndarray, right: np.ndarray, bm, fb: float) -> np.ndarray:
-    """Seed 000's steps with cv2 + numpy only (left reference)."""
+    """The GED steps with cv2 + numpy only (left reference)."""
     l, r = cv2.equalizeHist(left), cv2.equalizeHist(right)
     raw = bm.compute(l, r)
     d = raw.astype(np.float32) / 16.0
@@ -60,7 +50,7 @@ def main() -> None:
     fb = rig.focal_px * rig.baseline
     print(f"320 x 240, threads: stereors (rayon) {threads}, cv2 {cv2.getNumThreads()}; median of {args.repeats} runs\n")
 
-    print("seed 000 GED, stage by stage (stereors, left reference):")
+    print("GED map, stage by stage (stereors, left reference):")
     eq = cv2.equalizeHist(left), cv2.equalizeHist(right)
     d = stereors.sad_disparity(*eq, num_disparities=48, block_size=25, subpixel=True)
     z = stereors.disparity_to_depth(d, rig)
@@ -81,10 +71,11 @@ def main() -> None:
     ours_right = GEDMapper(rig, reference="right")
     robot = GEDMapper.for_robot(rig, camera_height=room.camera.camera_height, pitch=room.camera.pitch, reference="left")
     bm = cv2.StereoBM.create(numDisparities=48, blockSize=25)
-    t_left = median_ms(lambda: ours_left.compute(left, right), args.repeats)
+    # The peer and our left-reference pipeline interleaved: their ratio is the figure to trust.
+    timed = compare(lambda: cv2_numpy_ged(left, right, bm, fb), lambda: ours_left.compute(left, right), args.repeats)
+    t_left, t_cv2 = timed.ours_s * 1e3, timed.peer_s * 1e3
     t_right = median_ms(lambda: ours_right.compute(left, right), args.repeats)
     t_robot = median_ms(lambda: robot.compute(left, right), args.repeats)
-    t_cv2 = median_ms(lambda: cv2_numpy_ged(left, right, bm, fb), args.repeats)
     print("\nwhole GED pipeline (no rectification):")
     print(f"  {'stereors GEDMapper, reference left':<42}{t_left:8.3f} ms  {1e3 / t_left:7.0f} fps")
     print(f"  {'stereors GEDMapper, reference right':<42}{t_right:8.3f} ms  {1e3 / t_right:7.0f} fps")
@@ -99,7 +90,7 @@ def main() -> None:
     plane = res.ground.require()
     labels = plane.classify(res.disparity)
     lidar = OccupancyGrid.from_scans([scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape)
-    print("\nseed 002 chain, stage by stage (table_above_lidar):")
+    print("\nstereo occupancy chain, stage by stage (table_above_lidar):")
     stages = {
         "matcher cv2_sgbm (one view; x2 with the LR check)": lambda: mapper._match(table.left, table.right, 48, 5),
         "fit_ground_plane (RANSAC 200 + LSQ)": lambda: fit_ground_plane(res.disparity, table.rig),

@@ -1,4 +1,4 @@
-"""``stereors demo``: seed 000's GED map and seed 002's occupancy chain on built-in scenes.
+"""``stereors demo``: the grid-edge-depth map and the LIDAR + stereo occupancy chain on built-in scenes.
 
 On :func:`synthetic.room_with_obstacles`: disparity, depth, Sobel edges, the 5 x 5 GED grid,
 compared cell by cell with the true nearest depth. On :func:`synthetic.table_above_lidar`:
@@ -26,7 +26,7 @@ from ..maps.ged import GEDMapper
 from ..kernels.grid import edge_depth, grid_reduce
 from ..maps.occupancy import OccupancyGrid
 from ..maps.stereo_occupancy import StereoOccupancyMapper
-from ..synthetic import Scene, obstacle_footprint, room_with_obstacles, table_above_lidar
+from ..synthetic import Scene, StereoFrame, obstacle_footprint, room_with_obstacles, table_above_lidar
 from ..visualize import colorize_depth, colorize_disparity
 
 __all__ = ["DemoResult", "run_demo", "format_summary", "true_cell_depths"]
@@ -63,7 +63,7 @@ def _timed(fn: Callable[[], T], repeats: int = 5) -> tuple[T, float]:
     return result, float(np.median(times))
 
 
-def true_cell_depths(frame, rows: int = 5, cols: int = 5, *, kinds: tuple[str, ...] = ("obstacle", "wall")) -> np.ndarray:
+def true_cell_depths(frame: StereoFrame, rows: int = 5, cols: int = 5, *, kinds: tuple[str, ...] = ("obstacle", "wall")) -> np.ndarray:
     """Per grid cell of the left view, the smallest true depth over pixels of objects of
     ``kinds`` (inf where there is none), metres."""
     ids = [i for i, o in enumerate(frame.scene.objects) if o.kind in kinds]
@@ -167,7 +167,7 @@ def _cells(grid: np.ndarray) -> list[str]:
 
 def format_summary(result: DemoResult) -> str:
     """The terminal summary: timings, accuracy against ground truth, the grids."""
-    lines = ["stereors demo - seed 000 GED map and seed 002 LIDAR + stereo fusion on synthetic scenes", ""]
+    lines = ["stereors demo - grid-edge-depth (GED) map and LIDAR + stereo occupancy fusion on synthetic scenes", ""]
     lines.append(f"{'step':<40}{'median ms':>10}")
     for name, ms in result.timings_ms.items():
         lines.append(f"{name:<40}{ms:>10.3f}")

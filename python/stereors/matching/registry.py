@@ -10,10 +10,10 @@ pickles and reaches process pools and Dask workers as plain data.
 Names are case-insensitive. Built in:
 
 * ``"sgbm"`` - cv2.StereoSGBM, full 8-path mode (MODE_HH), P1 = 8 b², P2 = 32 b²,
-  uniqueness 5, speckle filter 50 px / 2 px, disp12MaxDiff 1 (the measurement applications'
-  default);
+  uniqueness 5, speckle filter 50 px / 2 px, disp12MaxDiff 1 (the choice of "Stereo vision in
+  modular robots"; the measurement applications' default);
 * ``"bm"`` - cv2.StereoBM with uniqueness 10 and a speckle filter 50 px / 2 px;
-* ``"sad"`` - stereors' SAD block matcher with sub-pixel fitting;
+* ``"sad"`` - stereors' SAD block matcher ("Grid-Edge-Depth Map Building") with sub-pixel fitting;
 * ``"sad_integer"`` - the same without sub-pixel fitting (whole pixels);
 * ``"stereors_bm"`` / ``"cv2_bm"`` - :class:`stereors.StereoBM` / cv2.StereoBM with cv2's
   defaults (the same numbers);
