@@ -12,7 +12,7 @@ RUST_SRC := $(shell find rust -name '*.rs') Cargo.toml Cargo.lock pyproject.toml
 PY_SRC  := $(shell find python -name '*.py' -o -name '*.pyi')
 DEMO_OUT ?= stereors-demo
 
-.PHONY: demo test cargo-test pytest bench setup clean
+.PHONY: demo test cargo-test pytest bench setup clean gallery
 
 demo: $(EXT)
 	$(BIN)/stereors demo -o $(DEMO_OUT)
@@ -40,6 +40,10 @@ cargo-test:
 
 pytest: $(EXT)
 	$(BIN)/python -m pytest -q
+
+# The README's gallery: every kind of picture, from the synthetic scenes and the real data.
+gallery: $(EXT)
+	MPLBACKEND=Agg $(BIN)/python docs/gallery/make_gallery.py
 
 bench: $(EXT)
 	$(BIN)/python bench/bench_kernels.py

@@ -17,7 +17,7 @@ CASES = [
     (stereors.sad_disparity, (U8.tolist(), U8), {}, TypeError, "left"),
     (stereors.sad_disparity, (U8, U8.astype(np.int8)), {}, TypeError, "right"),
     (stereors.sad_disparity, (U8.astype(np.float32), U8), {}, TypeError, "left"),
-    (stereors.sad_disparity, (np.zeros((30, 40, 3), np.uint8), U8), {}, TypeError, "left"),
+    (stereors.sad_disparity, (np.zeros((30, 40, 2), np.uint8), U8), {}, TypeError, "left"),
     (stereors.sad_disparity, (np.zeros(40, np.uint8), np.zeros(40, np.uint8)), {}, TypeError, "left"),
     (stereors.sad_disparity, (np.zeros((0, 30), np.uint8), np.zeros((0, 30), np.uint8)), {}, ValueError, "left"),
     (stereors.sad_disparity, (U8, U8[:, :39]), {}, ValueError, "same shape"),
@@ -56,7 +56,7 @@ CASES = [
     (stereors.reproject_image_to_3d, (F32, np.eye(4)), {"handle_missing_values": 1}, TypeError, "handle_missing"),
     # sobel_edges
     (stereors.sobel_edges, (F32,), {}, TypeError, "image"),
-    (stereors.sobel_edges, (np.zeros((4, 4, 3), np.uint8),), {}, TypeError, "image"),
+    (stereors.sobel_edges, (np.zeros((4, 4, 2), np.uint8),), {}, TypeError, "image"),
     (stereors.sobel_edges, (U8,), {"threshold": -0.1}, ValueError, "threshold"),
     (stereors.sobel_edges, (U8,), {"threshold": float("nan")}, ValueError, "threshold"),
     (stereors.sobel_edges, (U8,), {"threshold": "auto"}, TypeError, "threshold"),

@@ -36,11 +36,11 @@ def test_calibrate_then_rectify(folder: Path, tmp_path: Path, capsys: pytest.Cap
     assert first.shape == (480, 1280, 3)
 
     outdir = tmp_path / "rectified"
-    code = main(["rectify", str(rig), str(folder / "left03.jpg"), str(folder / "right03.jpg"), "-o", str(outdir)])
+    code = main(["rectify", str(folder / "left03.jpg"), str(folder / "right03.jpg"), "--rig", str(rig), "-o", str(outdir)])
     assert code == 0
     left = cv2.imread(str(outdir / "left03_rectified.png"), cv2.IMREAD_GRAYSCALE)
     right = cv2.imread(str(outdir / "right03_rectified.png"), cv2.IMREAD_GRAYSCALE)
-    side = cv2.imread(str(outdir / "side_by_side.png"))
+    side = cv2.imread(str(outdir / "left03_side_by_side.png"))
     assert left.shape == right.shape == (480, 640) and side.shape == (480, 1280, 3)
     cl, cr = find_corners(left), find_corners(right)
     assert cl is not None and cr is not None
@@ -62,14 +62,13 @@ def test_calibrate_reports_bad_globs_and_shell_expansion(folder: Path, tmp_path:
     assert "matches 9 files but RIGHT_GLOB matches 13" in capsys.readouterr().err
     assert main(["calibrate", str(folder / "left*.jpg"), str(folder / "right*.jpg"), "--square", "1",
                  "-o", str(tmp_path / "rig.txt")]) == 2
-    assert "-o must name a .yaml" in capsys.readouterr().err
+    assert "-o must name a folder or a .yaml" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
     for bad in (["--pattern", "9by6"], ["--square", "-1"], ["--square", "abc"], ["--pictures", "-2"]):
-        with pytest.raises(SystemExit):
-            main(["calibrate", "a*", "b*", "--square", "1", *bad])
-    with pytest.raises(SystemExit):
-        main(["calibrate", "a*", "b*"])  # --square is required
-    capsys.readouterr()
+        assert main(["calibrate", "a*", "b*", "--square", "1", *bad]) == 2
+        assert bad[0] in capsys.readouterr().err
+    assert main(["calibrate", "a*", "b*"]) == 2  # --square is required
+    assert "--square" in capsys.readouterr().err
 
 
 def test_rectify_reports_a_bad_rig_file_and_images(folder: Path, tmp_path: Path,
@@ -77,8 +76,8 @@ def test_rectify_reports_a_bad_rig_file_and_images(folder: Path, tmp_path: Path,
     broken = tmp_path / "rig.yaml"
     broken.write_text("%YAML 1.2\n---\nformat: stereors-calibration\n")
     left, right = str(folder / "left01.jpg"), str(folder / "right01.jpg")
-    assert main(["rectify", str(broken), left, right, "-o", str(tmp_path / "out")]) == 2
+    assert main(["rectify", left, right, "--rig", str(broken), "-o", str(tmp_path / "out")]) == 2
     assert "rig.yaml" in capsys.readouterr().err
-    assert main(["rectify", str(tmp_path / "missing.yaml"), left, right]) == 2
-    assert "no such calibration file" in capsys.readouterr().err
+    assert main(["rectify", left, right, "--rig", str(tmp_path / "missing.yaml")]) == 2
+    assert "does not exist" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()

@@ -47,12 +47,12 @@ def test_occupancy_command_fuses_with_a_lidar_map(table_files, capsys, tmp_path)
     assert cv2.imread(str(tmp_path / "fused_grid.png")) is not None
 
 
-def test_commands_reject_bad_files(table_files, tmp_path):
+def test_commands_reject_bad_files(table_files, tmp_path, capsys):
     d = table_files
-    with pytest.raises(SystemExit, match="cannot read left image"):
-        main(["ged", str(tmp_path / "none.png"), str(d / "R.png")])
+    assert main(["ged", str(tmp_path / "none.png"), str(d / "R.png"), "--rig", str(d / "rig.yaml")]) == 2
+    assert "no such image file" in capsys.readouterr().err
     (tmp_path / "rig.yaml").write_text("focal_px: 1\n")
-    with pytest.raises(ValueError, match="must be a calibration file or hold"):
-        main(["occupancy", str(d / "L.png"), str(d / "R.png"), "--rig", str(tmp_path / "rig.yaml"), "-o", str(tmp_path)])
-    with pytest.raises(FileNotFoundError, match="rig file"):
-        main(["occupancy", str(d / "L.png"), str(d / "R.png"), "--rig", str(tmp_path / "no.yaml"), "-o", str(tmp_path)])
+    assert main(["occupancy", str(d / "L.png"), str(d / "R.png"), "--rig", str(tmp_path / "rig.yaml"), "-o", str(tmp_path)]) == 2
+    assert "rig YAML without baseline" in capsys.readouterr().err
+    assert main(["occupancy", str(d / "L.png"), str(d / "R.png"), "--rig", str(tmp_path / "no.yaml"), "-o", str(tmp_path)]) == 2
+    assert "rig file" in capsys.readouterr().err

@@ -14,7 +14,7 @@ from stereors.cli import main
 def test_gap_synthetic(tmp_path, capsys):
     assert main(["gap", "--synthetic", "-q", "--frames", "2", "--width", "0.33", "-o", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "class 33 cm" in out and (tmp_path / "gap.png").stat().st_size > 0
+    assert "class 0.33 m" in out and (tmp_path / "gap.png").stat().st_size > 0
 
 
 def test_gap_on_files_and_no_gap(tmp_path, capsys):
@@ -24,7 +24,7 @@ def test_gap_on_files_and_no_gap(tmp_path, capsys):
     args = ["gap", str(tmp_path / "left*.png"), str(tmp_path / "right*.png"), "-q", "-o", str(tmp_path / "out"),
             "--focal", str(f.rig.focal_px), "--baseline", str(f.rig.baseline)]
     assert main(args) == 0
-    assert "class 22 cm" in capsys.readouterr().out
+    assert "class 0.22 m" in capsys.readouterr().out
     blank = np.full((240, 320, 3), 90, np.uint8)
     cv2.imwrite(str(tmp_path / "left1.png"), blank)
     cv2.imwrite(str(tmp_path / "right1.png"), blank)
@@ -62,7 +62,7 @@ def test_terrain_from_folder(tmp_path, capsys):
         cv2.imwrite(str(tmp_path / f"right_yaw{deg:03d}.png"), v.right_bgr)
     out = tmp_path / "out"
     rc = main(["terrain", str(tmp_path), "-q", "-o", str(out), "--focal", "428", "--baseline", "0.07",
-               "--height", "0.3", "--pitch", "3", "--min-range", "0.5"])
+               "--camera-height", "0.3", "--pitch", "3", "--min-distance", "0.5"])
     assert rc == 0
     assert "2 turret positions" in capsys.readouterr().out
     assert (out / "terrain.ply").stat().st_size > 1000 and (out / "terrain_top_down.png").is_file()

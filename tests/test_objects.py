@@ -138,7 +138,7 @@ L, R, RIG = F.left, F.right, F.rig
         ((L, R, RIG), {"row_tolerance": -1.0}, ValueError, "row_tolerance"),
         ((L, R, RIG), {"min_distance": 0}, ValueError, "min_distance"),
         ((L, R, RIG), {"dense": 1}, TypeError, "dense"),
-        ((np.zeros((240, 320, 4), np.uint8), R, RIG), {}, TypeError, "left"),
+        ((np.zeros((240, 320, 2), np.uint8), R, RIG), {}, TypeError, "left"),
     ],
 )
 def test_bad_input(args, kwargs, exc, needle):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from stereors import synthetic
-from stereors.cli.measure import yaw_pairs
+from stereors.cli.terrain import yaw_pairs
 from stereors.measure.terrain import PAPER_BINS, DistanceBin, TerrainMapper
 
 ANGLES = [k * math.pi / 6 for k in range(12)]  # 30-degree steps: the views overlap
@@ -80,7 +80,8 @@ def test_ply_reloads_with_the_same_points(sweep, tmp_path):
 
 def test_occupancy_grid_marks_boxes_and_free_floor(sweep):
     _, mapper = sweep
-    grid, (x0, y0) = mapper.occupancy_grid()
+    occ = mapper.occupancy_grid()
+    grid, (x0, y0) = occ.data, occ.origin
     cell = lambda x, y: grid[int((y - y0) // mapper.cell_size), int((x - x0) // mapper.cell_size)]  # noqa: E731
     assert cell(1.11, 0.0) == 100  # front face of table 1 (x from 1.1 to 1.5 m)
     assert cell(1.0, 0.0) == 0  # floor in front of it (the camera sees the floor from 0.89 m)

@@ -33,6 +33,7 @@ from .cv.postfilter import (
     validateDisparity,
 )
 from .kernels.edges import sobel_edges
+from .kernels.gray import gray_u8
 from .measure.gap import GapFrame, GapMeasurement, measure_gap
 from .matching.registry import compute_disparity, resolve_matcher
 from .measure.objects import ObjectMeasurement, ObjectMeasurements, measure_objects
@@ -111,6 +112,7 @@ __all__ = [
     "reproject_image_to_3d",
     "sad_disparity",
     "sobel_edges",
+    "gray_u8",
     "synthetic",
     "validateDisparity",
     "validate_disparity",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import cv2
 
-__all__ = ["colorize_disparity", "colorize_depth", "draw_grid"]
+__all__ = ["colorize_disparity", "colorize_depth", "draw_grid", "draw_text_box", "LabelPlacer"]
 
 _INVALID_BGR = (0, 0, 0)
 
@@ -73,3 +73,64 @@ def draw_grid(image: np.ndarray, cell_values: np.ndarray, *, far: float, unit: s
             cv2.putText(canvas, text, (cx, cy), font, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
             cv2.putText(canvas, text, (cx, cy), font, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
     return canvas
+
+
+_FONT = cv2.FONT_HERSHEY_SIMPLEX
+
+
+def _text_block(lines: list[str], scale: float) -> tuple[int, int, int]:
+    sizes = [cv2.getTextSize(t, _FONT, scale, 1) for t in lines]
+    line_h = max(s[0][1] + s[1] for s in sizes) + 4
+    return max(s[0][0] for s in sizes) + 8, line_h * len(lines) + 4, line_h
+
+
+def draw_text_box(image: np.ndarray, lines: list[str], org: tuple[int, int], *, scale: float = 0.45,
+                  colour: tuple[int, int, int] = (0, 0, 0), background: tuple[int, int, int] = (255, 255, 255)) -> tuple[int, int, int, int]:
+    """Draw ``lines`` of text on a filled backing box whose top-left corner is ``org`` (in
+    place); returns the box (x, y, w, h) in pixels."""
+    w, h, line_h = _text_block(lines, scale)
+    x, y = org
+    cv2.rectangle(image, (x, y), (x + w, y + h), background, -1)
+    cv2.rectangle(image, (x, y), (x + w, y + h), (90, 90, 90), 1)
+    for k, text in enumerate(lines):
+        cv2.putText(image, text, (x + 4, y + (k + 1) * line_h - 3), _FONT, scale, colour, 1, cv2.LINE_AA)
+    return (x, y, w, h)
+
+
+class LabelPlacer:
+    """Places text boxes on a picture so that they never overlap each other or leave it: each
+    label tries above, below, right of and left of its target box and is dropped (``place``
+    returns False) when none of those is free."""
+
+    def __init__(self, image: np.ndarray, *, scale: float = 0.45) -> None:
+        self.image = image
+        self.scale = scale
+        self._taken: list[tuple[int, int, int, int]] = []
+
+    def reserve(self, box: tuple[int, int, int, int]) -> None:
+        """Keep labels out of ``box`` (x, y, w, h)."""
+        self._taken.append(box)
+
+    def _free(self, box: tuple[int, int, int, int]) -> bool:
+        x, y, w, h = box
+        H, W = self.image.shape[:2]
+        if x < 0 or y < 0 or x + w >= W or y + h >= H:
+            return False
+        return all(x + w < a or a + c < x or y + h < b or b + d < y for a, b, c, d in self._taken)
+
+    def place(self, lines: list[str], target: tuple[int, int, int, int], *,
+              colour: tuple[int, int, int] = (0, 0, 0)) -> bool:
+        w, h, _ = _text_block(lines, self.scale)
+        x, y, tw, th = target
+        for cx, cy in ((x, y - h - 3), (x, y + th + 3), (x + tw + 3, y), (x - w - 3, y)):
+            if self._free((cx, cy, w, h)):
+                self._taken.append(draw_text_box(self.image, lines, (cx, cy), scale=self.scale, colour=colour))
+                return True
+        return False
+
+    def legend(self, lines: list[str], *, top: int = 0, colour: tuple[int, int, int] = (0, 0, 0)) -> int:
+        """Draw ``lines`` at the top left (below ``top``); returns the bottom row of the box."""
+        fitted = [t if len(t) <= 90 else t[:87] + "..." for t in lines]
+        x, y, w, h = draw_text_box(self.image, fitted, (4, top + 4), scale=self.scale, colour=colour)
+        self._taken.append((x, y, w, h))
+        return y + h

@@ -14,6 +14,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from ..kernels.gray import gray_u8
 from ..kernels.validate import integer, positive_int
 
 # findChessboardCorners' own defaults; FAST_CHECK is left out because it misses boards in
@@ -28,25 +29,11 @@ SHARPNESS_SPACING_PX = 32.0
 
 
 def _gray(value: Any, name: str) -> np.ndarray:
-    """A uint8 gray image from a (H, W), (H, W, 1), BGR or BGRA uint8 array."""
-    if not isinstance(value, np.ndarray):
-        raise TypeError(f"{name} must be a numpy.ndarray, got {type(value).__name__}")
-    if value.dtype != np.uint8:
-        raise TypeError(f"{name} must have dtype uint8, got {value.dtype}")
-    if value.ndim == 3 and value.shape[2] in (1, 3, 4):
-        if value.shape[2] == 1:
-            value = value[:, :, 0]
-        else:
-            code = cv2.COLOR_BGR2GRAY if value.shape[2] == 3 else cv2.COLOR_BGRA2GRAY
-            value = cv2.cvtColor(np.ascontiguousarray(value), code)
-    if value.ndim != 2:
-        raise TypeError(
-            f"{name} must be a gray (H, W) or colour (H, W, 3|4) image, got shape {value.shape}"
-        )
+    """A uint8 gray image (:func:`gray_u8`'s rule) of at least 8 x 8 pixels."""
+    value = gray_u8(value, name)
     if value.shape[0] < 8 or value.shape[1] < 8:
         raise ValueError(f"{name} must be at least 8x8 pixels, got shape {value.shape}")
     return np.ascontiguousarray(value)
-
 
 def _load_gray(value: Any, name: str) -> tuple[np.ndarray, str]:
     """(gray image, label) from an array or an image file path."""

@@ -1,42 +1,44 @@
-"""The ``stereors`` command line."""
+"""The ``stereors`` command line: one module per subcommand, one shared runner.
+
+Each module in :data:`SUBCOMMANDS` has ``add_parser(sub)``, which registers its subcommand
+with a ``func(args) -> exit code``; :func:`stereors.cli.runner.run` turns user mistakes into
+one line on stderr and exit code 2. :data:`EXTRA_COMMANDS` holds ``add_*(sub)`` registrars of
+modules outside this package (e.g. ``stereors run``).
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
+from typing import Any, Callable, Sequence
 
-__all__ = ["main"]
+from .runner import CommandParser, run
 
+__all__ = ["main", "build_parser", "SUBCOMMANDS", "EXTRA_COMMANDS"]
 
-def _demo(args: argparse.Namespace) -> int:
-    from .demo import format_summary, run_demo
+# In the order `stereors --help` lists them.
+SUBCOMMANDS: list[str] = ["demo", "calibrate", "rectify", "ged", "occupancy", "lidar", "gap", "objects", "terrain"]
 
-    print(format_summary(run_demo(args.output, seed=args.seed)))
-    return 0
+# Registrars (callables taking the subparsers) of subcommands that live elsewhere, e.g.
+# ``stereors run``'s ``add_run_command``: append them here and they run through the same runner.
+EXTRA_COMMANDS: list[Callable[[Any], None]] = []
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="stereors", description="Stereo vision for low-cost robots.")
-    sub = parser.add_subparsers(dest="command", required=True)
-    demo = sub.add_parser("demo", help="run the mapping steps on the built-in scene and write pictures")
-    demo.add_argument("-o", "--output", default="stereors-demo", help="output folder (default: %(default)s)")
-    demo.add_argument("--seed", type=int, default=0, help="scene seed (default: %(default)s)")
-    demo.set_defaults(func=_demo)
-    from .calibrate import add_calibration_commands
-
-    add_calibration_commands(sub)
-    from .measure import add_measure_commands
-
-    add_measure_commands(sub)
-    from .maps import add_map_commands
-
-    add_map_commands(sub)
+    parser = CommandParser(prog="stereors", description="Stereo vision for low-cost robots. Distances are in "
+                           "metres and angles in degrees on the command line; see `stereors COMMAND --help`.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in SUBCOMMANDS:
+        importlib.import_module(f"{__name__}.{name}").add_parser(sub)
+    for register in EXTRA_COMMANDS:
+        register(sub)
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    return int(args.func(args))
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``stereors`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    return run(build_parser(), argv)
 
 
 if __name__ == "__main__":

@@ -1,16 +1,13 @@
-"""``stereors calibrate`` and ``stereors rectify``: the command-line face of :mod:`stereors.calibration`.
+"""``stereors calibrate``: the command-line face of :mod:`stereors.calibration`.
 
-``calibrate`` pairs the images matched by two globs (natural order, so left2 comes before
-left10), calibrates, prints a table of per-view errors and rejections, saves the rig file and
-draws the detected corners of a few views. ``rectify`` applies a saved rig to one pair and
-writes the rectified images and a side-by-side picture with horizontal lines: on a good
-calibration the same feature sits on the same line in both halves.
+Pairs the images matched by two globs (natural order, so left2 comes before left10),
+calibrates, prints a table of per-view errors and rejections, saves the rig file and draws
+the detected corners of a few views. The drawing helpers are shared with ``stereors rectify``.
 """
 
 from __future__ import annotations
 
 import argparse
-import glob
 import re
 import sys
 from pathlib import Path
@@ -20,15 +17,12 @@ import cv2
 import numpy as np
 
 from .._io import write_image
-from ..calibration import Rectifier, StereoCalibration, calibrate_stereo
+from ..calibration import StereoCalibration, calibrate_stereo
+from .options import add_command, add_output, library_default, pairs_from_globs
 
-__all__ = ["add_calibration_commands", "draw_corners", "draw_rectified_pair"]
+__all__ = ["add_parser", "draw_corners", "draw_rectified_pair"]
 
 _LINE_SPACING_PX = 32
-
-
-def _natural_key(path: str) -> list[Any]:
-    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", path)]
 
 
 def _pattern_arg(text: str) -> tuple[int, int]:
@@ -55,6 +49,16 @@ def _bgr(image: np.ndarray) -> np.ndarray:
     if image.ndim == 2 or image.shape[2] == 1:
         return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
     return cv2.cvtColor(image, cv2.COLOR_BGRA2BGR) if image.shape[2] == 4 else image.copy()
+
+
+def _alpha(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (v == -1 or 0 <= v <= 1):
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1] (or -1 for OpenCV's default), got {text!r}")
+    return v
 
 
 def _count(text: str) -> int:
@@ -88,33 +92,23 @@ def draw_rectified_pair(left: np.ndarray, right: np.ndarray, *, spacing: int = _
     return pair
 
 
-def _expand(pattern: str, what: str) -> list[str]:
-    files = sorted((p for p in glob.glob(pattern) if Path(p).is_file()), key=_natural_key)
-    if not files:
-        raise FileNotFoundError(f"{what} {pattern!r} matches no files")
-    return files
-
-
 def _calibrate(args: argparse.Namespace) -> int:
-    if len(args.globs) != 2:
-        raise ValueError(
-            f"expected two quoted globs LEFT_GLOB RIGHT_GLOB, got {len(args.globs)} arguments "
-            "(did the shell expand an unquoted glob? write 'left*.jpg' in quotes)"
-        )
-    if Path(args.output).suffix.lower() not in (".yaml", ".yml", ".json", ".xml"):
-        raise ValueError(f"-o must name a .yaml, .yml, .json or .xml file, got {args.output!r}")
-    lefts = _expand(args.globs[0], "LEFT_GLOB")
-    rights = _expand(args.globs[1], "RIGHT_GLOB")
-    if len(lefts) != len(rights):
-        raise ValueError(f"LEFT_GLOB matches {len(lefts)} files but RIGHT_GLOB matches {len(rights)}; they must pair up")
+    pairs = pairs_from_globs(args.globs)
+    lefts, rights = [l for l, _ in pairs], [r for _, r in pairs]
+    target = Path(args.output)
+    if target.suffix.lower() not in (".yaml", ".yml", ".json", ".xml"):
+        if target.suffix or (target.exists() and not target.is_dir()):
+            raise ValueError(f"-o must name a folder or a .yaml, .yml, .json or .xml rig file, got {args.output!r}")
+        target = target / "rig.yaml"
+    pattern = _pattern_arg(args.pattern) if isinstance(args.pattern, str) else args.pattern
     from tqdm import tqdm  # type: ignore[import-untyped]
 
     with tqdm(total=len(lefts), desc="views", unit="pair", file=sys.stderr, disable=args.quiet or None) as bar:
         calib = calibrate_stereo(
-            lefts, rights, pattern=args.pattern, square_size=args.square, alpha=args.alpha,
+            lefts, rights, pattern=pattern, square_size=args.square, alpha=args.alpha,
             progress=lambda done, total: bar.update(done - bar.n),
         )
-    out = calib.save(args.output)
+    out = calib.save(target)
     print(_table(calib))
     print(
         f"\nRMS re-projection error: stereo {calib.rms:.3f} px, left {calib.rms_left:.3f} px, "
@@ -152,56 +146,22 @@ def _read_color(path: str, what: str) -> np.ndarray:
     return image
 
 
-def _rectify(args: argparse.Namespace) -> int:
-    calib = StereoCalibration.load(args.rig)
-    left = _read_color(args.left, "LEFT")
-    right = _read_color(args.right, "RIGHT")
-    pair = Rectifier(calib).rectify(left, right)
-    out = Path(args.output)
-    written = [
-        write_image(out / f"{Path(args.left).stem}_rectified.png", pair.left),
-        write_image(out / f"{Path(args.right).stem}_rectified.png", pair.right),
-        write_image(out / "side_by_side.png",
-                    draw_rectified_pair(pair.left, pair.right, roi_left=calib.roi_left, roi_right=calib.roi_right)),
-    ]
-    for path in written:
-        print(f"wrote {path}")
-    return 0
-
-
-def _guarded(fn: Any, name: str) -> Any:
-    def run(args: argparse.Namespace) -> int:
-        try:
-            return int(fn(args))
-        except (OSError, ValueError, TypeError) as exc:  # StereoError is a ValueError
-            print(f"stereors {name}: error: {exc}", file=sys.stderr)
-            return 2
-
-    return run
-
-
-def add_calibration_commands(sub: Any) -> None:
-    """Register ``calibrate`` and ``rectify`` on the ``stereors`` subparsers."""
-    cal = sub.add_parser(
-        "calibrate", help="calibrate a stereo pair from chessboard views and save the rig",
-        description="Calibrate a stereo pair from chessboard views matched by two quoted globs, "
+def add_parser(sub: Any) -> None:
+    """Register ``stereors calibrate``."""
+    cal = add_command(
+        sub, "calibrate", "calibrate a stereo pair from chessboard views and save the rig",
+        "Calibrate a stereo pair from chessboard views matched by two quoted globs, "
                     "e.g. stereors calibrate 'left*.jpg' 'right*.jpg' --pattern 9x6 --square 0.025 -o rig.yaml. "
                     "Prints per-view errors and rejections, saves the rig (OpenCV FileStorage) and draws the "
-                    "detected corners of the first views into <output stem>_corners/.",
+                    "detected corners of the first views into <output stem>_corners/. -o is the output folder "
+                    "(the rig is saved there as rig.yaml) or a rig file name ending .yaml/.yml/.json/.xml.",
     )
     cal.add_argument("globs", nargs="+", metavar="GLOB", help="LEFT_GLOB RIGHT_GLOB, quoted so the shell leaves them alone")
-    cal.add_argument("--pattern", type=_pattern_arg, default=(9, 6), help="inner corners COLSxROWS (default: 9x6)")
-    cal.add_argument("--square", type=_positive_float, required=True, help="square side, in the unit wanted for depths (e.g. 0.025 m)")
-    cal.add_argument("-o", "--output", default="rig.yaml", help="rig file, .yaml/.yml/.json/.xml (default: %(default)s)")
-    cal.add_argument("--alpha", type=float, default=0.0, help="stereoRectify alpha: 0 valid pixels only, 1 all pixels (default: 0)")
-    cal.add_argument("--pictures", type=_count, default=4, help="views whose corners are drawn, 0 for none (default: %(default)s)")
+    cal.add_argument("--pattern", type=_pattern_arg, default="9x6", help="inner corners COLSxROWS")
+    cal.add_argument("--square", type=_positive_float, required=True, help="square side in metres (e.g. 0.025); depths come out in its unit")
+    add_output(cal, "calibrate")
+    cal.add_argument("--alpha", type=_alpha, default=library_default(calibrate_stereo, "alpha"),
+                     help="stereoRectify alpha: 0 valid pixels only, 1 all pixels, -1 OpenCV's default")
+    cal.add_argument("--pictures", type=_count, default=4, help="views whose corners are drawn, 0 for none")
     cal.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
-    cal.set_defaults(func=_guarded(_calibrate, "calibrate"))
-
-    rect = sub.add_parser("rectify", help="rectify a stereo pair with a saved rig",
-                          description="Rectify one image pair with a rig file from `stereors calibrate`.")
-    rect.add_argument("rig", help="rig file written by `stereors calibrate`")
-    rect.add_argument("left", metavar="LEFT", help="left image")
-    rect.add_argument("right", metavar="RIGHT", help="right image")
-    rect.add_argument("-o", "--output", default="rectified", help="output folder (default: %(default)s)")
-    rect.set_defaults(func=_guarded(_rectify, "rectify"))
+    cal.set_defaults(func=_calibrate)

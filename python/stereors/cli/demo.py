@@ -27,9 +27,9 @@ from ..kernels.grid import edge_depth, grid_reduce
 from ..maps.occupancy import OccupancyGrid
 from ..maps.stereo_occupancy import StereoOccupancyMapper
 from ..synthetic import Scene, obstacle_footprint, room_with_obstacles, table_above_lidar
-from ..visualize import colorize_depth, colorize_disparity
+from ..figures import depth_picture, disparity_picture, edges_picture, occupancy_picture
 
-__all__ = ["DemoResult", "run_demo", "format_summary", "true_cell_depths"]
+__all__ = ["DemoResult", "add_parser", "run_demo", "format_summary", "true_cell_depths"]
 
 T = TypeVar("T")
 
@@ -96,9 +96,10 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
     files = {
         "left": write_image(out / "left.png", room.left),
         "right": write_image(out / "right.png", room.right),
-        "disparity": write_image(out / "disparity.png", colorize_disparity(disparity, max_disparity=48)),
-        "depth": write_image(out / "depth.png", colorize_depth(depth, max_depth=FAR_M)),
-        "edges": write_image(out / "edges.png", (edges * 255).astype(np.uint8)),
+        "disparity": write_image(out / "disparity.png", disparity_picture(
+            disparity, title="disparity, living room (SAD, 25 px block)", max_disparity=48)),
+        "depth": write_image(out / "depth.png", depth_picture(depth, title="distance, living room", max_depth=FAR_M)),
+        "edges": write_image(out / "edges.png", edges_picture(edges, title="Sobel edges, living room")),
         "ged_grid": out / "ged_grid.png",
     }
     ged_map.plot(files["ged_grid"])
@@ -137,10 +138,11 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
         "added_on_tabletop": float((added & tabletop).sum()),
     }
     files["table_left"] = write_image(out / "table_left.png", table.left)
-    files["table_disparity"] = write_image(out / "table_disparity.png", colorize_disparity(stereo.disparity, max_disparity=48))
+    files["table_disparity"] = write_image(out / "table_disparity.png", disparity_picture(
+        stereo.disparity, title="disparity, table above the LIDAR", max_disparity=48))
+    titles = {"lidar_grid": "LIDAR scan grid", "stereo_grid": "stereo occupancy grid", "fused_grid": "LIDAR + stereo fused"}
     for name, g in (("lidar_grid", lidar), ("stereo_grid", stereo.grid), ("fused_grid", fused)):
-        files[name] = out / f"{name}.png"
-        g.plot(files[name])
+        files[name] = write_image(out / f"{name}.png", occupancy_picture(g, title=titles[name], pose=pose))
         files[name + "_yaml"] = g.save(out / f"{name}.yaml")
     return DemoResult(
         out_dir=out,
@@ -201,3 +203,18 @@ def format_summary(result: DemoResult) -> str:
     ]
     lines += [f"  {name:<16} {path.name}" for name, path in result.files.items()]
     return "\n".join(lines)
+
+
+def _run(args) -> int:
+    print(format_summary(run_demo(args.output, seed=args.seed)))
+    return 0
+
+
+def add_parser(sub) -> None:
+    """Register ``stereors demo``."""
+    from .options import add_command, add_output, count
+
+    p = add_command(sub, "demo", "run the mapping steps on the built-in scenes and write pictures")
+    add_output(p, "demo")
+    p.add_argument("--seed", type=count, default=0, help="scene seed")
+    p.set_defaults(func=_run)

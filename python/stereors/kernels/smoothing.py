@@ -19,10 +19,7 @@ __all__ = ["wls_filter", "bilateral_smooth"]
 
 
 def _gray_guide(guide: np.ndarray) -> np.ndarray:
-    if isinstance(guide, np.ndarray) and guide.ndim == 3 and guide.shape[2] in (3, 4) and guide.dtype == np.uint8:
-        code = cv2.COLOR_BGR2GRAY if guide.shape[2] == 3 else cv2.COLOR_BGRA2GRAY
-        return cv2.cvtColor(guide, code)
-    return image_u8(guide, "guide")
+    return image_u8(guide, "guide")  # gray, BGR or BGRA (gray_u8's rule)
 
 
 def wls_filter(

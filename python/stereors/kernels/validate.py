@@ -59,8 +59,11 @@ def array_2d(value: Any, name: str, dtypes: tuple[type, ...], *, allow_channel: 
 
 
 def image_u8(value: Any, name: str) -> np.ndarray:
-    """A uint8 gray image, (H, W) or (H, W, 1)."""
-    return array_2d(value, name, (np.uint8,), allow_channel=True)
+    """A uint8 gray image from gray (H, W) / (H, W, 1), BGR or BGRA input
+    (:func:`stereors.kernels.gray.gray_u8`'s rule)."""
+    from .gray import gray_u8
+
+    return array_2d(gray_u8(value, name), name, (np.uint8,))
 
 
 def same_shape(a: np.ndarray, a_name: str, b: np.ndarray, b_name: str) -> None:

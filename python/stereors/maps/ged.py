@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import _core
 from .._io import write_image
+from ..kernels.gray import gray_u8
 from ..kernels.validate import flag, integer, odd_block, positive_finite, positive_int
 from ..calibration import Rectifier, StereoCalibration
 from ..kernels.depth import disparity_to_depth
@@ -26,7 +27,6 @@ from ..kernels.grid import edge_depth, grid_reduce
 from .ground import FREE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
 from ..matching.registry import get_matcher, left_right_check, right_disparity
 from ..rig import StereoRig
-from ..visualize import draw_grid
 
 __all__ = ["GEDMapper", "GEDMap"]
 
@@ -74,30 +74,15 @@ class GEDMap:
     ground: GroundFit | None = None
 
     def plot(self, path: str | os.PathLike[str] | None = None) -> np.ndarray:
-        """The grid over the reference image with the distance written in each cell (BGR);
+        """The grid over the reference image with the distance written in each cell, a colour
+        bar in metres and unmeasured cells hatched (BGR, :func:`stereors.figures.ged_picture`);
         written to ``path`` atomically when given."""
-        img = draw_grid(self.image, self.min_depth, far=self.far)
+        from ..figures import ged_picture
+
+        img = ged_picture(self)
         if path is not None:
             write_image(path, img)
         return img
-
-
-def _gray(image: Any, name: str) -> np.ndarray:
-    if not isinstance(image, np.ndarray):
-        raise TypeError(f"{name} must be a numpy.ndarray, got {type(image).__name__}")
-    if image.dtype != np.uint8:
-        raise TypeError(f"{name} must have dtype uint8, got {image.dtype}")
-    if image.ndim == 3 and image.shape[2] == 1:
-        image = image[:, :, 0]
-    if image.ndim == 3 and image.shape[2] in (3, 4):
-        return cv2.cvtColor(image, cv2.COLOR_BGR2GRAY if image.shape[2] == 3 else cv2.COLOR_BGRA2GRAY)
-    if image.ndim != 2:
-        raise TypeError(f"{name} must be an (H, W) gray or (H, W, 3) BGR image, got shape {image.shape}")
-    if image.size == 0:
-        raise ValueError(f"{name} must not be empty")
-    return image
-
-
 
 
 class GEDMapper:
@@ -251,7 +236,7 @@ class GEDMapper:
 
         Raises TypeError / ValueError naming ``left`` or ``right`` for wrong images.
         """
-        left_g, right_g = _gray(left, "left"), _gray(right, "right")
+        left_g, right_g = gray_u8(left, "left"), gray_u8(right, "right")
         if self._rectifier is None and left_g.shape != (self.rig.height, self.rig.width):
             raise ValueError(f"left must be {self.rig.width}x{self.rig.height} like the rig, got {left_g.shape[1]}x{left_g.shape[0]}")
         if right_g.shape != left_g.shape:

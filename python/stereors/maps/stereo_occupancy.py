@@ -19,6 +19,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from ..kernels.gray import gray_u8
 from .. import _core
 from ..kernels.validate import array_2d, flag, odd_block, positive_finite, positive_int, real, same_shape
 from ..kernels.smoothing import bilateral_smooth, wls_filter
@@ -246,9 +247,8 @@ class StereoOccupancyMapper:
         """The grid with its disparity, labels and ground fit (``like`` and ``pose`` as in
         :func:`occupancy_from_stereo`). When no ground is found and no pose was given, the
         grid is all unknown and ``ground.reason`` says why."""
-        from .ged import _gray
 
-        lg, rg = _gray(left, "left"), _gray(right, "right")
+        lg, rg = gray_u8(left, "left"), gray_u8(right, "right")
         if lg.shape != (self.rig.height, self.rig.width):
             raise ValueError(f"left must be {self.rig.width}x{self.rig.height} like the rig, got {lg.shape[1]}x{lg.shape[0]}")
         if rg.shape != lg.shape:

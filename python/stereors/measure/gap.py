@@ -454,32 +454,37 @@ def _combine(results: tuple[GapFrame, ...], module: float | None) -> GapMeasurem
 
 
 def draw_gap(left: np.ndarray, measurement: GapMeasurement | GapFrame) -> np.ndarray:
-    """The left image (BGR) with the chosen edge line and the two range points marked."""
+    """The left image (BGR) with the chosen edge line and the two range points marked, their
+    ranges and the result written on backing boxes, with a legend (metres)."""
+    from ..visualize import LabelPlacer
+
     frame = measurement.frames[0] if isinstance(measurement, GapMeasurement) and measurement.frames else measurement
     base = left if left.ndim == 3 else cv2.cvtColor(left, cv2.COLOR_GRAY2BGR)
     scale = max(1, 640 // base.shape[1])
     img = cv2.resize(base, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
-    font = cv2.FONT_HERSHEY_SIMPLEX
+    placer = LabelPlacer(img)
+    if isinstance(measurement, GapMeasurement):
+        if measurement.found:
+            cls = f", class {measurement.width_class:.2f} m" if measurement.module else ""
+            text = f"gap width {measurement.width:.3f} m +/- {measurement.spread:.3f} m{cls}"
+        else:
+            text = f"no gap measured: {measurement.reason}"
+    else:
+        text = f"gap width {frame.width:.3f} m" if frame.found else f"no gap: {frame.reason}"
+    legend = [text, "yellow line: near edge of the gap (red: rejected)"]
+    if isinstance(frame, GapFrame) and frame.found:
+        legend.append("green dot: near edge range, blue dot: far side range")
+    top = placer.legend(legend)
+    placer.reserve((0, 0, img.shape[1], top))
     if isinstance(frame, GapFrame) and frame.line is not None:
         x1, y1, x2, y2 = (v * scale for v in frame.line)
         cv2.line(img, (x1, y1), (x2, y2), (0, 255, 255) if frame.found else (0, 0, 255), 2, cv2.LINE_AA)
     if isinstance(frame, GapFrame) and frame.found and frame.near_point and frame.far_point:
-        for (x, y), colour, text in ((frame.near_point, (0, 200, 0), f"{frame.near_range:.3f} m"),
-                                     (frame.far_point, (255, 128, 0), f"{frame.far_range:.3f} m")):
+        for (x, y), colour, label in ((frame.near_point, (0, 200, 0), f"near edge {frame.near_range:.3f} m"),
+                                      (frame.far_point, (255, 128, 0), f"far side {frame.far_range:.3f} m")):
             p = (int(round(x * scale)), int(round(y * scale)))
             cv2.circle(img, p, 5, colour, -1, cv2.LINE_AA)
-            cv2.putText(img, text, (p[0] + 8, p[1] - 6), font, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
-            cv2.putText(img, text, (p[0] + 8, p[1] - 6), font, 0.5, colour, 1, cv2.LINE_AA)
-    if isinstance(measurement, GapMeasurement):
-        if measurement.found:
-            cls = f" -> {measurement.width_class * 100:.0f} cm" if measurement.module else ""
-            text = f"gap {measurement.width * 100:.1f} cm{cls} (+/- {measurement.spread * 100:.1f})"
-        else:
-            text = f"no gap measured: {measurement.reason}"
-    else:
-        text = f"gap {frame.width * 100:.1f} cm" if frame.found else f"no gap: {frame.reason}"
-    cv2.putText(img, text[:70], (8, 22), font, 0.55, (0, 0, 0), 3, cv2.LINE_AA)
-    cv2.putText(img, text[:70], (8, 22), font, 0.55, (255, 255, 255), 1, cv2.LINE_AA)
+            placer.place([label], (p[0] - 5, p[1] - 5, 10, 10))
     return img
 
 

@@ -26,6 +26,7 @@ import cv2
 import numpy as np
 
 from .._io import write_image
+from ..kernels.gray import gray_u8
 from ..kernels.validate import integer, positive_finite, positive_int, real, same_shape
 from ..matching.registry import Matcher, resolve_matcher
 from ..rig import StereoRig
@@ -95,20 +96,7 @@ class ObjectMeasurements(list):  # type: ignore[type-arg]
 
 
 def _gray(image: Any, name: str) -> np.ndarray:
-    if not isinstance(image, np.ndarray):
-        raise TypeError(f"{name} must be a numpy.ndarray, got {type(image).__name__}")
-    if image.dtype != np.uint8:
-        raise TypeError(f"{name} must have dtype uint8, got {image.dtype}")
-    if image.ndim == 3 and image.shape[2] == 3:
-        return cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-    if image.ndim == 3 and image.shape[2] == 1:
-        image = image[:, :, 0]
-    if image.ndim != 2:
-        raise TypeError(f"{name} must be a gray (H, W) or BGR (H, W, 3) image, got shape {image.shape}")
-    if image.size == 0:
-        raise ValueError(f"{name} must not be empty")
-    return np.ascontiguousarray(image)
-
+    return np.ascontiguousarray(gray_u8(image, name))
 
 def detect_blobs(
     image: np.ndarray, *, scale: float = 1.0, median: int = 5, threshold: str | int = "otsu",
@@ -166,8 +154,12 @@ def detect_blobs(
         patch = gray[y0:y1, x0:x1].astype(np.float64)
         inside = cv2.resize((labels[y:y + h, x:x + w] == i).astype(np.uint8), None, fx=1 / s, fy=1 / s,
                             interpolation=cv2.INTER_NEAREST) if s != 1.0 else (labels[y:y + h, x:x + w] == i)
-        top = float(np.median(patch[2:2 + inside.shape[0], 2:2 + inside.shape[1]][inside.astype(bool)])) \
-            if inside.any() else float(patch.max())
+        # The component's mask sits at its own corner inside the patch (whose margin is clipped
+        # at the image border); it may overhang the patch by a rounding pixel.
+        oy, ox = int(round(y / s)) - y0, int(round(x / s)) - x0
+        sub = inside[: max(0, patch.shape[0] - oy), : max(0, patch.shape[1] - ox)].astype(bool)
+        region = patch[oy:oy + sub.shape[0], ox:ox + sub.shape[1]]
+        top = float(np.median(region[sub])) if sub.any() else float(patch.max())
         if top - background < 10:
             continue
         frac = np.clip((patch - background) / (top - background), 0.0, 1.0)
@@ -269,7 +261,11 @@ def measure_objects(
     disparity = None
     if dense and pairs:
         num, _ = rig.disparity_range(zmin)
-        disparity = resolve_matcher(matcher, num_disparities=num, block_size=5)(gl, gr)
+        # The search cannot be wider than the image: cap it (matches nearer than the cap's
+        # distance keep their centroid disparity, without the dense alternative).
+        num = min(num, max(16, (gl.shape[1] - 8) // 16 * 16))
+        if num < gl.shape[1]:
+            disparity = resolve_matcher(matcher, num_disparities=num, block_size=5)(gl, gr)
     out = []
     for i, j in pairs:
         a, b = bl[i], br[j]
@@ -306,27 +302,41 @@ def measure_objects(
     return ObjectMeasurements(out, un_l, un_r, reason)
 
 
+# Objects labelled in the picture; the rest are counted in the legend.
+MAX_LABELS = 8
+
+
 def draw_objects(left: np.ndarray, objects: ObjectMeasurements | list[ObjectMeasurement]) -> np.ndarray:
-    """The left image (BGR) with each object's box, distance and size written on it."""
+    """The left image (BGR) with each object's box and, for the nearest few, its distance and
+    size on a backing box (labels never overlap: one that would is left out and counted);
+    blobs without a partner are outlined in red and counted in the legend at the top."""
+    from ..visualize import LabelPlacer
+
     base = left if left.ndim == 3 else cv2.cvtColor(left, cv2.COLOR_GRAY2BGR)
     scale = max(1, 640 // base.shape[1])
     img = cv2.resize(base, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
-    font = cv2.FONT_HERSHEY_SIMPLEX
-    for o in objects:
-        x, y, w, h = (v * scale for v in o.bbox)
-        cv2.rectangle(img, (x, y), (x + w - 1, y + h - 1), (0, 200, 0), 2)
-        lines = [f"{o.distance:.3f} +/- {o.sigma:.3f} m", f"{o.width * 100:.1f} x {o.height * 100:.1f} cm"]
-        for k, text in enumerate(lines):
-            p = (x, max(14, y - 6 - 16 * (len(lines) - 1 - k)))
-            cv2.putText(img, text, p, font, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
-            cv2.putText(img, text, p, font, 0.45, (0, 255, 255), 1, cv2.LINE_AA)
+    placer = LabelPlacer(img)
     for b in getattr(objects, "unmatched_left", ()):
         x, y, w, h = (v * scale for v in b.bbox)
         cv2.rectangle(img, (x, y), (x + w - 1, y + h - 1), (0, 0, 255), 1)
-        cv2.putText(img, "unmatched", (x, y + h + 14), font, 0.45, (0, 0, 255), 1, cv2.LINE_AA)
+    legend = [f"{len(objects)} object(s) measured (green boxes: distance +/- 1 sigma, width x height)"]
+    unmatched = len(getattr(objects, "unmatched_left", ()))
+    if unmatched:
+        legend.append(f"{unmatched} blob(s) without a partner in the right image (red boxes)")
     reason = getattr(objects, "reason", "")
     if reason:
-        cv2.putText(img, reason[:70], (8, 22), font, 0.5, (0, 0, 255), 1, cv2.LINE_AA)
+        legend.append(reason)
+    top = placer.legend(legend)
+    placer.reserve((0, 0, img.shape[1], top))
+    skipped = 0
+    for k, o in enumerate(objects):
+        x, y, w, h = (v * scale for v in o.bbox)
+        cv2.rectangle(img, (x, y), (x + w - 1, y + h - 1), (0, 200, 0), 2)
+        text = [f"{o.distance:.3f} +/- {o.sigma:.3f} m", f"{o.width:.3f} x {o.height:.3f} m"]
+        if k >= MAX_LABELS or not placer.place(text, (x, y, w, h)):
+            skipped += 1
+    if skipped:
+        placer.legend([f"{skipped} object(s) not labelled here (see the printed list)"], top=top)
     return img
 
 

@@ -27,8 +27,9 @@ from .._io import write_bytes_atomic, write_image
 from ..kernels.validate import image_u8, positive_finite, positive_int, real, same_shape
 from ..kernels.depth import reproject_image_to_3d
 from ..matching.registry import Matcher, resolve_matcher
-from ..maps.occupancy import FREE, OCCUPIED, UNKNOWN
+from ..maps.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from ..rig import StereoRig
+from ..visualize import draw_text_box
 
 __all__ = ["TerrainMapper", "TerrainFrame", "DistanceBin", "PAPER_BINS", "read_ply"]
 
@@ -71,12 +72,12 @@ def _images(left: Any, right: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(left gray, right gray, left BGR) from gray or BGR uint8 images."""
     out = []
     for name, img in (("left", left), ("right", right)):
-        if isinstance(img, np.ndarray) and img.ndim == 3 and img.shape[2] == 3:
-            if img.dtype != np.uint8:
-                raise TypeError(f"{name} must have dtype uint8, got {img.dtype}")
-            out.append((cv2.cvtColor(img, cv2.COLOR_BGR2GRAY), img))
+        g = image_u8(img, name)  # gray_u8's rule
+        if img.ndim == 3 and img.shape[2] == 3:
+            out.append((g, img))
+        elif img.ndim == 3 and img.shape[2] == 4:
+            out.append((g, cv2.cvtColor(img, cv2.COLOR_BGRA2BGR)))
         else:
-            g = image_u8(img, name)
             out.append((g, cv2.cvtColor(np.ascontiguousarray(g), cv2.COLOR_GRAY2BGR)))
     same_shape(out[0][0], "left", out[1][0], "right")
     return out[0][0], out[1][0], out[0][1]
@@ -222,11 +223,12 @@ class TerrainMapper:
         p = self.points
         return p[p[:, 2] > self.floor_tolerance]
 
-    def occupancy_grid(self) -> tuple[np.ndarray, tuple[float, float]]:
-        """The merged 2D grid (int8, -1 unknown / 0 free / 100 occupied) and the robot-frame
-        (x, y) of its cell (0, 0) corner, metres. Rows grow with y, columns with x; the grid
-        spans ``max_range`` around the turret. A cell is occupied when it holds at least two
-        obstacle points, free when it holds floor points only."""
+    def occupancy_grid(self) -> OccupancyGrid:
+        """The merged 2D grid as an :class:`~stereors.OccupancyGrid` in the robot frame
+        (``data`` int8 -1 unknown / 0 free / 100 occupied, ``origin`` the (x, y) of cell (0, 0)'s
+        corner, metres; rows grow with y, columns with x), spanning ``max_range`` around the
+        turret; ``.save()`` writes map_server files. A cell is occupied when it holds at least
+        two obstacle points, free when it holds floor points only."""
         self._need_frames()
         n = int(math.ceil(2 * self.max_range / self.cell_size))
         origin = (-n * self.cell_size / 2, -n * self.cell_size / 2)
@@ -241,7 +243,7 @@ class TerrainMapper:
         np.add.at(counts, (ij[obstacle, 1], ij[obstacle, 0]), 1)
         grid[np.bincount(ij[floor, 1] * n + ij[floor, 0], minlength=n * n).reshape(n, n) > 0] = FREE
         grid[counts >= 2] = OCCUPIED
-        return grid, origin
+        return OccupancyGrid(grid, self.cell_size, origin, "robot")
 
     def _need_frames(self) -> None:
         if not self.frames:
@@ -283,6 +285,21 @@ class TerrainMapper:
             label = f"< {b.below * 100:.0f} cm" if math.isfinite(b.below) else f">= {checked[k - 1].below * 100:.0f} cm"
             cv2.rectangle(img, (8, 8 + 16 * k), (20, 20 + 16 * k), b.bgr, -1)
             cv2.putText(img, label, (26, 19 + 16 * k), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+        # Title, orientation and a scale bar, so the picture reads on its own.
+        k = len(checked)
+        cv2.putText(img, "distance from the turret axis", (26, 19 + 16 * k), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+        cv2.circle(img, (14, 14 + 16 * (k + 1)), 5, (255, 0, 0), -1, cv2.LINE_AA)
+        cv2.putText(img, "robot; rings at the bin limits", (26, 19 + 16 * (k + 1)), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+        title = "terrain, top view (x forward = up, y left = left)"
+        (tw, _), _ = cv2.getTextSize(title, font, 0.45, 1)
+        cv2.putText(img, title, (max(4, size - tw - 8), size - 30), font, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
+        bar_m = next((m for m in (5.0, 2.0, 1.0, 0.5, 0.2, 0.1) if m * px_per_m <= size / 4), 0.1)
+        x1 = size - 10
+        x0 = x1 - int(round(bar_m * px_per_m))
+        cv2.rectangle(img, (x0, size - 16), (x1, size - 12), (0, 0, 0), -1)
+        label = f"{bar_m:g} m"
+        (lw, _), _ = cv2.getTextSize(label, font, 0.4, 1)
+        cv2.putText(img, label, (x0 - lw - 6, size - 10), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
         return img
 
     def overlay(self, left: int | np.ndarray = -1, *, rows: int = 4, cols: int = 6) -> np.ndarray:
@@ -310,7 +327,6 @@ class TerrainMapper:
         scale = max(1, 640 // img.shape[1])
         img = cv2.resize(img, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
         h, w = frame.distance.shape
-        font = cv2.FONT_HERSHEY_SIMPLEX
         for i in range(rows):
             for j in range(cols):
                 y0, y1 = i * h // rows, (i + 1) * h // rows
@@ -323,9 +339,10 @@ class TerrainMapper:
                 v = float(np.percentile(vals, 10))
                 colour = tuple(int(c) for c in _bin_colours(np.array([v]), PAPER_BINS)[0])
                 text = f"{v * 100:.0f} cm"
-                org = (x0 * scale + 6, (y0 + y1) * scale // 2)
-                cv2.putText(img, text, org, font, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
-                cv2.putText(img, text, org, font, 0.5, colour, 1, cv2.LINE_AA)
+                org = (x0 * scale + 6, (y0 + y1) * scale // 2 - 10)
+                draw_text_box(img, [text], org, scale=0.5, background=colour)  # type: ignore[arg-type]
+        draw_text_box(img, [f"nearest distance per cell, cm (10th percentile), yaw {math.degrees(frame.yaw):.0f} deg"],
+                      (4, img.shape[0] - 26), scale=0.45)
         return img
 
     def save_ply(self, path: str | Path) -> Path:
@@ -345,14 +362,18 @@ class TerrainMapper:
         return write_bytes_atomic(path, header.encode("ascii") + rec.tobytes())
 
     def save_pictures(self, folder: str | Path) -> dict[str, Path]:
-        """Write the top-down map, every frame's overlay and the occupancy grid as PNGs."""
+        """Write the top-down map, every frame's overlay and the occupancy grid as PNGs, and the
+        grid as map_server files (``terrain_occupancy.yaml`` + ``.pgm``)."""
+        from ..figures import occupancy_picture
+
         out = Path(folder)
         files = {"top_down": write_image(out / "terrain_top_down.png", self.top_down())}
         for k, f in enumerate(self.frames):
             files[f"overlay_{k}"] = write_image(out / f"overlay_{k:02d}_yaw{math.degrees(f.yaw):05.1f}.png", self.overlay(k))
-        grid, _ = self.occupancy_grid()
-        picture = np.where(grid == OCCUPIED, 0, np.where(grid == FREE, 254, 205)).astype(np.uint8)
-        files["occupancy"] = write_image(out / "terrain_occupancy.png", picture[::-1, ::-1])
+        grid = self.occupancy_grid()
+        files["occupancy"] = write_image(out / "terrain_occupancy.png",
+                                         occupancy_picture(grid, title="terrain occupancy", pose=(0.0, 0.0, 0.0)))
+        files["occupancy_map"] = grid.save(out / "terrain_occupancy.yaml")
         return files
 
 
