@@ -79,7 +79,7 @@ def _read_pfm(path: Path) -> np.ndarray:
     return np.flipud(data).astype(np.float64)
 
 
-def test_ged_on_the_eth3d_terrace_gives_the_ground_truths_metres(test_data, tmp_path):
+def test_ged_on_the_eth3d_terrace_gives_the_ground_truths_metres(test_data, tmp_path, capsys):
     pytest.importorskip("stereors.calibration.datasets", reason="the data-set calibration readers are not merged yet")
     from stereors.calibration.datasets import read_dataset_calibration
     from stereors.cli.options import load_rig
@@ -89,12 +89,22 @@ def test_ged_on_the_eth3d_terrace_gives_the_ground_truths_metres(test_data, tmp_
     rig = load_rig(d / "calib.txt")
     assert rig == read_dataset_calibration(d / "calib.txt")
     assert main(["ged", str(d / "im0.png"), str(d / "im1.png"), "--rig", str(d / "calib.txt"), "--reference", "left",
-                 "--min-distance", "1", "-o", str(tmp_path)]) == 0
-    left, right = cv2.imread(str(d / "im0.png")), cv2.imread(str(d / "im1.png"))
-    n = rig.disparity_range(1.0)[0]
-    ged = GEDMapper(rig, num_disparities=n, reference="left", matcher="sgbm").compute(left, right)
+                 "-o", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    printed = np.array([[float(v.rstrip("?")) if v != "far" else np.inf for v in line.split()]
+                        for line in out.splitlines()[1:6]])
+    # The ground truth's nearest distance over the same edge pixels of each cell (left view).
+    edges = GEDMapper(rig, reference="left").compute(cv2.imread(str(d / "im0.png")), cv2.imread(str(d / "im1.png"))).edges
     gt = _read_pfm(d / "disp0.pfm")
-    z_gt = rig.focal_px * rig.baseline / (gt + getattr(rig, "doffs", 0.0))
-    on = ged.edges & np.isfinite(z_gt) & np.isfinite(ged.depth) & (ged.edge_depth < ged.far)
-    rel = np.abs(ged.edge_depth[on] - z_gt[on]) / z_gt[on]
-    assert on.sum() > 1000 and float(np.median(rel)) < 0.05, float(np.median(rel))
+    fb = rig.focal_px * rig.baseline
+    valid = np.isfinite(gt) & (gt > 0)
+    z = np.where(valid, fb / np.where(valid, gt + getattr(rig, "doffs", 0.0), 1.0), np.inf)
+    errors = []
+    for i, rows in enumerate(np.array_split(np.arange(gt.shape[0]), 5)):
+        for j, cols in enumerate(np.array_split(np.arange(gt.shape[1]), 5)):
+            cell = z[np.ix_(rows, cols)][edges[np.ix_(rows, cols)]]
+            truth = float(cell.min()) if np.isfinite(cell).any() else np.inf
+            if np.isfinite(truth) and np.isfinite(printed[i, j]):
+                errors.append(abs(fb / printed[i, j] - fb / truth))  # pixels of disparity
+    # Measured with a hand-made rig of calib.txt: 24 of 25 cells within 1.5 px (median 0.3 px).
+    assert len(errors) >= 20 and np.mean(np.array(errors) <= 1.5) >= 0.8 and np.median(errors) < 0.6, errors

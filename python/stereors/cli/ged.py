@@ -14,6 +14,7 @@ from typing import Any
 
 from .._io import write_image
 from ..maps.ged import GEDMapper
+from ..matching.registry import resolve_matcher
 from .options import (add_command, add_matcher_options, add_output, add_rig_options, check_range_reaches,
                       check_rig_options, library_default, metres, num_disparities_for, odd_int,
                       positive_int, read_pair, rig_for_pair)
@@ -25,6 +26,14 @@ def _default(name: str) -> Any:
     return library_default(GEDMapper, name)
 
 
+def block_size_for(matcher: str) -> int:
+    """The library's window for ``matcher``: GEDMapper's (the paper's SAD window) for the SAD
+    matchers, resolve_matcher's for the others (a 25 px window over-smooths SGBM's costs)."""
+    if matcher in ("sad", "sad_integer"):
+        return int(_default("block_size"))
+    return int(library_default(resolve_matcher, "block_size"))
+
+
 def _ged(args: argparse.Namespace) -> int:
     from ..figures import disparity_picture, edges_picture
 
@@ -33,6 +42,8 @@ def _ged(args: argparse.Namespace) -> int:
     rig, rectify = rig_for_pair(args, left.shape[1], left.shape[0])
     left, right = rectify(left, right)
     n = num_disparities_for(args, rig)
+    if args.block_size is None:
+        args.block_size = block_size_for(args.matcher)
     if args.block_size > min(left.shape[:2]):
         raise ValueError(f"--block-size {args.block_size} does not fit in the {left.shape[1]}x{left.shape[0]} px images")
     if args.rows > left.shape[0] or args.cols > left.shape[1]:
@@ -65,7 +76,9 @@ def add_parser(sub: Any) -> None:
     add_rig_options(p)
     add_output(p, "ged")
     add_matcher_options(p, num_disparities=_default("num_disparities"))
-    p.add_argument("--block-size", type=odd_int, default=_default("block_size"), help="odd matching window side, pixels")
+    p.add_argument("--block-size", type=odd_int, metavar="PX",
+                   help=f"odd matching window side, pixels (omitted: {_default('block_size')} for sad and sad_integer, "
+                        f"the paper's, else {library_default(resolve_matcher, 'block_size')}, the matchers' own)")
     p.add_argument("--rows", type=positive_int, default=_default("rows"), help="grid rows")
     p.add_argument("--cols", type=positive_int, default=_default("cols"), help="grid columns")
     p.add_argument("--far", type=metres, default=_default("far"), help="distance reported where nothing is found, metres")
