@@ -37,7 +37,7 @@ def keep(src: Path, name: str) -> None:
         small = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else image
         rgb = Image.fromarray(np.ascontiguousarray(small[:, :, ::-1]))
         target = HERE / f"{name}.png"
-        rgb.quantize(colors=128, method=Image.Quantize.MEDIANCUT).save(target, optimize=True)
+        rgb.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(target, optimize=True)
         if target.stat().st_size < MAX_BYTES or width < 300:
             break
         width = int(width * 0.85)
@@ -71,7 +71,7 @@ def main_gallery() -> None:
             return
         kitti = DATA / "kitti2015_000046"
         run("ged", str(kitti / "image_2_000046_10.png"), str(kitti / "image_3_000046_10.png"),
-            "--focal", "721.5377", "--baseline", "0.537", "--min-distance", "4", "-o", str(t / "kitti"))
+            "--focal", "721.5377", "--baseline", "0.537", "--min-distance", "4", "--far", "40", "-o", str(t / "kitti"))
         keep(t / "kitti" / "ged_grid.png", "kitti_ged_grid")
         keep(t / "kitti" / "disparity.png", "kitti_disparity")
         run("objects", str(kitti / "image_2_*.png"), str(kitti / "image_3_*.png"), "--focal", "721.5377",

@@ -62,8 +62,25 @@ def robust_range(values: np.ndarray, lo_cap: float | None = None, hi_cap: float 
 
 def _size_for(shape: tuple[int, ...], width_px: int = 720) -> tuple[int, int]:
     h, w = shape[:2]
+    if _wide(shape):  # colour bar below the image
+        return width_px, max(260, int((width_px - 60) * h / max(w, 1)) + 190)
     image_w = width_px - 170  # room for the colour bar and its label
     return width_px, max(260, int(image_w * h / max(w, 1)) + 90)
+
+
+def _wide(shape: tuple[int, ...]) -> bool:
+    return shape[1] > 1.6 * shape[0]
+
+
+def _colour_bar(fig: Any, mappable: Any, ax: Any, shape: tuple[int, ...], label: str, extend: str = "neither") -> Any:
+    if _wide(shape):
+        bar = fig.colorbar(mappable, ax=ax, extend=extend, orientation="horizontal", location="bottom",
+                           shrink=0.8, aspect=40, pad=0.02)
+    else:
+        bar = fig.colorbar(mappable, ax=ax, extend=extend, shrink=0.9)
+    bar.set_label(label, fontsize=9)
+    bar.ax.tick_params(labelsize=8)
+    return bar
 
 
 def _value_picture(values: np.ndarray, *, title: str, label: str, cmap: str, lo: float, hi: float,
@@ -78,12 +95,8 @@ def _value_picture(values: np.ndarray, *, title: str, label: str, cmap: str, lo:
     ax.set_xlabel("x, px", fontsize=9)
     ax.set_ylabel("y, px", fontsize=9)
     ax.tick_params(labelsize=8)
-    bar = fig.colorbar(im, ax=ax, extend="both", shrink=0.9)
-    bar.set_label(label, fontsize=9)
-    bar.ax.tick_params(labelsize=8)
     share = 100.0 * (1.0 - valid.mean()) if v.size else 0.0
-    ax.text(0.01, -0.1 if v.shape[0] < v.shape[1] else -0.06, f"black: {invalid} ({share:.0f} % of pixels)",
-            transform=ax.transAxes, fontsize=8, va="top")
+    _colour_bar(fig, im, ax, v.shape, f"{label}\nblack: {invalid} ({share:.0f} % of pixels)", extend="both")
     return _to_bgr(fig)
 
 
@@ -96,7 +109,7 @@ def disparity_picture(disparity: np.ndarray, *, title: str = "disparity", max_di
     """
     lo, hi = robust_range(disparity, 0.0, max_disparity)
     search = f", search 0-{max_disparity:g}" if max_disparity is not None else ""
-    label = f"disparity, px (colours: 1st-99th percentile {lo:.1f}-{hi:.1f} px{search})"
+    label = f"disparity, px (colours: 1st-99th percentile, {lo:.1f}-{hi:.1f} px{search})"
     return _value_picture(disparity, title=title, label=label, cmap="turbo", lo=lo, hi=hi,
                           invalid="no match", width_px=width_px)
 
@@ -164,7 +177,7 @@ def occupancy_picture(grid: Any, *, title: str = "occupancy grid", pose: Sequenc
     x0, y0 = grid.origin
     extent = (x0, x0 + w * grid.resolution, y0, y0 + h * grid.resolution)
     aspect = h / max(w, 1)
-    fig, ax = _figure(size_px, int(max(300, min(2.0, aspect) * (size_px - 140) + 110)))
+    fig, ax = _figure(size_px, int(max(300, min(1.6, aspect) * (size_px - 90) + 190)))
     ax.imshow(cls, cmap=ListedColormap(["#ffffff", "#a0a0a0", "#000000"]), vmin=0, vmax=2, origin="lower",
               extent=extent, interpolation="nearest")
     handles: list[Any] = [Patch(facecolor="#ffffff", edgecolor="0.3", label="free"),
@@ -180,14 +193,16 @@ def occupancy_picture(grid: Any, *, title: str = "occupancy grid", pose: Sequenc
         ax.annotate("", xy=(px + arrow * math.cos(yaw), py + arrow * math.sin(yaw)), xytext=(px, py),
                     arrowprops={"arrowstyle": "-|>", "color": "tab:red", "lw": 2})
         ax.plot([px], [py], "o", color="tab:red", ms=5)
+        where = "robot at the end" if trajectory is not None and len(trajectory) else "robot"
         handles.append(Line2D([], [], color="tab:red", marker="o", lw=2,
-                              label=f"robot ({px:.2f}, {py:.2f}) m, {math.degrees(yaw):.0f} deg"))
-    ax.set_title(f"{title} ({w} x {h} cells of {grid.resolution * 100:g} cm, frame '{grid.frame}')", fontsize=10)
+                              label=f"{where}: ({px:.2f}, {py:.2f}) m, heading {math.degrees(yaw):.0f} deg"))
+    ax.set_title(f"{title}\n{w} x {h} cells of {grid.resolution * 100:g} cm, frame '{grid.frame}'", fontsize=10)
     ax.set_xlabel("x, m", fontsize=9)
     ax.set_ylabel("y, m", fontsize=9)
     ax.tick_params(labelsize=8)
     _scale_bar(ax, extent)
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=True)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, frameon=True,
+              ncol=3 if len(handles) <= 4 else 3)
     return _to_bgr(fig)
 
 
@@ -231,14 +246,13 @@ def ged_picture(ged: Any, *, title: str = "grid-edge-depth map", width_px: int =
         ax.axhline(y - 0.5, color="white", lw=0.8)
     ax.set_xlim(-0.5, w - 0.5)
     ax.set_ylim(h - 0.5, -0.5)
-    ax.set_title(title, fontsize=11)
+    ax.set_title(title, fontsize=11, loc="right")
     ax.set_xlabel("x, px", fontsize=9)
     ax.set_ylabel("y, px", fontsize=9)
     ax.tick_params(labelsize=8)
-    bar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.9)
-    bar.set_label(f"nearest edge in the cell, m (clear: none within {ged.far:g} m)", fontsize=9)
-    bar.ax.tick_params(labelsize=8)
+    _colour_bar(fig, plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax, image.shape,
+                f"nearest edge in the cell, m\n(clear, 'far': none within {ged.far:g} m)")
     ax.legend(handles=[Patch(facecolor=(0.2, 0.4, 1.0, 0.25), hatch="//", edgecolor=(0.2, 0.4, 1.0),
                              label="no data (under half the cell matched)")],
-              loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=8, frameon=False)
+              loc="lower left", bbox_to_anchor=(0.0, 1.0), fontsize=8, frameon=False)
     return _to_bgr(fig)

@@ -102,9 +102,10 @@ class LabelPlacer:
     label tries above, below, right of and left of its target box and is dropped (``place``
     returns False) when none of those is free."""
 
-    def __init__(self, image: np.ndarray, *, scale: float = 0.45) -> None:
+    def __init__(self, image: np.ndarray, *, scale: float | None = None) -> None:
         self.image = image
-        self.scale = scale
+        # Text grows with pictures wider than 640 px, so it reads the same when shown shrunk.
+        self.scale = scale if scale is not None else 0.45 * max(1.0, image.shape[1] / 640)
         self._taken: list[tuple[int, int, int, int]] = []
 
     def reserve(self, box: tuple[int, int, int, int]) -> None:

@@ -483,8 +483,9 @@ def draw_gap(left: np.ndarray, measurement: GapMeasurement | GapFrame) -> np.nda
         for (x, y), colour, label in ((frame.near_point, (0, 200, 0), f"near edge {frame.near_range:.3f} m"),
                                       (frame.far_point, (255, 128, 0), f"far side {frame.far_range:.3f} m")):
             p = (int(round(x * scale)), int(round(y * scale)))
+            cv2.circle(img, p, 7, (0, 0, 0), -1, cv2.LINE_AA)
             cv2.circle(img, p, 5, colour, -1, cv2.LINE_AA)
-            placer.place([label], (p[0] - 5, p[1] - 5, 10, 10))
+            placer.place([label], (p[0] - 7, p[1] - 7, 14, 14), colour=colour)
     return img
 
 

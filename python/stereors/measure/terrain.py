@@ -341,8 +341,10 @@ class TerrainMapper:
                 text = f"{v * 100:.0f} cm"
                 org = (x0 * scale + 6, (y0 + y1) * scale // 2 - 10)
                 draw_text_box(img, [text], org, scale=0.5, background=colour)  # type: ignore[arg-type]
-        draw_text_box(img, [f"nearest distance per cell, cm (10th percentile), yaw {math.degrees(frame.yaw):.0f} deg"],
-                      (4, img.shape[0] - 26), scale=0.45)
+        bins = ", ".join(f"< {b.below * 100:.0f}" for b in PAPER_BINS if math.isfinite(b.below))
+        draw_text_box(img, [f"nearest distance per cell, cm (10th percentile), turret yaw {math.degrees(frame.yaw):.0f} deg",
+                            f"box colour: distance bin ({bins} cm and beyond, as on the top view)"],
+                      (4, img.shape[0] - 44), scale=0.45)
         return img
 
     def save_ply(self, path: str | Path) -> Path:
