@@ -15,7 +15,7 @@ RUST_SRC := $(shell find rust -name '*.rs') Cargo.toml Cargo.lock pyproject.toml
 PY_SRC  := $(shell find python -name '*.py' -o -name '*.pyi')
 DEMO_OUT ?= stereors-demo
 
-.PHONY: demo test cargo-test pytest bench setup clean lint lint-python stubtest docs sdist wheel-test
+.PHONY: demo test cargo-test pytest bench setup clean lint lint-python stubtest docs sdist wheel-test gallery
 
 demo: $(EXT)
 	$(BIN)/stereors demo -o $(DEMO_OUT)
@@ -71,6 +71,10 @@ docs: $(EXT)
 
 sdist: $(DEPS)
 	$(BIN)/maturin sdist --out dist
+
+# The README's gallery: every kind of picture, from the synthetic scenes and the real data.
+gallery: $(EXT)
+	MPLBACKEND=Agg $(BIN)/python docs/gallery/make_gallery.py
 
 bench: $(EXT)
 	$(BIN)/python bench/bench_kernels.py

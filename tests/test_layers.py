@@ -15,7 +15,7 @@ PKG = Path(stereors.__file__).resolve().parent
 LAYER = {
     "_core": 0, "errors": 0,
     "_io": 1,
-    "rig": 2, "kernels": 2, "visualize": 2,
+    "rig": 2, "kernels": 2, "visualize": 2, "figures": 2,
     "cv": 3, "calibration": 3, "synthetic": 3,
     "matching": 4,
     "maps": 5,

@@ -51,6 +51,7 @@ _LAZY: dict[str, str] = {
     "GEDMapper": "maps.ged",
     "get_valid_disparity_roi": "cv.postfilter",
     "getValidDisparityROI": "cv.postfilter",
+    "gray_u8": "kernels.gray",
     "grid_reduce": "kernels.grid",
     "GroundFit": "maps.ground",
     "GroundPlane": "maps.ground",
@@ -140,6 +141,7 @@ if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
     from .cv.stereo_sgbm import StereoSGBM, StereoSGBM_MODE_HH, StereoSGBM_MODE_HH4, StereoSGBM_MODE_SGBM, StereoSGBM_MODE_SGBM_3WAY, StereoSGBM_create
     from .kernels.depth import disparity_to_depth, reproject_image_to_3d
     from .kernels.edges import sobel_edges
+    from .kernels.gray import gray_u8
     from .kernels.grid import edge_depth, grid_reduce
     from .kernels.smoothing import bilateral_smooth, wls_filter
     from .maps.ged import GEDMap, GEDMapper
