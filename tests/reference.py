@@ -68,12 +68,13 @@ def sad_disparity(left, right, num_disparities, block_size, min_disparity=0, sub
     return result
 
 
-def disparity_to_depth(disparity, focal_px, baseline, scale=1.0, invalid=np.inf):
-    """Z = (f * B) / (raw / scale) in float64, rounded to float32; ``invalid`` where not d > 0."""
+def disparity_to_depth(disparity, focal_px, baseline, scale=1.0, invalid=np.inf, doffs=0.0):
+    """Z = (f * B) / (raw / scale + doffs) in float64, rounded to float32; ``invalid`` where
+    not d > 0 or not d + doffs > 0."""
     d = disparity.astype(np.float64) / scale
-    good = d > 0
+    good = (d > 0) & (d + doffs > 0)
     out = np.full(d.shape, invalid, dtype=np.float64)
-    out[good] = (focal_px * baseline) / d[good]
+    out[good] = (focal_px * baseline) / (d[good] + doffs)
     with np.errstate(over="ignore"):  # depths beyond float32 become inf, as in the kernel
         return out.astype(np.float32)
 

@@ -116,6 +116,25 @@ def test_disparity_to_depth_fixed_point(raw, scale):
     assert_depth_close(z, ref.disparity_to_depth(raw, 428.0, 0.07, scale, -1.0))
 
 
+@given(
+    hnp.arrays(np.float32, hnp.array_shapes(min_dims=2, max_dims=2, max_side=16), elements=finite_disp),
+    st.floats(-20, 60),
+    st.sampled_from([1.0, 16.0]),
+)
+def test_disparity_to_depth_honours_the_rigs_doffs(disp, doffs, scale):
+    # Middlebury 2014's Z = f B / (d + doffs): the rig's doffs reaches the kernel.
+    rig = stereors.StereoRig(999.421, 0.193, 294.0, 252.0, 741, 497, doffs=doffs)
+    raw = disp * np.float32(scale)
+    z = stereors.disparity_to_depth(raw, rig, scale=scale)
+    want = ref.disparity_to_depth(raw, 999.421, 0.193, scale, np.inf, doffs)
+    assert np.array_equal(np.isfinite(z), np.isfinite(want))
+    both = np.isfinite(want)
+    np.testing.assert_allclose(z[both], want[both], rtol=8 * np.finfo(np.float32).eps, atol=0)
+    # The same as a rig without doffs whose disparity is shifted by doffs, where both are valid.
+    plain = stereors.disparity_to_depth((disp + np.float32(doffs)).astype(np.float32), 999.421, 0.193)
+    np.testing.assert_allclose(z[both], plain[both], rtol=1e-5)
+
+
 q_entry = st.floats(-1000, 1000, allow_nan=False, width=64)
 
 

@@ -84,10 +84,8 @@ def test_bad_q_and_range_arguments():
         StereoRig.from_Q(np.eye(3), rig.size)
     with pytest.raises(TypeError, match="Q"):
         StereoRig.from_Q("Q", rig.size)
-    q = rig.Q.copy()
-    q[3, 3] = 0.5
-    with pytest.raises(ValueError, match="CALIB_ZERO_DISPARITY"):
-        StereoRig.from_Q(q, rig.size)
+    with pytest.raises(ValueError, match="doffs"):
+        StereoRig(428.0, 0.07, 160.0, 120.0, 320, 240, doffs=float("nan"))
     q = rig.Q.copy()
     q[3, 2] = -q[3, 2]
     with pytest.raises(ValueError, match="swapped"):
@@ -98,3 +96,34 @@ def test_bad_q_and_range_arguments():
         rig.disparity_range(0.0)
     with pytest.raises(ValueError, match="z"):
         rig.depth_resolution(-1.0)
+
+
+@given(rigs, st.floats(-50.0, 50.0))
+def test_q_with_doffs_is_what_cv2_stereo_rectify_returns(rig, doffs):
+    # Without CALIB_ZERO_DISPARITY cv2 keeps each camera's principal point: cx' = cx + doffs.
+    rig = StereoRig(rig.focal_px, rig.baseline, rig.cx, rig.cy, rig.width, rig.height, doffs=doffs)
+    K1 = np.array([[rig.focal_px, 0, rig.cx], [0, rig.focal_px, rig.cy], [0, 0, 1.0]])
+    K2 = K1.copy()
+    K2[0, 2] += doffs
+    T = np.array([[-rig.baseline], [0.0], [0.0]])
+    *_, P1, P2, Q, _, _ = cv2.stereoRectify(K1, None, K2, None, rig.size, np.eye(3), T, flags=0, alpha=-1)
+    if abs((P2[0, 2] - P1[0, 2]) - doffs) > 1e-6:
+        return  # cv2 moved the principal points (it does when they are far apart); not our case
+    np.testing.assert_allclose(rig.Q, Q, rtol=1e-6, atol=1e-6)
+    back = StereoRig.from_Q(Q, rig.size)
+    assert back.doffs == pytest.approx(doffs, abs=1e-6)
+
+
+def test_depth_and_disparity_with_doffs_invert():
+    rig = StereoRig(999.421, 0.193001, 294.182, 252.932, 741, 497, doffs=32.778)
+    z = rig.depth(40.0)
+    assert z == pytest.approx(999.421 * 0.193001 / 72.778)
+    assert rig.disparity(z) == pytest.approx(40.0)
+    assert rig.depth(0.0) == math.inf
+    # One disparity pixel's depth step is z^2 / (f B) whatever doffs.
+    assert rig.depth(39.5) - rig.depth(40.5) == pytest.approx(rig.depth_resolution(z), rel=1e-3)
+    num, low = rig.disparity_range(2.0, 5.0)
+    assert low <= rig.disparity(5.0) and rig.disparity(2.0) <= low + num - 1
+    # Q reprojects with doffs: W = (d + doffs) / B.
+    x, y, zq, w = rig.Q @ np.array([300.0, 200.0, 40.0, 1.0])
+    assert zq / w == pytest.approx(z)

@@ -20,6 +20,7 @@ from .calibration import (
     StereoCalibration,
     calibrate_stereo,
     find_corners,
+    read_dataset_calibration,
 )
 from .depth import disparity_to_depth, reproject_image_to_3d
 from .disparity import sad_disparity
@@ -66,6 +67,7 @@ __all__ = [
     "StereoCalibration",
     "calibrate_stereo",
     "find_corners",
+    "read_dataset_calibration",
     "StereoBM",
     "StereoBM_create",
     "StereoError",

@@ -21,6 +21,7 @@ def disparity_to_depth(
     baseline: float,
     scale: float,
     invalid: float,
+    doffs: float,
 ) -> npt.NDArray[np.float32]: ...
 def reproject_image_to_3d(
     disparity: npt.NDArray[np.float32] | npt.NDArray[np.int16] | npt.NDArray[np.uint8] | npt.NDArray[np.int32],

@@ -1,6 +1,8 @@
 """Depth and 3-D points from disparity.
 
-Depth Z = f * B / d is in the unit of the baseline (metres by convention); d is in pixels.
+Depth Z = f * B / (d + doffs) is in the unit of the baseline (metres by convention); d is in
+pixels and doffs, the x-difference of the principal points (0 unless a :class:`StereoRig`
+says otherwise), too.
 Points from :func:`reproject_image_to_3d` are in the left camera frame (x right, y down,
 z forward), in the unit of the baseline encoded in Q.
 """
@@ -26,7 +28,7 @@ def disparity_to_depth(
     invalid: float = np.inf,
     scale: float | None = None,
 ) -> np.ndarray:
-    """Depth map Z = f * B / d.
+    """Depth map Z = f * B / (d + doffs).
 
     Parameters
     ----------
@@ -34,11 +36,12 @@ def disparity_to_depth(
         (H, W) float32 disparity in pixels, or cv2-style int16 fixed point with ``scale=16``
         (also uint8/int32 with an explicit ``scale``).
     focal_px : float or StereoRig
-        Focal length in pixels, or a :class:`~stereors.StereoRig` (then leave out ``baseline``).
+        Focal length in pixels, or a :class:`~stereors.StereoRig` (then leave out ``baseline``;
+        its ``doffs`` is honoured, 0 with two numbers).
     baseline : float
         Baseline in metres (the depth comes out in the same unit).
     invalid : float
-        Value written where d <= 0 or d is NaN (default ``inf``).
+        Value written where d <= 0, d + doffs <= 0 or d is NaN (default ``inf``).
     scale : float, optional
         Raw disparity units per pixel; required for integer disparity maps (16 for
         cv2.StereoBM/StereoSGBM output), 1 by default for float32.
@@ -47,7 +50,8 @@ def disparity_to_depth(
     -------
     numpy.ndarray
         float32 (H, W) depth, in the unit of ``baseline``. Computed in float32 as
-        ``(f * B * scale) / raw``: within 2 ulp (about 2.4e-7 relative) of the exact value.
+        ``(f * B * scale) / (raw + doffs * scale)``: within 2 ulp (about 2.4e-7 relative) of
+        the exact value when doffs = 0, a few ulp otherwise.
 
     Examples
     --------
@@ -56,9 +60,14 @@ def disparity_to_depth(
     array([[2.996,   inf]], dtype=float32)
     >>> disparity_to_depth(np.array([[160]], dtype=np.int16), 428.0, 0.07, scale=16).round(4)
     array([[2.996]], dtype=float32)
+    >>> from stereors import StereoRig
+    >>> rig = StereoRig(428.0, 0.07, 160.0, 120.0, 320, 240, doffs=2.0)
+    >>> disparity_to_depth(np.array([[8.0]], dtype=np.float32), rig).round(4)  # f B / (8 + 2)
+    array([[2.996]], dtype=float32)
     """
     disp = array_2d(disparity, "disparity", (np.float32, np.int16, np.uint8, np.int32))
     f, b = focal_and_baseline(focal_px, baseline)
+    doffs = getattr(focal_px, "doffs", 0.0)
     if scale is None:
         if disp.dtype != np.float32:
             raise ValueError(
@@ -67,7 +76,7 @@ def disparity_to_depth(
         scale = 1.0
     s = positive_finite(scale, "scale")
     inv = real(invalid, "invalid")
-    return _core.disparity_to_depth(disp, f, b, s, inv)
+    return _core.disparity_to_depth(disp, f, b, s, inv, doffs)
 
 
 def reproject_image_to_3d(

@@ -1,8 +1,10 @@
 """The rectified stereo rig every stereors step shares.
 
 Units: focal length and principal point in pixels, baseline in metres (any length unit
-works; depths come out in the same unit). The left camera is the reference, as in
-cv2.stereoRectify with ``CALIB_ZERO_DISPARITY`` (both principal points equal).
+works; depths come out in the same unit). The left camera is the reference. With
+cv2.stereoRectify's ``CALIB_ZERO_DISPARITY`` both principal points are equal; data sets such
+as Middlebury 2014 instead give ``doffs``, the x-difference of the principal points
+(cx_right - cx_left, pixels), and depth is Z = f B / (d + doffs).
 """
 
 from __future__ import annotations
@@ -35,6 +37,9 @@ class StereoRig:
         Principal point of the rectified left (and right) image, pixels.
     width, height : int
         Image size, pixels.
+    doffs : float
+        x-difference of the principal points of the rectified cameras, cx_right - cx_left,
+        pixels (default 0: ``CALIB_ZERO_DISPARITY``). Depth is Z = f B / (d + doffs).
 
     Examples
     --------
@@ -43,6 +48,9 @@ class StereoRig:
     0.1335
     >>> rig.disparity_range(0.5, 5.0)
     (64, 5)
+    >>> mb = StereoRig(focal_px=999.421, baseline=0.193001, cx=294.182, cy=252.932, width=741, height=497, doffs=32.778)
+    >>> round(mb.depth(40.0), 4)  # metres: f B / (d + doffs)
+    2.6504
     """
 
     focal_px: float
@@ -51,11 +59,12 @@ class StereoRig:
     cy: float
     width: int
     height: int
+    doffs: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "focal_px", positive_finite(self.focal_px, "focal_px"))
         object.__setattr__(self, "baseline", positive_finite(self.baseline, "baseline"))
-        for name in ("cx", "cy"):
+        for name in ("cx", "cy", "doffs"):
             v = real(getattr(self, name), name)
             if not math.isfinite(v):
                 raise ValueError(f"{name} must be finite, got {v}")
@@ -76,14 +85,14 @@ class StereoRig:
         """The 4x4 disparity-to-depth matrix cv2.stereoRectify returns for this rig (float64).
 
         ``[X Y Z W] = Q @ [x y d 1]`` gives the point in the left camera frame, in the unit of
-        the baseline.
+        the baseline; ``Q[3, 3] = doffs / B`` (cv2's ``(cx - cx') / Tx`` with ``Tx = -B``).
         """
         return np.array(
             [
                 [1.0, 0.0, 0.0, -self.cx],
                 [0.0, 1.0, 0.0, -self.cy],
                 [0.0, 0.0, 0.0, self.focal_px],
-                [0.0, 0.0, 1.0 / self.baseline, 0.0],
+                [0.0, 0.0, 1.0 / self.baseline, self.doffs / self.baseline],
             ]
         )
 
@@ -91,8 +100,9 @@ class StereoRig:
     def from_Q(cls, Q: Any, size: tuple[int, int]) -> StereoRig:  # noqa: N802, N803
         """The rig of a Q matrix from cv2.stereoRectify, for images of ``size`` = (width, height).
 
-        Raises ``ValueError`` if Q is not 4x4, not finite, or describes principal points that
-        differ between the cameras (rectify with ``CALIB_ZERO_DISPARITY``).
+        Principal points that differ between the cameras (``Q[3, 3] != 0``, rectified without
+        ``CALIB_ZERO_DISPARITY``) become ``doffs``. Raises ``ValueError`` if Q is not 4x4, not
+        finite, or has a negative baseline.
         """
         q = np.asarray(Q, dtype=np.float64) if isinstance(Q, (np.ndarray, list, tuple)) else None
         if q is None:
@@ -106,11 +116,6 @@ class StereoRig:
         if q[3, 2] == 0:
             raise ValueError("Q[3, 2] must be 1/baseline, got 0")
         baseline = 1.0 / q[3, 2]
-        if abs(q[3, 3] * baseline) > 1e-6 * max(1.0, abs(q[2, 3])):
-            raise ValueError(
-                "Q describes different principal points in the two cameras (Q[3, 3] != 0); "
-                "rectify with cv2.CALIB_ZERO_DISPARITY"
-            )
         if baseline < 0:
             raise ValueError(f"Q gives a negative baseline {baseline}: are left and right swapped?")
         return cls(
@@ -120,19 +125,31 @@ class StereoRig:
             cy=float(-q[1, 3]),
             width=integer(size[0], "size[0]"),
             height=integer(size[1], "size[1]"),
+            doffs=float(q[3, 3] * baseline),
         )
 
+    @classmethod
+    def from_calib_txt(cls, path: Any) -> StereoRig:
+        """The rig of a data set's calibration file: a Middlebury 2014 / ETH3D ``calib.txt``
+        (baseline in mm, ``doffs`` honoured) or a KITTI ``calib_cam_to_cam.txt`` (cameras
+        02 / 03); see :func:`stereors.read_dataset_calibration`."""
+        from .calibration.datasets import read_dataset_calibration
+
+        return read_dataset_calibration(path)
+
     def depth(self, disparity: float) -> float:
-        """Depth in metres of one disparity in pixels (inf for d <= 0)."""
+        """Depth in metres of one disparity in pixels, f B / (d + doffs) (inf for d <= 0 or
+        d + doffs <= 0: matchers mark invalid pixels with d <= 0)."""
         d = real(disparity, "disparity")
-        return self.focal_px * self.baseline / d if d > 0 else math.inf
+        return self.focal_px * self.baseline / (d + self.doffs) if d > 0 and d + self.doffs > 0 else math.inf
 
     def disparity(self, depth: float) -> float:
-        """Disparity in pixels of a point at ``depth`` metres."""
-        return self.focal_px * self.baseline / positive_finite(depth, "depth")
+        """Disparity in pixels of a point at ``depth`` metres: f B / z - doffs."""
+        return self.focal_px * self.baseline / positive_finite(depth, "depth") - self.doffs
 
     def depth_resolution(self, z: float) -> float:
-        """Depth step in metres of one disparity pixel at range ``z`` metres: z^2 / (f B)."""
+        """Depth step in metres of one disparity pixel at range ``z`` metres: z^2 / (f B)
+        (whatever ``doffs``, since dZ/dd = f B / (d + doffs)^2)."""
         z = positive_finite(z, "z")
         return z * z / (self.focal_px * self.baseline)
 
@@ -140,15 +157,17 @@ class StereoRig:
         """(numDisparities, minDisparity) that cover depths from ``z_min`` to ``z_max`` metres.
 
         numDisparities is rounded up to a multiple of 16, as cv2's matchers require;
-        ``z_max`` may be ``inf`` (disparity 0).
+        ``z_max`` may be ``inf`` (disparity 0); minDisparity is never below 0.
         """
         z_min = positive_finite(z_min, "z_min")
         z_max = real(z_max, "z_max")
         if not z_max > z_min:
             raise ValueError(f"z_max must be greater than z_min = {z_min}, got {z_max}")
         fb = self.focal_px * self.baseline
-        d_max = math.ceil(fb / z_min)
-        d_min = math.floor(fb / z_max) if math.isfinite(z_max) else 0
+        d_max = math.ceil(fb / z_min - self.doffs)
+        d_min = max(0, math.floor(fb / z_max - self.doffs)) if math.isfinite(z_max) else 0
+        if d_max < d_min:
+            raise ValueError(f"z_min = {z_min} is beyond the rig's range (f B / doffs = {fb / self.doffs})")
         span = d_max - d_min + 1
         num = -(-span // _DISPARITY_STEP) * _DISPARITY_STEP
         return (int(num), int(d_min))

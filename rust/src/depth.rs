@@ -1,9 +1,12 @@
 //! Disparity to depth and to 3-D points.
 //!
-//! `disparity_to_depth`: Z = f * B / d in the unit of B (metres by convention), with d in
-//! pixels (a raw value divided by `scale`, e.g. 16 for cv2's fixed-point maps), computed in
-//! float32 as (f B scale) / raw: within about 1 ulp of the exact quotient. Any d that is not
-//! > 0 (zero, negative, NaN) gives the caller's `invalid` value.
+//! `disparity_to_depth`: Z = f * B / (d + doffs) in the unit of B (metres by convention), with
+//! d in pixels (a raw value divided by `scale`, e.g. 16 for cv2's fixed-point maps) and doffs
+//! the x-difference of the principal points (Middlebury 2014's `doffs`, 0 for rigs rectified
+//! with CALIB_ZERO_DISPARITY), computed in float32 as (f B scale) / (raw + doffs scale):
+//! within about 1 ulp of the exact quotient when doffs = 0. Any d that is not > 0 (zero,
+//! negative, NaN: how matchers mark invalid pixels), or with d + doffs not > 0, gives the
+//! caller's `invalid` value.
 //!
 //! `reproject_to_3d`: cv2.reprojectImageTo3D's arithmetic (OpenCV 5): the disparity is
 //! converted to float32, [X Y Z W] = Q [x y d 1] in double precision, X, Y, Z are rounded to
@@ -63,30 +66,38 @@ fn positive_finite(name: &'static str, v: f64) -> Result<()> {
     }
 }
 
-/// Z = (f B scale) / raw in float32: one rounding of the constant and one of the division,
-/// so within about 1 ulp of the exact depth (float32 division runs 8 lanes at a time, twice
-/// the lanes and half the latency of float64).
+/// Z = (f B scale) / (raw + doffs scale) in float32: one rounding of the constant and one of
+/// the division (plus one of the sum when doffs != 0; adding 0.0 is exact), so within about
+/// 1 ulp of the exact depth (float32 division runs 8 lanes at a time, twice the lanes and
+/// half the latency of float64).
 #[inline(always)]
-fn depth_rows<T: DisparitySample>(src: &[T], dst: &mut [f32], fb_scale: f32, invalid: f32) {
+fn depth_rows<T: DisparitySample>(src: &[T], dst: &mut [f32], fb_scale: f32, offset: f32, invalid: f32) {
     for (o, &raw) in dst.iter_mut().zip(src) {
         let d = raw.to_f32();
-        *o = if d > 0.0 { fb_scale / d } else { invalid };
+        let den = d + offset;
+        *o = if d > 0.0 && den > 0.0 { fb_scale / den } else { invalid };
     }
 }
 
-crate::multiversion!(fn depth_rows_simd<T: DisparitySample>(src: &[T], dst: &mut [f32], fb_scale: f32, invalid: f32) => depth_rows);
+crate::multiversion!(fn depth_rows_simd<T: DisparitySample>(src: &[T], dst: &mut [f32], fb_scale: f32, offset: f32, invalid: f32) => depth_rows);
 
-/// Depth Z = focal_px * baseline / (raw / scale) per pixel, float32; `invalid` where d <= 0 or NaN.
+/// Depth Z = focal_px * baseline / (raw / scale + doffs) per pixel, float32; `invalid` where
+/// d <= 0, d + doffs <= 0 or d is NaN.
 pub fn disparity_to_depth<T: DisparitySample>(
     disparity: ArrayView2<T>,
     focal_px: f64,
     baseline: f64,
     scale: f64,
     invalid: f32,
+    doffs: f64,
 ) -> Result<Array2<f32>> {
     positive_finite("focal_px", focal_px)?;
     positive_finite("baseline", baseline)?;
     positive_finite("scale", scale)?;
+    let offset = (doffs * scale) as f32;
+    if !offset.is_finite() {
+        return Err(StereoError::InvalidParameter { name: "doffs", value: doffs.to_string(), expected: "a finite number of pixels" });
+    }
     let fb_scale = (focal_px * baseline * scale) as f32;
     if !fb_scale.is_finite() || fb_scale <= 0.0 {
         return Err(StereoError::InvalidParameter {
@@ -102,7 +113,7 @@ pub fn disparity_to_depth<T: DisparitySample>(
     let dst = out.as_slice_mut().expect("a new array is contiguous");
     for_each_stripe(dst, w, STRIPE_ROWS * 4, |y0, stripe| {
         let start = y0 * w;
-        depth_rows_simd(&src[start..start + stripe.len()], stripe, fb_scale, invalid);
+        depth_rows_simd(&src[start..start + stripe.len()], stripe, fb_scale, offset, invalid);
     });
     Ok(out)
 }
@@ -178,16 +189,30 @@ mod tests {
     #[test]
     fn depth_times_disparity_is_f_times_b() {
         let d = array![[1.0f32, 2.0, 0.0], [-1.0, f32::NAN, 64.0]];
-        let z = disparity_to_depth(d.view(), 428.0, 0.07, 1.0, f32::INFINITY).unwrap();
+        let z = disparity_to_depth(d.view(), 428.0, 0.07, 1.0, f32::INFINITY, 0.0).unwrap();
         assert_eq!(z[[0, 0]], (428.0f64 * 0.07) as f32);
         assert!((z[[0, 1]] as f64 - 428.0 * 0.07 / 2.0).abs() < 1e-6);
         assert!(z[[0, 2]].is_infinite() && z[[1, 0]].is_infinite() && z[[1, 1]].is_infinite());
         let raw = array![[16i16, 32, -16]];
-        let z16 = disparity_to_depth(raw.view(), 428.0, 0.07, 16.0, -1.0).unwrap();
+        let z16 = disparity_to_depth(raw.view(), 428.0, 0.07, 16.0, -1.0, 0.0).unwrap();
         assert_eq!(z16[[0, 0]], z[[0, 0]]);
         assert_eq!(z16[[0, 2]], -1.0);
-        assert!(disparity_to_depth(d.view(), 0.0, 0.07, 1.0, 0.0).is_err());
-        assert!(disparity_to_depth(d.view(), 428.0, f64::NAN, 1.0, 0.0).is_err());
+        assert!(disparity_to_depth(d.view(), 0.0, 0.07, 1.0, 0.0, 0.0).is_err());
+        assert!(disparity_to_depth(d.view(), 428.0, f64::NAN, 1.0, 0.0, 0.0).is_err());
+        assert!(disparity_to_depth(d.view(), 428.0, 0.07, 1.0, 0.0, f64::INFINITY).is_err());
+    }
+
+    #[test]
+    fn doffs_shifts_the_disparity_of_the_depth() {
+        // Middlebury 2014: Z = f B / (d + doffs); invalid stays invalid, d + doffs <= 0 too.
+        let d = array![[40.0f32, 0.0, 2.0]];
+        let z = disparity_to_depth(d.view(), 999.421, 193.001, 1.0, -1.0, 32.778).unwrap();
+        assert!((z[[0, 0]] as f64 - 999.421 * 193.001 / 72.778).abs() < 1e-3);
+        assert_eq!(z[[0, 1]], -1.0);
+        let raw = array![[640i16, 16]];
+        let z16 = disparity_to_depth(raw.view(), 999.421, 193.001, 16.0, -1.0, -1.5).unwrap();
+        assert!((z16[[0, 0]] as f64 - 999.421 * 193.001 / 38.5).abs() < 1e-2);
+        assert_eq!(z16[[0, 1]], -1.0);
     }
 
     #[test]

@@ -23,6 +23,7 @@ from ._calibrate import calibrate_stereo
 from ._corners import SATURATION_LEVEL, SHARPNESS_SPACING_PX, find_corners, image_sharpness, saturated_fraction, subpixel_window
 from ._rectify import RectifiedPair, Rectifier
 from ._result import CalibrationView, RejectedView, RejectionReason, StereoCalibration
+from .datasets import read_calib_txt, read_dataset_calibration, read_kitti_calib
 
 __all__ = [
     "SATURATION_LEVEL",
@@ -36,6 +37,9 @@ __all__ = [
     "calibrate_stereo",
     "find_corners",
     "image_sharpness",
+    "read_calib_txt",
+    "read_dataset_calibration",
+    "read_kitti_calib",
     "saturated_fraction",
     "subpixel_window",
 ]

@@ -73,7 +73,7 @@ fn sad_disparity<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (disparity, focal_px, baseline, scale, invalid))]
+#[pyo3(signature = (disparity, focal_px, baseline, scale, invalid, doffs))]
 fn disparity_to_depth<'py>(
     py: Python<'py>,
     disparity: Disparity<'py>,
@@ -81,8 +81,9 @@ fn disparity_to_depth<'py>(
     baseline: f64,
     scale: f64,
     invalid: f32,
+    doffs: f64,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| depth::disparity_to_depth(v, focal_px, baseline, scale, invalid))
+    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| depth::disparity_to_depth(v, focal_px, baseline, scale, invalid, doffs))
         .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }

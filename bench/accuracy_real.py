@@ -1,0 +1,263 @@
+"""Accuracy of depth, the GED map and point clouds on the real pairs of the shared data folder
+(Middlebury 2001-2014, ETH3D, KITTI 2015) against their ground truth.
+
+Per scene and matcher (matchers named on the command line; names not registered are skipped,
+saying so, e.g. ``dense`` before the dense matcher exists):
+
+* depth: over the scored truth pixels (truth present, not masked occluded, and x >=
+  num_disparities so the whole search stays inside the right image) the share within 1 px of
+  disparity, within the depth step of one disparity pixel at that range (z^2 / (f B)), within
+  1 / 2 / 5 % of depth, the median and 95th percentile relative depth error (a pixel without
+  a disparity counts as an infinite error), density, and the share within 5 % per range band
+  (near / middle / far thirds of the scene's true depth range);
+* GED (reference left, the data sets' truth view): per 5 x 5 cell the truth is the 1st
+  percentile (and, second figure, the minimum) of the true depth over the map's Sobel edge
+  pixels of the cell; a cell passes within max(5 %, one disparity pixel's depth step); the
+  worst cell; cells the map reports unmeasured are counted and listed;
+* point cloud: of the pixels with truth that the matcher reconstructs, the share whose 3-D
+  point is within 2 % (of the true range) of the true point at the same pixel.
+
+Run: .venv/bin/python bench/accuracy_real.py [--matchers sad,cv2_sgbm,...] [--scenes a,b]
+     [--ged-only | --depth-only]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from real_scenes import SCENE_NAMES, RealScene, load_real_scenes  # noqa: E402
+
+from stereors import GEDMapper, reproject_image_to_3d  # noqa: E402
+from stereors.ged import _gray  # noqa: E402
+from stereors.matchers import MATCHERS  # noqa: E402
+
+DEFAULT_MATCHERS = ("sad", "sad_integer", "stereors_bm", "cv2_bm", "bm", "stereors_sgbm", "cv2_sgbm", "sgbm", "dense", "dense_fast")
+# Each matcher's window for the depth table: the paper's 25 px for SAD, the cv2 matchers'
+# customary sizes (StereoBM 15, StereoSGBM 5).
+BLOCK = {"sad": 25, "sad_integer": 25, "stereors_bm": 15, "cv2_bm": 15, "bm": 15}
+DEFAULT_BLOCK = 5
+CELL_TOLERANCE = 0.05
+TRUTH_PERCENTILE = 1.0
+
+
+def block_for(name: str) -> int:
+    return BLOCK.get(name, DEFAULT_BLOCK)
+
+
+def scored_mask(scene: RealScene) -> np.ndarray:
+    """Truth present and the whole search range inside the right image."""
+    m = np.isfinite(scene.truth)
+    m[:, : scene.num_disparities] = False
+    return m
+
+
+def depth_metrics(scene: RealScene, disparity: np.ndarray) -> dict[str, float]:
+    rig = scene.rig
+    fb = rig.focal_px * rig.baseline
+    m = scored_mask(scene)
+    dt = scene.truth[m].astype(np.float64)
+    d = disparity[m].astype(np.float64)
+    zt = fb / (dt + rig.doffs)
+    ok = np.isfinite(d) & (d > 0) & (d + rig.doffs > 0)
+    z = np.full(d.shape, np.inf)
+    z[ok] = fb / (d[ok] + rig.doffs)
+    rel = np.abs(z - zt) / zt
+    out = {
+        "pixels": float(m.sum()),
+        "density": float(ok.mean()),
+        "1px": float(np.mean(ok & (np.abs(d - dt) <= 1.0))),
+        "step": float(np.mean(np.abs(z - zt) <= zt * zt / fb)),
+        "1%": float(np.mean(rel <= 0.01)),
+        "2%": float(np.mean(rel <= 0.02)),
+        "5%": float(np.mean(rel <= 0.05)),
+        "median": float(np.median(rel)),
+        "p95": float(np.percentile(rel, 95, method="higher")),  # a missing pixel is an infinite error
+    }
+    lo, hi = zt.min(), zt.max()
+    edges = np.linspace(lo, hi, 4)
+    for i, band in enumerate(("near", "mid", "far")):
+        sel = (zt >= edges[i]) & ((zt <= edges[i + 1]) if i == 2 else (zt < edges[i + 1]))
+        out[f"5%_{band}"] = float(np.mean(rel[sel] <= 0.05)) if sel.any() else float("nan")
+    return out
+
+
+def cloud_metric(scene: RealScene, disparity: np.ndarray) -> float:
+    m = np.isfinite(scene.truth) & np.isfinite(disparity) & (disparity > 0)
+    if not m.any():
+        return float("nan")
+    q = scene.rig.Q
+    p = reproject_image_to_3d(np.where(m, disparity, 0).astype(np.float32), q)[m].astype(np.float64)
+    pt = reproject_image_to_3d(np.where(m, scene.truth, 0).astype(np.float32), q)[m].astype(np.float64)
+    err = np.linalg.norm(p - pt, axis=1) / np.linalg.norm(pt, axis=1)
+    return float(np.mean(err <= 0.02))
+
+
+@dataclass
+class GEDScore:
+    cells: int = 0  # measured cells with truth
+    passed: int = 0
+    passed_min: int = 0  # against the truth's minimum
+    errors: list[float] = field(default_factory=list)
+    unmeasured: list[tuple[int, int]] = field(default_factory=list)
+    unreachable: list[tuple[int, int]] = field(default_factory=list)
+    no_truth: int = 0
+
+    @property
+    def share(self) -> float:
+        return self.passed / self.cells if self.cells else float("nan")
+
+    @property
+    def share_min(self) -> float:
+        return self.passed_min / self.cells if self.cells else float("nan")
+
+
+def cell_slices(h: int, w: int, rows: int, cols: int) -> list[tuple[int, int, slice, slice]]:
+    # numpy.array_split's cells, as grid_reduce splits them.
+    ys = np.cumsum([0] + [len(a) for a in np.array_split(np.arange(h), rows)])
+    xs = np.cumsum([0] + [len(a) for a in np.array_split(np.arange(w), cols)])
+    return [(r, c, slice(ys[r], ys[r + 1]), slice(xs[c], xs[c + 1])) for r in range(rows) for c in range(cols)]
+
+
+def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
+    ged = mapper.compute(scene.left, scene.right)
+    zt_img = scene.truth_depth
+    fb = scene.rig.focal_px * scene.rig.baseline
+    score = GEDScore()
+    h, w = zt_img.shape
+    for r, c, ys, xs in cell_slices(h, w, mapper.rows, mapper.cols):
+        # The cell is out of the search's reach when most of it is in the strip left of
+        # num_disparities (no right-image pixel for the whole search there).
+        reach = max(0, xs.stop - max(xs.start, scene.num_disparities)) / (xs.stop - xs.start)
+        if reach < 0.5:
+            score.unreachable.append((r, c))
+        if not ged.measured[r, c]:
+            score.unmeasured.append((r, c))
+            continue
+        truth = zt_img[ys, xs][ged.edges[ys, xs] & np.isfinite(zt_img[ys, xs])]
+        if truth.size == 0:
+            score.no_truth += 1
+            continue
+        t1, t0 = np.percentile(truth, TRUTH_PERCENTILE), truth.min()
+        got = ged.min_depth[r, c]
+        tol1 = max(CELL_TOLERANCE, t1 / fb)
+        tol0 = max(CELL_TOLERANCE, t0 / fb)
+        err = abs(got - t1) / t1
+        score.cells += 1
+        score.passed += err <= tol1
+        score.passed_min += abs(got - t0) / t0 <= tol0
+        score.errors.append(err)
+    return score, ged
+
+
+def mapper_for(scene: RealScene, matcher: str | None, options: dict) -> GEDMapper:
+    far = 10.0 * float(np.nanmax(scene.truth_depth))
+    kw = dict(num_disparities=scene.num_disparities, reference="left", far=far)
+    if matcher is not None:
+        kw["matcher"] = matcher
+    kw.update(options)
+    return GEDMapper(scene.rig, **kw)
+
+
+def parse_options(text: str) -> dict:
+    out: dict = {}
+    for item in filter(None, text.split(",")):
+        k, _, v = item.partition("=")
+        out[k] = None if v == "None" else (v == "True" if v in ("True", "False") else (float(v) if "." in v else (int(v) if v.lstrip("-").isdigit() else v)))
+    return out
+
+
+def fmt(v: float) -> str:
+    return f"{100 * v:5.1f}" if np.isfinite(v) else "  n/a"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--matchers", default=",".join(DEFAULT_MATCHERS))
+    parser.add_argument("--scenes", default=",".join(SCENE_NAMES))
+    parser.add_argument("--ged-only", action="store_true")
+    parser.add_argument("--depth-only", action="store_true")
+    parser.add_argument("--ged-options", default="", help="GEDMapper keyword options, e.g. lr_check=None,min_edge_pixels=1")
+    parser.add_argument("--ged-matchers", default=None, help="matchers for the GED table (default: GEDMapper's own, then --matchers)")
+    args = parser.parse_args()
+    scenes = load_real_scenes(names=tuple(filter(None, args.scenes.split(","))))
+    print(f"{len(scenes)} real scenes: " + ", ".join(f"{s.name} ({s.left.shape[1]}x{s.left.shape[0]}, search {s.num_disparities}, "
+                                                        f"{'calib' if s.calibrated else 'nominal rig'})" for s in scenes))
+    names = []
+    for n in filter(None, args.matchers.split(",")):
+        if n in MATCHERS:
+            names.append(n)
+        else:
+            print(f"skipped matcher {n!r}: not registered (stereors.matchers.MATCHERS)")
+    if not args.ged_only:
+        depth_table(scenes, names)
+    if not args.depth_only:
+        ged_names: list[str | None] = [None]
+        if args.ged_matchers is not None:
+            ged_names = [None if n == "default" else n for n in filter(None, args.ged_matchers.split(",")) if n == "default" or n in MATCHERS]
+        ged_table(scenes, ged_names, parse_options(args.ged_options))
+
+
+def depth_table(scenes: list[RealScene], names: list[str]) -> None:
+    print("\nDEPTH (% of scored truth pixels; median / p95 relative depth error in %; cloud = % of reconstructed points within 2 %)")
+    print(f"{'matcher':14s} {'scene':13s} {'dens':>5s} {'1px':>5s} {'step':>5s} {'1%':>5s} {'2%':>5s} {'5%':>5s} "
+          f"{'med':>5s} {'p95':>6s} {'near':>5s} {'mid':>5s} {'far':>5s} {'cloud':>5s} {'s':>5s}")
+    for name in names:
+        pooled = {"pixels": 0.0, "1px": 0.0, "5%": 0.0, "step": 0.0}
+        worst_1px = 1.0
+        for s in scenes:
+            fn = MATCHERS[name]
+            t0 = time.perf_counter()
+            d = fn(_gray(s.left, "left"), _gray(s.right, "right"), s.num_disparities, block_for(name))
+            dt = time.perf_counter() - t0
+            d = np.where(np.isfinite(d) & (d > 0), d, np.nan).astype(np.float32)
+            m = depth_metrics(s, d)
+            cl = cloud_metric(s, d)
+            for k in ("1px", "5%", "step"):
+                pooled[k] += m[k] * m["pixels"]
+            pooled["pixels"] += m["pixels"]
+            worst_1px = min(worst_1px, m["1px"])
+            med = 100 * m["median"]
+            p95 = 100 * m["p95"]
+            print(f"{name:14s} {s.name:13s} {fmt(m['density'])} {fmt(m['1px'])} {fmt(m['step'])} {fmt(m['1%'])} {fmt(m['2%'])} "
+                  f"{fmt(m['5%'])} {med:5.1f} {p95:6.1f} {fmt(m['5%_near'])} {fmt(m['5%_mid'])} {fmt(m['5%_far'])} {fmt(cl)} {dt:5.2f}")
+        n = pooled["pixels"]
+        print(f"{name:14s} {'POOLED':13s} {'':5s} {fmt(pooled['1px'] / n)} {fmt(pooled['step'] / n)} {'':5s} {'':5s} {fmt(pooled['5%'] / n)}"
+              f"   worst scene 1px {fmt(worst_1px)}")
+
+
+def ged_table(scenes: list[RealScene], names: list[str | None], options: dict) -> None:
+    print(f"\nGED (reference left; truth = {TRUTH_PERCENTILE:g}st percentile / minimum of the true edge depth per cell; "
+          f"pass = within max(5 %, one disparity pixel's depth step)); options {options or 'GEDMapper defaults'}")
+    print(f"{'matcher':14s} {'scene':13s} {'cells':>5s} {'pass%':>6s} {'min%':>6s} {'median%':>7s} {'worst%':>7s} {'unmeas':>6s} {'notruth':>7s}  unmeasured cells")
+    for name in names:
+        total = passed = passed_min = 0
+        worst_all, worst_scene = 0.0, 1.0
+        label = "default" if name is None else name
+        for s in scenes:
+            mapper = mapper_for(s, name, options)
+            score, _ = ged_metrics(s, mapper)
+            total += score.cells
+            passed += score.passed
+            passed_min += score.passed_min
+            worst = max(score.errors) if score.errors else float("nan")
+            worst_all = max(worst_all, worst)
+            worst_scene = min(worst_scene, score.share)
+            extra = sorted(set(score.unmeasured) - set(score.unreachable))
+            note = f" NOT search-limited: {extra}" if extra else ""
+            print(f"{label:14s} {s.name:13s} {score.cells:5d} {fmt(score.share):>6s} {fmt(score.share_min):>6s} "
+                  f"{100 * float(np.median(score.errors)):7.1f} {100 * worst:7.1f} {len(score.unmeasured):6d} {score.no_truth:7d}  "
+                  f"{score.unmeasured}{note}")
+        print(f"{label:14s} {'POOLED':13s} {total:5d} {fmt(passed / total):>6s} {fmt(passed_min / total):>6s} {'':7s} {100 * worst_all:7.1f}"
+              f"   worst scene {fmt(worst_scene)}")
+
+
+if __name__ == "__main__":
+    main()
