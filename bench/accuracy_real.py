@@ -37,6 +37,7 @@ from real_scenes import SCENE_NAMES, RealScene, load_real_scenes  # noqa: E402
 
 from stereors import GEDMapper, reproject_image_to_3d  # noqa: E402
 from stereors.ged import _gray  # noqa: E402
+from stereors.ged_cells import search_reach  # noqa: E402
 from stereors.matchers import MATCHERS  # noqa: E402
 
 DEFAULT_MATCHERS = ("sad", "sad_integer", "stereors_bm", "cv2_bm", "bm", "stereors_sgbm", "cv2_sgbm", "sgbm", "dense", "dense_fast")
@@ -132,11 +133,12 @@ def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
     fb = scene.rig.focal_px * scene.rig.baseline
     score = GEDScore()
     h, w = zt_img.shape
+    reach = search_reach(w, mapper.cols, num_disparities=mapper.num_disparities, block_size=mapper.block_size,
+                         reference=mapper.reference)
     for r, c, ys, xs in cell_slices(h, w, mapper.rows, mapper.cols):
-        # The cell is out of the search's reach when most of it is in the strip left of
-        # num_disparities (no right-image pixel for the whole search there).
-        reach = max(0, xs.stop - max(xs.start, scene.num_disparities)) / (xs.stop - xs.start)
-        if reach < 0.5:
+        # Out of the search's reach: most of the cell lies in the strip of the left view with
+        # no right-image partner for the whole search.
+        if not reach[c]:
             score.unreachable.append((r, c))
         if not ged.measured[r, c]:
             score.unmeasured.append((r, c))
@@ -158,12 +160,15 @@ def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
 
 
 def mapper_for(scene: RealScene, matcher: str | None, options: dict) -> GEDMapper:
+    # "Nothing found" well beyond the scene, so a cell left empty counts as a miss.
     far = 10.0 * float(np.nanmax(scene.truth_depth))
     kw = dict(num_disparities=scene.num_disparities, reference="left", far=far)
     if matcher is not None:
         kw["matcher"] = matcher
-    kw.update(options)
-    return GEDMapper(scene.rig, **kw)
+    opts = dict(options)
+    published = opts.pop("preset", None) == "published"
+    kw.update(opts)
+    return GEDMapper.as_published(scene.rig, **kw) if published else GEDMapper(scene.rig, **kw)
 
 
 def parse_options(text: str) -> dict:
@@ -184,7 +189,7 @@ def main() -> None:
     parser.add_argument("--scenes", default=",".join(SCENE_NAMES))
     parser.add_argument("--ged-only", action="store_true")
     parser.add_argument("--depth-only", action="store_true")
-    parser.add_argument("--ged-options", default="", help="GEDMapper keyword options, e.g. lr_check=None,min_edge_pixels=1")
+    parser.add_argument("--ged-options", default="", help="GEDMapper keyword options, e.g. lr_check=None,min_edge_pixels=1; preset=published for seed 000's settings")
     parser.add_argument("--ged-matchers", default=None, help="matchers for the GED table (default: GEDMapper's own, then --matchers)")
     args = parser.parse_args()
     scenes = load_real_scenes(names=tuple(filter(None, args.scenes.split(","))))

@@ -84,7 +84,7 @@ def test_no_ground_is_a_result_not_an_exception():
 
 def test_ged_mapper_follows_seed_000_steps():
     frame = synthetic.room_with_obstacles()
-    ged = GEDMapper(frame.rig, reference="left", equalize=False, matcher="sad_integer").compute(frame.left, frame.right)
+    ged = GEDMapper.as_published(frame.rig, reference="left", equalize=False, matcher="sad_integer").compute(frame.left, frame.right)
     # The same steps by hand with the foundation functions.
     from stereors import disparity_to_depth, sad_disparity, sobel_edges
 
@@ -102,6 +102,11 @@ def test_ged_right_reference_is_the_mirrored_pair():
     right = GEDMapper(frame.rig, reference="right").compute(frame.left, frame.right)
     mirrored = GEDMapper(frame.rig, reference="left").compute(frame.right[:, ::-1].copy(), frame.left[:, ::-1].copy())
     np.testing.assert_array_equal(right.disparity, mirrored.disparity[:, ::-1])
+    np.testing.assert_array_equal(right.measured, mirrored.measured[:, ::-1])
+    # Sobel thinning keeps the left one of two equal maxima, so mirrored edges may move by a
+    # pixel: with the plain minimum the cells are still the same.
+    right = GEDMapper.as_published(frame.rig, reference="right").compute(frame.left, frame.right)
+    mirrored = GEDMapper.as_published(frame.rig, reference="left").compute(frame.right[:, ::-1].copy(), frame.left[:, ::-1].copy())
     np.testing.assert_array_equal(right.min_depth, mirrored.min_depth[:, ::-1])
 
 

@@ -17,14 +17,15 @@ import numpy as np
 
 from . import _core
 from ._io import write_image
-from ._validate import flag, integer, odd_block, positive_finite, positive_int
+from ._validate import flag, integer, odd_block, positive_finite, positive_int, real
 from .calibration import Rectifier, StereoCalibration
 from .depth import disparity_to_depth
 from .disparity_filter import bilateral_smooth, wls_filter
 from .edges import sobel_edges
+from .ged_cells import cell_low_percentile, search_reach
 from .grid import edge_depth, grid_reduce
 from .ground import FREE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
-from .matchers import get_matcher, left_right_check, right_disparity
+from .matchers import drop_speckles, get_matcher, left_right_check, right_disparity
 from .rig import StereoRig
 from .visualize import draw_grid
 
@@ -54,9 +55,11 @@ class GEDMap:
     coverage : numpy.ndarray
         float64 (rows, cols): fraction of the cell's pixels with a valid disparity.
     measured : numpy.ndarray
-        bool (rows, cols): coverage >= 0.5. A cell with less (e.g. over the
+        bool (rows, cols): the matcher's search reaches at least half of the cell (not the
         ``num_disparities + block_size // 2`` image columns on the side of the reference view
-        that the other camera cannot see) is mostly blind: ``far`` there says little.
+        that the other camera cannot see, :func:`stereors.ged_cells.search_reach`). An
+        unmeasured cell is blind: ``far`` there says nothing. A measured cell's ``far`` means
+        no edge depth survived the matching and its filters.
     ground : GroundFit or None
         The ground-plane fit when the mapper removes the floor, else None.
     """
@@ -103,6 +106,12 @@ def _gray(image: Any, name: str) -> np.ndarray:
 class GEDMapper:
     """Seed 000's GED map of a stereo pair.
 
+    The defaults are the settings measured best on real scenes (bench/accuracy_real.py over
+    Middlebury, ETH3D and KITTI pairs): the semi-global matcher with a 5 px window, a 1 px
+    left-right check, small speckles dropped, and the cell value a robust low percentile of
+    the cell's edge depths. :meth:`as_published` gives seed 000's own settings (SAD 25 px,
+    plain minimum), :meth:`for_robot` a mounted camera's with the floor removed.
+
     Parameters
     ----------
     rig : StereoRig or StereoCalibration
@@ -111,7 +120,7 @@ class GEDMapper:
     num_disparities : int
         Disparities searched (the paper's 48: nearest measurable depth f B / 48).
     block_size : int
-        Odd matching window side, pixels (the paper's 25).
+        Odd matching window side, pixels (5; the paper's SAD used 25).
     rows, cols : int
         Grid size (5 x 5).
     far : float
@@ -123,14 +132,26 @@ class GEDMapper:
         the right image's edges; with ``"right"`` the disparity is computed for the right view
         (matching the mirrored pair), so its edges and depths line up pixel for pixel.
     matcher : str
-        A name from :data:`stereors.matchers.MATCHERS`: ``"sad"`` (default: the paper's SAD,
-        refined to sub-pixel; at 2 m one whole pixel is 13 cm), ``"sad_integer"`` (the paper's
-        whole pixels), ``"cv2_bm"``, ``"cv2_sgbm"``, or any registered one.
+        A name from :data:`stereors.matchers.MATCHERS`: ``"stereors_sgbm"`` (default:
+        :class:`stereors.StereoSGBM`, 3-way, P1 = 8 b^2, P2 = 32 b^2), ``"sad"`` (the paper's
+        SAD, refined to sub-pixel), ``"sad_integer"`` (the paper's whole pixels),
+        ``"cv2_bm"``, ``"cv2_sgbm"``, or any registered one.
     min_edge_pixels : int
-        The cell value is the ``min_edge_pixels``-th smallest edge depth of the cell: 1 is the
-        paper's plain minimum; larger values ignore up to ``min_edge_pixels - 1`` isolated
-        outliers (mismatched pixels) at the cost of reporting a cell whose obstacle shows
-        fewer edge pixels than that as ``far``.
+        The cell value is never below the ``min_edge_pixels``-th smallest edge depth of the
+        cell (3): 1 with ``cell_percentile=0`` is the paper's plain minimum; larger values
+        ignore up to ``min_edge_pixels - 1`` isolated outliers (mismatched pixels) at the
+        cost of reporting a cell whose obstacle shows fewer edge pixels than that as ``far``.
+    cell_percentile : float
+        The cell value is this percentile (0-100) of the cell's edge depths nearer than
+        ``far`` (1: the nearest surface decides as long as it shows 1 % of the cell's edges),
+        :func:`stereors.ged_cells.cell_low_percentile`; 0 is the ``min_edge_pixels``-th
+        smallest.
+    speckle_size : int
+        Disparity blobs of at most this many pixels (differing by at most
+        ``speckle_range`` px inside) are dropped before the depths (100; 0 keeps them):
+        small islands of a wrong disparity, :func:`stereors.matchers.drop_speckles`.
+    speckle_range : float
+        Largest disparity step inside one blob, pixels (1).
     edge_threshold : float, optional
         Sobel threshold in MATLAB's units (``None``: MATLAB's automatic one).
     ground : {"keep", "remove"} or GroundPlane
@@ -149,7 +170,7 @@ class GEDMapper:
         Seed 002's edge-aware WLS post-filter of the disparity, guided by the reference image
         (off, as in the paper); it fills holes, so cells become "measured" where it reaches.
     lr_check : float, optional
-        Left-right consistency tolerance, pixels (``None``, the paper: no check). With it the
+        Left-right consistency tolerance, pixels (1; ``None``, the paper: no check). With it the
         other view's disparity is computed too and reference disparities it does not confirm
         are dropped: mismatches and the pixels a wide window drags across a depth edge,
         which otherwise become the minimum of a cell (the GED takes the nearest value).
@@ -168,18 +189,21 @@ class GEDMapper:
         rig: StereoRig | StereoCalibration,
         *,
         num_disparities: int = 48,
-        block_size: int = 25,
+        block_size: int = 5,
         rows: int = 5,
         cols: int = 5,
         far: float = 5.0,
         equalize: bool = True,
         reference: str = "right",
-        matcher: str = "sad",
-        min_edge_pixels: int = 1,
+        matcher: str = "stereors_sgbm",
+        min_edge_pixels: int = 3,
+        cell_percentile: float = 1.0,
+        speckle_size: int = 100,
+        speckle_range: float = 1.0,
         edge_threshold: float | None = None,
         ground: str | GroundPlane = "keep",
         ground_tolerance: float = 1.5,
-        lr_check: float | None = None,
+        lr_check: float | None = 1.0,
         bilateral: bool = False,
         wls: bool = False,
     ) -> None:
@@ -203,6 +227,13 @@ class GEDMapper:
         self._match = get_matcher(matcher)
         self.matcher = matcher
         self.min_edge_pixels = positive_int(min_edge_pixels, "min_edge_pixels")
+        self.cell_percentile = real(cell_percentile, "cell_percentile")
+        if not 0 <= self.cell_percentile <= 100:
+            raise ValueError(f"cell_percentile must be from 0 to 100, got {self.cell_percentile}")
+        self.speckle_size = integer(speckle_size, "speckle_size")
+        if self.speckle_size < 0:
+            raise ValueError(f"speckle_size must be >= 0 pixels, got {self.speckle_size}")
+        self.speckle_range = positive_finite(speckle_range, "speckle_range")
         if edge_threshold is not None:
             t = positive_finite(edge_threshold, "edge_threshold") if edge_threshold != 0 else 0.0
             self.edge_threshold: float | None = t
@@ -215,6 +246,17 @@ class GEDMapper:
         self.lr_check = None if lr_check is None else positive_finite(lr_check, "lr_check")
         self.bilateral = flag(bilateral, "bilateral")
         self.wls = flag(wls, "wls")
+
+    @classmethod
+    def as_published(cls, rig: StereoRig | StereoCalibration, **options: Any) -> GEDMapper:
+        """Seed 000's GED exactly as published: SAD over 48 disparities with a 25 px block
+        (refined to sub-pixel), no left-right check, no speckle filter, the plain per-cell
+        minimum of the edge depths. ``options`` override any of them."""
+        settings: dict[str, Any] = dict(
+            matcher="sad", block_size=25, lr_check=None, speckle_size=0, cell_percentile=0.0, min_edge_pixels=1
+        )
+        settings.update(options)
+        return cls(rig, **settings)
 
     @classmethod
     def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, **options: Any) -> GEDMapper:
@@ -266,6 +308,8 @@ class GEDMapper:
         if self.bilateral:
             left_g, right_g = bilateral_smooth(left_g), bilateral_smooth(right_g)
         disparity = self._disparity(left_g, right_g)
+        if self.speckle_size > 0:
+            disparity = drop_speckles(disparity, self.speckle_size, self.speckle_range)
         if self.wls:
             disparity = wls_filter(disparity, reference)
         depth = disparity_to_depth(disparity, self.rig)
@@ -282,7 +326,10 @@ class GEDMapper:
         ed = edge_depth(depth, edges, far=self.far)
         if self.rows > ed.shape[0] or self.cols > ed.shape[1]:
             raise ValueError(f"a {self.rows} x {self.cols} grid does not fit in images of shape {ed.shape}")
-        if self.min_edge_pixels == 1:
+        if self.cell_percentile > 0:
+            cells = cell_low_percentile(ed, self.rows, self.cols, percentile=self.cell_percentile,
+                                        min_pixels=self.min_edge_pixels, far=self.far)
+        elif self.min_edge_pixels == 1:
             cells = grid_reduce(ed, self.rows, self.cols, reduce="min")
         else:
             cells = _core.grid_kth_smallest(ed, self.rows, self.cols, self.min_edge_pixels)
@@ -302,6 +349,8 @@ class GEDMapper:
             image=reference,
             far=self.far,
             coverage=coverage,
-            measured=coverage >= 0.5,
+            measured=np.broadcast_to(
+                search_reach(w, self.cols, num_disparities=self.num_disparities, block_size=self.block_size,
+                             reference=self.reference), (self.rows, self.cols)).copy(),
             ground=ground_fit,
         )
