@@ -12,8 +12,9 @@ saying so, e.g. ``dense`` before the dense matcher exists):
   (near / middle / far thirds of the scene's true depth range);
 * GED (reference left, the data sets' truth view): per 5 x 5 cell the truth is the 1st
   percentile (and, second figure, the minimum) of the true depth over the map's Sobel edge
-  pixels of the cell; a cell passes within max(5 %, one disparity pixel's depth step); the
-  worst cell; cells the map reports unmeasured are counted and listed;
+  pixels of the cell that the search reaches (x >= num_disparities + block_size // 2); a
+  cell passes within max(5 %, one disparity pixel's depth step); the worst cell; cells the
+  map reports unmeasured are counted and listed (and flagged if not search-limited);
 * point cloud: of the pixels with truth that the matcher reconstructs, the share whose 3-D
   point is within 2 % (of the true range) of the true point at the same pixel.
 
@@ -133,6 +134,7 @@ def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
     fb = scene.rig.focal_px * scene.rig.baseline
     score = GEDScore()
     h, w = zt_img.shape
+    blind = mapper.num_disparities + mapper.block_size // 2
     reach = search_reach(w, mapper.cols, num_disparities=mapper.num_disparities, block_size=mapper.block_size,
                          reference=mapper.reference)
     for r, c, ys, xs in cell_slices(h, w, mapper.rows, mapper.cols):
@@ -143,7 +145,10 @@ def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
         if not ged.measured[r, c]:
             score.unmeasured.append((r, c))
             continue
-        truth = zt_img[ys, xs][ged.edges[ys, xs] & np.isfinite(zt_img[ys, xs])]
+        # Truth over the cell's edge pixels that the search reaches (the columns of the left
+        # view's blind strip have no depth for any matcher with this range).
+        seen = np.arange(xs.start, xs.stop) >= blind
+        truth = zt_img[ys, xs][ged.edges[ys, xs] & np.isfinite(zt_img[ys, xs]) & seen[None, :]]
         if truth.size == 0:
             score.no_truth += 1
             continue

@@ -70,9 +70,12 @@ def _seed000_rig(width: int, height: int) -> StereoRig:
 def _ged(args: argparse.Namespace) -> int:
     left, right = _read_pair(args)
     rig: Any = read_rig(args.rig) if args.rig else _seed000_rig(left.shape[1], left.shape[0])
-    mapper = GEDMapper(rig, num_disparities=args.num_disparities, block_size=args.block_size, rows=args.rows,
-                       cols=args.cols, far=args.far, reference=args.reference, matcher=args.matcher,
-                       min_edge_pixels=args.min_edge_pixels, ground=args.ground)
+    # Options left out take GEDMapper's defaults (the settings measured on real scenes).
+    given = {k: getattr(args, k) for k in ("block_size", "matcher", "min_edge_pixels", "cell_percentile") if getattr(args, k) is not None}
+    if args.lr_check is not None:
+        given["lr_check"] = None if args.lr_check == 0 else args.lr_check
+    mapper = GEDMapper(rig, num_disparities=args.num_disparities, rows=args.rows, cols=args.cols, far=args.far,
+                       reference=args.reference, ground=args.ground, **given)
     ged = mapper.compute(left, right)
     out = Path(args.output)
     ged.plot(out / "ged_grid.png")
@@ -81,7 +84,7 @@ def _ged(args: argparse.Namespace) -> int:
     print(f"GED map ({args.rows} x {args.cols}), nearest edge depth per cell in metres ('far' = none within {args.far} m):")
     for row, seen in zip(ged.min_depth, ged.measured):
         print("  " + " ".join((f"{v:6.2f}" if v < args.far else "   far") + (" " if s else "?") for v, s in zip(row, seen)))
-    print("  (? = under half the cell has a disparity)")
+    print("  (? = the matcher's search does not reach this cell)")
     print(f"pictures written to {out.resolve()}: ged_grid.png, disparity.png, edges.png")
     return 0
 
@@ -129,13 +132,16 @@ def add_map_commands(sub: Any) -> None:
     ged.add_argument("--rig", help="calibration file or rig YAML (default: seed 000's 320x240 rig scaled to the image)")
     ged.add_argument("-o", "--output", default="stereors-ged", help="output folder (default: %(default)s)")
     ged.add_argument("--num-disparities", type=int, default=48)
-    ged.add_argument("--block-size", type=int, default=25)
+    ged.add_argument("--block-size", type=int, default=None, help="matching window, pixels (default: 5)")
     ged.add_argument("--rows", type=int, default=5)
     ged.add_argument("--cols", type=int, default=5)
     ged.add_argument("--far", type=float, default=5.0, help="metres reported where nothing is found")
     ged.add_argument("--reference", choices=("right", "left"), default="right")
-    ged.add_argument("--matcher", choices=sorted(MATCHERS), default="sad")
-    ged.add_argument("--min-edge-pixels", type=int, default=1, help="robust cell minimum (1 = the paper's plain minimum)")
+    ged.add_argument("--matcher", choices=sorted(MATCHERS), default=None, help="default: stereors_sgbm (the paper: sad)")
+    ged.add_argument("--min-edge-pixels", type=int, default=None, help="fewest edge pixels that make an obstacle (default: 3)")
+    ged.add_argument("--cell-percentile", type=float, default=None,
+                     help="cell value = this percentile of its edge depths (default: 1; 0 with --min-edge-pixels 1 = the paper's minimum)")
+    ged.add_argument("--lr-check", type=float, default=None, help="left-right check tolerance, pixels (default: 1; 0 = off)")
     ged.add_argument("--ground", choices=("keep", "remove"), default="keep", help="drop floor edges found by the ground plane")
     ged.set_defaults(func=_ged)
 

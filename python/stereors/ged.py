@@ -262,11 +262,12 @@ class GEDMapper:
     def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, **options: Any) -> GEDMapper:
         """The GED settings that meet issue 6's accuracy bar on the synthetic living room
         (every obstacle cell within 2 m inside 5 % of the truth, mean error under 1 cm, empty
-        cells ``far``): the paper's SAD matcher and 25 px block with a 1 px left-right check,
-        the floor removed with the plane of a camera ``camera_height`` metres above it tilted
-        down by ``pitch`` radians, a Sobel threshold of 0.02 (so the faint texture of an
-        obstacle's face counts, not only its outline) and the 3rd-smallest edge depth per cell.
-        ``options`` override any of them.
+        cells ``far``): the defaults measured on real scenes (semi-global matcher, 1 px
+        left-right check, speckles dropped, the 1st-percentile cell value, at least the 3rd
+        smallest edge depth), the floor removed with the plane of a camera ``camera_height``
+        metres above it tilted down by ``pitch`` radians, and a Sobel threshold of 0.02 (so
+        the faint texture of an obstacle's face counts, not only its outline). ``options``
+        override any of them.
         """
         plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
         settings: dict[str, Any] = dict(

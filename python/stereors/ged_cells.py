@@ -59,7 +59,7 @@ def cell_low_percentile(
     >>> ed = np.full((2, 200), 5.0, dtype=np.float32)
     >>> ed[0, :100] = np.linspace(1.0, 2.0, 100); ed[1, 0] = 0.2  # one outlier
     >>> cell_low_percentile(ed, 1, 1, percentile=1.0, min_pixels=2, far=5.0).round(3)
-    array([[1.01]])
+    array([[1.]])
     """
     ed = array_2d(edge_depth, "edge_depth", (np.float32, np.float64))
     r, c = positive_int(rows, "rows"), positive_int(cols, "cols")

@@ -1,0 +1,115 @@
+"""Accuracy on the real scenes of the shared data folder (Middlebury 2001-2014, ETH3D, KITTI)
+against their ground truth, with the default settings: the figures of bench/accuracy_real.py.
+
+The full set of 12 pairs at full size (about 25 s on 2 cores): no subset, no downsampling.
+Where the acceptance bar is not met, the test that states it is a strict xfail naming the
+measured gap, so it starts failing (and must be turned into a plain test) the day it is met.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+
+import accuracy_real as bench  # noqa: E402
+from real_scenes import load_real_scenes  # noqa: E402
+
+from stereors import GEDMapper  # noqa: E402
+from stereors.ged import _gray  # noqa: E402
+from stereors.matchers import MATCHERS  # noqa: E402
+
+RECOMMENDED_MATCHER = "stereors_sgbm"
+
+
+@pytest.fixture(scope="module")
+def scenes(test_data):
+    found = load_real_scenes(test_data)
+    if not found:
+        pytest.skip(f"no real stereo scenes with ground truth under {test_data}")
+    return found
+
+
+@pytest.fixture(scope="module")
+def ged_scores(scenes):
+    return {s.name: bench.ged_metrics(s, bench.mapper_for(s, None, {}))[0] for s in scenes}
+
+
+@pytest.fixture(scope="module")
+def depth_scores(scenes):
+    out = {}
+    for s in scenes:
+        d = MATCHERS[RECOMMENDED_MATCHER](_gray(s.left, "left"), _gray(s.right, "right"), s.num_disparities,
+                                          bench.block_for(RECOMMENDED_MATCHER))
+        out[s.name] = bench.depth_metrics(s, np.where(np.isfinite(d) & (d > 0), d, np.nan).astype(np.float32))
+    return out
+
+
+def test_every_real_scene_loads_with_its_calibration(scenes):
+    names = {s.name for s in scenes}
+    assert {"motorcycle", "terrace", "playground", "kitti_000046"} <= names
+    for s in scenes:
+        assert np.isfinite(s.truth).mean() > 0.05, s.name
+        if s.name == "motorcycle":
+            assert s.rig.doffs == pytest.approx(32.778)
+        # The truth warps the right image onto the left one best at the loader's scale, not
+        # at half or twice it: the data set's scale factor was read right.
+        ys, xs = np.nonzero(np.isfinite(s.truth))
+        left, right = _gray(s.left, "l").astype(float), _gray(s.right, "r").astype(float)
+
+        def warp_error(scale):
+            xr = np.rint(xs - scale * s.truth[ys, xs]).astype(int)
+            keep = xr >= 0
+            return np.abs(left[ys[keep], xs[keep]] - right[ys[keep], xr[keep]]).mean()
+
+        assert warp_error(1.0) < min(warp_error(0.5), warp_error(2.0)), s.name
+
+
+def test_ged_unmeasured_cells_are_only_those_the_search_cannot_reach(ged_scores):
+    for name, score in ged_scores.items():
+        assert set(score.unmeasured) == set(score.unreachable), name
+
+
+def test_ged_defaults_beat_the_published_settings(scenes, ged_scores):
+    published = {s.name: bench.ged_metrics(s, bench.mapper_for(s, None, {"preset": "published"}))[0] for s in scenes}
+    ours = sum(s.passed for s in ged_scores.values()) / sum(s.cells for s in ged_scores.values())
+    paper = sum(s.passed for s in published.values()) / sum(s.cells for s in published.values())
+    assert ours > paper + 0.05, (ours, paper)
+    assert max(max(s.errors) for s in ged_scores.values()) < max(max(s.errors) for s in published.values())
+
+
+@pytest.mark.xfail(strict=True, reason="measured gap: pooled 89.1 % (bar 90 %), KITTI 57.9 % and terrace 79.2 % "
+                   "(bar 80 % each), worst cell 105 % off (bar 25 %); see README, accuracy on real scenes")
+def test_ged_acceptance_on_real_scenes(ged_scores):
+    cells = sum(s.cells for s in ged_scores.values())
+    passed = sum(s.passed for s in ged_scores.values())
+    assert passed / cells >= 0.90
+    for name, s in ged_scores.items():
+        assert s.share >= 0.80, name
+        assert max(s.errors) <= 0.25, name
+
+
+@pytest.mark.xfail(strict=True, reason="measured gap: pooled 89.1 % of the scored pixels within 1 px (bar 90 %); "
+                   "every scene >= 79.9 % (bar 75 %) holds")
+def test_depth_acceptance_on_real_scenes(depth_scores):
+    pixels = sum(m["pixels"] for m in depth_scores.values())
+    within = sum(m["1px"] * m["pixels"] for m in depth_scores.values())
+    assert within / pixels >= 0.90
+
+
+def test_depth_every_scene_within_one_pixel(depth_scores):
+    for name, m in depth_scores.items():
+        assert m["1px"] >= 0.75, (name, m["1px"])
+
+
+def test_ged_default_mapper_is_the_one_measured(scenes):
+    # The bench measures GEDMapper's own defaults: only the range, reference and far are set.
+    s = scenes[0]
+    mapper = bench.mapper_for(s, None, {})
+    plain = GEDMapper(s.rig)
+    for name in ("matcher", "block_size", "lr_check", "cell_percentile", "min_edge_pixels", "speckle_size"):
+        assert getattr(mapper, name) == getattr(plain, name), name
