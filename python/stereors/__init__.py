@@ -68,6 +68,7 @@ _LAZY: dict[str, str] = {
     "register_matcher": "matching.registry",
     "RejectedView": "calibration",
     "RejectionReason": "calibration",
+    "read_dataset_calibration": "calibration",
     "reproject_image_to_3d": "kernels.depth",
     "resolve_matcher": "matching.registry",
     "sad_disparity": "matching.sad",
@@ -135,7 +136,7 @@ if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
         StereoMatcher_DISP_SHIFT,
     )
     from . import synthetic
-    from .calibration import CalibrationView, RectifiedPair, Rectifier, RejectedView, RejectionReason, StereoCalibration, calibrate_stereo, find_corners
+    from .calibration import CalibrationView, RectifiedPair, Rectifier, RejectedView, RejectionReason, StereoCalibration, calibrate_stereo, find_corners, read_dataset_calibration
     from .cv.postfilter import filterSpeckles, filter_speckles, getValidDisparityROI, get_valid_disparity_roi, validateDisparity, validate_disparity
     from .cv.stereo_bm import StereoBM, StereoBM_create
     from .cv.stereo_sgbm import StereoSGBM, StereoSGBM_MODE_HH, StereoSGBM_MODE_HH4, StereoSGBM_MODE_SGBM, StereoSGBM_MODE_SGBM_3WAY, StereoSGBM_create

@@ -34,6 +34,7 @@ from ._corners import SATURATION_LEVEL, SHARPNESS_SPACING_PX, find_corners, imag
 from ._rectify import RectifiedPair, Rectifier
 from ._result import StereoCalibration
 from ._views import CalibrationView, RejectedView, RejectionReason
+from .datasets import read_calib_txt, read_dataset_calibration, read_kitti_calib
 
 __all__ = [
     "SATURATION_LEVEL",
@@ -47,6 +48,9 @@ __all__ = [
     "calibrate_stereo",
     "find_corners",
     "image_sharpness",
+    "read_calib_txt",
+    "read_dataset_calibration",
+    "read_kitti_calib",
     "saturated_fraction",
     "subpixel_window",
 ]
