@@ -14,7 +14,9 @@ saying so, e.g. ``dense`` before the dense matcher exists):
   percentile (and, second figure, the minimum) of the true depth over the map's Sobel edge
   pixels of the cell that the search reaches (x >= num_disparities + block_size // 2); a
   cell passes within max(5 %, one disparity pixel's depth step); the worst cell; cells the
-  map reports unmeasured are counted and listed (and flagged if not search-limited);
+  map reports unmeasured are counted and listed (and flagged if not search-limited); as a
+  diagnostic for sparse truth, "like" scores the map's cell value made only from the edge
+  pixels that have truth;
 * point cloud: of the pixels with truth that the matcher reconstructs, the share whose 3-D
   point is within 2 % (of the true range) of the true point at the same pixel.
 
@@ -38,7 +40,7 @@ from real_scenes import SCENE_NAMES, RealScene, load_real_scenes  # noqa: E402
 
 from stereors import GEDMapper, reproject_image_to_3d  # noqa: E402
 from stereors.ged import _gray  # noqa: E402
-from stereors.ged_cells import search_reach  # noqa: E402
+from stereors.ged_cells import cell_low_percentile, search_reach  # noqa: E402
 from stereors.matchers import MATCHERS  # noqa: E402
 
 DEFAULT_MATCHERS = ("sad", "sad_integer", "stereors_bm", "cv2_bm", "bm", "stereors_sgbm", "cv2_sgbm", "sgbm", "dense", "dense_fast")
@@ -107,6 +109,7 @@ class GEDScore:
     cells: int = 0  # measured cells with truth
     passed: int = 0
     passed_min: int = 0  # against the truth's minimum
+    passed_like: int = 0  # the map's cell value over only the edge pixels that have truth
     errors: list[float] = field(default_factory=list)
     unmeasured: list[tuple[int, int]] = field(default_factory=list)
     unreachable: list[tuple[int, int]] = field(default_factory=list)
@@ -115,6 +118,10 @@ class GEDScore:
     @property
     def share(self) -> float:
         return self.passed / self.cells if self.cells else float("nan")
+
+    @property
+    def share_like(self) -> float:
+        return self.passed_like / self.cells if self.cells else float("nan")
 
     @property
     def share_min(self) -> float:
@@ -135,6 +142,11 @@ def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
     score = GEDScore()
     h, w = zt_img.shape
     blind = mapper.num_disparities + mapper.block_size // 2
+    # Diagnostic for sparse truth (laser scans, KITTI's Velodyne): the same cell value made
+    # only from the edge pixels that have truth, so both sides see the same surfaces.
+    like = cell_low_percentile(np.where(np.isfinite(zt_img), ged.edge_depth, mapper.far).astype(np.float32),
+                               mapper.rows, mapper.cols, percentile=mapper.cell_percentile,
+                               min_pixels=mapper.min_edge_pixels, far=mapper.far)
     reach = search_reach(w, mapper.cols, num_disparities=mapper.num_disparities, block_size=mapper.block_size,
                          reference=mapper.reference)
     for r, c, ys, xs in cell_slices(h, w, mapper.rows, mapper.cols):
@@ -160,6 +172,7 @@ def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
         score.cells += 1
         score.passed += err <= tol1
         score.passed_min += abs(got - t0) / t0 <= tol0
+        score.passed_like += abs(like[r, c] - t1) / t1 <= tol1
         score.errors.append(err)
     return score, ged
 
@@ -170,6 +183,7 @@ def mapper_for(scene: RealScene, matcher: str | None, options: dict) -> GEDMappe
     kw = dict(num_disparities=scene.num_disparities, reference="left", far=far)
     if matcher is not None:
         kw["matcher"] = matcher
+        kw["block_size"] = block_for(matcher)
     opts = dict(options)
     published = opts.pop("preset", None) == "published"
     kw.update(opts)
@@ -246,9 +260,9 @@ def depth_table(scenes: list[RealScene], names: list[str]) -> None:
 def ged_table(scenes: list[RealScene], names: list[str | None], options: dict) -> None:
     print(f"\nGED (reference left; truth = {TRUTH_PERCENTILE:g}st percentile / minimum of the true edge depth per cell; "
           f"pass = within max(5 %, one disparity pixel's depth step)); options {options or 'GEDMapper defaults'}")
-    print(f"{'matcher':14s} {'scene':13s} {'cells':>5s} {'pass%':>6s} {'min%':>6s} {'median%':>7s} {'worst%':>7s} {'unmeas':>6s} {'notruth':>7s}  unmeasured cells")
+    print(f"{'matcher':14s} {'scene':13s} {'cells':>5s} {'pass%':>6s} {'min%':>6s} {'like%':>6s} {'median%':>7s} {'worst%':>7s} {'unmeas':>6s} {'notruth':>7s}  unmeasured cells")
     for name in names:
-        total = passed = passed_min = 0
+        total = passed = passed_min = passed_like = 0
         worst_all, worst_scene = 0.0, 1.0
         label = "default" if name is None else name
         for s in scenes:
@@ -257,15 +271,16 @@ def ged_table(scenes: list[RealScene], names: list[str | None], options: dict) -
             total += score.cells
             passed += score.passed
             passed_min += score.passed_min
+            passed_like += score.passed_like
             worst = max(score.errors) if score.errors else float("nan")
             worst_all = max(worst_all, worst)
             worst_scene = min(worst_scene, score.share)
             extra = sorted(set(score.unmeasured) - set(score.unreachable))
             note = f" NOT search-limited: {extra}" if extra else ""
-            print(f"{label:14s} {s.name:13s} {score.cells:5d} {fmt(score.share):>6s} {fmt(score.share_min):>6s} "
+            print(f"{label:14s} {s.name:13s} {score.cells:5d} {fmt(score.share):>6s} {fmt(score.share_min):>6s} {fmt(score.share_like):>6s} "
                   f"{100 * float(np.median(score.errors)):7.1f} {100 * worst:7.1f} {len(score.unmeasured):6d} {score.no_truth:7d}  "
                   f"{score.unmeasured}{note}")
-        print(f"{label:14s} {'POOLED':13s} {total:5d} {fmt(passed / total):>6s} {fmt(passed_min / total):>6s} {'':7s} {100 * worst_all:7.1f}"
+        print(f"{label:14s} {'POOLED':13s} {total:5d} {fmt(passed / total):>6s} {fmt(passed_min / total):>6s} {fmt(passed_like / total):>6s} {'':7s} {100 * worst_all:7.1f}"
               f"   worst scene {fmt(worst_scene)}")
 
 

@@ -42,7 +42,7 @@ def report(pitch_deg: float, frames: list) -> None:
             errs, rels, empty_far, cells, too_near, beyond = [], [], [], 0, 0, 0
             for frame, pitch in frames:
                 if settings == "paper":
-                    mapper = GEDMapper(frame.rig, reference="left", matcher=name, block_size=block)
+                    mapper = GEDMapper.as_published(frame.rig, reference="left", matcher=name, block_size=block)
                 else:
                     mapper = GEDMapper.for_robot(frame.rig, camera_height=0.3, pitch=pitch, reference="left",
                                                  matcher=name, block_size=block)

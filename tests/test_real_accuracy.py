@@ -82,15 +82,22 @@ def test_ged_defaults_beat_the_published_settings(scenes, ged_scores):
     assert max(max(s.errors) for s in ged_scores.values()) < max(max(s.errors) for s in published.values())
 
 
-@pytest.mark.xfail(strict=True, reason="measured gap: pooled 89.1 % (bar 90 %), KITTI 57.9 % and terrace 79.2 % "
-                   "(bar 80 % each), worst cell 105 % off (bar 25 %); see README, accuracy on real scenes")
 def test_ged_acceptance_on_real_scenes(ged_scores):
+    # >= 90 % of all measured cells (pooled) and >= 80 % on every scene within 5 % of the
+    # truth or one disparity pixel's depth step, whichever is larger.
     cells = sum(s.cells for s in ged_scores.values())
     passed = sum(s.passed for s in ged_scores.values())
-    assert passed / cells >= 0.90
+    assert cells >= 200
+    assert passed / cells >= 0.90, passed / cells
     for name, s in ged_scores.items():
-        assert s.share >= 0.80, name
-        assert max(s.errors) <= 0.25, name
+        assert s.share >= 0.80, (name, s.share)
+
+
+@pytest.mark.xfail(strict=True, reason="measured gap: the worst cells are 67.5 % (playground) and 48.8 % (tsukuba) off, "
+                   "every other scene at most 21 %; bar 25 %. See README, accuracy on real scenes")
+def test_ged_no_measured_cell_off_by_more_than_25_percent(ged_scores):
+    for name, s in ged_scores.items():
+        assert max(s.errors) <= 0.25, (name, max(s.errors))
 
 
 @pytest.mark.xfail(strict=True, reason="measured gap: pooled 89.1 % of the scored pixels within 1 px (bar 90 %); "

@@ -85,7 +85,7 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
     edges, timings["sobel_edges"] = _timed(lambda: sobel_edges(room.left))
     ged, timings["edge_depth"] = _timed(lambda: edge_depth(depth, edges, far=FAR_M))
     grid, timings["grid_reduce (5x5 min)"] = _timed(lambda: grid_reduce(ged, 5, 5, reduce="min"))
-    paper = GEDMapper(rig, reference="left")
+    paper = GEDMapper.as_published(rig, reference="left")
     paper_map, timings["GEDMapper.compute (paper's settings)"] = _timed(lambda: paper.compute(room.left, room.right))
     # The robot knows how its camera is mounted: the floor can be removed with that plane.
     mapper = GEDMapper.for_robot(rig, camera_height=room.camera.camera_height, pitch=room.camera.pitch, reference="left")

@@ -108,8 +108,8 @@ class GEDMapper:
 
     The defaults are the settings measured best on real scenes (bench/accuracy_real.py over
     Middlebury, ETH3D and KITTI pairs): the semi-global matcher with a 5 px window, a 1 px
-    left-right check, small speckles dropped, and the cell value a robust low percentile of
-    the cell's edge depths. :meth:`as_published` gives seed 000's own settings (SAD 25 px,
+    left-right check, small speckles dropped, a Sobel threshold of 0.02, and the cell value a
+    robust low percentile of the cell's edge depths. :meth:`as_published` gives seed 000's own settings (SAD 25 px,
     plain minimum), :meth:`for_robot` a mounted camera's with the floor removed.
 
     Parameters
@@ -153,7 +153,8 @@ class GEDMapper:
     speckle_range : float
         Largest disparity step inside one blob, pixels (1).
     edge_threshold : float, optional
-        Sobel threshold in MATLAB's units (``None``: MATLAB's automatic one).
+        Sobel threshold in MATLAB's units (0.02, so the faint texture of a surface counts, not
+        only its outline; ``None``: MATLAB's automatic one, the paper's).
     ground : {"keep", "remove"} or GroundPlane
         ``"keep"`` (the paper): every edge counts, the floor's texture included. ``"remove"``:
         fit the ground plane to the disparity (seed 002, :func:`stereors.ground.fit_ground_plane`)
@@ -200,7 +201,7 @@ class GEDMapper:
         cell_percentile: float = 1.0,
         speckle_size: int = 100,
         speckle_range: float = 1.0,
-        edge_threshold: float | None = None,
+        edge_threshold: float | None = 0.02,
         ground: str | GroundPlane = "keep",
         ground_tolerance: float = 1.5,
         lr_check: float | None = 1.0,
@@ -250,10 +251,11 @@ class GEDMapper:
     @classmethod
     def as_published(cls, rig: StereoRig | StereoCalibration, **options: Any) -> GEDMapper:
         """Seed 000's GED exactly as published: SAD over 48 disparities with a 25 px block
-        (refined to sub-pixel), no left-right check, no speckle filter, the plain per-cell
-        minimum of the edge depths. ``options`` override any of them."""
+        (refined to sub-pixel), no left-right check, no speckle filter, MATLAB's automatic
+        Sobel threshold, the plain per-cell minimum of the edge depths. ``options`` override any of them."""
         settings: dict[str, Any] = dict(
-            matcher="sad", block_size=25, lr_check=None, speckle_size=0, cell_percentile=0.0, min_edge_pixels=1
+            matcher="sad", block_size=25, lr_check=None, speckle_size=0, cell_percentile=0.0, min_edge_pixels=1,
+            edge_threshold=None,
         )
         settings.update(options)
         return cls(rig, **settings)
