@@ -56,3 +56,18 @@ def test_commands_reject_bad_files(table_files, tmp_path):
         main(["occupancy", str(d / "L.png"), str(d / "R.png"), "--rig", str(tmp_path / "rig.yaml"), "-o", str(tmp_path)])
     with pytest.raises(FileNotFoundError, match="rig file"):
         main(["occupancy", str(d / "L.png"), str(d / "R.png"), "--rig", str(tmp_path / "no.yaml"), "-o", str(tmp_path)])
+
+
+def test_ged_command_reads_a_data_sets_calib_txt(test_data, capsys, tmp_path):
+    # Middlebury 2014 Motorcycle with its calib.txt (baseline in mm, doffs 32.778 px): the
+    # printed cells are metres, between the scene's nearest and farthest true depths.
+    folder = test_data / "middlebury2014_trainingQ_motorcycle"
+    args = ["ged", str(folder / "im0.png"), str(folder / "im1.png"), "--rig", str(folder / "calib.txt"),
+            "--reference", "left", "--num-disparities", "80", "--far", "10", "-o", str(tmp_path)]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    cells = [float(v.rstrip("?")) for ln in out.splitlines() if ln.startswith("  ") and "." in ln
+             for v in ln.split() if v.rstrip("?").replace(".", "").isdigit()]
+    assert len(cells) >= 20
+    z_near, z_far = 999.421 * 0.193001 / (63.0 + 32.778), 999.421 * 0.193001 / (9.3 + 32.778)
+    assert all(z_near * 0.95 <= z <= z_far * 1.05 for z in cells), cells

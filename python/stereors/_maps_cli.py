@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +22,7 @@ import yaml  # type: ignore[import-untyped]
 from ._core import StereoError
 from ._io import write_image
 from .calibration import StereoCalibration
+from .calibration.datasets import read_dataset_calibration
 from .ged import GEDMapper
 from .matchers import MATCHERS
 from .occupancy import OccupancyGrid
@@ -32,7 +34,8 @@ __all__ = ["add_map_commands", "read_rig"]
 
 
 def read_rig(path: str | Path) -> StereoRig | StereoCalibration:
-    """A calibration file, or a YAML mapping of StereoRig's fields."""
+    """A calibration file, a data set's calibration (Middlebury / ETH3D ``calib.txt``, KITTI
+    ``calib_cam_to_cam.txt``), or a YAML mapping of StereoRig's fields (``doffs`` optional)."""
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"rig file {p} does not exist")
@@ -41,14 +44,17 @@ def read_rig(path: str | Path) -> StereoRig | StereoCalibration:
     except StereoError as exc:
         if "not a stereors calibration file" not in str(exc) and "FileStorage" not in str(exc):
             raise
+    text = p.read_text(errors="replace")
+    if re.search(r"^\s*(cam0\s*=|P_rect_02\s*:)", text, re.MULTILINE):
+        return read_dataset_calibration(p)
     try:
-        fields = yaml.safe_load(p.read_text())
+        fields = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ValueError(f"rig file {p} is neither a calibration nor a YAML rig: {exc}") from None
     names = ("focal_px", "baseline", "cx", "cy", "width", "height")
     if not isinstance(fields, dict) or any(n not in fields for n in names):
         raise ValueError(f"rig file {p} must be a calibration file or hold {', '.join(names)}")
-    return StereoRig(**{n: fields[n] for n in names})
+    return StereoRig(**{n: fields[n] for n in names}, doffs=fields.get("doffs", 0.0))
 
 
 def _read_pair(args: argparse.Namespace) -> tuple[np.ndarray, np.ndarray]:
