@@ -73,3 +73,19 @@ def test_bad_cell_arguments(kwargs, exc, name):
         cell_low_percentile(np.zeros((10, 10), np.int32))
     with pytest.raises(ValueError, match="reference"):
         search_reach(100, 2, num_disparities=16, block_size=5, reference="up")
+
+
+def test_ged_mapper_rejects_bad_cell_options():
+    from stereors import GEDMapper, StereoRig
+
+    rig = StereoRig(428.0, 0.07, 160.0, 120.0, 320, 240)
+    with pytest.raises(ValueError, match="cell_percentile"):
+        GEDMapper(rig, cell_percentile=-1.0)
+    with pytest.raises(TypeError, match="cell_percentile"):
+        GEDMapper(rig, cell_percentile="1")
+    with pytest.raises(ValueError, match="speckle_size"):
+        GEDMapper(rig, speckle_size=-5)
+    with pytest.raises(TypeError, match="speckle_size"):
+        GEDMapper(rig, speckle_size=1.5)
+    with pytest.raises(ValueError, match="speckle_range"):
+        GEDMapper(rig, speckle_range=0.0)

@@ -109,8 +109,9 @@ class GEDMapper:
     The defaults are the settings measured best on real scenes (bench/accuracy_real.py over
     Middlebury, ETH3D and KITTI pairs): the semi-global matcher with a 5 px window, a 1 px
     left-right check, small speckles dropped, a Sobel threshold of 0.02, and the cell value a
-    robust low percentile of the cell's edge depths. :meth:`as_published` gives seed 000's own settings (SAD 25 px,
-    plain minimum), :meth:`for_robot` a mounted camera's with the floor removed.
+    robust low percentile of the cell's edge depths. :meth:`as_published` gives seed 000's
+    own settings (SAD 25 px, plain minimum), :meth:`for_robot` a mounted camera's with the
+    floor removed.
 
     Parameters
     ----------
@@ -169,7 +170,7 @@ class GEDMapper:
         Seed 002's bilateral pre-smoothing of both images before matching (off, as in the paper).
     wls : bool
         Seed 002's edge-aware WLS post-filter of the disparity, guided by the reference image
-        (off, as in the paper); it fills holes, so cells become "measured" where it reaches.
+        (off, as in the paper); it fills holes.
     lr_check : float, optional
         Left-right consistency tolerance, pixels (1; ``None``, the paper: no check). With it the
         other view's disparity is computed too and reference disparities it does not confirm
