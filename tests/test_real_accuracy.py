@@ -1,7 +1,8 @@
 """Accuracy on the real scenes of the shared data folder (Middlebury 2001-2014, ETH3D, KITTI)
 against their ground truth, with the default settings: the figures of bench/accuracy_real.py.
 
-The full set of 12 pairs at full size (about 25 s on 2 cores): no subset, no downsampling.
+The full set of 12 pairs at full size (about a minute on 2 cores, the paper-settings comparison
+included): no subset, no downsampling.
 Where the acceptance bar is not met, the test that states it is a strict xfail naming the
 measured gap, so it starts failing (and must be turned into a plain test) the day it is met.
 """
