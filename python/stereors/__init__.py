@@ -9,7 +9,7 @@ Drop-in for cv2 (cv2's names and numbers): :class:`StereoBM` / :func:`StereoBM_c
 :func:`filterSpeckles`, :func:`validateDisparity`, :func:`getValidDisparityROI`.
 """
 
-from . import synthetic
+from . import sources, synthetic
 from ._core import StereoError
 from .calibration import (
     CalibrationView,
@@ -21,6 +21,7 @@ from .calibration import (
     calibrate_stereo,
     find_corners,
 )
+from .cloud import load_ply, point_cloud, save_ply
 from .depth import disparity_to_depth, reproject_image_to_3d
 from .disparity import sad_disparity
 from .disparity_filter import bilateral_smooth, wls_filter
@@ -111,7 +112,11 @@ __all__ = [
     "reproject_image_to_3d",
     "sad_disparity",
     "sobel_edges",
+    "sources",
     "synthetic",
+    "load_ply",
+    "point_cloud",
+    "save_ply",
     "validateDisparity",
     "validate_disparity",
 ]
