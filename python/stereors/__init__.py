@@ -55,6 +55,7 @@ from .stereo_sgbm import (
     StereoSGBM_MODE_SGBM_3WAY,
 )
 from .terrain import DistanceBin, TerrainMapper
+from .batch import run
 
 __version__ = "0.1.0"
 
@@ -117,6 +118,7 @@ __all__ = [
     "load_ply",
     "point_cloud",
     "save_ply",
+    "run",
     "validateDisparity",
     "validate_disparity",
 ]

@@ -31,6 +31,9 @@ def build_parser() -> argparse.ArgumentParser:
     from ._maps_cli import add_map_commands
 
     add_map_commands(sub)
+    from ._run_cli import add_run_command
+
+    add_run_command(sub)
     return parser
 
 
