@@ -166,8 +166,11 @@ def detect_blobs(
         patch = gray[y0:y1, x0:x1].astype(np.float64)
         inside = cv2.resize((labels[y:y + h, x:x + w] == i).astype(np.uint8), None, fx=1 / s, fy=1 / s,
                             interpolation=cv2.INTER_NEAREST) if s != 1.0 else (labels[y:y + h, x:x + w] == i)
-        top = float(np.median(patch[2:2 + inside.shape[0], 2:2 + inside.shape[1]][inside.astype(bool)])) \
-            if inside.any() else float(patch.max())
+        # The blob's offset in the patch: 2 px of margin, less where the image border cuts it.
+        oy, ox = int(math.floor(y / s)) - y0, int(math.floor(x / s)) - x0
+        region = patch[oy:oy + inside.shape[0], ox:ox + inside.shape[1]]
+        in_blob = inside.astype(bool)[:region.shape[0], :region.shape[1]]
+        top = float(np.median(region[in_blob])) if in_blob.any() else float(patch.max())
         if top - background < 10:
             continue
         frac = np.clip((patch - background) / (top - background), 0.0, 1.0)

@@ -32,6 +32,9 @@ class RunFolder:
         if self.root.exists() and not self.root.is_dir():
             raise StereoError(f"output {self.root} exists and is not a folder")
         self.root.mkdir(parents=True, exist_ok=True)
+        # A run killed mid-write leaves its temporary (never a half output file): drop them.
+        for tmp in self.root.rglob(".*.tmp"):
+            tmp.unlink(missing_ok=True)
         cfg_path = self.root / "run.json"
         clean = json.loads(_json(config))
         if cfg_path.is_file() and resume:
