@@ -41,7 +41,7 @@ def _timed(tmp: Path, tag: str, src, **kwargs) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=24)
+    ap.add_argument("--frames", type=int, default=48)
     ap.add_argument("--size", default="320x240")
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
@@ -70,7 +70,7 @@ def main() -> None:
     print(f"recording: {n} frames of {w}x{h} (PNG folder), pipeline disparity (sgbm, 64 disparities), "
           f"median of {args.repeats}")
     print(f"  serial                  {fps['serial']:6.2f} frames/s")
-    print(f"  --workers 2 (spawned)   {fps['workers2']:6.2f} frames/s   x{fps['workers2'] / fps['serial']:.2f} vs serial"
+    print(f"  --workers 2 (processes) {fps['workers2']:6.2f} frames/s   x{fps['workers2'] / fps['serial']:.2f} vs serial"
           "  (includes the pool's start-up)")
     print(f"  Dask LocalCluster(2)    {fps['dask2']:6.2f} frames/s   x{fps['dask2'] / fps['serial']:.2f} vs serial"
           f"  (cluster started once beforehand: {cluster_start:.1f} s)")

@@ -44,16 +44,26 @@ def segments(indices: Sequence[int], size: int) -> list[list[int]]:
     return out
 
 
+def _context() -> multiprocessing.context.BaseContext:
+    # Not plain fork: the parent may hold threads (rayon's, a progress bar's), which fork
+    # would copy mid-state. The fork server is a fresh single-threaded process that imports
+    # stereors once and forks each worker from there (and lives on for the next pool).
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["stereors.batch._execute"])
+        return ctx
+    return multiprocessing.get_context("spawn")
+
+
 class LocalPool:
-    """A process pool of ``workers`` (spawned: the parent may hold threads, which fork would
-    copy mid-state); ``restart`` replaces a pool a dead worker broke."""
+    """A process pool of ``workers``; ``restart`` replaces a pool a dead worker broke."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
         self.pool = self._new()
 
     def _new(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"))
+        return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=_context())
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
         return self.pool.submit(fn, *args)

@@ -16,8 +16,9 @@ __all__ = ["SyntheticSource", "synthetic"]
 
 
 def _default_path(n: int) -> list[tuple[float, float, float]]:
-    # Forward along the room's long axis, turning slowly left then back.
-    return [(0.1 * k, 0.0, math.radians(10.0) * math.sin(k / 3.0)) for k in range(n)]
+    # Back and forth over the first 1.2 m of the room's long axis (clear of every obstacle,
+    # however long the path), swaying 10 degrees left and right.
+    return [(0.6 - 0.6 * math.cos(k / 4.0), 0.0, math.radians(10.0) * math.sin(k / 3.0)) for k in range(n)]
 
 
 class SyntheticSource(StereoSource):
@@ -87,7 +88,7 @@ def synthetic(path: Sequence[Sequence[float]] | int = 8, *, width: int = 160, he
     ----------
     path : int or sequence of (x, y, yaw)
         Robot poses in the room, metres and radians; an int renders that many frames along
-        a default path (forward from the origin, swaying gently).
+        a default path (back and forth over 1.2 m from the origin, swaying gently).
     width, height : int
         Image size, pixels (the rig is :func:`stereors.synthetic.seed000_rig` of that size,
         available as ``.rig``).
@@ -98,7 +99,7 @@ def synthetic(path: Sequence[Sequence[float]] | int = 8, *, width: int = 160, he
     Examples
     --------
     >>> src = synthetic(2, width=64, height=48)
-    >>> [(f.index, f.left.shape, f.pose[0]) for f in src]
-    [(0, (48, 64), 0.0), (1, (48, 64), 0.1)]
+    >>> [(f.index, f.left.shape, round(f.pose[0], 3)) for f in src]
+    [(0, (48, 64), 0.0), (1, (48, 64), 0.019)]
     """
     return SyntheticSource(path, width=width, height=height, seed=seed, fps=fps, supersample=supersample, noise=noise)
