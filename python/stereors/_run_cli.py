@@ -11,6 +11,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import cv2
+
 from ._core import StereoError
 from .matchers import MATCHERS
 
@@ -50,6 +52,8 @@ def _run(args: argparse.Namespace) -> int:
         return 130
     except (StereoError, ValueError, TypeError, OSError) as exc:
         return _fail(str(exc))
+    except cv2.error as exc:  # OpenCV's own checks, e.g. of matcher settings
+        return _fail(f"OpenCV: {str(exc).strip().splitlines()[-1]}")
 
 
 def _run_checked(args: argparse.Namespace, run: Any, pipelines: Any, open_source: Any, mcap_cls: Any) -> int:

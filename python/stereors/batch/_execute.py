@@ -95,7 +95,7 @@ class DaskPool:
             self.client = Client(self.cluster)
         else:
             try:
-                self.client = Client(address, timeout="20s")
+                self.client = Client(address, timeout="10s")
             except (OSError, TimeoutError) as exc:
                 raise StereoError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
 

@@ -81,7 +81,7 @@ class McapResults:
     def _cloud(self, points: np.ndarray, colors: np.ndarray | None, stamp_ns: int, frame: str) -> Any:
         t = self._ts.types
         field = t["sensor_msgs/msg/PointField"]
-        f32 = field.FLOAT32
+        f32 = 7  # sensor_msgs/PointField FLOAT32
         fields = [field(name=n, offset=4 * k, datatype=f32, count=1) for k, n in enumerate("xyz")]
         n = len(points)
         if colors is not None:

@@ -33,7 +33,7 @@ def _resolve_rig(rig: Any, source: StereoSource) -> Any:
     if isinstance(rig, (str, os.PathLike)):
         from .._maps_cli import read_rig
 
-        return read_rig(rig)
+        return read_rig(os.fspath(rig))
     return rig
 
 
