@@ -277,3 +277,27 @@ def test_run_rejects_bad_arguments() -> None:
         stereors.run("disparity", src, workers=0)
     with pytest.raises(TypeError, match="takes no parameter max_range"):
         stereors.run("disparity", src, max_range=3.0)
+
+
+def test_calibration_rig_rectifies_every_frame(tmp_path: Path) -> None:
+    src = sources.synthetic(2, width=160, height=120)
+    r = src.rig
+    k = np.array([[r.focal_px, 0, r.cx], [0, r.focal_px, r.cy], [0, 0, 1.0]])
+    dist = np.array([[0.02, 0.0, 0.0, 0.0, 0.0]])
+    rot = cv2.Rodrigues(np.array([0.0, 0.004, 0.002]))[0]
+    t = np.array([[-r.baseline], [0.0], [0.0]])
+    r1, r2, p1, p2, q, roi1, roi2 = cv2.stereoRectify(k, dist, k, dist, r.size, rot, t, flags=cv2.CALIB_ZERO_DISPARITY, alpha=0)
+    calib = stereors.StereoCalibration(
+        image_size=r.size, pattern=(9, 6), square_size=1.0, K1=k, D1=dist, K2=k, D2=dist, R=rot, T=t,
+        E=np.zeros((3, 3)), F=np.zeros((3, 3)), R1=r1, R2=r2, P1=p1, P2=p2, Q=q, roi_left=tuple(roi1),
+        roi_right=tuple(roi2), rms_left=0.1, rms_right=0.1, rms=0.1,
+    )
+    path = calib.save(tmp_path / "calib.yaml")
+    assert main(["run", "disparity", "synthetic:2", "--rig", str(path), "-o", str(tmp_path / "o"), "--pictures",
+                 "--no-progress"]) == 0
+    rectifier = stereors.Rectifier(calib)
+    match = resolve_matcher("sgbm", num_disparities=64, block_size=5)
+    for f, got in zip(src, _read_all(tmp_path / "o")):
+        left, right = rectifier.rectify(f.left, f.right)
+        np.testing.assert_array_equal(got, match(_gray(left), _gray(right)))
+    assert len(list((tmp_path / "o" / "pictures").glob("*.png"))) == 2

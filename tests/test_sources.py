@@ -172,6 +172,10 @@ def test_bag_pairs_offset_topics_and_skips_a_dropped_frame(tmp_path: Path, pairs
         assert np.array_equal(f.left, pairs[k][0]) and np.array_equal(f.right, pairs[k][1])
     assert len(src.notes) == 1 and "1 image(s) on /stereo/left/image_raw had no partner within 5 ms" in src.notes[0]
     assert "1700000000.223457" in src.notes[0]
+    # A slice reads only its stretch of the bag and still pairs the same images.
+    part = list(src.frames(1, 3))
+    assert [f.index for f in part] == [1, 2]
+    assert all(np.array_equal(a.right, b.right) and a.stamp_ns == b.stamp_ns for a, b in zip(part, frames[1:]))
     # A tolerance below the offset pairs nothing: a clear error.
     with pytest.raises(StereoError, match="no pair of"):
         sources.bag(path, LEFT_TOPIC, RIGHT_TOPIC, tolerance=0.001)

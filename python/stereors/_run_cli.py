@@ -19,7 +19,7 @@ from .matchers import MATCHERS
 __all__ = ["add_run_command"]
 
 # Command-line option -> pipeline parameter; each pipeline takes the ones in its PARAMS.
-_OPTIONS = ("matcher", "num_disparities", "block_size", "format", "max_depth", "camera_height", "pitch",
+_OPTIONS = ("matcher", "num_disparities", "block_size", "format", "pictures", "max_depth", "camera_height", "pitch",
             "resolution", "max_range", "map_size", "min_range", "turret_height", "rows", "cols", "far", "module")
 
 
@@ -119,6 +119,7 @@ def add_run_command(sub: Any) -> None:
     p.add_argument("--num-disparities", type=int)
     p.add_argument("--block-size", type=int)
     p.add_argument("--format", choices=("png", "npy"), help="disparity/depth files: 16-bit PNG (default) or float32 .npy")
+    p.add_argument("--pictures", action="store_const", const=True, help="disparity / depth: also colour-coded disparity PNGs")
     p.add_argument("--max-depth", type=float, help="cloud: farthest point kept, metres")
     p.add_argument("--camera-height", type=float, help="occupancy: metres above the floor (with --pitch)")
     p.add_argument("--pitch", type=float, help="occupancy / terrain: downward tilt, degrees")

@@ -101,7 +101,7 @@ class DisparityStep(Step):
 
     name = "disparity"
     needs_rig = False
-    PARAMS = {"matcher": "sgbm", "num_disparities": 64, "block_size": 5, "format": "png"}
+    PARAMS = {"matcher": "sgbm", "num_disparities": 64, "block_size": 5, "format": "png", "pictures": False}
 
     def __init__(self, rig: Any, params: dict[str, Any]) -> None:
         super().__init__(rig, params)
@@ -127,13 +127,24 @@ class DisparityStep(Step):
         ok = np.isfinite(d)
         return {"valid": round(float(ok.mean()), 6), "median_disparity": round(float(np.median(d[ok])), 4) if ok.any() else ""}
 
+    def picture(self, frame: Frame, d: np.ndarray, files: dict[str, bytes]) -> dict[str, bytes]:
+        """With ``pictures``: the colour-coded disparity too (near warm, invalid black)."""
+        if self.params["pictures"]:
+            from ..visualize import colorize_disparity
+
+            ok, buf = cv2.imencode(".png", colorize_disparity(d, max_disparity=float(self.params["num_disparities"])))
+            if ok:
+                files[f"pictures/{frame.index:06d}.png"] = buf.tobytes()
+        return files
+
     def process(self, frame: Frame) -> FrameResult:
         d, _, _ = self.disparity(frame)
         ext, data = self.encode(d)
-        return self.result(frame, self.stats(d), {f"disparity/{frame.index:06d}.{ext}": data}, {"disparity": d})
+        files = self.picture(frame, d, {f"disparity/{frame.index:06d}.{ext}": data})
+        return self.result(frame, self.stats(d), files, {"disparity": d})
 
     def load(self, folder: Path, paths: list[str]) -> dict[str, Any]:
-        return {"disparity": read_disparity(folder / paths[0])}
+        return {"disparity": read_disparity(folder / next(p for p in paths if p.startswith("disparity/")))}
 
 
 def read_disparity(path: str | Path) -> np.ndarray:
@@ -175,10 +186,10 @@ class DepthStep(DisparityStep):
             name, data = f"depth/{frame.index:06d}.png", encode_png16(mm, {DEPTH_KEY: "1000", "stereors:unit": "metre"})
         ok = np.isfinite(z)
         row = {"valid": round(float(ok.mean()), 6), "median_depth": round(float(np.median(z[ok])), 4) if ok.any() else ""}
-        return self.result(frame, row, {name: data}, {"depth": z, "disparity": d})
+        return self.result(frame, row, self.picture(frame, d, {name: data}), {"depth": z, "disparity": d})
 
     def load(self, folder: Path, paths: list[str]) -> dict[str, Any]:
-        return {"depth": read_depth(folder / paths[0])}
+        return {"depth": read_depth(folder / next(p for p in paths if p.startswith("depth/")))}
 
 
 class CloudStep(DisparityStep):

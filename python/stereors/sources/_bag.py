@@ -4,6 +4,7 @@ their CameraInfo topics when the bag has them."""
 
 from __future__ import annotations
 
+import bisect
 import os
 import posixpath
 from pathlib import Path
@@ -103,9 +104,11 @@ class BagSource(StereoSource):
                 if info.msgtype not in _IMAGE_TYPES:
                     raise StereoError(f"{side} topic {topic!r} carries {info.msgtype}, not sensor_msgs/Image or CompressedImage")
             stamps: dict[str, list[int]] = {left_topic: [], right_topic: []}
+            logged: dict[str, list[int]] = {left_topic: [], right_topic: []}
             conns = [c for c in reader.connections if c.topic in stamps]
-            for conn, _, raw in reader.messages(connections=conns):
+            for conn, t, raw in reader.messages(connections=conns):
                 stamps[conn.topic].append(_stamp_ns(reader.deserialize(raw, conn.msgtype)))
+                logged[conn.topic].append(t)
             self._rig, why = self._read_rig(reader, left_info, right_info)
         finally:
             reader.close()
@@ -114,6 +117,8 @@ class BagSource(StereoSource):
                 raise StereoError(f"topic {topic!r}: header stamps go backwards; cannot pair by stamp")
         pairs, lost_l, lost_r = pair_stamps(stamps[left_topic], stamps[right_topic], int(round(self.tolerance * 1e9)))
         self.pairs = pairs
+        # Log times of each topic's messages (increasing), so a slice reads only its stretch of the bag.
+        self._logged = (logged[left_topic], logged[right_topic])
         self.stamps = [stamps[left_topic][i] for i, _ in pairs]
         for topic, lost in ((left_topic, lost_l), (right_topic, lost_r)):
             if lost:
@@ -166,12 +171,15 @@ class BagSource(StereoSource):
             return
         by_side = [{p[s]: k for k, p in enumerate(self.pairs) if k in need} for s in (0, 1)]
         side_of = {self.left_topic: 0, self.right_topic: 1}
-        count = [0, 0]
+        first = min(self._logged[s][o] for s in (0, 1) for o in by_side[s])
+        last = max(self._logged[s][o] for s in (0, 1) for o in by_side[s])
+        # Ordinals count from the bag's start: the messages before ``first`` are not read.
+        count = [bisect.bisect_left(self._logged[s], first) for s in (0, 1)]
         pending: dict[int, list[Any]] = {}
         reader = _open(self.path)
         try:
             conns = [c for c in reader.connections if c.topic in side_of]
-            for conn, _, raw in reader.messages(connections=conns):
+            for conn, _, raw in reader.messages(connections=conns, start=first, stop=last + 1):
                 s = side_of[conn.topic]
                 ordinal, count[s] = count[s], count[s] + 1
                 k = by_side[s].get(ordinal)
