@@ -246,3 +246,14 @@ def test_open_source_names_what_it_cannot_open(tmp_path: Path) -> None:
     (tmp_path / "empty").mkdir()
     with pytest.raises(StereoError, match="neither left/ and right/"):
         sources.open_source(tmp_path / "empty")
+
+
+def test_folder_poses_from_a_csv(tmp_path: Path, pairs) -> None:
+    write_folder(tmp_path / "f", pairs)
+    csv = tmp_path / "poses.csv"
+    csv.write_text("# x,y,yaw\n" + "".join(f"{0.5 * k},0.25,{0.1 * k}\n" for k in range(N)))
+    frames = list(sources.open_source(tmp_path / "f", poses=str(csv)))
+    assert frames[2].pose == (1.0, 0.25, pytest.approx(0.2))
+    csv.write_text("0,0,0\n")
+    with pytest.raises(StereoError, match=r"one finite x,y,yaw row .* per pair \(4\)"):
+        sources.open_source(tmp_path / "f", poses=str(csv))

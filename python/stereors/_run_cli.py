@@ -67,7 +67,7 @@ def _run_checked(args: argparse.Namespace, run: Any, pipelines: Any, open_source
             return _fail(f"pipeline {args.pipeline} takes no --{name.replace('_', '-')}")
         params[name] = value
     opts = dict(topics=tuple(args.topics) if args.topics else None, layout=args.layout, tolerance=args.tolerance,
-                fps=args.fps, max_frames=args.max_frames)
+                fps=args.fps, max_frames=args.max_frames, poses=args.poses)
     srcs = [open_source(s, **opts) for s in args.sources]
     folders = _out_folders(Path(args.output), [s.name for s in srcs])
     if args.mcap and len(srcs) > 1:
@@ -114,6 +114,7 @@ def add_run_command(sub: Any) -> None:
     p.add_argument("--tolerance", type=float, default=0.005, help="bag pairing: largest stamp difference, s (default: %(default)s)")
     p.add_argument("--layout", choices=("side-by-side", "top-bottom"), default="side-by-side", help="one-stream video layout")
     p.add_argument("--fps", type=float, default=10.0, help="frame rate giving image folders their timestamps")
+    p.add_argument("--poses", metavar="CSV", help="image folders: x,y,yaw per pair (metres, radians), for the map pipelines")
     p.add_argument("--max-frames", type=int, help="stop a live camera after this many frames")
     p.add_argument("--matcher", choices=sorted(MATCHERS))
     p.add_argument("--num-disparities", type=int)

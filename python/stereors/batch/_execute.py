@@ -23,6 +23,11 @@ def run_segment(pipeline: str, params: dict[str, Any], rig: Any, source: Any, in
                 keep: Sequence[str] | None) -> list[FrameResult]:
     """Run ``pipeline`` over the frames ``indices`` of ``source`` (in a worker): the step is
     built here from its name and parameters. ``keep`` limits the arrays sent back."""
+    import cv2
+
+    # One core per worker: the pool (or cluster) is the parallelism; OpenCV's own threads in
+    # every worker would only contend for the same cores.
+    cv2.setNumThreads(1)
     step = build_step(pipeline, rig, params)
     out = []
     for frame in source.frames(min(indices), max(indices) + 1, set(indices)):

@@ -146,14 +146,14 @@ class Run:
         bar = tqdm(total=n, initial=len(done), unit="frame", desc=self.source.name, disable=not self.progress,
                    file=sys.stderr, smoothing=0.1)
         pending = next(computed, None)
-        count = 0
+        resumed = sorted(done)
+        k = count = 0
         try:
-            while True:
-                nxt = min([i for i in done] + ([pending.index] if pending is not None else []), default=None)
-                if nxt is None:
-                    break
-                if nxt in done:
-                    r = done.pop(nxt)
+            while k < len(resumed) or pending is not None:
+                # Merge the finished frames of an earlier run with the computed ones, by index.
+                if k < len(resumed) and (pending is None or resumed[k] < pending.index):
+                    r = done.pop(resumed[k])
+                    k += 1
                     if self.keep_data or acc is not None:
                         r.data = self.step.load(self.folder.root, r.paths)  # type: ignore[union-attr]
                 else:

@@ -35,7 +35,8 @@ def _folder_of_pairs(p: Path, **options: Any) -> StereoSource:
 
 
 def open_source(spec: str | os.PathLike[str], *, topics: tuple[str, str] | None = None, layout: str = "side-by-side",
-                tolerance: float = 0.005, fps: float = 10.0, max_frames: int | None = None) -> StereoSource:
+                tolerance: float = 0.005, fps: float = 10.0, max_frames: int | None = None,
+                poses: Any = None) -> StereoSource:
     """The source a SOURCE argument names.
 
     * a ROS 1 bag (``.bag``), a ROS 2 bag folder or its ``.mcap`` / ``.db3`` file: ``topics``
@@ -47,8 +48,11 @@ def open_source(spec: str | os.PathLike[str], *, topics: tuple[str, str] | None 
     * ``camera:L,R`` (two devices) or ``camera:N`` (one side-by-side device);
     * ``synthetic:N``: N rendered frames of the synthetic room.
 
+    ``poses`` (a CSV of x, y, yaw per pair) gives an image folder's frames their poses.
     Raises ``StereoError`` for anything that is none of these, naming it.
     """
+    if poses is not None and not (os.path.isdir(spec) or ("," in os.fspath(spec) and not os.path.exists(spec))):
+        raise StereoError("--poses is for image folders; videos and bags carry no poses here")
     s = os.fspath(spec)
     if s.startswith("camera:"):
         devs = [int(d) if d.strip().isdigit() else d for d in s[len("camera:"):].split(",")]
@@ -70,11 +74,11 @@ def open_source(spec: str | os.PathLike[str], *, topics: tuple[str, str] | None 
         left, right = s.split(",", 1)
         if Path(left).suffix.lower() in VIDEO_SUFFIXES:
             return video(left, right)
-        return folder(left, right, fps=fps)
+        return folder(left, right, fps=fps, poses=poses)
     if p.suffix.lower() in VIDEO_SUFFIXES:
         return side_by_side(p, layout=layout)
     if p.is_dir():
-        return _folder_of_pairs(p, fps=fps)
+        return _folder_of_pairs(p, fps=fps, poses=poses)
     if not p.exists():
         raise StereoError(f"source {s} does not exist")
     raise StereoError(f"source {s} is not a folder, video ({', '.join(VIDEO_SUFFIXES)}) or bag ({', '.join(_BAG_SUFFIXES)})")
