@@ -130,3 +130,12 @@ def test_resume_after_a_partial_run_on_dask(tmp_path: Path, cluster) -> None:
     for a, b in zip(sorted((tmp_path / "full" / "disparity").iterdir()), sorted((tmp_path / "part" / "disparity").iterdir())):
         assert a.read_bytes() == b.read_bytes()
     assert np.isfinite(results[3].data["disparity"]).any()
+
+
+def test_cli_dask_address_gives_the_serial_map(tmp_path: Path, cluster) -> None:
+    from stereors.cli import main
+
+    base = ["run", "occupancy", "synthetic:3", "--no-progress", "--map-size", "6"]
+    assert main([*base, "-o", str(tmp_path / "serial")]) == 0
+    assert main([*base, "-o", str(tmp_path / "dask"), "--dask", cluster.scheduler_address, "--segment", "1"]) == 0
+    _same_outputs(tmp_path / "serial", tmp_path / "dask")

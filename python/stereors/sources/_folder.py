@@ -94,7 +94,11 @@ class FolderSource(StereoSource):
 
     @property
     def name(self) -> str:
-        return Path(self.pairs[0][0]).parent.parent.name or "folder"
+        # The recording's folder: the parent of a left/ (image_2/, cam0/ ...) folder, else the images' own.
+        parent = Path(self.pairs[0][0]).resolve().parent
+        if parent.name.lower() in ("left", "image_2", "cam0", "image_0", "l"):
+            parent = parent.parent
+        return parent.name or "folder"
 
     def __len__(self) -> int:
         return len(self.pairs)
