@@ -211,6 +211,13 @@ def test_mcap_results_read_back(tmp_path: Path, pairs) -> None:
         np.testing.assert_array_equal(np.frombuffer(img.data.tobytes(), np.float32).reshape(64, 96), e)
     _, cloud = seen["/stereors/points"][0]
     assert [f.name for f in cloud.fields] == ["x", "y", "z", "rgb"] and cloud.width > 0
+    # A ROS 2 reader (rosbags, as ros2 bag does) takes the file as a bag with standard types.
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([mcap_path], default_typestore=ts) as reader:
+        assert {t: i.msgtype for t, i in reader.topics.items()} == {
+            "/stereors/disparity": "sensor_msgs/msg/Image", "/stereors/points": "sensor_msgs/msg/PointCloud2"}
+        assert reader.message_count == 2 * len(expected)
 
 
 def test_occupancy_mcap_has_grids_and_map(tmp_path: Path) -> None:

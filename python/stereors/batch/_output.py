@@ -44,7 +44,7 @@ class RunFolder:
                 old = None
             if old != clean:
                 raise StereoError(f"output {self.root} holds a run with other settings (see its run.json); "
-                                  "choose another output folder, or rerun without resuming")
+                                  "choose another output folder, or start afresh with --no-resume (resume=False)")
         elif not resume:
             for marker in (self.root / "frames").glob("*.json"):
                 marker.unlink()

@@ -99,6 +99,8 @@ class Run:
         if not todo:
             return
         parallel = self.workers > 1 or self.dask is not None
+        if parallel and self.length is None:
+            self.notes.append(f"{self.source.name} is live: its frames are read and processed in this process")
         if not parallel or self.length is None:
             wanted = set(todo) if self.length is not None else None
             for frame in self.source.frames(todo[0], None if self.length is None else todo[-1] + 1, wanted):
