@@ -5,6 +5,7 @@ ones; failed tasks are retried and reported, and a task out of tries fails the r
 from __future__ import annotations
 
 import concurrent.futures as cf
+import os
 import sys
 from pathlib import Path
 
@@ -139,3 +140,26 @@ def test_cli_dask_address_gives_the_serial_map(tmp_path: Path, cluster) -> None:
     assert main([*base, "-o", str(tmp_path / "serial")]) == 0
     assert main([*base, "-o", str(tmp_path / "dask"), "--dask", cluster.scheduler_address, "--segment", "1"]) == 0
     _same_outputs(tmp_path / "serial", tmp_path / "dask")
+
+
+def _die_once(marker: str, value: int) -> int:
+    # The first run for each marker kills its worker process outright (as the OOM killer would).
+    p = Path(marker)
+    if not p.exists():
+        p.write_text("died")
+        os._exit(1)
+    return value + 1
+
+
+def test_a_dead_pool_worker_is_replaced_and_its_task_retried(tmp_path: Path) -> None:
+    from stereors.batch._execute import LocalPool
+
+    pool = LocalPool(2)
+    messages: list[str] = []
+    try:
+        tasks = [(str(tmp_path / "m0"), 0), (str(tmp_path / "m1"), 1), (str(tmp_path / "m1"), 2)]
+        got = list(ordered_results(pool, _die_once, tasks, labels=["a", "b", "c"], retries=2, report=messages.append))
+    finally:
+        pool.close()
+    assert got == [1, 2, 3]
+    assert messages and all("BrokenProcessPool" in m for m in messages)
