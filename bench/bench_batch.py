@@ -53,7 +53,7 @@ def main() -> None:
         src = sources.open_source(_recording(tmp / "rec", args.frames, w, h))
         n = len(src)
         t0 = time.perf_counter()
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
         cluster_start = time.perf_counter() - t0
         try:
             # One warm-up each (imports, the cluster workers' first import of stereors).

@@ -95,7 +95,7 @@ class DaskPool:
             raise StereoError("--dask needs the dask extra: pip install 'stereors[dask]'") from None
         self.cluster = None
         if address == "local":
-            self.cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
+            self.cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True, host="127.0.0.1",
                                         dashboard_address=None)
             self.client = Client(self.cluster)
         else:
