@@ -35,6 +35,8 @@ def files(tmp_path_factory):
 
 # (arguments with {d} for the fixture folder, a word the error line must contain)
 MISTAKES = [
+    ("run nope {d}/L.png", "invalid choice"),
+    ("run disparity {d}/nothing_here", "does not exist"),
     ("ged {d}/L.png {d}/R.png", "needs the rig"),
     ("ged {d}/L.png {d}/R.png --rig {d}/missing.yaml", "does not exist"),
     ("ged {d}/L.png {d}/R.png --rig {d}/garbage.txt", "garbage.txt"),

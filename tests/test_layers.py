@@ -16,11 +16,11 @@ LAYER = {
     "_core": 0, "errors": 0,
     "_io": 1,
     "rig": 2, "kernels": 2, "visualize": 2, "figures": 2,
-    "cv": 3, "calibration": 3, "synthetic": 3,
-    "matching": 4,
+    "cv": 3, "calibration": 3, "synthetic": 3, "cloud": 3,
+    "matching": 4, "sources": 4,
     "maps": 5,
     "measure": 6,
-    "cli": 7,
+    "batch": 7, "cli": 7,
 }
 
 

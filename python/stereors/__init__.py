@@ -69,6 +69,11 @@ _LAZY: dict[str, str] = {
     "RejectedView": "calibration",
     "RejectionReason": "calibration",
     "read_dataset_calibration": "calibration",
+    "load_ply": "cloud",
+    "point_cloud": "cloud",
+    "run": "batch",
+    "save_ply": "cloud",
+    "sources": "",
     "reproject_image_to_3d": "kernels.depth",
     "resolve_matcher": "matching.registry",
     "sad_disparity": "matching.sad",
@@ -135,7 +140,9 @@ if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
         StereoMatcher_DISP_SCALE,
         StereoMatcher_DISP_SHIFT,
     )
-    from . import synthetic
+    from . import sources, synthetic
+    from .batch import run
+    from .cloud import load_ply, point_cloud, save_ply
     from .calibration import CalibrationView, RectifiedPair, Rectifier, RejectedView, RejectionReason, StereoCalibration, calibrate_stereo, find_corners, read_dataset_calibration
     from .cv.postfilter import filterSpeckles, filter_speckles, getValidDisparityROI, get_valid_disparity_roi, validateDisparity, validate_disparity
     from .cv.stereo_bm import StereoBM, StereoBM_create

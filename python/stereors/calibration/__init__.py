@@ -35,8 +35,10 @@ from ._rectify import RectifiedPair, Rectifier
 from ._result import StereoCalibration
 from ._views import CalibrationView, RejectedView, RejectionReason
 from .datasets import read_calib_txt, read_dataset_calibration, read_kitti_calib
+from .rig_files import load_rig
 
 __all__ = [
+    "load_rig",
     "SATURATION_LEVEL",
     "SHARPNESS_SPACING_PX",
     "CalibrationView",

@@ -13,12 +13,13 @@ import importlib
 import sys
 from typing import Any, Callable, Sequence
 
-from .runner import CommandParser, run
+from . import runner
+from .runner import CommandParser
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS", "EXTRA_COMMANDS"]
 
 # In the order `stereors --help` lists them.
-SUBCOMMANDS: list[str] = ["demo", "calibrate", "rectify", "ged", "occupancy", "lidar", "gap", "objects", "terrain"]
+SUBCOMMANDS: list[str] = ["demo", "calibrate", "rectify", "ged", "occupancy", "lidar", "gap", "objects", "terrain", "run"]
 
 # Registrars (callables taking the subparsers) of subcommands that live elsewhere, e.g.
 # ``stereors run``'s ``add_run_command``: append them here and they run through the same runner.
@@ -38,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``stereors`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
-    return run(build_parser(), argv)
+    return runner.run(build_parser(), argv)  # (the name `run` is the `stereors run` module)
 
 
 if __name__ == "__main__":

@@ -185,44 +185,7 @@ def pairs_from_globs(globs: list[str]) -> list[tuple[str, str]]:
 
 # --- reading inputs -------------------------------------------------------------------------
 
-def load_rig(path: str | Path) -> Any:
-    """A :class:`~stereors.StereoCalibration` or :class:`~stereors.StereoRig` from ``path``:
-    a stereors calibration file, a rig YAML, or a data set's calibration file."""
-    import yaml  # type: ignore[import-untyped]
-
-    from ..errors import StereoError
-    from ..calibration import StereoCalibration
-    from ..rig import StereoRig
-
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"rig file {str(p)!r} does not exist")
-    try:
-        return StereoCalibration.load(p)
-    except StereoError as exc:
-        if "not a stereors calibration file" not in str(exc) and "FileStorage" not in str(exc):
-            raise
-    except cv2.error:
-        pass
-    names = ("focal_px", "baseline", "cx", "cy", "width", "height")
-    try:
-        fields = yaml.safe_load(p.read_text(errors="replace"))
-    except yaml.YAMLError:
-        fields = None
-    if isinstance(fields, dict) and all(n in fields for n in names):
-        extra = {"doffs": fields["doffs"]} if "doffs" in fields else {}
-        return StereoRig(**{n: fields[n] for n in names}, **extra)
-    if isinstance(fields, dict) and any(n in fields for n in names):
-        missing = [n for n in names if n not in fields]
-        raise ValueError(f"rig file {str(p)!r} is a rig YAML without {', '.join(missing)}")
-    try:
-        from ..calibration.datasets import read_dataset_calibration  # type: ignore[import-not-found]
-    except ImportError:
-        read_dataset_calibration = None
-    if read_dataset_calibration is not None:
-        return read_dataset_calibration(p)
-    raise ValueError(f"rig file {str(p)!r}: unsupported calibration file format (expected a stereors "
-                     f"calibration or a YAML with {', '.join(names)})")
+from ..calibration.rig_files import load_rig  # noqa: E402  (re-exported for the subcommands)
 
 
 def read_image(path: str | Path, what: str) -> np.ndarray:
