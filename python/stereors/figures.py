@@ -96,7 +96,7 @@ def _value_picture(values: np.ndarray, *, title: str, label: str, cmap: str, lo:
     ax.set_ylabel("y, px", fontsize=9)
     ax.tick_params(labelsize=8)
     share = 100.0 * (1.0 - valid.mean()) if v.size else 0.0
-    _colour_bar(fig, im, ax, v.shape, f"{label}\nblack: {invalid} ({share:.0f} % of pixels)", extend="both")
+    _colour_bar(fig, im, ax, v.shape, f"{label}; black: {invalid} ({share:.0f} % of pixels)", extend="both")
     return _to_bgr(fig)
 
 
@@ -109,7 +109,7 @@ def disparity_picture(disparity: np.ndarray, *, title: str = "disparity", max_di
     """
     lo, hi = robust_range(disparity, 0.0, max_disparity)
     search = f", search 0-{max_disparity:g}" if max_disparity is not None else ""
-    label = f"disparity, px (colours: 1st-99th percentile, {lo:.1f}-{hi:.1f} px{search})"
+    label = f"disparity, px\ncolours: 1st-99th percentile, {lo:.1f}-{hi:.1f} px{search}"
     return _value_picture(disparity, title=title, label=label, cmap="turbo", lo=lo, hi=hi,
                           invalid="no match", width_px=width_px)
 
@@ -122,8 +122,7 @@ def depth_picture(depth: np.ndarray, *, title: str = "distance", max_depth: floa
     ``max_depth``; farther pixels take the far end's colour and the label says so.
     """
     lo, hi = robust_range(depth, 0.0, max_depth)
-    clip = f"; beyond {hi:.2f} m drawn as {hi:.2f} m"
-    label = f"distance, m (colours: 1st-99th percentile {lo:.2f}-{hi:.2f} m{clip})"
+    label = f"distance, m\ncolours: 1st-99th percentile, {lo:.2f}-{hi:.2f} m\n(farther drawn as {hi:.2f} m)"
     return _value_picture(depth, title=title, label=label, cmap="turbo_r", lo=lo, hi=hi,
                           invalid="no distance", width_px=width_px)
 

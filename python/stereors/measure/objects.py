@@ -327,7 +327,7 @@ def draw_objects(left: np.ndarray, objects: ObjectMeasurements | list[ObjectMeas
     if reason:
         legend.append(reason)
     top = placer.legend(legend)
-    placer.reserve((0, 0, img.shape[1], top))
+    placer.reserve((0, 0, img.shape[1], 2 * top // len(legend) + top))  # room for the "not labelled" line
     skipped = 0
     for k, o in enumerate(objects):
         x, y, w, h = (v * scale for v in o.bbox)
