@@ -29,7 +29,8 @@ def sobel_edges(image: np.ndarray, *, threshold: float | None = None) -> np.ndar
     Parameters
     ----------
     image : numpy.ndarray
-        uint8 (H, W) or (H, W, 1) gray image.
+        uint8 gray (H, W) or (H, W, 1), or BGR / BGRA (converted as cv2.cvtColor does,
+        :func:`stereors.kernels.gray.gray_u8`).
     threshold : float, optional
         Gradient-magnitude threshold >= 0 in MATLAB's units; ``None`` for the automatic one.
 

@@ -34,7 +34,8 @@ def sad_disparity(
     Parameters
     ----------
     left, right : numpy.ndarray
-        Rectified uint8 gray images of equal shape (H, W) or (H, W, 1).
+        Rectified uint8 images of equal shape: gray (H, W) or (H, W, 1), or BGR / BGRA
+        (converted as cv2.cvtColor does, :func:`stereors.kernels.gray.gray_u8`).
     num_disparities : int
         Number of disparities searched (> 0), pixels.
     block_size : int
