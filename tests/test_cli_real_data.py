@@ -108,3 +108,16 @@ def test_ged_on_the_eth3d_terrace_gives_the_ground_truths_metres(test_data, tmp_
                 errors.append(abs(fb / printed[i, j] - fb / truth))  # pixels of disparity
     # Measured with a hand-made rig of calib.txt: 24 of 25 cells within 1.5 px (median 0.3 px).
     assert len(errors) >= 20 and np.mean(np.array(errors) <= 1.5) >= 0.8 and np.median(errors) < 0.6, errors
+
+
+@pytest.mark.parametrize("log, args", [("lidar2d_breezyslam_mines/exp1.dat", ["--every", "20"]),
+                                       ("lidar2d_pythonrobotics_scan/lidar01.csv", [])])
+def test_lidar_log_to_a_grid(test_data, tmp_path, capsys, log, args):
+    from stereors import OccupancyGrid
+
+    assert main(["lidar", str(test_data / log), *args, "-o", str(tmp_path)]) == 0
+    grid = OccupancyGrid.load(tmp_path / "lidar_grid.yaml")
+    assert (grid.data > 65).sum() > 20 and (grid.data == 0).sum() > (grid.data > 65).sum()
+    picture = cv2.imread(str(tmp_path / "lidar_grid.png"))
+    assert picture is not None and picture.shape[1] >= 600
+    assert "occupied" in capsys.readouterr().out

@@ -66,6 +66,10 @@ def test_terrain_from_folder(tmp_path, capsys):
     assert rc == 0
     assert "2 turret positions" in capsys.readouterr().out
     assert (out / "terrain.ply").stat().st_size > 1000 and (out / "terrain_top_down.png").is_file()
+    from stereors import OccupancyGrid
+
+    grid = OccupancyGrid.load(out / "terrain_occupancy.yaml")  # map_server files of the merged grid
+    assert (grid.data == 100).any() and (grid.data == 0).any()
 
 
 def test_terrain_duplicate_yaw_is_an_error(tmp_path, capsys):
