@@ -30,6 +30,8 @@ SHARPNESS_SPACING_PX = 32.0
 
 def _gray(value: Any, name: str) -> np.ndarray:
     """A uint8 gray image (:func:`gray_u8`'s rule) of at least 8 x 8 pixels."""
+    if isinstance(value, np.ndarray) and value.size == 0 and value.ndim in (2, 3):
+        raise ValueError(f"{name} must be at least 8x8 pixels, got shape {value.shape}")
     value = gray_u8(value, name)
     if value.shape[0] < 8 or value.shape[1] < 8:
         raise ValueError(f"{name} must be at least 8x8 pixels, got shape {value.shape}")
