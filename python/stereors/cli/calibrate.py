@@ -91,7 +91,7 @@ def draw_rectified_pair(left: np.ndarray, right: np.ndarray, *, spacing: int = _
         cv2.line(pair, (0, y), (pair.shape[1] - 1, y), (0, 255, 0), 1, cv2.LINE_AA)
     from ..visualize import draw_text_box
 
-    scale = 0.45 * max(1.0, pair.shape[1] / 1280)
+    scale = 0.65 * max(1.0, pair.shape[1] / 1280)
     legend = [f"rectified left | right; green lines every {spacing} px: a feature sits on the same line in both",
               "orange: the valid region of each image" if roi_left is not None else "(no valid-region outline)"]
     draw_text_box(pair, legend, (4, pair.shape[0] - int(44 * scale / 0.45)), scale=scale)
