@@ -16,7 +16,7 @@ from .._io import write_image
 from ..maps.ged import GEDMapper
 from ..matching.registry import resolve_matcher
 from .options import (add_command, add_matcher_options, add_output, add_rig_options, check_range_reaches,
-                      check_rig_options, library_default, metres, num_disparities_for, odd_int,
+                      check_rig_options, library_default, metres, nearest_distance, num_disparities_for, odd_int,
                       positive_int, read_pair, rig_for_pair)
 
 __all__ = ["add_parser"]
@@ -62,7 +62,7 @@ def _ged(args: argparse.Namespace) -> int:
           f"('far' = none within {args.far:g} m, '?' = under half the cell has a disparity):")
     for row, seen in zip(ged.min_depth, ged.measured):
         print("  " + " ".join((f"{v:6.2f}" if v < args.far else "   far") + (" " if s else "?") for v, s in zip(row, seen)))
-    print(f"disparity search 0..{n} px (nearest measurable {rig.focal_px * rig.baseline / n:.2f} m)")
+    print(f"disparity search 0..{n} px (nearest measurable {nearest_distance(rig, n):.2f} m)")
     print(f"pictures written to {out.resolve()}: ged_grid.png, disparity.png, edges.png")
     return 0
 

@@ -304,6 +304,12 @@ def num_disparities_for(args: argparse.Namespace, rig: Any) -> int:
     return int(n) if n is not None else 0
 
 
+def nearest_distance(rig: Any, num_disparities: int) -> float:
+    """The distance at the top of a 0..num_disparities search, metres (with the rig's ``doffs``,
+    the principal-point offset between the cameras, when it has one)."""
+    return float(rig.focal_px * rig.baseline / (max(num_disparities, 1) + getattr(rig, "doffs", 0.0)))
+
+
 def check_range_reaches(command: str, disparity: np.ndarray, num_disparities: int, rig: Any) -> None:
     """Warn when many matched pixels sit at the top of the disparity search: they are nearer
     than the search reaches, so their distances read too far."""
@@ -315,7 +321,7 @@ def check_range_reaches(command: str, disparity: np.ndarray, num_disparities: in
         return
     top = float((d >= num_disparities - 2).mean())
     if top > 0.02:
-        near = rig.focal_px * rig.baseline / max(num_disparities, 1)
+        near = nearest_distance(rig, num_disparities)
         warn(command, f"{100 * top:.0f} % of the matched pixels sit at the top of the disparity search "
                       f"({num_disparities} px, {near:.2f} m with this rig): whatever is nearer reads too far. "
                       f"Give --min-distance M (the nearest distance in the scene) or a larger --num-disparities")
