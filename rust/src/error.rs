@@ -24,6 +24,8 @@ pub enum StereoError {
         shape: Vec<usize>,
         expected: String,
     },
+    /// A buffer the call needs cannot be allocated (or its size overflows).
+    AllocationFailed { name: &'static str, bytes: u128 },
 }
 
 impl fmt::Display for StereoError {
@@ -38,6 +40,9 @@ impl fmt::Display for StereoError {
             }
             StereoError::TooSmall { name, shape, expected } => {
                 write!(f, "{name} of shape {shape:?} is too small: {expected}")
+            }
+            StereoError::AllocationFailed { name, bytes } => {
+                write!(f, "cannot allocate {name}: {bytes} bytes needed (image or disparity range too large for this machine)")
             }
         }
     }

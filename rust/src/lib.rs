@@ -3,6 +3,7 @@
 
 pub mod block_matching;
 pub mod bm_rows;
+pub mod dense;
 pub mod depth;
 pub mod edges;
 pub mod error;

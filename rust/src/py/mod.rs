@@ -9,6 +9,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+mod dense;
 mod refine;
 mod maps;
 mod synthetic;
@@ -178,6 +179,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     maps::register(m)?;
     sgbm::register(m)?;
     refine::register(m)?;
+    dense::register(m)?;
     stereo_bm::register(m)?;
     Ok(())
 }
