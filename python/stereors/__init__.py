@@ -21,6 +21,7 @@ from .calibration import (
     calibrate_stereo,
     find_corners,
 )
+from .dense import DenseResult, DenseStereo
 from .depth import disparity_to_depth, reproject_image_to_3d
 from .disparity import sad_disparity
 from .disparity_filter import bilateral_smooth, wls_filter
@@ -58,6 +59,8 @@ from .terrain import DistanceBin, TerrainMapper
 __version__ = "0.1.0"
 
 __all__ = [
+    "DenseResult",
+    "DenseStereo",
     "CalibrationView",
     "RectifiedPair",
     "Rectifier",

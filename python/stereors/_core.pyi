@@ -169,3 +169,38 @@ def refine_disparity(
     max_step: float,
     max_shift: float,
 ) -> npt.NDArray[np.float32]: ...
+
+@final
+class DenseWorkspace:
+    def __init__(self) -> None: ...
+
+def dense_disparity(
+    left: npt.NDArray[np.uint8],
+    right: npt.NDArray[np.uint8],
+    num_disparities: int,
+    min_disparity: int,
+    paths: int,
+    p1: int,
+    p2: int,
+    edge_scale: float,
+    lr_tolerance: int,
+    fill: bool,
+    smooth_lambda: float,
+    workspace: DenseWorkspace | None = None,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[np.bool_]]: ...
+def dense_census(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint64]: ...
+def dense_costs(
+    left: npt.NDArray[np.uint8], right: npt.NDArray[np.uint8], num_disparities: int, min_disparity: int
+) -> npt.NDArray[np.uint8]: ...
+def dense_aggregate(
+    costs: npt.NDArray[np.uint8], guide: npt.NDArray[np.uint8], paths: int, p1: int, p2: int, edge_scale: float
+) -> npt.NDArray[np.uint16]: ...
+def dense_winners(
+    aggregated: npt.NDArray[np.uint16], min_disparity: int
+) -> tuple[npt.NDArray[np.int16], npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[np.int16]]: ...
+def dense_lr_states(
+    best: npt.NDArray[np.int16], right: npt.NDArray[np.int16], num_disparities: int, min_disparity: int, tolerance: int
+) -> npt.NDArray[np.uint8]: ...
+def dense_fill(
+    disparity: npt.NDArray[np.float32], state: npt.NDArray[np.uint8], min_disparity: int
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]]: ...

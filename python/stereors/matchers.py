@@ -13,7 +13,9 @@ returns the left-view disparity as float32 pixels with NaN where invalid. Built 
 * ``"cv2_bm"`` - cv2.StereoBM (numDisparities rounded up to a multiple of 16, blockSize
   clipped to 5..255);
 * ``"stereors_sgbm"`` - :class:`stereors.StereoSGBM` with the settings of ``"cv2_sgbm"``;
-* ``"cv2_sgbm"`` - cv2.StereoSGBM, 3-way mode, P1 = 8 b^2, P2 = 32 b^2.
+* ``"cv2_sgbm"`` - cv2.StereoSGBM, 3-way mode, P1 = 8 b^2, P2 = 32 b^2;
+* ``"dense"`` / ``"dense_fast"`` - :class:`stereors.DenseStereo` with the ``quality`` /
+  ``fast`` preset (census semi-global matching with hole filling; ``block_size`` unused).
 
 :func:`register_matcher` adds another.
 """
@@ -135,6 +137,16 @@ MATCHERS: dict[str, NamedMatcher] = {
     "stereors_sgbm": _stereors_sgbm,
     "cv2_sgbm": _cv2_sgbm,
 }
+
+
+def _register_dense() -> None:
+    from .dense import dense_matcher
+
+    MATCHERS["dense"] = dense_matcher("quality")
+    MATCHERS["dense_fast"] = dense_matcher("fast")
+
+
+_register_dense()
 
 
 def register_matcher(name: str, matcher: NamedMatcher) -> None:

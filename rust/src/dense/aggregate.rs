@@ -22,14 +22,25 @@ const FAR: u16 = u16::MAX / 2;
 const CHUNK_PX: usize = 96;
 
 /// Largest costs the aggregation accepts, so that the sum of 8 paths fits u16:
-/// 8 * (MAX_COST + MAX_P2) < FAR.
-pub const MAX_COST: u16 = 255;
+/// 8 * (255 + MAX_P2) < FAR.
 pub const MAX_P2: u16 = 3000;
 
-/// Something that yields matching costs row by row: `cost_row(y, x0, out)` fills
-/// out.len() / nd pixels from x0 on, disparity index fastest; every value <= MAX_COST.
+/// Matching costs of every pixel and disparity index (u8, pixel-major, disparity index
+/// fastest), row by row: `row(y)` is w * nd values.
 pub trait CostRows: Sync {
-    fn cost_row(&self, y: usize, x0: usize, out: &mut [u16]);
+    fn row(&self, y: usize) -> &[u8];
+}
+
+/// A cost volume held in memory.
+pub struct CostVolume<'a> {
+    pub costs: &'a [u8],
+    pub row_len: usize,
+}
+
+impl CostRows for CostVolume<'_> {
+    fn row(&self, y: usize) -> &[u8] {
+        &self.costs[y * self.row_len..(y + 1) * self.row_len]
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,7 +66,6 @@ pub fn p2_table(p: Penalties) -> [u16; 256] {
 /// Row scratch of the aggregation, kept between calls.
 #[derive(Default)]
 pub struct AggregateScratch {
-    cost: Vec<u16>,
     prev: Vec<u16>,
     cur: Vec<u16>,
     prev_min: Vec<u16>,
@@ -65,7 +75,6 @@ pub struct AggregateScratch {
 
 #[derive(Default)]
 struct HorizontalScratch {
-    cost: Vec<u16>,
     a: Vec<u16>,
     b: Vec<u16>,
 }
@@ -73,13 +82,13 @@ struct HorizontalScratch {
 /// Bytes of scratch (beyond S) that `aggregate` allocates for an image w pixels wide.
 pub fn scratch_bytes(w: usize, nd: usize, paths: usize) -> usize {
     let nv = if paths == 8 { 3 } else { 1 };
-    2 * (w * nd + 2 * w * nv * (nd + 2) + 2 * w * nv) + 2 * 2 * 64 * (w * nd + 2 * (nd + 2))
+    2 * (2 * w * nv * (nd + 2) + 2 * w * nv) + 2 * 64 * 2 * (nd + 2)
 }
 
 /// One step of a path: `cur[1..=nd]` from `prev` (nd + 2 values, FAR at both ends) and the
 /// pixel's costs; returns min_k cur. `prev_min` is min_k prev.
 #[inline(always)]
-fn step(prev: &[u16], prev_min: u16, cost: &[u16], cur: &mut [u16], p1: u16, p2: u16) -> u16 {
+fn step(prev: &[u16], prev_min: u16, cost: &[u8], cur: &mut [u16], p1: u16, p2: u16) -> u16 {
     let nd = cost.len();
     let jump = prev_min + p2;
     let (lo, mid, hi) = (&prev[..nd], &prev[1..nd + 1], &prev[2..nd + 2]);
@@ -87,7 +96,7 @@ fn step(prev: &[u16], prev_min: u16, cost: &[u16], cur: &mut [u16], p1: u16, p2:
     let mut m = u16::MAX;
     for i in 0..nd {
         let best = mid[i].min(lo[i].saturating_add(p1)).min(hi[i].saturating_add(p1)).min(jump);
-        let v = cost[i] + (best - prev_min);
+        let v = cost[i] as u16 + (best - prev_min);
         out[i] = v;
         m = m.min(v);
     }
@@ -96,10 +105,14 @@ fn step(prev: &[u16], prev_min: u16, cost: &[u16], cur: &mut [u16], p1: u16, p2:
 
 /// A path's first pixel: L = C.
 #[inline(always)]
-fn start(cost: &[u16], cur: &mut [u16]) -> u16 {
+fn start(cost: &[u8], cur: &mut [u16]) -> u16 {
     let nd = cost.len();
-    cur[1..nd + 1].copy_from_slice(cost);
-    cost.iter().copied().min().unwrap_or(0)
+    let mut m = u16::MAX;
+    for (o, &c) in cur[1..nd + 1].iter_mut().zip(cost) {
+        *o = c as u16;
+        m = m.min(c as u16);
+    }
+    m
 }
 
 fn fresh(buf: &mut Vec<u16>, len: usize) {
@@ -119,19 +132,16 @@ pub fn aggregate<C: CostRows>(costs: &C, guide: &[u8], h: usize, w: usize, nd: u
     let n_stripes = h.div_ceil(stripe);
     scratch.rows.resize_with(n_stripes, HorizontalScratch::default);
     s.par_chunks_mut(stripe * row_len).zip(scratch.rows.par_iter_mut()).enumerate().for_each(|(i, (rows, hs))| {
-        fresh(&mut hs.cost, row_len);
         fresh(&mut hs.a, nd + 2);
         fresh(&mut hs.b, nd + 2);
         for (k, srow) in rows.chunks_exact_mut(row_len).enumerate() {
             let y = i * stripe + k;
-            costs.cost_row(y, 0, &mut hs.cost);
-            horizontal_row(&hs.cost, &guide[y * w..(y + 1) * w], nd, pen.p1, &table, srow, &mut hs.a, &mut hs.b);
+            horizontal_row(costs.row(y), &guide[y * w..(y + 1) * w], nd, pen.p1, &table, srow, &mut hs.a, &mut hs.b);
         }
     });
     // Vertical and diagonal paths, top-down then bottom-up.
     let nv = if paths == 8 { 3 } else { 1 };
     let block = nv * (nd + 2);
-    fresh(&mut scratch.cost, row_len);
     for down in [true, false] {
         fresh(&mut scratch.prev, w * block);
         fresh(&mut scratch.cur, w * block);
@@ -150,11 +160,10 @@ pub fn aggregate<C: CostRows>(costs: &C, guide: &[u8], h: usize, w: usize, nd: u
             srow.par_chunks_mut(CHUNK_PX * nd)
                 .zip(scratch.cur.par_chunks_mut(CHUNK_PX * block))
                 .zip(scratch.cur_min.par_chunks_mut(CHUNK_PX * nv))
-                .zip(scratch.cost.par_chunks_mut(CHUNK_PX * nd))
                 .enumerate()
-                .for_each(|(c, (((sc, cur), cmin), cost))| {
+                .for_each(|(c, ((sc, cur), cmin))| {
                     let x0 = c * CHUNK_PX;
-                    costs.cost_row(y, x0, cost);
+                    let cost = &costs.row(y)[x0 * nd..(x0 * nd + sc.len())];
                     let rows = VerticalRows { g, gp, prev, prev_min, first };
                     vertical_chunk(&rows, x0, nd, nv, pen.p1, &table, cost, cur, cmin, sc);
                 });
@@ -165,15 +174,15 @@ pub fn aggregate<C: CostRows>(costs: &C, guide: &[u8], h: usize, w: usize, nd: u
 }
 
 #[allow(clippy::too_many_arguments)]
-fn horizontal_row(cost: &[u16], g: &[u8], nd: usize, p1: u16, table: &[u16; 256], s: &mut [u16], a: &mut Vec<u16>, b: &mut Vec<u16>) {
+fn horizontal_row(cost: &[u8], g: &[u8], nd: usize, p1: u16, table: &[u16; 256], s: &mut [u16], a: &mut Vec<u16>, b: &mut Vec<u16>) {
     horizontal_row_simd(cost, g, nd, p1, table, s, a, b)
 }
 
-crate::multiversion!(fn horizontal_row_simd(cost: &[u16], g: &[u8], nd: usize, p1: u16, table: &[u16; 256], s: &mut [u16], a: &mut Vec<u16>, b: &mut Vec<u16>) => horizontal_row_body);
+crate::multiversion!(fn horizontal_row_simd(cost: &[u8], g: &[u8], nd: usize, p1: u16, table: &[u16; 256], s: &mut [u16], a: &mut Vec<u16>, b: &mut Vec<u16>) => horizontal_row_body);
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn horizontal_row_body(cost: &[u16], g: &[u8], nd: usize, p1: u16, table: &[u16; 256], s: &mut [u16], a: &mut Vec<u16>, b: &mut Vec<u16>) {
+fn horizontal_row_body(cost: &[u8], g: &[u8], nd: usize, p1: u16, table: &[u16; 256], s: &mut [u16], a: &mut Vec<u16>, b: &mut Vec<u16>) {
     let w = g.len();
     // Left to right: S = L.
     let mut m = 0;
@@ -204,15 +213,15 @@ struct VerticalRows<'a> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn vertical_chunk(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u16, table: &[u16; 256], cost: &[u16], cur: &mut [u16], cmin: &mut [u16], s: &mut [u16]) {
+fn vertical_chunk(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u16, table: &[u16; 256], cost: &[u8], cur: &mut [u16], cmin: &mut [u16], s: &mut [u16]) {
     vertical_chunk_simd(r, x0, nd, nv, p1, table, cost, cur, cmin, s)
 }
 
-crate::multiversion!(fn vertical_chunk_simd(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u16, table: &[u16; 256], cost: &[u16], cur: &mut [u16], cmin: &mut [u16], s: &mut [u16]) => vertical_chunk_body);
+crate::multiversion!(fn vertical_chunk_simd(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u16, table: &[u16; 256], cost: &[u8], cur: &mut [u16], cmin: &mut [u16], s: &mut [u16]) => vertical_chunk_body);
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn vertical_chunk_body(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u16, table: &[u16; 256], cost: &[u16], cur: &mut [u16], cmin: &mut [u16], s: &mut [u16]) {
+fn vertical_chunk_body(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u16, table: &[u16; 256], cost: &[u8], cur: &mut [u16], cmin: &mut [u16], s: &mut [u16]) {
     let w = r.g.len();
     let block = nv * (nd + 2);
     let n = s.len() / nd;
@@ -233,7 +242,16 @@ fn vertical_chunk_body(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u1
                 step(p, r.prev_min[xs * nv + k], c, out, p1, table[r.g[x].abs_diff(r.gp[xs]) as usize])
             };
             cmin[i * nv + k] = m;
-            for (a, &l) in sv.iter_mut().zip(&out[1..nd + 1]) {
+        }
+        // One pass over S for all the pixel's paths.
+        let px = &cur[i * block..(i + 1) * block];
+        if nv == 3 {
+            let (a, b, c) = (&px[1..nd + 1], &px[nd + 3..2 * nd + 3], &px[2 * nd + 5..3 * nd + 5]);
+            for d in 0..nd {
+                sv[d] += a[d] + b[d] + c[d];
+            }
+        } else {
+            for (a, &l) in sv.iter_mut().zip(&px[1..nd + 1]) {
                 *a += l;
             }
         }

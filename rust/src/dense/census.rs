@@ -13,7 +13,7 @@ pub const HALF_H: usize = 3;
 
 /// Cost of a disparity whose right pixel is outside the image: above every census cost, so
 /// the winner never picks it, and small enough that aggregation stays far from saturation.
-pub const UNREACHABLE: u16 = 64;
+pub const UNREACHABLE: u8 = 64;
 
 /// The census of every pixel of a row-major `h x w` image, into `out` (h * w).
 pub fn census_transform(img: &[u8], h: usize, w: usize, out: &mut [u64]) {
@@ -60,14 +60,14 @@ fn census_row_body(img: &[u8], h: usize, w: usize, y: usize, padded: &mut [u8], 
 /// Costs of pixels `x0..x0 + n` of one row, `n * nd` values (pixel-major, disparity index
 /// fastest). `right_rev` is the right census row reversed (`right_rev[j]` = column w-1-j),
 /// so that the columns a pixel compares with are contiguous.
-pub fn census_cost_row(left: &[u64], right_rev: &[u64], x0: usize, nd: usize, min_disparity: i32, out: &mut [u16]) {
+pub fn census_cost_row(left: &[u64], right_rev: &[u64], x0: usize, nd: usize, min_disparity: i32, out: &mut [u8]) {
     census_cost_simd(left, right_rev, x0, nd, min_disparity, out)
 }
 
-crate::multiversion!(fn census_cost_simd(left: &[u64], right_rev: &[u64], x0: usize, nd: usize, min_disparity: i32, out: &mut [u16]) => census_cost_body);
+crate::multiversion!(fn census_cost_simd(left: &[u64], right_rev: &[u64], x0: usize, nd: usize, min_disparity: i32, out: &mut [u8]) => census_cost_body);
 
 #[inline(always)]
-fn census_cost_body(left: &[u64], right_rev: &[u64], x0: usize, nd: usize, min_disparity: i32, out: &mut [u16]) {
+fn census_cost_body(left: &[u64], right_rev: &[u64], x0: usize, nd: usize, min_disparity: i32, out: &mut [u8]) {
     let w = right_rev.len() as i64;
     for (i, c) in out.chunks_exact_mut(nd).enumerate() {
         let x = (x0 + i) as i64;
@@ -81,7 +81,7 @@ fn census_cost_body(left: &[u64], right_rev: &[u64], x0: usize, nd: usize, min_d
             let j0 = (w - 1 - (x - min_disparity as i64 - lo as i64)) as usize;
             let r = &right_rev[j0..j0 + (hi - lo)];
             for (v, &rr) in c[lo..hi].iter_mut().zip(r) {
-                *v = (l ^ rr).count_ones() as u16;
+                *v = (l ^ rr).count_ones() as u8;
             }
         }
         c[hi.max(lo)..].iter_mut().for_each(|v| *v = UNREACHABLE);
@@ -136,12 +136,12 @@ mod tests {
         let rev: Vec<u64> = right.iter().rev().copied().collect();
         for dmin in [-3i32, 0, 2] {
             let nd = 16;
-            let mut out = vec![0u16; w * nd];
+            let mut out = vec![0u8; w * nd];
             census_cost_row(&left, &rev, 0, nd, dmin, &mut out);
             for x in 0..w {
                 for d in 0..nd {
                     let xr = x as i32 - dmin - d as i32;
-                    let want = if (0..w as i32).contains(&xr) { (left[x] ^ right[xr as usize]).count_ones() as u16 } else { UNREACHABLE };
+                    let want = if (0..w as i32).contains(&xr) { (left[x] ^ right[xr as usize]).count_ones() as u8 } else { UNREACHABLE };
                     assert_eq!(out[x * nd + d], want);
                 }
             }

@@ -8,11 +8,12 @@
 
 pub mod aggregate;
 pub mod census;
+pub mod kernels;
 pub mod lr_fill;
 pub mod winner;
 
 use crate::error::{same_shape, Result, StereoError};
-use aggregate::{AggregateScratch, CostRows, Penalties};
+use aggregate::{AggregateScratch, CostVolume, Penalties};
 use lr_fill::{NO_VALUE, VALID};
 use ndarray::{Array2, ArrayView2};
 use rayon::prelude::*;
@@ -50,6 +51,7 @@ pub struct DenseOutput {
 pub struct DenseScratch {
     census_left: Vec<u64>,
     census_right_rev: Vec<u64>,
+    costs: Vec<u8>,
     s: Vec<u16>,
     aggregate: AggregateScratch,
 }
@@ -93,24 +95,10 @@ fn try_resize<T: Clone>(v: &mut Vec<T>, len: usize, fill: T, name: &'static str)
     Ok(())
 }
 
-/// Bytes of the aggregated cost volume of an h x w image (what dominates the memory).
+/// Bytes of the cost volumes of an h x w image (u8 matching costs and u16 aggregated costs:
+/// what dominates the memory).
 pub fn volume_bytes(h: usize, w: usize, nd: usize) -> u128 {
-    h as u128 * w as u128 * nd as u128 * 2
-}
-
-struct CensusCosts<'a> {
-    left: &'a [u64],
-    right_rev: &'a [u64],
-    w: usize,
-    nd: usize,
-    min_disparity: i32,
-}
-
-impl CostRows for CensusCosts<'_> {
-    fn cost_row(&self, y: usize, x0: usize, out: &mut [u16]) {
-        let (l, r) = (&self.left[y * self.w..(y + 1) * self.w], &self.right_rev[y * self.w..(y + 1) * self.w]);
-        census::census_cost_row(l, r, x0, self.nd, self.min_disparity, out);
-    }
+    h as u128 * w as u128 * nd as u128 * 3
 }
 
 /// Dense disparity of a rectified pair; `scratch` keeps the buffers for the next call.
@@ -124,16 +112,21 @@ pub fn dense_disparity(left: ArrayView2<u8>, right: ArrayView2<u8>, p: &DensePar
     let nd = p.num_disparities;
     let cells = h.checked_mul(w).and_then(|n| n.checked_mul(nd));
     let Some(cells) = cells.filter(|&c| c <= isize::MAX as usize / 2) else {
-        return Err(StereoError::AllocationFailed { name: "the aggregated cost volume", bytes: volume_bytes(h, w, nd) });
+        return Err(StereoError::AllocationFailed { name: "the cost volumes", bytes: volume_bytes(h, w, nd) });
     };
     let l = left.as_standard_layout();
     let r = right.as_standard_layout();
     let (l, r) = (l.as_slice().unwrap_or(&[]), r.as_slice().unwrap_or(&[]));
     try_resize(&mut scratch.s, cells, 0u16, "the aggregated cost volume")?;
+    try_resize(&mut scratch.costs, cells, 0u8, "the matching cost volume")?;
     try_resize(&mut scratch.census_left, h * w, 0u64, "the census of the left image")?;
     try_resize(&mut scratch.census_right_rev, h * w, 0u64, "the census of the right image")?;
     census_both(l, r, h, w, &mut scratch.census_left, &mut scratch.census_right_rev);
-    let costs = CensusCosts { left: &scratch.census_left, right_rev: &scratch.census_right_rev, w, nd, min_disparity: p.min_disparity };
+    let (cl, cr) = (&scratch.census_left, &scratch.census_right_rev);
+    scratch.costs.par_chunks_mut(w * nd).enumerate().for_each(|(y, row)| {
+        census::census_cost_row(&cl[y * w..(y + 1) * w], &cr[y * w..(y + 1) * w], 0, nd, p.min_disparity, row);
+    });
+    let costs = CostVolume { costs: &scratch.costs, row_len: w * nd };
     aggregate::aggregate(&costs, l, h, w, nd, p.paths, p.penalties, &mut scratch.s, &mut scratch.aggregate);
 
     let mut wins = vec![Winner { best: winner::NONE, subpixel: f32::NAN, ratio: 0.0 }; h * w];

@@ -67,19 +67,13 @@ fn left_winner(sv: &[u16], lo: usize, hi: usize) -> Winner {
     if hi <= lo {
         return Winner { best: NONE, subpixel: f32::NAN, ratio: 0.0 };
     }
-    let mut best = lo;
-    for d in lo + 1..hi {
-        if sv[d] < sv[best] {
-            best = d;
-        }
-    }
-    let s1 = sv[best];
-    let mut s2 = u16::MAX;
-    for (d, &v) in sv.iter().enumerate().take(hi).skip(lo) {
-        if d + 1 < best || d > best + 1 {
-            s2 = s2.min(v);
-        }
-    }
+    let min_of = |v: &[u16]| v.iter().copied().fold(u16::MAX, u16::min);
+    let s1 = min_of(&sv[lo..hi]);
+    let best = lo + sv[lo..hi].iter().position(|&v| v == s1).unwrap_or(0);
+    // The least S at least 2 indices from the winner, on either side.
+    let below = if best >= lo + 2 { min_of(&sv[lo..best - 1]) } else { u16::MAX };
+    let above = if best + 2 < hi { min_of(&sv[best + 2..hi]) } else { u16::MAX };
+    let s2 = below.min(above);
     let ratio = if s2 == u16::MAX || s2 == 0 { 0.0 } else { 1.0 - s1 as f32 / s2 as f32 };
     let mut sub = best as f32;
     if best > lo && best + 1 < hi {

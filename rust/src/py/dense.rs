@@ -2,7 +2,8 @@
 
 use super::to_py;
 use crate::dense;
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
+use crate::dense::kernels;
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use std::sync::{Mutex, TryLockError};
 
@@ -61,7 +62,84 @@ fn dense_disparity<'py>(
     Ok((out.disparity.into_pyarray(py), out.confidence.into_pyarray(py), out.filled.into_pyarray(py)))
 }
 
+#[pyfunction]
+fn dense_census<'py>(py: Python<'py>, image: PyReadonlyArray2<'py, u8>) -> Bound<'py, PyArray2<u64>> {
+    let v = image.as_array();
+    py.detach(|| kernels::census_transform(v)).into_pyarray(py)
+}
+
+#[pyfunction]
+fn dense_costs<'py>(
+    py: Python<'py>,
+    left: PyReadonlyArray2<'py, u8>,
+    right: PyReadonlyArray2<'py, u8>,
+    num_disparities: usize,
+    min_disparity: i32,
+) -> PyResult<Bound<'py, PyArray3<u8>>> {
+    let (l, r) = (left.as_array(), right.as_array());
+    let out = py.detach(|| kernels::census_costs(l, r, num_disparities, min_disparity)).map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn dense_aggregate<'py>(
+    py: Python<'py>,
+    costs: PyReadonlyArray3<'py, u8>,
+    guide: PyReadonlyArray2<'py, u8>,
+    paths: usize,
+    p1: u16,
+    p2: u16,
+    edge_scale: f32,
+) -> PyResult<Bound<'py, PyArray3<u16>>> {
+    let (c, g) = (costs.as_array(), guide.as_array());
+    let pen = dense::aggregate::Penalties { p1, p2, edge_scale };
+    let out = py.detach(|| kernels::aggregate_costs(c, g, paths, pen)).map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+type WinnerArrays<'py> = (Bound<'py, PyArray2<i16>>, Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<i16>>);
+
+#[pyfunction]
+fn dense_winners<'py>(py: Python<'py>, aggregated: PyReadonlyArray3<'py, u16>, min_disparity: i32) -> WinnerArrays<'py> {
+    let s = aggregated.as_array();
+    let (b, sub, r, right) = py.detach(|| kernels::winners(s, min_disparity));
+    (b.into_pyarray(py), sub.into_pyarray(py), r.into_pyarray(py), right.into_pyarray(py))
+}
+
+#[pyfunction]
+fn dense_lr_states<'py>(
+    py: Python<'py>,
+    best: PyReadonlyArray2<'py, i16>,
+    right: PyReadonlyArray2<'py, i16>,
+    num_disparities: usize,
+    min_disparity: i32,
+    tolerance: i32,
+) -> PyResult<Bound<'py, PyArray2<u8>>> {
+    let (b, r) = (best.as_array(), right.as_array());
+    let out = py.detach(|| kernels::lr_states(b, r, num_disparities, min_disparity, tolerance)).map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+#[pyfunction]
+fn dense_fill<'py>(
+    py: Python<'py>,
+    disparity: PyReadonlyArray2<'py, f32>,
+    state: PyReadonlyArray2<'py, u8>,
+    min_disparity: i32,
+) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<bool>>)> {
+    let (d, s) = (disparity.as_array(), state.as_array());
+    let (out, filled) = py.detach(|| kernels::fill_holes(d, s, min_disparity)).map_err(to_py)?;
+    Ok((out.into_pyarray(py), filled.into_pyarray(py)))
+}
+
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<DenseWorkspace>()?;
-    m.add_function(wrap_pyfunction!(dense_disparity, m)?)
+    m.add_function(wrap_pyfunction!(dense_disparity, m)?)?;
+    m.add_function(wrap_pyfunction!(dense_census, m)?)?;
+    m.add_function(wrap_pyfunction!(dense_costs, m)?)?;
+    m.add_function(wrap_pyfunction!(dense_aggregate, m)?)?;
+    m.add_function(wrap_pyfunction!(dense_winners, m)?)?;
+    m.add_function(wrap_pyfunction!(dense_lr_states, m)?)?;
+    m.add_function(wrap_pyfunction!(dense_fill, m)?)
 }
