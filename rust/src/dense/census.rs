@@ -18,24 +18,35 @@ pub const UNREACHABLE: u8 = 64;
 /// The census of every pixel of a row-major `h x w` image, into `out` (h * w).
 pub fn census_transform(img: &[u8], h: usize, w: usize, out: &mut [u64]) {
     debug_assert!(img.len() == h * w && out.len() == h * w);
-    let mut padded = vec![0u8; w + 2 * HALF_W];
+    let mut scratch = CensusScratch::default();
     for y in 0..h {
-        census_row(img, h, w, y, &mut padded, &mut out[y * w..(y + 1) * w]);
+        census_row(img, h, w, y, &mut scratch, &mut out[y * w..(y + 1) * w]);
     }
 }
 
-/// The census of row `y`; `padded` is scratch of w + 2 HALF_W bytes.
-pub fn census_row(img: &[u8], h: usize, w: usize, y: usize, padded: &mut [u8], out: &mut [u64]) {
-    census_row_simd(img, h, w, y, padded, out)
+/// Row scratch of the census: the border-replicated source row and 8 byte planes.
+#[derive(Default)]
+pub struct CensusScratch {
+    padded: Vec<u8>,
+    planes: Vec<u8>,
 }
 
-crate::multiversion!(fn census_row_simd(img: &[u8], h: usize, w: usize, y: usize, padded: &mut [u8], out: &mut [u64]) => census_row_body);
+/// The census of row `y`.
+pub fn census_row(img: &[u8], h: usize, w: usize, y: usize, scratch: &mut CensusScratch, out: &mut [u64]) {
+    scratch.padded.resize(w + 2 * HALF_W, 0);
+    scratch.planes.clear();
+    scratch.planes.resize(8 * w, 0);
+    census_row_simd(img, h, w, y, &mut scratch.padded, &mut scratch.planes, out)
+}
 
+crate::multiversion!(fn census_row_simd(img: &[u8], h: usize, w: usize, y: usize, padded: &mut [u8], planes: &mut [u8], out: &mut [u64]) => census_row_body);
+
+/// Bits are gathered in 8 byte planes (neighbour n goes to bit n % 8 of plane n / 8), so that
+/// the comparisons run on bytes, 32 to a vector; the planes are then the bytes of each u64.
 #[inline(always)]
-fn census_row_body(img: &[u8], h: usize, w: usize, y: usize, padded: &mut [u8], out: &mut [u64]) {
+fn census_row_body(img: &[u8], h: usize, w: usize, y: usize, padded: &mut [u8], planes: &mut [u8], out: &mut [u64]) {
     let centre = &img[y * w..(y + 1) * w];
-    out.iter_mut().for_each(|v| *v = 0);
-    let mut bit = 0u32;
+    let mut n = 0usize;
     for dy in -(HALF_H as isize)..=(HALF_H as isize) {
         let yy = (y as isize + dy).clamp(0, h as isize - 1) as usize;
         let row = &img[yy * w..(yy + 1) * w];
@@ -49,11 +60,20 @@ fn census_row_body(img: &[u8], h: usize, w: usize, y: usize, padded: &mut [u8], 
                 continue;
             }
             let nb = &padded[dx..dx + w];
-            for ((o, &c), &n) in out.iter_mut().zip(centre).zip(nb) {
-                *o |= ((n < c) as u64) << bit;
+            let plane = &mut planes[(n / 8) * w..(n / 8 + 1) * w];
+            let bit = (n % 8) as u32;
+            for ((o, &c), &v) in plane.iter_mut().zip(centre).zip(nb) {
+                *o |= ((v < c) as u8) << bit;
             }
-            bit += 1;
+            n += 1;
         }
+    }
+    for (x, o) in out.iter_mut().enumerate() {
+        let mut bytes = [0u8; 8];
+        for (k, b) in bytes.iter_mut().enumerate() {
+            *b = planes[k * w + x];
+        }
+        *o = u64::from_le_bytes(bytes);
     }
 }
 

@@ -49,8 +49,6 @@ pub struct DenseOutput {
 /// Buffers kept between calls of one matcher.
 #[derive(Default)]
 pub struct DenseScratch {
-    census_left: Vec<u64>,
-    census_right_rev: Vec<u64>,
     costs: Vec<u8>,
     s: Vec<u16>,
     aggregate: AggregateScratch,
@@ -119,13 +117,16 @@ pub fn dense_disparity(left: ArrayView2<u8>, right: ArrayView2<u8>, p: &DensePar
     let (l, r) = (l.as_slice().unwrap_or(&[]), r.as_slice().unwrap_or(&[]));
     try_resize(&mut scratch.s, cells, 0u16, "the aggregated cost volume")?;
     try_resize(&mut scratch.costs, cells, 0u8, "the matching cost volume")?;
-    try_resize(&mut scratch.census_left, h * w, 0u64, "the census of the left image")?;
-    try_resize(&mut scratch.census_right_rev, h * w, 0u64, "the census of the right image")?;
-    census_both(l, r, h, w, &mut scratch.census_left, &mut scratch.census_right_rev);
-    let (cl, cr) = (&scratch.census_left, &scratch.census_right_rev);
-    scratch.costs.par_chunks_mut(w * nd).enumerate().for_each(|(y, row)| {
-        census::census_cost_row(&cl[y * w..(y + 1) * w], &cr[y * w..(y + 1) * w], 0, nd, p.min_disparity, row);
-    });
+    {
+        // The census strings are needed only for the costs: dropped before the winners.
+        let (mut cl, mut cr) = (Vec::new(), Vec::new());
+        try_resize(&mut cl, h * w, 0u64, "the census of the left image")?;
+        try_resize(&mut cr, h * w, 0u64, "the census of the right image")?;
+        census_both(l, r, h, w, &mut cl, &mut cr);
+        scratch.costs.par_chunks_mut(w * nd).enumerate().for_each(|(y, row)| {
+            census::census_cost_row(&cl[y * w..(y + 1) * w], &cr[y * w..(y + 1) * w], 0, nd, p.min_disparity, row);
+        });
+    }
     let costs = CostVolume { costs: &scratch.costs, row_len: w * nd };
     aggregate::aggregate(&costs, l, h, w, nd, p.paths, p.penalties, &mut scratch.s, &mut scratch.aggregate);
 
@@ -169,11 +170,9 @@ pub fn dense_disparity(left: ArrayView2<u8>, right: ArrayView2<u8>, p: &DensePar
 
 fn census_both(l: &[u8], r: &[u8], h: usize, w: usize, cl: &mut [u64], cr_rev: &mut [u64]) {
     // Rows in parallel; each row's census is independent of the others.
-    let mut padded_len = w + 2 * census::HALF_W;
-    padded_len = padded_len.max(1);
-    cl.par_chunks_mut(w).enumerate().for_each_init(|| vec![0u8; padded_len], |pad, (y, out)| census::census_row(l, h, w, y, pad, out));
-    cr_rev.par_chunks_mut(w).enumerate().for_each_init(|| vec![0u8; padded_len], |pad, (y, out)| {
-        census::census_row(r, h, w, y, pad, out);
+    cl.par_chunks_mut(w).enumerate().for_each_init(census::CensusScratch::default, |sc, (y, out)| census::census_row(l, h, w, y, sc, out));
+    cr_rev.par_chunks_mut(w).enumerate().for_each_init(census::CensusScratch::default, |sc, (y, out)| {
+        census::census_row(r, h, w, y, sc, out);
         out.reverse();
     });
 }

@@ -68,8 +68,13 @@ fn left_winner(sv: &[u16], lo: usize, hi: usize) -> Winner {
         return Winner { best: NONE, subpixel: f32::NAN, ratio: 0.0 };
     }
     let min_of = |v: &[u16]| v.iter().copied().fold(u16::MAX, u16::min);
-    let s1 = min_of(&sv[lo..hi]);
-    let best = lo + sv[lo..hi].iter().position(|&v| v == s1).unwrap_or(0);
+    // One vector pass: a key packs S above the index, so the least key is the least S at
+    // the first index that has it.
+    let mut key = u32::MAX;
+    for (i, &v) in sv[lo..hi].iter().enumerate() {
+        key = key.min(((v as u32) << 16) | (lo + i) as u32);
+    }
+    let (s1, best) = ((key >> 16) as u16, (key & 0xFFFF) as usize);
     // The least S at least 2 indices from the winner, on either side.
     let below = if best >= lo + 2 { min_of(&sv[lo..best - 1]) } else { u16::MAX };
     let above = if best + 2 < hi { min_of(&sv[best + 2..hi]) } else { u16::MAX };
