@@ -99,11 +99,16 @@ def main() -> None:
                 top = np.argsort(-c, kind="stable")[: len(c) // 2]
                 conf_rows.append((s.name, name, float(bad.mean()), float(bad[top].mean())))
         print(line, flush=True)
-    line = f"{'mean':11} {'':>9} {'':>4}"
-    for name in matchers:
-        m = np.mean(acc[name], axis=0)
-        line += f" | {'':>9}  {100 * m[0]:5.1f} {100 * m[1]:5.1f} {100 * m[2]:5.1f} {m[3]:6.0f}"
-    print(line)
+    # The 11-scene mean leaves out the full-size Aloe: the set on which cv2 SGBM's 13.7 %
+    # bad-2.0 and 10.2 % invalid (the numbers quoted for it) reproduce.
+    names = [s.name for s in scenes]
+    for label, keep in (("mean", names), ("mean w/o aloe", [n for n in names if n != "aloe"])):
+        idx = [i for i, n in enumerate(names) if n in keep]
+        line = f"{label:14} {len(idx):2} scenes  "
+        for name in matchers:
+            m = np.mean([acc[name][i] for i in idx], axis=0)
+            line += f" | {'':>9}  {100 * m[0]:5.1f} {100 * m[1]:5.1f} {100 * m[2]:5.1f} {m[3]:6.0f}"
+        print(line)
     print("\nconfidence: bad-2.0 over all scored pixels vs over the 50 % most confident")
     for scene, name, all_, top in conf_rows:
         print(f"{scene:11} {name:8} all {100 * all_:5.1f} %  top half {100 * top:5.1f} %  ratio {top / max(all_, 1e-12):.2f}")

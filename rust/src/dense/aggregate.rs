@@ -17,9 +17,10 @@ use rayon::prelude::*;
 
 /// Sentinel below disparity 0 and above the last: never chosen, far from u16 overflow.
 const FAR: u16 = u16::MAX / 2;
-/// Pixels per parallel task in the row-sequential passes: a few tasks per thread per row
-/// while each task still has thousands of disparity cells to vectorise over.
-const CHUNK_PX: usize = 96;
+/// Pixels per parallel task in the row-sequential passes: a few tasks per row (each row
+/// waits for the previous one, so every task is a synchronisation) with thousands of
+/// disparity cells each to vectorise over.
+const CHUNK_PX: usize = 160;
 
 /// Largest costs the aggregation accepts, so that the sum of 8 paths fits u16:
 /// 8 * (255 + MAX_P2) < FAR.

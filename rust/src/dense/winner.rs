@@ -51,8 +51,10 @@ fn winners_row_body(s: &[u16], nd: usize, min_disparity: i32, out: &mut [Winner]
             // above the index: the least key is the least S, ties to the smaller index.
             let j0 = (w as i64 - 1 - (x as i64 - min_disparity as i64 - lo as i64)) as usize;
             let ks = &mut keys[j0..j0 + (hi - lo)];
-            for (i, (k, &v)) in ks.iter_mut().zip(&sv[lo..hi]).enumerate() {
-                *k = (*k).min(((v as u32) << 16) | (lo + i) as u32);
+            let mut idx = lo as u32;
+            for (k, &v) in ks.iter_mut().zip(&sv[lo..hi]) {
+                *k = (*k).min(((v as u32) << 16) | idx);
+                idx += 1;
             }
         }
     }
@@ -70,9 +72,12 @@ fn left_winner(sv: &[u16], lo: usize, hi: usize) -> Winner {
     let min_of = |v: &[u16]| v.iter().copied().fold(u16::MAX, u16::min);
     // One vector pass: a key packs S above the index, so the least key is the least S at
     // the first index that has it.
+    // (A u32 counter keeps the index lanes 32 bits wide.)
     let mut key = u32::MAX;
-    for (i, &v) in sv[lo..hi].iter().enumerate() {
-        key = key.min(((v as u32) << 16) | (lo + i) as u32);
+    let mut idx = lo as u32;
+    for &v in &sv[lo..hi] {
+        key = key.min(((v as u32) << 16) | idx);
+        idx += 1;
     }
     let (s1, best) = ((key >> 16) as u16, (key & 0xFFFF) as usize);
     // The least S at least 2 indices from the winner, on either side.
