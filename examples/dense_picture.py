@@ -28,8 +28,8 @@ def colour(d: np.ndarray, top: float) -> np.ndarray:
 
 def label(img: np.ndarray, text: str) -> np.ndarray:
     out = img.copy()
-    cv2.rectangle(out, (0, 0), (out.shape[1], 22), (0, 0, 0), -1)
-    cv2.putText(out, text, (5, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+    cv2.rectangle(out, (0, 0), (out.shape[1], 26), (0, 0, 0), -1)
+    cv2.putText(out, text, (5, 17), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (255, 255, 255), 2, cv2.LINE_AA)
     return out
 
 
@@ -55,7 +55,7 @@ def main() -> None:
         label(conf, "confidence"),
     ]
     pic = cv2.hconcat(panels)
-    pic = cv2.resize(pic, (pic.shape[1] * 3 // 4, pic.shape[0] * 3 // 4), interpolation=cv2.INTER_AREA)
+    pic = cv2.resize(pic, (pic.shape[1] // 2, pic.shape[0] // 2), interpolation=cv2.INTER_AREA)
     tmp = Path(a.output).with_suffix(".tmp.png")
     cv2.imwrite(str(tmp), pic, [cv2.IMWRITE_PNG_COMPRESSION, 9])
     os.replace(tmp, a.output)

@@ -274,3 +274,14 @@ def test_cones_beats_cv2_sgbm_and_confidence_ranks_errors(test_data):
     conf = r.confidence[scored]
     top = np.argsort(-conf, kind="stable")[: conf.size // 2]
     assert bad(r.disparity)[top].mean() <= 0.5 * bad(r.disparity).mean()
+
+
+def test_kernel_bindings_refuse_bad_arrays():
+    with pytest.raises(stereors.StereoError, match="aggregated"):
+        _core.dense_winners(np.zeros((1, 2, 2000), np.uint16), 0)
+    with pytest.raises(stereors.StereoError, match="state"):
+        _core.dense_fill(np.zeros((2, 2), np.float32), np.full((2, 2), 7, np.uint8), 0)
+    with pytest.raises(stereors.StereoError, match="paths"):
+        _core.dense_aggregate(np.zeros((2, 2, 3), np.uint8), np.zeros((2, 2), np.uint8), 5, 1, 2, 0.0)
+    with pytest.raises(stereors.StereoError, match="same shape"):
+        _core.dense_costs(np.zeros((2, 2), np.uint8), np.zeros((2, 3), np.uint8), 4, 0)

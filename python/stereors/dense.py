@@ -110,7 +110,8 @@ class DenseStereo:
     min_disparity : int
         Smallest disparity searched, pixels.
     preset : {"quality", "fast"}
-        ``"quality"`` aggregates along 8 paths, ``"fast"`` along 4 (about twice as fast).
+        ``"quality"`` aggregates along 8 paths, ``"fast"`` along 4 (faster, a little less
+        accurate; see bench/accuracy_matchers.py and bench/bench_dense.py).
     fill : bool
         Fill occlusions and mismatches (``filled`` says where); without it they are NaN.
     lr_tolerance : int
@@ -201,7 +202,12 @@ def dense_matcher(preset: str) -> Any:
     (NaN invalid) running :class:`DenseStereo` with ``preset``; ``block_size`` is not used
     (the census window is fixed)."""
 
+    matchers: dict[int, DenseStereo] = {}  # one per disparity range, so buffers are reused
+
     def run(left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
-        return DenseStereo(num_disparities=n, preset=preset).compute(left, right).disparity  # type: ignore[arg-type]
+        m = matchers.get(n)
+        if m is None:
+            m = matchers[n] = DenseStereo(num_disparities=n, preset=preset)  # type: ignore[arg-type]
+        return m.compute(left, right).disparity
 
     return run

@@ -62,14 +62,18 @@ pub fn aggregate_costs(costs: ArrayView3<u8>, guide: ArrayView2<u8>, paths: usiz
 /// Winners of S (H, W, nd): (best index or -1, sub-pixel index, peak ratio, right-view index or -1).
 pub type Winners = (Array2<i16>, Array2<f32>, Array2<f32>, Array2<i16>);
 
-pub fn winners(s: ArrayView3<u16>, min_disparity: i32) -> Winners {
+pub fn winners(s: ArrayView3<u16>, min_disparity: i32) -> Result<Winners> {
     let (h, w, nd) = s.dim();
+    if nd > 1024 {
+        // Winner keys hold the index in 16 bits; the matcher never searches more than 1024.
+        return Err(StereoError::InvalidParameter { name: "aggregated", value: format!("{nd} disparities"), expected: "at most 1024 disparities (last axis)" });
+    }
     let mut best = Array2::from_elem((h, w), winner::NONE);
     let mut sub = Array2::from_elem((h, w), f32::NAN);
     let mut ratio = Array2::zeros((h, w));
     let mut right = Array2::from_elem((h, w), winner::NONE);
     if nd == 0 || w == 0 {
-        return (best, sub, ratio, right);
+        return Ok((best, sub, ratio, right));
     }
     let mut row = vec![winner::Winner { best: 0, subpixel: 0.0, ratio: 0.0 }; w];
     let mut rrow = vec![0i16; w];
@@ -84,7 +88,7 @@ pub fn winners(s: ArrayView3<u16>, min_disparity: i32) -> Winners {
             right[[y, x]] = rrow[x];
         }
     }
-    (best, sub, ratio, right)
+    Ok((best, sub, ratio, right))
 }
 
 /// Consistency states (lr_fill.rs) of left winners `best` against right winners `right`.

@@ -101,10 +101,10 @@ fn dense_aggregate<'py>(
 type WinnerArrays<'py> = (Bound<'py, PyArray2<i16>>, Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<i16>>);
 
 #[pyfunction]
-fn dense_winners<'py>(py: Python<'py>, aggregated: PyReadonlyArray3<'py, u16>, min_disparity: i32) -> WinnerArrays<'py> {
+fn dense_winners<'py>(py: Python<'py>, aggregated: PyReadonlyArray3<'py, u16>, min_disparity: i32) -> PyResult<WinnerArrays<'py>> {
     let s = aggregated.as_array();
-    let (b, sub, r, right) = py.detach(|| kernels::winners(s, min_disparity));
-    (b.into_pyarray(py), sub.into_pyarray(py), r.into_pyarray(py), right.into_pyarray(py))
+    let (b, sub, r, right) = py.detach(|| kernels::winners(s, min_disparity)).map_err(to_py)?;
+    Ok((b.into_pyarray(py), sub.into_pyarray(py), r.into_pyarray(py), right.into_pyarray(py)))
 }
 
 #[pyfunction]
