@@ -85,6 +85,8 @@ def instances(data_root):
         "GapMeasurement": gap,
         "GapFrame": gap.frames[0],
         "StereoError": stereors.StereoError("x"),
+        "DenseStereo": stereors.DenseStereo(num_disparities=32, preset="fast"),
+        "DenseResult": stereors.DenseStereo(num_disparities=32, preset="fast").compute(PLANE.left, PLANE.right),
         "StereoCalibration": calib,
         "CalibrationView": calib.views[0],
         "RejectedView": calib.rejected[0],
@@ -113,6 +115,8 @@ def test_drop_ins_compute_the_same_after_pickling(made):
     for name in ("StereoBM", "StereoSGBM"):
         m = made[name]
         np.testing.assert_array_equal(roundtrip(m).compute(ROOM.left, ROOM.right), m.compute(ROOM.left, ROOM.right))
+    dense = made["DenseStereo"]
+    np.testing.assert_array_equal(roundtrip(dense).compute(PLANE.left, PLANE.right).disparity, made["DenseResult"].disparity)
 
 
 def test_mappers_compute_the_same_after_pickling(made):

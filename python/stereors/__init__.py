@@ -37,6 +37,8 @@ _LAZY: dict[str, str] = {
     "calibrate_stereo": "calibration",
     "CalibrationView": "calibration",
     "compute_disparity": "matching.registry",
+    "DenseResult": "matching.dense",
+    "DenseStereo": "matching.dense",
     "disparity_to_depth": "kernels.depth",
     "DistanceBin": "measure.terrain",
     "edge_depth": "kernels.grid",
@@ -147,6 +149,7 @@ if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
     from .cv.postfilter import filterSpeckles, filter_speckles, getValidDisparityROI, get_valid_disparity_roi, validateDisparity, validate_disparity
     from .cv.stereo_bm import StereoBM, StereoBM_create
     from .cv.stereo_sgbm import StereoSGBM, StereoSGBM_MODE_HH, StereoSGBM_MODE_HH4, StereoSGBM_MODE_SGBM, StereoSGBM_MODE_SGBM_3WAY, StereoSGBM_create
+    from .matching.dense import DenseResult, DenseStereo
     from .kernels.depth import disparity_to_depth, reproject_image_to_3d
     from .kernels.edges import sobel_edges
     from .kernels.gray import gray_u8

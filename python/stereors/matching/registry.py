@@ -18,7 +18,9 @@ Names are case-insensitive. Built in:
 * ``"stereors_bm"`` / ``"cv2_bm"`` - :class:`stereors.StereoBM` / cv2.StereoBM with cv2's
   defaults (the same numbers);
 * ``"stereors_sgbm"`` / ``"cv2_sgbm"`` - :class:`stereors.StereoSGBM` / cv2.StereoSGBM,
-  3-way mode, P1 = 8 b², P2 = 32 b² (the same numbers).
+  3-way mode, P1 = 8 b², P2 = 32 b² (the same numbers);
+* ``"dense"`` / ``"dense_fast"`` - :class:`stereors.DenseStereo` with the ``quality`` /
+  ``fast`` preset (census semi-global matching with hole filling; ``block_size`` unused).
 
 :func:`register_matcher` adds a factory under a name, or under an importable path
 ``"package.module:factory"`` that any process (a Dask worker too) resolves by importing it.
@@ -40,6 +42,7 @@ import numpy as np
 
 from .. import _core
 from ..kernels.validate import array_2d, image_u8, positive_int, real, same_shape
+from .dense import DenseMatcher
 from .builtin import BlockMatcher, Refined, SadMatcher, SemiGlobalMatcher, cv_disparities, from_cv2_disparity
 
 __all__ = [
@@ -91,6 +94,8 @@ _REGISTRY: dict[str, MatcherFactory | str] = {
     "cv2_bm": BlockMatcher,
     "stereors_sgbm": partial(SemiGlobalMatcher, implementation="stereors"),
     "cv2_sgbm": SemiGlobalMatcher,
+    "dense": partial(DenseMatcher, preset="quality"),
+    "dense_fast": partial(DenseMatcher, preset="fast"),
 }
 #: The registered names (case-folded) and their factories, read-only; add with
 #: :func:`register_matcher`.

@@ -2,6 +2,7 @@
 //! reproductions, and what they share (prefilters, the valid-disparity region).
 
 pub mod block_matching;
+pub mod dense;
 pub mod bm_rows;
 pub mod prefilter;
 pub mod roi;

@@ -7,6 +7,7 @@ use crate::{matching::block_matching, mapping::depth, mapping::edges, mapping::g
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::prelude::*;
 
+mod dense;
 mod refine;
 mod maps;
 mod synthetic;
@@ -174,6 +175,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     maps::register(m)?;
     sgbm::register(m)?;
     refine::register(m)?;
+    dense::register(m)?;
     stereo_bm::register(m)?;
     Ok(())
 }
