@@ -1,14 +1,22 @@
-"""Seed 002 on ``synthetic.table_above_lidar`` (issue 6's acceptance): per seed, the share of
-the tabletop's footprint cells the LIDAR grid and the fused grid mark occupied, the share of
-truly free cells in the camera's view (within 3 m and +-20.5 degrees, one 5 cm cell away from
-any obstacle) the fused grid marks occupied, and the ground plane's camera height and pitch
-against the truth; for each matcher.
+"""Stereo + LIDAR fusion over random tables (``synthetic.random_table``): distributions.
 
-    .venv/bin/python examples/fusion_accuracy.py
+For each seed a 2D LIDAR 0.2 m up sees only the table's legs; the stereo occupancy chain
+(``StereoOccupancyMapper``, ground plane fitted to each pair: no pose given) maps the pair
+and the grids are fused by seed 002's rule. Over the cells in the camera's view (within
+3 m and the horizontal field of view of the left camera) it counts the tabletop cells the
+LIDAR misses that the fused grid marks occupied, and the truly free cells (one 5 cm cell
+away from any obstacle) the fused grid marks occupied, per table; then prints the mean,
+5th percentile and worst (lowest) tabletop share, the mean, 95th percentile and worst false
+share, and the error of the fitted camera height and pitch.
+
+    .venv/bin/python examples/fusion_accuracy.py                    # held-out seeds 1000-1019
+    .venv/bin/python examples/fusion_accuracy.py --seeds 0 20        # the tuning seeds
+    .venv/bin/python examples/fusion_accuracy.py --matcher sad --block 11
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 
 import cv2
@@ -16,32 +24,62 @@ import numpy as np
 
 from stereors import OccupancyGrid, StereoOccupancyMapper, synthetic
 
-MATCHERS = [("cv2_sgbm", 5), ("sad", 11), ("cv2_bm", 11)]
+
+def table_figures(seed: int, options: dict) -> dict[str, float]:
+    frame = synthetic.random_table(seed)
+    t = frame.truth
+    scan, fp = t["lidar"], t["footprint"]
+    lidar = OccupancyGrid.from_scans([scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape, max_range=scan.max_range)
+    left_y = frame.camera.left_origin[1]
+    mapper = StereoOccupancyMapper(frame.rig, **options)
+    res = mapper.compute_all(frame.left, frame.right, like=lidar, pose=(0.0, float(left_y), 0.0))
+    fused = OccupancyGrid.fuse(lidar, res.grid).data == 100
+    rows, cols = np.mgrid[0 : fp.grid.shape[0], 0 : fp.grid.shape[1]]
+    x, y = lidar.cell_to_world(rows, cols)
+    y = y - left_y
+    half_fov = math.atan(frame.rig.width / 2 / frame.rig.focal_px)
+    view = (np.abs(np.arctan2(y, x)) < half_fov) & (np.hypot(x, y) < mapper.max_range)
+    table = (t["table"].grid == 100) & view & (lidar.data != 100)
+    free = view & ~(cv2.dilate((fp.grid == 100).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+    plane = res.ground.plane
+    return {
+        "top": float(fused[table].mean()) if table.any() else math.nan,
+        "false": float(fused[free].mean()),
+        "height": (plane.camera_height - t["camera_height"]) if plane else math.nan,
+        "pitch": math.degrees(plane.pitch - t["pitch"]) if plane else math.nan,
+        "cells": int(table.sum()),
+    }
 
 
 def main() -> None:
-    print(f"{'matcher':<10}{'block':>6}{'seed':>6}{'LIDAR on top %':>16}{'fused on top %':>16}{'false %':>9}"
-          f"{'height m':>10}{'pitch deg':>11}")
-    for seed in range(5):
-        frame = synthetic.table_above_lidar(seed=seed)
-        scan, fp = frame.truth["lidar"], frame.truth["footprint"]
-        lidar = OccupancyGrid.from_scans([scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape, max_range=scan.max_range)
-        table = synthetic.obstacle_footprint(synthetic.Scene(tuple(o for o in frame.scene.objects if o.name == "table")),
-                                             frame.truth["room_bounds"]).grid == 100
-        rows, cols = np.mgrid[0 : fp.grid.shape[0], 0 : fp.grid.shape[1]]
-        x, y = lidar.cell_to_world(rows, cols)
-        y = y - frame.rig.baseline / 2
-        view = (np.abs(np.arctan2(y, x)) < math.atan(frame.rig.width / 2 / frame.rig.focal_px)) & (np.hypot(x, y) < 3.0)
-        free = view & ~(cv2.dilate((fp.grid == 100).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
-        for name, block in MATCHERS:
-            res = StereoOccupancyMapper(frame.rig, matcher=name, block_size=block).compute_all(
-                frame.left, frame.right, like=lidar, pose=(0.0, frame.rig.baseline / 2, 0.0))
-            fused = OccupancyGrid.fuse(lidar, res.grid).data == 100
-            plane = res.ground.plane
-            h, p = (plane.camera_height, math.degrees(plane.pitch)) if plane else (math.nan, math.nan)
-            print(f"{name:<10}{block:>6}{seed:>6}{100 * (lidar.data[table] == 100).mean():>16.1f}"
-                  f"{100 * fused[table].mean():>16.1f}{100 * fused[free].mean():>9.2f}{h:>10.3f}{p:>11.2f}")
-    print(f"truth: camera height {frame.camera.camera_height} m, pitch {math.degrees(frame.camera.pitch):.2f} deg")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", nargs=2, type=int, default=(1000, 1020), metavar=("FIRST", "STOP"))
+    ap.add_argument("--matcher", default=None, help="a registered matcher name (default: the mapper's)")
+    ap.add_argument("--block", type=int, default=None)
+    ap.add_argument("--verbose", action="store_true", help="one line per table")
+    args = ap.parse_args()
+    options = {k: v for k, v in (("matcher", args.matcher), ("block_size", args.block)) if v is not None}
+    seeds = range(*args.seeds)
+    figs = []
+    for s in seeds:
+        f = table_figures(s, options)
+        figs.append(f)
+        if args.verbose:
+            print(f"  seed {s:5d}: tabletop {100 * f['top']:6.1f} % of {f['cells']:3d}  false {100 * f['false']:5.2f} %  "
+                  f"height err {f['height']:+.3f} m  pitch err {f['pitch']:+.2f} deg")
+    top = np.array([f["top"] for f in figs])
+    false = np.array([f["false"] for f in figs])
+    h = np.abs([f["height"] for f in figs])
+    p = np.abs([f["pitch"] for f in figs])
+    name = options.get("matcher", "default matcher")
+    print(f"fusion, {name}, {len(figs)} tables (seeds {seeds.start}-{seeds.stop - 1})")
+    print(f"  tabletop cells the LIDAR misses marked occupied %: mean {100 * np.nanmean(top):6.1f}  "
+          f"p5 {100 * np.nanpercentile(top, 5):6.1f}  worst {100 * np.nanmin(top):6.1f}")
+    print(f"  free cells in view marked occupied %:             mean {100 * false.mean():6.2f}  "
+          f"p95 {100 * np.percentile(false, 95):6.2f}  worst {100 * false.max():6.2f}")
+    print(f"  ground fit |height error| m: mean {np.nanmean(h):.3f}  worst {np.nanmax(h):.3f};  "
+          f"|pitch error| deg: mean {np.nanmean(p):.2f}  worst {np.nanmax(p):.2f}")
+    print(f"  tables under 80 %: {[s for s, f in zip(seeds, figs) if f['top'] < 0.8]}")
 
 
 if __name__ == "__main__":

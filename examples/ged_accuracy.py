@@ -1,68 +1,95 @@
-"""GED accuracy of each matcher on the synthetic living room (issue 6's acceptance bar).
+"""GED accuracy over random rooms (``synthetic.random_room``): distributions, not one scene.
 
-For seeds 0-2 and each camera pitch, over the cells whose true nearest wall or obstacle is
-within 2 m (all but the first cell column, whose 60 image columns no disparity can be
-searched for with 48 disparities and a 25 px block), prints the mean error of the GED cell
-value, the worst relative error, the share of empty cells that report ``far``, and how many
-cells whose truth is beyond 2 m read more than 5 % nearer (a near object's depth dragged over
-the cell border by the matching window): once with
-the paper's plain settings, once with ``GEDMapper.for_robot`` (left-right check, floor
-removed by the known camera pose, Sobel threshold 0.02, 3rd-smallest edge depth).
+For each seed, ``GEDMapper.for_robot`` (left reference, the true camera height, pitch and
+roll) maps the room; over the cells whose true nearest obstacle or wall is within 2 m (all
+but the first cell column, which the right camera cannot see for 48 disparities and a
+25 px block) it collects each cell's absolute and relative error. It prints, over all those
+cells: the mean, 95th percentile and worst absolute error (cm), the share within 5 % and the
+share off by more than 20 %; the same over the cells whose nearest object is an obstacle
+with a nearly uniform face; the share of empty measured cells that read ``far``; and over the
+rooms: the mean, 95th percentile and worst of each room's mean error and worst cell. The
+paper's plain settings are printed beside for comparison.
 
-    .venv/bin/python examples/ged_accuracy.py
+    .venv/bin/python examples/ged_accuracy.py                      # held-out seeds 1000-1049
+    .venv/bin/python examples/ged_accuracy.py --seeds 0 50          # the tuning seeds
+    .venv/bin/python examples/ged_accuracy.py --matcher cv2_sgbm --block 7
 """
 
 from __future__ import annotations
 
-import math
+import argparse
 
 import numpy as np
 
 from stereors import GEDMapper, synthetic
 from stereors.demo import true_cell_depths
 
-MATCHERS = [("sad", 25), ("sad_integer", 25), ("stereors_bm", 25), ("cv2_bm", 25), ("cv2_sgbm", 7)]
+
+def room_errors(seed: int, settings: str, matcher: str, block: int) -> dict[str, np.ndarray]:
+    frame = synthetic.random_room(seed)
+    t = frame.truth
+    if settings == "paper":
+        mapper = GEDMapper(frame.rig, reference="left", matcher=matcher, block_size=block)
+    else:
+        mapper = GEDMapper.for_robot(frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"],
+                                     reference="left", matcher=matcher, block_size=block)
+    ged = mapper.compute(frame.left, frame.right)
+    truth = true_cell_depths(frame)
+    near = truth < 2.0
+    near[:, 0] = False
+    weak_ids = [i for i, o in enumerate(frame.scene.objects) if o.name in t["weak_texture"]]
+    weak_cell = np.zeros_like(near)
+    if weak_ids:
+        # Cells whose nearest true surface belongs to a nearly uniform obstacle.
+        z = np.where(np.isnan(frame.depth), np.inf, frame.depth)
+        rows = np.array_split(np.arange(z.shape[0]), truth.shape[0])
+        cols = np.array_split(np.arange(z.shape[1]), truth.shape[1])
+        for i, rr in enumerate(rows):
+            for j, cc in enumerate(cols):
+                ids = frame.object_ids[np.ix_(rr, cc)]
+                zz = np.where(np.isin(ids, weak_ids), z[np.ix_(rr, cc)], np.inf)
+                weak_cell[i, j] = np.isfinite(zz.min()) and zz.min() <= truth[i, j] + 1e-6
+    err = np.abs(ged.min_depth - truth)
+    empty = np.isinf(truth) & ged.measured
+    return {
+        "err": err[near], "rel": (err / truth)[near], "weak_err": err[near & weak_cell],
+        "weak_rel": (err / truth)[near & weak_cell], "empty_far": ged.min_depth[empty] == ged.far,
+    }
+
+
+def _dist(values: np.ndarray, scale: float = 1.0) -> str:
+    if values.size == 0:
+        return "(none)"
+    v = values * scale
+    return f"mean {v.mean():6.2f}  p95 {np.percentile(v, 95):6.2f}  worst {v.max():6.2f}"
 
 
 def main() -> None:
-    print(f"{'pitch':>6}  {'settings':<10}{'matcher':<13}{'block':>6}{'cells':>7}{'mean err cm':>13}{'worst %':>9}"
-          f"{'empty far %':>13}{'too near':>10}")
-    for pitch_deg in (-2.0, 0.0, 3.0, 4.0, 5.0, 6.0):
-        frames = []
-        for seed in (0, 1, 2):
-            base = synthetic.room_with_obstacles(seed=seed)
-            cam = synthetic.StereoCamera(base.rig, camera_height=0.3, pitch=math.radians(pitch_deg))
-            frames.append((synthetic.render_stereo(base.scene, cam, seed=seed), math.radians(pitch_deg)))
-        report(pitch_deg, frames)
-
-
-def report(pitch_deg: float, frames: list) -> None:
-    for settings in ("paper", "for_robot"):
-        for name, block in MATCHERS:
-            errs, rels, empty_far, cells, too_near, beyond = [], [], [], 0, 0, 0
-            for frame, pitch in frames:
-                if settings == "paper":
-                    mapper = GEDMapper(frame.rig, reference="left", matcher=name, block_size=block)
-                else:
-                    mapper = GEDMapper.for_robot(frame.rig, camera_height=0.3, pitch=pitch, reference="left",
-                                                 matcher=name, block_size=block)
-                ged = mapper.compute(frame.left, frame.right)
-                truth = true_cell_depths(frame)
-                near = truth < 2.0
-                near[:, 0] = False
-                err = np.abs(ged.min_depth[near] - truth[near])
-                errs += err.tolist()
-                rels += (err / truth[near]).tolist()
-                cells += int(near.sum())
-                empty = np.isinf(truth) & ged.measured
-                empty_far += (ged.min_depth[empty] == ged.far).tolist()
-                far_cells = (truth >= 2.0) & np.isfinite(truth)
-                far_cells[:, 0] = False
-                too_near += int((ged.min_depth[far_cells] < 0.95 * truth[far_cells]).sum())
-                beyond += int(far_cells.sum())
-            far_share = f"{100 * np.mean(empty_far):>13.1f}" if empty_far else f"{'(none)':>13}"
-            print(f"{pitch_deg:>6.1f}  {settings:<10}{name:<13}{block:>6}{cells:>7}{100 * np.mean(errs):>13.2f}"
-                  f"{100 * max(rels):>9.1f}{far_share}{f'{too_near}/{beyond}':>10}")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", nargs=2, type=int, default=(1000, 1050), metavar=("FIRST", "STOP"))
+    ap.add_argument("--matcher", default="sad")
+    ap.add_argument("--block", type=int, default=25)
+    ap.add_argument("--settings", choices=("for_robot", "paper", "both"), default="both")
+    args = ap.parse_args()
+    seeds = range(*args.seeds)
+    for settings in (("for_robot", "paper") if args.settings == "both" else (args.settings,)):
+        rooms = [room_errors(s, settings, args.matcher, args.block) for s in seeds]
+        cat = {k: np.concatenate([r[k] for r in rooms]) for k in rooms[0]}
+        print(f"GED {settings}, matcher {args.matcher} block {args.block}, {len(rooms)} rooms "
+              f"(seeds {seeds.start}-{seeds.stop - 1}), {cat['err'].size} cells within 2 m")
+        print(f"  cell error cm           {_dist(cat['err'], 100)}")
+        print(f"  cell error %            {_dist(cat['rel'], 100)}")
+        print(f"  cells within 5 %        {100 * np.mean(cat['rel'] <= 0.05):6.2f} %   off by > 20 %: "
+              f"{int(np.sum(cat['rel'] > 0.2))}")
+        print(f"  weak-texture cells ({cat['weak_err'].size:3d})  cm {_dist(cat['weak_err'], 100)}   "
+              f"% {_dist(cat['weak_rel'], 100)}")
+        print(f"  empty cells far         {100 * np.mean(cat['empty_far']):6.2f} % of {cat['empty_far'].size}")
+        means = np.array([r["err"].mean() for r in rooms if r["err"].size])
+        worst = np.array([r["rel"].max() for r in rooms if r["rel"].size])
+        print(f"  per room: mean error cm {_dist(means, 100)}")
+        print(f"  per room: worst cell %  {_dist(worst, 100)}")
+        bad = [s for s, r in zip(seeds, rooms) if r["rel"].size and r["rel"].max() > 0.05]
+        print(f"  rooms with a cell off by > 5 %: {bad}")
 
 
 if __name__ == "__main__":

@@ -217,18 +217,19 @@ class GEDMapper:
         self.wls = flag(wls, "wls")
 
     @classmethod
-    def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, **options: Any) -> GEDMapper:
+    def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, roll: float = 0.0,
+                  **options: Any) -> GEDMapper:
         """The GED settings that meet issue 6's accuracy bar on the synthetic living room
         (every obstacle cell within 2 m inside 5 % of the truth, mean error under 1 cm, empty
         cells ``far``): the paper's SAD matcher and 25 px block with a 1 px left-right check,
         the floor removed with the plane of a camera ``camera_height`` metres above it tilted
-        down by ``pitch`` radians, a Sobel threshold of 0.02 (so the faint texture of an
+        down by ``pitch`` radians (and turned by ``roll`` radians about the optical axis), a Sobel threshold of 0.02 (so the faint texture of an
         obstacle's face counts, not only its outline) and the 3rd-smallest edge depth per cell.
         ``options`` override any of them.
         """
         plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
         settings: dict[str, Any] = dict(
-            ground=ground_from_pose(plain_rig, camera_height, pitch), lr_check=1.0, edge_threshold=0.02, min_edge_pixels=3
+            ground=ground_from_pose(plain_rig, camera_height, pitch, roll), lr_check=1.0, edge_threshold=0.02, min_edge_pixels=3
         )
         settings.update(options)
         return cls(rig, **settings)

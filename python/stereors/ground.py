@@ -238,17 +238,21 @@ def fit_ground_plane(
     return GroundFit(True, plane, "", int(pts.shape[0]))
 
 
-def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float) -> GroundPlane:
+def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float, roll: float = 0.0) -> GroundPlane:
     """The ground plane of a camera ``camera_height`` metres above a flat floor, tilted down by
-    ``pitch`` radians (no roll)."""
+    ``pitch`` radians and turned by ``roll`` radians about its optical axis (positive when the
+    floor's downward direction leans towards image +x, as :attr:`GroundPlane.roll`)."""
     h = positive_finite(camera_height, "camera_height")
     p = real(pitch, "pitch")
     if not -math.pi / 2 < p < math.pi / 2:
         raise ValueError(f"pitch must be in (-pi/2, pi/2) radians, got {p}")
-    down = np.array([0.0, math.cos(p), math.sin(p)])
+    r = real(roll, "roll")
+    if not -math.pi / 2 < r < math.pi / 2:
+        raise ValueError(f"roll must be in (-pi/2, pi/2) radians, got {r}")
+    down = np.array([math.cos(p) * math.sin(r), math.cos(p) * math.cos(r), math.sin(p)])
     # d = (B / h) (n . (u - cx, v - cy, f)) = alpha u + beta v + gamma.
-    alpha, beta = 0.0, rig.baseline * down[1] / h
-    gamma = rig.baseline / h * (down[2] * rig.focal_px - down[1] * rig.cy)
+    alpha, beta = rig.baseline * down[0] / h, rig.baseline * down[1] / h
+    gamma = rig.baseline / h * (down[2] * rig.focal_px - down[0] * rig.cx - down[1] * rig.cy)
     n = np.array([-alpha, -beta, 1.0])
     scale = float(np.linalg.norm(n))
     return GroundPlane(
@@ -257,7 +261,7 @@ def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float) -> Grou
         inlier_ratio=math.nan,
         camera_height=h,
         pitch=p,
-        roll=0.0,
+        roll=r,
         down=(float(down[0]), float(down[1]), float(down[2])),
         rig=rig,
     )

@@ -7,7 +7,9 @@ cameras. A render is a :class:`StereoFrame`: images, true disparity and depth, t
 :class:`stereors.StereoRig`, and the truth of every object. Ready-made scenes follow the seed
 papers: :func:`plane_at`, :func:`room_with_obstacles` (seed 000), :func:`gap` (001),
 :func:`table_above_lidar` (002), :func:`blobs` (003), :func:`turret_sweep` (004) and
-:func:`chessboard_views` (calibration). :func:`lidar_scan` simulates a 2D LIDAR.
+:func:`chessboard_views` (calibration). :func:`lidar_scan` simulates a 2D LIDAR. Seeded random
+scenes for accuracy on scenes nobody tuned on: :func:`random_room`, :func:`random_table`,
+:func:`random_board_views`.
 
 Examples
 --------
@@ -22,12 +24,14 @@ from .chessboard import ChessboardViews, chessboard_views
 from .frame import ObjectTruth, StereoFrame
 from .lidar import Footprint, LidarScan, lidar_scan, obstacle_footprint
 from .primitives import Box, Cylinder, Disc, Plane, Rectangle
+from .random_scenes import BOARD_SIZES, WEAK_CONTRAST, random_board_views, random_room, random_table
 from .ready_made import ROOM_BOUNDS, blobs, gap, plane_at, room_with_obstacles, table_above_lidar, turret_sweep
 from .render import ViewRender, render_stereo, render_view
 from .scene import Scene, SceneObject
 from .textures import CheckerTexture, Material, NoiseTexture
 
 __all__ = [
+    "BOARD_SIZES",
     "Box",
     "CheckerTexture",
     "ChessboardViews",
@@ -46,12 +50,16 @@ __all__ = [
     "StereoCamera",
     "StereoFrame",
     "ViewRender",
+    "WEAK_CONTRAST",
     "blobs",
     "chessboard_views",
     "gap",
     "lidar_scan",
     "obstacle_footprint",
     "plane_at",
+    "random_board_views",
+    "random_room",
+    "random_table",
     "render_stereo",
     "render_view",
     "rig_with_fov",

@@ -82,6 +82,8 @@ class StereoCamera:
         Downward tilt, radians, in (-pi/2, pi/2).
     yaw : float
         Heading, radians, counter-clockwise from the world x axis.
+    roll : float
+        Turn about the optical axis, radians, in (-pi/2, pi/2).
     """
 
     rig: StereoRig
@@ -90,17 +92,20 @@ class StereoCamera:
     camera_height: float = 0.3
     pitch: float = 0.0
     yaw: float = 0.0
+    roll: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.rig, StereoRig):
             raise TypeError(f"rig must be a stereors.StereoRig, got {type(self.rig).__name__}")
-        for name in ("x", "y", "yaw", "pitch"):
+        for name in ("x", "y", "yaw", "pitch", "roll"):
             v = real(getattr(self, name), name)
             if not math.isfinite(v):
                 raise ValueError(f"{name} must be finite, got {v}")
             object.__setattr__(self, name, v)
         if not -math.pi / 2 < self.pitch < math.pi / 2:
             raise ValueError(f"pitch must be in (-pi/2, pi/2) radians, got {self.pitch}")
+        if not -math.pi / 2 < self.roll < math.pi / 2:
+            raise ValueError(f"roll must be in (-pi/2, pi/2) radians, got {self.roll}")
         object.__setattr__(self, "camera_height", positive_finite(self.camera_height, "camera_height"))
 
     @property
@@ -110,7 +115,9 @@ class StereoCamera:
         cy, sy = math.cos(self.yaw), math.sin(self.yaw)
         pitch = np.array([[1.0, 0.0, 0.0], [0.0, cp, sp], [0.0, -sp, cp]])
         yaw = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-        return yaw @ _OPTICAL_TO_WORLD @ pitch
+        cr, sr = math.cos(self.roll), math.sin(self.roll)
+        roll = np.array([[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]])
+        return yaw @ _OPTICAL_TO_WORLD @ pitch @ roll
 
     @property
     def centre(self) -> np.ndarray:
