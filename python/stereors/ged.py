@@ -100,6 +100,16 @@ def _gray(image: Any, name: str) -> np.ndarray:
 
 
 
+def _outline_disparity(disparity: np.ndarray, edges: np.ndarray, radius: int) -> np.ndarray:
+    """``disparity`` with each edge pixel's value replaced by the largest valid one within
+    ``radius`` pixels (a square window); NaN stays NaN where the window holds no value."""
+    k = np.ones((2 * radius + 1, 2 * radius + 1), np.uint8)
+    nearest = cv2.dilate(np.nan_to_num(disparity, nan=-1.0), k)
+    out = disparity.copy()
+    out[edges] = np.where(nearest[edges] >= 0, nearest[edges], np.nan)
+    return out
+
+
 class GEDMapper:
     """Seed 000's GED map of a stereo pair.
 
@@ -153,6 +163,12 @@ class GEDMapper:
         other view's disparity is computed too and reference disparities it does not confirm
         are dropped: mismatches and the pixels a wide window drags across a depth edge,
         which otherwise become the minimum of a cell (the GED takes the nearest value).
+    outline_radius : int
+        Pixels (0: off, the paper). An edge pixel takes the largest disparity (the nearest
+        surface) within this many pixels: an obstacle's outline belongs to the obstacle, the
+        nearer side, but a matching window centred on it sees the background's texture as
+        well and, where the obstacle's face is nearly uniform, returns the background's
+        disparity (the window "fattens" the background over the outline).
 
     Examples
     --------
@@ -182,6 +198,7 @@ class GEDMapper:
         lr_check: float | None = None,
         bilateral: bool = False,
         wls: bool = False,
+        outline_radius: int = 0,
     ) -> None:
         if isinstance(rig, StereoCalibration):
             self._rectifier: Rectifier | None = Rectifier(rig)
@@ -215,6 +232,9 @@ class GEDMapper:
         self.lr_check = None if lr_check is None else positive_finite(lr_check, "lr_check")
         self.bilateral = flag(bilateral, "bilateral")
         self.wls = flag(wls, "wls")
+        if isinstance(outline_radius, bool) or not isinstance(outline_radius, int) or outline_radius < 0:
+            raise ValueError(f"outline_radius must be an integer >= 0 (pixels), got {outline_radius!r}")
+        self.outline_radius = outline_radius
 
     @classmethod
     def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, roll: float = 0.0,
@@ -269,8 +289,10 @@ class GEDMapper:
         disparity = self._disparity(left_g, right_g)
         if self.wls:
             disparity = wls_filter(disparity, reference)
-        depth = disparity_to_depth(disparity, self.rig)
         edges = sobel_edges(reference, threshold=self.edge_threshold)
+        if self.outline_radius:
+            disparity = _outline_disparity(disparity, edges, self.outline_radius)
+        depth = disparity_to_depth(disparity, self.rig)
         ground_fit = None
         if isinstance(self.ground, GroundPlane):
             ground_fit = GroundFit(True, self.ground, "given", 0)

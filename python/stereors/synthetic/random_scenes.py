@@ -317,7 +317,7 @@ def random_board_views(
     Each camera has its own K (f = 1.0 to 1.5 image widths, principal point within 2 % of
     the centre) and distortion (k1 -0.3 to 0, k2 -0.05 to 0.15, p1, p2 within 0.001); the
     right one sits 5 to 12 cm to the right, turned up to about 1 degree about each axis.
-    The board fills 35 to 80 % of the image width, tilted up to about 25 degrees, wholly
+    The board fills 50 to 90 % of the image width (a calibration guide's advice: fill the view), tilted up to about 25 degrees, wholly
     inside both images; each image gets 0.5 to 2 grey levels of noise.
 
     Parameters
@@ -362,7 +362,7 @@ def random_board_views(
         for _try in range(_MAX_TRIES * 5):
             tilt = rng.uniform([-0.45, -0.45, -0.3], [0.45, 0.45, 0.3])
             board_rot, _ = cv2.Rodrigues(tilt)
-            fill = float(rng.uniform(0.35, 0.8))
+            fill = float(rng.uniform(0.5, 0.9))
             z = f * board_width / (w * fill)
             # Anywhere the board still fits, so corners reach the image's distorted rim.
             free_x, free_y = max(0.0, 0.5 * w * (1 - fill)), max(0.0, 0.5 * h - 0.35 * fill * w)
