@@ -25,6 +25,7 @@ from .disparity_filter import bilateral_smooth, wls_filter
 from .ground import OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
 from .matchers import drop_speckles, get_matcher, left_right_check, right_disparity
 from .occupancy import OccupancyGrid
+from .overhang import overhang_cells
 from .rig import StereoRig
 
 __all__ = ["StereoOccupancyMapper", "StereoOccupancy", "occupancy_from_stereo", "ground_from_pose"]
@@ -144,6 +145,9 @@ class StereoOccupancyMapper:
     camera_height, pitch : float, optional
         The camera's height above the floor (metres) and downward tilt (radians). When
         either is missing, both come from the ground-plane fit of each pair.
+    roll : float
+        With them, the camera's turn about its optical axis, radians (as
+        :func:`stereors.ground.ground_from_pose`).
     resolution : float
         Cell side, metres.
     max_range : float
@@ -176,6 +180,11 @@ class StereoOccupancyMapper:
     closing : int
         Cells of morphological closing applied to the occupied cells (0 = none): joins the
         sparse rows of points a far, flat surface (a tabletop) projects to.
+    overhangs : bool
+        Also mark the cells under surfaces seen from below (the underside of a tabletop above
+        the camera), joining the points measured on them along each image column
+        (:func:`stereors.overhang.overhang_cells`): at a grazing angle they are too sparse,
+        and on a uniform underside too few, to fill the cells on their own.
     """
 
     def __init__(
@@ -184,6 +193,7 @@ class StereoOccupancyMapper:
         *,
         camera_height: float | None = None,
         pitch: float | None = None,
+        roll: float = 0.0,
         resolution: float = 0.05,
         max_range: float = 3.0,
         matcher: str = "cv2_sgbm",
@@ -201,13 +211,14 @@ class StereoOccupancyMapper:
         min_points: int = 6,
         free_rays: bool = False,
         closing: int = 3,
+        overhangs: bool = True,
     ) -> None:
         if not isinstance(rig, StereoRig):
             raise TypeError(f"rig must be a StereoRig, got {type(rig).__name__}")
         self.rig = rig
         self._fixed_ground = None
         if camera_height is not None and pitch is not None:
-            self._fixed_ground = ground_from_pose(rig, camera_height, pitch)
+            self._fixed_ground = ground_from_pose(rig, camera_height, pitch, roll)
         elif camera_height is not None or pitch is not None:
             raise ValueError("give both camera_height and pitch, or neither (then both come from the ground fit)")
         self.resolution = positive_finite(resolution, "resolution")
@@ -234,6 +245,7 @@ class StereoOccupancyMapper:
         if c is None or not isinstance(c, int) or c < 0:
             raise ValueError(f"closing must be an integer >= 0 (cells), got {closing!r}")
         self.closing = c
+        self.overhangs = flag(overhangs, "overhangs")
 
     def _matched(self, left: np.ndarray, right: np.ndarray, n: int, b: int) -> np.ndarray:
         d = self._match(left, right, n, b)
@@ -275,6 +287,11 @@ class StereoOccupancyMapper:
             min_height=self.min_height, max_height=self.max_height, min_points=self.min_points,
             free_rays=self.free_rays, like=like, pose=pose,
         )
+        if self.overhangs:
+            under = overhang_cells(labels, disparity, fit.plane, origin=grid.origin, resolution=grid.resolution,
+                                   shape=grid.shape, pose=pose, min_height=self.min_height, max_height=self.max_height,
+                                   max_range=self.max_range)
+            grid = OccupancyGrid(np.where(under, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         if self.closing:
             k = 2 * self.closing + 1
             occ = cv2.morphologyEx((grid.data == 100).astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))

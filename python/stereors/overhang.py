@@ -1,0 +1,95 @@
+"""Surfaces seen from below (a tabletop above a camera mounted under it): join the points.
+
+A camera below a horizontal surface sees its underside at a grazing angle: one image row
+covers many centimetres of the surface, a nearly uniform underside gives no disparity
+between its front edge and its back edge, and the points that are measured fall in
+scattered rows of cells, too few per cell to mark it. Along one image column, two
+measured obstacle points above the camera at nearly the same height (within
+``height_tolerance``) and not far apart horizontally belong to one surface seen from below
+(nothing can stand between them: it would hide one of them): every cell under the segment
+that joins them is covered. Metres; the robot frame is :mod:`stereors.stereo_occupancy`'s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .ground import OBSTACLE, GroundPlane
+
+__all__ = ["overhang_cells"]
+
+
+def overhang_cells(
+    labels: np.ndarray,
+    disparity: np.ndarray,
+    ground: GroundPlane,
+    *,
+    origin: tuple[float, float],
+    resolution: float,
+    shape: tuple[int, int],
+    pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    min_height: float = 0.05,
+    max_height: float = 2.0,
+    max_range: float = 3.0,
+    above_camera: float = 0.03,
+    height_tolerance: float = 0.015,
+    max_gap: float = 0.8,
+) -> np.ndarray:
+    """bool (rows, cols) grid cells covered by surfaces seen from below.
+
+    Parameters
+    ----------
+    labels, disparity : numpy.ndarray
+        uint8 labels (``OBSTACLE`` pixels are used) and float32 disparity, pixels, (H, W).
+    ground : GroundPlane
+        The rig and the camera's pose above the floor.
+    origin, resolution, shape :
+        The grid: world (x, y) of cell (0, 0)'s corner (metres), cell side (metres) and
+        (rows, cols).
+    pose : (x, y, yaw)
+        The robot frame's origin in the grid's frame, metres and radians.
+    min_height, max_height, max_range : float
+        As in :func:`stereors.stereo_occupancy.occupancy_from_stereo`, metres.
+    above_camera : float
+        How far above the camera a point must lie to be on a surface seen from below, metres.
+    height_tolerance : float
+        Largest height difference of two points on one surface, metres.
+    max_gap : float
+        Longest horizontal segment joined, metres.
+    """
+    rig = ground.rig
+    rot, t = ground.camera_to_robot()
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    to_map = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    rot, t = to_map @ rot, to_map @ t + np.array([pose[0], pose[1], 0.0])
+    v, u = np.nonzero((labels == OBSTACLE) & np.isfinite(disparity) & (disparity > 0))
+    out = np.zeros(shape, bool)
+    if v.size < 2:
+        return out
+    z = rig.focal_px * rig.baseline / disparity[v, u].astype(np.float64)
+    cam = np.stack([(u - rig.cx) * z / rig.focal_px, (v - rig.cy) * z / rig.focal_px, z], axis=1)
+    pts = cam @ rot.T + t
+    reach = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
+    keep = (pts[:, 2] > ground.camera_height + above_camera) & (pts[:, 2] >= min_height) & (pts[:, 2] <= max_height)
+    keep &= reach <= max_range
+    u, v, pts = u[keep], v[keep], pts[keep]
+    if u.size < 2:
+        return out
+    order = np.lexsort((v, u))  # by column, then row: neighbours along each image column
+    u, pts = u[order], pts[order]
+    a, b = pts[:-1], pts[1:]
+    same = (u[:-1] == u[1:]) & (np.abs(a[:, 2] - b[:, 2]) <= height_tolerance)
+    length = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
+    same &= length <= max_gap
+    a, b, length = a[same], b[same], length[same]
+    steps = np.maximum(1, np.ceil(length / (0.5 * resolution))).astype(int)
+    idx = np.repeat(np.arange(a.shape[0]), steps + 1)
+    frac = np.concatenate([np.linspace(0.0, 1.0, n + 1) for n in steps]) if steps.size else np.zeros(0)
+    xy = a[idx, :2] + (b[idx, :2] - a[idx, :2]) * frac[:, None]
+    cols = np.floor((xy[:, 0] - origin[0]) / resolution).astype(np.int64)
+    rows = np.floor((xy[:, 1] - origin[1]) / resolution).astype(np.int64)
+    inside = (rows >= 0) & (rows < shape[0]) & (cols >= 0) & (cols < shape[1])
+    out[rows[inside], cols[inside]] = True
+    return out
