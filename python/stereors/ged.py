@@ -239,17 +239,27 @@ class GEDMapper:
     @classmethod
     def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, roll: float = 0.0,
                   **options: Any) -> GEDMapper:
-        """The GED settings that meet issue 6's accuracy bar on the synthetic living room
-        (every obstacle cell within 2 m inside 5 % of the truth, mean error under 1 cm, empty
-        cells ``far``): the paper's SAD matcher and 25 px block with a 1 px left-right check,
-        the floor removed with the plane of a camera ``camera_height`` metres above it tilted
-        down by ``pitch`` radians (and turned by ``roll`` radians about the optical axis), a Sobel threshold of 0.02 (so the faint texture of an
-        obstacle's face counts, not only its outline) and the 3rd-smallest edge depth per cell.
+        """GED settings for a robot that knows how its camera is mounted.
+
+        The floor is removed with the plane of a camera ``camera_height`` metres above it
+        (the left optical centre), tilted down by ``pitch`` radians and turned by ``roll``
+        radians about the optical axis, edge pixels within 0.75 px of the floor's disparity
+        dropped; disparity from ``"sgbm"`` (cv2.StereoSGBM, 8 paths, block 5) with a 1 px
+        left-right check: its small window drags a depth edge's background over a nearly
+        uniform obstacle face far less than SAD's 25 px one, and its path costs carry the
+        outline's disparity into the face; each edge pixel takes the nearest disparity
+        within 1 px (``outline_radius``: an outline belongs to the nearer surface); a Sobel
+        threshold of 0.02 (the faint texture of a face counts, not only its outline) and
+        the 3rd-smallest edge depth per cell. Chosen on random rooms
+        (:func:`stereors.synthetic.random_room`, seeds 0-29) against SAD and cv2's
+        3-way SGBM; examples/ged_accuracy.py prints the figures on held-out seeds. A
+        registered dense matcher can be passed as ``matcher`` (with its ``block_size``).
         ``options`` override any of them.
         """
         plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
         settings: dict[str, Any] = dict(
-            ground=ground_from_pose(plain_rig, camera_height, pitch, roll), lr_check=1.0, edge_threshold=0.02, min_edge_pixels=3
+            ground=ground_from_pose(plain_rig, camera_height, pitch, roll), ground_tolerance=0.75, lr_check=1.0,
+            edge_threshold=0.02, min_edge_pixels=3, matcher="sgbm", block_size=5, outline_radius=1,
         )
         settings.update(options)
         return cls(rig, **settings)
@@ -290,9 +300,9 @@ class GEDMapper:
         if self.wls:
             disparity = wls_filter(disparity, reference)
         edges = sobel_edges(reference, threshold=self.edge_threshold)
-        if self.outline_radius:
-            disparity = _outline_disparity(disparity, edges, self.outline_radius)
-        depth = disparity_to_depth(disparity, self.rig)
+        # The disparity the edges read: the outline's nearer side where asked.
+        at_edges = _outline_disparity(disparity, edges, self.outline_radius) if self.outline_radius else disparity
+        depth = disparity_to_depth(at_edges, self.rig)
         ground_fit = None
         if isinstance(self.ground, GroundPlane):
             ground_fit = GroundFit(True, self.ground, "given", 0)
@@ -300,7 +310,7 @@ class GEDMapper:
             ground_fit = fit_ground_plane(disparity, self.rig)
         if ground_fit is not None:
             if ground_fit.plane is not None:
-                labels = ground_fit.plane.classify(disparity, low=self.ground_tolerance)
+                labels = ground_fit.plane.classify(at_edges, low=self.ground_tolerance)
                 edges = edges & (labels != FREE)
         ed = edge_depth(depth, edges, far=self.far)
         if self.rows > ed.shape[0] or self.cols > ed.shape[1]:
