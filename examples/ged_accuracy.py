@@ -12,7 +12,7 @@ paper's plain settings are printed beside for comparison.
 
     .venv/bin/python examples/ged_accuracy.py                      # held-out seeds 1000-1049
     .venv/bin/python examples/ged_accuracy.py --seeds 0 50          # the tuning seeds
-    .venv/bin/python examples/ged_accuracy.py --matcher cv2_sgbm --block 7
+    .venv/bin/python examples/ged_accuracy.py --matcher sad --block 25  # for_robot with SAD
 """
 
 from __future__ import annotations
@@ -25,14 +25,15 @@ from stereors import GEDMapper, synthetic
 from stereors.demo import true_cell_depths
 
 
-def room_errors(seed: int, settings: str, matcher: str, block: int) -> dict[str, np.ndarray]:
+def room_errors(seed: int, settings: str, matcher: str | None, block: int | None) -> dict[str, np.ndarray]:
     frame = synthetic.random_room(seed)
     t = frame.truth
     if settings == "paper":
-        mapper = GEDMapper(frame.rig, reference="left", matcher=matcher, block_size=block)
+        mapper = GEDMapper(frame.rig, reference="left", matcher=matcher or "sad", block_size=block or 25)
     else:
+        chosen = {k: v for k, v in (("matcher", matcher), ("block_size", block)) if v is not None}
         mapper = GEDMapper.for_robot(frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"],
-                                     reference="left", matcher=matcher, block_size=block)
+                                     reference="left", **chosen)
     ged = mapper.compute(frame.left, frame.right)
     truth = true_cell_depths(frame)
     near = truth < 2.0
@@ -49,11 +50,13 @@ def room_errors(seed: int, settings: str, matcher: str, block: int) -> dict[str,
                 ids = frame.object_ids[np.ix_(rr, cc)]
                 zz = np.where(np.isin(ids, weak_ids), z[np.ix_(rr, cc)], np.inf)
                 weak_cell[i, j] = np.isfinite(zz.min()) and zz.min() <= truth[i, j] + 1e-6
-    err = np.abs(ged.min_depth - truth)
+    with np.errstate(invalid="ignore"):  # inf - inf on empty cells, which are counted apart
+        err = np.abs(ged.min_depth - truth)
+        rel = err / truth
     empty = np.isinf(truth) & ged.measured
     return {
-        "err": err[near], "rel": (err / truth)[near], "weak_err": err[near & weak_cell],
-        "weak_rel": (err / truth)[near & weak_cell], "empty_far": ged.min_depth[empty] == ged.far,
+        "err": err[near], "rel": rel[near], "weak_err": err[near & weak_cell],
+        "weak_rel": rel[near & weak_cell], "empty_far": ged.min_depth[empty] == ged.far,
     }
 
 
@@ -67,15 +70,16 @@ def _dist(values: np.ndarray, scale: float = 1.0) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", nargs=2, type=int, default=(1000, 1050), metavar=("FIRST", "STOP"))
-    ap.add_argument("--matcher", default="sad")
-    ap.add_argument("--block", type=int, default=25)
+    ap.add_argument("--matcher", default=None, help="a registered matcher (default: the settings' own)")
+    ap.add_argument("--block", type=int, default=None)
     ap.add_argument("--settings", choices=("for_robot", "paper", "both"), default="both")
     args = ap.parse_args()
     seeds = range(*args.seeds)
     for settings in (("for_robot", "paper") if args.settings == "both" else (args.settings,)):
         rooms = [room_errors(s, settings, args.matcher, args.block) for s in seeds]
         cat = {k: np.concatenate([r[k] for r in rooms]) for k in rooms[0]}
-        print(f"GED {settings}, matcher {args.matcher} block {args.block}, {len(rooms)} rooms "
+        used = f"matcher {args.matcher or 'default'} block {args.block or 'default'}"
+        print(f"GED {settings}, {used}, {len(rooms)} rooms "
               f"(seeds {seeds.start}-{seeds.stop - 1}), {cat['err'].size} cells within 2 m")
         print(f"  cell error cm           {_dist(cat['err'], 100)}")
         print(f"  cell error %            {_dist(cat['rel'], 100)}")

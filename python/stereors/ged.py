@@ -243,7 +243,7 @@ class GEDMapper:
 
         The floor is removed with the plane of a camera ``camera_height`` metres above it
         (the left optical centre), tilted down by ``pitch`` radians and turned by ``roll``
-        radians about the optical axis, edge pixels within 0.75 px of the floor's disparity
+        radians about the optical axis, edge pixels within 1 px of the floor's disparity
         dropped; disparity from ``"sgbm"`` (cv2.StereoSGBM, 8 paths, block 5) with a 1 px
         left-right check: its small window drags a depth edge's background over a nearly
         uniform obstacle face far less than SAD's 25 px one, and its path costs carry the
@@ -258,7 +258,7 @@ class GEDMapper:
         """
         plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
         settings: dict[str, Any] = dict(
-            ground=ground_from_pose(plain_rig, camera_height, pitch, roll), ground_tolerance=0.75, lr_check=1.0,
+            ground=ground_from_pose(plain_rig, camera_height, pitch, roll), ground_tolerance=1.0, lr_check=1.0,
             edge_threshold=0.02, min_edge_pixels=3, matcher="sgbm", block_size=5, outline_radius=1,
         )
         settings.update(options)
