@@ -247,19 +247,20 @@ class GEDMapper:
         dropped; disparity from ``"sgbm"`` (cv2.StereoSGBM, 8 paths, block 5) with a 1 px
         left-right check: its small window drags a depth edge's background over a nearly
         uniform obstacle face far less than SAD's 25 px one, and its path costs carry the
-        outline's disparity into the face; each edge pixel takes the nearest disparity
-        within 1 px (``outline_radius``: an outline belongs to the nearer surface); a Sobel
-        threshold of 0.02 (the faint texture of a face counts, not only its outline) and
-        the 3rd-smallest edge depth per cell. Chosen on random rooms
-        (:func:`stereors.synthetic.random_room`, seeds 0-29) against SAD and cv2's
-        3-way SGBM; examples/ged_accuracy.py prints the figures on held-out seeds. A
-        registered dense matcher can be passed as ``matcher`` (with its ``block_size``).
+        outline's disparity into the face; a Sobel threshold of 0.02 (the faint texture of
+        a face counts, not only its outline) and the 3rd-smallest edge depth per cell.
+        Chosen on random rooms (:func:`stereors.synthetic.random_room`, seeds 0-29)
+        against SAD and cv2's 3-way SGBM, keeping the accuracy bar on the ready-made
+        living room (``outline_radius=1`` lowers the mean error on random rooms but reads a
+        neighbouring obstacle's depth into a cell there); examples/ged_accuracy.py prints
+        the figures on held-out seeds. A registered dense matcher can be passed as
+        ``matcher`` (with its ``block_size``).
         ``options`` override any of them.
         """
         plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
         settings: dict[str, Any] = dict(
             ground=ground_from_pose(plain_rig, camera_height, pitch, roll), ground_tolerance=1.0, lr_check=1.0,
-            edge_threshold=0.02, min_edge_pixels=3, matcher="sgbm", block_size=5, outline_radius=1,
+            edge_threshold=0.02, min_edge_pixels=3, matcher="sgbm", block_size=5,
         )
         settings.update(options)
         return cls(rig, **settings)

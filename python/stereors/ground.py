@@ -152,6 +152,7 @@ def fit_ground_plane(
     max_camera_height: float = 3.0,
     max_points: int = 20000,
     min_inlier_ratio: float = 0.3,
+    max_pitch: float = math.radians(45.0),
 ) -> GroundFit:
     """Fit the ground plane to the lower part of a disparity map (RANSAC + least squares).
 
@@ -179,6 +180,11 @@ def fit_ground_plane(
         At most this many points are fitted, taken on a regular stride (>= 3).
     min_inlier_ratio : float
         Below this inlier fraction the fit is reported as not found.
+    max_pitch : float
+        Steepest downward or upward tilt of the camera the fit accepts, radians in (0, pi/2].
+        When a camera sees little floor (a wall close behind a table), the best plane
+        through the lower image can be a wall's, which reads as a camera looking steeply
+        down; no floor is better than that one.
 
     Returns
     -------
@@ -213,6 +219,9 @@ def fit_ground_plane(
     if cap < 3:
         raise ValueError(f"max_points must be >= 3, got {cap}")
     min_slope = 0.5 * rig.baseline / positive_finite(max_camera_height, "max_camera_height")
+    pitch_cap = positive_finite(max_pitch, "max_pitch")
+    if pitch_cap > math.pi / 2:
+        raise ValueError(f"max_pitch must be in (0, pi/2] radians, got {pitch_cap}")
     ratio_min = real(min_inlier_ratio, "min_inlier_ratio")
     if not 0 <= ratio_min <= 1:
         raise ValueError(f"min_inlier_ratio must be in [0, 1], got {ratio_min}")
@@ -235,6 +244,9 @@ def fit_ground_plane(
     plane = _from_plane(np.asarray(normal), offset, ratio, rig)
     if isinstance(plane, str):
         return GroundFit(False, None, plane, int(pts.shape[0]))
+    if abs(plane.pitch) > pitch_cap:
+        why = f"the best plane means a camera pitched {math.degrees(plane.pitch):.0f} degrees: a wall, not a floor"
+        return GroundFit(False, None, why, int(pts.shape[0]))
     return GroundFit(True, plane, "", int(pts.shape[0]))
 
 

@@ -211,7 +211,7 @@ class StereoOccupancyMapper:
         min_points: int = 6,
         free_rays: bool = False,
         closing: int = 3,
-        overhangs: bool = True,
+        overhangs: bool = False,
     ) -> None:
         if not isinstance(rig, StereoRig):
             raise TypeError(f"rig must be a StereoRig, got {type(rig).__name__}")
