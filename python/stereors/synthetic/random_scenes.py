@@ -317,8 +317,9 @@ def random_board_views(
     Each camera has its own K (f = 1.0 to 1.5 image widths, principal point within 2 % of
     the centre) and distortion (k1 -0.3 to 0, k2 -0.05 to 0.15, p1, p2 within 0.001); the
     right one sits 5 to 12 cm to the right, turned up to about 1 degree about each axis.
-    The board fills 50 to 90 % of the image width (a calibration guide's advice: fill the view), tilted up to about 25 degrees, wholly
-    inside both images; each image gets 0.5 to 2 grey levels of noise.
+    The board fills 50 to 90 % of the image width (a calibration guide's advice: fill the
+    view), tilted up to about 25 degrees, wholly inside both images; each image gets 0.5 to
+    2 grey levels of noise.
 
     Parameters
     ----------
