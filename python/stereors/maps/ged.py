@@ -97,6 +97,16 @@ class GEDMap:
         return img
 
 
+def _outline_disparity(disparity: np.ndarray, edges: np.ndarray, radius: int) -> np.ndarray:
+    """``disparity`` with each edge pixel's value replaced by the largest valid one within
+    ``radius`` pixels (a square window); NaN stays NaN where the window holds no value."""
+    k = np.ones((2 * radius + 1, 2 * radius + 1), np.uint8)
+    nearest = cv2.dilate(np.nan_to_num(disparity, nan=-1.0), k)
+    out = disparity.copy()
+    out[edges] = np.where(nearest[edges] >= 0, nearest[edges], np.nan)
+    return out
+
+
 class GEDMapper:
     """The grid-edge-depth map of a stereo pair.
 
@@ -170,6 +180,12 @@ class GEDMapper:
         other view's disparity is computed too and reference disparities it does not confirm
         are dropped: mismatches and the pixels a wide window drags across a depth edge,
         which otherwise become the minimum of a cell (the GED takes the nearest value).
+    outline_radius : int
+        Pixels (0: off, the paper). An edge pixel takes the largest disparity (the nearest
+        surface) within this many pixels: an obstacle's outline belongs to the obstacle, the
+        nearer side, but a matching window centred on it sees the background's texture as
+        well and, where the obstacle's face is nearly uniform, returns the background's
+        disparity (the window "fattens" the background over the outline).
 
     Examples
     --------
@@ -202,6 +218,7 @@ class GEDMapper:
         lr_check: float | None = 1.0,
         bilateral: bool = False,
         wls: bool = False,
+        outline_radius: int = 0,
     ) -> None:
         if isinstance(rig, StereoCalibration):
             self._rectifier: Rectifier | None = Rectifier(rig)
@@ -242,6 +259,9 @@ class GEDMapper:
         self.lr_check = None if lr_check is None else positive_finite(lr_check, "lr_check")
         self.bilateral = flag(bilateral, "bilateral")
         self.wls = flag(wls, "wls")
+        if isinstance(outline_radius, bool) or not isinstance(outline_radius, int) or outline_radius < 0:
+            raise ValueError(f"outline_radius must be an integer >= 0 (pixels), got {outline_radius!r}")
+        self.outline_radius = outline_radius
 
     @classmethod
     def as_published(cls, rig: StereoRig | StereoCalibration, **options: Any) -> GEDMapper:
@@ -256,19 +276,32 @@ class GEDMapper:
         return cls(rig, **settings)
 
     @classmethod
-    def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, **options: Any) -> GEDMapper:
-        """The GED settings that meet the accuracy bar of tests/test_mapping_pipelines.py on the living room
-        (every obstacle cell within 2 m inside 5 % of the truth, mean error under 1 cm, empty
-        cells ``far``): the defaults measured on real scenes (semi-global matcher, 1 px
-        left-right check, speckles dropped, the 1st-percentile cell value, at least the 3rd
-        smallest edge depth), the floor removed with the plane of a camera ``camera_height``
-        metres above it tilted down by ``pitch`` radians, and a Sobel threshold of 0.02 (so
-        the faint texture of an obstacle's face counts, not only its outline). ``options``
-        override any of them.
+    def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, roll: float = 0.0,
+                  **options: Any) -> GEDMapper:
+        """GED settings for a robot that knows how its camera is mounted.
+
+        The floor is removed with the plane of a camera ``camera_height`` metres above it
+        (the left optical centre), tilted down by ``pitch`` radians and turned by ``roll``
+        radians about the optical axis, edge pixels within 1 px of the floor's disparity
+        dropped; disparity from ``"sgbm"`` (cv2.StereoSGBM, 8 paths, block 5) with a 1 px
+        left-right check: its small window drags a depth edge's background over a nearly
+        uniform obstacle face far less than SAD's 25 px one, and its path costs carry the
+        outline's disparity into the face; a Sobel threshold of 0.02 (the faint texture of
+        a face counts, not only its outline) and the 3rd-smallest edge depth per cell.
+        Chosen on random rooms (:func:`stereors.synthetic.random_room`, seeds 0-29)
+        against SAD and cv2's 3-way SGBM, keeping the accuracy bar on the ready-made
+        living room (``outline_radius=1`` lowers the mean error on random rooms but reads a
+        neighbouring obstacle's depth into a cell there); examples/ged_accuracy.py prints
+        the figures on held-out seeds. A registered dense matcher can be passed as
+        ``matcher`` (with its ``block_size``).
+        ``options`` override any of them.
         """
         plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
         settings: dict[str, Any] = dict(
-            ground=ground_from_pose(plain_rig, camera_height, pitch), lr_check=1.0, edge_threshold=0.02, min_edge_pixels=3
+            ground=ground_from_pose(plain_rig, camera_height, pitch, roll), ground_tolerance=1.0, lr_check=1.0,
+            edge_threshold=0.02, min_edge_pixels=3, matcher="sgbm", block_size=5,
+            # the 3rd-smallest edge depth and no speckle filter: what the random rooms were tuned with
+            cell_percentile=0.0, speckle_size=0,
         )
         settings.update(options)
         return cls(rig, **settings)
@@ -311,8 +344,10 @@ class GEDMapper:
             disparity = drop_speckles(disparity, self.speckle_size, self.speckle_range)
         if self.wls:
             disparity = wls_filter(disparity, reference)
-        depth = disparity_to_depth(disparity, self.rig)
         edges = sobel_edges(reference, threshold=self.edge_threshold)
+        # The disparity the edges read: the outline's nearer side where asked.
+        at_edges = _outline_disparity(disparity, edges, self.outline_radius) if self.outline_radius else disparity
+        depth = disparity_to_depth(at_edges, self.rig)
         ground_fit = None
         if isinstance(self.ground, GroundPlane):
             ground_fit = GroundFit(True, self.ground, "given", 0)
@@ -320,7 +355,7 @@ class GEDMapper:
             ground_fit = fit_ground_plane(disparity, self.rig)
         if ground_fit is not None:
             if ground_fit.plane is not None:
-                labels = ground_fit.plane.classify(disparity, low=self.ground_tolerance)
+                labels = ground_fit.plane.classify(at_edges, low=self.ground_tolerance)
                 edges = edges & (labels != FREE)
         ed = edge_depth(depth, edges, far=self.far)
         if self.rows > ed.shape[0] or self.cols > ed.shape[1]:

@@ -160,6 +160,7 @@ def fit_ground_plane(
     max_camera_height: float = 3.0,
     max_points: int = 20000,
     min_inlier_ratio: float = 0.3,
+    max_pitch: float = math.radians(45.0),
 ) -> GroundFit:
     """Fit the ground plane to the lower part of a disparity map (RANSAC + least squares).
 
@@ -187,6 +188,11 @@ def fit_ground_plane(
         At most this many points are fitted, taken on a regular stride (>= 3).
     min_inlier_ratio : float
         Below this inlier fraction the fit is reported as not found.
+    max_pitch : float
+        Steepest downward or upward tilt of the camera the fit accepts, radians in (0, pi/2].
+        When a camera sees little floor (a wall close behind a table), the best plane
+        through the lower image can be a wall's, which reads as a camera looking steeply
+        down; no floor is better than that one.
 
     Returns
     -------
@@ -221,6 +227,9 @@ def fit_ground_plane(
     if cap < 3:
         raise ValueError(f"max_points must be >= 3, got {cap}")
     min_slope = 0.5 * rig.baseline / positive_finite(max_camera_height, "max_camera_height")
+    pitch_cap = positive_finite(max_pitch, "max_pitch")
+    if pitch_cap > math.pi / 2:
+        raise ValueError(f"max_pitch must be in (0, pi/2] radians, got {pitch_cap}")
     ratio_min = real(min_inlier_ratio, "min_inlier_ratio")
     if not 0 <= ratio_min <= 1:
         raise ValueError(f"min_inlier_ratio must be in [0, 1], got {ratio_min}")
@@ -243,20 +252,27 @@ def fit_ground_plane(
     plane = _from_plane(np.asarray(normal), offset, ratio, rig)
     if isinstance(plane, str):
         return GroundFit(False, None, plane, int(pts.shape[0]))
+    if abs(plane.pitch) > pitch_cap:
+        why = f"the best plane means a camera pitched {math.degrees(plane.pitch):.0f} degrees: a wall, not a floor"
+        return GroundFit(False, None, why, int(pts.shape[0]))
     return GroundFit(True, plane, "", int(pts.shape[0]))
 
 
-def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float) -> GroundPlane:
+def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float, roll: float = 0.0) -> GroundPlane:
     """The ground plane of a camera ``camera_height`` metres above a flat floor, tilted down by
-    ``pitch`` radians (no roll)."""
+    ``pitch`` radians and turned by ``roll`` radians about its optical axis (positive when the
+    floor's downward direction leans towards image +x, as :attr:`GroundPlane.roll`)."""
     h = positive_finite(camera_height, "camera_height")
     p = real(pitch, "pitch")
     if not -math.pi / 2 < p < math.pi / 2:
         raise ValueError(f"pitch must be in (-pi/2, pi/2) radians, got {p}")
-    down = np.array([0.0, math.cos(p), math.sin(p)])
+    r = real(roll, "roll")
+    if not -math.pi / 2 < r < math.pi / 2:
+        raise ValueError(f"roll must be in (-pi/2, pi/2) radians, got {r}")
+    down = np.array([math.cos(p) * math.sin(r), math.cos(p) * math.cos(r), math.sin(p)])
     # d = (B / h) (n . (u - cx, v - cy, f)) = alpha u + beta v + gamma.
-    alpha, beta = 0.0, rig.baseline * down[1] / h
-    gamma = rig.baseline / h * (down[2] * rig.focal_px - down[1] * rig.cy)
+    alpha, beta = rig.baseline * down[0] / h, rig.baseline * down[1] / h
+    gamma = rig.baseline / h * (down[2] * rig.focal_px - down[0] * rig.cx - down[1] * rig.cy)
     n = np.array([-alpha, -beta, 1.0])
     scale = float(np.linalg.norm(n))
     return GroundPlane(
@@ -265,7 +281,7 @@ def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float) -> Grou
         inlier_ratio=math.nan,
         camera_height=h,
         pitch=p,
-        roll=0.0,
+        roll=r,
         down=(float(down[0]), float(down[1]), float(down[2])),
         rig=rig,
     )
