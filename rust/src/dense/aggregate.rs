@@ -13,6 +13,10 @@
 //! the vertical two; 8 paths: also the four diagonals. All arithmetic is integer and every
 //! value is computed the same way whatever the split, so results do not depend on threads.
 
+// The row kernels take their rows and scratch as separate slices (so the borrows stay
+// disjoint) and their parameters by value; the SIMD dispatch macro repeats the signature.
+#![allow(clippy::too_many_arguments)]
+
 use rayon::prelude::*;
 
 /// Sentinel below disparity 0 and above the last: never chosen, far from u16 overflow.
@@ -96,7 +100,10 @@ fn step(prev: &[u16], prev_min: u16, cost: &[u8], cur: &mut [u16], p1: u16, p2: 
     let out = &mut cur[1..nd + 1];
     let mut m = u16::MAX;
     for i in 0..nd {
-        let best = mid[i].min(lo[i].saturating_add(p1)).min(hi[i].saturating_add(p1)).min(jump);
+        let best = mid[i]
+            .min(lo[i].saturating_add(p1))
+            .min(hi[i].saturating_add(p1))
+            .min(jump);
         let v = cost[i] as u16 + (best - prev_min);
         out[i] = v;
         m = m.min(v);
@@ -124,22 +131,46 @@ fn fresh(buf: &mut Vec<u16>, len: usize) {
 /// Aggregates the costs of an `h x w` image with `nd` disparity indices into `s`
 /// (h * w * nd, pixel-major); `guide` is the left image (h * w). `paths` is 4 or 8.
 #[allow(clippy::too_many_arguments)]
-pub fn aggregate<C: CostRows>(costs: &C, guide: &[u8], h: usize, w: usize, nd: usize, paths: usize, pen: Penalties, s: &mut [u16], scratch: &mut AggregateScratch) {
+pub fn aggregate<C: CostRows>(
+    costs: &C,
+    guide: &[u8],
+    h: usize,
+    w: usize,
+    nd: usize,
+    paths: usize,
+    pen: Penalties,
+    s: &mut [u16],
+    scratch: &mut AggregateScratch,
+) {
     debug_assert!(s.len() == h * w * nd && guide.len() == h * w && nd > 0);
     let table = p2_table(pen);
     let row_len = w * nd;
     // Horizontal paths: rows are independent. 64-row stripes: a handful per thread.
     let stripe = 64usize;
     let n_stripes = h.div_ceil(stripe);
-    scratch.rows.resize_with(n_stripes, HorizontalScratch::default);
-    s.par_chunks_mut(stripe * row_len).zip(scratch.rows.par_iter_mut()).enumerate().for_each(|(i, (rows, hs))| {
-        fresh(&mut hs.a, nd + 2);
-        fresh(&mut hs.b, nd + 2);
-        for (k, srow) in rows.chunks_exact_mut(row_len).enumerate() {
-            let y = i * stripe + k;
-            horizontal_row(costs.row(y), &guide[y * w..(y + 1) * w], nd, pen.p1, &table, srow, &mut hs.a, &mut hs.b);
-        }
-    });
+    scratch
+        .rows
+        .resize_with(n_stripes, HorizontalScratch::default);
+    s.par_chunks_mut(stripe * row_len)
+        .zip(scratch.rows.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (rows, hs))| {
+            fresh(&mut hs.a, nd + 2);
+            fresh(&mut hs.b, nd + 2);
+            for (k, srow) in rows.chunks_exact_mut(row_len).enumerate() {
+                let y = i * stripe + k;
+                horizontal_row(
+                    costs.row(y),
+                    &guide[y * w..(y + 1) * w],
+                    nd,
+                    pen.p1,
+                    &table,
+                    srow,
+                    &mut hs.a,
+                    &mut hs.b,
+                );
+            }
+        });
     // Vertical and diagonal paths, top-down then bottom-up.
     let nv = if paths == 8 { 3 } else { 1 };
     let block = nv * (nd + 2);
@@ -155,7 +186,11 @@ pub fn aggregate<C: CostRows>(costs: &C, guide: &[u8], h: usize, w: usize, nd: u
             let yp = if down { y.wrapping_sub(1) } else { y + 1 };
             let first = k == 0;
             let g = &guide[y * w..(y + 1) * w];
-            let gp = if first { g } else { &guide[yp * w..(yp + 1) * w] };
+            let gp = if first {
+                g
+            } else {
+                &guide[yp * w..(yp + 1) * w]
+            };
             let (prev, prev_min) = (&scratch.prev, &scratch.prev_min);
             let srow = &mut s[y * row_len..(y + 1) * row_len];
             srow.par_chunks_mut(CHUNK_PX * nd)
@@ -165,7 +200,13 @@ pub fn aggregate<C: CostRows>(costs: &C, guide: &[u8], h: usize, w: usize, nd: u
                 .for_each(|(c, ((sc, cur), cmin))| {
                     let x0 = c * CHUNK_PX;
                     let cost = &costs.row(y)[x0 * nd..(x0 * nd + sc.len())];
-                    let rows = VerticalRows { g, gp, prev, prev_min, first };
+                    let rows = VerticalRows {
+                        g,
+                        gp,
+                        prev,
+                        prev_min,
+                        first,
+                    };
                     vertical_chunk(&rows, x0, nd, nv, pen.p1, &table, cost, cur, cmin, sc);
                 });
             std::mem::swap(&mut scratch.prev, &mut scratch.cur);
@@ -175,7 +216,16 @@ pub fn aggregate<C: CostRows>(costs: &C, guide: &[u8], h: usize, w: usize, nd: u
 }
 
 #[allow(clippy::too_many_arguments)]
-fn horizontal_row(cost: &[u8], g: &[u8], nd: usize, p1: u16, table: &[u16; 256], s: &mut [u16], a: &mut Vec<u16>, b: &mut Vec<u16>) {
+fn horizontal_row(
+    cost: &[u8],
+    g: &[u8],
+    nd: usize,
+    p1: u16,
+    table: &[u16; 256],
+    s: &mut [u16],
+    a: &mut Vec<u16>,
+    b: &mut Vec<u16>,
+) {
     horizontal_row_simd(cost, g, nd, p1, table, s, a, b)
 }
 
@@ -183,20 +233,37 @@ crate::multiversion!(fn horizontal_row_simd(cost: &[u8], g: &[u8], nd: usize, p1
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn horizontal_row_body(cost: &[u8], g: &[u8], nd: usize, p1: u16, table: &[u16; 256], s: &mut [u16], a: &mut Vec<u16>, b: &mut Vec<u16>) {
+fn horizontal_row_body(
+    cost: &[u8],
+    g: &[u8],
+    nd: usize,
+    p1: u16,
+    table: &[u16; 256],
+    s: &mut [u16],
+    a: &mut Vec<u16>,
+    b: &mut Vec<u16>,
+) {
     let w = g.len();
     // Left to right: S = L.
     let mut m = 0;
     for x in 0..w {
         let c = &cost[x * nd..(x + 1) * nd];
-        m = if x == 0 { start(c, b) } else { step(a, m, c, b, p1, table[g[x].abs_diff(g[x - 1]) as usize]) };
+        m = if x == 0 {
+            start(c, b)
+        } else {
+            step(a, m, c, b, p1, table[g[x].abs_diff(g[x - 1]) as usize])
+        };
         s[x * nd..(x + 1) * nd].copy_from_slice(&b[1..nd + 1]);
         std::mem::swap(a, b);
     }
     // Right to left: S += L.
     for x in (0..w).rev() {
         let c = &cost[x * nd..(x + 1) * nd];
-        m = if x == w - 1 { start(c, b) } else { step(a, m, c, b, p1, table[g[x].abs_diff(g[x + 1]) as usize]) };
+        m = if x == w - 1 {
+            start(c, b)
+        } else {
+            step(a, m, c, b, p1, table[g[x].abs_diff(g[x + 1]) as usize])
+        };
         for (sv, &l) in s[x * nd..(x + 1) * nd].iter_mut().zip(&b[1..nd + 1]) {
             *sv += l;
         }
@@ -214,7 +281,18 @@ struct VerticalRows<'a> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn vertical_chunk(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u16, table: &[u16; 256], cost: &[u8], cur: &mut [u16], cmin: &mut [u16], s: &mut [u16]) {
+fn vertical_chunk(
+    r: &VerticalRows,
+    x0: usize,
+    nd: usize,
+    nv: usize,
+    p1: u16,
+    table: &[u16; 256],
+    cost: &[u8],
+    cur: &mut [u16],
+    cmin: &mut [u16],
+    s: &mut [u16],
+) {
     vertical_chunk_simd(r, x0, nd, nv, p1, table, cost, cur, cmin, s)
 }
 
@@ -222,7 +300,18 @@ crate::multiversion!(fn vertical_chunk_simd(r: &VerticalRows, x0: usize, nd: usi
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn vertical_chunk_body(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u16, table: &[u16; 256], cost: &[u8], cur: &mut [u16], cmin: &mut [u16], s: &mut [u16]) {
+fn vertical_chunk_body(
+    r: &VerticalRows,
+    x0: usize,
+    nd: usize,
+    nv: usize,
+    p1: u16,
+    table: &[u16; 256],
+    cost: &[u8],
+    cur: &mut [u16],
+    cmin: &mut [u16],
+    s: &mut [u16],
+) {
     let w = r.g.len();
     let block = nv * (nd + 2);
     let n = s.len() / nd;
@@ -240,14 +329,25 @@ fn vertical_chunk_body(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u1
             } else {
                 let xs = xs as usize;
                 let p = &r.prev[xs * block + k * (nd + 2)..xs * block + (k + 1) * (nd + 2)];
-                step(p, r.prev_min[xs * nv + k], c, out, p1, table[r.g[x].abs_diff(r.gp[xs]) as usize])
+                step(
+                    p,
+                    r.prev_min[xs * nv + k],
+                    c,
+                    out,
+                    p1,
+                    table[r.g[x].abs_diff(r.gp[xs]) as usize],
+                )
             };
             cmin[i * nv + k] = m;
         }
         // One pass over S for all the pixel's paths.
         let px = &cur[i * block..(i + 1) * block];
         if nv == 3 {
-            let (a, b, c) = (&px[1..nd + 1], &px[nd + 3..2 * nd + 3], &px[2 * nd + 5..3 * nd + 5]);
+            let (a, b, c) = (
+                &px[1..nd + 1],
+                &px[nd + 3..2 * nd + 3],
+                &px[2 * nd + 5..3 * nd + 5],
+            );
             for d in 0..nd {
                 sv[d] += a[d] + b[d] + c[d];
             }

@@ -32,7 +32,14 @@ pub struct CensusScratch {
 }
 
 /// The census of row `y`.
-pub fn census_row(img: &[u8], h: usize, w: usize, y: usize, scratch: &mut CensusScratch, out: &mut [u64]) {
+pub fn census_row(
+    img: &[u8],
+    h: usize,
+    w: usize,
+    y: usize,
+    scratch: &mut CensusScratch,
+    out: &mut [u64],
+) {
     scratch.padded.resize(w + 2 * HALF_W, 0);
     scratch.planes.clear();
     scratch.planes.resize(8 * w, 0);
@@ -44,7 +51,15 @@ crate::multiversion!(fn census_row_simd(img: &[u8], h: usize, w: usize, y: usize
 /// Bits are gathered in 8 byte planes (neighbour n goes to bit n % 8 of plane n / 8), so that
 /// the comparisons run on bytes, 32 to a vector; the planes are then the bytes of each u64.
 #[inline(always)]
-fn census_row_body(img: &[u8], h: usize, w: usize, y: usize, padded: &mut [u8], planes: &mut [u8], out: &mut [u64]) {
+fn census_row_body(
+    img: &[u8],
+    h: usize,
+    w: usize,
+    y: usize,
+    padded: &mut [u8],
+    planes: &mut [u8],
+    out: &mut [u64],
+) {
     let centre = &img[y * w..(y + 1) * w];
     let mut n = 0usize;
     for dy in -(HALF_H as isize)..=(HALF_H as isize) {
@@ -80,14 +95,28 @@ fn census_row_body(img: &[u8], h: usize, w: usize, y: usize, padded: &mut [u8], 
 /// Costs of pixels `x0..x0 + n` of one row, `n * nd` values (pixel-major, disparity index
 /// fastest). `right_rev` is the right census row reversed (`right_rev[j]` = column w-1-j),
 /// so that the columns a pixel compares with are contiguous.
-pub fn census_cost_row(left: &[u64], right_rev: &[u64], x0: usize, nd: usize, min_disparity: i32, out: &mut [u8]) {
+pub fn census_cost_row(
+    left: &[u64],
+    right_rev: &[u64],
+    x0: usize,
+    nd: usize,
+    min_disparity: i32,
+    out: &mut [u8],
+) {
     census_cost_simd(left, right_rev, x0, nd, min_disparity, out)
 }
 
 crate::multiversion!(fn census_cost_simd(left: &[u64], right_rev: &[u64], x0: usize, nd: usize, min_disparity: i32, out: &mut [u8]) => census_cost_body);
 
 #[inline(always)]
-fn census_cost_body(left: &[u64], right_rev: &[u64], x0: usize, nd: usize, min_disparity: i32, out: &mut [u8]) {
+fn census_cost_body(
+    left: &[u64],
+    right_rev: &[u64],
+    x0: usize,
+    nd: usize,
+    min_disparity: i32,
+    out: &mut [u8],
+) {
     let w = right_rev.len() as i64;
     for (i, c) in out.chunks_exact_mut(nd).enumerate() {
         let x = (x0 + i) as i64;
@@ -138,7 +167,9 @@ mod tests {
     #[test]
     fn census_matches_the_naive_window_at_borders_and_inside() {
         let (h, w) = (9, 13);
-        let img: Vec<u8> = (0..h * w).map(|i| ((i * 37 + i / 7 * 11) % 251) as u8).collect();
+        let img: Vec<u8> = (0..h * w)
+            .map(|i| ((i * 37 + i / 7 * 11) % 251) as u8)
+            .collect();
         let mut out = vec![0; h * w];
         census_transform(&img, h, w, &mut out);
         for y in 0..h {
@@ -161,7 +192,11 @@ mod tests {
             for x in 0..w {
                 for d in 0..nd {
                     let xr = x as i32 - dmin - d as i32;
-                    let want = if (0..w as i32).contains(&xr) { (left[x] ^ right[xr as usize]).count_ones() as u8 } else { UNREACHABLE };
+                    let want = if (0..w as i32).contains(&xr) {
+                        (left[x] ^ right[xr as usize]).count_ones() as u8
+                    } else {
+                        UNREACHABLE
+                    };
                     assert_eq!(out[x * nd + d], want);
                 }
             }

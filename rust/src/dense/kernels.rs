@@ -22,10 +22,19 @@ pub fn census_transform(img: ArrayView2<u8>) -> Array2<u64> {
 }
 
 /// Census matching costs, (H, W, nd) u8.
-pub fn census_costs(left: ArrayView2<u8>, right: ArrayView2<u8>, nd: usize, min_disparity: i32) -> Result<Array3<u8>> {
+pub fn census_costs(
+    left: ArrayView2<u8>,
+    right: ArrayView2<u8>,
+    nd: usize,
+    min_disparity: i32,
+) -> Result<Array3<u8>> {
     same_shape("left", left.dim(), "right", right.dim())?;
     if nd == 0 || nd > 1024 {
-        return Err(StereoError::InvalidParameter { name: "num_disparities", value: nd.to_string(), expected: "an integer from 1 to 1024" });
+        return Err(StereoError::InvalidParameter {
+            name: "num_disparities",
+            value: nd.to_string(),
+            expected: "an integer from 1 to 1024",
+        });
     }
     let (h, w) = left.dim();
     let (cl, cr) = (census_transform(left), census_transform(right));
@@ -33,20 +42,48 @@ pub fn census_costs(left: ArrayView2<u8>, right: ArrayView2<u8>, nd: usize, min_
     for y in 0..h {
         let l: Vec<u64> = cl.row(y).iter().copied().collect();
         let r: Vec<u64> = cr.row(y).iter().rev().copied().collect();
-        census::census_cost_row(&l, &r, 0, nd, min_disparity, &mut out[y * w * nd..(y + 1) * w * nd]);
+        census::census_cost_row(
+            &l,
+            &r,
+            0,
+            nd,
+            min_disparity,
+            &mut out[y * w * nd..(y + 1) * w * nd],
+        );
     }
-    Array3::from_shape_vec((h, w, nd), out).map_err(|_| StereoError::TooSmall { name: "left", shape: vec![h, w], expected: "a consistent shape".into() })
+    Array3::from_shape_vec((h, w, nd), out).map_err(|_| StereoError::TooSmall {
+        name: "left",
+        shape: vec![h, w],
+        expected: "a consistent shape".into(),
+    })
 }
 
 /// Aggregated costs S of a cost volume (H, W, nd) guided by `guide` (H, W), (H, W, nd) u16.
-pub fn aggregate_costs(costs: ArrayView3<u8>, guide: ArrayView2<u8>, paths: usize, pen: Penalties) -> Result<Array3<u16>> {
+pub fn aggregate_costs(
+    costs: ArrayView3<u8>,
+    guide: ArrayView2<u8>,
+    paths: usize,
+    pen: Penalties,
+) -> Result<Array3<u16>> {
     let (h, w, nd) = costs.dim();
     same_shape("costs", (h, w), "guide", guide.dim())?;
     if paths != 4 && paths != 8 {
-        return Err(StereoError::InvalidParameter { name: "paths", value: paths.to_string(), expected: "4 or 8" });
+        return Err(StereoError::InvalidParameter {
+            name: "paths",
+            value: paths.to_string(),
+            expected: "4 or 8",
+        });
     }
-    if pen.p1 == 0 || pen.p1 > pen.p2 || pen.p2 > aggregate::MAX_P2 || !(pen.edge_scale.is_finite() && pen.edge_scale >= 0.0) {
-        return Err(StereoError::InvalidParameter { name: "penalties", value: format!("{pen:?}"), expected: "1 <= p1 <= p2 <= 3000 and a finite edge_scale >= 0" });
+    if pen.p1 == 0
+        || pen.p1 > pen.p2
+        || pen.p2 > aggregate::MAX_P2
+        || !(pen.edge_scale.is_finite() && pen.edge_scale >= 0.0)
+    {
+        return Err(StereoError::InvalidParameter {
+            name: "penalties",
+            value: format!("{pen:?}"),
+            expected: "1 <= p1 <= p2 <= 3000 and a finite edge_scale >= 0",
+        });
     }
     if nd == 0 {
         return Ok(Array3::zeros((h, w, 0)));
@@ -54,9 +91,26 @@ pub fn aggregate_costs(costs: ArrayView3<u8>, guide: ArrayView2<u8>, paths: usiz
     let c: Vec<u8> = costs.iter().copied().collect();
     let g = contiguous_u8(guide);
     let mut s = vec![0u16; h * w * nd];
-    let vol = CostVolume { costs: &c, row_len: w * nd };
-    aggregate::aggregate(&vol, &g, h, w, nd, paths, pen, &mut s, &mut AggregateScratch::default());
-    Array3::from_shape_vec((h, w, nd), s).map_err(|_| StereoError::TooSmall { name: "costs", shape: vec![h, w, nd], expected: "a consistent shape".into() })
+    let vol = CostVolume {
+        costs: &c,
+        row_len: w * nd,
+    };
+    aggregate::aggregate(
+        &vol,
+        &g,
+        h,
+        w,
+        nd,
+        paths,
+        pen,
+        &mut s,
+        &mut AggregateScratch::default(),
+    );
+    Array3::from_shape_vec((h, w, nd), s).map_err(|_| StereoError::TooSmall {
+        name: "costs",
+        shape: vec![h, w, nd],
+        expected: "a consistent shape".into(),
+    })
 }
 
 /// Winners of S (H, W, nd): (best index or -1, sub-pixel index, peak ratio, right-view index or -1).
@@ -66,7 +120,11 @@ pub fn winners(s: ArrayView3<u16>, min_disparity: i32) -> Result<Winners> {
     let (h, w, nd) = s.dim();
     if nd > 1024 {
         // Winner keys hold the index in 16 bits; the matcher never searches more than 1024.
-        return Err(StereoError::InvalidParameter { name: "aggregated", value: format!("{nd} disparities"), expected: "at most 1024 disparities (last axis)" });
+        return Err(StereoError::InvalidParameter {
+            name: "aggregated",
+            value: format!("{nd} disparities"),
+            expected: "at most 1024 disparities (last axis)",
+        });
     }
     let mut best = Array2::from_elem((h, w), winner::NONE);
     let mut sub = Array2::from_elem((h, w), f32::NAN);
@@ -75,7 +133,14 @@ pub fn winners(s: ArrayView3<u16>, min_disparity: i32) -> Result<Winners> {
     if nd == 0 || w == 0 {
         return Ok((best, sub, ratio, right));
     }
-    let mut row = vec![winner::Winner { best: 0, subpixel: 0.0, ratio: 0.0 }; w];
+    let mut row = vec![
+        winner::Winner {
+            best: 0,
+            subpixel: 0.0,
+            ratio: 0.0
+        };
+        w
+    ];
     let mut rrow = vec![0i16; w];
     let mut keys = vec![0u32; w];
     for y in 0..h {
@@ -92,7 +157,13 @@ pub fn winners(s: ArrayView3<u16>, min_disparity: i32) -> Result<Winners> {
 }
 
 /// Consistency states (lr_fill.rs) of left winners `best` against right winners `right`.
-pub fn lr_states(best: ArrayView2<i16>, right: ArrayView2<i16>, nd: usize, min_disparity: i32, tolerance: i32) -> Result<Array2<u8>> {
+pub fn lr_states(
+    best: ArrayView2<i16>,
+    right: ArrayView2<i16>,
+    nd: usize,
+    min_disparity: i32,
+    tolerance: i32,
+) -> Result<Array2<u8>> {
     same_shape("best", best.dim(), "right", right.dim())?;
     let (h, w) = best.dim();
     let mut out = Array2::zeros((h, w));
@@ -107,10 +178,18 @@ pub fn lr_states(best: ArrayView2<i16>, right: ArrayView2<i16>, nd: usize, min_d
 }
 
 /// Filled disparity and the filled mask from disparities (pixels) and their states.
-pub fn fill_holes(disparity: ArrayView2<f32>, state: ArrayView2<u8>, min_disparity: i32) -> Result<(Array2<f32>, Array2<bool>)> {
+pub fn fill_holes(
+    disparity: ArrayView2<f32>,
+    state: ArrayView2<u8>,
+    min_disparity: i32,
+) -> Result<(Array2<f32>, Array2<bool>)> {
     same_shape("disparity", disparity.dim(), "state", state.dim())?;
     if let Some(&bad) = state.iter().find(|&&v| v > lr_fill::NO_VALUE) {
-        return Err(StereoError::InvalidParameter { name: "state", value: bad.to_string(), expected: "0 (valid), 1 (occluded), 2 (mismatch) or 3 (no value)" });
+        return Err(StereoError::InvalidParameter {
+            name: "state",
+            value: bad.to_string(),
+            expected: "0 (valid), 1 (occluded), 2 (mismatch) or 3 (no value)",
+        });
     }
     let (h, w) = disparity.dim();
     let d: Vec<f32> = disparity.iter().copied().collect();
@@ -118,8 +197,24 @@ pub fn fill_holes(disparity: ArrayView2<f32>, state: ArrayView2<u8>, min_dispari
     let mut out = vec![0f32; h * w];
     let mut filled = vec![false; h * w];
     for y in 0..h {
-        lr_fill::fill_row(&d, &st, h, w, y, min_disparity, &mut out[y * w..(y + 1) * w], &mut filled[y * w..(y + 1) * w]);
+        lr_fill::fill_row(
+            &d,
+            &st,
+            h,
+            w,
+            y,
+            min_disparity,
+            &mut out[y * w..(y + 1) * w],
+            &mut filled[y * w..(y + 1) * w],
+        );
     }
-    let shape_err = |_| StereoError::TooSmall { name: "disparity", shape: vec![h, w], expected: "a consistent shape".into() };
-    Ok((Array2::from_shape_vec((h, w), out).map_err(shape_err)?, Array2::from_shape_vec((h, w), filled).map_err(shape_err)?))
+    let shape_err = |_| StereoError::TooSmall {
+        name: "disparity",
+        shape: vec![h, w],
+        expected: "a consistent shape".into(),
+    };
+    Ok((
+        Array2::from_shape_vec((h, w), out).map_err(shape_err)?,
+        Array2::from_shape_vec((h, w), filled).map_err(shape_err)?,
+    ))
 }

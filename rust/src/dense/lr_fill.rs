@@ -9,6 +9,10 @@
 //! pixel is occluded by the image border and that disparity continues the surface instead. Only
 //! pixels valid after the check are used as sources. Disparities in pixels, NaN = no value.
 
+// The row kernels take their rows and scratch as separate slices (so the borrows stay
+// disjoint) and their parameters by value; the SIMD dispatch macro repeats the signature.
+#![allow(clippy::too_many_arguments)]
+
 /// Pixel states after the consistency check.
 pub const VALID: u8 = 0;
 pub const OCCLUDED: u8 = 1;
@@ -23,7 +27,14 @@ pub const MEDIAN_REACH: usize = 48;
 /// in disparity indices, `nd` the number of indices. A winner at the largest index that
 /// reaches inside the right image, where that is not the end of the range, is an occlusion
 /// by the image border: the true match may lie outside the right image.
-pub fn check_row(best: &[i16], right: &[i16], nd: usize, min_disparity: i32, tolerance: i32, state: &mut [u8]) {
+pub fn check_row(
+    best: &[i16],
+    right: &[i16],
+    nd: usize,
+    min_disparity: i32,
+    tolerance: i32,
+    state: &mut [u8],
+) {
     let w = best.len();
     for (x, st) in state.iter_mut().enumerate() {
         let b = best[x];
@@ -52,7 +63,16 @@ pub fn check_row(best: &[i16], right: &[i16], nd: usize, min_disparity: i32, tol
 
 /// Fills row y of `out` (w) from `disp` (h x w, pixels; read where `state` is VALID).
 /// Returns nothing; `filled[x]` is set where a value was filled in.
-pub fn fill_row(disp: &[f32], state: &[u8], h: usize, w: usize, y: usize, min_disparity: i32, out: &mut [f32], filled: &mut [bool]) {
+pub fn fill_row(
+    disp: &[f32],
+    state: &[u8],
+    h: usize,
+    w: usize,
+    y: usize,
+    min_disparity: i32,
+    out: &mut [f32],
+    filled: &mut [bool],
+) {
     let row = &disp[y * w..(y + 1) * w];
     let st = &state[y * w..(y + 1) * w];
     // Nearest valid to the left of each pixel, then to the right.
@@ -83,7 +103,11 @@ pub fn fill_row(disp: &[f32], state: &[u8], h: usize, w: usize, y: usize, min_di
                 } else {
                     median8(disp, state, h, w, x, y)
                 };
-                let v = if v.is_nan() { background(left_near[x], right_near) } else { v };
+                let v = if v.is_nan() {
+                    background(left_near[x], right_near)
+                } else {
+                    v
+                };
                 filled[x] = !v.is_nan();
                 v
             }
@@ -101,7 +125,16 @@ fn background(a: f32, b: f32) -> f32 {
 }
 
 fn median8(disp: &[f32], state: &[u8], h: usize, w: usize, x: usize, y: usize) -> f32 {
-    const DIRS: [(isize, isize); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)];
+    const DIRS: [(isize, isize); 8] = [
+        (-1, 0),
+        (1, 0),
+        (0, -1),
+        (0, 1),
+        (-1, -1),
+        (1, -1),
+        (-1, 1),
+        (1, 1),
+    ];
     let mut found = [0f32; 8];
     let mut n = 0;
     for (dx, dy) in DIRS {

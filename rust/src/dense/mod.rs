@@ -55,12 +55,26 @@ pub struct DenseScratch {
 }
 
 fn check(p: &DenseParams) -> Result<()> {
-    let bad = |name, value: String, expected| Err(StereoError::InvalidParameter { name, value, expected });
+    let bad = |name, value: String, expected| {
+        Err(StereoError::InvalidParameter {
+            name,
+            value,
+            expected,
+        })
+    };
     if p.num_disparities == 0 || p.num_disparities > 1024 {
-        return bad("num_disparities", p.num_disparities.to_string(), "an integer from 1 to 1024");
+        return bad(
+            "num_disparities",
+            p.num_disparities.to_string(),
+            "an integer from 1 to 1024",
+        );
     }
     if p.min_disparity.unsigned_abs() > 1 << 20 {
-        return bad("min_disparity", p.min_disparity.to_string(), "an integer of magnitude at most 2^20");
+        return bad(
+            "min_disparity",
+            p.min_disparity.to_string(),
+            "an integer of magnitude at most 2^20",
+        );
     }
     if p.paths != 4 && p.paths != 8 {
         return bad("paths", p.paths.to_string(), "4 or 8");
@@ -73,13 +87,25 @@ fn check(p: &DenseParams) -> Result<()> {
         return bad("p2", pen.p2.to_string(), "an integer from p1 to 3000");
     }
     if !(pen.edge_scale.is_finite() && pen.edge_scale >= 0.0) {
-        return bad("edge_scale", pen.edge_scale.to_string(), "a finite number >= 0");
+        return bad(
+            "edge_scale",
+            pen.edge_scale.to_string(),
+            "a finite number >= 0",
+        );
     }
     if p.lr_tolerance < 0 {
-        return bad("lr_tolerance", p.lr_tolerance.to_string(), "an integer >= 0");
+        return bad(
+            "lr_tolerance",
+            p.lr_tolerance.to_string(),
+            "an integer >= 0",
+        );
     }
     if !(p.smooth_lambda.is_finite() && p.smooth_lambda >= 0.0) {
-        return bad("smooth_lambda", p.smooth_lambda.to_string(), "a finite number >= 0");
+        return bad(
+            "smooth_lambda",
+            p.smooth_lambda.to_string(),
+            "a finite number >= 0",
+        );
     }
     Ok(())
 }
@@ -88,7 +114,8 @@ fn check(p: &DenseParams) -> Result<()> {
 fn try_resize<T: Clone>(v: &mut Vec<T>, len: usize, fill: T, name: &'static str) -> Result<()> {
     let bytes = len as u128 * std::mem::size_of::<T>() as u128;
     v.clear();
-    v.try_reserve_exact(len).map_err(|_| StereoError::AllocationFailed { name, bytes })?;
+    v.try_reserve_exact(len)
+        .map_err(|_| StereoError::AllocationFailed { name, bytes })?;
     v.resize(len, fill);
     Ok(())
 }
@@ -100,17 +127,29 @@ pub fn volume_bytes(h: usize, w: usize, nd: usize) -> u128 {
 }
 
 /// Dense disparity of a rectified pair; `scratch` keeps the buffers for the next call.
-pub fn dense_disparity(left: ArrayView2<u8>, right: ArrayView2<u8>, p: &DenseParams, scratch: &mut DenseScratch) -> Result<DenseOutput> {
+pub fn dense_disparity(
+    left: ArrayView2<u8>,
+    right: ArrayView2<u8>,
+    p: &DenseParams,
+    scratch: &mut DenseScratch,
+) -> Result<DenseOutput> {
     check(p)?;
     same_shape("left", left.dim(), "right", right.dim())?;
     let (h, w) = left.dim();
     if h == 0 || w == 0 {
-        return Err(StereoError::TooSmall { name: "left", shape: vec![h, w], expected: "at least 1 x 1 pixels".into() });
+        return Err(StereoError::TooSmall {
+            name: "left",
+            shape: vec![h, w],
+            expected: "at least 1 x 1 pixels".into(),
+        });
     }
     let nd = p.num_disparities;
     let cells = h.checked_mul(w).and_then(|n| n.checked_mul(nd));
     let Some(cells) = cells.filter(|&c| c <= isize::MAX as usize / 2) else {
-        return Err(StereoError::AllocationFailed { name: "the cost volumes", bytes: volume_bytes(h, w, nd) });
+        return Err(StereoError::AllocationFailed {
+            name: "the cost volumes",
+            bytes: volume_bytes(h, w, nd),
+        });
     };
     let l = left.as_standard_layout();
     let r = right.as_standard_layout();
@@ -123,63 +162,142 @@ pub fn dense_disparity(left: ArrayView2<u8>, right: ArrayView2<u8>, p: &DensePar
         try_resize(&mut cl, h * w, 0u64, "the census of the left image")?;
         try_resize(&mut cr, h * w, 0u64, "the census of the right image")?;
         census_both(l, r, h, w, &mut cl, &mut cr);
-        scratch.costs.par_chunks_mut(w * nd).enumerate().for_each(|(y, row)| {
-            census::census_cost_row(&cl[y * w..(y + 1) * w], &cr[y * w..(y + 1) * w], 0, nd, p.min_disparity, row);
-        });
+        scratch
+            .costs
+            .par_chunks_mut(w * nd)
+            .enumerate()
+            .for_each(|(y, row)| {
+                census::census_cost_row(
+                    &cl[y * w..(y + 1) * w],
+                    &cr[y * w..(y + 1) * w],
+                    0,
+                    nd,
+                    p.min_disparity,
+                    row,
+                );
+            });
     }
-    let costs = CostVolume { costs: &scratch.costs, row_len: w * nd };
-    aggregate::aggregate(&costs, l, h, w, nd, p.paths, p.penalties, &mut scratch.s, &mut scratch.aggregate);
+    let costs = CostVolume {
+        costs: &scratch.costs,
+        row_len: w * nd,
+    };
+    aggregate::aggregate(
+        &costs,
+        l,
+        h,
+        w,
+        nd,
+        p.paths,
+        p.penalties,
+        &mut scratch.s,
+        &mut scratch.aggregate,
+    );
 
-    let mut wins = vec![Winner { best: winner::NONE, subpixel: f32::NAN, ratio: 0.0 }; h * w];
+    let mut wins = vec![
+        Winner {
+            best: winner::NONE,
+            subpixel: f32::NAN,
+            ratio: 0.0
+        };
+        h * w
+    ];
     let mut right_best = vec![winner::NONE; h * w];
     const ROWS: usize = 8; // a few hundred tasks at most; each a few rows of nd * w cells
-    wins.par_chunks_mut(ROWS * w).zip(right_best.par_chunks_mut(ROWS * w)).enumerate().for_each(|(i, (wc, rc))| {
-        let mut keys = vec![0u32; w];
-        for (k, (wr, rr)) in wc.chunks_exact_mut(w).zip(rc.chunks_exact_mut(w)).enumerate() {
-            let y = i * ROWS + k;
-            winner::winners_row(&scratch.s[y * w * nd..(y + 1) * w * nd], nd, p.min_disparity, wr, rr, &mut keys);
-        }
-    });
+    wins.par_chunks_mut(ROWS * w)
+        .zip(right_best.par_chunks_mut(ROWS * w))
+        .enumerate()
+        .for_each(|(i, (wc, rc))| {
+            let mut keys = vec![0u32; w];
+            for (k, (wr, rr)) in wc
+                .chunks_exact_mut(w)
+                .zip(rc.chunks_exact_mut(w))
+                .enumerate()
+            {
+                let y = i * ROWS + k;
+                winner::winners_row(
+                    &scratch.s[y * w * nd..(y + 1) * w * nd],
+                    nd,
+                    p.min_disparity,
+                    wr,
+                    rr,
+                    &mut keys,
+                );
+            }
+        });
     let mut state = vec![NO_VALUE; h * w];
     let best: Vec<i16> = wins.iter().map(|m| m.best).collect();
     state.par_chunks_mut(w).enumerate().for_each(|(y, st)| {
-        lr_fill::check_row(&best[y * w..(y + 1) * w], &right_best[y * w..(y + 1) * w], nd, p.min_disparity, p.lr_tolerance, st);
+        lr_fill::check_row(
+            &best[y * w..(y + 1) * w],
+            &right_best[y * w..(y + 1) * w],
+            nd,
+            p.min_disparity,
+            p.lr_tolerance,
+            st,
+        );
     });
-    let matched: Vec<f32> = wins.iter().map(|m| m.subpixel + p.min_disparity as f32).collect();
+    let matched: Vec<f32> = wins
+        .iter()
+        .map(|m| m.subpixel + p.min_disparity as f32)
+        .collect();
     let mut disparity = Array2::<f32>::from_elem((h, w), f32::NAN);
     let mut filled = Array2::<bool>::from_elem((h, w), false);
     {
         let out = disparity.as_slice_mut().unwrap_or(&mut []);
         let fl = filled.as_slice_mut().unwrap_or(&mut []);
-        out.par_chunks_mut(w).zip(fl.par_chunks_mut(w)).enumerate().for_each(|(y, (o, f))| {
-            if p.fill {
-                lr_fill::fill_row(&matched, &state, h, w, y, p.min_disparity, o, f);
-            } else {
-                for x in 0..w {
-                    o[x] = if state[y * w + x] == VALID { matched[y * w + x] } else { f32::NAN };
+        out.par_chunks_mut(w)
+            .zip(fl.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(y, (o, f))| {
+                if p.fill {
+                    lr_fill::fill_row(&matched, &state, h, w, y, p.min_disparity, o, f);
+                } else {
+                    for x in 0..w {
+                        o[x] = if state[y * w + x] == VALID {
+                            matched[y * w + x]
+                        } else {
+                            f32::NAN
+                        };
+                    }
                 }
-            }
-        });
+            });
     }
     let confidence = confidence_map(&wins, &state, filled.as_slice().unwrap_or(&[]), h, w);
     if p.smooth_lambda > 0.0 && p.fill {
         disparity = smooth_filled(disparity, &filled, left, p.smooth_lambda)?;
     }
-    Ok(DenseOutput { disparity, confidence, filled })
+    Ok(DenseOutput {
+        disparity,
+        confidence,
+        filled,
+    })
 }
 
 fn census_both(l: &[u8], r: &[u8], h: usize, w: usize, cl: &mut [u64], cr_rev: &mut [u64]) {
     // Rows in parallel; each row's census is independent of the others.
-    cl.par_chunks_mut(w).enumerate().for_each_init(census::CensusScratch::default, |sc, (y, out)| census::census_row(l, h, w, y, sc, out));
-    cr_rev.par_chunks_mut(w).enumerate().for_each_init(census::CensusScratch::default, |sc, (y, out)| {
-        census::census_row(r, h, w, y, sc, out);
-        out.reverse();
-    });
+    cl.par_chunks_mut(w)
+        .enumerate()
+        .for_each_init(census::CensusScratch::default, |sc, (y, out)| {
+            census::census_row(l, h, w, y, sc, out)
+        });
+    cr_rev.par_chunks_mut(w).enumerate().for_each_init(
+        census::CensusScratch::default,
+        |sc, (y, out)| {
+            census::census_row(r, h, w, y, sc, out);
+            out.reverse();
+        },
+    );
 }
 
 /// Confidence: the peak ratio, halved when the two views disagree by a pixel, scaled by
 /// FILLED_CONFIDENCE on filled pixels, 0 where there is no value.
-fn confidence_map(wins: &[Winner], state: &[u8], filled: &[bool], h: usize, w: usize) -> Array2<f32> {
+fn confidence_map(
+    wins: &[Winner],
+    state: &[u8],
+    filled: &[bool],
+    h: usize,
+    w: usize,
+) -> Array2<f32> {
     let c: Vec<f32> = (0..h * w)
         .map(|i| {
             let ratio = wins[i].ratio.clamp(0.0, 1.0);
@@ -197,9 +315,24 @@ fn confidence_map(wins: &[Winner], state: &[u8], filled: &[bool], h: usize, w: u
 
 /// Edge-aware smoothing of the filled pixels: a WLS pass (Min et al. 2014) guided by the left
 /// image in which matched pixels keep their values and filled ones take the smoothed field.
-fn smooth_filled(d: Array2<f32>, filled: &Array2<bool>, guide: ArrayView2<u8>, lambda: f64) -> Result<Array2<f32>> {
-    let source = ndarray::Zip::from(&d).and(filled).map_collect(|&v, &f| if f { f32::NAN } else { v });
-    let params = crate::wls::WlsParams { lambda, sigma_color: 4.0, iterations: 3, attenuation: 0.25 };
+fn smooth_filled(
+    d: Array2<f32>,
+    filled: &Array2<bool>,
+    guide: ArrayView2<u8>,
+    lambda: f64,
+) -> Result<Array2<f32>> {
+    let source = ndarray::Zip::from(&d)
+        .and(filled)
+        .map_collect(|&v, &f| if f { f32::NAN } else { v });
+    let params = crate::wls::WlsParams {
+        lambda,
+        sigma_color: 4.0,
+        iterations: 3,
+        attenuation: 0.25,
+    };
     let smooth = crate::wls::wls_filter(source.view(), guide, params)?;
-    Ok(ndarray::Zip::from(&d).and(filled).and(&smooth).map_collect(|&v, &f, &s| if f && s.is_finite() { s } else { v }))
+    Ok(ndarray::Zip::from(&d)
+        .and(filled)
+        .and(&smooth)
+        .map_collect(|&v, &f, &s| if f && s.is_finite() { s } else { v }))
 }

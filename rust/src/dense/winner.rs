@@ -31,14 +31,28 @@ pub fn reachable(x: usize, w: usize, nd: usize, min_disparity: i32) -> (usize, u
 
 /// Left winners of one row (`s` is w * nd) into `out` (w), right winners into `right` (w,
 /// NONE where no left pixel reaches). `keys` is w u32 of scratch.
-pub fn winners_row(s: &[u16], nd: usize, min_disparity: i32, out: &mut [Winner], right: &mut [i16], keys: &mut [u32]) {
+pub fn winners_row(
+    s: &[u16],
+    nd: usize,
+    min_disparity: i32,
+    out: &mut [Winner],
+    right: &mut [i16],
+    keys: &mut [u32],
+) {
     winners_row_simd(s, nd, min_disparity, out, right, keys)
 }
 
 crate::multiversion!(fn winners_row_simd(s: &[u16], nd: usize, min_disparity: i32, out: &mut [Winner], right: &mut [i16], keys: &mut [u32]) => winners_row_body);
 
 #[inline(always)]
-fn winners_row_body(s: &[u16], nd: usize, min_disparity: i32, out: &mut [Winner], right: &mut [i16], keys: &mut [u32]) {
+fn winners_row_body(
+    s: &[u16],
+    nd: usize,
+    min_disparity: i32,
+    out: &mut [Winner],
+    right: &mut [i16],
+    keys: &mut [u32],
+) {
     let w = out.len();
     keys.iter_mut().for_each(|k| *k = u32::MAX);
     for (x, o) in out.iter_mut().enumerate() {
@@ -51,40 +65,56 @@ fn winners_row_body(s: &[u16], nd: usize, min_disparity: i32, out: &mut [Winner]
             // above the index: the least key is the least S, ties to the smaller index.
             let j0 = (w as i64 - 1 - (x as i64 - min_disparity as i64 - lo as i64)) as usize;
             let ks = &mut keys[j0..j0 + (hi - lo)];
-            let mut idx = lo as u32;
-            for (k, &v) in ks.iter_mut().zip(&sv[lo..hi]) {
+            for (idx, (k, &v)) in (lo as u32..).zip(ks.iter_mut().zip(&sv[lo..hi])) {
                 *k = (*k).min(((v as u32) << 16) | idx);
-                idx += 1;
             }
         }
     }
     for (xr, r) in right.iter_mut().enumerate() {
         let k = keys[w - 1 - xr];
-        *r = if k == u32::MAX { NONE } else { (k & 0xFFFF) as i16 };
+        *r = if k == u32::MAX {
+            NONE
+        } else {
+            (k & 0xFFFF) as i16
+        };
     }
 }
 
 #[inline(always)]
 fn left_winner(sv: &[u16], lo: usize, hi: usize) -> Winner {
     if hi <= lo {
-        return Winner { best: NONE, subpixel: f32::NAN, ratio: 0.0 };
+        return Winner {
+            best: NONE,
+            subpixel: f32::NAN,
+            ratio: 0.0,
+        };
     }
     let min_of = |v: &[u16]| v.iter().copied().fold(u16::MAX, u16::min);
     // One vector pass: a key packs S above the index, so the least key is the least S at
     // the first index that has it.
     // (A u32 counter keeps the index lanes 32 bits wide.)
     let mut key = u32::MAX;
-    let mut idx = lo as u32;
-    for &v in &sv[lo..hi] {
+    for (idx, &v) in (lo as u32..).zip(&sv[lo..hi]) {
         key = key.min(((v as u32) << 16) | idx);
-        idx += 1;
     }
     let (s1, best) = ((key >> 16) as u16, (key & 0xFFFF) as usize);
     // The least S at least 2 indices from the winner, on either side.
-    let below = if best >= lo + 2 { min_of(&sv[lo..best - 1]) } else { u16::MAX };
-    let above = if best + 2 < hi { min_of(&sv[best + 2..hi]) } else { u16::MAX };
+    let below = if best >= lo + 2 {
+        min_of(&sv[lo..best - 1])
+    } else {
+        u16::MAX
+    };
+    let above = if best + 2 < hi {
+        min_of(&sv[best + 2..hi])
+    } else {
+        u16::MAX
+    };
     let s2 = below.min(above);
-    let ratio = if s2 == u16::MAX || s2 == 0 { 0.0 } else { 1.0 - s1 as f32 / s2 as f32 };
+    let ratio = if s2 == u16::MAX || s2 == 0 {
+        0.0
+    } else {
+        1.0 - s1 as f32 / s2 as f32
+    };
     let mut sub = best as f32;
     if best > lo && best + 1 < hi {
         let (a, b, c) = (sv[best - 1] as f32, s1 as f32, sv[best + 1] as f32);
@@ -93,7 +123,11 @@ fn left_winner(sv: &[u16], lo: usize, hi: usize) -> Winner {
             sub += (a - c) / (2.0 * denom);
         }
     }
-    Winner { best: best as i16, subpixel: sub, ratio }
+    Winner {
+        best: best as i16,
+        subpixel: sub,
+        ratio,
+    }
 }
 
 #[cfg(test)]
@@ -105,7 +139,14 @@ mod tests {
         let (w, nd) = (12, 5);
         let s: Vec<u16> = (0..w * nd).map(|i| ((i * 7919) % 97) as u16).collect();
         for dmin in [-2, 0, 3] {
-            let mut out = vec![Winner { best: 0, subpixel: 0.0, ratio: 0.0 }; w];
+            let mut out = vec![
+                Winner {
+                    best: 0,
+                    subpixel: 0.0,
+                    ratio: 0.0
+                };
+                w
+            ];
             let mut right = vec![0i16; w];
             let mut keys = vec![0u32; w];
             winners_row(&s, nd, dmin, &mut out, &mut right, &mut keys);
@@ -120,7 +161,11 @@ mod tests {
                         }
                     }
                 }
-                assert_eq!(right[xr], want.map_or(NONE, |(_, d)| d as i16), "xr {xr} dmin {dmin}");
+                assert_eq!(
+                    right[xr],
+                    want.map_or(NONE, |(_, d)| d as i16),
+                    "xr {xr} dmin {dmin}"
+                );
             }
         }
     }

@@ -23,7 +23,11 @@ impl DenseWorkspace {
     }
 }
 
-type DenseArrays<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<bool>>);
+type DenseArrays<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray2<bool>>,
+);
 
 #[pyfunction]
 #[pyo3(signature = (left, right, num_disparities, min_disparity, paths, p1, p2, edge_scale, lr_tolerance, fill, smooth_lambda, workspace=None))]
@@ -45,7 +49,15 @@ fn dense_disparity<'py>(
 ) -> PyResult<DenseArrays<'py>> {
     let (l, r) = (left.as_array(), right.as_array());
     let penalties = dense::aggregate::Penalties { p1, p2, edge_scale };
-    let p = dense::DenseParams { num_disparities, min_disparity, paths, penalties, lr_tolerance, fill, smooth_lambda };
+    let p = dense::DenseParams {
+        num_disparities,
+        min_disparity,
+        paths,
+        penalties,
+        lr_tolerance,
+        fill,
+        smooth_lambda,
+    };
     let out = py
         .detach(|| {
             let mut own = dense::DenseScratch::default();
@@ -59,11 +71,18 @@ fn dense_disparity<'py>(
             dense::dense_disparity(l, r, &p, ws)
         })
         .map_err(to_py)?;
-    Ok((out.disparity.into_pyarray(py), out.confidence.into_pyarray(py), out.filled.into_pyarray(py)))
+    Ok((
+        out.disparity.into_pyarray(py),
+        out.confidence.into_pyarray(py),
+        out.filled.into_pyarray(py),
+    ))
 }
 
 #[pyfunction]
-fn dense_census<'py>(py: Python<'py>, image: PyReadonlyArray2<'py, u8>) -> Bound<'py, PyArray2<u64>> {
+fn dense_census<'py>(
+    py: Python<'py>,
+    image: PyReadonlyArray2<'py, u8>,
+) -> Bound<'py, PyArray2<u64>> {
     let v = image.as_array();
     py.detach(|| kernels::census_transform(v)).into_pyarray(py)
 }
@@ -77,7 +96,9 @@ fn dense_costs<'py>(
     min_disparity: i32,
 ) -> PyResult<Bound<'py, PyArray3<u8>>> {
     let (l, r) = (left.as_array(), right.as_array());
-    let out = py.detach(|| kernels::census_costs(l, r, num_disparities, min_disparity)).map_err(to_py)?;
+    let out = py
+        .detach(|| kernels::census_costs(l, r, num_disparities, min_disparity))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -94,17 +115,35 @@ fn dense_aggregate<'py>(
 ) -> PyResult<Bound<'py, PyArray3<u16>>> {
     let (c, g) = (costs.as_array(), guide.as_array());
     let pen = dense::aggregate::Penalties { p1, p2, edge_scale };
-    let out = py.detach(|| kernels::aggregate_costs(c, g, paths, pen)).map_err(to_py)?;
+    let out = py
+        .detach(|| kernels::aggregate_costs(c, g, paths, pen))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
-type WinnerArrays<'py> = (Bound<'py, PyArray2<i16>>, Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<i16>>);
+type WinnerArrays<'py> = (
+    Bound<'py, PyArray2<i16>>,
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray2<i16>>,
+);
 
 #[pyfunction]
-fn dense_winners<'py>(py: Python<'py>, aggregated: PyReadonlyArray3<'py, u16>, min_disparity: i32) -> PyResult<WinnerArrays<'py>> {
+fn dense_winners<'py>(
+    py: Python<'py>,
+    aggregated: PyReadonlyArray3<'py, u16>,
+    min_disparity: i32,
+) -> PyResult<WinnerArrays<'py>> {
     let s = aggregated.as_array();
-    let (b, sub, r, right) = py.detach(|| kernels::winners(s, min_disparity)).map_err(to_py)?;
-    Ok((b.into_pyarray(py), sub.into_pyarray(py), r.into_pyarray(py), right.into_pyarray(py)))
+    let (b, sub, r, right) = py
+        .detach(|| kernels::winners(s, min_disparity))
+        .map_err(to_py)?;
+    Ok((
+        b.into_pyarray(py),
+        sub.into_pyarray(py),
+        r.into_pyarray(py),
+        right.into_pyarray(py),
+    ))
 }
 
 #[pyfunction]
@@ -117,7 +156,9 @@ fn dense_lr_states<'py>(
     tolerance: i32,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let (b, r) = (best.as_array(), right.as_array());
-    let out = py.detach(|| kernels::lr_states(b, r, num_disparities, min_disparity, tolerance)).map_err(to_py)?;
+    let out = py
+        .detach(|| kernels::lr_states(b, r, num_disparities, min_disparity, tolerance))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -129,7 +170,9 @@ fn dense_fill<'py>(
     min_disparity: i32,
 ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<bool>>)> {
     let (d, s) = (disparity.as_array(), state.as_array());
-    let (out, filled) = py.detach(|| kernels::fill_holes(d, s, min_disparity)).map_err(to_py)?;
+    let (out, filled) = py
+        .detach(|| kernels::fill_holes(d, s, min_disparity))
+        .map_err(to_py)?;
     Ok((out.into_pyarray(py), filled.into_pyarray(py)))
 }
 
