@@ -152,7 +152,7 @@ def test_occlusion_is_filled_from_the_background_with_low_confidence():
     assert np.all(np.abs(r.disparity[5:-5, 66:84] - 14) < 0.5)
 
 
-def test_results_do_not_depend_on_the_thread_count(tmp_path):
+def test_results_do_not_depend_on_threads_or_simd_level(tmp_path):
     script = tmp_path / "run.py"
     script.write_text(
         "import sys, numpy as np, stereors\n"
@@ -164,10 +164,10 @@ def test_results_do_not_depend_on_the_thread_count(tmp_path):
         "    sys.stdout.buffer.write(out.disparity.tobytes() + out.confidence.tobytes() + out.filled.tobytes())\n"
     )
     outs = []
-    for n in ("1", "3"):
-        env = dict(os.environ, RAYON_NUM_THREADS=n)
+    for extra in ({"RAYON_NUM_THREADS": "1"}, {"RAYON_NUM_THREADS": "3"}, {"STEREORS_SIMD": "portable"}):
+        env = dict(os.environ, **extra)
         outs.append(subprocess.run([sys.executable, str(script)], env=env, check=True, capture_output=True).stdout)
-    assert outs[0] == outs[1]
+    assert outs[0] == outs[1] == outs[2]
 
 
 def test_bgr_input_equals_its_gray():
