@@ -91,6 +91,8 @@ def test_wheel_in_a_fresh_venv_runs_the_demo_and_matches_cv2(wheel, tmp_path, te
     work = tmp_path / "work"  # outside the repository: `import stereors` cannot find the source tree
     work.mkdir()
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    version = run([str(venv / "bin" / "stereors"), "--version"], cwd=work, env=env)
+    assert version.stdout.split() == ["stereors", cargo_version()]
     demo = run([str(venv / "bin" / "stereors"), "demo", "-o", "demo"], cwd=work, env=env)
     assert "GED grid" in demo.stdout
     assert (work / "demo" / "ged_grid.png").stat().st_size > 0

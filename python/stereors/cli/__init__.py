@@ -16,7 +16,10 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+
     parser = argparse.ArgumentParser(prog="stereors", description="Stereo vision for low-cost robots.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="run the mapping steps on the built-in scene and write pictures")
     demo.add_argument("-o", "--output", default="stereors-demo", help="output folder (default: %(default)s)")
