@@ -2,7 +2,7 @@
 #   make demo   - virtual environment, dependencies, release build of the extension, `stereors demo`
 #   make test   - the same set-up, then `cargo test` and `pytest` (which also builds the release
 #                 wheel, installs it in a fresh venv outside the repo and runs it: tests/test_wheel.py)
-#   make lint   - the Python gates: ruff (lint + format check) and mypy
+#   make lint   - the Python gates: ruff (lint + format check), mypy, stubtest of _core.pyi
 #   make docs   - the API reference from the numpydoc docstrings into docs/api/ (not committed)
 # Each step is a file target, so a second run only redoes what changed.
 
