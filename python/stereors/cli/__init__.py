@@ -29,6 +29,9 @@ EXTRA_COMMANDS: list[Callable[[Any], None]] = []
 def build_parser() -> argparse.ArgumentParser:
     parser = CommandParser(prog="stereors", description="Stereo vision for low-cost robots. Distances are in "
                            "metres and angles in degrees on the command line; see `stereors COMMAND --help`.")
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in SUBCOMMANDS:
         importlib.import_module(f"{__name__}.{name}").add_parser(sub)
