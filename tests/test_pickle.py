@@ -72,6 +72,8 @@ def instances(data_root):
         "StereoBM": stereors.StereoBM_create(32, 9),
         "StereoSGBM": stereors.StereoSGBM_create(0, 32, 5),
         "GEDMapper": ged,
+        "GEDConfig": ged.config,
+        "StereoOccupancyConfig": occ.config,
         "GEDMap": ged.compute(ROOM.left, ROOM.right),
         "StereoOccupancyMapper": occ,
         "StereoOccupancy": occupancy,
@@ -147,3 +149,26 @@ def test_every_public_class_is_covered(made):
     classes = {n for n in stereors.__all__ if inspect.isclass(getattr(stereors, n))}
     missing = classes - set(made)
     assert not missing, f"public classes without a pickle check: {sorted(missing)}"
+
+
+def test_mapper_settings_are_frozen_validated_config_dataclasses():
+    import dataclasses
+
+    for mapper_cls, config_cls in ((stereors.GEDMapper, stereors.GEDConfig),
+                                   (stereors.StereoOccupancyMapper, stereors.StereoOccupancyConfig)):
+        assert mapper_cls.Config is config_cls and dataclasses.is_dataclass(config_cls)
+        config = config_cls(num_disparities=64)
+        mapper = mapper_cls(ROOM.rig, config, block_size=7)
+        assert mapper.config == dataclasses.replace(config, block_size=7)
+        assert (mapper.num_disparities, mapper.block_size) == (64, 7)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            mapper.config.block_size = 9  # type: ignore[misc]
+        with pytest.raises(AttributeError, match="frozen"):
+            mapper.block_size = 9
+        with pytest.raises(ValueError, match="num_disparities"):
+            config_cls(num_disparities=0)
+        with pytest.raises(TypeError, match="no_such_setting"):
+            mapper_cls(ROOM.rig, no_such_setting=1)
+        with pytest.raises(TypeError, match="config"):
+            mapper_cls(ROOM.rig, {"block_size": 7})
+        assert roundtrip(mapper).config == mapper.config

@@ -49,6 +49,7 @@ _LAZY: dict[str, str] = {
     "fuse_occupancy": "maps.occupancy",
     "GapFrame": "measure.gap",
     "GapMeasurement": "measure.gap",
+    "GEDConfig": "maps.ged",
     "GEDMap": "maps.ged",
     "GEDMapper": "maps.ged",
     "get_valid_disparity_roi": "cv.postfilter",
@@ -84,6 +85,7 @@ _LAZY: dict[str, str] = {
     "StereoBM_create": "cv.stereo_bm",
     "StereoCalibration": "calibration",
     "StereoOccupancy": "maps.stereo_occupancy",
+    "StereoOccupancyConfig": "maps.stereo_occupancy",
     "StereoOccupancyMapper": "maps.stereo_occupancy",
     "StereoRig": "rig",
     "StereoSGBM": "cv.stereo_sgbm",
@@ -155,11 +157,11 @@ if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
     from .kernels.gray import gray_u8
     from .kernels.grid import edge_depth, grid_reduce
     from .kernels.smoothing import bilateral_smooth, wls_filter
-    from .maps.ged import GEDMap, GEDMapper
+    from .maps.ged import GEDConfig, GEDMap, GEDMapper
     from .maps.ground import GroundFit, GroundPlane, fit_ground_plane
     from .maps.lidar import HokuyoLog, read_hokuyo_log, read_scan_csv
     from .maps.occupancy import OccupancyGrid, fuse_occupancy
-    from .maps.stereo_occupancy import StereoOccupancy, StereoOccupancyMapper
+    from .maps.stereo_occupancy import StereoOccupancy, StereoOccupancyConfig, StereoOccupancyMapper
     from .matching.registry import compute_disparity, register_matcher, resolve_matcher
     from .matching.sad import sad_disparity
     from .measure.gap import GapFrame, GapMeasurement, measure_gap

@@ -40,7 +40,12 @@ DEFAULT_MATCHER = "sgbm"
 
 
 def library_default(fn: Callable[..., Any], name: str) -> Any:
-    """The default of parameter ``name`` of ``fn`` (a function or a class's ``__init__``)."""
+    """The default of parameter ``name`` of ``fn`` (a function or a class's ``__init__``), or of
+    the field ``name`` of the frozen config dataclass a mapper class takes (``GEDConfig`` for
+    ``GEDMapper``): the defaults live in one place, the library."""
+    config = getattr(fn, "Config", None)
+    if config is not None and name in getattr(config, "__dataclass_fields__", {}):
+        return config.__dataclass_fields__[name].default
     return inspect.signature(fn).parameters[name].default
 
 

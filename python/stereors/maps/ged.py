@@ -17,6 +17,8 @@ References
 
 from __future__ import annotations
 
+import dataclasses
+
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -38,7 +40,7 @@ from .ground import FREE, GroundFit, GroundPlane, fit_ground_plane, ground_from_
 from ..matching.registry import build_matcher, drop_speckles, left_right_check, resolve_matcher, right_disparity
 from ..rig import StereoRig
 
-__all__ = ["GEDMapper", "GEDMap"]
+__all__ = ["GEDConfig", "GEDMapper", "GEDMap"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,6 +109,69 @@ def _outline_disparity(disparity: np.ndarray, edges: np.ndarray, radius: int) ->
     return out
 
 
+@dataclass(frozen=True)
+class GEDConfig:
+    """The settings of :class:`GEDMapper` (see its Parameters), validated when made. Frozen:
+    ``dataclasses.replace(config, name=value)`` makes a changed copy."""
+
+    num_disparities: int = 48
+    block_size: int = 5
+    rows: int = 5
+    cols: int = 5
+    far: float = 5.0
+    equalize: bool = True
+    reference: str = "right"
+    matcher: str = "stereors_sgbm"
+    min_edge_pixels: int = 3
+    cell_percentile: float = 1.0
+    speckle_size: int = 100
+    speckle_range: float = 1.0
+    edge_threshold: float | None = 0.02
+    ground: str | GroundPlane = "keep"
+    ground_tolerance: float = 1.5
+    lr_check: float | None = 1.0
+    bilateral: bool = False
+    wls: bool = False
+    outline_radius: int = 0
+
+    def __post_init__(self) -> None:
+        num_disparities, block_size, rows, cols, far, equalize, reference, matcher, min_edge_pixels, cell_percentile, speckle_size, speckle_range, edge_threshold, ground, ground_tolerance, lr_check, bilateral, wls, outline_radius = self.num_disparities, self.block_size, self.rows, self.cols, self.far, self.equalize, self.reference, self.matcher, self.min_edge_pixels, self.cell_percentile, self.speckle_size, self.speckle_range, self.edge_threshold, self.ground, self.ground_tolerance, self.lr_check, self.bilateral, self.wls, self.outline_radius
+        object.__setattr__(self, "num_disparities", positive_int(num_disparities, "num_disparities"))
+        object.__setattr__(self, "block_size", odd_block(block_size, "block_size", maximum=255))
+        object.__setattr__(self, "rows", positive_int(rows, "rows"))
+        object.__setattr__(self, "cols", positive_int(cols, "cols"))
+        object.__setattr__(self, "far", positive_finite(far, "far"))
+        object.__setattr__(self, "equalize", flag(equalize, "equalize"))
+        if reference not in ("right", "left"):
+            raise ValueError(f"reference must be 'right' or 'left', got {reference!r}")
+        object.__setattr__(self, "reference", reference)
+        object.__setattr__(self, "matcher", "stereors_sgbm" if matcher is None else matcher)
+        resolve_matcher(self.matcher)  # an unknown name or object fails here, not at the first frame
+        object.__setattr__(self, "min_edge_pixels", positive_int(min_edge_pixels, "min_edge_pixels"))
+        object.__setattr__(self, "cell_percentile", real(cell_percentile, "cell_percentile"))
+        if not 0 <= self.cell_percentile <= 100:
+            raise ValueError(f"cell_percentile must be from 0 to 100, got {self.cell_percentile}")
+        object.__setattr__(self, "speckle_size", integer(speckle_size, "speckle_size"))
+        if self.speckle_size < 0:
+            raise ValueError(f"speckle_size must be >= 0 pixels, got {self.speckle_size}")
+        object.__setattr__(self, "speckle_range", positive_finite(speckle_range, "speckle_range"))
+        if edge_threshold is not None:
+            t = positive_finite(edge_threshold, "edge_threshold") if edge_threshold != 0 else 0.0
+            object.__setattr__(self, "edge_threshold", t)
+        else:
+            object.__setattr__(self, "edge_threshold", None)
+        if not isinstance(ground, GroundPlane) and ground not in ("keep", "remove"):
+            raise ValueError(f"ground must be 'keep', 'remove' or a GroundPlane, got {ground!r}")
+        object.__setattr__(self, "ground", ground)
+        object.__setattr__(self, "ground_tolerance", positive_finite(ground_tolerance, "ground_tolerance"))
+        object.__setattr__(self, "lr_check", None if lr_check is None else positive_finite(lr_check, "lr_check"))
+        object.__setattr__(self, "bilateral", flag(bilateral, "bilateral"))
+        object.__setattr__(self, "wls", flag(wls, "wls"))
+        if isinstance(outline_radius, bool) or not isinstance(outline_radius, int) or outline_radius < 0:
+            raise ValueError(f"outline_radius must be an integer >= 0 (pixels), got {outline_radius!r}")
+        object.__setattr__(self, "outline_radius", outline_radius)
+
+
 class GEDMapper:
     """The grid-edge-depth map of a stereo pair.
 
@@ -122,6 +187,10 @@ class GEDMapper:
     rig : StereoRig or StereoCalibration
         A rectified rig (the pair is taken as rectified), or a calibration: then each pair is
         rectified with :class:`~stereors.Rectifier` first and its rig is used.
+    config : GEDConfig, optional
+        The settings below as one frozen, validated value (the defaults when omitted); any of
+        them given as keywords override the config's. ``mapper.config`` holds them, and
+        ``mapper.num_disparities`` etc. read them.
     num_disparities : int
         Disparities searched (the paper's 48: nearest measurable depth f B / 48).
     block_size : int
@@ -196,30 +265,14 @@ class GEDMapper:
     ((5, 5), True)
     """
 
-    def __init__(
-        self,
-        rig: StereoRig | StereoCalibration,
-        *,
-        num_disparities: int = 48,
-        block_size: int = 5,
-        rows: int = 5,
-        cols: int = 5,
-        far: float = 5.0,
-        equalize: bool = True,
-        reference: str = "right",
-        matcher: str = "stereors_sgbm",
-        min_edge_pixels: int = 3,
-        cell_percentile: float = 1.0,
-        speckle_size: int = 100,
-        speckle_range: float = 1.0,
-        edge_threshold: float | None = 0.02,
-        ground: str | GroundPlane = "keep",
-        ground_tolerance: float = 1.5,
-        lr_check: float | None = 1.0,
-        bilateral: bool = False,
-        wls: bool = False,
-        outline_radius: int = 0,
-    ) -> None:
+    Config = GEDConfig  # the settings' type: GEDMapper.Config(num_disparities=64)
+
+    def __init__(self, rig: StereoRig | StereoCalibration, config: GEDConfig | None = None, **options: Any) -> None:
+        # The settings live in one frozen GEDConfig; keywords override the given config's.
+        config = GEDConfig() if config is None else config
+        if not isinstance(config, GEDConfig):
+            raise TypeError(f"config must be a GEDConfig, got {type(config).__name__}")
+        object.__setattr__(self, "config", dataclasses.replace(config, **options) if options else config)
         if isinstance(rig, StereoCalibration):
             self._rectifier: Rectifier | None = Rectifier(rig)
             self.rig = rig.rig
@@ -228,40 +281,19 @@ class GEDMapper:
             self.rig = rig
         else:
             raise TypeError(f"rig must be a StereoRig or a StereoCalibration, got {type(rig).__name__}")
-        self.num_disparities = positive_int(num_disparities, "num_disparities")
-        self.block_size = odd_block(block_size, "block_size", maximum=255)
-        self.rows = positive_int(rows, "rows")
-        self.cols = positive_int(cols, "cols")
-        self.far = positive_finite(far, "far")
-        self.equalize = flag(equalize, "equalize")
-        if reference not in ("right", "left"):
-            raise ValueError(f"reference must be 'right' or 'left', got {reference!r}")
-        self.reference = reference
-        self.matcher = "stereors_sgbm" if matcher is None else matcher
-        resolve_matcher(self.matcher)  # an unknown name or object fails here, not at the first frame
-        self.min_edge_pixels = positive_int(min_edge_pixels, "min_edge_pixels")
-        self.cell_percentile = real(cell_percentile, "cell_percentile")
-        if not 0 <= self.cell_percentile <= 100:
-            raise ValueError(f"cell_percentile must be from 0 to 100, got {self.cell_percentile}")
-        self.speckle_size = integer(speckle_size, "speckle_size")
-        if self.speckle_size < 0:
-            raise ValueError(f"speckle_size must be >= 0 pixels, got {self.speckle_size}")
-        self.speckle_range = positive_finite(speckle_range, "speckle_range")
-        if edge_threshold is not None:
-            t = positive_finite(edge_threshold, "edge_threshold") if edge_threshold != 0 else 0.0
-            self.edge_threshold: float | None = t
-        else:
-            self.edge_threshold = None
-        if not isinstance(ground, GroundPlane) and ground not in ("keep", "remove"):
-            raise ValueError(f"ground must be 'keep', 'remove' or a GroundPlane, got {ground!r}")
-        self.ground = ground
-        self.ground_tolerance = positive_finite(ground_tolerance, "ground_tolerance")
-        self.lr_check = None if lr_check is None else positive_finite(lr_check, "lr_check")
-        self.bilateral = flag(bilateral, "bilateral")
-        self.wls = flag(wls, "wls")
-        if isinstance(outline_radius, bool) or not isinstance(outline_radius, int) or outline_radius < 0:
-            raise ValueError(f"outline_radius must be an integer >= 0 (pixels), got {outline_radius!r}")
-        self.outline_radius = outline_radius
+
+    def __getattr__(self, name: str) -> Any:
+        # The settings read as attributes (mapper.num_disparities), from the config.
+        config = self.__dict__.get("config")
+        if config is not None and name in type(config).__dataclass_fields__:
+            return getattr(config, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in GEDConfig.__dataclass_fields__:
+            raise AttributeError(f"{name} is a setting of the frozen GEDConfig: make the mapper with "
+                                 f"GEDMapper(rig, config=dataclasses.replace(mapper.config, {name}=...))")
+        object.__setattr__(self, name, value)
 
     @classmethod
     def as_published(cls, rig: StereoRig | StereoCalibration, **options: Any) -> GEDMapper:

@@ -20,6 +20,8 @@ References
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -37,7 +39,7 @@ from .occupancy import OccupancyGrid, occupancy_from_stereo
 from ..rig import StereoRig
 from .overhang import overhang_cells
 
-__all__ = ["StereoOccupancyMapper", "StereoOccupancy", "occupancy_from_stereo", "ground_from_pose"]
+__all__ = ["StereoOccupancyConfig", "StereoOccupancyMapper", "StereoOccupancy", "occupancy_from_stereo", "ground_from_pose"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,6 +52,62 @@ class StereoOccupancy:
     ground: GroundFit
 
 
+@dataclass(frozen=True)
+class StereoOccupancyConfig:
+    """The settings of :class:`StereoOccupancyMapper` (see its Parameters), validated when made. Frozen:
+    ``dataclasses.replace(config, name=value)`` makes a changed copy."""
+
+    resolution: float = 0.05
+    max_range: float = 3.0
+    matcher: str = "cv2_sgbm"
+    num_disparities: int = 48
+    block_size: int = 5
+    lr_check: float | None = 1.0
+    speckle_size: int = 100
+    speckle_range: float = 1.0
+    bilateral: bool = False
+    wls: bool = False
+    low: float = 1.0
+    high: float = math.inf
+    min_height: float = 0.05
+    max_height: float = 2.0
+    min_points: int = 6
+    free_rays: bool = False
+    closing: int = 3
+    overhangs: bool = False
+
+    def __post_init__(self) -> None:
+        resolution, max_range, matcher, num_disparities, block_size, lr_check, speckle_size, speckle_range, bilateral, wls, low, high, min_height, max_height, min_points, free_rays, closing, overhangs = self.resolution, self.max_range, self.matcher, self.num_disparities, self.block_size, self.lr_check, self.speckle_size, self.speckle_range, self.bilateral, self.wls, self.low, self.high, self.min_height, self.max_height, self.min_points, self.free_rays, self.closing, self.overhangs
+        object.__setattr__(self, "resolution", positive_finite(resolution, "resolution"))
+        object.__setattr__(self, "max_range", positive_finite(max_range, "max_range"))
+        object.__setattr__(self, "matcher", "cv2_sgbm" if matcher is None else matcher)
+        resolve_matcher(self.matcher)  # an unknown name or object fails here, not at the first frame
+        object.__setattr__(self, "num_disparities", positive_int(num_disparities, "num_disparities"))
+        object.__setattr__(self, "block_size", odd_block(block_size, "block_size", maximum=255))
+        object.__setattr__(self, "lr_check", None if lr_check is None else positive_finite(lr_check, "lr_check"))
+        if isinstance(speckle_size, bool) or not isinstance(speckle_size, int) or speckle_size < 0:
+            raise ValueError(f"speckle_size must be an integer >= 0 (pixels), got {speckle_size!r}")
+        object.__setattr__(self, "speckle_size", speckle_size)
+        object.__setattr__(self, "speckle_range", positive_finite(speckle_range, "speckle_range"))
+        object.__setattr__(self, "bilateral", flag(bilateral, "bilateral"))
+        object.__setattr__(self, "wls", flag(wls, "wls"))
+        object.__setattr__(self, "low", real(low, "low"))
+        object.__setattr__(self, "high", real(high, "high"))
+        if math.isnan(self.low) or math.isnan(self.high) or self.high < self.low:
+            raise ValueError(f"high must be >= low = {self.low}, got {self.high}")
+        object.__setattr__(self, "min_height", real(min_height, "min_height"))
+        object.__setattr__(self, "max_height", real(max_height, "max_height"))
+        if not self.min_height < self.max_height:
+            raise ValueError(f"max_height must be above min_height = {self.min_height}, got {self.max_height}")
+        object.__setattr__(self, "min_points", positive_int(min_points, "min_points"))
+        object.__setattr__(self, "free_rays", flag(free_rays, "free_rays"))
+        c = closing if not isinstance(closing, bool) else None
+        if c is None or not isinstance(c, int) or c < 0:
+            raise ValueError(f"closing must be an integer >= 0 (cells), got {closing!r}")
+        object.__setattr__(self, "closing", c)
+        object.__setattr__(self, "overhangs", flag(overhangs, "overhangs"))
+
+
 class StereoOccupancyMapper:
     """Vyroubalová's chain for one rectified pair: disparity -> ground plane -> obstacle rule ->
     back-projection -> occupancy grid.
@@ -58,6 +116,9 @@ class StereoOccupancyMapper:
     ----------
     rig : StereoRig
         The rectified rig.
+    config : StereoOccupancyConfig, optional
+        The settings below (all but the pose) as one frozen, validated value (the defaults
+        when omitted); any of them given as keywords override the config's.
     camera_height, pitch : float, optional
         The camera's height above the floor (metres) and downward tilt (radians). When
         either is missing, both come from the ground-plane fit of each pair.
@@ -103,32 +164,18 @@ class StereoOccupancyMapper:
         and on a uniform underside too few, to fill the cells on their own.
     """
 
-    def __init__(
-        self,
-        rig: StereoRig,
-        *,
-        camera_height: float | None = None,
-        pitch: float | None = None,
-        roll: float = 0.0,
-        resolution: float = 0.05,
-        max_range: float = 3.0,
-        matcher: str = "cv2_sgbm",
-        num_disparities: int = 48,
-        block_size: int = 5,
-        lr_check: float | None = 1.0,
-        speckle_size: int = 100,
-        speckle_range: float = 1.0,
-        bilateral: bool = False,
-        wls: bool = False,
-        low: float = 1.0,
-        high: float = math.inf,
-        min_height: float = 0.05,
-        max_height: float = 2.0,
-        min_points: int = 6,
-        free_rays: bool = False,
-        closing: int = 3,
-        overhangs: bool = False,
-    ) -> None:
+    Config = StereoOccupancyConfig  # the settings' type
+
+    def __init__(self, rig: StereoRig, config: StereoOccupancyConfig | None = None, *,
+                 camera_height: float | None = None,
+                 pitch: float | None = None,
+                 roll: float = 0.0,
+                 **options: Any) -> None:
+        # The settings live in one frozen StereoOccupancyConfig; keywords override the given config's.
+        config = StereoOccupancyConfig() if config is None else config
+        if not isinstance(config, StereoOccupancyConfig):
+            raise TypeError(f"config must be a StereoOccupancyConfig, got {type(config).__name__}")
+        object.__setattr__(self, "config", dataclasses.replace(config, **options) if options else config)
         if not isinstance(rig, StereoRig):
             raise TypeError(f"rig must be a StereoRig, got {type(rig).__name__}")
         self.rig = rig
@@ -137,32 +184,19 @@ class StereoOccupancyMapper:
             self._fixed_ground = ground_from_pose(rig, camera_height, pitch, roll)
         elif camera_height is not None or pitch is not None:
             raise ValueError("give both camera_height and pitch, or neither (then both come from the ground fit)")
-        self.resolution = positive_finite(resolution, "resolution")
-        self.max_range = positive_finite(max_range, "max_range")
-        self.matcher = "cv2_sgbm" if matcher is None else matcher
-        resolve_matcher(self.matcher)  # an unknown name or object fails here, not at the first frame
-        self.num_disparities = positive_int(num_disparities, "num_disparities")
-        self.block_size = odd_block(block_size, "block_size", maximum=255)
-        self.lr_check = None if lr_check is None else positive_finite(lr_check, "lr_check")
-        if isinstance(speckle_size, bool) or not isinstance(speckle_size, int) or speckle_size < 0:
-            raise ValueError(f"speckle_size must be an integer >= 0 (pixels), got {speckle_size!r}")
-        self.speckle_size = speckle_size
-        self.speckle_range = positive_finite(speckle_range, "speckle_range")
-        self.bilateral = flag(bilateral, "bilateral")
-        self.wls = flag(wls, "wls")
-        self.low, self.high = real(low, "low"), real(high, "high")
-        if math.isnan(self.low) or math.isnan(self.high) or self.high < self.low:
-            raise ValueError(f"high must be >= low = {self.low}, got {self.high}")
-        self.min_height, self.max_height = real(min_height, "min_height"), real(max_height, "max_height")
-        if not self.min_height < self.max_height:
-            raise ValueError(f"max_height must be above min_height = {self.min_height}, got {self.max_height}")
-        self.min_points = positive_int(min_points, "min_points")
-        self.free_rays = flag(free_rays, "free_rays")
-        c = closing if not isinstance(closing, bool) else None
-        if c is None or not isinstance(c, int) or c < 0:
-            raise ValueError(f"closing must be an integer >= 0 (cells), got {closing!r}")
-        self.closing = c
-        self.overhangs = flag(overhangs, "overhangs")
+
+    def __getattr__(self, name: str) -> Any:
+        # The settings read as attributes (mapper.num_disparities), from the config.
+        config = self.__dict__.get("config")
+        if config is not None and name in type(config).__dataclass_fields__:
+            return getattr(config, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in StereoOccupancyConfig.__dataclass_fields__:
+            raise AttributeError(f"{name} is a setting of the frozen StereoOccupancyConfig: make the mapper with "
+                                 f"StereoOccupancyMapper(rig, config=dataclasses.replace(mapper.config, {name}=...))")
+        object.__setattr__(self, name, value)
 
     def _matched(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
         d = build_matcher(self.matcher, self.num_disparities, self.block_size)(left, right)
