@@ -29,7 +29,12 @@ pub enum StereoError {
 impl fmt::Display for StereoError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            StereoError::ShapeMismatch { left_name, left, right_name, right } => write!(
+            StereoError::ShapeMismatch {
+                left_name,
+                left,
+                right_name,
+                right,
+            } => write!(
                 f,
                 "{left_name} and {right_name} must have the same shape, got {left:?} and {right:?}"
             ),

@@ -105,7 +105,11 @@ pub fn mask32<const LT: bool>(v: &[i16; 32], x: i16) -> u32 {
             unsafe {
                 let a = _mm512_loadu_si512(v.as_ptr().cast());
                 let b = _mm512_set1_epi16(x);
-                return if LT { _mm512_cmplt_epi16_mask(a, b) } else { _mm512_cmpeq_epi16_mask(a, b) };
+                return if LT {
+                    _mm512_cmplt_epi16_mask(a, b)
+                } else {
+                    _mm512_cmpeq_epi16_mask(a, b)
+                };
             }
         }
         if l == AVX2 {
@@ -114,7 +118,11 @@ pub fn mask32<const LT: bool>(v: &[i16; 32], x: i16) -> u32 {
                 let b = _mm256_set1_epi16(x);
                 let cmp = |p: *const i16| {
                     let a = _mm256_loadu_si256(p.cast());
-                    if LT { _mm256_cmpgt_epi16(b, a) } else { _mm256_cmpeq_epi16(a, b) }
+                    if LT {
+                        _mm256_cmpgt_epi16(b, a)
+                    } else {
+                        _mm256_cmpeq_epi16(a, b)
+                    }
                 };
                 let (lo, hi) = (cmp(v.as_ptr()), cmp(v.as_ptr().add(16)));
                 // packs interleaves 128-bit halves: reorder the 64-bit quarters to 0, 2, 1, 3

@@ -58,7 +58,10 @@ mod tests {
                     let mut s = 0i32;
                     for i in -r..=r {
                         for j in -r..=r {
-                            s += img[[(y + i).clamp(0, h as i64 - 1) as usize, (x + j).clamp(0, w as i64 - 1) as usize]] as i32;
+                            s += img[[
+                                (y + i).clamp(0, h as i64 - 1) as usize,
+                                (x + j).clamp(0, w as i64 - 1) as usize,
+                            ]] as i32;
                         }
                     }
                     assert_eq!(out[(y as usize) * w + x as usize], s, "size {size} at ({y}, {x})");

@@ -59,7 +59,11 @@ fn positive_finite(name: &'static str, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(StereoError::InvalidParameter { name, value: v.to_string(), expected: "a finite number > 0" })
+        Err(StereoError::InvalidParameter {
+            name,
+            value: v.to_string(),
+            expected: "a finite number > 0",
+        })
     }
 }
 
@@ -109,7 +113,14 @@ pub fn disparity_to_depth<T: DisparitySample>(
 
 /// Rows of points from rows of disparities, the first being image row `y0`.
 #[inline(always)]
-fn reproject_rows<T: DisparitySample>(src: &[T], dst: &mut [f32], w: usize, y0: usize, q: &[[f64; 4]; 4], min_disparity: f64) {
+fn reproject_rows<T: DisparitySample>(
+    src: &[T],
+    dst: &mut [f32],
+    w: usize,
+    y0: usize,
+    q: &[[f64; 4]; 4],
+    min_disparity: f64,
+) {
     // Planar scratch rows (X, Y, Z) keep the arithmetic loop vectorisable; they are
     // interleaved into the H x W x 3 output afterwards.
     let mut planes = vec![0f32; 3 * w];
@@ -120,14 +131,24 @@ fn reproject_rows<T: DisparitySample>(src: &[T], dst: &mut [f32], w: usize, y0: 
         // One homogeneous coordinate is cv2's Matx product, summed left to right from 0.0
         // (the order and the starting zero decide the last bit and the sign of zero).
         let dot = |r: &[f64; 4], x: f64, d: f64| 0.0 + r[0] * x + r[1] * y + r[2] * d + r[3];
-        for (x, (((ox, oy), oz), &raw)) in px.iter_mut().zip(py.iter_mut()).zip(pz.iter_mut()).zip(srow).enumerate() {
+        for (x, (((ox, oy), oz), &raw)) in px
+            .iter_mut()
+            .zip(py.iter_mut())
+            .zip(pz.iter_mut())
+            .zip(srow)
+            .enumerate()
+        {
             let (x, d) = (x as f64, raw.to_f32() as f64);
             // cv2 stores X, Y, Z as float first, then scales them by 1/W in double.
             let inv_w = 1.0 / dot(&q[3], x, d);
             *ox = ((dot(&q[0], x, d) as f32) as f64 * inv_w) as f32;
             *oy = ((dot(&q[1], x, d) as f32) as f64 * inv_w) as f32;
             let z = ((dot(&q[2], x, d) as f32) as f64 * inv_w) as f32;
-            *oz = if (d - min_disparity).abs() <= f32::EPSILON as f64 { MISSING_Z as f32 } else { z };
+            *oz = if (d - min_disparity).abs() <= f32::EPSILON as f64 {
+                MISSING_Z as f32
+            } else {
+                z
+            };
         }
         for (x, p) in row.chunks_exact_mut(3).enumerate() {
             p[0] = px[x];
@@ -193,7 +214,12 @@ mod tests {
     #[test]
     fn reprojection_follows_q() {
         let (f, b, cx, cy) = (400.0, 0.1, 10.0, 5.0);
-        let q = [[1.0, 0.0, 0.0, -cx], [0.0, 1.0, 0.0, -cy], [0.0, 0.0, 0.0, f], [0.0, 0.0, 1.0 / b, 0.0]];
+        let q = [
+            [1.0, 0.0, 0.0, -cx],
+            [0.0, 1.0, 0.0, -cy],
+            [0.0, 0.0, 0.0, f],
+            [0.0, 0.0, 1.0 / b, 0.0],
+        ];
         let d = Array2::from_elem((4, 6), 8.0f32);
         let p = reproject_to_3d(d.view(), &q, false).unwrap();
         let z = f * b / 8.0;

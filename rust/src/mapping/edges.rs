@@ -83,7 +83,8 @@ fn thin_row(
         let across_col = (ay >= ax) & (p > up) & (p >= down);
         ((p as u64) > cutoff) & (across_row | across_col)
     }
-    let at = |x: usize, left: usize, right: usize| edge(m[x], m[left], m[right], m_up[x], m_down[x], gx[x], gy[x], cutoff);
+    let at =
+        |x: usize, left: usize, right: usize| edge(m[x], m[left], m[right], m_up[x], m_down[x], gx[x], gy[x], cutoff);
     out[0] = at(0, 0, 1.min(w - 1));
     if w > 1 {
         out[w - 1] = at(w - 1, w - 2, w - 1);

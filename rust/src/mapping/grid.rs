@@ -55,7 +55,10 @@ impl Acc {
             Reduce::Max => f64::NEG_INFINITY,
             Reduce::Mean | Reduce::CountFinite => 0.0,
         };
-        Acc { val: [v; LANES], count: [0; LANES] }
+        Acc {
+            val: [v; LANES],
+            count: [0; LANES],
+        }
     }
 
     /// Folds one contiguous run of a cell's row into the lanes. The reduction is chosen
@@ -176,7 +179,11 @@ pub fn edge_depth(depth: ArrayView2<f32>, edges: ArrayView2<u8>, far: f32) -> Re
 /// minimum that ignores up to k - 1 isolated outliers (the robust GED cell value).
 pub fn grid_kth_smallest<T: Sample>(values: ArrayView2<T>, rows: usize, cols: usize, k: usize) -> Result<Array2<f64>> {
     if k == 0 {
-        return Err(StereoError::InvalidParameter { name: "k", value: "0".into(), expected: "at least 1" });
+        return Err(StereoError::InvalidParameter {
+            name: "k",
+            value: "0".into(),
+            expected: "at least 1",
+        });
     }
     let (h, w) = values.dim();
     for (name, n, size) in [("rows", rows, h), ("cols", cols, w)] {
@@ -184,7 +191,11 @@ pub fn grid_kth_smallest<T: Sample>(values: ArrayView2<T>, rows: usize, cols: us
             return Err(StereoError::InvalidParameter {
                 name,
                 value: n.to_string(),
-                expected: if name == "rows" { "between 1 and the image height" } else { "between 1 and the image width" },
+                expected: if name == "rows" {
+                    "between 1 and the image height"
+                } else {
+                    "between 1 and the image width"
+                },
             });
         }
     }
@@ -199,7 +210,12 @@ pub fn grid_kth_smallest<T: Sample>(values: ArrayView2<T>, rows: usize, cols: us
             let (x0, x1) = (cell_start(w, cols, j), cell_start(w, cols, j + 1));
             buf.clear();
             for y in y0..y1 {
-                buf.extend(src[y * w + x0..y * w + x1].iter().map(|v| v.to_f64()).filter(|v| !v.is_nan()));
+                buf.extend(
+                    src[y * w + x0..y * w + x1]
+                        .iter()
+                        .map(|v| v.to_f64())
+                        .filter(|v| !v.is_nan()),
+                );
             }
             *c = if buf.len() < k {
                 f64::NAN
@@ -218,7 +234,10 @@ mod tests {
 
     #[test]
     fn cells_split_like_array_split() {
-        assert_eq!((0..=3).map(|i| cell_start(10, 3, i)).collect::<Vec<_>>(), vec![0, 4, 7, 10]);
+        assert_eq!(
+            (0..=3).map(|i| cell_start(10, 3, i)).collect::<Vec<_>>(),
+            vec![0, 4, 7, 10]
+        );
         let v = Array2::from_shape_fn((5, 7), |(y, x)| (y * 7 + x) as f32);
         let m = grid_reduce(v.view(), 2, 3, Reduce::Min).unwrap();
         assert_eq!(m, array![[0.0, 3.0, 5.0], [21.0, 24.0, 26.0]]);

@@ -52,13 +52,17 @@ impl GridGeometry {
 
     /// Continuous cell coordinates (column, row) of a world point.
     fn to_cell(self, x: f64, y: f64) -> (f64, f64) {
-        ((x - self.origin_x) / self.resolution, (y - self.origin_y) / self.resolution)
+        (
+            (x - self.origin_x) / self.resolution,
+            (y - self.origin_y) / self.resolution,
+        )
     }
 
     pub fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
         let (cx, cy) = self.to_cell(x, y);
         let (j, i) = (cx.floor(), cy.floor());
-        (j >= 0.0 && i >= 0.0 && (j as usize) < self.cols && (i as usize) < self.rows).then_some((i as usize, j as usize))
+        (j >= 0.0 && i >= 0.0 && (j as usize) < self.cols && (i as usize) < self.rows)
+            .then_some((i as usize, j as usize))
     }
 }
 
@@ -74,7 +78,13 @@ pub struct LogOddsParams {
 
 impl LogOddsParams {
     pub fn check(&self) -> Result<()> {
-        let bad = |name, v: f32, expected| Err(StereoError::InvalidParameter { name, value: v.to_string(), expected });
+        let bad = |name, v: f32, expected| {
+            Err(StereoError::InvalidParameter {
+                name,
+                value: v.to_string(),
+                expected,
+            })
+        };
         if !(self.hit.is_finite() && self.hit > 0.0) {
             return bad("hit", self.hit, "a finite log-odds > 0");
         }
@@ -202,16 +212,34 @@ pub fn integrate_scans(
     }
     let (scans, beams) = ranges.dim();
     if beams != angles.len() {
-        return Err(StereoError::ShapeMismatch { left_name: "ranges", left: vec![scans, beams], right_name: "angles", right: vec![angles.len()] });
+        return Err(StereoError::ShapeMismatch {
+            left_name: "ranges",
+            left: vec![scans, beams],
+            right_name: "angles",
+            right: vec![angles.len()],
+        });
     }
     if poses.dim() != (scans, 3) {
-        return Err(StereoError::ShapeMismatch { left_name: "poses", left: poses.shape().to_vec(), right_name: "ranges", right: vec![scans, 3] });
+        return Err(StereoError::ShapeMismatch {
+            left_name: "poses",
+            left: poses.shape().to_vec(),
+            right_name: "ranges",
+            right: vec![scans, 3],
+        });
     }
     if poses.iter().any(|v| !v.is_finite()) {
-        return Err(StereoError::InvalidParameter { name: "poses", value: "a non-finite value".into(), expected: "finite x, y, yaw" });
+        return Err(StereoError::InvalidParameter {
+            name: "poses",
+            value: "a non-finite value".into(),
+            expected: "finite x, y, yaw",
+        });
     }
     if angles.iter().any(|v| !v.is_finite()) {
-        return Err(StereoError::InvalidParameter { name: "angles", value: "a non-finite value".into(), expected: "finite radians" });
+        return Err(StereoError::InvalidParameter {
+            name: "angles",
+            value: "a non-finite value".into(),
+            expected: "finite radians",
+        });
     }
     if !(max_range.is_finite() && max_range > 0.0) || max_range / geometry.resolution > 1e6 {
         return Err(StereoError::InvalidParameter {
@@ -221,8 +249,13 @@ pub fn integrate_scans(
         });
     }
     let mut out = log_odds.as_standard_layout().into_owned();
-    let l = out.as_slice_mut().expect("an owned standard-layout array is contiguous");
-    let mut obs = Observation { state: vec![NONE; rows * cols], touched: Vec::new() };
+    let l = out
+        .as_slice_mut()
+        .expect("an owned standard-layout array is contiguous");
+    let mut obs = Observation {
+        state: vec![NONE; rows * cols],
+        touched: Vec::new(),
+    };
     for s in 0..scans {
         let (x, y, yaw) = (poses[[s, 0]], poses[[s, 1]], poses[[s, 2]]);
         for b in 0..beams {
@@ -245,7 +278,11 @@ pub fn integrate_scans(
 
 /// Adds one observation grid (ROS int8: 100 occupied, 0 free, -1 unknown; values are
 /// read as occupied when > 50, free when < 50) to a copy of `log_odds`, clamped.
-pub fn integrate_observation(log_odds: ArrayView2<f32>, observation: ArrayView2<i8>, p: LogOddsParams) -> Result<Array2<f32>> {
+pub fn integrate_observation(
+    log_odds: ArrayView2<f32>,
+    observation: ArrayView2<i8>,
+    p: LogOddsParams,
+) -> Result<Array2<f32>> {
     p.check()?;
     crate::error::same_shape("log_odds", log_odds.dim(), "observation", observation.dim())?;
     let mut out = log_odds.as_standard_layout().into_owned();
@@ -277,7 +314,13 @@ mod tests {
     use ndarray::{array, Array1};
 
     fn geometry(rows: usize, cols: usize) -> GridGeometry {
-        GridGeometry { origin_x: 0.0, origin_y: 0.0, resolution: 1.0, rows, cols }
+        GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 1.0,
+            rows,
+            cols,
+        }
     }
 
     #[test]
@@ -299,8 +342,21 @@ mod tests {
         trace(&geometry(0, 4), 0.5, 0.5, 2.5, 0.5, |_, _, _| none += 1);
         assert_eq!(none, 0);
         let empty = Array2::<f32>::zeros((0, 4));
-        let p = LogOddsParams { hit: 0.9, miss: -0.4, min: -2.0, max: 3.5 };
-        let r = integrate_scans(empty.view(), geometry(0, 4), Array1::from(vec![0.0]).view(), array![[1.0]].view(), array![[0.5, 0.5, 0.0]].view(), 8.0, p);
+        let p = LogOddsParams {
+            hit: 0.9,
+            miss: -0.4,
+            min: -2.0,
+            max: 3.5,
+        };
+        let r = integrate_scans(
+            empty.view(),
+            geometry(0, 4),
+            Array1::from(vec![0.0]).view(),
+            array![[1.0]].view(),
+            array![[0.5, 0.5, 0.0]].view(),
+            8.0,
+            p,
+        );
         assert!(r.is_err());
     }
 
@@ -308,13 +364,38 @@ mod tests {
     fn one_beam_frees_its_path_and_marks_its_end() {
         let g = geometry(1, 10);
         let l = Array2::<f32>::zeros((1, 10));
-        let p = LogOddsParams { hit: 0.9, miss: -0.4, min: -2.0, max: 3.5 };
-        let out = integrate_scans(l.view(), g, Array1::from(vec![0.0]).view(), array![[5.0]].view(), array![[0.5, 0.5, 0.0]].view(), 8.0, p)
-            .unwrap();
-        assert_eq!(out.row(0).to_vec(), vec![-0.4, -0.4, -0.4, -0.4, -0.4, 0.9, 0.0, 0.0, 0.0, 0.0]);
+        let p = LogOddsParams {
+            hit: 0.9,
+            miss: -0.4,
+            min: -2.0,
+            max: 3.5,
+        };
+        let out = integrate_scans(
+            l.view(),
+            g,
+            Array1::from(vec![0.0]).view(),
+            array![[5.0]].view(),
+            array![[0.5, 0.5, 0.0]].view(),
+            8.0,
+            p,
+        )
+        .unwrap();
+        assert_eq!(
+            out.row(0).to_vec(),
+            vec![-0.4, -0.4, -0.4, -0.4, -0.4, 0.9, 0.0, 0.0, 0.0, 0.0]
+        );
         let occ = log_odds_to_occupancy(out.view());
         assert_eq!(occ.row(0).to_vec(), vec![40, 40, 40, 40, 40, 71, -1, -1, -1, -1]);
         let bad_pose = array![[f64::NAN, 0.5, 0.0]];
-        assert!(integrate_scans(l.view(), g, Array1::from(vec![0.0]).view(), array![[5.0]].view(), bad_pose.view(), 8.0, p).is_err());
+        assert!(integrate_scans(
+            l.view(),
+            g,
+            Array1::from(vec![0.0]).view(),
+            array![[5.0]].view(),
+            bad_pose.view(),
+            8.0,
+            p
+        )
+        .is_err());
     }
 }

@@ -25,7 +25,10 @@ pub struct Thresholds {
 
 impl Default for Thresholds {
     fn default() -> Self {
-        Thresholds { occupied: 0.65, free: 0.196 }
+        Thresholds {
+            occupied: 0.65,
+            free: 0.196,
+        }
     }
 }
 
@@ -42,7 +45,10 @@ impl Bounds {
         let p = |v: i8| v as f64 / 100.0;
         let occupied_from = (0..=100i8).find(|&v| p(v) > t.occupied).unwrap_or(101);
         let free_below = (0..=100i8).find(|&v| p(v) >= t.free).unwrap_or(101);
-        Bounds { occupied_from, free_below }
+        Bounds {
+            occupied_from,
+            free_below,
+        }
     }
 }
 
@@ -66,7 +72,11 @@ crate::multiversion!(fn fuse_rows_simd(lidar: &[i8], camera: &[i8], b: &Bounds, 
 fn check_values(name: &'static str, g: &[i8]) -> Result<()> {
     // A branch-free scan first (vectorises), the search for the culprit only on failure.
     if g.iter().fold(false, |bad, &v| bad | !(-1..=100).contains(&v)) {
-        let v = g.iter().find(|&&v| !(-1..=100).contains(&v)).copied().unwrap_or_default();
+        let v = g
+            .iter()
+            .find(|&&v| !(-1..=100).contains(&v))
+            .copied()
+            .unwrap_or_default();
         return Err(StereoError::InvalidParameter {
             name,
             value: v.to_string(),
@@ -80,7 +90,11 @@ pub fn fuse_occupancy(lidar: ArrayView2<i8>, camera: ArrayView2<i8>, t: Threshol
     crate::error::same_shape("lidar", lidar.dim(), "camera", camera.dim())?;
     for (name, v) in [("occupied_thresh", t.occupied), ("free_thresh", t.free)] {
         if !(0.0..=1.0).contains(&v) {
-            return Err(StereoError::InvalidParameter { name, value: v.to_string(), expected: "a probability in [0, 1]" });
+            return Err(StereoError::InvalidParameter {
+                name,
+                value: v.to_string(),
+                expected: "a probability in [0, 1]",
+            });
         }
     }
     if t.free > t.occupied {

@@ -22,9 +22,9 @@
 //! fronto-parallel obstacle face has slope 0, a floor B cos(pitch) / height) scores zero.
 
 use crate::error::{Result, StereoError};
+use crate::parallel::{for_each_stripe, STRIPE_ROWS};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use ndarray::{Array2, ArrayView2};
-use crate::parallel::{for_each_stripe, STRIPE_ROWS};
 use rayon::prelude::*;
 
 /// Golden-ratio increment of SplitMix64, also used to space the hypotheses' streams.
@@ -94,11 +94,19 @@ pub struct PlaneFit {
 fn points_of(points: &ArrayView2<f64>) -> Result<Vec<[f64; 3]>> {
     let (n, k) = points.dim();
     if k != 3 {
-        return Err(StereoError::TooSmall { name: "points", shape: vec![n, k], expected: "shape (N, 3)".into() });
+        return Err(StereoError::TooSmall {
+            name: "points",
+            shape: vec![n, k],
+            expected: "shape (N, 3)".into(),
+        });
     }
     let pts: Vec<[f64; 3]> = points.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
     if pts.iter().any(|p| p.iter().any(|v| !v.is_finite())) {
-        return Err(StereoError::InvalidParameter { name: "points", value: "a non-finite value".into(), expected: "finite" });
+        return Err(StereoError::InvalidParameter {
+            name: "points",
+            value: "a non-finite value".into(),
+            expected: "finite",
+        });
     }
     Ok(pts)
 }
@@ -114,7 +122,10 @@ fn plane_through(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Option<Plane> {
         return None;
     }
     let n = n / len;
-    Some(Plane { normal: [n.x, n.y, n.z], offset: n.dot(&a) })
+    Some(Plane {
+        normal: [n.x, n.y, n.z],
+        offset: n.dot(&a),
+    })
 }
 
 fn is_inlier(plane: &Plane, p: [f64; 3], threshold: f64) -> bool {
@@ -167,14 +178,21 @@ pub fn fit_plane_lsq(pts: &[[f64; 3]]) -> Result<Plane> {
     if normal.z < 0.0 {
         normal = -normal;
     }
-    Ok(Plane { normal: [normal.x, normal.y, normal.z], offset: normal.dot(&centroid) })
+    Ok(Plane {
+        normal: [normal.x, normal.y, normal.z],
+        offset: normal.dot(&centroid),
+    })
 }
 
 /// RANSAC for the inlier set, then the least-squares plane of the inliers.
 pub fn fit_plane_ransac(points: ArrayView2<f64>, p: RansacParams) -> Result<PlaneFit> {
     let pts = points_of(&points)?;
     if p.iterations == 0 {
-        return Err(StereoError::InvalidParameter { name: "iterations", value: "0".into(), expected: "at least 1" });
+        return Err(StereoError::InvalidParameter {
+            name: "iterations",
+            value: "0".into(),
+            expected: "at least 1",
+        });
     }
     if !(p.threshold.is_finite() && p.threshold > 0.0) || p.min_slope.is_nan() {
         return Err(StereoError::InvalidParameter {
@@ -184,7 +202,11 @@ pub fn fit_plane_ransac(points: ArrayView2<f64>, p: RansacParams) -> Result<Plan
         });
     }
     if pts.len() < 3 {
-        return Err(StereoError::TooSmall { name: "points", shape: vec![pts.len(), 3], expected: "at least 3 points".into() });
+        return Err(StereoError::TooSmall {
+            name: "points",
+            shape: vec![pts.len(), 3],
+            expected: "at least 3 points".into(),
+        });
     }
     let n = pts.len() as u64;
     let best = (0..p.iterations)
@@ -198,7 +220,16 @@ pub fn fit_plane_ransac(points: ArrayView2<f64>, p: RansacParams) -> Result<Plan
         })
         // Most inliers first, then the lowest k: a total order, so the reduction is
         // independent of the split.
-        .reduce(|| (0, usize::MAX, [0; 3]), |a, b| if (b.0, std::cmp::Reverse(b.1)) > (a.0, std::cmp::Reverse(a.1)) { b } else { a });
+        .reduce(
+            || (0, usize::MAX, [0; 3]),
+            |a, b| {
+                if (b.0, std::cmp::Reverse(b.1)) > (a.0, std::cmp::Reverse(a.1)) {
+                    b
+                } else {
+                    a
+                }
+            },
+        );
     if best.0 < 3 {
         return Err(StereoError::InvalidParameter {
             name: "points",
@@ -206,11 +237,12 @@ pub fn fit_plane_ransac(points: ArrayView2<f64>, p: RansacParams) -> Result<Plan
             expected: "points of which at least 3 lie on a plane (every sample was degenerate)",
         });
     }
-    let seed_plane = plane_through(pts[best.2[0]], pts[best.2[1]], pts[best.2[2]]).ok_or(StereoError::InvalidParameter {
-        name: "points",
-        value: "a degenerate sample".into(),
-        expected: "three points spanning a plane",
-    })?;
+    let seed_plane =
+        plane_through(pts[best.2[0]], pts[best.2[1]], pts[best.2[2]]).ok_or(StereoError::InvalidParameter {
+            name: "points",
+            value: "a degenerate sample".into(),
+            expected: "three points spanning a plane",
+        })?;
     let mut plane = seed_plane;
     for round in 0..=REFINEMENTS {
         let t = if round == 0 { p.threshold } else { 0.5 * p.threshold };
@@ -225,7 +257,11 @@ pub fn fit_plane_ransac(points: ArrayView2<f64>, p: RansacParams) -> Result<Plan
     }
     let mask: Vec<bool> = pts.iter().map(|&q| is_inlier(&plane, q, p.threshold)).collect();
     let ratio = mask.iter().filter(|&&m| m).count() as f64 / pts.len() as f64;
-    Ok(PlaneFit { plane, inlier_ratio: ratio, inliers: mask })
+    Ok(PlaneFit {
+        plane,
+        inlier_ratio: ratio,
+        inliers: mask,
+    })
 }
 
 /// Labels of seed 002's rule (equation 11) on Δd = measured - expected disparity.
@@ -248,7 +284,11 @@ pub fn classify_disparity(disparity: ArrayView2<f32>, plane: &Plane, low: f64, h
         });
     }
     if low.is_nan() || high.is_nan() || high < low {
-        return Err(StereoError::InvalidParameter { name: "high", value: high.to_string(), expected: "a number >= low" });
+        return Err(StereoError::InvalidParameter {
+            name: "high",
+            value: high.to_string(),
+            expected: "a number >= low",
+        });
     }
     let [a, b, c] = plane.normal;
     let (h, w) = disparity.dim();
@@ -300,13 +340,31 @@ mod tests {
     #[test]
     fn recovers_a_plane_through_outliers() {
         let pts = ground_points(2000, 7);
-        let fit = fit_plane_ransac(pts.view(), RansacParams { iterations: 100, threshold: 0.5, seed: 1, min_slope: f64::NEG_INFINITY }).unwrap();
+        let fit = fit_plane_ransac(
+            pts.view(),
+            RansacParams {
+                iterations: 100,
+                threshold: 0.5,
+                seed: 1,
+                min_slope: f64::NEG_INFINITY,
+            },
+        )
+        .unwrap();
         let [a, b, c] = fit.plane.normal;
         // d = 0.1 v - 8: expected disparity slope and intercept.
         assert!((-b / c - 0.1).abs() < 1e-9 && (a / c).abs() < 1e-9, "{:?}", fit.plane);
         assert!((fit.plane.offset / c + 8.0).abs() < 1e-7);
         assert!((fit.inlier_ratio - 0.75).abs() < 1e-9);
-        let again = fit_plane_ransac(pts.view(), RansacParams { iterations: 100, threshold: 0.5, seed: 1, min_slope: f64::NEG_INFINITY }).unwrap();
+        let again = fit_plane_ransac(
+            pts.view(),
+            RansacParams {
+                iterations: 100,
+                threshold: 0.5,
+                seed: 1,
+                min_slope: f64::NEG_INFINITY,
+            },
+        )
+        .unwrap();
         assert_eq!(fit, again);
     }
 
@@ -315,34 +373,93 @@ mod tests {
         // A floor (d = 0.1 v - 8) and a bigger wall face at d = 20 (slope 0).
         let floor = ground_points(400, 3);
         // Every fourth point of ground_points is an outlier: keep the floor only.
-        let mut pts: Vec<[f64; 3]> =
-            floor.rows().into_iter().enumerate().filter(|(i, _)| i % 4 != 0).map(|(_, r)| [r[0], r[1], r[2]]).collect();
+        let mut pts: Vec<[f64; 3]> = floor
+            .rows()
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % 4 != 0)
+            .map(|(_, r)| [r[0], r[1], r[2]])
+            .collect();
         for k in 0..600 {
             pts.push([(k % 30) as f64 * 3.0, 130.0 + (k / 30) as f64, 20.0]);
         }
         let arr = Array2::from_shape_fn((pts.len(), 3), |(i, j)| pts[i][j]);
-        let any = fit_plane_ransac(arr.view(), RansacParams { iterations: 200, threshold: 0.5, seed: 0, min_slope: f64::NEG_INFINITY }).unwrap();
-        assert!((-any.plane.normal[1] / any.plane.normal[2]).abs() < 1e-6, "the wall wins without a slope bound");
-        let floor = fit_plane_ransac(arr.view(), RansacParams { iterations: 200, threshold: 0.5, seed: 0, min_slope: 0.01 }).unwrap();
+        let any = fit_plane_ransac(
+            arr.view(),
+            RansacParams {
+                iterations: 200,
+                threshold: 0.5,
+                seed: 0,
+                min_slope: f64::NEG_INFINITY,
+            },
+        )
+        .unwrap();
+        assert!(
+            (-any.plane.normal[1] / any.plane.normal[2]).abs() < 1e-6,
+            "the wall wins without a slope bound"
+        );
+        let floor = fit_plane_ransac(
+            arr.view(),
+            RansacParams {
+                iterations: 200,
+                threshold: 0.5,
+                seed: 0,
+                min_slope: 0.01,
+            },
+        )
+        .unwrap();
         assert!((-floor.plane.normal[1] / floor.plane.normal[2] - 0.1).abs() < 1e-9);
     }
 
     #[test]
     fn degenerate_input_is_an_error() {
         let line = Array2::from_shape_fn((10, 3), |(i, j)| (i * (j + 1)) as f64);
-        assert!(fit_plane_ransac(line.view(), RansacParams { iterations: 10, threshold: 0.1, seed: 0, min_slope: f64::NEG_INFINITY }).is_err());
+        assert!(fit_plane_ransac(
+            line.view(),
+            RansacParams {
+                iterations: 10,
+                threshold: 0.1,
+                seed: 0,
+                min_slope: f64::NEG_INFINITY
+            }
+        )
+        .is_err());
         let two = Array2::<f64>::zeros((2, 3));
-        assert!(fit_plane_ransac(two.view(), RansacParams { iterations: 10, threshold: 0.1, seed: 0, min_slope: f64::NEG_INFINITY }).is_err());
+        assert!(fit_plane_ransac(
+            two.view(),
+            RansacParams {
+                iterations: 10,
+                threshold: 0.1,
+                seed: 0,
+                min_slope: f64::NEG_INFINITY
+            }
+        )
+        .is_err());
         let mut nan = ground_points(10, 1);
         nan[[3, 2]] = f64::NAN;
-        assert!(fit_plane_ransac(nan.view(), RansacParams { iterations: 10, threshold: 0.1, seed: 0, min_slope: f64::NEG_INFINITY }).is_err());
+        assert!(fit_plane_ransac(
+            nan.view(),
+            RansacParams {
+                iterations: 10,
+                threshold: 0.1,
+                seed: 0,
+                min_slope: f64::NEG_INFINITY
+            }
+        )
+        .is_err());
     }
 
     #[test]
     fn residual_rule() {
-        let plane = Plane { normal: [0.0, 0.0, 1.0], offset: 5.0 }; // expected d = 5 everywhere
+        let plane = Plane {
+            normal: [0.0, 0.0, 1.0],
+            offset: 5.0,
+        }; // expected d = 5 everywhere
         let d = ndarray::array![[5.0f32, 6.5, 12.0, f32::NAN]];
         let labels = classify_disparity(d.view(), &plane, 1.0, 5.0).unwrap();
-        assert_eq!(labels, ndarray::array![[LABEL_FREE, LABEL_OCCUPIED, LABEL_ABOVE_HIGH, LABEL_INVALID]]);
+        assert_eq!(
+            labels,
+            ndarray::array![[LABEL_FREE, LABEL_OCCUPIED, LABEL_ABOVE_HIGH, LABEL_INVALID]]
+        );
     }
 }

@@ -31,7 +31,9 @@ pub struct StereoProjection {
 fn check(p: &StereoProjection, g: &GridGeometry, min_points: u32) -> Result<()> {
     g.check()?;
     let finite = p.rotation.iter().flatten().chain(&p.translation).all(|v| v.is_finite())
-        && [p.focal_px, p.baseline, p.cx, p.cy, p.min_height].iter().all(|v| v.is_finite());
+        && [p.focal_px, p.baseline, p.cx, p.cy, p.min_height]
+            .iter()
+            .all(|v| v.is_finite());
     if !finite || p.focal_px <= 0.0 || p.baseline <= 0.0 {
         return Err(StereoError::InvalidParameter {
             name: "rig",
@@ -40,7 +42,11 @@ fn check(p: &StereoProjection, g: &GridGeometry, min_points: u32) -> Result<()> 
         });
     }
     if p.max_height.is_nan() || p.max_height < p.min_height {
-        return Err(StereoError::InvalidParameter { name: "max_height", value: p.max_height.to_string(), expected: ">= min_height" });
+        return Err(StereoError::InvalidParameter {
+            name: "max_height",
+            value: p.max_height.to_string(),
+            expected: ">= min_height",
+        });
     }
     let cells = p.max_range / g.resolution;
     if p.max_range.is_nan() || p.max_range <= 0.0 || cells.is_nan() || cells > 1e6 {
@@ -51,7 +57,11 @@ fn check(p: &StereoProjection, g: &GridGeometry, min_points: u32) -> Result<()> 
         });
     }
     if min_points == 0 {
-        return Err(StereoError::InvalidParameter { name: "min_points", value: "0".into(), expected: "at least 1" });
+        return Err(StereoError::InvalidParameter {
+            name: "min_points",
+            value: "0".into(),
+            expected: "at least 1",
+        });
     }
     Ok(())
 }
@@ -103,7 +113,15 @@ pub fn stereo_grid(
     let cells: Vec<i8> = counts
         .iter()
         .zip(&free)
-        .map(|(&c, &f)| if c >= min_points { 100 } else if f { 0 } else { -1 })
+        .map(|(&c, &f)| {
+            if c >= min_points {
+                100
+            } else if f {
+                0
+            } else {
+                -1
+            }
+        })
         .collect();
     Array2::from_shape_vec((g.rows, g.cols), cells).map_err(|_| StereoError::TooSmall {
         name: "grid",
@@ -131,13 +149,26 @@ mod tests {
             max_height: 2.0,
             max_range: 5.0,
         };
-        let g = GridGeometry { origin_x: 0.0, origin_y: -1.0, resolution: 0.1, rows: 20, cols: 40 };
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: -1.0,
+            resolution: 0.1,
+            rows: 20,
+            cols: 40,
+        };
         let d = Array2::<f32>::from_elem((21, 21), 5.0); // z = 2 m
         let labels = Array2::<u8>::from_elem((21, 21), LABEL_OCCUPIED);
         let grid = stereo_grid(d.view(), labels.view(), p, g, 1, false).unwrap();
         // Points at x = 2 m, y from -0.2 to 0.2 m: column 20, rows 8..=12.
-        let occupied: Vec<(usize, usize)> = grid.indexed_iter().filter(|(_, &v)| v == 100).map(|(ij, _)| ij).collect();
-        assert!(occupied.iter().all(|&(i, j)| j == 20 && (8..=12).contains(&i)), "{occupied:?}");
+        let occupied: Vec<(usize, usize)> = grid
+            .indexed_iter()
+            .filter(|(_, &v)| v == 100)
+            .map(|(ij, _)| ij)
+            .collect();
+        assert!(
+            occupied.iter().all(|&(i, j)| j == 20 && (8..=12).contains(&i)),
+            "{occupied:?}"
+        );
         assert!(!occupied.is_empty());
         let mut bad = p;
         bad.max_height = 0.0;

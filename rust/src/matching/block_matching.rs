@@ -80,7 +80,12 @@ pub fn sad_disparity(left: ArrayView2<u8>, right: ArrayView2<u8>, p: SadParams) 
     let left = left.as_standard_layout();
     let right = right.as_standard_layout();
     let (l, r) = (left.as_slice().unwrap_or(&[]), right.as_slice().unwrap_or(&[]));
-    let img = Images { left: l, right: r, width: w, height: h };
+    let img = Images {
+        left: l,
+        right: r,
+        width: w,
+        height: h,
+    };
     let rows = stripe_rows(h, p.block_size);
     let out_slice = out.as_slice_mut().expect("a new array is contiguous");
     for_each_stripe(out_slice, w, rows, |y0, stripe| {
@@ -202,7 +207,11 @@ trait Cost: Copy + Ord + Default + Into<u32> + Send {
 /// vectorises (a running argmin or an early-exit search does not), ties to the smaller index.
 #[inline(always)]
 fn first_min_packed64(costs: &[u32]) -> usize {
-    let key = costs.iter().enumerate().map(|(k, &c)| ((c as u64) << 32) | k as u64).fold(u64::MAX, u64::min);
+    let key = costs
+        .iter()
+        .enumerate()
+        .map(|(k, &c)| ((c as u64) << 32) | k as u64)
+        .fold(u64::MAX, u64::min);
     (key & 0xffff_ffff) as usize
 }
 
@@ -211,7 +220,11 @@ impl Cost for u16 {
     fn first_min(costs: &[Self]) -> usize {
         if costs.len() <= 1 << 16 {
             // 16-bit costs and indices pack into one u32 key: twice the lanes of u64.
-            let key = costs.iter().enumerate().map(|(k, &c)| ((c as u32) << 16) | k as u32).fold(u32::MAX, u32::min);
+            let key = costs
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| ((c as u32) << 16) | k as u32)
+                .fold(u32::MAX, u32::min);
             (key & 0xffff) as usize
         } else {
             let best = costs.iter().copied().fold(u16::MAX, u16::min);
@@ -233,7 +246,11 @@ impl Cost for u32 {
         if costs.len() <= 1 << 8 {
             // Window sums stay below 255 * 255^2 < 2^24 (block_size <= 255), so with up to 256
             // disparities cost and index pack into one u32 key (AVX2 has no u64 minimum).
-            let key = costs.iter().enumerate().map(|(k, &c)| (c << 8) | k as u32).fold(u32::MAX, u32::min);
+            let key = costs
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| (c << 8) | k as u32)
+                .fold(u32::MAX, u32::min);
             (key & 0xff) as usize
         } else {
             first_min_packed64(costs)
@@ -256,7 +273,11 @@ fn winner<C: Cost>(cost: &[C], d_min: i64, subpixel: bool) -> f32 {
     let best_cost = cost[best];
     let d = (d_min + best as i64) as f64;
     if subpixel && best > 0 && best + 1 < cost.len() {
-        let (c0, c1, c2) = (cost[best - 1].into() as f64, best_cost.into() as f64, cost[best + 1].into() as f64);
+        let (c0, c1, c2) = (
+            cost[best - 1].into() as f64,
+            best_cost.into() as f64,
+            cost[best + 1].into() as f64,
+        );
         // c0 > c1 (first minimum) and c2 >= c1, so the denominator is positive.
         let denom = c0 - 2.0 * c1 + c2;
         (d + (c0 - c2) / (2.0 * denom)) as f32
@@ -317,7 +338,9 @@ mod tests {
     }
 
     fn same(a: &Array2<f32>, b: &Array2<f32>) -> bool {
-        a.iter().zip(b.iter()).all(|(x, y)| (x.is_nan() && y.is_nan()) || x == y)
+        a.iter()
+            .zip(b.iter())
+            .all(|(x, y)| (x.is_nan() && y.is_nan()) || x == y)
     }
 
     #[test]
@@ -329,13 +352,20 @@ mod tests {
             (40, 23, 4, 1, 2, true),
             (33, 50, 12, 7, -6, true),
             (40, 60, 4, 17, 1, true), // u32 window sums
-
         ] {
             let left = texture(h, w, 1);
             let right = texture(h, w, 2);
-            let p = SadParams { num_disparities: nd, block_size: bs, min_disparity: md, subpixel: sub };
+            let p = SadParams {
+                num_disparities: nd,
+                block_size: bs,
+                min_disparity: md,
+                subpixel: sub,
+            };
             let got = sad_disparity(left.view(), right.view(), p).unwrap();
-            assert!(same(&got, &naive(&left, &right, &p)), "case {h}x{w} nd{nd} bs{bs} md{md}");
+            assert!(
+                same(&got, &naive(&left, &right, &p)),
+                "case {h}x{w} nd{nd} bs{bs} md{md}"
+            );
         }
     }
 
@@ -344,7 +374,12 @@ mod tests {
         let (h, w, k) = (30, 80, 7usize);
         let right = texture(h, w, 3);
         let left = Array2::from_shape_fn((h, w), |(y, x)| right[[y, x.saturating_sub(k)]]);
-        let p = SadParams { num_disparities: 16, block_size: 5, min_disparity: 0, subpixel: false };
+        let p = SadParams {
+            num_disparities: 16,
+            block_size: 5,
+            min_disparity: 0,
+            subpixel: false,
+        };
         let d = sad_disparity(left.view(), right.view(), p).unwrap();
         let valid: Vec<f32> = d.iter().copied().filter(|v| !v.is_nan()).collect();
         assert!(!valid.is_empty());
@@ -355,7 +390,12 @@ mod tests {
     fn the_thread_count_does_not_change_the_answer() {
         let left = texture(130, 170, 5);
         let right = texture(130, 170, 6);
-        let p = SadParams { num_disparities: 24, block_size: 9, min_disparity: -4, subpixel: true };
+        let p = SadParams {
+            num_disparities: 24,
+            block_size: 9,
+            min_disparity: -4,
+            subpixel: true,
+        };
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| sad_disparity(left.view(), right.view(), p).unwrap())
@@ -370,13 +410,34 @@ mod tests {
     fn bad_parameters_are_errors_not_panics() {
         let a = texture(10, 10, 1);
         let b = texture(10, 11, 1);
-        let p = SadParams { num_disparities: 4, block_size: 3, min_disparity: 0, subpixel: false };
+        let p = SadParams {
+            num_disparities: 4,
+            block_size: 3,
+            min_disparity: 0,
+            subpixel: false,
+        };
         assert!(sad_disparity(a.view(), b.view(), p).is_err());
         assert!(sad_disparity(a.view(), a.view(), SadParams { block_size: 4, ..p }).is_err());
         assert!(sad_disparity(a.view(), a.view(), SadParams { block_size: 11, ..p }).is_err());
-        assert!(sad_disparity(a.view(), a.view(), SadParams { num_disparities: 0, ..p }).is_err());
+        assert!(sad_disparity(
+            a.view(),
+            a.view(),
+            SadParams {
+                num_disparities: 0,
+                ..p
+            }
+        )
+        .is_err());
         // A search wider than the image is valid input: everything is NaN.
-        let d = sad_disparity(a.view(), a.view(), SadParams { num_disparities: 40, ..p }).unwrap();
+        let d = sad_disparity(
+            a.view(),
+            a.view(),
+            SadParams {
+                num_disparities: 40,
+                ..p
+            },
+        )
+        .unwrap();
         assert!(d.iter().all(|v| v.is_nan()));
     }
 }

@@ -144,11 +144,22 @@ impl RowSums {
         let update = (advance && r_in != r_out).then_some((r_in, r_out));
         let wide = (ctx.block * ctx.block) as i64 * 2 * ctx.cap as i64 > u16::MAX as i64;
         if wide {
-            row_dispatch::<u32>(ctx, &mut self.col, &mut self.tex, &mut self.win32, &mut self.cur32, update, out);
+            row_dispatch::<u32>(
+                ctx,
+                &mut self.col,
+                &mut self.tex,
+                &mut self.win32,
+                &mut self.cur32,
+                update,
+                out,
+            );
         } else {
             #[cfg(target_arch = "x86_64")]
             {
-                if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt") && !FORCE_PORTABLE.load(Relaxed) {
+                if std::is_x86_feature_detected!("avx2")
+                    && std::is_x86_feature_detected!("popcnt")
+                    && !FORCE_PORTABLE.load(Relaxed)
+                {
                     self.win16.resize(ctx.nd, 0);
                     self.cur16.resize(ctx.nd, 0);
                     // SAFETY: the CPU supports AVX2 and POPCNT (checked just above); the
@@ -172,7 +183,15 @@ impl RowSums {
                     }
                 }
             }
-            row_dispatch::<u16>(ctx, &mut self.col, &mut self.tex, &mut self.win16, &mut self.cur16, update, out);
+            row_dispatch::<u16>(
+                ctx,
+                &mut self.col,
+                &mut self.tex,
+                &mut self.win16,
+                &mut self.cur16,
+                update,
+                out,
+            );
         }
     }
 }
@@ -263,7 +282,9 @@ fn update_column(ctx: &RowCtx, col: &mut [u16], tex: &mut [u32], i: usize, (r_in
     let rout = &ctx.right[r_out * w + rb..r_out * w + rb + nd];
     let c = &mut col[i * nd..(i + 1) * nd];
     for ((ck, &a), &b) in c.iter_mut().zip(rin).zip(rout) {
-        *ck = ck.wrapping_add(li.abs_diff(a) as u16).wrapping_sub(lo.abs_diff(b) as u16);
+        *ck = ck
+            .wrapping_add(li.abs_diff(a) as u16)
+            .wrapping_sub(lo.abs_diff(b) as u16);
     }
     tex[i] = tex[i] + li.abs_diff(ctx.cap) as u32 - lo.abs_diff(ctx.cap) as u32;
 }
@@ -335,7 +356,9 @@ fn decide<L: Lane>(ctx: &RowCtx, cost: &[L], best: L, texture: i64) -> Option<Ma
         let thr = L::from_i64_sat(s + s * ctx.uniqueness_ratio / 100);
         // Count every cost within the threshold, then take back the exempt k-1, k, k+1.
         let within = cost.iter().fold(0usize, |acc, &c| acc + (c <= thr) as usize);
-        let near = (k.saturating_sub(1)..(k + 2).min(nd)).filter(|&i| cost[i] <= thr).count();
+        let near = (k.saturating_sub(1)..(k + 2).min(nd))
+            .filter(|&i| cost[i] <= thr)
+            .count();
         if within > near {
             return None;
         }
@@ -346,8 +369,17 @@ fn decide<L: Lane>(ctx: &RowCtx, cost: &[L], best: L, texture: i64) -> Option<Ma
 /// The match record for winner `k` of cost `s`.
 #[inline(always)]
 fn decide_tail<L: Lane>(cost: &[L], k: usize, s: i64) -> Match {
-    let (p, n) = if k > 0 && k + 1 < cost.len() { (cost[k + 1].into(), cost[k - 1].into()) } else { (s, s) };
-    Match { k: k as u32, cost: s as u32, p: p as u32, n: n as u32 }
+    let (p, n) = if k > 0 && k + 1 < cost.len() {
+        (cost[k + 1].into(), cost[k - 1].into())
+    } else {
+        (s, s)
+    };
+    Match {
+        k: k as u32,
+        cost: s as u32,
+        p: p as u32,
+        n: n as u32,
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -385,8 +417,27 @@ mod tests {
         let m = decide(&ctx, &c, 50, 0).unwrap();
         // k = 3 -> d = 16; p = c[4] = 52, n = c[2] = 120: den = 52 + 120 - 100 + 68 = 140,
         // q = 256 * (52 - 120) / 140 = -124 (truncated).
-        assert_eq!(m, Match { k: 3, cost: 50, p: 52, n: 120 });
+        assert_eq!(
+            m,
+            Match {
+                k: 3,
+                cost: 50,
+                p: 52,
+                n: 120
+            }
+        );
         assert_eq!(m.fine(19), 256 * 16 - 124);
-        assert_eq!(decide(&RowCtx { texture_threshold: 5, ..ctx }, &c, 50, 4), None);
+        assert_eq!(
+            decide(
+                &RowCtx {
+                    texture_threshold: 5,
+                    ..ctx
+                },
+                &c,
+                50,
+                4
+            ),
+            None
+        );
     }
 }

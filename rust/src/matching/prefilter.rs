@@ -40,7 +40,11 @@ pub fn xsobel(src: ArrayView2<u8>, cap: u8, out: &mut [u8]) {
         }
         let up = if y > 0 { y - 1 } else { 1 };
         let dn = if y + 1 < h { y + 1 } else { h - 2 };
-        let (ru, rc, rd) = (row_of(&src, up, &mut b0), row_of(&src, y, &mut b1), row_of(&src, dn, &mut b2));
+        let (ru, rc, rd) = (
+            row_of(&src, up, &mut b0),
+            row_of(&src, y, &mut b1),
+            row_of(&src, dn, &mut b2),
+        );
         orow[0] = cap;
         orow[w - 1] = cap;
         if w >= 3 {
@@ -48,7 +52,8 @@ pub fn xsobel(src: ArrayView2<u8>, cap: u8, out: &mut [u8]) {
             let (lu, lc, ld) = (&ru[..w - 2], &rc[..w - 2], &rd[..w - 2]);
             let (hu, hc, hd) = (&ru[2..], &rc[2..], &rd[2..]);
             for (i, o) in orow[1..w - 1].iter_mut().enumerate() {
-                let g = (hu[i] as i16 - lu[i] as i16) + 2 * (hc[i] as i16 - lc[i] as i16) + (hd[i] as i16 - ld[i] as i16);
+                let g =
+                    (hu[i] as i16 - lu[i] as i16) + 2 * (hc[i] as i16 - lc[i] as i16) + (hd[i] as i16 - ld[i] as i16);
                 *o = (g.clamp(-(cap as i16), cap as i16) + cap as i16) as u8;
             }
         }

@@ -71,7 +71,10 @@ mod tests {
         let r = Rect::new(0, 0, 16, 16);
         assert_eq!(valid_disparity_roi(r, r, 0, 16, 9), Rect::default());
         assert!(Rect::new(0, 0, 0, 5).is_empty());
-        assert_eq!(Rect::new(0, 0, 5, 5).intersect(&Rect::new(10, 10, 5, 5)), Rect::default());
+        assert_eq!(
+            Rect::new(0, 0, 5, 5).intersect(&Rect::new(10, 10, 5, 5)),
+            Rect::default()
+        );
     }
 
     #[test]

@@ -12,11 +12,11 @@
 //! outside a custom ROI, no int overflow in the uniqueness test. The deterministic part of the
 //! minDisparity > 0 row overflow (2.12 a) is reproduced when `row_overflow` is asked for.
 
-use crate::matching::bm_rows::{Match, RowCtx, RowSums};
 use crate::error::{Result, StereoError};
-use crate::parallel::{for_each_stripe_with, stripe_rows};
+use crate::matching::bm_rows::{Match, RowCtx, RowSums};
 use crate::matching::prefilter;
 use crate::matching::roi::{valid_disparity_roi, Rect};
+use crate::parallel::{for_each_stripe_with, stripe_rows};
 use crate::post::speckle::{filter_speckles, SpeckleScratch};
 use crate::post::validate_disparity::{validate_row, ValidateScratch};
 use ndarray::{Array2, ArrayView2};
@@ -79,7 +79,11 @@ pub struct BmOutput {
 }
 
 fn invalid(name: &'static str, value: i32, expected: &'static str) -> StereoError {
-    StereoError::InvalidParameter { name, value: value.to_string(), expected }
+    StereoError::InvalidParameter {
+        name,
+        value: value.to_string(),
+        expected,
+    }
 }
 
 /// The checks of cv2's compute, in its order (the Python layer raises cv2's own messages first).
@@ -97,10 +101,18 @@ pub fn check(left: &ArrayView2<u8>, right: &ArrayView2<u8>, p: &BmParams) -> Res
     }
     let (h, w) = left.dim();
     if !odd_in(p.block_size, 5, 255) || p.block_size as usize >= h.min(w) {
-        return Err(invalid("blockSize", p.block_size, "odd, within 5..255 and smaller than the image"));
+        return Err(invalid(
+            "blockSize",
+            p.block_size,
+            "odd, within 5..255 and smaller than the image",
+        ));
     }
     if p.num_disparities <= 0 || p.num_disparities % 16 != 0 {
-        return Err(invalid("numDisparities", p.num_disparities, "positive and divisible by 16"));
+        return Err(invalid(
+            "numDisparities",
+            p.num_disparities,
+            "positive and divisible by 16",
+        ));
     }
     if p.texture_threshold < 0 {
         return Err(invalid("textureThreshold", p.texture_threshold, "non-negative"));
@@ -151,9 +163,20 @@ impl StereoBm {
 
     /// Disparity of `left` against `right`. `Ok(None)` when the valid region is empty, where
     /// cv2 writes nothing at all into its output.
-    pub fn compute(&self, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmParams, opts: ComputeOptions) -> Result<Option<BmOutput>> {
+    pub fn compute(
+        &self,
+        left: ArrayView2<u8>,
+        right: ArrayView2<u8>,
+        p: &BmParams,
+        opts: ComputeOptions,
+    ) -> Result<Option<BmOutput>> {
         check(&left, &right, p)?;
-        let mut ws = self.pool.lock().unwrap_or_else(|e| e.into_inner()).pop().unwrap_or_default();
+        let mut ws = self
+            .pool
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .pop()
+            .unwrap_or_default();
         let out = run(&mut ws, left, right, p, opts);
         self.pool.lock().unwrap_or_else(|e| e.into_inner()).push(ws);
         out
@@ -166,13 +189,24 @@ fn sat16(v: i64) -> i16 {
 
 /// Float pixels from the x16 map and the 1/256 values: NaN where FILTERED.
 fn to_pixels(disp: &[i16], fine: &[i32], filtered: i16, (h, w): (usize, usize)) -> Array2<f32> {
-    let v = disp.iter().zip(fine).map(|(&d, &f)| if d == filtered { f32::NAN } else { f as f32 / 256.0 }).collect();
+    let v = disp
+        .iter()
+        .zip(fine)
+        .map(|(&d, &f)| if d == filtered { f32::NAN } else { f as f32 / 256.0 })
+        .collect();
     Array2::from_shape_vec((h, w), v).unwrap_or_else(|_| Array2::from_elem((h, w), f32::NAN))
 }
 
 /// Writes decisions as OpenCV stores them: the x16 value (a C cast to int16, which wraps only
 /// for extreme disparities), the cost, and optionally the 1/256 px value.
-fn store_decisions(decisions: &[Option<Match>], max_disp: i64, filtered: i16, out: &mut [i16], cost: &mut [i32], fine: Option<&mut [i32]>) {
+fn store_decisions(
+    decisions: &[Option<Match>],
+    max_disp: i64,
+    filtered: i16,
+    out: &mut [i16],
+    cost: &mut [i32],
+    fine: Option<&mut [i32]>,
+) {
     match fine {
         None => {
             for ((m, o), c) in decisions.iter().zip(out.iter_mut()).zip(cost.iter_mut()) {
@@ -186,7 +220,12 @@ fn store_decisions(decisions: &[Option<Match>], max_disp: i64, filtered: i16, ou
             }
         }
         Some(fine) => {
-            for (((m, o), c), f) in decisions.iter().zip(out.iter_mut()).zip(cost.iter_mut()).zip(fine.iter_mut()) {
+            for (((m, o), c), f) in decisions
+                .iter()
+                .zip(out.iter_mut())
+                .zip(cost.iter_mut())
+                .zip(fine.iter_mut())
+            {
                 match m {
                     Some(m) => {
                         *f = m.fine(max_disp) as i32;
@@ -201,10 +240,20 @@ fn store_decisions(decisions: &[Option<Match>], max_disp: i64, filtered: i16, ou
 }
 
 fn shape_error(h: usize, w: usize) -> StereoError {
-    StereoError::TooSmall { name: "left", shape: vec![h, w], expected: "an image whose pixels can be counted".into() }
+    StereoError::TooSmall {
+        name: "left",
+        shape: vec![h, w],
+        expected: "an image whose pixels can be counted".into(),
+    }
 }
 
-fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmParams, opts: ComputeOptions) -> Result<Option<BmOutput>> {
+fn run(
+    ws: &mut Workspace,
+    left: ArrayView2<u8>,
+    right: ArrayView2<u8>,
+    p: &BmParams,
+    opts: ComputeOptions,
+) -> Result<Option<BmOutput>> {
     let (h, w) = left.dim();
     let (nd, md) = (p.num_disparities as i64, p.min_disparity as i64);
     let bs = p.block_size as usize;
@@ -228,10 +277,24 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
     if v.is_empty() {
         return Ok(None);
     }
-    let (x0, x1, y0, y1) = (v.x as usize, (v.x + v.width) as usize, v.y as usize, (v.y + v.height) as usize);
+    let (x0, x1, y0, y1) = (
+        v.x as usize,
+        (v.x + v.width) as usize,
+        v.y as usize,
+        (v.y + v.height) as usize,
+    );
 
     let cap = p.prefilter_cap as u8;
-    let Workspace { left: pl, right: pr, box_left, box_right, lcol, rcol, stripes, speckle } = ws;
+    let Workspace {
+        left: pl,
+        right: pr,
+        box_left,
+        box_right,
+        lcol,
+        rcol,
+        stripes,
+        speckle,
+    } = ws;
     for buf in [&mut *pl, &mut *pr] {
         buf.clear();
         buf.resize(h * w, 0);
@@ -239,8 +302,20 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
     let pfs = p.prefilter_size as usize;
     let xsobel = p.prefilter_type == PREFILTER_XSOBEL;
     rayon::join(
-        || if xsobel { prefilter::xsobel(left, cap, pl) } else { prefilter::normalized_response(left, pfs, cap, pl, box_left) },
-        || if xsobel { prefilter::xsobel(right, cap, pr) } else { prefilter::normalized_response(right, pfs, cap, pr, box_right) },
+        || {
+            if xsobel {
+                prefilter::xsobel(left, cap, pl)
+            } else {
+                prefilter::normalized_response(left, pfs, cap, pl, box_left)
+            }
+        },
+        || {
+            if xsobel {
+                prefilter::xsobel(right, cap, pr)
+            } else {
+                prefilter::normalized_response(right, pfs, cap, pr, box_right)
+            }
+        },
     );
 
     // Window-centre columns lofs - bs/2 .. lofs + width1 + bs/2 - 1.
@@ -268,7 +343,11 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
         uniqueness_ratio: p.uniqueness_ratio as i64,
         // Without a left-right check and virtual columns (md > 0), only columns inside V
         // survive: the decisions of the others would be overwritten with FILTERED.
-        decide_cols: if p.disp12_max_diff < 0 && md <= 0 { x0.saturating_sub(lofs)..x1.saturating_sub(lofs) } else { 0..width1 },
+        decide_cols: if p.disp12_max_diff < 0 && md <= 0 {
+            x0.saturating_sub(lofs)..x1.saturating_sub(lofs)
+        } else {
+            0..width1
+        },
     };
     let overflow_cols = if md > 0 { md as usize } else { 0 };
     let float_output = opts.float_output;
@@ -302,13 +381,35 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
             // Decisions of image columns lofs.. and of the virtual columns past W (md > 0).
             let inside = width1.min(w - lofs);
             let (real, virt) = st.decisions.split_at(inside);
-            let fine_row = if float_output { Some(&mut st.fine[r * w..(r + 1) * w]) } else { None };
-            store_decisions(real, max_disp, filtered, &mut out[lofs..lofs + inside], &mut st.cost[lofs..lofs + inside], fine_row.map(|f| &mut f[lofs..lofs + inside]));
+            let fine_row = if float_output {
+                Some(&mut st.fine[r * w..(r + 1) * w])
+            } else {
+                None
+            };
+            store_decisions(
+                real,
+                max_disp,
+                filtered,
+                &mut out[lofs..lofs + inside],
+                &mut st.cost[lofs..lofs + inside],
+                fine_row.map(|f| &mut f[lofs..lofs + inside]),
+            );
             if !virt.is_empty() {
                 let o = r * overflow_cols;
-                let fine_virt = if float_output { Some(&mut st.overflow_fine[o..o + virt.len()]) } else { None };
+                let fine_virt = if float_output {
+                    Some(&mut st.overflow_fine[o..o + virt.len()])
+                } else {
+                    None
+                };
                 let mut cost_virt = vec![0i32; virt.len()];
-                store_decisions(virt, max_disp, filtered, &mut st.overflow[o..o + virt.len()], &mut cost_virt, fine_virt);
+                store_decisions(
+                    virt,
+                    max_disp,
+                    filtered,
+                    &mut st.overflow[o..o + virt.len()],
+                    &mut cost_virt,
+                    fine_virt,
+                );
             }
             if p.disp12_max_diff >= 0 {
                 validate_row(out, &st.cost, md, nd, p.disp12_max_diff as i64, &mut st.validate);
@@ -350,9 +451,18 @@ fn run(ws: &mut Workspace, left: ArrayView2<u8>, right: ArrayView2<u8>, p: &BmPa
     let disparity_px = float_output.then(|| to_pixels(&disp, &fine_all, filtered, (h, w)));
     let mut disparity = Array2::from_shape_vec((h, w), disp).map_err(|_| shape_error(h, w))?;
     if p.speckle_range >= 0 && p.speckle_window_size > 0 {
-        filter_speckles(disparity.view_mut(), filtered, p.speckle_window_size as i64, p.speckle_range as i64, speckle)?;
+        filter_speckles(
+            disparity.view_mut(),
+            filtered,
+            p.speckle_window_size as i64,
+            p.speckle_range as i64,
+            speckle,
+        )?;
     }
-    Ok(Some(BmOutput { disparity, disparity_px }))
+    Ok(Some(BmOutput {
+        disparity,
+        disparity_px,
+    }))
 }
 
 #[cfg(test)]
@@ -370,7 +480,9 @@ mod tests {
             s ^= s << 17;
             (s >> 56) as u32
         });
-        Array2::from_shape_fn((h, w), |(y, x)| ((noise[[y, x]] + noise[[y, x + 1]] + noise[[y, x + 2]]) / 3) as u8)
+        Array2::from_shape_fn((h, w), |(y, x)| {
+            ((noise[[y, x]] + noise[[y, x + 1]] + noise[[y, x + 2]]) / 3) as u8
+        })
     }
 
     fn shifted(img: &Array2<u8>, k: usize) -> Array2<u8> {
@@ -380,10 +492,21 @@ mod tests {
 
     fn run_both(left: &Array2<u8>, right: &Array2<u8>, p: &BmParams) -> (Array2<i16>, Array2<i16>) {
         let bm = StereoBm::new();
-        let opts = ComputeOptions { row_overflow: true, float_output: false };
-        let fast = bm.compute(left.view(), right.view(), p, opts).unwrap().unwrap().disparity;
+        let opts = ComputeOptions {
+            row_overflow: true,
+            float_output: false,
+        };
+        let fast = bm
+            .compute(left.view(), right.view(), p, opts)
+            .unwrap()
+            .unwrap()
+            .disparity;
         FORCE_PORTABLE.store(true, Relaxed);
-        let portable = bm.compute(left.view(), right.view(), p, opts).unwrap().unwrap().disparity;
+        let portable = bm
+            .compute(left.view(), right.view(), p, opts)
+            .unwrap()
+            .unwrap()
+            .disparity;
         FORCE_PORTABLE.store(false, Relaxed);
         (fast, portable)
     }
@@ -393,14 +516,31 @@ mod tests {
         // Every register-held width (nd = 16 .. 128), the memory-held one (nd = 160), both lane
         // types (bs 41 with cap 63 needs u32 window sums), and identical images (the minimum at
         // the last index, disparity 0).
-        for (i, &(nd, bs, cap, uniq)) in
-            [(16, 5, 31, 15), (32, 9, 20, 15), (48, 21, 31, 5), (64, 11, 63, 15), (80, 7, 31, 50), (96, 15, 31, 15), (112, 9, 1, 15), (128, 15, 31, 10), (160, 9, 31, 15), (64, 41, 63, 15)]
-                .iter()
-                .enumerate()
+        for (i, &(nd, bs, cap, uniq)) in [
+            (16, 5, 31, 15),
+            (32, 9, 20, 15),
+            (48, 21, 31, 5),
+            (64, 11, 63, 15),
+            (80, 7, 31, 50),
+            (96, 15, 31, 15),
+            (112, 9, 1, 15),
+            (128, 15, 31, 10),
+            (160, 9, 31, 15),
+            (64, 41, 63, 15),
+        ]
+        .iter()
+        .enumerate()
         {
             let left = texture(50, 220, i as u64);
             for right in [shifted(&left, 7), left.clone(), texture(50, 220, 99)] {
-                let p = BmParams { num_disparities: nd, block_size: bs, prefilter_cap: cap, uniqueness_ratio: uniq, texture_threshold: 0, ..BmParams::default() };
+                let p = BmParams {
+                    num_disparities: nd,
+                    block_size: bs,
+                    prefilter_cap: cap,
+                    uniqueness_ratio: uniq,
+                    texture_threshold: 0,
+                    ..BmParams::default()
+                };
                 let (fast, portable) = run_both(&left, &right, &p);
                 assert_eq!(fast, portable, "nd {nd} bs {bs} cap {cap}");
             }
@@ -411,8 +551,16 @@ mod tests {
     fn a_shift_of_k_pixels_gives_disparity_k() {
         let right = texture(60, 200, 5);
         let left = Array2::from_shape_fn((60, 200), |(y, x)| right[[y, x.saturating_sub(9)]]);
-        let p = BmParams { num_disparities: 32, block_size: 9, ..BmParams::default() };
-        let d = StereoBm::new().compute(left.view(), right.view(), &p, ComputeOptions::default()).unwrap().unwrap().disparity;
+        let p = BmParams {
+            num_disparities: 32,
+            block_size: 9,
+            ..BmParams::default()
+        };
+        let d = StereoBm::new()
+            .compute(left.view(), right.view(), &p, ComputeOptions::default())
+            .unwrap()
+            .unwrap()
+            .disparity;
         let valid: Vec<i16> = d.iter().copied().filter(|&v| v >= 0).collect();
         assert!(valid.len() > 60 * 100);
         // Sub-pixel refinement may move a value by less than half a pixel.
@@ -425,23 +573,86 @@ mod tests {
         let bm = StereoBm::new();
         let o = ComputeOptions::default();
         for p in [
-            BmParams { num_disparities: 24, ..BmParams::default() },
-            BmParams { block_size: 4, ..BmParams::default() },
-            BmParams { block_size: 21, ..BmParams::default() },
-            BmParams { prefilter_cap: 0, ..BmParams::default() },
-            BmParams { prefilter_size: 256, ..BmParams::default() },
-            BmParams { prefilter_type: 3, ..BmParams::default() },
-            BmParams { texture_threshold: -1, ..BmParams::default() },
-            BmParams { uniqueness_ratio: -1, ..BmParams::default() },
+            BmParams {
+                num_disparities: 24,
+                ..BmParams::default()
+            },
+            BmParams {
+                block_size: 4,
+                ..BmParams::default()
+            },
+            BmParams {
+                block_size: 21,
+                ..BmParams::default()
+            },
+            BmParams {
+                prefilter_cap: 0,
+                ..BmParams::default()
+            },
+            BmParams {
+                prefilter_size: 256,
+                ..BmParams::default()
+            },
+            BmParams {
+                prefilter_type: 3,
+                ..BmParams::default()
+            },
+            BmParams {
+                texture_threshold: -1,
+                ..BmParams::default()
+            },
+            BmParams {
+                uniqueness_ratio: -1,
+                ..BmParams::default()
+            },
         ] {
-            assert!(bm.compute(a.view(), a.view(), &BmParams { block_size: p.block_size.min(21).max(4), ..p }, o).is_err() || p.block_size == 21);
+            assert!(
+                bm.compute(
+                    a.view(),
+                    a.view(),
+                    &BmParams {
+                        block_size: p.block_size.min(21).max(4),
+                        ..p
+                    },
+                    o
+                )
+                .is_err()
+                    || p.block_size == 21
+            );
         }
         let b = texture(20, 31, 1);
-        assert!(bm.compute(a.view(), b.view(), &BmParams { block_size: 5, ..BmParams::default() }, o).is_err());
+        assert!(bm
+            .compute(
+                a.view(),
+                b.view(),
+                &BmParams {
+                    block_size: 5,
+                    ..BmParams::default()
+                },
+                o
+            )
+            .is_err());
         // 64 disparities on a 30-pixel-wide image: everything FILTERED, no panic.
-        let d = bm.compute(a.view(), a.view(), &BmParams { block_size: 5, ..BmParams::default() }, o).unwrap().unwrap().disparity;
+        let d = bm
+            .compute(
+                a.view(),
+                a.view(),
+                &BmParams {
+                    block_size: 5,
+                    ..BmParams::default()
+                },
+                o,
+            )
+            .unwrap()
+            .unwrap()
+            .disparity;
         assert!(d.iter().all(|&v| v == -16));
-        let p = BmParams { block_size: 5, num_disparities: i32::MAX - 15, min_disparity: i32::MIN, ..BmParams::default() };
+        let p = BmParams {
+            block_size: 5,
+            num_disparities: i32::MAX - 15,
+            min_disparity: i32::MIN,
+            ..BmParams::default()
+        };
         assert!(bm.compute(a.view(), a.view(), &p, o).is_ok());
     }
 }

@@ -40,12 +40,20 @@ fn check(left: &ArrayView2<u8>, right: &ArrayView2<u8>, disparity: &ArrayView2<f
     crate::error::same_shape("left", left.dim(), "disparity", disparity.dim())?;
     for (name, v) in [("max_step", p.max_step), ("max_shift", p.max_shift)] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(StereoError::InvalidParameter { name, value: v.to_string(), expected: "a finite number > 0" });
+            return Err(StereoError::InvalidParameter {
+                name,
+                value: v.to_string(),
+                expected: "a finite number > 0",
+            });
         }
     }
     for (name, v) in [("radius_x", p.radius_x), ("radius_y", p.radius_y)] {
         if v > 255 {
-            return Err(StereoError::InvalidParameter { name, value: v.to_string(), expected: "at most 255 pixels" });
+            return Err(StereoError::InvalidParameter {
+                name,
+                value: v.to_string(),
+                expected: "at most 255 pixels",
+            });
         }
     }
     if p.iterations > 100 {
@@ -137,11 +145,24 @@ pub fn refine_disparity(
     let right = right.as_standard_layout();
     let disparity = disparity.as_standard_layout();
     let (Some(l), Some(r), Some(d)) = (left.as_slice(), right.as_slice(), disparity.as_slice()) else {
-        return Err(StereoError::TooSmall { name: "left", shape: vec![h, w], expected: "a contiguous image".into() });
+        return Err(StereoError::TooSmall {
+            name: "left",
+            shape: vec![h, w],
+            expected: "a contiguous image".into(),
+        });
     };
-    let img = Images { left: l, right: r, width: w, height: h };
+    let img = Images {
+        left: l,
+        right: r,
+        width: w,
+        height: h,
+    };
     let Some(out_slice) = out.as_slice_mut() else {
-        return Err(StereoError::TooSmall { name: "disparity", shape: vec![h, w], expected: "a contiguous map".into() });
+        return Err(StereoError::TooSmall {
+            name: "disparity",
+            shape: vec![h, w],
+            expected: "a contiguous map".into(),
+        });
     };
     for_each_stripe(out_slice, w, stripe_rows(h, 1), |y0, stripe| {
         for (k, row) in stripe.chunks_mut(w).enumerate() {
@@ -160,7 +181,13 @@ mod tests {
     use ndarray::Array2;
 
     fn params() -> RefineParams {
-        RefineParams { radius_x: 3, radius_y: 2, iterations: 8, max_step: 0.5, max_shift: 1.5 }
+        RefineParams {
+            radius_x: 3,
+            radius_y: 2,
+            iterations: 8,
+            max_step: 0.5,
+            max_shift: 1.5,
+        }
     }
 
     /// A smooth texture sampled at x - shift: a known sub-pixel disparity.
@@ -214,7 +241,9 @@ mod tests {
         assert_eq!(out[[0, 0]], 0.5);
         let empty = Array2::<u8>::zeros((0, 3));
         let de = Array2::<f32>::zeros((0, 3));
-        assert!(refine_disparity(empty.view(), empty.view(), de.view(), params()).unwrap().is_empty());
+        assert!(refine_disparity(empty.view(), empty.view(), de.view(), params())
+            .unwrap()
+            .is_empty());
     }
 
     #[test]

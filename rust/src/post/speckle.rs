@@ -61,7 +61,13 @@ pub fn filter_speckles_with<T: SpeckleValue>(
     // Pixel indices and labels are u32.
     let n = match h.checked_mul(w) {
         Some(n) if n < u32::MAX as usize => n,
-        _ => return Err(StereoError::TooSmall { name: "img", shape: vec![h, w], expected: "fewer than 2**32 pixels".into() }),
+        _ => {
+            return Err(StereoError::TooSmall {
+                name: "img",
+                shape: vec![h, w],
+                expected: "fewer than 2**32 pixels".into(),
+            })
+        }
     };
     let SpeckleScratch { label, small, stack } = scratch;
     let labels = match labels {
@@ -90,7 +96,16 @@ pub fn filter_speckles_with<T: SpeckleValue>(
 
 /// The flood fill over `data` (rows of `w`), with `label` zeroed, one per pixel.
 #[allow(clippy::too_many_arguments)]
-fn fill<T: SpeckleValue>(data: &mut [T], w: usize, new_val: T, max_size: i64, max_diff: i64, label: &mut [u32], small: &mut Vec<bool>, stack: &mut Vec<u32>) {
+fn fill<T: SpeckleValue>(
+    data: &mut [T],
+    w: usize,
+    new_val: T,
+    max_size: i64,
+    max_diff: i64,
+    label: &mut [u32],
+    small: &mut Vec<bool>,
+    stack: &mut Vec<u32>,
+) {
     let n = data.len();
     let h = n / w;
     small.clear();

@@ -100,7 +100,14 @@ pub fn validate_disparity<C: Copy + Into<i64>>(
         drow.extend(d.iter().copied());
         crow.clear();
         crow.extend(c.iter().copied());
-        validate_row(&mut drow, &crow, min_disparity, num_disparities, disp12_max_diff, &mut s);
+        validate_row(
+            &mut drow,
+            &crow,
+            min_disparity,
+            num_disparities,
+            disp12_max_diff,
+            &mut s,
+        );
         d.iter_mut().zip(&drow).for_each(|(a, &b)| *a = b);
     }
     Ok(())
@@ -134,6 +141,13 @@ mod tests {
         let c = arr2(&[[0i16; 4]]);
         assert!(validate_disparity(d.view_mut(), c.view(), 0, 0, 1).is_err());
         // Huge parameters are no panic.
-        validate_disparity(d.view_mut(), c.view(), i32::MIN as i64, i32::MAX as i64, i32::MAX as i64).unwrap();
+        validate_disparity(
+            d.view_mut(),
+            c.view(),
+            i32::MIN as i64,
+            i32::MAX as i64,
+            i32::MAX as i64,
+        )
+        .unwrap();
     }
 }

@@ -36,7 +36,13 @@ pub struct WlsParams {
 }
 
 fn check(p: &WlsParams) -> Result<()> {
-    let bad = |name, value: f64, expected| Err(StereoError::InvalidParameter { name, value: value.to_string(), expected });
+    let bad = |name, value: f64, expected| {
+        Err(StereoError::InvalidParameter {
+            name,
+            value: value.to_string(),
+            expected,
+        })
+    };
     if !(p.lambda.is_finite() && p.lambda >= 0.0) {
         return bad("lambda", p.lambda, "a finite number >= 0");
     }
@@ -180,7 +186,12 @@ mod tests {
     use super::*;
 
     fn params() -> WlsParams {
-        WlsParams { lambda: 100.0, sigma_color: 5.0, iterations: 3, attenuation: 0.25 }
+        WlsParams {
+            lambda: 100.0,
+            sigma_color: 5.0,
+            iterations: 3,
+            attenuation: 0.25,
+        }
     }
 
     #[test]
@@ -202,7 +213,12 @@ mod tests {
             base + if (x + y) % 2 == 0 { 1.0 } else { -1.0 }
         });
         let g = Array2::<u8>::from_shape_fn((h, w), |(_, x)| if x < 20 { 40 } else { 200 });
-        let p = WlsParams { lambda: 1000.0, sigma_color: 2.0, iterations: 3, attenuation: 0.25 };
+        let p = WlsParams {
+            lambda: 1000.0,
+            sigma_color: 2.0,
+            iterations: 3,
+            attenuation: 0.25,
+        };
         let out = wls_filter(d.view(), g.view(), p).unwrap();
         for y in 0..h {
             assert!((out[[y, 5]] - 10.0).abs() < 0.2 && (out[[y, 34]] - 30.0).abs() < 0.2);
@@ -214,12 +230,27 @@ mod tests {
     fn bad_parameters_and_all_invalid() {
         let d = Array2::<f32>::from_elem((4, 4), f32::NAN);
         let g = Array2::<u8>::zeros((4, 4));
-        assert!(wls_filter(d.view(), g.view(), params()).unwrap().iter().all(|v| v.is_nan()));
+        assert!(wls_filter(d.view(), g.view(), params())
+            .unwrap()
+            .iter()
+            .all(|v| v.is_nan()));
         for bad in [
-            WlsParams { lambda: -1.0, ..params() },
-            WlsParams { sigma_color: 0.0, ..params() },
-            WlsParams { iterations: 0, ..params() },
-            WlsParams { attenuation: 1.5, ..params() },
+            WlsParams {
+                lambda: -1.0,
+                ..params()
+            },
+            WlsParams {
+                sigma_color: 0.0,
+                ..params()
+            },
+            WlsParams {
+                iterations: 0,
+                ..params()
+            },
+            WlsParams {
+                attenuation: 1.5,
+                ..params()
+            },
         ] {
             assert!(wls_filter(d.view(), g.view(), bad).is_err());
         }

@@ -4,7 +4,7 @@
 use super::to_py;
 use crate::mapping::log_odds::{GridGeometry, LogOddsParams};
 use crate::mapping::stereo_grid as sgrid;
-use crate::{mapping::grid, mapping::log_odds, post::lr_check, mapping::plane, post::wls};
+use crate::{mapping::grid, mapping::log_odds, mapping::plane, post::lr_check, post::wls};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
@@ -22,7 +22,12 @@ fn wls_filter<'py>(
     attenuation: f64,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let (d, g) = (disparity.as_array(), guide.as_array());
-    let p = wls::WlsParams { lambda: lam, sigma_color, iterations, attenuation };
+    let p = wls::WlsParams {
+        lambda: lam,
+        sigma_color,
+        iterations,
+        attenuation,
+    };
     let out = py.detach(|| wls::wls_filter(d, g, p)).map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
@@ -38,15 +43,30 @@ fn fit_plane_ransac<'py>(
     min_slope: f64,
 ) -> PyResult<PlaneOut<'py>> {
     let pts = points.as_array();
-    let p = plane::RansacParams { iterations, threshold, seed, min_slope };
+    let p = plane::RansacParams {
+        iterations,
+        threshold,
+        seed,
+        min_slope,
+    };
     let fit = py.detach(|| plane::fit_plane_ransac(pts, p)).map_err(to_py)?;
-    Ok((fit.plane.normal, fit.plane.offset, fit.inlier_ratio, fit.inliers.into_pyarray(py)))
+    Ok((
+        fit.plane.normal,
+        fit.plane.offset,
+        fit.inlier_ratio,
+        fit.inliers.into_pyarray(py),
+    ))
 }
 
 #[pyfunction]
 #[pyo3(signature = (points,))]
 fn fit_plane_lsq(py: Python<'_>, points: PyReadonlyArray2<'_, f64>) -> PyResult<([f64; 3], f64)> {
-    let pts: Vec<[f64; 3]> = points.as_array().rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+    let pts: Vec<[f64; 3]> = points
+        .as_array()
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2]])
+        .collect();
     let fit = py.detach(|| plane::fit_plane_lsq(&pts)).map_err(to_py)?;
     Ok((fit.normal, fit.offset))
 }
@@ -63,7 +83,9 @@ fn classify_disparity<'py>(
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let d = disparity.as_array();
     let pl = plane::Plane { normal, offset };
-    let out = py.detach(|| plane::classify_disparity(d, &pl, low, high)).map_err(to_py)?;
+    let out = py
+        .detach(|| plane::classify_disparity(d, &pl, low, high))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -86,10 +108,18 @@ fn integrate_scans<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let l = log_odds.as_array();
     let (rows, cols) = l.dim();
-    let g = GridGeometry { origin_x: origin.0, origin_y: origin.1, resolution, rows, cols };
+    let g = GridGeometry {
+        origin_x: origin.0,
+        origin_y: origin.1,
+        resolution,
+        rows,
+        cols,
+    };
     let p = LogOddsParams { hit, miss, min, max };
     let (a, r, q) = (angles.as_array(), ranges.as_array(), poses.as_array());
-    let out = py.detach(|| log_odds::integrate_scans(l, g, a, r, q, max_range, p)).map_err(to_py)?;
+    let out = py
+        .detach(|| log_odds::integrate_scans(l, g, a, r, q, max_range, p))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -148,8 +178,16 @@ fn stereo_grid<'py>(
         max_height: heights.1,
         max_range,
     };
-    let g = GridGeometry { origin_x: origin.0, origin_y: origin.1, resolution, rows: shape.0, cols: shape.1 };
-    let out = py.detach(|| sgrid::stereo_grid(d, l, p, g, min_points, free_rays)).map_err(to_py)?;
+    let g = GridGeometry {
+        origin_x: origin.0,
+        origin_y: origin.1,
+        resolution,
+        rows: shape.0,
+        cols: shape.1,
+    };
+    let out = py
+        .detach(|| sgrid::stereo_grid(d, l, p, g, min_points, free_rays))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -162,7 +200,9 @@ fn left_right_check<'py>(
     tolerance: f32,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let (l, r) = (left_disparity.as_array(), right_disparity.as_array());
-    let out = py.detach(|| lr_check::left_right_check(l, r, tolerance)).map_err(to_py)?;
+    let out = py
+        .detach(|| lr_check::left_right_check(l, r, tolerance))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -174,7 +214,13 @@ enum FloatImage<'py> {
 
 #[pyfunction]
 #[pyo3(signature = (values, rows, cols, k))]
-fn grid_kth_smallest<'py>(py: Python<'py>, values: FloatImage<'py>, rows: usize, cols: usize, k: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn grid_kth_smallest<'py>(
+    py: Python<'py>,
+    values: FloatImage<'py>,
+    rows: usize,
+    cols: usize,
+    k: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let out = match &values {
         FloatImage::F32(a) => {
             let v = a.as_array();

@@ -3,17 +3,17 @@
 //! python/stereors/); dtype dispatch goes through the small enums below.
 
 use crate::error::StereoError as KernelError;
-use crate::{matching::block_matching, mapping::depth, mapping::edges, mapping::grid, mapping::occupancy};
+use crate::{mapping::depth, mapping::edges, mapping::grid, mapping::occupancy, matching::block_matching};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-mod refine;
 mod maps;
-mod synthetic;
+mod refine;
 mod sgbm;
 mod stereo_bm;
+mod synthetic;
 
 create_exception!(
     _core,
@@ -67,8 +67,15 @@ fn sad_disparity<'py>(
     subpixel: bool,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let (l, r) = (left.as_array(), right.as_array());
-    let params = block_matching::SadParams { num_disparities, block_size, min_disparity, subpixel };
-    let out = py.detach(|| block_matching::sad_disparity(l, r, params)).map_err(to_py)?;
+    let params = block_matching::SadParams {
+        num_disparities,
+        block_size,
+        min_disparity,
+        subpixel,
+    };
+    let out = py
+        .detach(|| block_matching::sad_disparity(l, r, params))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -82,8 +89,10 @@ fn disparity_to_depth<'py>(
     scale: f64,
     invalid: f32,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| depth::disparity_to_depth(v, focal_px, baseline, scale, invalid))
-        .map_err(to_py)?;
+    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| {
+        depth::disparity_to_depth(v, focal_px, baseline, scale, invalid)
+    })
+    .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -95,8 +104,10 @@ fn reproject_image_to_3d<'py>(
     q: [[f64; 4]; 4],
     handle_missing_values: bool,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| depth::reproject_to_3d(v, &q, handle_missing_values))
-        .map_err(to_py)?;
+    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| {
+        depth::reproject_to_3d(v, &q, handle_missing_values)
+    })
+    .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -144,8 +155,10 @@ fn grid_reduce<'py>(
             )))
         }
     };
-    let out = detach_on_view!(py, &values, FloatImage { F32, F64 }, |v| grid::grid_reduce(v, rows, cols, how))
-        .map_err(to_py)?;
+    let out = detach_on_view!(py, &values, FloatImage { F32, F64 }, |v| grid::grid_reduce(
+        v, rows, cols, how
+    ))
+    .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -159,7 +172,10 @@ fn fuse_occupancy<'py>(
     free_thresh: f64,
 ) -> PyResult<Bound<'py, PyArray2<i8>>> {
     let (l, c) = (lidar.as_array(), camera.as_array());
-    let t = occupancy::Thresholds { occupied: occupied_thresh, free: free_thresh };
+    let t = occupancy::Thresholds {
+        occupied: occupied_thresh,
+        free: free_thresh,
+    };
     let out = py.detach(|| occupancy::fuse_occupancy(l, c, t)).map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }

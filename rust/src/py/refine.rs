@@ -20,7 +20,13 @@ fn refine_disparity<'py>(
     max_shift: f64,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let (l, r, d) = (left.as_array(), right.as_array(), disparity.as_array());
-    let p = refine::RefineParams { radius_x, radius_y, iterations, max_step, max_shift };
+    let p = refine::RefineParams {
+        radius_x,
+        radius_y,
+        iterations,
+        max_step,
+        max_shift,
+    };
     let out = py.detach(|| refine::refine_disparity(l, r, d, p)).map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }

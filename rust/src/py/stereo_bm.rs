@@ -3,8 +3,8 @@
 
 use super::to_py;
 use crate::matching::roi::{valid_disparity_roi as roi_kernel, Rect};
-use crate::post::speckle::{filter_speckles as speckle_kernel, SpeckleScratch};
 use crate::matching::stereo_bm::{BmParams, ComputeOptions, StereoBm};
+use crate::post::speckle::{filter_speckles as speckle_kernel, SpeckleScratch};
 use crate::post::validate_disparity::validate_disparity as validate_kernel;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyReadwriteArray2};
 use pyo3::prelude::*;
@@ -61,7 +61,10 @@ impl StereoBmMatcher {
             roi1: rect(roi1),
             roi2: rect(roi2),
         };
-        let opts = ComputeOptions { row_overflow, float_output };
+        let opts = ComputeOptions {
+            row_overflow,
+            float_output,
+        };
         let (l, r) = (left.as_array(), right.as_array());
         let out = py.detach(|| self.inner.compute(l, r, &p, opts)).map_err(to_py)?;
         Ok(out.map(|o| (o.disparity.into_pyarray(py), o.disparity_px.map(|f| f.into_pyarray(py)))))
@@ -77,7 +80,13 @@ enum SpeckleImage<'py> {
 
 #[pyfunction]
 #[pyo3(signature = (img, new_val, max_speckle_size, max_diff))]
-fn filter_speckles(py: Python<'_>, img: SpeckleImage<'_>, new_val: i64, max_speckle_size: i64, max_diff: i64) -> PyResult<()> {
+fn filter_speckles(
+    py: Python<'_>,
+    img: SpeckleImage<'_>,
+    new_val: i64,
+    max_speckle_size: i64,
+    max_diff: i64,
+) -> PyResult<()> {
     let mut scratch = SpeckleScratch::default();
     match img {
         SpeckleImage::I16(mut a) => {
@@ -127,7 +136,13 @@ fn validate_disparity(
 
 #[pyfunction]
 #[pyo3(signature = (roi1, roi2, min_disparity, number_of_disparities, block_size))]
-fn valid_disparity_roi(roi1: RectTuple, roi2: RectTuple, min_disparity: i64, number_of_disparities: i64, block_size: i64) -> RectTuple {
+fn valid_disparity_roi(
+    roi1: RectTuple,
+    roi2: RectTuple,
+    min_disparity: i64,
+    number_of_disparities: i64,
+    block_size: i64,
+) -> RectTuple {
     let r = roi_kernel(rect(roi1), rect(roi2), min_disparity, number_of_disparities, block_size);
     (r.x, r.y, r.width, r.height)
 }

@@ -5,7 +5,11 @@ use crate::{synthetic::raycast, synthetic::render};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-type Rendered<'py> = (Bound<'py, PyArray3<f32>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>);
+type Rendered<'py> = (
+    Bound<'py, PyArray3<f32>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<i32>>,
+);
 type RayHits<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i32>>);
 
 #[pyfunction]
@@ -28,9 +32,26 @@ fn render_view<'py>(
     background: f64,
 ) -> PyResult<Rendered<'py>> {
     let rows = primitives.as_array();
-    let view = render::View { rotation, origin, fx, fy, cx, cy, width, height, supersample, light, ambient, background };
+    let view = render::View {
+        rotation,
+        origin,
+        fx,
+        fy,
+        cx,
+        cy,
+        width,
+        height,
+        supersample,
+        light,
+        ambient,
+        background,
+    };
     let out = py.detach(|| render::render_view(rows, &view)).map_err(to_py)?;
-    Ok((out.colour.into_pyarray(py), out.depth.into_pyarray(py), out.index.into_pyarray(py)))
+    Ok((
+        out.colour.into_pyarray(py),
+        out.depth.into_pyarray(py),
+        out.index.into_pyarray(py),
+    ))
 }
 
 #[pyfunction]

@@ -89,12 +89,20 @@ impl Primitive {
         let mut packed = [0.0; ROW_LEN];
         packed.copy_from_slice(row);
         let centre = [row[1], row[2], row[3]];
-        let frame = [[row[4], row[5], row[6]], [row[7], row[8], row[9]], [row[10], row[11], row[12]]];
+        let frame = [
+            [row[4], row[5], row[6]],
+            [row[7], row[8], row[9]],
+            [row[10], row[11], row[12]],
+        ];
         for i in 0..3 {
             for j in 0..3 {
                 let want = if i == j { 1.0 } else { 0.0 };
                 if (dot(frame[i], frame[j]) - want).abs() > 1e-6 {
-                    return Err(invalid("primitives", format!("frame {frame:?}"), "an orthonormal frame"));
+                    return Err(invalid(
+                        "primitives",
+                        format!("frame {frame:?}"),
+                        "an orthonormal frame",
+                    ));
                 }
             }
         }
@@ -109,7 +117,10 @@ impl Primitive {
             k if k == KIND_PLANE => Shape::Plane,
             k if k == KIND_RECTANGLE => {
                 positive(2)?;
-                Shape::Rectangle { half_u: half[0], half_v: half[1] }
+                Shape::Rectangle {
+                    half_u: half[0],
+                    half_v: half[1],
+                }
             }
             k if k == KIND_DISC => {
                 positive(1)?;
@@ -124,11 +135,19 @@ impl Primitive {
                 if half[2] <= 0.0 {
                     return Err(invalid("primitives", format!("half length {}", half[2]), "> 0"));
                 }
-                Shape::Cylinder { radius: half[0], half_length: half[2] }
+                Shape::Cylinder {
+                    radius: half[0],
+                    half_length: half[2],
+                }
             }
             k => return Err(invalid("primitives", format!("kind {k}"), "a kind from 0 to 4")),
         };
-        Ok(Primitive { shape, centre, frame, row: packed })
+        Ok(Primitive {
+            shape,
+            centre,
+            frame,
+            row: packed,
+        })
     }
 
     /// The nearest hit of the ray with this primitive beyond `T_MIN`, as (t, local normal).
@@ -156,7 +175,11 @@ impl Primitive {
     }
 
     pub fn intersect(&self, origin: [f64; 3], direction: [f64; 3]) -> Option<(f64, [f64; 3], [f64; 3])> {
-        let rel = [origin[0] - self.centre[0], origin[1] - self.centre[1], origin[2] - self.centre[2]];
+        let rel = [
+            origin[0] - self.centre[0],
+            origin[1] - self.centre[1],
+            origin[2] - self.centre[2],
+        ];
         let o = to_local(&self.frame, rel);
         let d = to_local(&self.frame, direction);
         let (t, n_local) = self.intersect_local(o, d)?;
@@ -262,7 +285,10 @@ pub fn decode_scene(rows: ArrayView2<f64>) -> Result<Vec<Primitive>> {
             expected: format!("shape (N, {ROW_LEN})"),
         });
     }
-    rows.rows().into_iter().map(|r| Primitive::from_row(&r.to_vec())).collect()
+    rows.rows()
+        .into_iter()
+        .map(|r| Primitive::from_row(&r.to_vec()))
+        .collect()
 }
 
 /// The nearest hit of one ray in the scene, if any.
@@ -287,7 +313,13 @@ pub fn nearest_hit_among(
                     origin[1] + t * direction[1],
                     origin[2] + t * direction[2],
                 ];
-                best = Some(Hit { t, index, point, normal, local });
+                best = Some(Hit {
+                    t,
+                    index,
+                    point,
+                    normal,
+                    local,
+                });
             }
         }
     }
@@ -384,14 +416,22 @@ mod tests {
     #[test]
     fn box_in_front_is_hit_on_its_near_face() {
         let s = scene(&[row(KIND_BOX, [0.0, 0.0, 2.0], [0.5, 0.5, 0.25])]);
-        let (t, id) = cast_rays(s.view(), arr2(&[[0.0, 0.0, 0.0]]).view(), arr2(&[[0.0, 0.0, 1.0]]).view()).unwrap();
+        let (t, id) = cast_rays(
+            s.view(),
+            arr2(&[[0.0, 0.0, 0.0]]).view(),
+            arr2(&[[0.0, 0.0, 1.0]]).view(),
+        )
+        .unwrap();
         assert!((t[0] - 1.75).abs() < 1e-12);
         assert_eq!(id[0], 0);
     }
 
     #[test]
     fn nearest_primitive_wins_and_misses_are_nan() {
-        let s = scene(&[row(KIND_PLANE, [0.0, 0.0, 3.0], [0.0; 3]), row(KIND_DISC, [0.0, 0.0, 1.0], [0.1, 0.0, 0.0])]);
+        let s = scene(&[
+            row(KIND_PLANE, [0.0, 0.0, 3.0], [0.0; 3]),
+            row(KIND_DISC, [0.0, 0.0, 1.0], [0.1, 0.0, 0.0]),
+        ]);
         let o = arr2(&[[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.0, 0.0]]);
         let d = arr2(&[[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]);
         let (t, id) = cast_rays(s.view(), o.view(), d.view()).unwrap();
@@ -422,6 +462,11 @@ mod tests {
         r[0] = f64::NAN;
         assert!(Primitive::from_row(&r).is_err());
         let s = scene(&[row(KIND_PLANE, [0.0; 3], [0.0; 3])]);
-        assert!(cast_rays(s.view(), arr2(&[[0.0, 0.0, 1.0]]).view(), arr2(&[[0.0, 0.0, 0.0]]).view()).is_err());
+        assert!(cast_rays(
+            s.view(),
+            arr2(&[[0.0, 0.0, 1.0]]).view(),
+            arr2(&[[0.0, 0.0, 0.0]]).view()
+        )
+        .is_err());
     }
 }

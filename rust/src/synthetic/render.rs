@@ -58,9 +58,18 @@ fn invalid(name: &'static str, value: String, expected: &'static str) -> StereoE
 
 impl View {
     fn check(&self) -> Result<()> {
-        let finite = self.rotation.iter().flatten().chain(self.origin.iter()).chain(self.light.iter());
+        let finite = self
+            .rotation
+            .iter()
+            .flatten()
+            .chain(self.origin.iter())
+            .chain(self.light.iter());
         if finite.clone().any(|v| !v.is_finite()) {
-            return Err(invalid("view", format!("{self:?}"), "finite rotation, origin and light"));
+            return Err(invalid(
+                "view",
+                format!("{self:?}"),
+                "finite rotation, origin and light",
+            ));
         }
         for (name, v) in [("fx", self.fx), ("fy", self.fy)] {
             if !(v.is_finite() && v > 0.0) {
@@ -75,7 +84,11 @@ impl View {
         // An absurd size would abort the process on allocation instead of raising.
         let pixels = self.width.checked_mul(self.height).unwrap_or(usize::MAX);
         if self.width == 0 || self.height == 0 || pixels > MAX_PIXELS {
-            return Err(invalid("size", format!("{}x{}", self.width, self.height), "a positive image size of at most 2^28 pixels"));
+            return Err(invalid(
+                "size",
+                format!("{}x{}", self.width, self.height),
+                "a positive image size of at most 2^28 pixels",
+            ));
         }
         if self.supersample == 0 || self.supersample > MAX_SUPERSAMPLE {
             return Err(invalid("supersample", format!("{}", self.supersample), "from 1 to 16"));
@@ -136,7 +149,11 @@ fn check_materials(scene: &[Primitive]) -> Result<()> {
             return Err(invalid("texture scale", format!("{}", r[20]), "> 0 metres"));
         }
         if !(0.0..=1.0).contains(&r[21]) || r[22] < 0.0 || r[22].fract() != 0.0 {
-            return Err(invalid("texture", format!("contrast {} seed {}", r[21], r[22]), "contrast in [0, 1], integer seed >= 0"));
+            return Err(invalid(
+                "texture",
+                format!("contrast {} seed {}", r[21], r[22]),
+                "contrast in [0, 1], integer seed >= 0",
+            ));
         }
     }
     Ok(())
@@ -225,7 +242,11 @@ pub fn render_view(rows: ArrayView2<f64>, view: &View) -> Result<Rendered> {
     let scene = decode_scene(rows)?;
     check_materials(&scene)?;
     let (w, h, s) = (view.width, view.height, view.supersample);
-    let blank = PixelOut { colour: [0.0; 3], depth: f64::NAN, index: -1 };
+    let blank = PixelOut {
+        colour: [0.0; 3],
+        depth: f64::NAN,
+        index: -1,
+    };
     let mut out = vec![blank; w * h];
     let offsets: Vec<f64> = (0..s).map(|i| (i as f64 + 0.5) / s as f64 - 0.5).collect();
     let norm = 1.0 / (s * s) as f64;
@@ -243,7 +264,8 @@ pub fn render_view(rows: ArrayView2<f64>, view: &View) -> Result<Rendered> {
                 for x in tx..x_end {
                     let px = &mut stripe[r * w + x];
                     let (xf, yf) = (x as f64, (y0 + r) as f64);
-                    let cast = |u: f64, v: f64| nearest_hit_among(&scene, cand.iter().copied(), view.origin, view.ray(u, v));
+                    let cast =
+                        |u: f64, v: f64| nearest_hit_among(&scene, cand.iter().copied(), view.origin, view.ray(u, v));
                     let mut acc = [0.0; 3];
                     let mut centre = None;
                     for (j, dy) in offsets.iter().enumerate() {
@@ -313,7 +335,10 @@ mod tests {
     #[test]
     fn textured_wall_varies_and_nothing_behind_is_background() {
         let r = render_view(wall(2.5, TEXTURE_NOISE).view(), &view(3)).unwrap();
-        let (lo, hi) = r.colour.iter().fold((1e9f32, -1e9f32), |(a, b), &c| (a.min(c), b.max(c)));
+        let (lo, hi) = r
+            .colour
+            .iter()
+            .fold((1e9f32, -1e9f32), |(a, b), &c| (a.min(c), b.max(c)));
         assert!(hi - lo > 0.2);
         let behind = render_view(wall(-1.0, TEXTURE_NOISE).view(), &view(1)).unwrap();
         assert!(behind.depth.iter().all(|z| z.is_nan()) && behind.colour.iter().all(|&c| c == 0.0));

@@ -11,7 +11,12 @@ const OCTAVES: [(f64, f64); 3] = [(1.0, 0.5), (0.5, 0.3), (0.25, 0.2)];
 /// contrast 1 uses most of the 0..2 factor range.
 const NOISE_GAIN: f64 = 2.5;
 
-const K: [u64; 4] = [0x9E37_79B9_7F4A_7C15, 0xC2B2_AE3D_27D4_EB4F, 0x1656_67B1_9E37_79F9, 0xD6E8_FEB8_6659_FD93];
+const K: [u64; 4] = [
+    0x9E37_79B9_7F4A_7C15,
+    0xC2B2_AE3D_27D4_EB4F,
+    0x1656_67B1_9E37_79F9,
+    0xD6E8_FEB8_6659_FD93,
+];
 
 /// The final mixing of a lattice hash into a value in [0, 1).
 fn finish(mut h: u64) -> f64 {
@@ -34,11 +39,7 @@ pub fn lattice_value(i: i64, j: i64, k: i64, seed: u64) -> f64 {
 
 /// A fixed rotation of the noise lattice (rows), so that no world axis, and hence no wall or
 /// floor, lines up with it and shows its grid.
-const LATTICE: [[f64; 3]; 3] = [
-    [0.8, 0.36, -0.48],
-    [-0.6, 0.48, -0.64],
-    [0.0, 0.8, 0.6],
-];
+const LATTICE: [[f64; 3]; 3] = [[0.8, 0.36, -0.48], [-0.6, 0.48, -0.64], [0.0, 0.8, 0.6]];
 
 /// Lattice coordinates are clamped to +-2^62 (NaN to 0) so they convert to i64 and step by
 /// one without overflow, however far a grazing hit lands.
@@ -46,14 +47,25 @@ const LATTICE_LIMIT: f64 = 4_611_686_018_427_387_904.0;
 
 /// Value noise at `p` (lattice units) with smoothstep interpolation, in [0, 1).
 pub fn value_noise(p: [f64; 3], seed: u64) -> f64 {
-    let p = p.map(|v| if v.is_nan() { 0.0 } else { v.clamp(-LATTICE_LIMIT, LATTICE_LIMIT) });
+    let p = p.map(|v| {
+        if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(-LATTICE_LIMIT, LATTICE_LIMIT)
+        }
+    });
     let base = [p[0].floor(), p[1].floor(), p[2].floor()];
     let fade = |t: f64| t * t * (3.0 - 2.0 * t);
     let f = [fade(p[0] - base[0]), fade(p[1] - base[1]), fade(p[2] - base[2])];
     let b = [base[0] as i64, base[1] as i64, base[2] as i64];
     // lattice_value's products, shared by the eight corners (xor is order-free, so every
     // corner hashes exactly as lattice_value would).
-    let axis = |n: usize| [(b[n] as u64).wrapping_mul(K[n]), (b[n].wrapping_add(1) as u64).wrapping_mul(K[n])];
+    let axis = |n: usize| {
+        [
+            (b[n] as u64).wrapping_mul(K[n]),
+            (b[n].wrapping_add(1) as u64).wrapping_mul(K[n]),
+        ]
+    };
     let (hx, hy, hz) = (axis(0), axis(1), axis(2));
     let hs = seed.wrapping_mul(K[3]);
     let mut acc = 0.0;

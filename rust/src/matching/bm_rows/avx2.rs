@@ -51,7 +51,11 @@ unsafe fn lane_bits<const N: usize>(masks: &[__m256i; N]) -> u128 {
     let mut words = [0u32; 4];
     let mut k = 0;
     while k < N {
-        let b = if k + 1 < N { masks[k + 1] } else { _mm256_setzero_si256() };
+        let b = if k + 1 < N {
+            masks[k + 1]
+        } else {
+            _mm256_setzero_si256()
+        };
         // packs interleaves 128-bit halves: [a0-7 b0-7 a8-15 b8-15]; the permute restores
         // [a0-15 b0-15], so byte i of the movemask is lane i of a, byte 16 + i lane i of b.
         let packed = _mm256_permute4x64_epi64::<0b11_01_10_00>(_mm256_packs_epi16(masks[k], b));
@@ -62,7 +66,8 @@ unsafe fn lane_bits<const N: usize>(masks: &[__m256i; N]) -> u128 {
     if N <= 4 {
         (words[0] as u64 | (words[1] as u64) << 32) as u128
     } else {
-        (words[0] as u64 | (words[1] as u64) << 32) as u128 | ((words[2] as u64 | (words[3] as u64) << 32) as u128) << 64
+        (words[0] as u64 | (words[1] as u64) << 32) as u128
+            | ((words[2] as u64 | (words[3] as u64) << 32) as u128) << 64
     }
 }
 
@@ -150,7 +155,11 @@ pub unsafe fn row_pass_fixed<const N: usize>(
     macro_rules! decide {
         ($p:expr) => {
             if let Some((jp, vmin, t)) = $p {
-                out[jp] = if ctx.decide_cols.contains(&jp) { decide_fixed::<N>(ctx, &spill[jp & 3], vmin, t) } else { None };
+                out[jp] = if ctx.decide_cols.contains(&jp) {
+                    decide_fixed::<N>(ctx, &spill[jp & 3], vmin, t)
+                } else {
+                    None
+                };
             }
         };
     }
@@ -199,7 +208,11 @@ unsafe fn decide_fixed<const N: usize>(ctx: &RowCtx, costs: &[u16; 128], vmin: _
         eq[k] = _mm256_cmpeq_epi16(cur[k], vbest);
     }
     // (Up to 64 lanes, the common nd <= 64, in 64-bit words: cheaper than 128-bit ones.)
-    let kstar = if N <= 4 { (lane_bits(&eq) as u64).trailing_zeros() } else { lane_bits(&eq).trailing_zeros() } as usize;
+    let kstar = if N <= 4 {
+        (lane_bits(&eq) as u64).trailing_zeros()
+    } else {
+        lane_bits(&eq).trailing_zeros()
+    } as usize;
     let s = best as i64;
     // The uniqueness outcome is data-dependent and known late, so it is not a branch:
     // the record is always built and then kept or dropped.
@@ -264,7 +277,10 @@ pub unsafe fn row_pass_u16(
                 // |l - r| of values < 256 fits i16; a column sum stays below 2**15.
                 let da = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rin.add(16 * k)), vi));
                 let db = _mm256_abs_epi16(_mm256_sub_epi16(load_u8(rout.add(16 * k)), vo));
-                store(c.add(16 * k), _mm256_sub_epi16(_mm256_add_epi16(load(c.add(16 * k)), da), db));
+                store(
+                    c.add(16 * k),
+                    _mm256_sub_epi16(_mm256_add_epi16(load(c.add(16 * k)), da), db),
+                );
             }
             tex[i] = tex[i] + li.abs_diff(cap) as u32 - lo.abs_diff(cap) as u32;
         }
@@ -276,7 +292,10 @@ pub unsafe fn row_pass_u16(
     for i in 0..bs - 1 {
         advance_column(i, tex);
         for k in 0..chunks {
-            store(winp.add(16 * k), _mm256_add_epi16(load(winp.add(16 * k)), load(colp.add(i * nd + 16 * k))));
+            store(
+                winp.add(16 * k),
+                _mm256_add_epi16(load(winp.add(16 * k)), load(colp.add(i * nd + 16 * k))),
+            );
         }
         twin += tex[i];
     }
@@ -318,7 +337,9 @@ pub unsafe fn row_pass_u16(
                 let le = _mm256_cmpeq_epi16(_mm256_min_epu16(c, vthr), c);
                 within += (_mm256_movemask_epi8(le) as u32).count_ones();
             }
-            let near = (kstar.saturating_sub(1)..(kstar + 2).min(nd)).filter(|&k| cur[k] <= thr).count();
+            let near = (kstar.saturating_sub(1)..(kstar + 2).min(nd))
+                .filter(|&k| cur[k] <= thr)
+                .count();
             if (within / 2) as usize > near {
                 out[j] = None;
                 continue;

@@ -63,7 +63,17 @@ impl<'a> BoxSum<'a> {
         rules: BoxRules,
         start: usize,
     ) -> Self {
-        BoxSum { left, right, geom, ftz, sw2, sh2, p2, rules, start }
+        BoxSum {
+            left,
+            right,
+            geom,
+            ftz,
+            sw2,
+            sh2,
+            p2,
+            rules,
+            start,
+        }
     }
 
     pub fn row_len(&self) -> usize {
@@ -80,7 +90,15 @@ impl<'a> BoxSum<'a> {
             _ => Order::AddThenSub,
         };
         // The pixel costs go into `out` and are summed there (no row of scratch per thread).
-        pixel_cost_row(&self.left, &self.right, k, &self.geom, self.ftz, &mut scratch.planes, out);
+        pixel_cost_row(
+            &self.left,
+            &self.right,
+            k,
+            &self.geom,
+            self.ftz,
+            &mut scratch.planes,
+            out,
+        );
         let HsumScratch { ring, starts, .. } = scratch;
         starts.clear();
         let hh4 = match &self.rules {
@@ -132,7 +150,9 @@ impl<'a> BoxSum<'a> {
             for k in start..=start + sh2 {
                 if k < h {
                     let scale = if k == start { sh2 as i32 + 1 } else { 1 };
-                    c.iter_mut().zip(hsum(k)).for_each(|(a, &b)| *a = sat_add(*a, sat_mul(b, scale)));
+                    c.iter_mut()
+                        .zip(hsum(k))
+                        .for_each(|(a, &b)| *a = sat_add(*a, sat_mul(b, scale)));
                 } else {
                     c.iter_mut().zip(hsum(h - 1)).for_each(|(a, &b)| *a = sat_add(*a, b));
                 }
@@ -201,7 +221,15 @@ impl<'a, 'b> CostRows<'a, 'b> {
         let start = sums.start;
         let (ring, rest) = buf.split_at_mut(ring_rows * row_len);
         let c = &mut rest[..row_len];
-        CostRows { sums, ring, ring_rows, computed: start, next_row: start, c, scratch: HsumScratch::default() }
+        CostRows {
+            sums,
+            ring,
+            ring_rows,
+            computed: start,
+            next_row: start,
+            c,
+            scratch: HsumScratch::default(),
+        }
     }
 
     fn hsum(ring: &[i16], ring_rows: usize, n: usize, k: usize) -> &[i16] {
@@ -225,7 +253,8 @@ impl<'a, 'b> CostRows<'a, 'b> {
         let (h, sh2, n) = (self.sums.geom.height, self.sums.sh2, self.sums.row_len());
         self.compute_hsums((y + sh2 + 1).min(h));
         let (ring, ring_rows) = (&*self.ring, self.ring_rows);
-        self.sums.cost_row(y, None, |k| Self::hsum(ring, ring_rows, n, k), self.c);
+        self.sums
+            .cost_row(y, None, |k| Self::hsum(ring, ring_rows, n, k), self.c);
         self.next_row += 1;
         self.c
     }
@@ -235,12 +264,28 @@ crate::multiversion!(fn slide_row_in_place_add_sub(row: &mut [i16], nd: usize, w
 crate::multiversion!(fn slide_row_in_place_sub_add(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, starts: &[usize], hh4: bool) => slide_row_in_place_sub_add_body);
 
 #[inline(always)]
-fn slide_row_in_place_add_sub_body(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, starts: &[usize], hh4: bool) {
+fn slide_row_in_place_add_sub_body(
+    row: &mut [i16],
+    nd: usize,
+    w1: usize,
+    sw2: usize,
+    ring: &mut Vec<i16>,
+    starts: &[usize],
+    hh4: bool,
+) {
     slide_row_in_place(row, nd, w1, sw2, ring, starts, hh4, slide_add_sub_body)
 }
 
 #[inline(always)]
-fn slide_row_in_place_sub_add_body(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, starts: &[usize], hh4: bool) {
+fn slide_row_in_place_sub_add_body(
+    row: &mut [i16],
+    nd: usize,
+    w1: usize,
+    sw2: usize,
+    ring: &mut Vec<i16>,
+    starts: &[usize],
+    hh4: bool,
+) {
     slide_row_in_place(row, nd, w1, sw2, ring, starts, hh4, slide_sub_add_body)
 }
 
@@ -254,7 +299,16 @@ fn slide_row_in_place_sub_add_body(row: &mut [i16], nd: usize, w1: usize, sw2: u
 /// running sum stays in a register.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn slide_row_in_place(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut Vec<i16>, starts: &[usize], hh4: bool, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16]) + Copy) {
+fn slide_row_in_place(
+    row: &mut [i16],
+    nd: usize,
+    w1: usize,
+    sw2: usize,
+    ring: &mut Vec<i16>,
+    starts: &[usize],
+    hh4: bool,
+    slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16]) + Copy,
+) {
     if w1 == 0 {
         return;
     }
@@ -268,14 +322,28 @@ fn slide_row_in_place(row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &
 /// Chunks of `L` disparities from `d` while whole ones fit; returns where they stop.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn in_place_chunks<const L: usize>(mut d: usize, row: &mut [i16], nd: usize, w1: usize, sw2: usize, ring: &mut [i16], starts: &[usize], hh4: bool, slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16])) -> usize {
+fn in_place_chunks<const L: usize>(
+    mut d: usize,
+    row: &mut [i16],
+    nd: usize,
+    w1: usize,
+    sw2: usize,
+    ring: &mut [i16],
+    starts: &[usize],
+    hh4: bool,
+    slide: impl Fn(&mut [i16], &[i16], &[i16], &[i16]),
+) -> usize {
     let r = sw2 + 2;
     while d + L <= nd {
         let at = |x: usize| x * nd + d;
         // P(j) while column x is being summed: columns before x from the ring, the others
         // (x included) still in the row
         let orig = |row: &[i16], ring: &[i16], x: usize, j: usize| -> [i16; L] {
-            let s = if j < x { &ring[(j % r) * L..(j % r + 1) * L] } else { &row[at(j)..at(j) + L] };
+            let s = if j < x {
+                &ring[(j % r) * L..(j % r + 1) * L]
+            } else {
+                &row[at(j)..at(j) + L]
+            };
             s.try_into().expect("chunk")
         };
         let mut acc = [0i16; L];

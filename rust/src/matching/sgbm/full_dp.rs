@@ -32,16 +32,7 @@ pub fn run(
     let g = st.geom;
     let (h, w, nd, w1) = (g.height, g.width, g.nd, g.width1);
     let n = w1 * nd;
-    let sums = BoxSum::new(
-        left,
-        right,
-        g,
-        st.ftz,
-        (st.sw2, st.sh2),
-        st.p2_init,
-        BoxRules::Full,
-        0,
-    );
+    let sums = BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, BoxRules::Full, 0);
     let t = wavefront::threads(h);
     // H rows: the 2*SH2+1 a cost row reads, and one per other thread (rows on other threads
     // still read older ones; this thread's previous row is done).
@@ -125,13 +116,7 @@ pub fn run(
             wavefront::run(h, init, |sc, i, sync| {
                 let y = h - 1 - i;
                 // SAFETY: the first pass is over; row y of C', S and the output is this row's.
-                let (c, s, o) = unsafe {
-                    (
-                        cbuf.get(y, 0..n),
-                        sbuf.get_mut(y, 0..n),
-                        out_rows.get_mut(y, 0..w),
-                    )
-                };
+                let (c, s, o) = unsafe { (cbuf.get(y, 0..n), sbuf.get_mut(y, 0..n), out_rows.get_mut(y, 0..w)) };
                 sync.publish(i, COST_READY);
                 sc.row.reset();
                 sweep(i, &shared, sync, w1, true, |b| {

@@ -23,27 +23,13 @@ pub fn column_ranges(width1: usize) -> Vec<(usize, usize)> {
     (0..COLUMN_RANGES).map(|i| (b(i), b(i + 1))).collect()
 }
 
-pub fn run(
-    left: ArrayView3<u8>,
-    right: ArrayView3<u8>,
-    st: &Setup,
-    ws: &mut Workspace,
-) -> Result<Array2<i16>> {
+pub fn run(left: ArrayView3<u8>, right: ArrayView3<u8>, st: &Setup, ws: &mut Workspace) -> Result<Array2<i16>> {
     let g = st.geom;
     let (nd, w1, n, h, w) = (g.nd, g.width1, g.width1 * g.nd, g.height, g.width);
     let rules = BoxRules::Hh4 {
         ranges: column_ranges(w1),
     };
-    let sums = BoxSum::new(
-        left,
-        right,
-        g,
-        st.ftz,
-        (st.sw2, st.sh2),
-        st.p2_init,
-        rules,
-        0,
-    );
+    let sums = BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, rules, 0);
     let t = wavefront::threads(h);
     // H rows: the 2*SH2+1 a cost row reads, and one per other thread.
     let ring_rows = 2 * st.sh2 + 1 + t;
@@ -75,9 +61,7 @@ pub fn run(
                 // row y's alone.
                 let c = &*unsafe { costs.row(y, sc, sync) };
                 let s = unsafe { sbuf.get_mut(y, 0..n) };
-                sweep(y, &shared, sync, w1, false, |b| {
-                    vertical_block(c, s, b, true, pen)
-                });
+                sweep(y, &shared, sync, w1, false, |b| vertical_block(c, s, b, true, pen));
             });
         }
         paths.reset();
@@ -89,17 +73,9 @@ pub fn run(
             |(buf, map), i, sync| {
                 let y = h - 1 - i;
                 // SAFETY: the first pass is over; row y of C', S and the output is this row's.
-                let (c, s, o) = unsafe {
-                    (
-                        cbuf.get(y, 0..n),
-                        sbuf.get_mut(y, 0..n),
-                        out_rows.get_mut(y, 0..w),
-                    )
-                };
+                let (c, s, o) = unsafe { (cbuf.get(y, 0..n), sbuf.get_mut(y, 0..n), out_rows.get_mut(y, 0..w)) };
                 sync.publish(i, COST_READY);
-                sweep(i, &shared, sync, w1, false, |b| {
-                    vertical_block(c, s, b, false, pen)
-                });
+                sweep(i, &shared, sync, w1, false, |b| vertical_block(c, s, b, false, pen));
                 horizontal(c, s, nd, true, pen, buf);
                 horizontal(c, s, nd, false, pen, buf);
                 decide_row(s, o, &st.decision, map);

@@ -120,7 +120,9 @@ impl Workspace {
     /// reused buffer keeps its whole length: cutting it to `len` would make the next call
     /// that needs all of it fill the rest again (for MODE_HH's volumes, hundreds of MB).
     pub(crate) fn take(&mut self, len: usize, what: &'static str) -> Result<Vec<i16>> {
-        let fit = (0..self.spare.len()).filter(|&i| self.spare[i].len() >= len).min_by_key(|&i| self.spare[i].len());
+        let fit = (0..self.spare.len())
+            .filter(|&i| self.spare[i].len() >= len)
+            .min_by_key(|&i| self.spare[i].len());
         match fit {
             Some(i) => Ok(self.spare.swap_remove(i)),
             None => alloc_i16(len, what),
@@ -158,9 +160,7 @@ fn check_memory(geom: &Geometry, sh2: usize, mode: SgbmMode) -> Result<()> {
         SgbmMode::Hh | SgbmMode::Hh4 => ring(4) + 2 * h * row + paths,
         SgbmMode::ThreeWay => 4 * (ring(1) + 6 * row),
     };
-    let limit = available_memory().map_or(MAX_VOLUME_BYTES as u128, |a| {
-        (a * 3 / 4).min(MAX_VOLUME_BYTES as u128)
-    });
+    let limit = available_memory().map_or(MAX_VOLUME_BYTES as u128, |a| (a * 3 / 4).min(MAX_VOLUME_BYTES as u128));
     if bytes > limit {
         return Err(StereoError::InvalidParameter {
             name: "numDisparities",
@@ -177,11 +177,7 @@ fn check_memory(geom: &Geometry, sh2: usize, mode: SgbmMode) -> Result<()> {
 }
 
 fn cv_error(expected: &'static str, value: String, name: &'static str) -> StereoError {
-    StereoError::InvalidParameter {
-        name,
-        value,
-        expected,
-    }
+    StereoError::InvalidParameter { name, value, expected }
 }
 
 /// Disparity map of cv2.StereoSGBM.compute. `left`/`right` are (H, W, channels) uint8 with
@@ -191,7 +187,12 @@ pub fn stereo_sgbm(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmParams) 
 }
 
 /// [`stereo_sgbm`] with the large buffers taken from (and given back to) `ws`.
-pub fn stereo_sgbm_with(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmParams, ws: &mut Workspace) -> Result<Array2<i16>> {
+pub fn stereo_sgbm_with(
+    left: ArrayView3<u8>,
+    right: ArrayView3<u8>,
+    p: &SgbmParams,
+    ws: &mut Workspace,
+) -> Result<Array2<i16>> {
     let (h, w, cn) = left.dim();
     if left.dim() != right.dim() {
         let (a, b) = (left.dim(), right.dim());
@@ -211,11 +212,7 @@ pub fn stereo_sgbm_with(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmPar
     }
     let mode = SgbmMode::from_cv(p.mode);
     if p.num_disparities <= 0 {
-        return Err(cv_error(
-            "> 0",
-            p.num_disparities.to_string(),
-            "numDisparities",
-        ));
+        return Err(cv_error("> 0", p.num_disparities.to_string(), "numDisparities"));
     }
     let nd = p.num_disparities as usize;
     if mode == SgbmMode::ThreeWay && nd % 8 != 0 {
@@ -279,9 +276,7 @@ pub fn stereo_sgbm_with(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmPar
         return Err(StereoError::TooSmall {
             name: "left",
             shape: vec![h, w],
-            expected: format!(
-                "blockSize/2 = {sw} must be below the {width1} columns with a full disparity range"
-            ),
+            expected: format!("blockSize/2 = {sw} must be below the {width1} columns with a full disparity range"),
         });
     }
     check_memory(
@@ -331,16 +326,16 @@ pub fn stereo_sgbm_with(left: ArrayView3<u8>, right: ArrayView3<u8>, p: &SgbmPar
             } else {
                 10
             },
-            disp12_max_diff: if p.disp12_max_diff > 0 {
-                p.disp12_max_diff
-            } else {
-                1
-            },
+            disp12_max_diff: if p.disp12_max_diff > 0 { p.disp12_max_diff } else { 1 },
             three_way: mode == SgbmMode::ThreeWay,
         },
     };
     // i16s of a buffer that holds one u32 label per pixel (whatever its alignment)
-    let speckle_labels = if p.speckle_window_size > 0 { h.saturating_mul(w).saturating_mul(2).saturating_add(2) } else { 0 };
+    let speckle_labels = if p.speckle_window_size > 0 {
+        h.saturating_mul(w).saturating_mul(2).saturating_add(2)
+    } else {
+        0
+    };
     // The whole call runs on a pool thread, so its many small parallel sections are handed
     // between pool threads instead of waking the pool from outside each time.
     let raw = rayon::scope(|_| match mode {

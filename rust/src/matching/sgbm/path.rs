@@ -72,7 +72,16 @@ pub fn step(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], acc: Optio
 /// cv2's scalar tail: int arithmetic, result cast to int16 (wrapping).
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
-fn tail(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], mut acc: Option<&mut [i16]>, pen: &Penalties, dv: usize, mut m: i16) -> i16 {
+fn tail(
+    prev: &[i16],
+    m_prev: i16,
+    cost: &[i16],
+    out: &mut [i16],
+    mut acc: Option<&mut [i16]>,
+    pen: &Penalties,
+    dv: usize,
+    mut m: i16,
+) -> i16 {
     let delta = pen.delta(m_prev);
     for d in dv..cost.len() {
         // C int arithmetic (wrapping, as the hardware does for cv2's huge penalties)
@@ -93,7 +102,14 @@ fn tail(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], mut acc: Optio
 /// The three paths from the previous row into one pixel of a forward pass, added to
 /// `acc` after the path along the row (cv2's order). Returns their minima.
 #[inline(always)]
-pub fn step3_into(prev: [&[i16]; 3], m_prev: [i16; 3], cost: &[i16], out: [&mut [i16]; 3], acc: &mut [i16], pen: &Penalties) -> [i16; 3] {
+pub fn step3_into(
+    prev: [&[i16]; 3],
+    m_prev: [i16; 3],
+    cost: &[i16],
+    out: [&mut [i16]; 3],
+    acc: &mut [i16],
+    pen: &Penalties,
+) -> [i16; 3] {
     paths::<3, true, false>(prev, m_prev, cost, out, acc, pen)
 }
 
@@ -105,7 +121,14 @@ pub fn step2(prev: [&[i16]; 2], m_prev: [i16; 2], cost: &[i16], out: [&mut [i16]
 
 /// One path into a pixel, added to `acc` (`FRESH`: `acc` starts at 0). Returns M(p).
 #[inline(always)]
-pub fn step_into<const FRESH: bool>(prev: &[i16], m_prev: i16, cost: &[i16], out: &mut [i16], acc: &mut [i16], pen: &Penalties) -> i16 {
+pub fn step_into<const FRESH: bool>(
+    prev: &[i16],
+    m_prev: i16,
+    cost: &[i16],
+    out: &mut [i16],
+    acc: &mut [i16],
+    pen: &Penalties,
+) -> i16 {
     paths::<1, true, FRESH>([prev], [m_prev], cost, [out], acc, pen)[0]
 }
 
@@ -114,12 +137,24 @@ pub fn step_into<const FRESH: bool>(prev: &[i16], m_prev: i16, cost: &[i16], out
 /// operation written once per chunk so that it compiles to whole vector instructions
 /// (a plain loop over 64 disparities would leave the widest vectors unused).
 #[inline(always)]
-fn paths<const K: usize, const ACC: bool, const FRESH: bool>(prev: [&[i16]; K], m_prev: [i16; K], cost: &[i16], out: [&mut [i16]; K], acc: &mut [i16], pen: &Penalties) -> [i16; K] {
+fn paths<const K: usize, const ACC: bool, const FRESH: bool>(
+    prev: [&[i16]; K],
+    m_prev: [i16; K],
+    cost: &[i16],
+    out: [&mut [i16]; K],
+    acc: &mut [i16],
+    pen: &Penalties,
+) -> [i16; K] {
     let nd = cost.len();
     let dv = pen.simd_len.min(nd);
     let (p1, d) = (pen.simd_p1(), m_prev.map(|m| pen.simd_delta(m)));
     let mut out = out;
-    let n = out.iter().map(|r| r.len()).chain(prev.iter().map(|r| r.len())).fold(dv + 2, usize::min).saturating_sub(2);
+    let n = out
+        .iter()
+        .map(|r| r.len())
+        .chain(prev.iter().map(|r| r.len()))
+        .fold(dv + 2, usize::min)
+        .saturating_sub(2);
     let n = if ACC { n.min(acc.len()) } else { n };
     let mut m = [MAX_COST; K];
     {
@@ -177,7 +212,16 @@ fn load<const L: usize>(s: &[i16], i: usize) -> [i16; L] {
 /// Lanes `i..i + L` of the K paths.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn chunk<const L: usize, const K: usize, const ACC: bool, const FRESH: bool>(i: usize, q: &[&[i16]; K], c: &[i16], w: &mut [&mut [i16]; K], a: &mut [i16], p1: i16, d: &[i16; K], m: &mut [[i16; L]; K]) {
+fn chunk<const L: usize, const K: usize, const ACC: bool, const FRESH: bool>(
+    i: usize,
+    q: &[&[i16]; K],
+    c: &[i16],
+    w: &mut [&mut [i16]; K],
+    a: &mut [i16],
+    p1: i16,
+    d: &[i16; K],
+    m: &mut [[i16; L]; K],
+) {
     let cv = load::<L>(c, i);
     let mut s = if ACC && !FRESH { load::<L>(a, i) } else { [0; L] };
     for k in 0..K {
@@ -185,11 +229,21 @@ fn chunk<const L: usize, const K: usize, const ACC: bool, const FRESH: bool>(i: 
         let dk = d[k];
         // min(lo + P1, hi + P1) as min(lo, hi) + P1: a saturating add of a constant is
         // monotone, so the two agree exactly, with one add fewer
-        let l: [i16; L] = lanes(|j| mid[j].min(lo[j].min(hi[j]).saturating_add(p1)).min(dk).saturating_sub(dk).saturating_add(cv[j]));
+        let l: [i16; L] = lanes(|j| {
+            mid[j]
+                .min(lo[j].min(hi[j]).saturating_add(p1))
+                .min(dk)
+                .saturating_sub(dk)
+                .saturating_add(cv[j])
+        });
         w[k][i..i + L].copy_from_slice(&l);
         m[k] = lanes(|j| m[k][j].min(l[j]));
         if ACC {
-            s = if FRESH && k == 0 { l } else { lanes(|j| s[j].saturating_add(l[j])) };
+            s = if FRESH && k == 0 {
+                l
+            } else {
+                lanes(|j| s[j].saturating_add(l[j]))
+            };
         }
     }
     if ACC {

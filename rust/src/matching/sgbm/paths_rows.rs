@@ -37,9 +37,22 @@ fn horizontal_body(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &P
 /// The CPU has AVX-512 BW; `row_path_avx512::applies(nd, pen)`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
-unsafe fn along_row_in_registers(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &Penalties, decide: Option<&mut RowDecider<'_>>) {
+unsafe fn along_row_in_registers(
+    c: &[i16],
+    s: &mut [i16],
+    nd: usize,
+    from_left: bool,
+    pen: &Penalties,
+    decide: Option<&mut RowDecider<'_>>,
+) {
     #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
-    unsafe fn run<const K: usize>(c: &[i16], s: &mut [i16], from_left: bool, pen: &Penalties, mut decide: Option<&mut RowDecider<'_>>) {
+    unsafe fn run<const K: usize>(
+        c: &[i16],
+        s: &mut [i16],
+        from_left: bool,
+        pen: &Penalties,
+        mut decide: Option<&mut RowDecider<'_>>,
+    ) {
         let nd = 32 * K;
         let w1 = c.len() / nd;
         // SAFETY (all): the caller's promise; rows of nd values.
@@ -73,7 +86,11 @@ pub struct RowPath {
 
 impl RowPath {
     pub fn new(nd: usize) -> Self {
-        let mut p = RowPath { prev: vec![0; nd + 2], cur: vec![0; nd + 2], m: 0 };
+        let mut p = RowPath {
+            prev: vec![0; nd + 2],
+            cur: vec![0; nd + 2],
+            m: 0,
+        };
         p.reset();
         p
     }
@@ -85,7 +102,11 @@ impl RowPath {
     }
 
     fn view(&mut self) -> RowPathView<'_> {
-        RowPathView { prev: &mut self.prev, cur: &mut self.cur, m: self.m }
+        RowPathView {
+            prev: &mut self.prev,
+            cur: &mut self.cur,
+            m: self.m,
+        }
     }
 }
 
@@ -161,9 +182,23 @@ fn forward_block_body(c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut RowPath,
 /// The CPU has AVX-512 BW; `row_path_avx512::applies(nd, pen)`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
-unsafe fn forward_in_registers(c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut RowPath, fresh: bool, pen: &Penalties) {
+unsafe fn forward_in_registers(
+    c: &[i16],
+    s: &mut [i16],
+    b: Block<'_>,
+    row: &mut RowPath,
+    fresh: bool,
+    pen: &Penalties,
+) {
     #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
-    unsafe fn run<const K: usize>(c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut RowPath, fresh: bool, pen: &Penalties) {
+    unsafe fn run<const K: usize>(
+        c: &[i16],
+        s: &mut [i16],
+        b: Block<'_>,
+        row: &mut RowPath,
+        fresh: bool,
+        pen: &Penalties,
+    ) {
         // SAFETY (all): the caller's promise; path rows of 32 K + 2 values.
         let mut h = unsafe { RowRegs::<K>::load(&row.prev, row.m) };
         forward_columns(c, s, b, 32 * K, pen, |cx, sx| unsafe { h.step(cx, sx, fresh, pen) });
@@ -183,9 +218,24 @@ unsafe fn forward_in_registers(c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut
 /// The columns of a forward block: `along_row(c[x], s[x])` adds the path along the row
 /// (first, as cv2 sums), then the three paths from the previous row are added.
 #[inline(always)]
-fn forward_columns(c: &[i16], s: &mut [i16], b: Block<'_>, nd: usize, pen: &Penalties, mut along_row: impl FnMut(&[i16], &mut [i16])) {
+fn forward_columns(
+    c: &[i16],
+    s: &mut [i16],
+    b: Block<'_>,
+    nd: usize,
+    pen: &Penalties,
+    mut along_row: impl FnMut(&[i16], &mut [i16]),
+) {
     let (pad, col) = (nd + 2, 3 * (nd + 2));
-    let Block { prev, m_prev, cur, m_cur, xa, xe, descending } = b;
+    let Block {
+        prev,
+        m_prev,
+        cur,
+        m_cur,
+        xa,
+        xe,
+        descending,
+    } = b;
     for t in 0..xe.saturating_sub(xa) {
         let x = if descending { xe - 1 - t } else { xa + t };
         let j = x - xa; // padded predecessor column of direction k: j + k
@@ -206,14 +256,26 @@ crate::multiversion!(pub fn vertical_block(c: &[i16], s: &mut [i16], b: Block<'_
 /// `s[x] (+)= L` (`fresh`: the sums start here).
 #[inline(always)]
 fn vertical_block_body(c: &[i16], s: &mut [i16], b: Block<'_>, fresh: bool, pen: &Penalties) {
-    let Block { prev, m_prev, cur, m_cur, xa, xe, .. } = b;
+    let Block {
+        prev,
+        m_prev,
+        cur,
+        m_cur,
+        xa,
+        xe,
+        ..
+    } = b;
     let nd = if xe > xa { cur.len() / (xe - xa) - 2 } else { return };
     let pad = nd + 2;
     for x in xa..xe {
         let j = x - xa;
         let (q, o) = (&prev[j * pad..(j + 1) * pad], &mut cur[j * pad..(j + 1) * pad]);
         let (cx, sx) = (&c[x * nd..(x + 1) * nd], &mut s[x * nd..(x + 1) * nd]);
-        m_cur[j] = if fresh { step_into::<true>(q, m_prev[j], cx, o, sx, pen) } else { step_into::<false>(q, m_prev[j], cx, o, sx, pen) };
+        m_cur[j] = if fresh {
+            step_into::<true>(q, m_prev[j], cx, o, sx, pen)
+        } else {
+            step_into::<false>(q, m_prev[j], cx, o, sx, pen)
+        };
     }
 }
 
@@ -222,7 +284,14 @@ crate::multiversion!(pub fn right_path_and_decide(c: &[i16], s: &mut [i16], pen:
 /// MODE_SGBM's last path (from the right) fused with the decisions, as cv2 does: each
 /// column is decided as soon as its sum is complete.
 #[inline(always)]
-fn right_path_and_decide_body(c: &[i16], s: &mut [i16], pen: &Penalties, out: &mut [i16], dec: &Decision, map: &mut RightMap) {
+fn right_path_and_decide_body(
+    c: &[i16],
+    s: &mut [i16],
+    pen: &Penalties,
+    out: &mut [i16],
+    dec: &Decision,
+    map: &mut RightMap,
+) {
     let nd = dec.nd;
     let w1 = c.len() / nd;
     let mut row = RowDecider::new(dec, map, out);

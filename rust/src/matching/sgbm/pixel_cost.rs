@@ -57,14 +57,28 @@ fn planes_row_body(rc: &[u8], rn: &[u8], rs: &[u8], cn: usize, ftz: i32, reverse
             if cn == 1 {
                 // equal-length slices: one vector loop
                 let n = w - 2;
-                let (c2, c0, n2, n0, s2, s0) = (&rc[2..n + 2], &rc[..n], &rn[2..n + 2], &rn[..n], &rs[2..n + 2], &rs[..n]);
+                let (c2, c0, n2, n0, s2, s0) = (
+                    &rc[2..n + 2],
+                    &rc[..n],
+                    &rn[2..n + 2],
+                    &rn[..n],
+                    &rs[2..n + 2],
+                    &rs[..n],
+                );
                 for (i, o) in sobel[..n].iter_mut().enumerate() {
                     *o = put(g([c2[i], c0[i], n2[i], n0[i], s2[i], s0[i]].map(|v| v as i16)));
                 }
             } else {
                 for (i, o) in sobel.iter_mut().enumerate() {
                     let x = i + 1;
-                    *o = put(g([at(rc, x + 1), at(rc, x - 1), at(rn, x + 1), at(rn, x - 1), at(rs, x + 1), at(rs, x - 1)]));
+                    *o = put(g([
+                        at(rc, x + 1),
+                        at(rc, x - 1),
+                        at(rn, x + 1),
+                        at(rn, x - 1),
+                        at(rs, x + 1),
+                        at(rs, x - 1),
+                    ]));
                 }
             }
             let raw = &mut out.value[(cn + c) * w..(cn + c + 1) * w];
@@ -152,7 +166,16 @@ crate::multiversion!(fn all_planes(left: &RowPlanes, right: &RowPlanes, w: usize
 /// once per column in fixed chunks of disparities.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn all_planes_body(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, min_x1: usize, min_d: i32, nd: usize, cost: &mut [i16]) {
+fn all_planes_body(
+    left: &RowPlanes,
+    right: &RowPlanes,
+    w: usize,
+    cn: usize,
+    min_x1: usize,
+    min_d: i32,
+    nd: usize,
+    cost: &mut [i16],
+) {
     for (x, out) in cost.chunks_exact_mut(nd).enumerate() {
         let xi = min_x1 + x;
         // Reversed right column of disparity min_d: w-1-(xi-min_d); in range because
@@ -182,7 +205,15 @@ fn all_planes_body(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, min
 /// L consecutive disparities of one column: sum over planes of BT's
 /// min(max(u - v_hi, v_lo - u), max(v - u_hi, u_lo - v)), saturating at 0 (u8).
 #[inline(always)]
-fn bt_chunk<const L: usize>(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, xi: usize, j: usize, out: &mut [i16]) {
+fn bt_chunk<const L: usize>(
+    left: &RowPlanes,
+    right: &RowPlanes,
+    w: usize,
+    cn: usize,
+    xi: usize,
+    j: usize,
+    out: &mut [i16],
+) {
     let mut acc = [0i16; L];
     for p in 0..2 * cn {
         let shift = if p < cn { 0 } else { 2 };

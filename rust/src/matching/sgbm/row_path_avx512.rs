@@ -15,7 +15,10 @@ use std::arch::x86_64::*;
 
 /// Whether `RowRegs` applies to rows of `nd` disparities.
 pub fn applies(nd: usize, pen: &Penalties) -> bool {
-    crate::simd::level() == crate::simd::AVX512 && nd.is_multiple_of(32) && (32..=128).contains(&nd) && pen.simd_len == nd
+    crate::simd::level() == crate::simd::AVX512
+        && nd.is_multiple_of(32)
+        && (32..=128).contains(&nd)
+        && pen.simd_len == nd
 }
 
 /// L(q, .) of the previous column in K registers of 32 lanes, and M(q).
@@ -34,7 +37,10 @@ impl<const K: usize> RowRegs<K> {
     pub unsafe fn load(l: &[i16], m: i16) -> Self {
         assert!(l.len() > 32 * K);
         // SAFETY: in bounds (asserted); unaligned loads.
-        RowRegs { l: std::array::from_fn(|i| unsafe { _mm512_loadu_si512(l.as_ptr().add(1 + 32 * i).cast()) }), m }
+        RowRegs {
+            l: std::array::from_fn(|i| unsafe { _mm512_loadu_si512(l.as_ptr().add(1 + 32 * i).cast()) }),
+            m,
+        }
     }
 
     /// No predecessor (the start of a row): zeros, M = 0, as `path::reset_row`.
@@ -44,7 +50,10 @@ impl<const K: usize> RowRegs<K> {
     #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
     #[inline]
     pub unsafe fn start() -> Self {
-        RowRegs { l: [_mm512_setzero_si512(); K], m: 0 }
+        RowRegs {
+            l: [_mm512_setzero_si512(); K],
+            m: 0,
+        }
     }
 
     /// Back into a padded path row, and the minimum.
@@ -77,7 +86,11 @@ impl<const K: usize> RowRegs<K> {
             // SAFETY: in bounds (asserted); unaligned loads and stores.
             unsafe {
                 let a = acc.as_mut_ptr().add(32 * i).cast();
-                let s = if fresh { l } else { _mm512_adds_epi16(_mm512_loadu_si512(a), l) };
+                let s = if fresh {
+                    l
+                } else {
+                    _mm512_adds_epi16(_mm512_loadu_si512(a), l)
+                };
                 _mm512_storeu_si512(a, s);
             }
         }
@@ -119,8 +132,8 @@ impl<const K: usize> RowRegs<K> {
             35, 34, 33, 32, 31,
         );
         let hi_idx = _mm512_set_epi16(
-            32, 31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4,
-            3, 2, 1,
+            32, 31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5,
+            4, 3, 2, 1,
         );
         let mut next = [max; K];
         let mut m = max;
@@ -167,10 +180,23 @@ mod tests {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (seed >> 33) % m
         };
-        for (p1, p2) in [(72, 73), (8, 32), (0, 1), (200, 800), (100000, 70000), (40000, 40001), (5, 33000)] {
+        for (p1, p2) in [
+            (72, 73),
+            (8, 32),
+            (0, 1),
+            (200, 800),
+            (100000, 70000),
+            (40000, 40001),
+            (5, 33000),
+        ] {
             for k in 1..=4usize {
                 let nd = 32 * k;
-                let pen = Penalties { p1, p2, saturating_casts: false, simd_len: nd };
+                let pen = Penalties {
+                    p1,
+                    p2,
+                    saturating_casts: false,
+                    simd_len: nd,
+                };
                 let w1 = 50;
                 let c: Vec<i16> = (0..w1 * nd).map(|_| next(3000) as i16).collect();
                 let s0: Vec<i16> = (0..w1 * nd).map(|_| next(30000) as i16).collect();
@@ -183,7 +209,11 @@ mod tests {
                     let mut m = 0;
                     for x in 0..w1 {
                         let (cx, ax) = (&c[x * nd..(x + 1) * nd], &mut a[x * nd..(x + 1) * nd]);
-                        m = if fresh { step_into::<true>(&prev, m, cx, &mut cur, ax, &pen) } else { step_into::<false>(&prev, m, cx, &mut cur, ax, &pen) };
+                        m = if fresh {
+                            step_into::<true>(&prev, m, cx, &mut cur, ax, &pen)
+                        } else {
+                            step_into::<false>(&prev, m, cx, &mut cur, ax, &pen)
+                        };
                         std::mem::swap(&mut prev, &mut cur);
                     }
                     let mut start = vec![0i16; nd + 2];
@@ -193,14 +223,24 @@ mod tests {
                             ($k:literal) => {{
                                 let mut h = RowRegs::<$k>::load(&start, 0);
                                 for x in 0..w1 {
-                                    h.step(&c[x * nd..(x + 1) * nd], &mut b[x * nd..(x + 1) * nd], fresh, &pen);
+                                    h.step(
+                                        &c[x * nd..(x + 1) * nd],
+                                        &mut b[x * nd..(x + 1) * nd],
+                                        fresh,
+                                        &pen,
+                                    );
                                 }
                                 let mut last = vec![0i16; nd + 2];
                                 reset_row(&mut last);
                                 (h.store(&mut last), last)
                             }};
                         }
-                        let (mb, last) = match k { 1 => run!(1), 2 => run!(2), 3 => run!(3), _ => run!(4) };
+                        let (mb, last) = match k {
+                            1 => run!(1),
+                            2 => run!(2),
+                            3 => run!(3),
+                            _ => run!(4),
+                        };
                         assert_eq!(mb, m, "p1 {p1} p2 {p2} nd {nd}");
                         assert_eq!(last, prev, "p1 {p1} p2 {p2} nd {nd}");
                     }

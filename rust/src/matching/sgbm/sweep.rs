@@ -85,9 +85,7 @@ impl SharedPaths<'_> {
             Block {
                 prev: self.paths.get(r, xa * col..(xe + 2 * reach) * col),
                 m_prev: self.minima.get(r, xa * k..(xe + 2 * reach) * k),
-                cur: self
-                    .paths
-                    .get_mut(w, (xa + reach) * col..(xe + reach) * col),
+                cur: self.paths.get_mut(w, (xa + reach) * col..(xe + reach) * col),
                 m_cur: self.minima.get_mut(w, (xa + reach) * k..(xe + reach) * k),
                 xa,
                 xe,
@@ -113,11 +111,7 @@ pub fn sweep(
         if i > 0 {
             sync.wait(i - 1, COST_READY + (e + paths.reach).min(width1));
         }
-        let (xa, xe) = if descending {
-            (width1 - e, width1 - a)
-        } else {
-            (a, e)
-        };
+        let (xa, xe) = if descending { (width1 - e, width1 - a) } else { (a, e) };
         // SAFETY: row i-1 is done up to `reach` columns past this block (just waited for),
         // and row i+1 waits for this row in the same way.
         kernel(unsafe { paths.block(i, xa, xe, descending) });
@@ -147,12 +141,7 @@ impl<F: Fn(usize) -> usize> CostWavefront<'_, '_, F> {
     /// Y - T and so (through the marks) every row up to Y - T >= k + SH2 + 1 has its C'
     /// row. Nothing else touches row y's C' slot while it is written.
     #[allow(clippy::mut_from_ref)]
-    pub unsafe fn row(
-        &self,
-        y: usize,
-        scratch: &mut HsumScratch,
-        sync: &wavefront::Progress,
-    ) -> &mut [i16] {
+    pub unsafe fn row(&self, y: usize, scratch: &mut HsumScratch, sync: &wavefront::Progress) -> &mut [i16] {
         let n = self.sums.row_len();
         let (ring, ring_rows) = (self.ring, self.ring_rows);
         // SAFETY (all accesses): the caller's promise above.

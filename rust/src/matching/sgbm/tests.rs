@@ -4,9 +4,7 @@ use ndarray::Array3;
 fn texture(h: usize, w: usize, seed: u64) -> Array3<u8> {
     let mut s = seed;
     Array3::from_shape_fn((h, w, 1), |_| {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (s >> 56) as u8
     })
 }
@@ -35,15 +33,8 @@ fn a_pure_shift_is_recovered_in_every_mode() {
     for mode in 0..4 {
         let d = stereo_sgbm(left.view(), right.view(), &params(mode)).unwrap();
         let inner = d.slice(ndarray::s![4..h - 4, 24..w - 8]);
-        let hits = inner
-            .iter()
-            .filter(|&&v| (v - 16 * shift as i16).abs() <= 8)
-            .count();
-        assert!(
-            hits * 10 >= inner.len() * 9,
-            "mode {mode}: {hits} of {}",
-            inner.len()
-        );
+        let hits = inner.iter().filter(|&&v| (v - 16 * shift as i16).abs() <= 8).count();
+        assert!(hits * 10 >= inner.len() * 9, "mode {mode}: {hits} of {}", inner.len());
     }
 }
 
@@ -97,8 +88,15 @@ fn the_avx2_and_portable_builds_of_a_path_give_identical_numbers() {
     };
     for &(nd, p1, p2) in &[(64usize, 72i32, 288i32), (24, 16000, 64000), (13, 5, 30000)] {
         let w1 = 37;
-        let c: Vec<i16> = (0..w1 * nd).map(|_| (next() % 40000 - 5000).clamp(-32768, 32767) as i16).collect();
-        let pen = path::Penalties { p1, p2, saturating_casts: false, simd_len: nd - nd % 8 };
+        let c: Vec<i16> = (0..w1 * nd)
+            .map(|_| (next() % 40000 - 5000).clamp(-32768, 32767) as i16)
+            .collect();
+        let pen = path::Penalties {
+            p1,
+            p2,
+            saturating_casts: false,
+            simd_len: nd - nd % 8,
+        };
         let mut s_simd = vec![0i16; w1 * nd];
         paths_rows::horizontal(&c, &mut s_simd, nd, true, &pen, &mut Vec::new());
         let mut s_plain = vec![0i16; w1 * nd];
@@ -107,7 +105,14 @@ fn the_avx2_and_portable_builds_of_a_path_give_identical_numbers() {
         path::reset_row(&mut cur);
         let mut m = 0i16;
         for x in 0..w1 {
-            m = path::step(&prev, m, &c[x * nd..(x + 1) * nd], &mut cur, Some(&mut s_plain[x * nd..(x + 1) * nd]), &pen);
+            m = path::step(
+                &prev,
+                m,
+                &c[x * nd..(x + 1) * nd],
+                &mut cur,
+                Some(&mut s_plain[x * nd..(x + 1) * nd]),
+                &pen,
+            );
             std::mem::swap(&mut prev, &mut cur);
         }
         assert_eq!(s_simd, s_plain, "nd {nd}");

@@ -10,10 +10,10 @@ use super::row_path_avx512::{self, RowRegs};
 use super::saturate::{sat_add, wrap16};
 use super::winner::{Decision, RightMap, RowDecider};
 use super::{Setup, Workspace};
-use std::sync::Mutex;
 use crate::error::Result;
 use ndarray::{Array2, ArrayView3};
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 const STRIPES: usize = 4;
 
@@ -43,7 +43,18 @@ pub fn run(
     let g = st.geom;
     let (h, w) = (g.height, g.width);
     let (ss, ov) = stripes(h, block_size)?;
-    let sums = |start: usize| BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, BoxRules::ThreeWay, start);
+    let sums = |start: usize| {
+        BoxSum::new(
+            left,
+            right,
+            g,
+            st.ftz,
+            (st.sw2, st.sh2),
+            st.p2_init,
+            BoxRules::ThreeWay,
+            start,
+        )
+    };
     let layout = StripeBuffers::new(&sums(0), g.nd);
     // One buffer per stripe running at once, at least `reserve` long (the speckle filter
     // then finds one idle and large enough for its labels; the part past a stripe's own
@@ -96,7 +107,11 @@ impl StripeBuffers {
         let cost_rows = CostRows::buffer_len(sums);
         // the left paths have a column 0 of no predecessor; the top paths two rows
         let paths = (w1 + 1) * (nd + 2) + 2 * w1 * (nd + 2);
-        StripeBuffers { cost_rows, n, total: cost_rows + n + paths }
+        StripeBuffers {
+            cost_rows,
+            n,
+            total: cost_rows + n + paths,
+        }
     }
 }
 
@@ -132,7 +147,7 @@ fn stripe<'a>(
     let (cost_buf, rest) = buf[..layout.total].split_at_mut(layout.cost_rows);
     let (s, rest) = rest.split_at_mut(layout.n);
     let (hor, rest) = rest.split_at_mut((w1 + 1) * pad); // column 0: no predecessor
-    // The top path's previous and current rows, swapped after each row.
+                                                         // The top path's previous and current rows, swapped after each row.
     let (mut top_prev, mut top) = rest.split_at_mut(w1 * pad);
     let mut rows = CostRows::new(sums(start), cost_buf);
     let pen = &st.pen;
@@ -146,7 +161,14 @@ fn stripe<'a>(
     debug_assert_eq!(n, layout.n);
     for y in start..end {
         let c = rows.next_row();
-        let bufs = RowBuffers { hor, top_prev, top, top_min: &mut top_min, rprev: &mut rprev, rcur: &mut rcur };
+        let bufs = RowBuffers {
+            hor,
+            top_prev,
+            top,
+            top_min: &mut top_min,
+            rprev: &mut rprev,
+            rcur: &mut rcur,
+        };
         let r = dst_offset + (y - start);
         let dst = match r.checked_sub(ov) {
             Some(k) if k < own_rows => &mut own[k * w..(k + 1) * w],
@@ -174,7 +196,16 @@ crate::multiversion!(fn row_paths(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], n
 /// column's decisions while its sums are in cache.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &Penalties, out: &mut [i16], dec: &Decision, map: &mut RightMap) {
+fn row_paths_body(
+    c: &[i16],
+    b: RowBuffers<'_>,
+    s: &mut [i16],
+    nd: usize,
+    pen: &Penalties,
+    out: &mut [i16],
+    dec: &Decision,
+    map: &mut RightMap,
+) {
     let mut row = RowDecider::new(dec, map, out);
     #[cfg(target_arch = "x86_64")]
     if row_path_avx512::applies(nd, pen) {
@@ -189,7 +220,14 @@ fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &
         }
         return row.finish();
     }
-    let RowBuffers { hor, top_prev, top, top_min, rprev, rcur } = b;
+    let RowBuffers {
+        hor,
+        top_prev,
+        top,
+        top_min,
+        rprev,
+        rcur,
+    } = b;
     let pad = nd + 2;
     let w1 = c.len() / nd;
     let mut m = 0i16;
@@ -197,7 +235,13 @@ fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &
         // the left and the top path together (independent recurrences)
         let (done, rest) = hor.split_at_mut((x + 1) * pad);
         let (tp, t) = (&top_prev[x * pad..(x + 1) * pad], &mut top[x * pad..(x + 1) * pad]);
-        [m, top_min[x]] = step2([&done[x * pad..(x + 1) * pad], tp], [m, top_min[x]], &c[x * nd..(x + 1) * nd], [&mut rest[..pad], t], pen);
+        [m, top_min[x]] = step2(
+            [&done[x * pad..(x + 1) * pad], tp],
+            [m, top_min[x]],
+            &c[x * nd..(x + 1) * nd],
+            [&mut rest[..pad], t],
+            pen,
+        );
     }
     reset_row(rprev);
     reset_row(rcur);
@@ -220,8 +264,20 @@ fn row_paths_body(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &
 /// The CPU has AVX-512 BW; `row_path_avx512::applies(32 K, pen)`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
-unsafe fn row_paths_in_registers<const K: usize>(c: &[i16], b: RowBuffers<'_>, s: &mut [i16], pen: &Penalties, row: &mut RowDecider<'_>) {
-    let RowBuffers { hor, top_prev, top, top_min, .. } = b;
+unsafe fn row_paths_in_registers<const K: usize>(
+    c: &[i16],
+    b: RowBuffers<'_>,
+    s: &mut [i16],
+    pen: &Penalties,
+    row: &mut RowDecider<'_>,
+) {
+    let RowBuffers {
+        hor,
+        top_prev,
+        top,
+        top_min,
+        ..
+    } = b;
     let (nd, pad) = (32 * K, 32 * K + 2);
     let w1 = c.len() / nd;
     // SAFETY (all): the caller's promise; slices of nd values.
@@ -229,7 +285,14 @@ unsafe fn row_paths_in_registers<const K: usize>(c: &[i16], b: RowBuffers<'_>, s
     for x in 0..w1 {
         let cx = &c[x * nd..(x + 1) * nd];
         unsafe { left.step_to(cx, &mut hor[(x + 1) * pad + 1..(x + 2) * pad - 1], pen) };
-        top_min[x] = step(&top_prev[x * pad..(x + 1) * pad], top_min[x], cx, &mut top[x * pad..(x + 1) * pad], None, pen);
+        top_min[x] = step(
+            &top_prev[x * pad..(x + 1) * pad],
+            top_min[x],
+            cx,
+            &mut top[x * pad..(x + 1) * pad],
+            None,
+            pen,
+        );
     }
     let mut right = unsafe { RowRegs::<K>::start() };
     let mut r = [0i16; 32 * 4];
@@ -247,7 +310,10 @@ unsafe fn row_paths_in_registers<const K: usize>(c: &[i16], b: RowBuffers<'_>, s
 #[inline(always)]
 fn left_and_top<'a>(hor: &'a [i16], top: &'a [i16], x: usize, nd: usize) -> (&'a [i16], &'a [i16]) {
     let pad = nd + 2;
-    (&hor[(x + 1) * pad + 1..(x + 2) * pad - 1], &top[x * pad + 1..(x + 1) * pad - 1])
+    (
+        &hor[(x + 1) * pad + 1..(x + 2) * pad - 1],
+        &top[x * pad + 1..(x + 1) * pad - 1],
+    )
 }
 
 /// `out = sat(sat(a + b) + c)`, written with equal-length slices so it vectorises.

@@ -140,9 +140,7 @@ impl<'a> SharedRows<'a> {
     pub unsafe fn get(&self, row: usize, range: std::ops::Range<usize>) -> &[i16] {
         self.check(row, &range);
         // SAFETY: in bounds (checked); no concurrent writer (the caller's promise).
-        unsafe {
-            std::slice::from_raw_parts(self.ptr.add(row * self.row_len + range.start), range.len())
-        }
+        unsafe { std::slice::from_raw_parts(self.ptr.add(row * self.row_len + range.start), range.len()) }
     }
 
     /// Elements `range` of row `row`, to write.
@@ -153,12 +151,7 @@ impl<'a> SharedRows<'a> {
     pub unsafe fn get_mut(&self, row: usize, range: std::ops::Range<usize>) -> &mut [i16] {
         self.check(row, &range);
         // SAFETY: in bounds (checked); exclusive for its lifetime (the caller's promise).
-        unsafe {
-            std::slice::from_raw_parts_mut(
-                self.ptr.add(row * self.row_len + range.start),
-                range.len(),
-            )
-        }
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(row * self.row_len + range.start), range.len()) }
     }
 }
 

@@ -211,7 +211,11 @@ fn div_trunc_small(n: i32, magic: u64) -> i32 {
 fn three_way_decision(row: &[i16], u: i32, magic: u64) -> (i32, i16, bool) {
     let t = |m: i16| wrap16(div_trunc_small(100 * m as i32, magic) + 1) as i32;
     let (m, eq, below) = scan(row, t);
-    let best = if eq.count_ones() == 1 { eq.trailing_zeros() as i32 } else { lane_rule(eq) };
+    let best = if eq.count_ones() == 1 {
+        eq.trailing_zeros() as i32
+    } else {
+        lane_rule(eq)
+    };
     let near = near128(best);
     (best, m, u <= 0 || below & !near == 0)
 }
@@ -369,7 +373,14 @@ impl<'a> RowDecider<'a> {
         let f = 100i32.wrapping_sub(dec.uniqueness);
         let three_way_scan = dec.three_way && dec.nd <= 128 && (dec.uniqueness <= 0 || (1..=65535).contains(&f));
         let winner_scan = !dec.three_way && dec.nd <= 128 && (dec.uniqueness == 0 || (1..=65535).contains(&f));
-        RowDecider { dec, map, out, magic: magic(f), three_way_scan, winner_scan }
+        RowDecider {
+            dec,
+            map,
+            out,
+            magic: magic(f),
+            three_way_scan,
+            winner_scan,
+        }
     }
 
     /// Column `x` (0-based among the computed columns) with its summed costs `row`. A
@@ -462,7 +473,17 @@ mod tests {
         };
         (1..=200)
             .flat_map(|n| (0..6).map(move |k| (n, k)))
-            .map(|(n, k)| (0..n).map(|_| if k == 5 { MAX_COST } else { (300 + next() % (3 + 40 * k)) as i16 }).collect())
+            .map(|(n, k)| {
+                (0..n)
+                    .map(|_| {
+                        if k == 5 {
+                            MAX_COST
+                        } else {
+                            (300 + next() % (3 + 40 * k)) as i16
+                        }
+                    })
+                    .collect()
+            })
             .collect()
     }
 
@@ -485,7 +506,8 @@ mod tests {
             let (best, m) = first_min(&row);
             for u in [0, 1, 5, 10, 15, 50, 99, 100, 150] {
                 let f = 100 - u;
-                let cv2 = u > 0 && (0..row.len()).any(|d| (row[d] as i32) * f < m as i32 * 100 && (best - d as i32).abs() > 1);
+                let cv2 = u > 0
+                    && (0..row.len()).any(|d| (row[d] as i32) * f < m as i32 * 100 && (best - d as i32).abs() > 1);
                 assert_eq!(not_unique(&row, best, m, u, magic(f)), cv2, "u {u}, {row:?}");
             }
         }
@@ -509,7 +531,8 @@ mod tests {
             for dt in [-40000, -5, 0, 1, 7, 40000] {
                 let t = |m: i16| m as i32 + dt;
                 let m = row.iter().copied().fold(MAX_COST, i16::min);
-                let bits = |f: &dyn Fn(i16) -> bool| row.iter().enumerate().fold(0u128, |b, (d, &v)| b | (f(v) as u128) << d);
+                let bits =
+                    |f: &dyn Fn(i16) -> bool| row.iter().enumerate().fold(0u128, |b, (d, &v)| b | (f(v) as u128) << d);
                 let want = (m, bits(&|v| v == m), bits(&|v| (v as i32) < t(m)));
                 assert_eq!(scan(&row, t), want, "{row:?} {dt}");
                 assert_eq!(scan_lanes(&row, t), want, "{row:?} {dt}");
@@ -524,7 +547,11 @@ mod tests {
                 let (best, m) = lane_min(&row);
                 let t = wrap16((100 * m as i32) / (100 - u) + 1);
                 let unique = u <= 0 || !any_far_below(&row, best, t);
-                assert_eq!(three_way_decision(&row, u, magic(100 - u)), (best, m, unique), "u {u}, {row:?}");
+                assert_eq!(
+                    three_way_decision(&row, u, magic(100 - u)),
+                    (best, m, unique),
+                    "u {u}, {row:?}"
+                );
             }
         }
     }
@@ -535,7 +562,11 @@ mod tests {
             for u in [0, 1, 5, 10, 15, 50, 99, -20] {
                 let (best, m) = first_min(&row);
                 let unique = !not_unique(&row, best, m, u, magic(100 - u));
-                assert_eq!(winner_decision(&row, u, magic(100 - u)), (best, m, unique), "u {u}, {row:?}");
+                assert_eq!(
+                    winner_decision(&row, u, magic(100 - u)),
+                    (best, m, unique),
+                    "u {u}, {row:?}"
+                );
             }
         }
     }
@@ -558,13 +589,22 @@ mod tests {
                 }
                 for u in [0, 5, 10, 50] {
                     let (best, m) = first_min(&row);
-                    let cv2 = u > 0 && (0..n).any(|d| (row[d] as i32) * (100 - u) < m as i32 * 100 && (best - d as i32).abs() > 1);
-                    assert_eq!(winner_decision(&row, u, magic(100 - u)), (best, m, !cv2), "u {u} {row:?}");
+                    let cv2 = u > 0
+                        && (0..n).any(|d| (row[d] as i32) * (100 - u) < m as i32 * 100 && (best - d as i32).abs() > 1);
+                    assert_eq!(
+                        winner_decision(&row, u, magic(100 - u)),
+                        (best, m, !cv2),
+                        "u {u} {row:?}"
+                    );
                     if n % 8 == 0 {
                         let (best, m) = lane_min(&row);
                         let t = wrap16((100 * m as i32) / (100 - u) + 1);
                         let unique = u <= 0 || !(0..n).any(|d| row[d] < t && (best - d as i32).abs() > 1);
-                        assert_eq!(three_way_decision(&row, u, magic(100 - u)), (best, m, unique), "3WAY u {u} {row:?}");
+                        assert_eq!(
+                            three_way_decision(&row, u, magic(100 - u)),
+                            (best, m, unique),
+                            "3WAY u {u} {row:?}"
+                        );
                     }
                 }
             }
