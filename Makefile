@@ -12,7 +12,7 @@ RUST_SRC := $(shell find rust -name '*.rs') Cargo.toml Cargo.lock pyproject.toml
 PY_SRC  := $(shell find python -name '*.py' -o -name '*.pyi')
 DEMO_OUT ?= stereors-demo
 
-.PHONY: demo test cargo-test pytest bench setup clean
+.PHONY: demo test cargo-test pytest bench setup clean lint-rust
 
 demo: $(EXT)
 	$(BIN)/stereors demo -o $(DEMO_OUT)
@@ -40,6 +40,12 @@ cargo-test:
 
 pytest: $(EXT)
 	$(BIN)/python -m pytest -q
+
+# rustfmt, then clippy with warnings as errors on the pure kernels and on the bindings.
+lint-rust: $(DEPS)
+	cargo fmt --check
+	cargo clippy --all-targets -- -D warnings
+	PYO3_PYTHON=$(abspath $(BIN)/python) cargo clippy --all-targets --features python -- -D warnings
 
 bench: $(EXT)
 	$(BIN)/python bench/bench_kernels.py

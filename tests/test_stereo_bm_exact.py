@@ -249,3 +249,25 @@ def test_results_do_not_depend_on_the_thread_count(test_data):
 
     want = hashlib.sha256(cv2_compute(left, right, params[0], threads=2).tobytes()).hexdigest()
     assert runs[1][0] == want
+
+
+def test_identical_with_every_simd_level(test_data):
+    # STEREORS_SIMD caps StereoBM's row passes too (AVX2 and the portable build): each capped
+    # run must give cv2's bytes.
+    folder, lname, rname = REAL_PAIRS["middlebury_motorcycle"]
+    params = [REAL_PARAMS[k] for k in ("defaults_nd64_bs21", "md_pos_cap63_bs9")]
+    left, right = load_pair(test_data, "middlebury_motorcycle")
+    import hashlib
+
+    want = [hashlib.sha256(cv2_compute(left, right, p, threads=2).tobytes()).hexdigest() for p in params]
+    for level in ("portable", "avx2"):
+        env = dict(os.environ, STEREORS_SIMD=level)
+        out = subprocess.run(
+            [sys.executable, "-c", _THREAD_SCRIPT, str(test_data / folder / lname), str(test_data / folder / rname), json.dumps(params)],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=True,
+        )
+        assert json.loads(out.stdout)[::2] == want, level

@@ -159,7 +159,10 @@ def test_a_huge_cost_volume_is_refused_with_its_size():
 
 def test_the_kernel_refuses_a_workspace_of_another_type():
     left = np.zeros((20, 60, 1), np.uint8)
-    args = (left, left, 0, 16, 3, 0, 0, 0, 0, 0, 0, 0, 0)
+    params = stereors._core.SgbmParams(min_disparity=0, num_disparities=16, block_size=3, p1=0, p2=0, disp12_max_diff=0,
+                                       pre_filter_cap=0, uniqueness_ratio=0, speckle_window_size=0, speckle_range=0,
+                                       mode=0)  # fmt: skip
+    args = (left, left, params)
     assert stereors._core.stereo_sgbm(*args, workspace=stereors._core.SgbmWorkspace()).shape == (20, 60)
     with pytest.raises(TypeError, match="workspace"):
         stereors._core.stereo_sgbm(*args, workspace=3)

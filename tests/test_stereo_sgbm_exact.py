@@ -103,10 +103,12 @@ def test_kernel_matches_the_numpy_reference(case):
         return  # refused by 5.1.0's check (tested above)
     l3 = left if left.ndim == 3 else left[:, :, None]
     r3 = right if right.ndim == 3 else right[:, :, None]
-    try:
-        got = stereors.StereoSGBM.create(**p).compute(left, right)
-    except stereors.StereoError:
-        return  # refusals are checked against cv2 above
+    if undefined_in_cv2(p, left.shape[1]):
+        # the only refusals these draws can meet (the cv2 check above returned already)
+        with pytest.raises(stereors.StereoError):
+            stereors.StereoSGBM.create(**p).compute(left, right)
+        return
+    got = stereors.StereoSGBM.create(**p).compute(left, right)
     np.testing.assert_array_equal(got, ref.stereo_sgbm(l3, r3, *(p[k] for k in KEYS)))
 
 

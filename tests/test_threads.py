@@ -44,6 +44,7 @@ def _digest(threads: int) -> str:
 
 def test_results_identical_with_1_2_and_4_threads():
     digests = {n: _digest(n) for n in (1, 2, 4)}
+    assert all(len(d) == 64 for d in digests.values()), digests  # each run printed its digest
     assert len(set(digests.values())) == 1, digests
 
 
@@ -84,6 +85,7 @@ def test_concurrent_calls_give_sequential_results():
         t.start()
     for t in threads:
         t.join()
+    # Distinct inputs give distinct maps, so a call handed another call's buffers would show.
+    assert len({hashlib.sha256(e.tobytes()).hexdigest() for e in expected}) == len(expected)
     for got, want in zip(results, expected):
         assert np.array_equal(got, want, equal_nan=True)
-    assert hashlib.sha256(b"".join(r.tobytes() for r in results)).hexdigest()

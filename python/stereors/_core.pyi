@@ -116,9 +116,7 @@ class StereoBmMatcher:
         self,
         left: npt.NDArray[np.uint8],
         right: npt.NDArray[np.uint8],
-        params: tuple[int, int, int, int, int, int, int, int, int, int, int],
-        roi1: tuple[int, int, int, int],
-        roi2: tuple[int, int, int, int],
+        params: BmParams,
         row_overflow: bool,
         float_output: bool,
     ) -> tuple[npt.NDArray[np.int16], npt.NDArray[np.float32] | None] | None: ...
@@ -143,17 +141,7 @@ def valid_disparity_roi(
 def stereo_sgbm(
     left: npt.NDArray[np.uint8],
     right: npt.NDArray[np.uint8],
-    min_disparity: int,
-    num_disparities: int,
-    block_size: int,
-    p1: int,
-    p2: int,
-    disp12_max_diff: int,
-    pre_filter_cap: int,
-    uniqueness_ratio: int,
-    speckle_window_size: int,
-    speckle_range: int,
-    mode: int,
+    params: SgbmParams,
     workspace: SgbmWorkspace | None = None,
 ) -> npt.NDArray[np.int16]: ...
 @final
@@ -169,3 +157,40 @@ def refine_disparity(
     max_step: float,
     max_shift: float,
 ) -> npt.NDArray[np.float32]: ...
+@final
+class SgbmParams:
+    def __init__(
+        self,
+        *,
+        min_disparity: int,
+        num_disparities: int,
+        block_size: int,
+        p1: int,
+        p2: int,
+        disp12_max_diff: int,
+        pre_filter_cap: int,
+        uniqueness_ratio: int,
+        speckle_window_size: int,
+        speckle_range: int,
+        mode: int,
+    ) -> None: ...
+
+@final
+class BmParams:
+    def __init__(
+        self,
+        *,
+        num_disparities: int,
+        block_size: int,
+        min_disparity: int,
+        prefilter_type: int,
+        prefilter_size: int,
+        prefilter_cap: int,
+        texture_threshold: int,
+        uniqueness_ratio: int,
+        speckle_window_size: int,
+        speckle_range: int,
+        disp12_max_diff: int,
+        roi1: tuple[int, int, int, int],
+        roi2: tuple[int, int, int, int],
+    ) -> None: ...

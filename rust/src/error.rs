@@ -24,6 +24,13 @@ pub enum StereoError {
         shape: Vec<usize>,
         expected: String,
     },
+    /// A buffer (or all the buffers of a call) would exceed the memory that can be used.
+    /// `bytes` is what was asked for, `limit` what can be given where it is known.
+    OutOfMemory {
+        bytes: u64,
+        limit: Option<u64>,
+        what: &'static str,
+    },
 }
 
 impl fmt::Display for StereoError {
@@ -43,6 +50,13 @@ impl fmt::Display for StereoError {
             }
             StereoError::TooSmall { name, shape, expected } => {
                 write!(f, "{name} of shape {shape:?} is too small: {expected}")
+            }
+            StereoError::OutOfMemory { bytes, limit, what } => {
+                write!(f, "{what}: {} MiB ({bytes} bytes) requested", bytes >> 20)?;
+                match limit {
+                    Some(l) => write!(f, ", more than the {} MiB that can be used", l >> 20),
+                    None => write!(f, ", which could not be allocated"),
+                }
             }
         }
     }

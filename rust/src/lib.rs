@@ -10,6 +10,8 @@ pub mod mapping;
 pub mod matching;
 pub mod parallel;
 pub mod post;
+// the runtime SIMD dispatch and its lane masks (each block says why it is sound)
+#[allow(unsafe_code)]
 pub mod simd;
 pub mod synthetic;
 pub mod window;

@@ -4,7 +4,8 @@
 //! has them and for the baseline target otherwise. All builds execute the same operations
 //! in the same order (no fused multiply-add, no reassociation), so they give identical
 //! numbers; the environment variable `STEREORS_SIMD` (`portable`, `avx2`) caps the level
-//! so that tests can compare the builds.
+//! so that tests can compare the builds. [`level`] is the one switch: every kernel with a
+//! vector path (StereoBM's row passes, SAD, StereoSGBM, the prefilters) asks it.
 //!
 //! (A closure cannot be forced inline into a `#[target_feature]` function, hence a macro
 //! over named functions.)
@@ -43,17 +44,37 @@ fn detect() -> u8 {
         Ok("avx2") => AVX2,
         _ => AVX512,
     };
+    best_of_cpu().min(cap)
+}
+
+/// The best level the CPU runs. AVX2 includes POPCNT (StereoBM's AVX2 row pass counts mask
+/// bits with it); every CPU with AVX2 has it, but it is checked, not assumed.
+fn best_of_cpu() -> u8 {
     #[cfg(target_arch = "x86_64")]
-    let best = if std::is_x86_feature_detected!("avx512bw") && std::is_x86_feature_detected!("avx512vl") {
-        AVX512
-    } else if std::is_x86_feature_detected!("avx2") {
-        AVX2
-    } else {
-        PORTABLE
-    };
+    {
+        let avx2 = std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt");
+        if avx2 && std::is_x86_feature_detected!("avx512bw") && std::is_x86_feature_detected!("avx512vl") {
+            AVX512
+        } else if avx2 {
+            AVX2
+        } else {
+            PORTABLE
+        }
+    }
     #[cfg(not(target_arch = "x86_64"))]
-    let best = PORTABLE;
-    best.min(cap)
+    PORTABLE
+}
+
+/// Tests compare the builds in one process: from now on kernels run at `cap` (at most what
+/// the CPU has), or at `STEREORS_SIMD`'s level again with `None`. Any level gives the same
+/// numbers, so a kernel running meanwhile on another thread is unaffected.
+#[cfg(test)]
+pub(crate) fn set_cap(cap: Option<u8>) {
+    let l = match cap {
+        Some(c) => best_of_cpu().min(c),
+        None => detect(),
+    };
+    LEVEL.store(l, Ordering::Relaxed);
 }
 
 /// `multiversion!(fn name<T: Bound>(a: A, b: B) -> R => body_fn);` declares `name`, which
@@ -66,14 +87,19 @@ macro_rules! multiversion {
         => $body:path
     ) => {
         #[inline]
+        #[allow(clippy::too_many_arguments)]
+        // the dispatch itself: target-feature functions are unsafe to call
+        #[allow(unsafe_code)]
         $vis fn $name $(<$($g: $bound),+>)? ($($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
+                #[allow(clippy::too_many_arguments)]
                 unsafe fn with_avx512 $(<$($g: $bound),+>)? ($($arg: $ty),*) $(-> $ret)? {
                     $body($($arg),*)
                 }
                 #[target_feature(enable = "avx2")]
+                #[allow(clippy::too_many_arguments)]
                 unsafe fn with_avx2 $(<$($g: $bound),+>)? ($($arg: $ty),*) $(-> $ret)? {
                     $body($($arg),*)
                 }

@@ -56,7 +56,6 @@ DISP_SCALE = 16
 
 _NAME = "StereoMatcher.BM"
 # The kernel's parameter tuple (see _core.pyi).
-_Params = tuple[int, int, int, int, int, int, int, int, int, int, int]
 # FileStorage keys in cv2's order, with the attribute each one stores.
 _FIELDS = (
     ("minDisparity", "_min_disparity"),
@@ -135,7 +134,7 @@ class StereoBM(StereoMatcher):
 
     # -- compute -------------------------------------------------------------------------
 
-    def _checked(self, left: Any, right: Any) -> tuple[np.ndarray, np.ndarray, _Params]:
+    def _checked(self, left: Any, right: Any) -> tuple[np.ndarray, np.ndarray, _core.BmParams]:
         """cv2's checks of compute, in its order and with its messages."""
         lsize, lok, lview = image_size(left, "left", "compute")
         rsize, rok, rview = image_size(right, "right", "compute")
@@ -163,18 +162,20 @@ class StereoBM(StereoMatcher):
             raise cv_error(-211, "texture threshold must be non-negative", "compute")
         if self._uniqueness_ratio < 0:
             raise cv_error(-211, "uniqueness ratio must be non-negative", "compute")
-        params: _Params = (
-            nd,
-            bs,
-            self._min_disparity,
-            self._prefilter_type,
-            pfs,
-            self._prefilter_cap,
-            self._texture_threshold,
-            self._uniqueness_ratio,
-            self._speckle_window_size,
-            self._speckle_range,
-            self._disp12_max_diff,
+        params = _core.BmParams(
+            num_disparities=nd,
+            block_size=bs,
+            min_disparity=self._min_disparity,
+            prefilter_type=self._prefilter_type,
+            prefilter_size=pfs,
+            prefilter_cap=self._prefilter_cap,
+            texture_threshold=self._texture_threshold,
+            uniqueness_ratio=self._uniqueness_ratio,
+            speckle_window_size=self._speckle_window_size,
+            speckle_range=self._speckle_range,
+            disp12_max_diff=self._disp12_max_diff,
+            roi1=self._roi1,
+            roi2=self._roi2,
         )
         return lview, rview, params
 
@@ -203,7 +204,7 @@ class StereoBM(StereoMatcher):
         target = self._output(disparity, (h, w))
         # cv2's minDisparity > 0 row overflow is visible only in contiguous output rows.
         contiguous = target is None or target.strides[0] == w * 2
-        res = self._core.compute(lview, rview, params, self._roi1, self._roi2, contiguous, False)
+        res = self._core.compute(lview, rview, params, contiguous, False)
         if target is None:
             return res[0] if res is not None else np.full((h, w), self._filtered(), np.int16)
         if res is not None:
@@ -219,7 +220,7 @@ class StereoBM(StereoMatcher):
         CV_32F output path, which cv2 offers only to C++ callers without post-filters).
         """
         lview, rview, params = self._checked(left, right)
-        res = self._core.compute(lview, rview, params, self._roi1, self._roi2, True, True)
+        res = self._core.compute(lview, rview, params, True, True)
         if res is None or res[1] is None:
             return np.full(lview.shape, np.nan, np.float32)
         return res[1]

@@ -225,10 +225,20 @@ class StereoSGBM(StereoMatcher):
             raise cv_error(-215, "count > 0", "allocate")
         if cn not in (1, 3):
             raise _core.StereoError(f"left and right must have 1 or 3 channels, got {cn} (cv2 reads other counts as garbage)")
-        return _core.stereo_sgbm(
-            lv, rv, md, nd, bs, self._p1, self._p2, self._disp12_max_diff, self._pre_filter_cap,
-            self._uniqueness_ratio, self._speckle_window_size, self._speckle_range, self._mode, self._workspace,
-        )  # fmt: skip
+        params = _core.SgbmParams(
+            min_disparity=md,
+            num_disparities=nd,
+            block_size=bs,
+            p1=self._p1,
+            p2=self._p2,
+            disp12_max_diff=self._disp12_max_diff,
+            pre_filter_cap=self._pre_filter_cap,
+            uniqueness_ratio=self._uniqueness_ratio,
+            speckle_window_size=self._speckle_window_size,
+            speckle_range=self._speckle_range,
+            mode=self._mode,
+        )
+        return _core.stereo_sgbm(lv, rv, params, self._workspace)
 
     def compute(self, left: np.ndarray, right: np.ndarray, disparity: np.ndarray | None = None) -> np.ndarray:
         """Disparity of ``left`` against ``right`` (cv2.StereoSGBM.compute).

@@ -130,7 +130,7 @@ mod tests {
         let camera = array![[-1i8, 100, -1, 100, -1, 0, -1]];
         let fused = fuse_occupancy(lidar.view(), camera.view(), Thresholds::default()).unwrap();
         assert_eq!(fused, array![[0i8, 100, -1, 100, 100, 0, -1]]);
-        let bad = array![[0i8, 101 as i8 - 2, -5, 0, 0, 0, 0]];
+        let bad = array![[0i8, 99, -5, 0, 0, 0, 0]];
         assert!(fuse_occupancy(bad.view(), camera.view(), Thresholds::default()).is_err());
     }
 }

@@ -141,6 +141,19 @@ fn count_inliers(pts: &[[f64; 3]], plane: &Plane, threshold: f64, min_slope: f64
 
 /// Least-squares plane of `pts` (at least 3, not all collinear): smallest eigenvector of
 /// the scatter matrix about the centroid, oriented with normal[2] >= 0.
+/// The (x, y, z) rows of an (N, 3) array, or an error naming its shape.
+pub fn points_from_rows(points: ndarray::ArrayView2<f64>) -> Result<Vec<[f64; 3]>> {
+    let (n, k) = points.dim();
+    if k != 3 {
+        return Err(StereoError::InvalidParameter {
+            name: "points",
+            value: format!("an array of shape [{n}, {k}]"),
+            expected: "an (N, 3) array of x, y, z rows",
+        });
+    }
+    Ok(points.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+}
+
 pub fn fit_plane_lsq(pts: &[[f64; 3]]) -> Result<Plane> {
     if pts.len() < 3 {
         return Err(StereoError::TooSmall {

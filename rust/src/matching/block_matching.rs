@@ -43,7 +43,7 @@ fn check(left: &ArrayView2<u8>, right: &ArrayView2<u8>, p: &SadParams) -> Result
             expected: "a positive integer",
         });
     }
-    if p.block_size % 2 == 0 || p.block_size > MAX_BLOCK_SIZE {
+    if p.block_size.is_multiple_of(2) || p.block_size > MAX_BLOCK_SIZE {
         return Err(StereoError::InvalidParameter {
             name: "block_size",
             value: p.block_size.to_string(),

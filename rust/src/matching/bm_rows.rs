@@ -13,10 +13,7 @@
 //! disparities per SIMD instruction. All arithmetic is exact integers, so the AVX2 build of the
 //! same body gives the same numbers as the portable one.
 
-use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
-
-/// Tests set this to run the portable row pass on an AVX2 machine and compare the two.
-pub static FORCE_PORTABLE: AtomicBool = AtomicBool::new(false);
+use crate::simd;
 
 /// What a row pass needs to know about the images and the search.
 pub struct RowCtx<'a> {
@@ -156,15 +153,12 @@ impl RowSums {
         } else {
             #[cfg(target_arch = "x86_64")]
             {
-                if std::is_x86_feature_detected!("avx2")
-                    && std::is_x86_feature_detected!("popcnt")
-                    && !FORCE_PORTABLE.load(Relaxed)
-                {
+                if simd::level() >= simd::AVX2 {
                     self.win16.resize(ctx.nd, 0);
                     self.cur16.resize(ctx.nd, 0);
-                    // SAFETY: the CPU supports AVX2 and POPCNT (checked just above); the
-                    // function checks its own bounds and returns false when it did nothing.
                     let (col, tex) = (&mut self.col, &mut self.tex);
+                    // SAFETY: the CPU supports AVX2 and POPCNT (simd's AVX2 level); the
+                    // function checks its own bounds and returns false when it did nothing.
                     let done = unsafe {
                         match ctx.nd / 16 {
                             1 => avx2::row_pass_fixed::<1>(ctx, col, tex, update, out),
@@ -199,8 +193,8 @@ impl RowSums {
 fn prime_row_dispatch(ctx: &RowCtx, col: &mut [u16], tex: &mut [u32], row: usize) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above); the body is safe Rust and
+        if simd::level() >= simd::AVX2 {
+            // SAFETY: the CPU supports AVX2 (simd::level checked just above); the body is safe Rust and
             // only the instructions the compiler may choose differ.
             unsafe { prime_row_avx2(ctx, col, tex, row) };
             return;
@@ -247,7 +241,7 @@ fn row_dispatch<L: Lane>(
     cur.resize(ctx.nd, L::default());
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx2") {
+        if simd::level() >= simd::AVX2 {
             // SAFETY: as in prime_row_dispatch.
             unsafe { row_pass_avx2(ctx, col, tex, win, cur, update, out) };
             return;

@@ -2,6 +2,8 @@
 //! reproductions, and what they share (prefilters, the valid-disparity region).
 
 pub mod block_matching;
+// AVX2 intrinsics behind runtime detection (each block says why it is sound)
+#[allow(unsafe_code)]
 pub mod bm_rows;
 pub mod prefilter;
 pub mod roi;

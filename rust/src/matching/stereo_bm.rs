@@ -468,8 +468,6 @@ fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::matching::bm_rows::FORCE_PORTABLE;
-    use std::sync::atomic::Ordering::Relaxed;
 
     /// Smooth pseudo-random texture (xorshift, box-blurred) so that matches are meaningful.
     fn texture(h: usize, w: usize, seed: u64) -> Array2<u8> {
@@ -501,13 +499,13 @@ mod tests {
             .unwrap()
             .unwrap()
             .disparity;
-        FORCE_PORTABLE.store(true, Relaxed);
+        crate::simd::set_cap(Some(crate::simd::PORTABLE));
         let portable = bm
             .compute(left.view(), right.view(), p, opts)
             .unwrap()
             .unwrap()
             .disparity;
-        FORCE_PORTABLE.store(false, Relaxed);
+        crate::simd::set_cap(None);
         (fast, portable)
     }
 
@@ -572,53 +570,65 @@ mod tests {
         let a = texture(20, 30, 1);
         let bm = StereoBm::new();
         let o = ComputeOptions::default();
-        for p in [
-            BmParams {
-                num_disparities: 24,
-                ..BmParams::default()
-            },
-            BmParams {
-                block_size: 4,
-                ..BmParams::default()
-            },
-            BmParams {
-                block_size: 21,
-                ..BmParams::default()
-            },
-            BmParams {
-                prefilter_cap: 0,
-                ..BmParams::default()
-            },
-            BmParams {
-                prefilter_size: 256,
-                ..BmParams::default()
-            },
-            BmParams {
-                prefilter_type: 3,
-                ..BmParams::default()
-            },
-            BmParams {
-                texture_threshold: -1,
-                ..BmParams::default()
-            },
-            BmParams {
-                uniqueness_ratio: -1,
-                ..BmParams::default()
-            },
+        // valid on a 20x30 image; each case below breaks exactly one parameter
+        let ok = BmParams {
+            num_disparities: 16,
+            block_size: 5,
+            ..BmParams::default()
+        };
+        assert!(bm.compute(a.view(), a.view(), &ok, o).is_ok());
+        for (p, name) in [
+            (
+                BmParams {
+                    num_disparities: 24,
+                    ..ok
+                },
+                "numDisparities",
+            ),
+            (
+                BmParams {
+                    num_disparities: 0,
+                    ..ok
+                },
+                "numDisparities",
+            ),
+            (BmParams { block_size: 4, ..ok }, "blockSize"),
+            (BmParams { block_size: 21, ..ok }, "blockSize"), // not below the 20 rows
+            (BmParams { prefilter_cap: 0, ..ok }, "preFilterCap"),
+            (
+                BmParams {
+                    prefilter_size: 256,
+                    ..ok
+                },
+                "preFilterSize",
+            ),
+            (
+                BmParams {
+                    prefilter_type: 3,
+                    ..ok
+                },
+                "preFilterType",
+            ),
+            (
+                BmParams {
+                    texture_threshold: -1,
+                    ..ok
+                },
+                "textureThreshold",
+            ),
+            (
+                BmParams {
+                    uniqueness_ratio: -1,
+                    ..ok
+                },
+                "uniquenessRatio",
+            ),
         ] {
-            assert!(
-                bm.compute(
-                    a.view(),
-                    a.view(),
-                    &BmParams {
-                        block_size: p.block_size.min(21).max(4),
-                        ..p
-                    },
-                    o
-                )
-                .is_err()
-                    || p.block_size == 21
-            );
+            match bm.compute(a.view(), a.view(), &p, o) {
+                Err(StereoError::InvalidParameter { name: got, .. }) => assert_eq!(got, name, "{p:?}"),
+                Err(e) => panic!("{name}: expected an InvalidParameter error, got {e}"),
+                Ok(_) => panic!("{name}: {p:?} was accepted"),
+            }
         }
         let b = texture(20, 31, 1);
         assert!(bm

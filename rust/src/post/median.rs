@@ -75,8 +75,8 @@ fn median_row_body(up: &[i16], mid: &[i16], down: &[i16], out: &mut [i16]) {
         median9([up[a], up[x], up[b], mid[a], mid[x], mid[b], down[a], down[x], down[b]])
     };
     if w < 3 {
-        for x in 0..w {
-            out[x] = at(x);
+        for (x, o) in out.iter_mut().enumerate().take(w) {
+            *o = at(x);
         }
         return;
     }

@@ -45,8 +45,8 @@ pub fn validate_row<C: Copy + Into<i64>>(
     s.best.resize(w, i64::MAX);
     s.d2.clear();
     s.d2.resize(w, inv.clamp(i32::MIN as i64, i32::MAX as i64) as i32);
-    for x in lo..hi {
-        let d = disp[x] as i64;
+    for (x, dx) in disp.iter_mut().enumerate().take(hi).skip(lo) {
+        let d = *dx as i64;
         if d == inv {
             continue;
         }
@@ -59,8 +59,8 @@ pub fn validate_row<C: Copy + Into<i64>>(
             }
         }
     }
-    for x in lo..hi {
-        let d = disp[x] as i64;
+    for (x, dx) in disp.iter_mut().enumerate().take(hi).skip(lo) {
+        let d = *dx as i64;
         if d == inv {
             continue;
         }
@@ -71,7 +71,7 @@ pub fn validate_row<C: Copy + Into<i64>>(
             }
         };
         if mismatched(x as i64 - (d >> 4)) && mismatched(x as i64 - ((d + 15) >> 4)) {
-            disp[x] = inv as i16;
+            *dx = inv as i16;
         }
     }
 }

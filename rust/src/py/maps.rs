@@ -1,7 +1,7 @@
 //! Bindings of the mapping kernels (wls.rs, plane.rs, log_odds.rs, stereo_grid.rs, and
 //! grid.rs's k-th smallest): translate only.
 
-use super::to_py;
+use super::{to_py, FloatImage};
 use crate::mapping::log_odds::{GridGeometry, LogOddsParams};
 use crate::mapping::stereo_grid as sgrid;
 use crate::{mapping::grid, mapping::log_odds, mapping::plane, post::lr_check, post::wls};
@@ -61,12 +61,7 @@ fn fit_plane_ransac<'py>(
 #[pyfunction]
 #[pyo3(signature = (points,))]
 fn fit_plane_lsq(py: Python<'_>, points: PyReadonlyArray2<'_, f64>) -> PyResult<([f64; 3], f64)> {
-    let pts: Vec<[f64; 3]> = points
-        .as_array()
-        .rows()
-        .into_iter()
-        .map(|r| [r[0], r[1], r[2]])
-        .collect();
+    let pts = plane::points_from_rows(points.as_array()).map_err(to_py)?;
     let fit = py.detach(|| plane::fit_plane_lsq(&pts)).map_err(to_py)?;
     Ok((fit.normal, fit.offset))
 }
@@ -204,12 +199,6 @@ fn left_right_check<'py>(
         .detach(|| lr_check::left_right_check(l, r, tolerance))
         .map_err(to_py)?;
     Ok(out.into_pyarray(py))
-}
-
-#[derive(FromPyObject)]
-enum FloatImage<'py> {
-    F32(PyReadonlyArray2<'py, f32>),
-    F64(PyReadonlyArray2<'py, f64>),
 }
 
 #[pyfunction]

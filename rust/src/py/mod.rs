@@ -10,6 +10,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 mod maps;
+mod params;
 mod refine;
 mod sgbm;
 mod stereo_bm;
@@ -48,9 +49,9 @@ enum Disparity<'py> {
     I32(PyReadonlyArray2<'py, i32>),
 }
 
-/// A float image for grid reductions.
+/// A float image for grid reductions (the one float dispatch enum of the bindings).
 #[derive(FromPyObject)]
-enum FloatImage<'py> {
+pub(crate) enum FloatImage<'py> {
     F32(PyReadonlyArray2<'py, f32>),
     F64(PyReadonlyArray2<'py, f64>),
 }
@@ -193,6 +194,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     synthetic::register(m)?;
     maps::register(m)?;
     sgbm::register(m)?;
+    params::register(m)?;
     refine::register(m)?;
     stereo_bm::register(m)?;
     Ok(())

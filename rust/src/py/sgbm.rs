@@ -1,5 +1,6 @@
 //! Binding of the StereoSGBM kernel: (H, W, C) uint8 views in, int16 disparities out.
 
+use super::params::PySgbmParams;
 use super::to_py;
 use crate::matching::sgbm;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray3};
@@ -23,39 +24,16 @@ impl SgbmWorkspace {
 }
 
 #[pyfunction]
-#[pyo3(signature = (left, right, min_disparity, num_disparities, block_size, p1, p2, disp12_max_diff, pre_filter_cap, uniqueness_ratio, speckle_window_size, speckle_range, mode, workspace=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (left, right, params, workspace=None))]
 fn stereo_sgbm<'py>(
     py: Python<'py>,
     left: PyReadonlyArray3<'py, u8>,
     right: PyReadonlyArray3<'py, u8>,
-    min_disparity: i32,
-    num_disparities: i32,
-    block_size: i32,
-    p1: i32,
-    p2: i32,
-    disp12_max_diff: i32,
-    pre_filter_cap: i32,
-    uniqueness_ratio: i32,
-    speckle_window_size: i32,
-    speckle_range: i32,
-    mode: i32,
+    params: &PySgbmParams,
     workspace: Option<&SgbmWorkspace>,
 ) -> PyResult<Bound<'py, PyArray2<i16>>> {
     let (l, r) = (left.as_array(), right.as_array());
-    let p = sgbm::SgbmParams {
-        min_disparity,
-        num_disparities,
-        block_size,
-        p1,
-        p2,
-        disp12_max_diff,
-        pre_filter_cap,
-        uniqueness_ratio,
-        speckle_window_size,
-        speckle_range,
-        mode,
-    };
+    let p = params.inner;
     let out = py
         .detach(|| {
             let mut own = sgbm::Workspace::default();

@@ -1,18 +1,16 @@
 //! Bindings of StereoBM and its shared post-processing (speckles, left-right check, valid ROI).
 //! They only translate: take views, run the kernel with the GIL released, map the error.
 
+use super::params::PyBmParams;
 use super::to_py;
 use crate::matching::roi::{valid_disparity_roi as roi_kernel, Rect};
-use crate::matching::stereo_bm::{BmParams, ComputeOptions, StereoBm};
+use crate::matching::stereo_bm::{ComputeOptions, StereoBm};
 use crate::post::speckle::{filter_speckles as speckle_kernel, SpeckleScratch};
 use crate::post::validate_disparity::validate_disparity as validate_kernel;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyReadwriteArray2};
 use pyo3::prelude::*;
 
 type RectTuple = (i64, i64, i64, i64);
-/// (numDisparities, blockSize, minDisparity, preFilterType, preFilterSize, preFilterCap,
-///  textureThreshold, uniquenessRatio, speckleWindowSize, speckleRange, disp12MaxDiff)
-type ParamTuple = (i32, i32, i32, i32, i32, i32, i32, i32, i32, i32, i32);
 
 fn rect((x, y, width, height): RectTuple) -> Rect {
     Rect::new(x, y, width, height)
@@ -32,35 +30,18 @@ impl StereoBmMatcher {
         StereoBmMatcher { inner: StereoBm::new() }
     }
 
-    #[pyo3(signature = (left, right, params, roi1, roi2, row_overflow, float_output))]
-    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    #[pyo3(signature = (left, right, params, row_overflow, float_output))]
+    #[allow(clippy::type_complexity)]
     fn compute<'py>(
         &self,
         py: Python<'py>,
         left: PyReadonlyArray2<'py, u8>,
         right: PyReadonlyArray2<'py, u8>,
-        params: ParamTuple,
-        roi1: RectTuple,
-        roi2: RectTuple,
+        params: &PyBmParams,
         row_overflow: bool,
         float_output: bool,
     ) -> PyResult<Option<(Bound<'py, PyArray2<i16>>, Option<Bound<'py, PyArray2<f32>>>)>> {
-        let (nd, bs, md, pft, pfs, cap, tex, uniq, sws, sr, d12) = params;
-        let p = BmParams {
-            num_disparities: nd,
-            block_size: bs,
-            min_disparity: md,
-            prefilter_type: pft,
-            prefilter_size: pfs,
-            prefilter_cap: cap,
-            texture_threshold: tex,
-            uniqueness_ratio: uniq,
-            speckle_window_size: sws,
-            speckle_range: sr,
-            disp12_max_diff: d12,
-            roi1: rect(roi1),
-            roi2: rect(roi2),
-        };
+        let p = params.inner;
         let opts = ComputeOptions {
             row_overflow,
             float_output,

@@ -183,7 +183,8 @@ impl Primitive {
         let o = to_local(&self.frame, rel);
         let d = to_local(&self.frame, direction);
         let (t, n_local) = self.intersect_local(o, d)?;
-        if !(t <= T_MAX) {
+        // (NaN is no hit either)
+        if t.is_nan() || t > T_MAX {
             return None;
         }
         let local = [o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]];
@@ -244,7 +245,7 @@ fn intersect_box(o: [f64; 3], d: [f64; 3], half: [f64; 3]) -> Option<(f64, [f64;
 fn intersect_cylinder(o: [f64; 3], d: [f64; 3], r: f64, hl: f64) -> Option<(f64, [f64; 3])> {
     let mut best: Option<(f64, [f64; 3])> = None;
     let mut keep = |t: f64, n: [f64; 3]| {
-        if t > T_MIN && best.map_or(true, |(b, _)| t < b) {
+        if t > T_MIN && best.is_none_or(|(b, _)| t < b) {
             best = Some((t, n));
         }
     };
@@ -307,7 +308,7 @@ pub fn nearest_hit_among(
     let mut best: Option<Hit> = None;
     for index in candidates {
         if let Some((t, normal, local)) = scene[index].intersect(origin, direction) {
-            if best.map_or(true, |b| t < b.t) {
+            if best.is_none_or(|b| t < b.t) {
                 let point = [
                     origin[0] + t * direction[0],
                     origin[1] + t * direction[1],

@@ -82,7 +82,7 @@ impl View {
             }
         }
         // An absurd size would abort the process on allocation instead of raising.
-        let pixels = self.width.checked_mul(self.height).unwrap_or(usize::MAX);
+        let pixels = self.width.saturating_mul(self.height);
         if self.width == 0 || self.height == 0 || pixels > MAX_PIXELS {
             return Err(invalid(
                 "size",

@@ -4,9 +4,9 @@
 //! subtracts per mode (the order matters once the sums saturate, spec 3.4 and 3.8).
 //! Rows are produced in order, each C' row from the one before.
 
-use super::pixel_cost::{pixel_cost_row, Geometry, PixelCostScratch};
+use super::cost::PixelCost;
+use super::pixel_cost::Geometry;
 use super::saturate::{lanes, sat_add, sat_mul, sat_sub};
-use ndarray::ArrayView3;
 
 /// Which of cv2's three implementations of the box sum to mirror.
 #[derive(Clone, Debug)]
@@ -29,11 +29,9 @@ enum Order {
 /// costs of row k summed over the window's columns) and one row of C' from the previous
 /// C' row and two H rows. Each call is self-contained, so rows can be produced by
 /// different threads as long as each C' row follows the previous one.
-pub struct BoxSum<'a> {
-    left: ArrayView3<'a, u8>,
-    right: ArrayView3<'a, u8>,
+pub struct BoxSum<'c, C: PixelCost> {
+    cost: &'c C,
     geom: Geometry,
-    ftz: i32,
     sw2: usize,
     sh2: usize,
     p2: i16,
@@ -41,33 +39,21 @@ pub struct BoxSum<'a> {
     start: usize,
 }
 
-/// Per-thread buffers of [`BoxSum::hsum_row`].
+/// Per-thread buffers of [`BoxSum::hsum_row`] (`S`: the pixel cost's).
 #[derive(Default)]
-pub struct HsumScratch {
-    planes: PixelCostScratch,
+pub struct HsumScratch<S> {
+    planes: S,
     /// The latest original pixel costs of a row being summed (see `slide_row_in_place`).
     ring: Vec<i16>,
     /// The columns where the sums start afresh.
     starts: Vec<usize>,
 }
 
-impl<'a> BoxSum<'a> {
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        left: ArrayView3<'a, u8>,
-        right: ArrayView3<'a, u8>,
-        geom: Geometry,
-        ftz: i32,
-        (sw2, sh2): (usize, usize),
-        p2: i16,
-        rules: BoxRules,
-        start: usize,
-    ) -> Self {
+impl<'c, C: PixelCost> BoxSum<'c, C> {
+    pub fn new(cost: &'c C, (sw2, sh2): (usize, usize), p2: i16, rules: BoxRules, start: usize) -> Self {
         BoxSum {
-            left,
-            right,
-            geom,
-            ftz,
+            cost,
+            geom: *cost.geometry(),
             sw2,
             sh2,
             p2,
@@ -82,7 +68,7 @@ impl<'a> BoxSum<'a> {
 
     /// H(k) into `out`. cv2 computes row k's sums while producing output row `k - SH2` (or
     /// the first row): that row decides the operation order.
-    pub fn hsum_row(&self, k: usize, scratch: &mut HsumScratch, out: &mut [i16]) {
+    pub fn hsum_row(&self, k: usize, scratch: &mut HsumScratch<C::Scratch>, out: &mut [i16]) {
         let (nd, w1, sw2) = (self.geom.nd, self.geom.width1, self.sw2);
         let order = match self.rules {
             BoxRules::ThreeWay => Order::AddThenSub,
@@ -90,15 +76,7 @@ impl<'a> BoxSum<'a> {
             _ => Order::AddThenSub,
         };
         // The pixel costs go into `out` and are summed there (no row of scratch per thread).
-        pixel_cost_row(
-            &self.left,
-            &self.right,
-            k,
-            &self.geom,
-            self.ftz,
-            &mut scratch.planes,
-            out,
-        );
+        self.cost.cost_row(k, &mut scratch.planes, out);
         let HsumScratch { ring, starts, .. } = scratch;
         starts.clear();
         let hh4 = match &self.rules {
@@ -194,28 +172,28 @@ impl<'a> BoxSum<'a> {
 /// Produces the C' rows of one image (or one 3WAY stripe) one by one, in order, keeping a
 /// ring of the H rows still needed and the last C' row (updated in place) in a caller's
 /// buffer of [`CostRows::buffer_len`] values.
-pub struct CostRows<'a, 'b> {
-    sums: BoxSum<'a>,
+pub struct CostRows<'c, 'b, C: PixelCost> {
+    sums: BoxSum<'c, C>,
     ring: &'b mut [i16],
     ring_rows: usize,
     computed: usize,
     next_row: usize,
     c: &'b mut [i16],
-    scratch: HsumScratch,
+    scratch: HsumScratch<C::Scratch>,
 }
 
-impl<'a, 'b> CostRows<'a, 'b> {
-    fn ring_rows(sums: &BoxSum<'_>) -> usize {
+impl<'c, 'b, C: PixelCost> CostRows<'c, 'b, C> {
+    fn ring_rows(sums: &BoxSum<'_, C>) -> usize {
         2 * sums.sh2 + 3
     }
 
     /// Values of the buffer [`CostRows::new`] needs.
-    pub fn buffer_len(sums: &BoxSum<'_>) -> usize {
+    pub fn buffer_len(sums: &BoxSum<'_, C>) -> usize {
         (Self::ring_rows(sums) + 1) * sums.row_len()
     }
 
     /// `buf` holds at least `buffer_len` values (any).
-    pub fn new(sums: BoxSum<'a>, buf: &'b mut [i16]) -> Self {
+    pub fn new(sums: BoxSum<'c, C>, buf: &'b mut [i16]) -> Self {
         let row_len = sums.row_len();
         let ring_rows = Self::ring_rows(&sums);
         let start = sums.start;

@@ -6,33 +6,28 @@
 //! order of cv2 is kept, so the numbers are the same on any thread count.
 
 use super::block_sum::{BoxRules, BoxSum, HsumScratch};
+use super::cost::PixelCost;
+use super::memory::Workspace;
 use super::paths_rows::{forward_block, right_path_and_decide, RowPath};
+use super::setup::Setup;
 use super::sweep::{sweep, CostWavefront, PathRows, COST_READY};
 use super::wavefront::{self, SharedRows};
 use super::winner::{decide_row, RightMap};
-use super::{Setup, Workspace};
 use crate::error::Result;
-use ndarray::{Array2, ArrayView3};
+use ndarray::Array2;
 
 /// Per-thread buffers.
-struct Scratch {
-    hsum: HsumScratch,
+struct Scratch<S> {
+    hsum: HsumScratch<S>,
     row: RowPath,
     map: RightMap,
 }
 
-pub fn run(
-    left: ArrayView3<u8>,
-    right: ArrayView3<u8>,
-    st: &Setup,
-    hh: bool,
-    ws: &mut Workspace,
-    reserve: usize,
-) -> Result<Array2<i16>> {
+pub fn run<C: PixelCost>(cost: &C, st: &Setup, hh: bool, ws: &mut Workspace, reserve: usize) -> Result<Array2<i16>> {
     let g = st.geom;
     let (h, w, nd, w1) = (g.height, g.width, g.nd, g.width1);
     let n = w1 * nd;
-    let sums = BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, BoxRules::Full, 0);
+    let sums = BoxSum::new(cost, (st.sw2, st.sh2), st.p2_init, BoxRules::Full, 0);
     let t = wavefront::threads(h);
     // H rows: the 2*SH2+1 a cost row reads, and one per other thread (rows on other threads
     // still read older ones; this thread's previous row is done).
@@ -99,12 +94,14 @@ pub fn run(
                 // published its own C' row, which that write waits for. S slot y % t (or y)
                 // is row y's until this thread's next row.
                 let c = &*unsafe { costs.row(y, &mut sc.hsum, sync) };
+                // SAFETY: S slot y % t (or y) is row y's until this thread's next row (above).
                 let s = unsafe { sbuf.get_mut(s_slot(y), 0..n) };
                 sc.row.reset();
                 sweep(y, &shared, sync, w1, false, |b| {
                     forward_block(c, s, b, &mut sc.row, true, &st.pen)
                 });
                 if !hh {
+                    // SAFETY: output row y is written by row y only.
                     let o = unsafe { out_rows.get_mut(y, 0..w) };
                     right_path_and_decide(c, s, &st.pen, o, &st.decision, &mut sc.map);
                 }

@@ -6,13 +6,15 @@
 //! its bottom-up sweep while the row is in cache.
 
 use super::block_sum::{BoxRules, BoxSum, HsumScratch};
+use super::cost::PixelCost;
+use super::memory::Workspace;
 use super::paths_rows::{horizontal, vertical_block};
+use super::setup::Setup;
 use super::sweep::{sweep, CostWavefront, PathRows, COST_READY};
 use super::wavefront::{self, SharedRows};
 use super::winner::{decide_row, RightMap};
-use super::{Setup, Workspace};
 use crate::error::Result;
-use ndarray::{Array2, ArrayView3};
+use ndarray::Array2;
 
 /// cv2's `parallel_for_(..., nstripes = 8)` over the computed columns.
 const COLUMN_RANGES: usize = 8;
@@ -23,13 +25,13 @@ pub fn column_ranges(width1: usize) -> Vec<(usize, usize)> {
     (0..COLUMN_RANGES).map(|i| (b(i), b(i + 1))).collect()
 }
 
-pub fn run(left: ArrayView3<u8>, right: ArrayView3<u8>, st: &Setup, ws: &mut Workspace) -> Result<Array2<i16>> {
+pub fn run<C: PixelCost>(cost: &C, st: &Setup, ws: &mut Workspace) -> Result<Array2<i16>> {
     let g = st.geom;
     let (nd, w1, n, h, w) = (g.nd, g.width1, g.width1 * g.nd, g.height, g.width);
     let rules = BoxRules::Hh4 {
         ranges: column_ranges(w1),
     };
-    let sums = BoxSum::new(left, right, g, st.ftz, (st.sw2, st.sh2), st.p2_init, rules, 0);
+    let sums = BoxSum::new(cost, (st.sw2, st.sh2), st.p2_init, rules, 0);
     let t = wavefront::threads(h);
     // H rows: the 2*SH2+1 a cost row reads, and one per other thread.
     let ring_rows = 2 * st.sh2 + 1 + t;
@@ -60,6 +62,7 @@ pub fn run(left: ArrayView3<u8>, right: ArrayView3<u8>, st: &Setup, ws: &mut Wor
                 // SAFETY: ring_rows = 2*SH2 + 1 + t (see CostWavefront::row); C' and S rows y are
                 // row y's alone.
                 let c = &*unsafe { costs.row(y, sc, sync) };
+                // SAFETY: S row y is row y's alone.
                 let s = unsafe { sbuf.get_mut(y, 0..n) };
                 sweep(y, &shared, sync, w1, false, |b| vertical_block(c, s, b, true, pen));
             });

@@ -55,18 +55,19 @@ unsafe fn along_row_in_registers(
     ) {
         let nd = 32 * K;
         let w1 = c.len() / nd;
-        // SAFETY (all): the caller's promise; rows of nd values.
+        // SAFETY: the caller's promise (AVX-512 BW); register set-up only.
         let mut h = unsafe { RowRegs::<K>::start() };
         for i in 0..w1 {
             let x = if from_left { i } else { w1 - 1 - i };
             let sx = &mut s[x * nd..(x + 1) * nd];
+            // SAFETY: the caller's promise; `c` and `sx` rows of nd = 32 K values.
             unsafe { h.step(&c[x * nd..(x + 1) * nd], sx, false, pen) };
             if let Some(d) = decide.as_deref_mut() {
                 d.column(x, sx);
             }
         }
     }
-    // SAFETY (all): the caller's promise; nd = 32 K.
+    // SAFETY: the caller's promise; nd = 32 K.
     unsafe {
         match nd / 32 {
             1 => run::<1>(c, s, from_left, pen, decide),
@@ -199,12 +200,14 @@ unsafe fn forward_in_registers(
         fresh: bool,
         pen: &Penalties,
     ) {
-        // SAFETY (all): the caller's promise; path rows of 32 K + 2 values.
+        // SAFETY: the caller's promise (AVX-512 BW); path rows of 32 K + 2 values.
         let mut h = unsafe { RowRegs::<K>::load(&row.prev, row.m) };
+        // SAFETY: as above; `cx` and `sx` hold 32 K values.
         forward_columns(c, s, b, 32 * K, pen, |cx, sx| unsafe { h.step(cx, sx, fresh, pen) });
+        // SAFETY: as above.
         row.m = unsafe { h.store(&mut row.prev) };
     }
-    // SAFETY (all): the caller's promise; nd = 32 K.
+    // SAFETY: the caller's promise; nd = 32 K.
     unsafe {
         match (row.prev.len() - 2) / 32 {
             1 => run::<1>(c, s, b, row, fresh, pen),

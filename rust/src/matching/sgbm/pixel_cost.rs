@@ -4,6 +4,7 @@
 //! `cost[x*nd + d]` is the cost of left column `min_x1 + x` against right column
 //! `min_x1 + x - (min_d + d)`.
 
+use super::cost::PixelCost;
 use ndarray::ArrayView3;
 
 /// The planes of one image row, each `width` bytes, with the BT lower/upper half-sample
@@ -142,22 +143,40 @@ pub struct Geometry {
     pub width1: usize,
 }
 
-/// `cost[x*nd + d]` for row `y` (length `width1 * nd`).
-pub fn pixel_cost_row(
-    left: &ArrayView3<u8>,
-    right: &ArrayView3<u8>,
-    y: usize,
-    geom: &Geometry,
+/// cv2.StereoSGBM's cost: BT differences of the prefiltered (Sobel, capped at `ftz`) and raw
+/// planes of (H, W, channels) uint8 images.
+#[derive(Clone, Copy)]
+pub struct BirchfieldTomasi<'a> {
+    left: ArrayView3<'a, u8>,
+    right: ArrayView3<'a, u8>,
+    geom: Geometry,
     ftz: i32,
-    scratch: &mut PixelCostScratch,
-    cost: &mut [i16],
-) {
-    let (w, nd, cn) = (geom.width, geom.nd, geom.channels);
-    fill_planes(left, y, ftz, false, &mut scratch.left);
-    fill_planes(right, y, ftz, true, &mut scratch.right);
-    // At most 2*cn planes of 255 each: the sums fit int16, so they go straight into `cost`.
-    let cost = &mut cost[..geom.width1 * nd];
-    all_planes(&scratch.left, &scratch.right, w, cn, geom.min_x1, geom.min_d, nd, cost);
+}
+
+impl<'a> BirchfieldTomasi<'a> {
+    /// `left`/`right` have the shape `geom` describes (checked by the caller's setup).
+    pub fn new(left: ArrayView3<'a, u8>, right: ArrayView3<'a, u8>, geom: Geometry, ftz: i32) -> Self {
+        BirchfieldTomasi { left, right, geom, ftz }
+    }
+}
+
+impl PixelCost for BirchfieldTomasi<'_> {
+    type Scratch = PixelCostScratch;
+
+    fn geometry(&self) -> &Geometry {
+        &self.geom
+    }
+
+    #[inline]
+    fn cost_row(&self, y: usize, scratch: &mut PixelCostScratch, cost: &mut [i16]) {
+        let geom = &self.geom;
+        let (w, nd, cn) = (geom.width, geom.nd, geom.channels);
+        fill_planes(&self.left, y, self.ftz, false, &mut scratch.left);
+        fill_planes(&self.right, y, self.ftz, true, &mut scratch.right);
+        // At most 2*cn planes of 255 each: the sums fit int16, so they go straight into `cost`.
+        let cost = &mut cost[..geom.width1 * nd];
+        all_planes(&scratch.left, &scratch.right, w, cn, geom.min_x1, geom.min_d, nd, cost);
+    }
 }
 
 crate::multiversion!(fn all_planes(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, min_x1: usize, min_d: i32, nd: usize, cost: &mut [i16]) => all_planes_body);

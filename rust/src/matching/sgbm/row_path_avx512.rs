@@ -36,8 +36,8 @@ impl<const K: usize> RowRegs<K> {
     #[inline]
     pub unsafe fn load(l: &[i16], m: i16) -> Self {
         assert!(l.len() > 32 * K);
-        // SAFETY: in bounds (asserted); unaligned loads.
         RowRegs {
+            // SAFETY: in bounds (asserted); unaligned loads.
             l: std::array::from_fn(|i| unsafe { _mm512_loadu_si512(l.as_ptr().add(1 + 32 * i).cast()) }),
             m,
         }
@@ -218,6 +218,7 @@ mod tests {
                     }
                     let mut start = vec![0i16; nd + 2];
                     reset_row(&mut start);
+                    // SAFETY: the test returns early without AVX-512 BW; rows of nd = 32 k values.
                     unsafe {
                         macro_rules! run {
                             ($k:literal) => {{

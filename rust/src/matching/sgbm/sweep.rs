@@ -4,6 +4,7 @@
 //! vertical path), so a block waits until the previous row is `reach` columns past it.
 
 use super::block_sum::{BoxSum, HsumScratch};
+use super::cost::PixelCost;
 use super::path::reset_row;
 use super::paths_rows::Block;
 use super::wavefront::{self, SharedRows};
@@ -31,7 +32,7 @@ impl PathRows {
     pub fn new(width1: usize, nd: usize, dirs: usize, reach: usize) -> Result<Self> {
         let cols = width1 + 2 * reach;
         let mut p = PathRows {
-            paths: super::alloc_i16(2 * cols * dirs * (nd + 2), "path rows")?,
+            paths: super::memory::alloc_i16(2 * cols * dirs * (nd + 2), "path rows")?,
             minima: vec![0; 2 * cols * dirs],
             nd,
             dirs,
@@ -121,15 +122,15 @@ pub fn sweep(
 
 /// The cost rows of a top-down wavefront: H rows in a ring of `ring_rows` slots (row k in
 /// slot k % ring_rows), C' rows in `c_rows`, row y in slot `c_slot(y)`.
-pub struct CostWavefront<'r, 'b, F: Fn(usize) -> usize> {
-    pub sums: &'r BoxSum<'b>,
+pub struct CostWavefront<'r, 'b, 'c, C: PixelCost, F: Fn(usize) -> usize> {
+    pub sums: &'r BoxSum<'c, C>,
     pub ring: &'r SharedRows<'b>,
     pub ring_rows: usize,
     pub c_rows: &'r SharedRows<'b>,
     pub c_slot: F,
 }
 
-impl<F: Fn(usize) -> usize> CostWavefront<'_, '_, F> {
+impl<C: PixelCost, F: Fn(usize) -> usize> CostWavefront<'_, '_, '_, C, F> {
     /// C'(y): the H rows only row y needs, then (after row y-1's COST_READY mark) its C' row
     /// from C'(y-1); publishes row y's COST_READY.
     ///
@@ -141,26 +142,34 @@ impl<F: Fn(usize) -> usize> CostWavefront<'_, '_, F> {
     /// Y - T and so (through the marks) every row up to Y - T >= k + SH2 + 1 has its C'
     /// row. Nothing else touches row y's C' slot while it is written.
     #[allow(clippy::mut_from_ref)]
-    pub unsafe fn row(&self, y: usize, scratch: &mut HsumScratch, sync: &wavefront::Progress) -> &mut [i16] {
+    pub unsafe fn row(
+        &self,
+        y: usize,
+        scratch: &mut HsumScratch<C::Scratch>,
+        sync: &wavefront::Progress,
+    ) -> &mut [i16] {
         let n = self.sums.row_len();
         let (ring, ring_rows) = (self.ring, self.ring_rows);
-        // SAFETY (all accesses): the caller's promise above.
         for k in self.sums.new_hsum_rows(y) {
-            self.sums
-                .hsum_row(k, scratch, unsafe { ring.get_mut(k % ring_rows, 0..n) });
+            // SAFETY: the caller's promise above (H slot k % ring_rows is free).
+            let hk = unsafe { ring.get_mut(k % ring_rows, 0..n) };
+            self.sums.hsum_row(k, scratch, hk);
         }
         if y > 0 {
             sync.wait(y - 1, COST_READY);
         }
         let prev: &[i16] = if y > 0 {
+            // SAFETY: the caller's promise above (C'(y-1) is published and not rewritten).
             unsafe { self.c_rows.get((self.c_slot)(y - 1), 0..n) }
         } else {
             &[]
         };
         let prev = Some(prev);
+        // SAFETY: the caller's promise above (row y's C' slot is its own while written).
         let c = unsafe { self.c_rows.get_mut((self.c_slot)(y), 0..n) };
-        self.sums
-            .cost_row(y, prev, |k| unsafe { ring.get(k % ring_rows, 0..n) }, c);
+        // SAFETY: the caller's promise above (the H rows read are not rewritten yet).
+        let hsum = |k: usize| unsafe { ring.get(k % ring_rows, 0..n) };
+        self.sums.cost_row(y, prev, hsum, c);
         sync.publish(y, COST_READY);
         c
     }

@@ -4,14 +4,16 @@
 //! stripes are independent, so they run in parallel with identical results.
 
 use super::block_sum::{BoxRules, BoxSum, CostRows};
+use super::cost::PixelCost;
+use super::memory::{alloc_i16, Workspace};
 use super::path::{reset_row, step, step2, Penalties};
 #[cfg(target_arch = "x86_64")]
 use super::row_path_avx512::{self, RowRegs};
 use super::saturate::{sat_add, wrap16};
+use super::setup::Setup;
 use super::winner::{Decision, RightMap, RowDecider};
-use super::{Setup, Workspace};
 use crate::error::Result;
-use ndarray::{Array2, ArrayView3};
+use ndarray::Array2;
 use rayon::prelude::*;
 use std::sync::Mutex;
 
@@ -32,29 +34,11 @@ pub fn stripes(height: usize, block_size: i32) -> Result<(usize, usize)> {
     Ok((ss, ov as usize))
 }
 
-pub fn run(
-    left: ArrayView3<u8>,
-    right: ArrayView3<u8>,
-    st: &Setup,
-    block_size: i32,
-    ws: &mut Workspace,
-    reserve: usize,
-) -> Result<Array2<i16>> {
+pub fn run<C: PixelCost>(cost: &C, st: &Setup, ws: &mut Workspace, reserve: usize) -> Result<Array2<i16>> {
     let g = st.geom;
     let (h, w) = (g.height, g.width);
-    let (ss, ov) = stripes(h, block_size)?;
-    let sums = |start: usize| {
-        BoxSum::new(
-            left,
-            right,
-            g,
-            st.ftz,
-            (st.sw2, st.sh2),
-            st.p2_init,
-            BoxRules::ThreeWay,
-            start,
-        )
-    };
+    let (ss, ov) = stripes(h, st.block_size)?;
+    let sums = |start: usize| BoxSum::new(cost, (st.sw2, st.sh2), st.p2_init, BoxRules::ThreeWay, start);
     let layout = StripeBuffers::new(&sums(0), g.nd);
     // One buffer per stripe running at once, at least `reserve` long (the speckle filter
     // then finds one idle and large enough for its labels; the part past a stripe's own
@@ -74,7 +58,7 @@ pub fn run(
             let taken = lock(&pool).pop();
             let mut buf = match taken {
                 Some(b) => b,
-                None => super::alloc_i16(len, "MODE_SGBM_3WAY stripe buffers")?,
+                None => alloc_i16(len, "MODE_SGBM_3WAY stripe buffers")?,
             };
             let r = stripe(sums, st, i, ss, ov, own, &layout, &mut buf);
             lock(&pool).push(buf);
@@ -102,7 +86,7 @@ struct StripeBuffers {
 }
 
 impl StripeBuffers {
-    fn new(sums: &BoxSum<'_>, nd: usize) -> Self {
+    fn new<C: PixelCost>(sums: &BoxSum<'_, C>, nd: usize) -> Self {
         let (n, w1) = (sums.row_len(), sums.row_len() / nd.max(1));
         let cost_rows = CostRows::buffer_len(sums);
         // the left paths have a column 0 of no predecessor; the top paths two rows
@@ -120,8 +104,8 @@ impl StripeBuffers {
 /// row `dst_offset + (y - start)`, and takes output row `i * ss + k` from buffer row
 /// `ov + k`; rows that land outside `own` (the overlap) are computed and dropped.
 #[allow(clippy::too_many_arguments)]
-fn stripe<'a>(
-    sums: impl Fn(usize) -> BoxSum<'a>,
+fn stripe<'c, C: PixelCost + 'c>(
+    sums: impl Fn(usize) -> BoxSum<'c, C>,
     st: &Setup,
     i: usize,
     ss: usize,
@@ -280,10 +264,11 @@ unsafe fn row_paths_in_registers<const K: usize>(
     } = b;
     let (nd, pad) = (32 * K, 32 * K + 2);
     let w1 = c.len() / nd;
-    // SAFETY (all): the caller's promise; slices of nd values.
+    // SAFETY: the caller's promise (AVX-512 BW); register set-up only.
     let mut left = unsafe { RowRegs::<K>::start() };
     for x in 0..w1 {
         let cx = &c[x * nd..(x + 1) * nd];
+        // SAFETY: the caller's promise; slices of nd = 32 K values.
         unsafe { left.step_to(cx, &mut hor[(x + 1) * pad + 1..(x + 2) * pad - 1], pen) };
         top_min[x] = step(
             &top_prev[x * pad..(x + 1) * pad],
@@ -294,9 +279,11 @@ unsafe fn row_paths_in_registers<const K: usize>(
             pen,
         );
     }
+    // SAFETY: as for `left`.
     let mut right = unsafe { RowRegs::<K>::start() };
     let mut r = [0i16; 32 * 4];
     for x in (0..w1).rev() {
+        // SAFETY: the caller's promise; slices of nd = 32 K values.
         unsafe { right.step_to(&c[x * nd..(x + 1) * nd], &mut r[..nd], pen) };
         let (l, t) = left_and_top(hor, top, x, nd);
         let sx = &mut s[x * nd..(x + 1) * nd];

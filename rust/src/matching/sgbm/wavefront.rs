@@ -113,6 +113,7 @@ pub struct SharedRows<'a> {
 // is only through the unsafe accessors, whose callers guarantee that no element is
 // written by one thread while another thread reads or writes it.
 unsafe impl Sync for SharedRows<'_> {}
+// SAFETY: as for Sync; the borrow it stands for may move to another thread.
 unsafe impl Send for SharedRows<'_> {}
 
 impl<'a> SharedRows<'a> {
