@@ -159,8 +159,8 @@ def refine_disparity(
 ) -> npt.NDArray[np.float32]: ...
 @final
 class SgbmParams:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
         min_disparity: int,
         num_disparities: int,
@@ -173,12 +173,12 @@ class SgbmParams:
         speckle_window_size: int,
         speckle_range: int,
         mode: int,
-    ) -> None: ...
+    ) -> SgbmParams: ...
 
 @final
 class BmParams:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
         num_disparities: int,
         block_size: int,
@@ -193,4 +193,4 @@ class BmParams:
         disp12_max_diff: int,
         roi1: tuple[int, int, int, int],
         roi2: tuple[int, int, int, int],
-    ) -> None: ...
+    ) -> BmParams: ...
