@@ -15,7 +15,7 @@ RUST_SRC := $(shell find rust -name '*.rs') Cargo.toml Cargo.lock pyproject.toml
 PY_SRC  := $(shell find python -name '*.py' -o -name '*.pyi')
 DEMO_OUT ?= stereors-demo
 
-.PHONY: demo test cargo-test pytest bench setup clean lint lint-python stubtest docs sdist wheel-test gallery
+.PHONY: demo test cargo-test pytest bench setup clean lint lint-python stubtest docs sdist wheel-test gallery lint-rust
 
 demo: $(EXT)
 	$(BIN)/stereors demo -o $(DEMO_OUT)
@@ -47,9 +47,8 @@ pytest: $(EXT)
 wheel-test: $(EXT)
 	$(BIN)/python -m pytest -q tests/test_wheel.py
 
-# Python and Rust gates. The Rust gates (rustfmt, clippy) come as `lint-rust`; the lead joins them:
-#   lint: lint-python lint-rust
-lint: lint-python
+# The gates: Python (ruff, mypy, stubtest) and Rust (rustfmt, clippy -D warnings).
+lint: lint-python lint-rust
 
 PY_LINT_PATHS := python tests bench examples docs
 
@@ -75,6 +74,12 @@ sdist: $(DEPS)
 # The README's gallery: every kind of picture, from the synthetic scenes and the real data.
 gallery: $(EXT)
 	MPLBACKEND=Agg $(BIN)/python docs/gallery/make_gallery.py
+
+# rustfmt, then clippy with warnings as errors on the pure kernels and on the bindings.
+lint-rust: $(DEPS)
+	cargo fmt --check
+	cargo clippy --all-targets -- -D warnings
+	PYO3_PYTHON=$(abspath $(BIN)/python) cargo clippy --all-targets --features python -- -D warnings
 
 bench: $(EXT)
 	$(BIN)/python bench/bench_kernels.py

@@ -117,9 +117,7 @@ class StereoBmMatcher:
         self,
         left: npt.NDArray[np.uint8],
         right: npt.NDArray[np.uint8],
-        params: tuple[int, int, int, int, int, int, int, int, int, int, int],
-        roi1: tuple[int, int, int, int],
-        roi2: tuple[int, int, int, int],
+        params: BmParams,
         row_overflow: bool,
         float_output: bool,
     ) -> tuple[npt.NDArray[np.int16], npt.NDArray[np.float32] | None] | None: ...
@@ -144,17 +142,7 @@ def valid_disparity_roi(
 def stereo_sgbm(
     left: npt.NDArray[np.uint8],
     right: npt.NDArray[np.uint8],
-    min_disparity: int,
-    num_disparities: int,
-    block_size: int,
-    p1: int,
-    p2: int,
-    disp12_max_diff: int,
-    pre_filter_cap: int,
-    uniqueness_ratio: int,
-    speckle_window_size: int,
-    speckle_range: int,
-    mode: int,
+    params: SgbmParams,
     workspace: SgbmWorkspace | None = None,
 ) -> npt.NDArray[np.int16]: ...
 @final
@@ -181,6 +169,8 @@ __all__ = [
     "dense_fill",
     "dense_lr_states",
     "dense_winners",
+    "BmParams",
+    "SgbmParams",
     "SgbmWorkspace",
     "StereoBmMatcher",
     "StereoError",
@@ -243,3 +233,41 @@ def dense_lr_states(
 def dense_fill(
     disparity: npt.NDArray[np.float32], state: npt.NDArray[np.uint8], min_disparity: int
 ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]]: ...
+
+@final
+class SgbmParams:
+    def __new__(
+        cls,
+        *,
+        min_disparity: int,
+        num_disparities: int,
+        block_size: int,
+        p1: int,
+        p2: int,
+        disp12_max_diff: int,
+        pre_filter_cap: int,
+        uniqueness_ratio: int,
+        speckle_window_size: int,
+        speckle_range: int,
+        mode: int,
+    ) -> SgbmParams: ...
+
+@final
+class BmParams:
+    def __new__(
+        cls,
+        *,
+        num_disparities: int,
+        block_size: int,
+        min_disparity: int,
+        prefilter_type: int,
+        prefilter_size: int,
+        prefilter_cap: int,
+        texture_threshold: int,
+        uniqueness_ratio: int,
+        speckle_window_size: int,
+        speckle_range: int,
+        disp12_max_diff: int,
+        roi1: tuple[int, int, int, int],
+        roi2: tuple[int, int, int, int],
+    ) -> BmParams: ...

@@ -24,14 +24,24 @@ pub enum StereoError {
         shape: Vec<usize>,
         expected: String,
     },
-    /// A buffer the call needs cannot be allocated (or its size overflows).
-    AllocationFailed { name: &'static str, bytes: u128 },
+    /// A buffer (or all the buffers of a call) would exceed the memory that can be used.
+    /// `bytes` is what was asked for, `limit` what can be given where it is known.
+    OutOfMemory {
+        bytes: u64,
+        limit: Option<u64>,
+        what: &'static str,
+    },
 }
 
 impl fmt::Display for StereoError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            StereoError::ShapeMismatch { left_name, left, right_name, right } => write!(
+            StereoError::ShapeMismatch {
+                left_name,
+                left,
+                right_name,
+                right,
+            } => write!(
                 f,
                 "{left_name} and {right_name} must have the same shape, got {left:?} and {right:?}"
             ),
@@ -41,8 +51,12 @@ impl fmt::Display for StereoError {
             StereoError::TooSmall { name, shape, expected } => {
                 write!(f, "{name} of shape {shape:?} is too small: {expected}")
             }
-            StereoError::AllocationFailed { name, bytes } => {
-                write!(f, "cannot allocate {name}: {bytes} bytes needed (image or disparity range too large for this machine)")
+            StereoError::OutOfMemory { bytes, limit, what } => {
+                write!(f, "{what}: {} MiB ({bytes} bytes) requested", bytes >> 20)?;
+                match limit {
+                    Some(l) => write!(f, ", more than the {} MiB that can be used", l >> 20),
+                    None => write!(f, ", which could not be allocated"),
+                }
             }
         }
     }

@@ -3,6 +3,8 @@
 
 pub mod block_matching;
 pub mod dense;
+// AVX2 intrinsics behind runtime detection (each block says why it is sound)
+#[allow(unsafe_code)]
 pub mod bm_rows;
 pub mod prefilter;
 pub mod roi;

@@ -45,8 +45,8 @@ pub fn validate_row<C: Copy + Into<i64>>(
     s.best.resize(w, i64::MAX);
     s.d2.clear();
     s.d2.resize(w, inv.clamp(i32::MIN as i64, i32::MAX as i64) as i32);
-    for x in lo..hi {
-        let d = disp[x] as i64;
+    for (x, dx) in disp.iter_mut().enumerate().take(hi).skip(lo) {
+        let d = *dx as i64;
         if d == inv {
             continue;
         }
@@ -59,8 +59,8 @@ pub fn validate_row<C: Copy + Into<i64>>(
             }
         }
     }
-    for x in lo..hi {
-        let d = disp[x] as i64;
+    for (x, dx) in disp.iter_mut().enumerate().take(hi).skip(lo) {
+        let d = *dx as i64;
         if d == inv {
             continue;
         }
@@ -71,7 +71,7 @@ pub fn validate_row<C: Copy + Into<i64>>(
             }
         };
         if mismatched(x as i64 - (d >> 4)) && mismatched(x as i64 - ((d + 15) >> 4)) {
-            disp[x] = inv as i16;
+            *dx = inv as i16;
         }
     }
 }
@@ -100,7 +100,14 @@ pub fn validate_disparity<C: Copy + Into<i64>>(
         drow.extend(d.iter().copied());
         crow.clear();
         crow.extend(c.iter().copied());
-        validate_row(&mut drow, &crow, min_disparity, num_disparities, disp12_max_diff, &mut s);
+        validate_row(
+            &mut drow,
+            &crow,
+            min_disparity,
+            num_disparities,
+            disp12_max_diff,
+            &mut s,
+        );
         d.iter_mut().zip(&drow).for_each(|(a, &b)| *a = b);
     }
     Ok(())
@@ -134,6 +141,13 @@ mod tests {
         let c = arr2(&[[0i16; 4]]);
         assert!(validate_disparity(d.view_mut(), c.view(), 0, 0, 1).is_err());
         // Huge parameters are no panic.
-        validate_disparity(d.view_mut(), c.view(), i32::MIN as i64, i32::MAX as i64, i32::MAX as i64).unwrap();
+        validate_disparity(
+            d.view_mut(),
+            c.view(),
+            i32::MIN as i64,
+            i32::MAX as i64,
+            i32::MAX as i64,
+        )
+        .unwrap();
     }
 }

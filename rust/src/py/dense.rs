@@ -79,10 +79,7 @@ fn dense_disparity<'py>(
 }
 
 #[pyfunction]
-fn dense_census<'py>(
-    py: Python<'py>,
-    image: PyReadonlyArray2<'py, u8>,
-) -> Bound<'py, PyArray2<u64>> {
+fn dense_census<'py>(py: Python<'py>, image: PyReadonlyArray2<'py, u8>) -> Bound<'py, PyArray2<u64>> {
     let v = image.as_array();
     py.detach(|| kernels::census_transform(v)).into_pyarray(py)
 }
@@ -135,9 +132,7 @@ fn dense_winners<'py>(
     min_disparity: i32,
 ) -> PyResult<WinnerArrays<'py>> {
     let s = aggregated.as_array();
-    let (b, sub, r, right) = py
-        .detach(|| kernels::winners(s, min_disparity))
-        .map_err(to_py)?;
+    let (b, sub, r, right) = py.detach(|| kernels::winners(s, min_disparity)).map_err(to_py)?;
     Ok((
         b.into_pyarray(py),
         sub.into_pyarray(py),
@@ -162,17 +157,18 @@ fn dense_lr_states<'py>(
     Ok(out.into_pyarray(py))
 }
 
+/// A filled disparity map and the mask of the pixels that were filled.
+type Filled<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<bool>>);
+
 #[pyfunction]
 fn dense_fill<'py>(
     py: Python<'py>,
     disparity: PyReadonlyArray2<'py, f32>,
     state: PyReadonlyArray2<'py, u8>,
     min_disparity: i32,
-) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<bool>>)> {
+) -> PyResult<Filled<'py>> {
     let (d, s) = (disparity.as_array(), state.as_array());
-    let (out, filled) = py
-        .detach(|| kernels::fill_holes(d, s, min_disparity))
-        .map_err(to_py)?;
+    let (out, filled) = py.detach(|| kernels::fill_holes(d, s, min_disparity)).map_err(to_py)?;
     Ok((out.into_pyarray(py), filled.into_pyarray(py)))
 }
 

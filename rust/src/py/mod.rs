@@ -3,16 +3,17 @@
 //! python/stereors/); dtype dispatch goes through the small enums below.
 
 use crate::error::StereoError as KernelError;
-use crate::{matching::block_matching, mapping::depth, mapping::edges, mapping::grid, mapping::occupancy};
+use crate::{mapping::depth, mapping::edges, mapping::grid, mapping::occupancy, matching::block_matching};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 mod dense;
-mod refine;
 mod maps;
-mod synthetic;
+mod params;
+mod refine;
 mod sgbm;
 mod stereo_bm;
+mod synthetic;
 
 // The Python class (stereors.errors.StereoError, a ValueError and a cv2.error) so that
 // kernels and Python code raise one type, which pickles as `stereors.StereoError`.
@@ -44,9 +45,9 @@ enum Disparity<'py> {
     I32(PyReadonlyArray2<'py, i32>),
 }
 
-/// A float image for grid reductions.
+/// A float image for grid reductions (the one float dispatch enum of the bindings).
 #[derive(FromPyObject)]
-enum FloatImage<'py> {
+pub(crate) enum FloatImage<'py> {
     F32(PyReadonlyArray2<'py, f32>),
     F64(PyReadonlyArray2<'py, f64>),
 }
@@ -63,8 +64,15 @@ fn sad_disparity<'py>(
     subpixel: bool,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let (l, r) = (left.as_array(), right.as_array());
-    let params = block_matching::SadParams { num_disparities, block_size, min_disparity, subpixel };
-    let out = py.detach(|| block_matching::sad_disparity(l, r, params)).map_err(to_py)?;
+    let params = block_matching::SadParams {
+        num_disparities,
+        block_size,
+        min_disparity,
+        subpixel,
+    };
+    let out = py
+        .detach(|| block_matching::sad_disparity(l, r, params))
+        .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -79,8 +87,10 @@ fn disparity_to_depth<'py>(
     invalid: f32,
     doffs: f64,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| depth::disparity_to_depth(v, focal_px, baseline, scale, invalid, doffs))
-        .map_err(to_py)?;
+    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| {
+        depth::disparity_to_depth(v, focal_px, baseline, scale, invalid, doffs)
+    })
+    .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -92,8 +102,10 @@ fn reproject_image_to_3d<'py>(
     q: [[f64; 4]; 4],
     handle_missing_values: bool,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| depth::reproject_to_3d(v, &q, handle_missing_values))
-        .map_err(to_py)?;
+    let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| {
+        depth::reproject_to_3d(v, &q, handle_missing_values)
+    })
+    .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -141,8 +153,10 @@ fn grid_reduce<'py>(
             )))
         }
     };
-    let out = detach_on_view!(py, &values, FloatImage { F32, F64 }, |v| grid::grid_reduce(v, rows, cols, how))
-        .map_err(to_py)?;
+    let out = detach_on_view!(py, &values, FloatImage { F32, F64 }, |v| grid::grid_reduce(
+        v, rows, cols, how
+    ))
+    .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -156,7 +170,10 @@ fn fuse_occupancy<'py>(
     free_thresh: f64,
 ) -> PyResult<Bound<'py, PyArray2<i8>>> {
     let (l, c) = (lidar.as_array(), camera.as_array());
-    let t = occupancy::Thresholds { occupied: occupied_thresh, free: free_thresh };
+    let t = occupancy::Thresholds {
+        occupied: occupied_thresh,
+        free: free_thresh,
+    };
     let out = py.detach(|| occupancy::fuse_occupancy(l, c, t)).map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
@@ -174,6 +191,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     synthetic::register(m)?;
     maps::register(m)?;
     sgbm::register(m)?;
+    params::register(m)?;
     refine::register(m)?;
     dense::register(m)?;
     stereo_bm::register(m)?;

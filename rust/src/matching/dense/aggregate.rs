@@ -148,9 +148,7 @@ pub fn aggregate<C: CostRows>(
     // Horizontal paths: rows are independent. 64-row stripes: a handful per thread.
     let stripe = 64usize;
     let n_stripes = h.div_ceil(stripe);
-    scratch
-        .rows
-        .resize_with(n_stripes, HorizontalScratch::default);
+    scratch.rows.resize_with(n_stripes, HorizontalScratch::default);
     s.par_chunks_mut(stripe * row_len)
         .zip(scratch.rows.par_iter_mut())
         .enumerate()
@@ -186,11 +184,7 @@ pub fn aggregate<C: CostRows>(
             let yp = if down { y.wrapping_sub(1) } else { y + 1 };
             let first = k == 0;
             let g = &guide[y * w..(y + 1) * w];
-            let gp = if first {
-                g
-            } else {
-                &guide[yp * w..(yp + 1) * w]
-            };
+            let gp = if first { g } else { &guide[yp * w..(yp + 1) * w] };
             let (prev, prev_min) = (&scratch.prev, &scratch.prev_min);
             let srow = &mut s[y * row_len..(y + 1) * row_len];
             srow.par_chunks_mut(CHUNK_PX * nd)
@@ -343,11 +337,7 @@ fn vertical_chunk_body(
         // One pass over S for all the pixel's paths.
         let px = &cur[i * block..(i + 1) * block];
         if nv == 3 {
-            let (a, b, c) = (
-                &px[1..nd + 1],
-                &px[nd + 3..2 * nd + 3],
-                &px[2 * nd + 5..3 * nd + 5],
-            );
+            let (a, b, c) = (&px[1..nd + 1], &px[nd + 3..2 * nd + 3], &px[2 * nd + 5..3 * nd + 5]);
             for d in 0..nd {
                 sv[d] += a[d] + b[d] + c[d];
             }

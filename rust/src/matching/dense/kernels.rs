@@ -22,12 +22,7 @@ pub fn census_transform(img: ArrayView2<u8>) -> Array2<u64> {
 }
 
 /// Census matching costs, (H, W, nd) u8.
-pub fn census_costs(
-    left: ArrayView2<u8>,
-    right: ArrayView2<u8>,
-    nd: usize,
-    min_disparity: i32,
-) -> Result<Array3<u8>> {
+pub fn census_costs(left: ArrayView2<u8>, right: ArrayView2<u8>, nd: usize, min_disparity: i32) -> Result<Array3<u8>> {
     same_shape("left", left.dim(), "right", right.dim())?;
     if nd == 0 || nd > 1024 {
         return Err(StereoError::InvalidParameter {
@@ -42,14 +37,7 @@ pub fn census_costs(
     for y in 0..h {
         let l: Vec<u64> = cl.row(y).iter().copied().collect();
         let r: Vec<u64> = cr.row(y).iter().rev().copied().collect();
-        census::census_cost_row(
-            &l,
-            &r,
-            0,
-            nd,
-            min_disparity,
-            &mut out[y * w * nd..(y + 1) * w * nd],
-        );
+        census::census_cost_row(&l, &r, 0, nd, min_disparity, &mut out[y * w * nd..(y + 1) * w * nd]);
     }
     Array3::from_shape_vec((h, w, nd), out).map_err(|_| StereoError::TooSmall {
         name: "left",
@@ -95,17 +83,7 @@ pub fn aggregate_costs(
         costs: &c,
         row_len: w * nd,
     };
-    aggregate::aggregate(
-        &vol,
-        &g,
-        h,
-        w,
-        nd,
-        paths,
-        pen,
-        &mut s,
-        &mut AggregateScratch::default(),
-    );
+    aggregate::aggregate(&vol, &g, h, w, nd, paths, pen, &mut s, &mut AggregateScratch::default());
     Array3::from_shape_vec((h, w, nd), s).map_err(|_| StereoError::TooSmall {
         name: "costs",
         shape: vec![h, w, nd],

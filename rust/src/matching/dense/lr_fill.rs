@@ -27,14 +27,7 @@ pub const MEDIAN_REACH: usize = 48;
 /// in disparity indices, `nd` the number of indices. A winner at the largest index that
 /// reaches inside the right image, where that is not the end of the range, is an occlusion
 /// by the image border: the true match may lie outside the right image.
-pub fn check_row(
-    best: &[i16],
-    right: &[i16],
-    nd: usize,
-    min_disparity: i32,
-    tolerance: i32,
-    state: &mut [u8],
-) {
+pub fn check_row(best: &[i16], right: &[i16], nd: usize, min_disparity: i32, tolerance: i32, state: &mut [u8]) {
     let w = best.len();
     for (x, st) in state.iter_mut().enumerate() {
         let b = best[x];
@@ -125,16 +118,7 @@ fn background(a: f32, b: f32) -> f32 {
 }
 
 fn median8(disp: &[f32], state: &[u8], h: usize, w: usize, x: usize, y: usize) -> f32 {
-    const DIRS: [(isize, isize); 8] = [
-        (-1, 0),
-        (1, 0),
-        (0, -1),
-        (0, 1),
-        (-1, -1),
-        (1, -1),
-        (-1, 1),
-        (1, 1),
-    ];
+    const DIRS: [(isize, isize); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)];
     let mut found = [0f32; 8];
     let mut n = 0;
     for (dx, dy) in DIRS {

@@ -55,13 +55,7 @@ pub struct DenseScratch {
 }
 
 fn check(p: &DenseParams) -> Result<()> {
-    let bad = |name, value: String, expected| {
-        Err(StereoError::InvalidParameter {
-            name,
-            value,
-            expected,
-        })
-    };
+    let bad = |name, value: String, expected| Err(StereoError::InvalidParameter { name, value, expected });
     if p.num_disparities == 0 || p.num_disparities > 1024 {
         return bad(
             "num_disparities",
@@ -87,25 +81,13 @@ fn check(p: &DenseParams) -> Result<()> {
         return bad("p2", pen.p2.to_string(), "an integer from p1 to 3000");
     }
     if !(pen.edge_scale.is_finite() && pen.edge_scale >= 0.0) {
-        return bad(
-            "edge_scale",
-            pen.edge_scale.to_string(),
-            "a finite number >= 0",
-        );
+        return bad("edge_scale", pen.edge_scale.to_string(), "a finite number >= 0");
     }
     if p.lr_tolerance < 0 {
-        return bad(
-            "lr_tolerance",
-            p.lr_tolerance.to_string(),
-            "an integer >= 0",
-        );
+        return bad("lr_tolerance", p.lr_tolerance.to_string(), "an integer >= 0");
     }
     if !(p.smooth_lambda.is_finite() && p.smooth_lambda >= 0.0) {
-        return bad(
-            "smooth_lambda",
-            p.smooth_lambda.to_string(),
-            "a finite number >= 0",
-        );
+        return bad("smooth_lambda", p.smooth_lambda.to_string(), "a finite number >= 0");
     }
     Ok(())
 }
@@ -114,8 +96,11 @@ fn check(p: &DenseParams) -> Result<()> {
 fn try_resize<T: Clone>(v: &mut Vec<T>, len: usize, fill: T, name: &'static str) -> Result<()> {
     let bytes = len as u128 * std::mem::size_of::<T>() as u128;
     v.clear();
-    v.try_reserve_exact(len)
-        .map_err(|_| StereoError::AllocationFailed { name, bytes })?;
+    v.try_reserve_exact(len).map_err(|_| StereoError::OutOfMemory {
+        bytes: u64::try_from(bytes).unwrap_or(u64::MAX),
+        limit: None,
+        what: name,
+    })?;
     v.resize(len, fill);
     Ok(())
 }
@@ -146,9 +131,10 @@ pub fn dense_disparity(
     let nd = p.num_disparities;
     let cells = h.checked_mul(w).and_then(|n| n.checked_mul(nd));
     let Some(cells) = cells.filter(|&c| c <= isize::MAX as usize / 2) else {
-        return Err(StereoError::AllocationFailed {
-            name: "the cost volumes",
-            bytes: volume_bytes(h, w, nd),
+        return Err(StereoError::OutOfMemory {
+            bytes: u64::try_from(volume_bytes(h, w, nd)).unwrap_or(u64::MAX),
+            limit: None,
+            what: "the cost volumes",
         });
     };
     let l = left.as_standard_layout();
@@ -162,20 +148,16 @@ pub fn dense_disparity(
         try_resize(&mut cl, h * w, 0u64, "the census of the left image")?;
         try_resize(&mut cr, h * w, 0u64, "the census of the right image")?;
         census_both(l, r, h, w, &mut cl, &mut cr);
-        scratch
-            .costs
-            .par_chunks_mut(w * nd)
-            .enumerate()
-            .for_each(|(y, row)| {
-                census::census_cost_row(
-                    &cl[y * w..(y + 1) * w],
-                    &cr[y * w..(y + 1) * w],
-                    0,
-                    nd,
-                    p.min_disparity,
-                    row,
-                );
-            });
+        scratch.costs.par_chunks_mut(w * nd).enumerate().for_each(|(y, row)| {
+            census::census_cost_row(
+                &cl[y * w..(y + 1) * w],
+                &cr[y * w..(y + 1) * w],
+                0,
+                nd,
+                p.min_disparity,
+                row,
+            );
+        });
     }
     let costs = CostVolume {
         costs: &scratch.costs,
@@ -208,11 +190,7 @@ pub fn dense_disparity(
         .enumerate()
         .for_each(|(i, (wc, rc))| {
             let mut keys = vec![0u32; w];
-            for (k, (wr, rr)) in wc
-                .chunks_exact_mut(w)
-                .zip(rc.chunks_exact_mut(w))
-                .enumerate()
-            {
+            for (k, (wr, rr)) in wc.chunks_exact_mut(w).zip(rc.chunks_exact_mut(w)).enumerate() {
                 let y = i * ROWS + k;
                 winner::winners_row(
                     &scratch.s[y * w * nd..(y + 1) * w * nd],
@@ -236,10 +214,7 @@ pub fn dense_disparity(
             st,
         );
     });
-    let matched: Vec<f32> = wins
-        .iter()
-        .map(|m| m.subpixel + p.min_disparity as f32)
-        .collect();
+    let matched: Vec<f32> = wins.iter().map(|m| m.subpixel + p.min_disparity as f32).collect();
     let mut disparity = Array2::<f32>::from_elem((h, w), f32::NAN);
     let mut filled = Array2::<bool>::from_elem((h, w), false);
     {
@@ -280,24 +255,18 @@ fn census_both(l: &[u8], r: &[u8], h: usize, w: usize, cl: &mut [u64], cr_rev: &
         .for_each_init(census::CensusScratch::default, |sc, (y, out)| {
             census::census_row(l, h, w, y, sc, out)
         });
-    cr_rev.par_chunks_mut(w).enumerate().for_each_init(
-        census::CensusScratch::default,
-        |sc, (y, out)| {
+    cr_rev
+        .par_chunks_mut(w)
+        .enumerate()
+        .for_each_init(census::CensusScratch::default, |sc, (y, out)| {
             census::census_row(r, h, w, y, sc, out);
             out.reverse();
-        },
-    );
+        });
 }
 
 /// Confidence: the peak ratio, halved when the two views disagree by a pixel, scaled by
 /// FILLED_CONFIDENCE on filled pixels, 0 where there is no value.
-fn confidence_map(
-    wins: &[Winner],
-    state: &[u8],
-    filled: &[bool],
-    h: usize,
-    w: usize,
-) -> Array2<f32> {
+fn confidence_map(wins: &[Winner], state: &[u8], filled: &[bool], h: usize, w: usize) -> Array2<f32> {
     let c: Vec<f32> = (0..h * w)
         .map(|i| {
             let ratio = wins[i].ratio.clamp(0.0, 1.0);
@@ -315,12 +284,7 @@ fn confidence_map(
 
 /// Edge-aware smoothing of the filled pixels: a WLS pass (Min et al. 2014) guided by the left
 /// image in which matched pixels keep their values and filled ones take the smoothed field.
-fn smooth_filled(
-    d: Array2<f32>,
-    filled: &Array2<bool>,
-    guide: ArrayView2<u8>,
-    lambda: f64,
-) -> Result<Array2<f32>> {
+fn smooth_filled(d: Array2<f32>, filled: &Array2<bool>, guide: ArrayView2<u8>, lambda: f64) -> Result<Array2<f32>> {
     let source = ndarray::Zip::from(&d)
         .and(filled)
         .map_collect(|&v, &f| if f { f32::NAN } else { v });

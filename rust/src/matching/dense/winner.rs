@@ -31,28 +31,14 @@ pub fn reachable(x: usize, w: usize, nd: usize, min_disparity: i32) -> (usize, u
 
 /// Left winners of one row (`s` is w * nd) into `out` (w), right winners into `right` (w,
 /// NONE where no left pixel reaches). `keys` is w u32 of scratch.
-pub fn winners_row(
-    s: &[u16],
-    nd: usize,
-    min_disparity: i32,
-    out: &mut [Winner],
-    right: &mut [i16],
-    keys: &mut [u32],
-) {
+pub fn winners_row(s: &[u16], nd: usize, min_disparity: i32, out: &mut [Winner], right: &mut [i16], keys: &mut [u32]) {
     winners_row_simd(s, nd, min_disparity, out, right, keys)
 }
 
 crate::multiversion!(fn winners_row_simd(s: &[u16], nd: usize, min_disparity: i32, out: &mut [Winner], right: &mut [i16], keys: &mut [u32]) => winners_row_body);
 
 #[inline(always)]
-fn winners_row_body(
-    s: &[u16],
-    nd: usize,
-    min_disparity: i32,
-    out: &mut [Winner],
-    right: &mut [i16],
-    keys: &mut [u32],
-) {
+fn winners_row_body(s: &[u16], nd: usize, min_disparity: i32, out: &mut [Winner], right: &mut [i16], keys: &mut [u32]) {
     let w = out.len();
     keys.iter_mut().for_each(|k| *k = u32::MAX);
     for (x, o) in out.iter_mut().enumerate() {
@@ -72,11 +58,7 @@ fn winners_row_body(
     }
     for (xr, r) in right.iter_mut().enumerate() {
         let k = keys[w - 1 - xr];
-        *r = if k == u32::MAX {
-            NONE
-        } else {
-            (k & 0xFFFF) as i16
-        };
+        *r = if k == u32::MAX { NONE } else { (k & 0xFFFF) as i16 };
     }
 }
 
@@ -150,7 +132,7 @@ mod tests {
             let mut right = vec![0i16; w];
             let mut keys = vec![0u32; w];
             winners_row(&s, nd, dmin, &mut out, &mut right, &mut keys);
-            for xr in 0..w {
+            for (xr, &got) in right.iter().enumerate() {
                 let mut want: Option<(u16, usize)> = None;
                 for d in 0..nd {
                     let x = xr as i32 + dmin + d as i32;
@@ -161,11 +143,7 @@ mod tests {
                         }
                     }
                 }
-                assert_eq!(
-                    right[xr],
-                    want.map_or(NONE, |(_, d)| d as i16),
-                    "xr {xr} dmin {dmin}"
-                );
+                assert_eq!(got, want.map_or(NONE, |(_, d)| d as i16), "xr {xr} dmin {dmin}");
             }
         }
     }

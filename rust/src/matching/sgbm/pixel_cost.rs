@@ -4,6 +4,7 @@
 //! `cost[x*nd + d]` is the cost of left column `min_x1 + x` against right column
 //! `min_x1 + x - (min_d + d)`.
 
+use super::cost::PixelCost;
 use ndarray::ArrayView3;
 
 /// The planes of one image row, each `width` bytes, with the BT lower/upper half-sample
@@ -57,14 +58,28 @@ fn planes_row_body(rc: &[u8], rn: &[u8], rs: &[u8], cn: usize, ftz: i32, reverse
             if cn == 1 {
                 // equal-length slices: one vector loop
                 let n = w - 2;
-                let (c2, c0, n2, n0, s2, s0) = (&rc[2..n + 2], &rc[..n], &rn[2..n + 2], &rn[..n], &rs[2..n + 2], &rs[..n]);
+                let (c2, c0, n2, n0, s2, s0) = (
+                    &rc[2..n + 2],
+                    &rc[..n],
+                    &rn[2..n + 2],
+                    &rn[..n],
+                    &rs[2..n + 2],
+                    &rs[..n],
+                );
                 for (i, o) in sobel[..n].iter_mut().enumerate() {
                     *o = put(g([c2[i], c0[i], n2[i], n0[i], s2[i], s0[i]].map(|v| v as i16)));
                 }
             } else {
                 for (i, o) in sobel.iter_mut().enumerate() {
                     let x = i + 1;
-                    *o = put(g([at(rc, x + 1), at(rc, x - 1), at(rn, x + 1), at(rn, x - 1), at(rs, x + 1), at(rs, x - 1)]));
+                    *o = put(g([
+                        at(rc, x + 1),
+                        at(rc, x - 1),
+                        at(rn, x + 1),
+                        at(rn, x - 1),
+                        at(rs, x + 1),
+                        at(rs, x - 1),
+                    ]));
                 }
             }
             let raw = &mut out.value[(cn + c) * w..(cn + c + 1) * w];
@@ -128,22 +143,40 @@ pub struct Geometry {
     pub width1: usize,
 }
 
-/// `cost[x*nd + d]` for row `y` (length `width1 * nd`).
-pub fn pixel_cost_row(
-    left: &ArrayView3<u8>,
-    right: &ArrayView3<u8>,
-    y: usize,
-    geom: &Geometry,
+/// cv2.StereoSGBM's cost: BT differences of the prefiltered (Sobel, capped at `ftz`) and raw
+/// planes of (H, W, channels) uint8 images.
+#[derive(Clone, Copy)]
+pub struct BirchfieldTomasi<'a> {
+    left: ArrayView3<'a, u8>,
+    right: ArrayView3<'a, u8>,
+    geom: Geometry,
     ftz: i32,
-    scratch: &mut PixelCostScratch,
-    cost: &mut [i16],
-) {
-    let (w, nd, cn) = (geom.width, geom.nd, geom.channels);
-    fill_planes(left, y, ftz, false, &mut scratch.left);
-    fill_planes(right, y, ftz, true, &mut scratch.right);
-    // At most 2*cn planes of 255 each: the sums fit int16, so they go straight into `cost`.
-    let cost = &mut cost[..geom.width1 * nd];
-    all_planes(&scratch.left, &scratch.right, w, cn, geom.min_x1, geom.min_d, nd, cost);
+}
+
+impl<'a> BirchfieldTomasi<'a> {
+    /// `left`/`right` have the shape `geom` describes (checked by the caller's setup).
+    pub fn new(left: ArrayView3<'a, u8>, right: ArrayView3<'a, u8>, geom: Geometry, ftz: i32) -> Self {
+        BirchfieldTomasi { left, right, geom, ftz }
+    }
+}
+
+impl PixelCost for BirchfieldTomasi<'_> {
+    type Scratch = PixelCostScratch;
+
+    fn geometry(&self) -> &Geometry {
+        &self.geom
+    }
+
+    #[inline]
+    fn cost_row(&self, y: usize, scratch: &mut PixelCostScratch, cost: &mut [i16]) {
+        let geom = &self.geom;
+        let (w, nd, cn) = (geom.width, geom.nd, geom.channels);
+        fill_planes(&self.left, y, self.ftz, false, &mut scratch.left);
+        fill_planes(&self.right, y, self.ftz, true, &mut scratch.right);
+        // At most 2*cn planes of 255 each: the sums fit int16, so they go straight into `cost`.
+        let cost = &mut cost[..geom.width1 * nd];
+        all_planes(&scratch.left, &scratch.right, w, cn, geom.min_x1, geom.min_d, nd, cost);
+    }
 }
 
 crate::multiversion!(fn all_planes(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, min_x1: usize, min_d: i32, nd: usize, cost: &mut [i16]) => all_planes_body);
@@ -152,7 +185,16 @@ crate::multiversion!(fn all_planes(left: &RowPlanes, right: &RowPlanes, w: usize
 /// once per column in fixed chunks of disparities.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn all_planes_body(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, min_x1: usize, min_d: i32, nd: usize, cost: &mut [i16]) {
+fn all_planes_body(
+    left: &RowPlanes,
+    right: &RowPlanes,
+    w: usize,
+    cn: usize,
+    min_x1: usize,
+    min_d: i32,
+    nd: usize,
+    cost: &mut [i16],
+) {
     for (x, out) in cost.chunks_exact_mut(nd).enumerate() {
         let xi = min_x1 + x;
         // Reversed right column of disparity min_d: w-1-(xi-min_d); in range because
@@ -182,7 +224,15 @@ fn all_planes_body(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, min
 /// L consecutive disparities of one column: sum over planes of BT's
 /// min(max(u - v_hi, v_lo - u), max(v - u_hi, u_lo - v)), saturating at 0 (u8).
 #[inline(always)]
-fn bt_chunk<const L: usize>(left: &RowPlanes, right: &RowPlanes, w: usize, cn: usize, xi: usize, j: usize, out: &mut [i16]) {
+fn bt_chunk<const L: usize>(
+    left: &RowPlanes,
+    right: &RowPlanes,
+    w: usize,
+    cn: usize,
+    xi: usize,
+    j: usize,
+    out: &mut [i16],
+) {
     let mut acc = [0i16; L];
     for p in 0..2 * cn {
         let shift = if p < cn { 0 } else { 2 };

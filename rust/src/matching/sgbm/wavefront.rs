@@ -113,6 +113,7 @@ pub struct SharedRows<'a> {
 // is only through the unsafe accessors, whose callers guarantee that no element is
 // written by one thread while another thread reads or writes it.
 unsafe impl Sync for SharedRows<'_> {}
+// SAFETY: as for Sync; the borrow it stands for may move to another thread.
 unsafe impl Send for SharedRows<'_> {}
 
 impl<'a> SharedRows<'a> {
@@ -140,9 +141,7 @@ impl<'a> SharedRows<'a> {
     pub unsafe fn get(&self, row: usize, range: std::ops::Range<usize>) -> &[i16] {
         self.check(row, &range);
         // SAFETY: in bounds (checked); no concurrent writer (the caller's promise).
-        unsafe {
-            std::slice::from_raw_parts(self.ptr.add(row * self.row_len + range.start), range.len())
-        }
+        unsafe { std::slice::from_raw_parts(self.ptr.add(row * self.row_len + range.start), range.len()) }
     }
 
     /// Elements `range` of row `row`, to write.
@@ -153,12 +152,7 @@ impl<'a> SharedRows<'a> {
     pub unsafe fn get_mut(&self, row: usize, range: std::ops::Range<usize>) -> &mut [i16] {
         self.check(row, &range);
         // SAFETY: in bounds (checked); exclusive for its lifetime (the caller's promise).
-        unsafe {
-            std::slice::from_raw_parts_mut(
-                self.ptr.add(row * self.row_len + range.start),
-                range.len(),
-            )
-        }
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(row * self.row_len + range.start), range.len()) }
     }
 }
 
