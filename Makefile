@@ -1,8 +1,8 @@
 # Fresh machine to running demo or full test suite in one command each:
 #   make demo   - virtual environment, dependencies, release build of the extension, `stereors demo`
-#   make test   - the same set-up, then `cargo test` and `pytest` (which also builds the release
-#                 wheel, installs it in a fresh venv outside the repo and runs it: tests/test_wheel.py)
-#   make lint   - the Python gates: ruff (lint + format check), mypy, stubtest of _core.pyi
+#   make test   - the same set-up, then `make lint`, `cargo test` and `pytest` (which also builds the
+#                 release wheel, installs it in a fresh venv outside the repo and runs it: tests/test_wheel.py)
+#   make lint   - the gates: ruff (lint + format check), mypy, stubtest of _core.pyi; rustfmt, clippy -D warnings
 #   make docs   - the API reference from the numpydoc docstrings into docs/api/ (not committed)
 # Each step is a file target, so a second run only redoes what changed.
 
@@ -20,7 +20,7 @@ DEMO_OUT ?= stereors-demo
 demo: $(EXT)
 	$(BIN)/stereors demo -o $(DEMO_OUT)
 
-test: cargo-test pytest
+test: lint cargo-test pytest
 
 setup: $(EXT)
 

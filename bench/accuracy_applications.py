@@ -20,8 +20,8 @@ import numpy as np
 from stereors import synthetic
 from stereors.measure.gap import measure_gap
 from stereors.measure.objects import measure_objects
-from stereors.synthetic import Disc, Material, Plane, Rectangle, Scene, SceneObject, StereoCamera, render_stereo
 from stereors.measure.terrain import TerrainMapper
+from stereors.synthetic import Disc, Material, Plane, Rectangle, Scene, SceneObject, StereoCamera, render_stereo
 
 
 def gap(seeds: int) -> None:
@@ -37,9 +37,11 @@ def gap(seeds: int) -> None:
                     if m.found:
                         errs.append(m.width - w)
         e = np.abs(errs) * 100
-        print(f"gap (subpixel={subpixel}): {len(found)} frames, edge found {100 * np.mean(found):.1f} %, "
-              f"class correct {100 * np.mean(correct):.1f} %, |width error| median {np.median(e):.2f} cm, "
-              f"max {e.max():.2f} cm, within 2 cm {100 * np.mean(e <= 2):.1f} %")
+        print(
+            f"gap (subpixel={subpixel}): {len(found)} frames, edge found {100 * np.mean(found):.1f} %, "
+            f"class correct {100 * np.mean(correct):.1f} %, |width error| median {np.median(e):.2f} cm, "
+            f"max {e.max():.2f} cm, within 2 cm {100 * np.mean(e <= 2):.1f} %"
+        )
 
 
 def objects(seeds: int) -> None:
@@ -48,19 +50,31 @@ def objects(seeds: int) -> None:
     for s in range(seeds):
         f = synthetic.blobs(seed=s, noise=1.5 * s)
         truth = sorted((b["depth"], 2 * b["size"] if b["shape"] == "disc" else b["size"]) for b in f.truth["blobs"])
-        near = render_stereo(Scene((
-            SceneObject("wall", (Plane((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0), dark),), "wall"),
-            SceneObject("disc", (Disc((0.3, 0.03, 0.3), (-1.0, 0.0, 0.0), 0.02, glow),), "blob"),
-            SceneObject("square", (Rectangle((0.5, -0.08, 0.25), (-1.0, 0.0, 0.0), 0.05, 0.05, material=glow),), "blob"),
-        ), ambient=1.0), StereoCamera(synthetic.seed000_rig(), camera_height=0.3), seed=s, noise=1.0 * s)
+        near = render_stereo(
+            Scene(
+                (
+                    SceneObject("wall", (Plane((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0), dark),), "wall"),
+                    SceneObject("disc", (Disc((0.3, 0.03, 0.3), (-1.0, 0.0, 0.0), 0.02, glow),), "blob"),
+                    SceneObject(
+                        "square", (Rectangle((0.5, -0.08, 0.25), (-1.0, 0.0, 0.0), 0.05, 0.05, material=glow),), "blob"
+                    ),
+                ),
+                ambient=1.0,
+            ),
+            StereoCamera(synthetic.seed000_rig(), camera_height=0.3),
+            seed=s,
+            noise=1.0 * s,
+        )
         for frame, t in ((f, truth), (near, [(0.3, 0.04), (0.5, 0.05)])):
             res = measure_objects(frame.left, frame.right, frame.rig)
             assert len(res) == len(t), res.reason
-            for o, (z, size) in zip(res, t):
+            for o, (z, size) in zip(res, t, strict=False):
                 dz.append(abs(o.distance / z - 1) * 100)
                 ds += [abs(o.width / size - 1) * 100, abs(o.height / size - 1) * 100]
-    print(f"objects: {len(dz)} objects 0.3-2 m, |distance error| max {max(dz):.2f} % (median {np.median(dz):.3f} %), "
-          f"|size error| max {max(ds):.2f} % (median {np.median(ds):.3f} %)")
+    print(
+        f"objects: {len(dz)} objects 0.3-2 m, |distance error| max {max(dz):.2f} % (median {np.median(dz):.3f} %), "
+        f"|size error| max {max(ds):.2f} % (median {np.median(ds):.3f} %)"
+    )
 
 
 def terrain() -> None:
@@ -68,16 +82,19 @@ def terrain() -> None:
     views = synthetic.turret_sweep(angles, seed=2)
     solid = [o for o in views[0].scene.objects if o.kind != "floor"]
     for subpixel in (True, False):
-        m = TerrainMapper(views[0].rig, turret_offset=(0.0, 0.0, 0.3), pitch=math.radians(3), min_range=0.5,
-                          subpixel=subpixel)
+        m = TerrainMapper(
+            views[0].rig, turret_offset=(0.0, 0.0, 0.3), pitch=math.radians(3), min_range=0.5, subpixel=subpixel
+        )
         for v in views:
             m.add(v.left_bgr, v.right_bgr, v.truth["yaw"])
         obs = m.obstacle_points()
         near = obs[np.hypot(obs[:, 0], obs[:, 1]) <= 2.0]
         sample = near[np.random.default_rng(0).choice(len(near), 2000, replace=False)]
         d = np.array([min(float(np.linalg.norm(o.nearest_point(p) - p)) for o in solid) for p in sample]) * 100
-        print(f"terrain (subpixel={subpixel}): {len(near)} wall/box points within 2 m; distance to the true surface "
-              f"median {np.median(d):.2f} cm, 90 % {np.percentile(d, 90):.2f} cm, within 3 cm {100 * np.mean(d <= 3):.1f} %")
+        print(
+            f"terrain (subpixel={subpixel}): {len(near)} wall/box points within 2 m; distance to the true surface "
+            f"median {np.median(d):.2f} cm, 90 % {np.percentile(d, 90):.2f} cm, within 3 cm {100 * np.mean(d <= 3):.1f} %"
+        )
 
 
 def main() -> None:

@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from gt_scenes import LOADERS, Scene, bad_rate, load_scenes  # noqa: E402
+from gt_scenes import LOADERS, Scene, bad_rate, load_scenes
 
 
 def cv2_bm(s: Scene, nd: int) -> np.ndarray:
@@ -111,7 +111,9 @@ def main() -> None:
         print(line)
     print("\nconfidence: bad-2.0 over all scored pixels vs over the 50 % most confident")
     for scene, name, all_, top in conf_rows:
-        print(f"{scene:11} {name:8} all {100 * all_:5.1f} %  top half {100 * top:5.1f} %  ratio {top / max(all_, 1e-12):.2f}")
+        print(
+            f"{scene:11} {name:8} all {100 * all_:5.1f} %  top half {100 * top:5.1f} %  ratio {top / max(all_, 1e-12):.2f}"
+        )
 
 
 if __name__ == "__main__":

@@ -36,14 +36,24 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from real_scenes import SCENE_NAMES, RealScene, load_real_scenes  # noqa: E402
+from real_scenes import SCENE_NAMES, RealScene, load_real_scenes
+from stereors import GEDMapper, reproject_image_to_3d
+from stereors.kernels.gray import gray_u8 as _gray
+from stereors.maps.ged_cells import cell_low_percentile, search_reach
+from stereors.matching import MATCHERS
 
-from stereors import GEDMapper, reproject_image_to_3d  # noqa: E402
-from stereors.kernels.gray import gray_u8 as _gray  # noqa: E402
-from stereors.maps.ged_cells import cell_low_percentile, search_reach  # noqa: E402
-from stereors.matching import MATCHERS  # noqa: E402
-
-DEFAULT_MATCHERS = ("sad", "sad_integer", "stereors_bm", "cv2_bm", "bm", "stereors_sgbm", "cv2_sgbm", "sgbm", "dense", "dense_fast")
+DEFAULT_MATCHERS = (
+    "sad",
+    "sad_integer",
+    "stereors_bm",
+    "cv2_bm",
+    "bm",
+    "stereors_sgbm",
+    "cv2_sgbm",
+    "sgbm",
+    "dense",
+    "dense_fast",
+)
 # Each matcher's window for the depth table: the paper's 25 px for SAD, the cv2 matchers'
 # customary sizes (StereoBM 15, StereoSGBM 5).
 BLOCK = {"sad": 25, "sad_integer": 25, "stereors_bm": 15, "cv2_bm": 15, "bm": 15}
@@ -144,11 +154,17 @@ def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
     blind = mapper.num_disparities + mapper.block_size // 2
     # Diagnostic for sparse truth (laser scans, KITTI's Velodyne): the same cell value made
     # only from the edge pixels that have truth, so both sides see the same surfaces.
-    like = cell_low_percentile(np.where(np.isfinite(zt_img), ged.edge_depth, mapper.far).astype(np.float32),
-                               mapper.rows, mapper.cols, percentile=mapper.cell_percentile,
-                               min_pixels=mapper.min_edge_pixels, far=mapper.far)
-    reach = search_reach(w, mapper.cols, num_disparities=mapper.num_disparities, block_size=mapper.block_size,
-                         reference=mapper.reference)
+    like = cell_low_percentile(
+        np.where(np.isfinite(zt_img), ged.edge_depth, mapper.far).astype(np.float32),
+        mapper.rows,
+        mapper.cols,
+        percentile=mapper.cell_percentile,
+        min_pixels=mapper.min_edge_pixels,
+        far=mapper.far,
+    )
+    reach = search_reach(
+        w, mapper.cols, num_disparities=mapper.num_disparities, block_size=mapper.block_size, reference=mapper.reference
+    )
     for r, c, ys, xs in cell_slices(h, w, mapper.rows, mapper.cols):
         # Out of the search's reach: most of the cell lies in the strip of the left view with
         # no right-image partner for the whole search.
@@ -194,7 +210,15 @@ def parse_options(text: str) -> dict:
     out: dict = {}
     for item in filter(None, text.split(",")):
         k, _, v = item.partition("=")
-        out[k] = None if v == "None" else (v == "True" if v in ("True", "False") else (float(v) if "." in v else (int(v) if v.lstrip("-").isdigit() else v)))
+        out[k] = (
+            None
+            if v == "None"
+            else (
+                v == "True"
+                if v in ("True", "False")
+                else (float(v) if "." in v else (int(v) if v.lstrip("-").isdigit() else v))
+            )
+        )
     return out
 
 
@@ -208,12 +232,24 @@ def main() -> None:
     parser.add_argument("--scenes", default=",".join(SCENE_NAMES))
     parser.add_argument("--ged-only", action="store_true")
     parser.add_argument("--depth-only", action="store_true")
-    parser.add_argument("--ged-options", default="", help="GEDMapper keyword options, e.g. lr_check=None,min_edge_pixels=1; preset=published for seed 000's settings")
-    parser.add_argument("--ged-matchers", default=None, help="matchers for the GED table (default: GEDMapper's own, then --matchers)")
+    parser.add_argument(
+        "--ged-options",
+        default="",
+        help="GEDMapper keyword options, e.g. lr_check=None,min_edge_pixels=1; preset=published for seed 000's settings",
+    )
+    parser.add_argument(
+        "--ged-matchers", default=None, help="matchers for the GED table (default: GEDMapper's own, then --matchers)"
+    )
     args = parser.parse_args()
     scenes = load_real_scenes(names=tuple(filter(None, args.scenes.split(","))))
-    print(f"{len(scenes)} real scenes: " + ", ".join(f"{s.name} ({s.left.shape[1]}x{s.left.shape[0]}, search {s.num_disparities}, "
-                                                        f"{'calib' if s.calibrated else 'nominal rig'})" for s in scenes))
+    print(
+        f"{len(scenes)} real scenes: "
+        + ", ".join(
+            f"{s.name} ({s.left.shape[1]}x{s.left.shape[0]}, search {s.num_disparities}, "
+            f"{'calib' if s.calibrated else 'nominal rig'})"
+            for s in scenes
+        )
+    )
     names = []
     for n in filter(None, args.matchers.split(",")):
         if n in MATCHERS:
@@ -225,14 +261,22 @@ def main() -> None:
     if not args.depth_only:
         ged_names: list[str | None] = [None]
         if args.ged_matchers is not None:
-            ged_names = [None if n == "default" else n for n in filter(None, args.ged_matchers.split(",")) if n == "default" or n in MATCHERS]
+            ged_names = [
+                None if n == "default" else n
+                for n in filter(None, args.ged_matchers.split(","))
+                if n == "default" or n in MATCHERS
+            ]
         ged_table(scenes, ged_names, parse_options(args.ged_options))
 
 
 def depth_table(scenes: list[RealScene], names: list[str]) -> None:
-    print("\nDEPTH (% of scored truth pixels; median / p95 relative depth error in %; cloud = % of reconstructed points within 2 %)")
-    print(f"{'matcher':14s} {'scene':13s} {'dens':>5s} {'1px':>5s} {'step':>5s} {'1%':>5s} {'2%':>5s} {'5%':>5s} "
-          f"{'med':>5s} {'p95':>6s} {'near':>5s} {'mid':>5s} {'far':>5s} {'cloud':>5s} {'s':>5s}")
+    print(
+        "\nDEPTH (% of scored truth pixels; median / p95 relative depth error in %; cloud = % of reconstructed points within 2 %)"
+    )
+    print(
+        f"{'matcher':14s} {'scene':13s} {'dens':>5s} {'1px':>5s} {'step':>5s} {'1%':>5s} {'2%':>5s} {'5%':>5s} "
+        f"{'med':>5s} {'p95':>6s} {'near':>5s} {'mid':>5s} {'far':>5s} {'cloud':>5s} {'s':>5s}"
+    )
     for name in names:
         pooled = {"pixels": 0.0, "1px": 0.0, "5%": 0.0, "step": 0.0}
         worst_1px = 1.0
@@ -250,17 +294,25 @@ def depth_table(scenes: list[RealScene], names: list[str]) -> None:
             worst_1px = min(worst_1px, m["1px"])
             med = 100 * m["median"]
             p95 = 100 * m["p95"]
-            print(f"{name:14s} {s.name:13s} {fmt(m['density'])} {fmt(m['1px'])} {fmt(m['step'])} {fmt(m['1%'])} {fmt(m['2%'])} "
-                  f"{fmt(m['5%'])} {med:5.1f} {p95:6.1f} {fmt(m['5%_near'])} {fmt(m['5%_mid'])} {fmt(m['5%_far'])} {fmt(cl)} {dt:5.2f}")
+            print(
+                f"{name:14s} {s.name:13s} {fmt(m['density'])} {fmt(m['1px'])} {fmt(m['step'])} {fmt(m['1%'])} {fmt(m['2%'])} "
+                f"{fmt(m['5%'])} {med:5.1f} {p95:6.1f} {fmt(m['5%_near'])} {fmt(m['5%_mid'])} {fmt(m['5%_far'])} {fmt(cl)} {dt:5.2f}"
+            )
         n = pooled["pixels"]
-        print(f"{name:14s} {'POOLED':13s} {'':5s} {fmt(pooled['1px'] / n)} {fmt(pooled['step'] / n)} {'':5s} {'':5s} {fmt(pooled['5%'] / n)}"
-              f"   worst scene 1px {fmt(worst_1px)}")
+        print(
+            f"{name:14s} {'POOLED':13s} {'':5s} {fmt(pooled['1px'] / n)} {fmt(pooled['step'] / n)} {'':5s} {'':5s} {fmt(pooled['5%'] / n)}"
+            f"   worst scene 1px {fmt(worst_1px)}"
+        )
 
 
 def ged_table(scenes: list[RealScene], names: list[str | None], options: dict) -> None:
-    print(f"\nGED (reference left; truth = {TRUTH_PERCENTILE:g}st percentile / minimum of the true edge depth per cell; "
-          f"pass = within max(5 %, one disparity pixel's depth step)); options {options or 'GEDMapper defaults'}")
-    print(f"{'matcher':14s} {'scene':13s} {'cells':>5s} {'pass%':>6s} {'min%':>6s} {'like%':>6s} {'median%':>7s} {'worst%':>7s} {'unmeas':>6s} {'notruth':>7s}  unmeasured cells")
+    print(
+        f"\nGED (reference left; truth = {TRUTH_PERCENTILE:g}st percentile / minimum of the true edge depth per cell; "
+        f"pass = within max(5 %, one disparity pixel's depth step)); options {options or 'GEDMapper defaults'}"
+    )
+    print(
+        f"{'matcher':14s} {'scene':13s} {'cells':>5s} {'pass%':>6s} {'min%':>6s} {'like%':>6s} {'median%':>7s} {'worst%':>7s} {'unmeas':>6s} {'notruth':>7s}  unmeasured cells"
+    )
     for name in names:
         total = passed = passed_min = passed_like = 0
         worst_all, worst_scene = 0.0, 1.0
@@ -277,11 +329,15 @@ def ged_table(scenes: list[RealScene], names: list[str | None], options: dict) -
             worst_scene = min(worst_scene, score.share)
             extra = sorted(set(score.unmeasured) - set(score.unreachable))
             note = f" NOT search-limited: {extra}" if extra else ""
-            print(f"{label:14s} {s.name:13s} {score.cells:5d} {fmt(score.share):>6s} {fmt(score.share_min):>6s} {fmt(score.share_like):>6s} "
-                  f"{100 * float(np.median(score.errors)):7.1f} {100 * worst:7.1f} {len(score.unmeasured):6d} {score.no_truth:7d}  "
-                  f"{score.unmeasured}{note}")
-        print(f"{label:14s} {'POOLED':13s} {total:5d} {fmt(passed / total):>6s} {fmt(passed_min / total):>6s} {fmt(passed_like / total):>6s} {'':7s} {100 * worst_all:7.1f}"
-              f"   worst scene {fmt(worst_scene)}")
+            print(
+                f"{label:14s} {s.name:13s} {score.cells:5d} {fmt(score.share):>6s} {fmt(score.share_min):>6s} {fmt(score.share_like):>6s} "
+                f"{100 * float(np.median(score.errors)):7.1f} {100 * worst:7.1f} {len(score.unmeasured):6d} {score.no_truth:7d}  "
+                f"{score.unmeasured}{note}"
+            )
+        print(
+            f"{label:14s} {'POOLED':13s} {total:5d} {fmt(passed / total):>6s} {fmt(passed_min / total):>6s} {fmt(passed_like / total):>6s} {'':7s} {100 * worst_all:7.1f}"
+            f"   worst scene {fmt(worst_scene)}"
+        )
 
 
 if __name__ == "__main__":

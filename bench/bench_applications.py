@@ -16,15 +16,16 @@ from pathlib import Path
 import numpy as np
 
 from stereors import synthetic
-from stereors.measure.gap import measure_gap
-from stereors.matching import resolve_matcher
-from stereors.measure.objects import measure_objects
 from stereors.kernels.subpixel import refine_disparity
+from stereors.matching import resolve_matcher
+from stereors.measure.gap import measure_gap
+from stereors.measure.objects import measure_objects
 from stereors.measure.terrain import TerrainMapper
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import reference_subpixel
 from _timing import compare
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
@@ -41,7 +42,8 @@ def main() -> None:
 
     def terrain_add() -> None:
         TerrainMapper(t.rig, turret_offset=(0.0, 0.0, 0.3), pitch=math.radians(3), min_range=0.5).add(
-            t.left, t.right, 0.0)
+            t.left, t.right, 0.0
+        )
 
     rows = [
         ("measure_gap (1 frame)", lambda: measure_gap(g.left, g.right, g.rig), num_g, g),
@@ -65,8 +67,10 @@ def main() -> None:
     timed = compare(lambda: reference_subpixel.refine_disparity(left, right, start, 3, 2, 5, 0.5, 1.0),
                     lambda: refine_disparity(left, right, start), min(r, 3))  # fmt: skip
     t_kernel, t_ref = timed.ours_s, timed.peer_s
-    print(f"\nrefine_disparity 40 x 30, window 7 x 5: kernel {t_kernel * 1e3:.3f} ms, "
-          f"numpy reference {t_ref * 1e3:.1f} ms, ratio {t_ref / t_kernel:.0f}x")
+    print(
+        f"\nrefine_disparity 40 x 30, window 7 x 5: kernel {t_kernel * 1e3:.3f} ms, "
+        f"numpy reference {t_ref * 1e3:.1f} ms, ratio {t_ref / t_kernel:.0f}x"
+    )
 
 
 if __name__ == "__main__":

@@ -53,7 +53,9 @@ def main() -> None:
         src = sources.open_source(_recording(tmp / "rec", args.frames, w, h))
         n = len(src)
         t0 = time.perf_counter()
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+        cluster = LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        )
         cluster_start = time.perf_counter() - t0
         try:
             # One warm-up each (imports, the cluster workers' first import of stereors).
@@ -67,13 +69,19 @@ def main() -> None:
         finally:
             cluster.close()
     fps = {k: n / statistics.median(v) for k, v in (("serial", serial), ("workers2", pool), ("dask2", dask))}
-    print(f"recording: {n} frames of {w}x{h} (PNG folder), pipeline disparity (sgbm, 64 disparities), "
-          f"median of {args.repeats}")
+    print(
+        f"recording: {n} frames of {w}x{h} (PNG folder), pipeline disparity (sgbm, 64 disparities), "
+        f"median of {args.repeats}"
+    )
     print(f"  serial                  {fps['serial']:6.2f} frames/s")
-    print(f"  --workers 2 (processes) {fps['workers2']:6.2f} frames/s   x{fps['workers2'] / fps['serial']:.2f} vs serial"
-          "  (includes the pool's start-up)")
-    print(f"  Dask LocalCluster(2)    {fps['dask2']:6.2f} frames/s   x{fps['dask2'] / fps['serial']:.2f} vs serial"
-          f"  (cluster started once beforehand: {cluster_start:.1f} s)")
+    print(
+        f"  --workers 2 (processes) {fps['workers2']:6.2f} frames/s   x{fps['workers2'] / fps['serial']:.2f} vs serial"
+        "  (includes the pool's start-up)"
+    )
+    print(
+        f"  Dask LocalCluster(2)    {fps['dask2']:6.2f} frames/s   x{fps['dask2'] / fps['serial']:.2f} vs serial"
+        f"  (cluster started once beforehand: {cluster_start:.1f} s)"
+    )
 
 
 if __name__ == "__main__":

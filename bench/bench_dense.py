@@ -28,7 +28,7 @@ from pathlib import Path
 import cv2
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_stereosgbm import CONFIGS, load  # noqa: E402  (the same pairs)
+from bench_stereosgbm import CONFIGS, load
 
 MATCHERS = ("cv2 SGBM", "cv2 HH", "quality", "fast")
 

@@ -26,9 +26,11 @@ def main() -> None:
     for _ in range(runs):
         out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True).stdout
         rows.append([float(v) * 1000 for v in out.split()])
-    cv2_ms, ours_ms, first_ms = (statistics.median(col) for col in zip(*rows))
-    print(f"import cv2: {cv2_ms:.1f} ms; import stereors after it: +{ours_ms:.1f} ms; "
-          f"first use of stereors.StereoBM_create: +{first_ms:.1f} ms (median of {runs} fresh interpreters)")
+    cv2_ms, ours_ms, first_ms = (statistics.median(col) for col in zip(*rows, strict=False))
+    print(
+        f"import cv2: {cv2_ms:.1f} ms; import stereors after it: +{ours_ms:.1f} ms; "
+        f"first use of stereors.StereoBM_create: +{first_ms:.1f} ms (median of {runs} fresh interpreters)"
+    )
 
 
 if __name__ == "__main__":

@@ -22,7 +22,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import reference as ref  # noqa: E402  (tests/ is put on the path just above)
-
 import stereors  # noqa: E402  (after the tests folder is on the path)
 from _timing import Comparison, compare, print_ratio, ratio_header  # noqa: E402
 
@@ -33,7 +32,11 @@ def real_pair(size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, str]:
     if (folder / "imL.png").exists():
         left = cv2.imread(str(folder / "imL.png"), cv2.IMREAD_GRAYSCALE)
         right = cv2.imread(str(folder / "imR.png"), cv2.IMREAD_GRAYSCALE)
-        return cv2.resize(left, size, interpolation=cv2.INTER_AREA), cv2.resize(right, size, interpolation=cv2.INTER_AREA), "Middlebury cones"
+        return (
+            cv2.resize(left, size, interpolation=cv2.INTER_AREA),
+            cv2.resize(right, size, interpolation=cv2.INTER_AREA),
+            "Middlebury cones",
+        )
     rng = np.random.default_rng(0)
     left = rng.integers(0, 256, (size[1], size[0]), dtype=np.uint8)
     return left, np.roll(left, -8, axis=1), "random texture"
@@ -49,7 +52,7 @@ def main() -> None:
 
     rows: list[tuple[str, Comparison, str]] = []
     print(ratio_header())
-    for (w, h, nd, bs) in [(320, 240, 48, 25), (640, 480, 128, 15)]:
+    for w, h, nd, bs in [(320, 240, 48, 25), (640, 480, 128, 15)]:
         left, right, source = real_pair((w, h))
         ours = partial(stereors.sad_disparity, left, right, num_disparities=nd, block_size=bs)
         bm = cv2.StereoBM_create(numDisparities=nd, blockSize=bs)
@@ -70,13 +73,37 @@ def main() -> None:
     camera = rng.integers(-1, 101, (1000, 1000)).astype(np.int8)
     fb = rig.focal_px * rig.baseline
     cases = [
-        ("disparity_to_depth 640x480", lambda: stereors.disparity_to_depth(disp, rig), lambda: ref.disparity_to_depth(disp, rig.focal_px, rig.baseline)),
-        ("reproject_image_to_3d 640x480 (vs cv2)", lambda: stereors.reproject_image_to_3d(disp, rig.Q), lambda: cv2.reprojectImageTo3D(disp, rig.Q)),
-        ("reproject_image_to_3d 640x480", lambda: stereors.reproject_image_to_3d(disp, rig.Q), lambda: ref.reproject_direct(disp, rig.Q)),
+        (
+            "disparity_to_depth 640x480",
+            lambda: stereors.disparity_to_depth(disp, rig),
+            lambda: ref.disparity_to_depth(disp, rig.focal_px, rig.baseline),
+        ),
+        (
+            "reproject_image_to_3d 640x480 (vs cv2)",
+            lambda: stereors.reproject_image_to_3d(disp, rig.Q),
+            lambda: cv2.reprojectImageTo3D(disp, rig.Q),
+        ),
+        (
+            "reproject_image_to_3d 640x480",
+            lambda: stereors.reproject_image_to_3d(disp, rig.Q),
+            lambda: ref.reproject_direct(disp, rig.Q),
+        ),
         ("sobel_edges 640x480", lambda: stereors.sobel_edges(left), lambda: ref.sobel_edges(left)),
-        ("edge_depth 640x480", lambda: stereors.edge_depth(depth, edges, far=5.0), lambda: ref.edge_depth(depth, edges, 5.0)),
-        ("grid_reduce 640x480 5x5 min", lambda: stereors.grid_reduce(ged, 5, 5), lambda: ref.grid_reduce(ged, 5, 5, "min")),
-        ("fuse_occupancy 1000x1000", lambda: stereors.fuse_occupancy(lidar, camera), lambda: ref.fuse_occupancy(lidar, camera)),
+        (
+            "edge_depth 640x480",
+            lambda: stereors.edge_depth(depth, edges, far=5.0),
+            lambda: ref.edge_depth(depth, edges, 5.0),
+        ),
+        (
+            "grid_reduce 640x480 5x5 min",
+            lambda: stereors.grid_reduce(ged, 5, 5),
+            lambda: ref.grid_reduce(ged, 5, 5, "min"),
+        ),
+        (
+            "fuse_occupancy 1000x1000",
+            lambda: stereors.fuse_occupancy(lidar, camera),
+            lambda: ref.fuse_occupancy(lidar, camera),
+        ),
     ]
     del fb
     for name, ours_fn, peer_fn in cases:

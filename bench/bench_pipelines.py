@@ -17,11 +17,10 @@ import cv2
 import numpy as np
 
 import stereors
+from _timing import compare, median_ms
 from stereors import GEDMapper, OccupancyGrid, StereoOccupancyMapper, synthetic
 from stereors.maps.ground import fit_ground_plane
 from stereors.maps.stereo_occupancy import occupancy_from_stereo
-
-from _timing import compare, median_ms
 
 
 def cv2_numpy_ged(left: np.ndarray, right: np.ndarray, bm, fb: float) -> np.ndarray:
@@ -58,7 +57,9 @@ def main() -> None:
     g = stereors.edge_depth(z, e, far=5.0)
     stages = {
         "equalizeHist x2 (cv2)": lambda: (cv2.equalizeHist(left), cv2.equalizeHist(right)),
-        "sad_disparity (48, block 25, subpixel)": lambda: stereors.sad_disparity(*eq, num_disparities=48, block_size=25, subpixel=True),
+        "sad_disparity (48, block 25, subpixel)": lambda: stereors.sad_disparity(
+            *eq, num_disparities=48, block_size=25, subpixel=True
+        ),
         "disparity_to_depth": lambda: stereors.disparity_to_depth(d, rig),
         "sobel_edges": lambda: stereors.sobel_edges(eq[0]),
         "edge_depth": lambda: stereors.edge_depth(z, e, far=5.0),
@@ -96,7 +97,9 @@ def main() -> None:
         "fit_ground_plane (RANSAC 200 + LSQ)": lambda: fit_ground_plane(res.disparity, table.rig),
         "classify (equation 11)": lambda: plane.classify(res.disparity),
         "occupancy_from_stereo (projection)": lambda: occupancy_from_stereo(labels, res.disparity, plane),
-        "from_scans (720 beams, 60 x 100)": lambda: OccupancyGrid.from_scans([scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape),
+        "from_scans (720 beams, 60 x 100)": lambda: OccupancyGrid.from_scans(
+            [scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape
+        ),
         "fuse": lambda: OccupancyGrid.fuse(lidar, lidar),
         "wls_filter (optional)": lambda: stereors.wls_filter(res.disparity, table.left),
         "StereoOccupancyMapper.compute (whole)": lambda: mapper.compute(table.left, table.right),

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+
 from _timing import compare
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -89,23 +90,31 @@ def main() -> None:
         # numpy's OpenBLAS threads may spin after start-up and steal the 2 cores from both.
         env = dict(os.environ, RAYON_NUM_THREADS=str(n), OPENBLAS_NUM_THREADS="1")
         out = subprocess.run(
-            [sys.executable, __file__, "--child", str(n), "--runs", str(args.runs)], env=env, capture_output=True, text=True, check=True
+            [sys.executable, __file__, "--child", str(n), "--runs", str(args.runs)],
+            env=env,
+            capture_output=True,
+            text=True,
+            check=True,
         )
         results[n] = json.loads(out.stdout)
         print(f"\n== {n} thread(s): median of {args.runs} interleaved calls ==")
-        print(f"{'config':<24}{'pair':<12}{'cv2 ms':>9}{'stereors ms':>13}{'ratio of medians':>18}{'median paired ratio':>21}")
+        print(
+            f"{'config':<24}{'pair':<12}{'cv2 ms':>9}{'stereors ms':>13}{'ratio of medians':>18}{'median paired ratio':>21}"
+        )
         by_config: dict[str, list[float]] = {}
         for r in results[n]:
             ratio = r["cv2"] / r["rs"]
             by_config.setdefault(r["config"], []).append(r["paired"])
-            print(f"{r['config']:<24}{r['pair']:<12}{r['cv2'] * 1e3:>9.2f}{r['rs'] * 1e3:>13.2f}{ratio:>18.2f}{r['paired']:>21.2f}")
+            print(
+                f"{r['config']:<24}{r['pair']:<12}{r['cv2'] * 1e3:>9.2f}{r['rs'] * 1e3:>13.2f}{ratio:>18.2f}{r['paired']:>21.2f}"
+            )
         print("cv2/stereors (median paired ratio) per configuration over the three pairs:")
         for config, ratios in by_config.items():
             print(f"  {config:<22} min {min(ratios):.2f}  median {statistics.median(ratios):.2f}")
     if 1 in results and 2 in results:
         print("\n== scaling 1 -> 2 threads (time with 1 / time with 2) ==")
         print(f"{'config':<24}{'pair':<12}{'cv2':>8}{'stereors':>10}")
-        for r1, r2 in zip(results[1], results[2]):
+        for r1, r2 in zip(results[1], results[2], strict=False):
             print(f"{r1['config']:<24}{r1['pair']:<12}{r1['cv2'] / r2['cv2']:>8.2f}{r1['rs'] / r2['rs']:>10.2f}")
     print(f"\nload average after: {os.getloadavg()}")
 

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+
 from _timing import compare
 
 ROOT = Path(__file__).resolve().parents[1]

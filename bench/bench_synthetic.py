@@ -13,13 +13,11 @@ import sys
 from pathlib import Path
 
 import cv2
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import reference_synthetic as ref
 from _timing import compare, median_s
-
 from stereors import _core
 from stereors import synthetic as syn
 
@@ -41,20 +39,36 @@ def main() -> None:
     timed = compare(lambda: sgbm.compute(frame.left, frame.right), lambda: syn.room_with_obstacles(width=640, height=480),
                     args.repeats)  # fmt: skip
     t_render, t_sgbm = timed.ours_s, timed.peer_s
-    print(f"\ndefault render (supersample {syn.render.DEFAULT_SUPERSAMPLE}) {t_render:.3f} s"
-          f" vs cv2.StereoSGBM (96 disparities, block 5) on it {t_sgbm:.3f} s: ratio {t_render / t_sgbm:.2f}")
+    print(
+        f"\ndefault render (supersample {syn.render.DEFAULT_SUPERSAMPLE}) {t_render:.3f} s"
+        f" vs cv2.StereoSGBM (96 disparities, block 5) on it {t_sgbm:.3f} s: ratio {t_render / t_sgbm:.2f}"
+    )
 
     small = syn.room_with_obstacles(width=64, height=48)
     rows, _ = small.scene.packed()
     cam, r = small.camera, small.rig
-    view = (cam.rotation.tolist(), cam.left_origin.tolist(), r.focal_px, r.focal_px, r.cx, r.cy, r.width, r.height, 2,
-            list(small.scene.light), small.scene.ambient, small.scene.background)
+    view = (
+        cam.rotation.tolist(),
+        cam.left_origin.tolist(),
+        r.focal_px,
+        r.focal_px,
+        r.cx,
+        r.cy,
+        r.width,
+        r.height,
+        2,
+        list(small.scene.light),
+        small.scene.ambient,
+        small.scene.background,
+    )
     # The numpy reference is slow: half the rounds.
     timed = compare(lambda: ref.render_view(rows, *view), lambda: _core.render_view(rows, *view),
                     max(1, args.repeats // 2))  # fmt: skip
     t_kernel, t_ref = timed.ours_s, timed.peer_s
-    print(f"one 64 x 48 view, supersample 2: Rust kernel {t_kernel * 1e3:.2f} ms,"
-          f" numpy reference {t_ref * 1e3:.1f} ms: speed-up {t_ref / t_kernel:.0f}x")
+    print(
+        f"one 64 x 48 view, supersample 2: Rust kernel {t_kernel * 1e3:.2f} ms,"
+        f" numpy reference {t_ref * 1e3:.1f} ms: speed-up {t_ref / t_kernel:.0f}x"
+    )
 
 
 if __name__ == "__main__":

@@ -165,7 +165,9 @@ _SCENES = {
 SCENE_NAMES = tuple(_SCENES)
 
 
-def load_real_scenes(root: str | os.PathLike[str] | None = None, names: tuple[str, ...] | None = None) -> list[RealScene]:
+def load_real_scenes(
+    root: str | os.PathLike[str] | None = None, names: tuple[str, ...] | None = None
+) -> list[RealScene]:
     """The real scenes found under ``root`` (default :func:`data_root`), in a fixed order;
     folders that are absent are left out."""
     base = data_root() if root is None else Path(root)

@@ -29,7 +29,9 @@ _CALIB = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 1e-12)
 
 
 def _plain_corners(image: np.ndarray, half: int) -> np.ndarray | None:
-    found, raw = cv2.findChessboardCorners(image, (9, 6), flags=cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE)
+    found, raw = cv2.findChessboardCorners(
+        image, (9, 6), flags=cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+    )
     if not found:
         return None
     return cv2.cornerSubPix(image, raw, (half, half), (-1, -1), _SUBPIX).reshape(-1, 2)
@@ -47,8 +49,9 @@ def _fit(views, lefts: list, rights: list) -> tuple[np.ndarray, ...]:
     size = views.image_size
     _, k1, d1, _, _ = cv2.calibrateCamera(objects, lefts, size, None, None, criteria=_CALIB)
     _, k2, d2, _, _ = cv2.calibrateCamera(objects, rights, size, None, None, criteria=_CALIB)
-    _, k1, d1, k2, d2, r, t, _, _ = cv2.stereoCalibrate(objects, lefts, rights, k1, d1, k2, d2, size,
-                                                         flags=cv2.CALIB_FIX_INTRINSIC, criteria=_CALIB)
+    _, k1, d1, k2, d2, r, t, _, _ = cv2.stereoCalibrate(
+        objects, lefts, rights, k1, d1, k2, d2, size, flags=cv2.CALIB_FIX_INTRINSIC, criteria=_CALIB
+    )
     return k1, k2, r, t
 
 
@@ -62,15 +65,23 @@ def _errors(views, k1: np.ndarray, k2: np.ndarray, r: np.ndarray, t: np.ndarray)
 def set_figures(seed: int, size: tuple[int, int]) -> dict[str, tuple[float, float, float, float]]:
     views = synthetic.random_board_views(seed, size)
     out = {}
-    calib = calibrate_stereo(views.left, views.right, pattern=(9, 6), square_size=views.square, drop_outliers=False,
-                             min_sharpness=0.0)
-    ours = [(find_corners(l), find_corners(r)) for l, r in zip(views.left, views.right)]
-    dev = [np.linalg.norm(_ordered(c, tc) - tc, axis=1) for pair, tl, tr in zip(ours, views.left_corners, views.right_corners)
-           for c, tc in zip(pair, (tl, tr)) if c is not None]
-    out["stereors"] = (*_errors(views, calib.K1, calib.K2, calib.R, calib.T), float(np.sqrt(np.mean(np.concatenate(dev) ** 2))))
+    calib = calibrate_stereo(
+        views.left, views.right, pattern=(9, 6), square_size=views.square, drop_outliers=False, min_sharpness=0.0
+    )
+    ours = [(find_corners(l), find_corners(r)) for l, r in zip(views.left, views.right, strict=False)]
+    dev = [
+        np.linalg.norm(_ordered(c, tc) - tc, axis=1)
+        for pair, tl, tr in zip(ours, views.left_corners, views.right_corners, strict=False)
+        for c, tc in zip(pair, (tl, tr), strict=False)
+        if c is not None
+    ]
+    out["stereors"] = (
+        *_errors(views, calib.K1, calib.K2, calib.R, calib.T),
+        float(np.sqrt(np.mean(np.concatenate(dev) ** 2))),
+    )
     for half in FIXED_HALF_WINDOWS:
         lefts, rights, dev = [], [], []
-        for l, r, tl, tr in zip(views.left, views.right, views.left_corners, views.right_corners):
+        for l, r, tl, tr in zip(views.left, views.right, views.left_corners, views.right_corners, strict=False):
             cl, cr = _plain_corners(l, half), _plain_corners(r, half)
             if cl is None or cr is None:
                 continue
@@ -78,7 +89,10 @@ def set_figures(seed: int, size: tuple[int, int]) -> dict[str, tuple[float, floa
             lefts.append(cl.reshape(-1, 1, 2).astype(np.float32))
             rights.append(cr.reshape(-1, 1, 2).astype(np.float32))
             dev += [np.linalg.norm(cl - tl, axis=1), np.linalg.norm(cr - tr, axis=1)]
-        out[f"cv2 win {half}"] = (*_errors(views, *_fit(views, lefts, rights)), float(np.sqrt(np.mean(np.concatenate(dev) ** 2))))
+        out[f"cv2 win {half}"] = (
+            *_errors(views, *_fit(views, lefts, rights)),
+            float(np.sqrt(np.mean(np.concatenate(dev) ** 2))),
+        )
     return out
 
 
@@ -92,8 +106,10 @@ def main() -> None:
         size = tuple(int(v) for v in text.split("x"))
         sets = [set_figures(s, size) for s in seeds]
         print(f"{text}: {len(sets)} board sets (seeds {seeds.start}-{seeds.stop - 1}), 18 views each")
-        print(f"  {'corners':<12}{'f err % mean/p95/worst':>26}{'baseline err %':>24}{'rotation err deg':>26}"
-              f"{'corner RMS px':>24}")
+        print(
+            f"  {'corners':<12}{'f err % mean/p95/worst':>26}{'baseline err %':>24}{'rotation err deg':>26}"
+            f"{'corner RMS px':>24}"
+        )
         for name in sets[0]:
             cols = []
             for k in range(4):
@@ -102,8 +118,10 @@ def main() -> None:
             print(f"  {name:<12}" + "".join(f"{c:>25} " for c in cols))
         rot_ours = np.array([s["stereors"][2] for s in sets])
         rot_5 = np.array([s["cv2 win 2"][2] for s in sets])
-        print(f"  sets where stereors' rotation is worse than cv2 with a 5x5 window: "
-              f"{[s for s, a, b in zip(seeds, rot_ours, rot_5) if a > b]}")
+        print(
+            f"  sets where stereors' rotation is worse than cv2 with a 5x5 window: "
+            f"{[s for s, a, b in zip(seeds, rot_ours, rot_5, strict=False) if a > b]}"
+        )
 
 
 if __name__ == "__main__":

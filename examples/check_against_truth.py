@@ -16,8 +16,15 @@ from stereors import synthetic as syn
 def sgbm_error(frame: syn.StereoFrame) -> tuple[float, float]:
     num, _ = frame.rig.disparity_range(0.5)
     block = 5
-    matcher = cv2.StereoSGBM.create(0, max(num, 64), block, P1=8 * block * block, P2=32 * block * block,
-                                    uniquenessRatio=10, mode=cv2.STEREO_SGBM_MODE_SGBM)
+    matcher = cv2.StereoSGBM.create(
+        0,
+        max(num, 64),
+        block,
+        P1=8 * block * block,
+        P2=32 * block * block,
+        uniquenessRatio=10,
+        mode=cv2.STEREO_SGBM_MODE_SGBM,
+    )
     d = matcher.compute(frame.left, frame.right).astype(np.float32) / 16.0
     use = (d >= 0) & frame.textured & ~frame.occluded & np.isfinite(frame.disparity)
     err = np.abs(d - frame.disparity)[use]
@@ -27,7 +34,7 @@ def sgbm_error(frame: syn.StereoFrame) -> tuple[float, float]:
 def calibration_errors(views: syn.ChessboardViews) -> dict[str, float]:
     crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-4)
     left, right = [], []
-    for a, b in zip(views.left, views.right):
+    for a, b in zip(views.left, views.right, strict=False):
         ok_a, ca = cv2.findChessboardCorners(a, views.pattern_size)
         ok_b, cb = cv2.findChessboardCorners(b, views.pattern_size)
         if ok_a and ok_b:
@@ -36,8 +43,9 @@ def calibration_errors(views: syn.ChessboardViews) -> dict[str, float]:
     obj = [views.object_points] * len(left)
     _, k1, d1, _, _ = cv2.calibrateCamera(obj, left, views.image_size, None, None)
     _, k2, d2, _, _ = cv2.calibrateCamera(obj, right, views.image_size, None, None)
-    rms, k1, d1, k2, d2, _, t, _, _ = cv2.stereoCalibrate(obj, left, right, k1, d1, k2, d2, views.image_size,
-                                                          flags=cv2.CALIB_FIX_INTRINSIC)
+    rms, k1, d1, k2, d2, _, t, _, _ = cv2.stereoCalibrate(
+        obj, left, right, k1, d1, k2, d2, views.image_size, flags=cv2.CALIB_FIX_INTRINSIC
+    )
     return {
         "views found": len(left) / len(views.left),
         "stereo rms px": rms,

@@ -31,7 +31,9 @@ def table_figures(seed: int, options: dict, known_pose: bool) -> dict[str, float
     frame = synthetic.random_table(seed)
     t = frame.truth
     scan, fp = t["lidar"], t["footprint"]
-    lidar = OccupancyGrid.from_scans([scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape, max_range=scan.max_range)
+    lidar = OccupancyGrid.from_scans(
+        [scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape, max_range=scan.max_range
+    )
     left_y = frame.camera.left_origin[1]
     if known_pose:
         options = dict(options, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"])
@@ -45,7 +47,9 @@ def table_figures(seed: int, options: dict, known_pose: bool) -> dict[str, float
     rig = frame.rig
     bearing = np.arctan2(y, x)
     first = mapper.num_disparities + mapper.block_size // 2
-    view = (bearing > -math.atan((rig.width - 1 - rig.cx) / rig.focal_px)) & (bearing < math.atan((rig.cx - first) / rig.focal_px))
+    view = (bearing > -math.atan((rig.width - 1 - rig.cx) / rig.focal_px)) & (
+        bearing < math.atan((rig.cx - first) / rig.focal_px)
+    )
     view &= np.hypot(x, y) < mapper.max_range
     table = (t["table"].grid == 100) & view & (lidar.data != 100)
     # Free: one cell away from any obstacle and from the walls (the footprint holds only obstacles).
@@ -83,8 +87,10 @@ def report(seeds: range, options: dict, known: bool, verbose: bool) -> None:
         f = table_figures(s, options, known)
         figs.append(f)
         if verbose:
-            print(f"  seed {s:5d}: tabletop {100 * f['top']:6.1f} % of {f['cells']:3d}  false {100 * f['false']:5.2f} %  "
-                  f"height err {f['height']:+.3f} m  pitch err {f['pitch']:+.2f} deg")
+            print(
+                f"  seed {s:5d}: tabletop {100 * f['top']:6.1f} % of {f['cells']:3d}  false {100 * f['false']:5.2f} %  "
+                f"height err {f['height']:+.3f} m  pitch err {f['pitch']:+.2f} deg"
+            )
     top = np.array([f["top"] for f in figs])
     false = np.array([f["false"] for f in figs])
     h = np.abs([f["height"] for f in figs])
@@ -93,14 +99,20 @@ def report(seeds: range, options: dict, known: bool, verbose: bool) -> None:
     ground = "camera height, pitch and roll given" if known else "ground plane fitted to each pair"
     ground += ", overhangs joined" if options.get("overhangs") else ""
     print(f"fusion, {name}, {ground}, {len(figs)} tables (seeds {seeds.start}-{seeds.stop - 1})")
-    print(f"  tabletop cells the LIDAR misses marked occupied %: mean {100 * np.nanmean(top):6.1f}  "
-          f"p5 {100 * np.nanpercentile(top, 5):6.1f}  worst {100 * np.nanmin(top):6.1f}")
-    print(f"  free cells in view marked occupied %:             mean {100 * false.mean():6.2f}  "
-          f"p95 {100 * np.percentile(false, 95):6.2f}  worst {100 * false.max():6.2f}")
+    print(
+        f"  tabletop cells the LIDAR misses marked occupied %: mean {100 * np.nanmean(top):6.1f}  "
+        f"p5 {100 * np.nanpercentile(top, 5):6.1f}  worst {100 * np.nanmin(top):6.1f}"
+    )
+    print(
+        f"  free cells in view marked occupied %:             mean {100 * false.mean():6.2f}  "
+        f"p95 {100 * np.percentile(false, 95):6.2f}  worst {100 * false.max():6.2f}"
+    )
     if not known:
-        print(f"  ground fit |height error| m: mean {np.nanmean(h):.3f}  worst {np.nanmax(h):.3f};  "
-              f"|pitch error| deg: mean {np.nanmean(p):.2f}  worst {np.nanmax(p):.2f}")
-    print(f"  tables under 80 %: {[s for s, f in zip(seeds, figs) if not f['top'] >= 0.8]}")
+        print(
+            f"  ground fit |height error| m: mean {np.nanmean(h):.3f}  worst {np.nanmax(h):.3f};  "
+            f"|pitch error| deg: mean {np.nanmean(p):.2f}  worst {np.nanmax(p):.2f}"
+        )
+    print(f"  tables under 80 %: {[s for s, f in zip(seeds, figs, strict=False) if not f['top'] >= 0.8]}")
 
 
 if __name__ == "__main__":

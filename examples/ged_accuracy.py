@@ -32,8 +32,9 @@ def room_errors(seed: int, settings: str, matcher: str | None, block: int | None
         mapper = GEDMapper.as_published(frame.rig, reference="left", matcher=matcher or "sad", block_size=block or 25)
     else:
         chosen = {k: v for k, v in (("matcher", matcher), ("block_size", block)) if v is not None}
-        mapper = GEDMapper.for_robot(frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"],
-                                     reference="left", **chosen)
+        mapper = GEDMapper.for_robot(
+            frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"], reference="left", **chosen
+        )
     ged = mapper.compute(frame.left, frame.right)
     truth = true_cell_depths(frame)
     near = truth < 2.0
@@ -55,8 +56,11 @@ def room_errors(seed: int, settings: str, matcher: str | None, block: int | None
         rel = err / truth
     empty = np.isinf(truth) & ged.measured
     return {
-        "err": err[near], "rel": rel[near], "weak_err": err[near & weak_cell],
-        "weak_rel": rel[near & weak_cell], "empty_far": ged.min_depth[empty] == ged.far,
+        "err": err[near],
+        "rel": rel[near],
+        "weak_err": err[near & weak_cell],
+        "weak_rel": rel[near & weak_cell],
+        "empty_far": ged.min_depth[empty] == ged.far,
     }
 
 
@@ -75,24 +79,30 @@ def main() -> None:
     ap.add_argument("--settings", choices=("for_robot", "paper", "both"), default="both")
     args = ap.parse_args()
     seeds = range(*args.seeds)
-    for settings in (("for_robot", "paper") if args.settings == "both" else (args.settings,)):
+    for settings in ("for_robot", "paper") if args.settings == "both" else (args.settings,):
         rooms = [room_errors(s, settings, args.matcher, args.block) for s in seeds]
         cat = {k: np.concatenate([r[k] for r in rooms]) for k in rooms[0]}
         used = f"matcher {args.matcher or 'default'} block {args.block or 'default'}"
-        print(f"GED {settings}, {used}, {len(rooms)} rooms "
-              f"(seeds {seeds.start}-{seeds.stop - 1}), {cat['err'].size} cells within 2 m")
+        print(
+            f"GED {settings}, {used}, {len(rooms)} rooms "
+            f"(seeds {seeds.start}-{seeds.stop - 1}), {cat['err'].size} cells within 2 m"
+        )
         print(f"  cell error cm           {_dist(cat['err'], 100)}")
         print(f"  cell error %            {_dist(cat['rel'], 100)}")
-        print(f"  cells within 5 %        {100 * np.mean(cat['rel'] <= 0.05):6.2f} %   off by > 20 %: "
-              f"{int(np.sum(cat['rel'] > 0.2))}")
-        print(f"  weak-texture cells ({cat['weak_err'].size:3d})  cm {_dist(cat['weak_err'], 100)}   "
-              f"% {_dist(cat['weak_rel'], 100)}")
+        print(
+            f"  cells within 5 %        {100 * np.mean(cat['rel'] <= 0.05):6.2f} %   off by > 20 %: "
+            f"{int(np.sum(cat['rel'] > 0.2))}"
+        )
+        print(
+            f"  weak-texture cells ({cat['weak_err'].size:3d})  cm {_dist(cat['weak_err'], 100)}   "
+            f"% {_dist(cat['weak_rel'], 100)}"
+        )
         print(f"  empty cells far         {100 * np.mean(cat['empty_far']):6.2f} % of {cat['empty_far'].size}")
         means = np.array([r["err"].mean() for r in rooms if r["err"].size])
         worst = np.array([r["rel"].max() for r in rooms if r["rel"].size])
         print(f"  per room: mean error cm {_dist(means, 100)}")
         print(f"  per room: worst cell %  {_dist(worst, 100)}")
-        bad = [s for s, r in zip(seeds, rooms) if r["rel"].size and r["rel"].max() > 0.05]
+        bad = [s for s, r in zip(seeds, rooms, strict=False) if r["rel"].size and r["rel"].max() > 0.05]
         print(f"  rooms with a cell off by > 5 %: {bad}")
 
 

@@ -32,11 +32,13 @@ def pair_picture(frame: syn.StereoFrame, title: str) -> np.ndarray:
     finite = frame.disparity[np.isfinite(frame.disparity)]
     top = float(finite.max()) if finite.size else 1.0
     disp = colorize_disparity(frame.disparity, max_disparity=top)
-    return np.hstack([
-        _label(frame.left_bgr, f"{title}: left"),
-        _label(frame.right_bgr, "right"),
-        _label(disp, f"true disparity (0-{top:.0f} px)"),
-    ])
+    return np.hstack(
+        [
+            _label(frame.left_bgr, f"{title}: left"),
+            _label(frame.right_bgr, "right"),
+            _label(disp, f"true disparity (0-{top:.0f} px)"),
+        ]
+    )
 
 
 def lidar_picture(frame: syn.StereoFrame, px_per_m: int = 100) -> np.ndarray:
@@ -57,7 +59,7 @@ def lidar_picture(frame: syn.StereoFrame, px_per_m: int = 100) -> np.ndarray:
 
 def chessboard_picture(views: syn.ChessboardViews) -> np.ndarray:
     tiles = []
-    for image, corners in zip(views.left[:6], views.left_corners[:6]):
+    for image, corners in zip(views.left[:6], views.left_corners[:6], strict=False):
         tile = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
         for u, v in corners:
             cv2.circle(tile, (int(round(u)), int(round(v))), 2, (0, 0, 255), -1)

@@ -4,8 +4,9 @@ different crop of one real pair so that frames differ and stay rectified."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import cv2
 import numpy as np
@@ -14,8 +15,14 @@ FRAME_W, FRAME_H = 96, 64
 RIG_FIELDS = dict(focal_px=400.0, baseline=0.1, cx=(FRAME_W - 1) / 2, cy=(FRAME_H - 1) / 2)
 
 
-def real_pairs(data: Path, n: int, *, name: str = "middlebury_v2_eval_tsukuba", size: tuple[int, int] = (FRAME_W, FRAME_H),
-               step: int = 12) -> list[tuple[np.ndarray, np.ndarray]]:
+def real_pairs(
+    data: Path,
+    n: int,
+    *,
+    name: str = "middlebury_v2_eval_tsukuba",
+    size: tuple[int, int] = (FRAME_W, FRAME_H),
+    step: int = 12,
+) -> list[tuple[np.ndarray, np.ndarray]]:
     """``n`` BGR crops of size (w, h) from one real pair, each ``step`` pixels further along."""
     left = cv2.imread(str(data / name / "imL.png"), cv2.IMREAD_COLOR)
     right = cv2.imread(str(data / name / "imR.png"), cv2.IMREAD_COLOR)
@@ -23,7 +30,9 @@ def real_pairs(data: Path, n: int, *, name: str = "middlebury_v2_eval_tsukuba", 
     out = []
     for k in range(n):
         y, x = 40 + (k * step) % 120, 60 + (k * step) % 200
-        out.append((np.ascontiguousarray(left[y:y + h, x:x + w]), np.ascontiguousarray(right[y:y + h, x:x + w])))
+        out.append(
+            (np.ascontiguousarray(left[y : y + h, x : x + w]), np.ascontiguousarray(right[y : y + h, x : x + w]))
+        )
     return out
 
 
@@ -74,8 +83,15 @@ def image_message(ts: Any, img: np.ndarray, ns: int, encoding: str, ros1: bool, 
     h, w = data.shape[:2]
     ch = 1 if data.ndim == 2 else data.shape[2]
     cls = ts.types["sensor_msgs/msg/Image"]
-    return cls(header=_header(ts, ns, frame, ros1), height=h, width=w, encoding=encoding, is_bigendian=0,
-               step=w * ch, data=np.ascontiguousarray(data).reshape(-1))
+    return cls(
+        header=_header(ts, ns, frame, ros1),
+        height=h,
+        width=w,
+        encoding=encoding,
+        is_bigendian=0,
+        step=w * ch,
+        data=np.ascontiguousarray(data).reshape(-1),
+    )
 
 
 def bayer_rggb(bgr: np.ndarray) -> np.ndarray:
@@ -101,8 +117,15 @@ def camera_info(ts: Any, ns: int, ros1: bool, *, tx: float, w: int = FRAME_W, h:
     p = np.array([f, 0, cx, tx, 0, f, cy, 0, 0, 0, 1, 0], np.float64)
     roi = ts.types["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0, do_rectify=False)
     cls = ts.types["sensor_msgs/msg/CameraInfo"]
-    fields = dict(header=_header(ts, ns, "cam", ros1), height=h, width=w, distortion_model="plumb_bob",
-                  binning_x=0, binning_y=0, roi=roi)
+    fields = dict(
+        header=_header(ts, ns, "cam", ros1),
+        height=h,
+        width=w,
+        distortion_model="plumb_bob",
+        binning_x=0,
+        binning_y=0,
+        roi=roi,
+    )
     if ros1:
         fields.update(D=np.zeros(5), K=k, R=np.eye(3).reshape(-1), P=p)
     else:
@@ -110,9 +133,19 @@ def camera_info(ts: Any, ns: int, ros1: bool, *, tx: float, w: int = FRAME_W, h:
     return cls(**fields)
 
 
-def write_bag(path: Path, pairs: Sequence[tuple[np.ndarray, np.ndarray]], *, kind: str = "mcap", encoding: str = "bgr8",
-              compressed: bool = False, right_offset_ns: int = 0, drop_right: Sequence[int] = (),
-              with_info: bool = True, period_ns: int = 100_000_000, t0_ns: int = 1_700_000_000_123_456_789) -> Path:
+def write_bag(
+    path: Path,
+    pairs: Sequence[tuple[np.ndarray, np.ndarray]],
+    *,
+    kind: str = "mcap",
+    encoding: str = "bgr8",
+    compressed: bool = False,
+    right_offset_ns: int = 0,
+    drop_right: Sequence[int] = (),
+    with_info: bool = True,
+    period_ns: int = 100_000_000,
+    t0_ns: int = 1_700_000_000_123_456_789,
+) -> Path:
     """A bag of ``pairs`` on /stereo/left/image_raw and /stereo/right/image_raw (``.../compressed``
     with ``compressed``), kind "ros1", "mcap" or "sqlite3"; right stamps shifted by
     ``right_offset_ns``, right images ``drop_right`` left out; CameraInfo beside each topic."""
@@ -128,7 +161,8 @@ def write_bag(path: Path, pairs: Sequence[tuple[np.ndarray, np.ndarray]], *, kin
         writer: Any = Writer1(path)
         serialize = ts.serialize_ros1
     else:
-        from rosbags.rosbag2 import StoragePlugin, Writer as Writer2
+        from rosbags.rosbag2 import StoragePlugin
+        from rosbags.rosbag2 import Writer as Writer2
 
         plugin = StoragePlugin.MCAP if kind == "mcap" else StoragePlugin.SQLITE3
         writer = Writer2(path, version=9, storage_plugin=plugin)
@@ -136,8 +170,14 @@ def write_bag(path: Path, pairs: Sequence[tuple[np.ndarray, np.ndarray]], *, kin
     with writer:
         topics = {s: f"/stereo/{s}/{suffix}" for s in ("left", "right")}
         conns = {s: writer.add_connection(t, img_type, typestore=ts) for s, t in topics.items()}
-        infos = {s: writer.add_connection(f"/stereo/{s}/camera_info", "sensor_msgs/msg/CameraInfo", typestore=ts)
-                 for s in ("left", "right")} if with_info else {}
+        infos = (
+            {
+                s: writer.add_connection(f"/stereo/{s}/camera_info", "sensor_msgs/msg/CameraInfo", typestore=ts)
+                for s in ("left", "right")
+            }
+            if with_info
+            else {}
+        )
         for k, (l, r) in enumerate(pairs):
             t = t0_ns + k * period_ns
             for side, img, stamp in (("left", l, t), ("right", r, t + right_offset_ns)):
@@ -150,7 +190,9 @@ def write_bag(path: Path, pairs: Sequence[tuple[np.ndarray, np.ndarray]], *, kin
                 writer.write(conns[side], stamp, serialize(msg, img_type))
                 if side in infos:
                     tx = 0.0 if side == "left" else -RIG_FIELDS["focal_px"] * RIG_FIELDS["baseline"]
-                    writer.write(infos[side], stamp, serialize(camera_info(ts, stamp, ros1, tx=tx), "sensor_msgs/msg/CameraInfo"))
+                    writer.write(
+                        infos[side], stamp, serialize(camera_info(ts, stamp, ros1, tx=tx), "sensor_msgs/msg/CameraInfo")
+                    )
     return path
 
 

@@ -26,7 +26,9 @@ def wls_line(f: np.ndarray, g: np.ndarray, lam: float, sigma: float) -> np.ndarr
     return np.linalg.solve(a, f)
 
 
-def wls_filter(d: np.ndarray, g: np.ndarray, lam: float, sigma: float, iterations: int, attenuation: float) -> np.ndarray:
+def wls_filter(
+    d: np.ndarray, g: np.ndarray, lam: float, sigma: float, iterations: int, attenuation: float
+) -> np.ndarray:
     """Rows then columns per iteration, lam *= attenuation after each; confidence-normalised;
     NaN where the smoothed confidence is below 1e-3."""
     valid = np.isfinite(d)
@@ -138,7 +140,7 @@ def integrate_scans(shape, origin, res, angles, ranges, poses, max_range, hit, m
     for s in range(ranges.shape[0]):
         x, y, yaw = poses[s]
         state = {}
-        for a, r in zip(angles, ranges[s]):
+        for a, r in zip(angles, ranges[s], strict=False):
             if not r > 0:
                 continue
             hit_ = r <= max_range
@@ -199,6 +201,8 @@ def left_right_check(dl: np.ndarray, dr: np.ndarray, tol: float) -> np.ndarray:
                 continue
             xr = x - int(math.copysign(math.floor(abs(float(d)) + 0.5), float(d)))
             # float32 arithmetic, as the kernel.
-            if 0 <= xr < w and (np.isnan(dr[y, xr]) or np.abs(np.float32(d) - np.float32(dr[y, xr])) <= np.float32(tol)):
+            if 0 <= xr < w and (
+                np.isnan(dr[y, xr]) or np.abs(np.float32(d) - np.float32(dr[y, xr])) <= np.float32(tol)
+            ):
                 out[y, x] = d
     return out

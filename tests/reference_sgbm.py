@@ -42,7 +42,13 @@ def _planes(img, y, ftz):
     for c in range(cn):
         p = np.full(w, ftz & 0xFF, np.int64)
         for x in range(1, w - 1):
-            g = 2 * (I[y, x + 1, c] - I[y, x - 1, c]) + I[yn, x + 1, c] - I[yn, x - 1, c] + I[ys, x + 1, c] - I[ys, x - 1, c]
+            g = (
+                2 * (I[y, x + 1, c] - I[y, x - 1, c])
+                + I[yn, x + 1, c]
+                - I[yn, x - 1, c]
+                + I[ys, x + 1, c]
+                - I[ys, x - 1, c]
+            )
             p[x] = (min(max(g, -ftz), ftz) + ftz) & 0xFF
         out.append((p, 0))
     for c in range(cn):
@@ -60,7 +66,7 @@ def _planes(img, y, ftz):
 def pixel_costs(L, R, y, md, nd, minx1, w1, ftz):
     pl, pr = _planes(L, y, ftz), _planes(R, y, ftz)
     cost = np.zeros((w1, nd), np.int64)
-    for (u, u0, u1, shift), (v, v0, v1, _) in zip(pl, pr):
+    for (u, u0, u1, shift), (v, v0, v1, _) in zip(pl, pr, strict=False):
         for x in range(w1):
             xi = minx1 + x
             xr = xi - md - np.arange(nd)
@@ -186,8 +192,10 @@ def decide(S, w, md, nd, minx1, w1, uniq, d12, three_way):
         v = int(out[x])
         if v == inv:
             continue
+
         def fails(xc, dc):
             return 0 <= xc < w and d2[xc] >= md and abs(d2[xc] - dc) > d12
+
         if fails(x - (v >> 4), v >> 4) and fails(x - ((v + 15) >> 4), (v + 15) >> 4):
             out[x] = inv
     return out
@@ -217,7 +225,13 @@ def speckles(img, new_val, max_size, max_diff):
                 comp.append((a, b))
                 for dy, dx in ((1, 0), (-1, 0), (0, 1), (0, -1)):
                     c, e = a + dy, b + dx
-                    if 0 <= c < h and 0 <= e < w and not label[c, e] and img[c, e] != new_val and abs(int(img[c, e]) - int(img[a, b])) <= max_diff:
+                    if (
+                        0 <= c < h
+                        and 0 <= e < w
+                        and not label[c, e]
+                        and img[c, e] != new_val
+                        and abs(int(img[c, e]) - int(img[a, b])) <= max_diff
+                    ):
                         label[c, e] = n
                         q.append((c, e))
             if len(comp) <= max_size:

@@ -22,7 +22,12 @@ T_MIN = 1e-9
 T_MAX = 1e12  # farther hits (grazing rays) are misses
 LATTICE_LIMIT = float(2**62)  # noise lattice coordinates are clamped here, NaN -> 0
 _M = np.uint64(0xFFFFFFFFFFFFFFFF)
-_K = [np.uint64(0x9E3779B97F4A7C15), np.uint64(0xC2B2AE3D27D4EB4F), np.uint64(0x165667B19E3779F9), np.uint64(0xD6E8FEB86659FD93)]
+_K = [
+    np.uint64(0x9E3779B97F4A7C15),
+    np.uint64(0xC2B2AE3D27D4EB4F),
+    np.uint64(0x165667B19E3779F9),
+    np.uint64(0xD6E8FEB86659FD93),
+]
 _LATTICE = np.array([[0.8, 0.36, -0.48], [-0.6, 0.48, -0.64], [0.0, 0.8, 0.6]])
 _OCTAVES = [(1.0, 0.5), (0.5, 0.3), (0.25, 0.2)]
 
@@ -154,7 +159,9 @@ def noise_factor(points, scale, contrast, seed):
     for octave, (size, weight) in enumerate(_OCTAVES):
         s = scale * size
         q = np.stack([points[:, 0] / s, points[:, 1] / s, points[:, 2] / s], axis=1)
-        p = np.stack([_LATTICE[r, 0] * q[:, 0] + _LATTICE[r, 1] * q[:, 1] + _LATTICE[r, 2] * q[:, 2] for r in range(3)], axis=1)
+        p = np.stack(
+            [_LATTICE[r, 0] * q[:, 0] + _LATTICE[r, 1] * q[:, 1] + _LATTICE[r, 2] * q[:, 2] for r in range(3)], axis=1
+        )
         n = n + weight * value_noise(p, int(seed) + octave)
     return np.clip(1.0 + contrast * 2.5 * (2.0 * n - 1.0), 0.0, 2.0)
 
@@ -167,7 +174,11 @@ def shade(rows, o, d, light, ambient, background):
         if not m.any():
             continue
         pts = o[m] + t[m][:, None] * d[m]
-        lit = np.ones(m.sum()) if row[23] != 0 else ambient + (1.0 - ambient) * np.abs(_dot(normal[m], np.asarray(light)[None]))
+        lit = (
+            np.ones(m.sum())
+            if row[23] != 0
+            else ambient + (1.0 - ambient) * np.abs(_dot(normal[m], np.asarray(light)[None]))
+        )
         if row[19] == 1:
             tex = noise_factor(pts, row[20], row[21], row[22])
         elif row[19] == 2:

@@ -81,7 +81,13 @@ CASES = [
     (stereors.fuse_occupancy, (np.zeros((3, 3), np.int8), np.zeros((3, 4), np.int8)), {}, ValueError, "same shape"),
     (stereors.fuse_occupancy, (np.full((3, 3), 101, np.int8), np.zeros((3, 3), np.int8)), {}, ValueError, "lidar"),
     (stereors.fuse_occupancy, (np.zeros((3, 3), np.int8), np.full((3, 3), -2, np.int8)), {}, ValueError, "camera"),
-    (stereors.fuse_occupancy, (np.zeros((3, 3), np.int8),) * 2, {"occupied_thresh": 1.5}, ValueError, "occupied_thresh"),
+    (
+        stereors.fuse_occupancy,
+        (np.zeros((3, 3), np.int8),) * 2,
+        {"occupied_thresh": 1.5},
+        ValueError,
+        "occupied_thresh",
+    ),
     (stereors.fuse_occupancy, (np.zeros((3, 3), np.int8),) * 2, {"free_thresh": 0.9}, ValueError, "free_thresh"),
     (stereors.fuse_occupancy, (np.zeros((3, 3), np.int8),) * 2, {"free_thresh": None}, TypeError, "free_thresh"),
 ]

@@ -13,10 +13,9 @@ import numpy as np
 import pytest
 
 import stereors
+from recordings import LEFT_TOPIC, RIGHT_TOPIC, real_pairs, write_bag
 from stereors import StereoError, sources
 from stereors.batch._execute import DaskPool, ordered_results, segments
-
-from recordings import LEFT_TOPIC, RIGHT_TOPIC, real_pairs, write_bag
 
 
 @pytest.fixture(scope="module")
@@ -29,8 +28,11 @@ def cluster():
 
 def _files(folder: Path) -> dict[str, bytes]:
     skip = {"summary.json", "run.json"}  # timings and the executor differ
-    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
-            if p.is_file() and p.name not in skip and p.parent.name != "frames"}
+    return {
+        str(p.relative_to(folder)): p.read_bytes()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and p.name not in skip and p.parent.name != "frames"
+    }
 
 
 def _same_outputs(a: Path, b: Path) -> None:
@@ -56,8 +58,11 @@ def test_dask_and_pool_equal_serial_per_frame(tmp_path: Path, test_data: Path, c
 def test_dask_accumulating_map_equals_serial(tmp_path: Path, cluster, pipeline: str) -> None:
     src = sources.synthetic(5, width=128, height=96)
     list(stereors.run(pipeline, src, tmp_path / "serial", keep_data=False))
-    list(stereors.run(pipeline, src, tmp_path / "dask", dask=cluster.scheduler_address, workers=2, segment=2,
-                      keep_data=False))
+    list(
+        stereors.run(
+            pipeline, src, tmp_path / "dask", dask=cluster.scheduler_address, workers=2, segment=2, keep_data=False
+        )
+    )
     _same_outputs(tmp_path / "serial", tmp_path / "dask")
     assert (tmp_path / "dask" / ("map.pgm" if pipeline == "occupancy" else "terrain.ply")).is_file()
 
@@ -87,7 +92,10 @@ def test_failed_tasks_are_retried_and_reported_on_dask(tmp_path: Path, cluster) 
         try:
             got = list(ordered_results(pool, _flaky, tasks, labels=labels, retries=1, report=messages.append))
             assert got == [0, 10, 20, 30]
-            assert len(messages) == 4 and "task 0 failed (RuntimeError: worker lost (simulated) for 0); retrying (1 of 1)" in messages[0]
+            assert (
+                len(messages) == 4
+                and "task 0 failed (RuntimeError: worker lost (simulated) for 0); retrying (1 of 1)" in messages[0]
+            )
             with pytest.raises(StereoError, match="task 0 failed 3 times, last with RuntimeError: machine on fire"):
                 list(ordered_results(pool, _always_fails, [(1,)], labels=["task 0"], retries=2, report=messages.append))
         finally:
@@ -101,6 +109,7 @@ def test_input_errors_are_not_retried(tmp_path: Path) -> None:
         raise StereoError("frame 3 is 10x10 but the source's first frame was 20x20")
 
     with cf.ThreadPoolExecutor(2) as ex:
+
         class Pool:
             def submit(self, fn, *a):
                 return ex.submit(fn, *a)
@@ -124,11 +133,16 @@ def test_resume_after_a_partial_run_on_dask(tmp_path: Path, cluster) -> None:
     first = stereors.run("disparity", src, tmp_path / "part", num_disparities=16)
     next(first), next(first)
     first._iter.close()
-    again = stereors.run("disparity", src, tmp_path / "part", num_disparities=16, dask=cluster.scheduler_address,
-                         workers=2, segment=1)
+    again = stereors.run(
+        "disparity", src, tmp_path / "part", num_disparities=16, dask=cluster.scheduler_address, workers=2, segment=1
+    )
     results = list(again)
     assert again.summary["resumed"] >= 2 and [r.index for r in results] == [0, 1, 2, 3]
-    for a, b in zip(sorted((tmp_path / "full" / "disparity").iterdir()), sorted((tmp_path / "part" / "disparity").iterdir())):
+    for a, b in zip(
+        sorted((tmp_path / "full" / "disparity").iterdir()),
+        sorted((tmp_path / "part" / "disparity").iterdir()),
+        strict=False,
+    ):
         assert a.read_bytes() == b.read_bytes()
     assert np.isfinite(results[3].data["disparity"]).any()
 

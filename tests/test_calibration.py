@@ -14,8 +14,8 @@ import pytest
 
 import stereors
 from stereors.calibration import (
-    RejectionReason,
     Rectifier,
+    RejectionReason,
     StereoCalibration,
     calibrate_stereo,
     find_corners,
@@ -60,7 +60,9 @@ def opencv_sample_procedure(lefts: list[str], rights: list[str]) -> tuple[float,
     objects = [board] * len(lefts)
     rms_l, k1, d1, _, _ = cv2.calibrateCamera(objects, points["l"], size, None, None)
     rms_r, k2, d2, _, _ = cv2.calibrateCamera(objects, points["r"], size, None, None)
-    rms, *_ = cv2.stereoCalibrate(objects, points["l"], points["r"], k1, d1, k2, d2, size, flags=cv2.CALIB_FIX_INTRINSIC)
+    rms, *_ = cv2.stereoCalibrate(
+        objects, points["l"], points["r"], k1, d1, k2, d2, size, flags=cv2.CALIB_FIX_INTRINSIC
+    )
     return float(rms_l), float(rms_r), float(rms)
 
 
@@ -73,8 +75,10 @@ def test_all_thirteen_pairs_are_found_and_used(calib: StereoCalibration) -> None
 
 def test_stereo_rms_no_worse_than_opencv_sample_procedure(sample, calib: StereoCalibration) -> None:
     rms_l, rms_r, rms = opencv_sample_procedure(*sample)
-    print(f"stereors rms {calib.rms:.4f} (L {calib.rms_left:.4f}, R {calib.rms_right:.4f}); "
-          f"OpenCV sample procedure rms {rms:.4f} (L {rms_l:.4f}, R {rms_r:.4f}); ratio {calib.rms / rms:.3f}")
+    print(
+        f"stereors rms {calib.rms:.4f} (L {calib.rms_left:.4f}, R {calib.rms_right:.4f}); "
+        f"OpenCV sample procedure rms {rms:.4f} (L {rms_l:.4f}, R {rms_r:.4f}); ratio {calib.rms / rms:.3f}"
+    )
     assert calib.rms <= 1.1 * rms
     assert calib.rms_left <= 1.1 * rms_l and calib.rms_right <= 1.1 * rms_r
 
@@ -95,7 +99,7 @@ def test_intrinsics_agree_with_opencvs_published_result(test_data: Path, calib: 
 def test_rectified_pairs_have_corners_on_the_same_row(sample, calib: StereoCalibration) -> None:
     rect = Rectifier(calib)
     row_gaps = []
-    for left_path, right_path in zip(*sample):
+    for left_path, right_path in zip(*sample, strict=False):
         pair = rect.rectify(cv2.imread(left_path, cv2.IMREAD_GRAYSCALE), cv2.imread(right_path, cv2.IMREAD_GRAYSCALE))
         cl, cr = find_corners(pair.left, PATTERN), find_corners(pair.right, PATTERN)
         if cl is None or cr is None:
@@ -109,8 +113,10 @@ def test_rectified_pairs_have_corners_on_the_same_row(sample, calib: StereoCalib
     print(f"median row gap of re-detected corners in rectified pairs: {median:.3f} px over {len(row_gaps)} pairs")
     assert median < 0.5
     # The detected raw corners mapped through the rectification agree too.
-    mapped = [np.abs(rect.rectify_points(v.left_corners)[:, 1] - rect.rectify_points(v.right_corners, "right")[:, 1])
-              for v in calib.views]
+    mapped = [
+        np.abs(rect.rectify_points(v.left_corners)[:, 1] - rect.rectify_points(v.right_corners, "right")[:, 1])
+        for v in calib.views
+    ]
     assert float(np.median(np.concatenate(mapped))) < 0.5
 
 
@@ -174,8 +180,9 @@ def test_an_outlier_view_is_dropped(sample) -> None:
     # Pair left01 with right02: each image is fine, the pair is not one view.
     calib = calibrate_stereo([*lefts, lefts[0]], [*rights, rights[1]], pattern=PATTERN, square_size=SQUARE)
     assert [(r.index, r.reason) for r in calib.rejected] == [(13, RejectionReason.OUTLIER)]
-    kept = calibrate_stereo([*lefts, lefts[0]], [*rights, rights[1]], pattern=PATTERN, square_size=SQUARE,
-                            drop_outliers=False)
+    kept = calibrate_stereo(
+        [*lefts, lefts[0]], [*rights, rights[1]], pattern=PATTERN, square_size=SQUARE, drop_outliers=False
+    )
     assert len(kept.views) == 14 and kept.rms > 2 * calib.rms
 
 
@@ -194,8 +201,21 @@ def test_file_opens_in_cv2_filestorage_with_the_same_matrices(calib: StereoCalib
     path = calib.save(tmp_path / "rig.yaml")
     fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
     assert fs.isOpened()
-    keys = {"M1": "K1", "D1": "D1", "M2": "K2", "D2": "D2", "R": "R", "T": "T", "E": "E", "F": "F",
-            "R1": "R1", "R2": "R2", "P1": "P1", "P2": "P2", "Q": "Q"}
+    keys = {
+        "M1": "K1",
+        "D1": "D1",
+        "M2": "K2",
+        "D2": "D2",
+        "R": "R",
+        "T": "T",
+        "E": "E",
+        "F": "F",
+        "R1": "R1",
+        "R2": "R2",
+        "P1": "P1",
+        "P2": "P2",
+        "Q": "Q",
+    }
     for key, field in keys.items():
         assert np.array_equal(fs.getNode(key).mat(), getattr(calib, field)), key
     assert int(fs.getNode("image_width").real()) == 640 and int(fs.getNode("image_height").real()) == 480
@@ -238,8 +258,23 @@ def test_camera_models_carry_through_to_the_stereo_fit(sample, calib: StereoCali
     assert other.baseline == pytest.approx(calib.baseline, rel=0.01)
 
 
-ODD_NAMES = ["a: b.jpg", '"q".jpg', "#x.jpg", "é ü.jpg", "it's [1], {2}.png", " lead.jpg", "", "two\nlines",
-             "tab\there", "1.5", "true", "false", "null", "\\true", "\\\\x"]
+ODD_NAMES = [
+    "a: b.jpg",
+    '"q".jpg',
+    "#x.jpg",
+    "é ü.jpg",
+    "it's [1], {2}.png",
+    " lead.jpg",
+    "",
+    "two\nlines",
+    "tab\there",
+    "1.5",
+    "true",
+    "false",
+    "null",
+    "\\true",
+    "\\\\x",
+]
 
 
 @pytest.mark.parametrize("suffix", [".yaml", ".json", ".xml"])
@@ -248,7 +283,9 @@ def test_any_view_name_survives_the_file(calib: StereoCalibration, tmp_path: Pat
 
     from stereors.calibration import RejectedView
 
-    views = tuple(dataclasses.replace(v, left_name=n, right_name=n[::-1]) for v, n in zip(calib.views, ODD_NAMES))
+    views = tuple(
+        dataclasses.replace(v, left_name=n, right_name=n[::-1]) for v, n in zip(calib.views, ODD_NAMES, strict=False)
+    )
     rejected = tuple(RejectedView(20 + i, n, n, RejectionReason.NOT_FOUND, n) for i, n in enumerate(ODD_NAMES))
     odd = dataclasses.replace(calib, views=views, rejected=rejected)
     assert StereoCalibration.load(odd.save(tmp_path / f"odd{suffix}")) == odd

@@ -22,8 +22,20 @@ def folder(test_data: Path) -> Path:
 
 def test_calibrate_then_rectify(folder: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     rig = tmp_path / "rig.yaml"
-    code = main(["calibrate", str(folder / "left*.jpg"), str(folder / "right*.jpg"),
-                 "--pattern", "9x6", "--square", "0.025", "-o", str(rig), "-q"])
+    code = main(
+        [
+            "calibrate",
+            str(folder / "left*.jpg"),
+            str(folder / "right*.jpg"),
+            "--pattern",
+            "9x6",
+            "--square",
+            "0.025",
+            "-o",
+            str(rig),
+            "-q",
+        ]
+    )
     out = capsys.readouterr().out
     assert code == 0, out
     calib = StereoCalibration.load(rig)
@@ -36,7 +48,9 @@ def test_calibrate_then_rectify(folder: Path, tmp_path: Path, capsys: pytest.Cap
     assert first.shape == (480, 1280, 3)
 
     outdir = tmp_path / "rectified"
-    code = main(["rectify", str(folder / "left03.jpg"), str(folder / "right03.jpg"), "--rig", str(rig), "-o", str(outdir)])
+    code = main(
+        ["rectify", str(folder / "left03.jpg"), str(folder / "right03.jpg"), "--rig", str(rig), "-o", str(outdir)]
+    )
     assert code == 0
     left = cv2.imread(str(outdir / "left03_rectified.png"), cv2.IMREAD_GRAYSCALE)
     right = cv2.imread(str(outdir / "right03_rectified.png"), cv2.IMREAD_GRAYSCALE)
@@ -50,18 +64,33 @@ def test_calibrate_then_rectify(folder: Path, tmp_path: Path, capsys: pytest.Cap
     assert np.all(row[:, 1] > 200) and np.all(row[:, 0] < 100)
 
 
-def test_calibrate_reports_bad_globs_and_shell_expansion(folder: Path, tmp_path: Path,
-                                                         capsys: pytest.CaptureFixture[str]) -> None:
+def test_calibrate_reports_bad_globs_and_shell_expansion(
+    folder: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = str(tmp_path / "rig.yaml")
-    assert main(["calibrate", str(tmp_path / "nothing*.jpg"), str(folder / "right*.jpg"), "--square", "1", "-o", out]) == 2
+    assert (
+        main(["calibrate", str(tmp_path / "nothing*.jpg"), str(folder / "right*.jpg"), "--square", "1", "-o", out]) == 2
+    )
     assert "LEFT_GLOB" in capsys.readouterr().err
     expanded = [str(p) for p in sorted(folder.glob("left0*.jpg"))]
     assert main(["calibrate", *expanded, "--square", "1", "-o", out]) == 2
     assert "quotes" in capsys.readouterr().err
     assert main(["calibrate", str(folder / "left0*.jpg"), str(folder / "right*.jpg"), "--square", "1", "-o", out]) == 2
     assert "matches 9 files but RIGHT_GLOB matches 13" in capsys.readouterr().err
-    assert main(["calibrate", str(folder / "left*.jpg"), str(folder / "right*.jpg"), "--square", "1",
-                 "-o", str(tmp_path / "rig.txt")]) == 2
+    assert (
+        main(
+            [
+                "calibrate",
+                str(folder / "left*.jpg"),
+                str(folder / "right*.jpg"),
+                "--square",
+                "1",
+                "-o",
+                str(tmp_path / "rig.txt"),
+            ]
+        )
+        == 2
+    )
     assert "-o must name a folder or a .yaml" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
     for bad in (["--pattern", "9by6"], ["--square", "-1"], ["--square", "abc"], ["--pictures", "-2"]):
@@ -71,8 +100,9 @@ def test_calibrate_reports_bad_globs_and_shell_expansion(folder: Path, tmp_path:
     assert "--square" in capsys.readouterr().err
 
 
-def test_rectify_reports_a_bad_rig_file_and_images(folder: Path, tmp_path: Path,
-                                                   capsys: pytest.CaptureFixture[str]) -> None:
+def test_rectify_reports_a_bad_rig_file_and_images(
+    folder: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     broken = tmp_path / "rig.yaml"
     broken.write_text("%YAML 1.2\n---\nformat: stereors-calibration\n")
     left, right = str(folder / "left01.jpg"), str(folder / "right01.jpg")

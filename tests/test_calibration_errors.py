@@ -132,7 +132,9 @@ def test_image_lists_must_be_sequences(bad) -> None:
 
 
 def test_elements_of_the_wrong_type_are_named(sample) -> None:
-    with pytest.raises(TypeError, match=r"right_images\[1\] must be a uint8 image array or an image file path, got int"):
+    with pytest.raises(
+        TypeError, match=r"right_images\[1\] must be a uint8 image array or an image file path, got int"
+    ):
         _call(sample[0][:3], [sample[1][0], 7, sample[1][2]])
     with pytest.raises(TypeError, match=r"left_images\[0\] must have dtype uint8"):
         _call([np.zeros((48, 64), np.float64)] * 3, sample[1][:3])
@@ -171,7 +173,10 @@ def test_fewer_than_three_usable_pairs(sample) -> None:
 
 
 def test_a_pattern_that_is_never_found(sample) -> None:
-    with pytest.raises(StereoError, match=r"the 7x4 chessboard was not found in both images of any of the 3 views \(found in 1 of 6 images\); check pattern"):
+    with pytest.raises(
+        StereoError,
+        match=r"the 7x4 chessboard was not found in both images of any of the 3 views \(found in 1 of 6 images\); check pattern",
+    ):
         _call(sample[0][:3], sample[1][:3], pattern=(7, 4))
 
 
@@ -254,8 +259,11 @@ def _edit(saved: Path, tmp_path: Path, old: str, new: str) -> Path:
     "old, new, words",
     [
         ("\nQ: !!opencv-matrix", "\nQQ: !!opencv-matrix", "missing key 'Q'"),
-        ("M1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [",
-         "M1: !!opencv-matrix\n   rows: 1\n   cols: 9\n   dt: d\n   data: [", "K1 must have shape"),
+        (
+            "M1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [",
+            "M1: !!opencv-matrix\n   rows: 1\n   cols: 9\n   dt: d\n   data: [",
+            "K1 must have shape",
+        ),
         ("image_width: 640", "image_width: -640", "image_width|image_size"),
         ("image_width: 640", "image_width: wide", "image_width' must be an integer"),
         ("format_version: 1", "format_version: 7", "format_version 7 is not supported"),

@@ -40,8 +40,10 @@ def test_baseline_within_half_a_percent_and_rotation_within_a_tenth_of_a_degree(
     rig, *_, calib = synthetic
     truth = float(np.linalg.norm(rig.T))
     angle = float(np.rad2deg(np.linalg.norm(cv2.Rodrigues(calib.R @ rig.R.T)[0])))
-    print(f"synthetic truth: baseline {calib.baseline:.6f} vs {truth:.6f} m, rotation error {angle:.4f} deg, "
-          f"f1 {calib.K1[0, 0]:.2f} vs {rig.K1[0, 0]:.2f}, c1 {calib.K1[:2, 2]} vs {rig.K1[:2, 2]}")
+    print(
+        f"synthetic truth: baseline {calib.baseline:.6f} vs {truth:.6f} m, rotation error {angle:.4f} deg, "
+        f"f1 {calib.K1[0, 0]:.2f} vs {rig.K1[0, 0]:.2f}, c1 {calib.K1[:2, 2]} vs {rig.K1[:2, 2]}"
+    )
     assert abs(calib.baseline / truth - 1) < 0.005
     assert angle < 0.1
     assert calib.rig.baseline == pytest.approx(calib.baseline, rel=1e-9)
@@ -62,8 +64,9 @@ def test_rectification_puts_true_corners_on_one_row(synthetic) -> None:
 
 def test_corner_order_does_not_depend_on_which_end_cv2_starts_from(monkeypatch) -> None:
     rig = known_rig()
-    image = render(np.array([0.2, -0.3, 0.1]), np.array([[-0.1], [-0.06], [0.5]]), rig.K1, rig.D1,
-                   np.random.default_rng(1))
+    image = render(
+        np.array([0.2, -0.3, 0.1]), np.array([[-0.1], [-0.06], [0.5]]), rig.K1, rig.D1, np.random.default_rng(1)
+    )
     straight = find_corners(image)
     assert straight is not None
     real_find = cv2.findChessboardCorners
@@ -94,7 +97,6 @@ def test_the_window_follows_the_board_size() -> None:
         errors[window] = float(np.sqrt(np.mean(np.sum((found - truth) ** 2, axis=1))))
     assert calibration.subpixel_window(truth, PATTERN) < 5
     assert errors[None] < 0.15 and errors[None] < errors[11] / 2, errors
-
 
 
 def test_sharpness_does_not_depend_on_how_large_the_board_appears() -> None:

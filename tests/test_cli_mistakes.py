@@ -131,5 +131,5 @@ def test_every_matcher_option_is_the_same(capsys):
             main([command, "--help"])
         text = " ".join(capsys.readouterr().out.split())
         start = text.rindex("--matcher {")
-        texts[command] = text[start:text.index(")", text.index("(default:", start)) + 1]
+        texts[command] = text[start : text.index(")", text.index("(default:", start)) + 1]
     assert len(set(texts.values())) == 1, texts

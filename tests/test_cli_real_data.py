@@ -33,8 +33,21 @@ def _kitti(test_data) -> list[str]:
 
 @pytest.mark.parametrize("threshold", ["otsu", "triangle"])
 def test_objects_on_the_kitti_pair(test_data, tmp_path, capsys, threshold):
-    rc = main(["objects", *_kitti(test_data), "--focal", KITTI_F, "--baseline", KITTI_B, "--threshold", threshold,
-               "-q", "-o", str(tmp_path)])
+    rc = main(
+        [
+            "objects",
+            *_kitti(test_data),
+            "--focal",
+            KITTI_F,
+            "--baseline",
+            KITTI_B,
+            "--threshold",
+            threshold,
+            "-q",
+            "-o",
+            str(tmp_path),
+        ]
+    )
     captured = capsys.readouterr()
     assert rc in (0, 1), captured.err
     assert "image_2_000046_10.png:" in captured.out and "Traceback" not in captured.err
@@ -43,8 +56,18 @@ def test_objects_on_the_kitti_pair(test_data, tmp_path, capsys, threshold):
 
 def test_objects_on_every_chessboard_pair(test_data, chessboard_rig, tmp_path, capsys):
     folder = test_data / "opencv_stereo_calib_chessboard"
-    rc = main(["objects", str(folder / "left*.jpg"), str(folder / "right*.jpg"), "--rig", str(chessboard_rig),
-               "-q", "-o", str(tmp_path)])
+    rc = main(
+        [
+            "objects",
+            str(folder / "left*.jpg"),
+            str(folder / "right*.jpg"),
+            "--rig",
+            str(chessboard_rig),
+            "-q",
+            "-o",
+            str(tmp_path),
+        ]
+    )
     captured = capsys.readouterr()
     assert rc in (0, 1), captured.err
     names = re.findall(r"^(left\d+\.jpg): (\d+) object\(s\)", captured.out, flags=re.M)
@@ -88,13 +111,30 @@ def test_ged_on_the_eth3d_terrace_gives_the_ground_truths_metres(test_data, tmp_
     d = test_data / "eth3d_twoview_terrace"
     rig = load_rig(d / "calib.txt")
     assert rig == read_dataset_calibration(d / "calib.txt")
-    assert main(["ged", str(d / "im0.png"), str(d / "im1.png"), "--rig", str(d / "calib.txt"), "--reference", "left",
-                 "-o", str(tmp_path)]) == 0
+    assert (
+        main(
+            [
+                "ged",
+                str(d / "im0.png"),
+                str(d / "im1.png"),
+                "--rig",
+                str(d / "calib.txt"),
+                "--reference",
+                "left",
+                "-o",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
-    printed = np.array([[float(v.rstrip("?")) if v != "far" else np.inf for v in line.split()]
-                        for line in out.splitlines()[1:6]])
+    printed = np.array(
+        [[float(v.rstrip("?")) if v != "far" else np.inf for v in line.split()] for line in out.splitlines()[1:6]]
+    )
     # The ground truth's nearest distance over the same edge pixels of each cell (left view).
-    edges = GEDMapper(rig, reference="left").compute(cv2.imread(str(d / "im0.png")), cv2.imread(str(d / "im1.png"))).edges
+    edges = (
+        GEDMapper(rig, reference="left").compute(cv2.imread(str(d / "im0.png")), cv2.imread(str(d / "im1.png"))).edges
+    )
     gt = _read_pfm(d / "disp0.pfm")
     fb = rig.focal_px * rig.baseline
     valid = np.isfinite(gt) & (gt > 0)
@@ -110,8 +150,10 @@ def test_ged_on_the_eth3d_terrace_gives_the_ground_truths_metres(test_data, tmp_
     assert len(errors) >= 20 and np.mean(np.array(errors) <= 1.5) >= 0.8 and np.median(errors) < 0.6, errors
 
 
-@pytest.mark.parametrize("log, args", [("lidar2d_breezyslam_mines/exp1.dat", ["--every", "20"]),
-                                       ("lidar2d_pythonrobotics_scan/lidar01.csv", [])])
+@pytest.mark.parametrize(
+    "log, args",
+    [("lidar2d_breezyslam_mines/exp1.dat", ["--every", "20"]), ("lidar2d_pythonrobotics_scan/lidar01.csv", [])],
+)
 def test_lidar_log_to_a_grid(test_data, tmp_path, capsys, log, args):
     from stereors import OccupancyGrid
 

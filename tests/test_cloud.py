@@ -18,8 +18,12 @@ def real(test_data: Path) -> tuple[np.ndarray, np.ndarray, StereoRig]:
     folder = test_data / "middlebury_v2_eval_tsukuba"
     left = cv2.imread(str(folder / "imL.png"), cv2.IMREAD_COLOR)[60:188, 80:272]
     right = cv2.imread(str(folder / "imR.png"), cv2.IMREAD_COLOR)[60:188, 80:272]
-    d = compute_disparity(cv2.cvtColor(left, cv2.COLOR_BGR2GRAY), cv2.cvtColor(right, cv2.COLOR_BGR2GRAY),
-                          num_disparities=32, block_size=5)
+    d = compute_disparity(
+        cv2.cvtColor(left, cv2.COLOR_BGR2GRAY),
+        cv2.cvtColor(right, cv2.COLOR_BGR2GRAY),
+        num_disparities=32,
+        block_size=5,
+    )
     rig = StereoRig(focal_px=615.0, baseline=0.1, cx=95.5, cy=63.5, width=192, height=128)
     return d, left, rig
 

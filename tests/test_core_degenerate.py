@@ -51,7 +51,10 @@ def _valid_calls() -> dict[str, tuple[Callable[..., Any], list[Any]]]:
         "sobel_edges": (_core.sobel_edges, [_U8, None]),
         "edge_depth": (_core.edge_depth, [_F32, _U8, 5.0]),
         "grid_reduce": (_core.grid_reduce, [_F32, 4, 4, "mean"]),
-        "fuse_occupancy": (_core.fuse_occupancy, [(_U8 % 101).astype(np.int8), (_U8 % 101).astype(np.int8), 0.65, 0.25]),
+        "fuse_occupancy": (
+            _core.fuse_occupancy,
+            [(_U8 % 101).astype(np.int8), (_U8 % 101).astype(np.int8), 0.65, 0.25],
+        ),
         "render_view": (
             _core.render_view,
             [_PRIMS, _ROT, [0.0, 0.0, 0.0], 20.0, 20.0, 8.0, 6.0, 16, 12, 1, [0.0, 0.0, -1.0], 0.2, 0.5],
@@ -63,8 +66,19 @@ def _valid_calls() -> dict[str, tuple[Callable[..., Any], list[Any]]]:
         "classify_disparity": (_core.classify_disparity, [_F32, [0.0, 0.0, 1.0], 1.0, 0.05, 0.5]),
         "integrate_scans": (
             _core.integrate_scans,
-            [np.zeros((8, 8), np.float32), (0.0, 0.0), 0.5, np.array([0.0, 0.5]), np.ones((1, 2)),
-             np.zeros((1, 3)), 3.0, 0.85, -0.4, -2.0, 3.5],  # fmt: skip
+            [
+                np.zeros((8, 8), np.float32),
+                (0.0, 0.0),
+                0.5,
+                np.array([0.0, 0.5]),
+                np.ones((1, 2)),
+                np.zeros((1, 3)),
+                3.0,
+                0.85,
+                -0.4,
+                -2.0,
+                3.5,
+            ],  # fmt: skip
         ),
         "integrate_observation": (
             _core.integrate_observation,
@@ -73,8 +87,20 @@ def _valid_calls() -> dict[str, tuple[Callable[..., Any], list[Any]]]:
         "log_odds_to_occupancy": (_core.log_odds_to_occupancy, [np.zeros((8, 8), np.float32)]),
         "stereo_grid": (
             _core.stereo_grid,
-            [_F32, np.ones((20, 24), np.uint8), (100.0, 0.1, 12.0, 10.0), _ROT, [0.0, 0.0, 0.0], (-1.0, 1.0),
-             5.0, (0.0, 0.0), 0.1, (10, 10), 1, True],  # fmt: skip
+            [
+                _F32,
+                np.ones((20, 24), np.uint8),
+                (100.0, 0.1, 12.0, 10.0),
+                _ROT,
+                [0.0, 0.0, 0.0],
+                (-1.0, 1.0),
+                5.0,
+                (0.0, 0.0),
+                0.1,
+                (10, 10),
+                1,
+                True,
+            ],  # fmt: skip
         ),
         "grid_kth_smallest": (_core.grid_kth_smallest, [_F32, 4, 4, 2]),
         "left_right_check": (_core.left_right_check, [_F32, _F32, 1.0]),
@@ -88,7 +114,8 @@ def _valid_calls() -> dict[str, tuple[Callable[..., Any], list[Any]]]:
         "stereo_sgbm": (_core.stereo_sgbm, [rgb, rgb, _core.SgbmParams(**_SGBM), ws]),
         "refine_disparity": (_core.refine_disparity, [_U8, _U8, _F32, 2, 2, 3, 0.5, 2.0]),
         "dense_disparity": (
-            _core.dense_disparity, [_U8, _U8, 16, 0, 4, 10, 120, 16.0, 1, True, 0.0, _core.DenseWorkspace()]
+            _core.dense_disparity,
+            [_U8, _U8, 16, 0, 4, 10, 120, 16.0, 1, True, 0.0, _core.DenseWorkspace()],
         ),
         "dense_census": (_core.dense_census, [_U8]),
         "dense_costs": (_core.dense_costs, [_U8, _U8, 16, 0]),
@@ -144,7 +171,7 @@ def _call(f: Callable[..., Any], args: list[Any]) -> None:
         f(*args)
     except ALLOWED:
         pass
-    except BaseException as e:  # PanicException derives from BaseException only
+    except BaseException as e:  # noqa: BLE001 - PanicException derives from BaseException only
         raise AssertionError(f"{type(e).__module__}.{type(e).__name__}: {e}") from None
 
 
@@ -186,7 +213,7 @@ def _construct(struct: str, fields: dict[str, Any]) -> Any:
         return getattr(_core, struct)(**fields)
     except ALLOWED:
         return None
-    except BaseException as e:
+    except BaseException as e:  # noqa: BLE001 - any failure is what this reports
         raise AssertionError(f"{struct}: {type(e).__module__}.{type(e).__name__}: {e}") from None
 
 

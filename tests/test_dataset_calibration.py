@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import stereors
-from stereors import StereoError, StereoRig, read_dataset_calibration
+from stereors import StereoError, read_dataset_calibration
 from stereors.calibration import read_calib_txt, read_kitti_calib
 
 
@@ -82,6 +82,8 @@ def test_bad_calibration_files(tmp_path):
     kitti.write_text("P_rect_02: 700 0 600 0 0 700 170 0 0 0 1 0\nS_rect_02: 1242 375\n")
     with pytest.raises(StereoError, match="P_rect_03"):
         read_dataset_calibration(kitti)
-    kitti.write_text("P_rect_02: 700 0 600 0 0 700 170 0 0 0 1 0\nP_rect_03: 700 0 600 350 0 700 170 0 0 0 1 0\nS_rect_02: 1242 375\n")
+    kitti.write_text(
+        "P_rect_02: 700 0 600 0 0 700 170 0 0 0 1 0\nP_rect_03: 700 0 600 350 0 700 170 0 0 0 1 0\nS_rect_02: 1242 375\n"
+    )
     with pytest.raises(StereoError, match="right"):
         read_dataset_calibration(kitti)

@@ -72,7 +72,7 @@ def test_aggregation_equals_reference(cost_guide, paths, p1, extra, edge_scale):
 def test_winners_equal_reference(s, dmin):
     got = _core.dense_winners(s, dmin)
     want = ref.winners(s, dmin)
-    for g, w in zip(got, want):
+    for g, w in zip(got, want, strict=False):
         assert np.array_equal(g, w, equal_nan=True)
 
 

@@ -53,7 +53,9 @@ def test_filter_speckles_rounds_and_wraps_new_val_like_cv2():
     u = np.zeros((3, 3), np.uint8)
     u[1, 1] = 9
     for nv in (300, -5):
-        np.testing.assert_array_equal(stereors.filterSpeckles(u.copy(), nv, 3, 1)[0], cv2.filterSpeckles(u.copy(), nv, 3, 1)[0])
+        np.testing.assert_array_equal(
+            stereors.filterSpeckles(u.copy(), nv, 3, 1)[0], cv2.filterSpeckles(u.copy(), nv, 3, 1)[0]
+        )
     hw1 = d[:, :, None].copy()
     assert stereors.filterSpeckles(hw1, 0, 3, 1)[0] is hw1 and hw1[0, 0, 0] == 0
 
@@ -85,7 +87,9 @@ def test_validate_disparity_equals_cv2_and_reference(case):
 def test_validate_disparity_default_max_diff_is_one():
     disp = np.array([[-16, -16, 16, 32, -16]], np.int16)
     cost = np.array([[0, 0, 9, 3, 0]], np.int32)
-    np.testing.assert_array_equal(stereors.validate_disparity(disp.copy(), cost, 0, 2), cv2.validateDisparity(disp.copy(), cost, 0, 2))
+    np.testing.assert_array_equal(
+        stereors.validate_disparity(disp.copy(), cost, 0, 2), cv2.validateDisparity(disp.copy(), cost, 0, 2)
+    )
 
 
 @given(
@@ -98,12 +102,19 @@ def test_validate_disparity_default_max_diff_is_one():
 def test_valid_disparity_roi_equals_cv2(r1, r2, md, nd, bs):
     want = cv2.getValidDisparityROI(r1, r2, md, nd, bs)
     assert stereors.getValidDisparityROI(r1, r2, md, nd, bs) == tuple(want)
-    assert stereors.get_valid_disparity_roi(list(r1), np.array(r2), md, nd, bs) == ref.valid_disparity_roi(r1, r2, md, nd, bs)
+    assert stereors.get_valid_disparity_roi(list(r1), np.array(r2), md, nd, bs) == ref.valid_disparity_roi(
+        r1, r2, md, nd, bs
+    )
 
 
 def test_post_processing_bad_inputs():
     d = np.zeros((6, 6), np.int16)
-    for bad in (np.zeros((6, 6), np.int32), np.zeros((6, 6), np.float32), np.zeros((6, 6, 3), np.uint8), np.zeros((2, 6, 6), np.int16)):
+    for bad in (
+        np.zeros((6, 6), np.int32),
+        np.zeros((6, 6), np.float32),
+        np.zeros((6, 6, 3), np.uint8),
+        np.zeros((2, 6, 6), np.int16),
+    ):
         with pytest.raises(StereoError, match="CV_16SC1"):
             stereors.filterSpeckles(bad, 0, 10, 1)
     with pytest.raises(TypeError, match="img"):

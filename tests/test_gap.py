@@ -70,8 +70,7 @@ def test_near_range_matches_truth_at_the_line_columns(sweep):
 
 def test_several_frames_average_with_a_spread():
     frames = [synthetic.gap(0.33, 0.38, seed=s) for s in range(3)]
-    m = measure_gap(frames[0].left, frames[0].right, frames[0].rig,
-                    frames=[(f.left, f.right) for f in frames[1:]])
+    m = measure_gap(frames[0].left, frames[0].right, frames[0].rig, frames=[(f.left, f.right) for f in frames[1:]])
     assert m.found and len(m.frames) == 3
     assert m.width_class == pytest.approx(0.33)
     assert m.confidence == 1.0

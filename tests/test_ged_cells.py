@@ -24,8 +24,14 @@ def _reference(ed, rows, cols, percentile, min_pixels, far):
 
 
 @given(
-    st.integers(4, 30), st.integers(4, 30), st.integers(1, 4), st.integers(1, 4),
-    st.floats(0, 100), st.integers(1, 5), st.floats(0, 1), st.integers(0, 2**31 - 1),
+    st.integers(4, 30),
+    st.integers(4, 30),
+    st.integers(1, 4),
+    st.integers(1, 4),
+    st.floats(0, 100),
+    st.integers(1, 5),
+    st.floats(0, 1),
+    st.integers(0, 2**31 - 1),
 )
 def test_cell_low_percentile_equals_the_sorted_cells(h, w, rows, cols, percentile, min_pixels, edge_share, seed):
     rng = np.random.default_rng(seed)

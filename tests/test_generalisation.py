@@ -29,8 +29,9 @@ def _ged_cells(seed: int, robot: bool) -> tuple[np.ndarray, np.ndarray, np.ndarr
     frame = synthetic.random_room(seed)
     t = frame.truth
     if robot:
-        mapper = GEDMapper.for_robot(frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"],
-                                     reference="left")
+        mapper = GEDMapper.for_robot(
+            frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"], reference="left"
+        )
     else:
         mapper = GEDMapper.as_published(frame.rig, reference="left")  # the paper's settings
     ged = mapper.compute(frame.left, frame.right)
@@ -53,8 +54,10 @@ def ged_cells() -> dict[bool, tuple[np.ndarray, ...]]:
 def test_ged_for_robot_holds_on_random_rooms(ged_cells) -> None:
     found, truth, empty_far = ged_cells[True]
     rel = np.abs(found - truth) / truth
-    print(f"for_robot on {len(ROOM_SEEDS)} rooms: {truth.size} cells, mean error {100 * np.abs(found - truth).mean():.2f} cm, "
-          f"{100 * np.mean(rel <= 0.05):.1f} % within 5 %, {100 * empty_far.mean():.1f} % of empty cells far")
+    print(
+        f"for_robot on {len(ROOM_SEEDS)} rooms: {truth.size} cells, mean error {100 * np.abs(found - truth).mean():.2f} cm, "
+        f"{100 * np.mean(rel <= 0.05):.1f} % within 5 %, {100 * empty_far.mean():.1f} % of empty cells far"
+    )
     assert truth.size >= 30
     assert np.mean(rel <= 0.05) >= (0.88 if THOROUGH else 0.95)
     assert np.median(np.abs(found - truth)) < 0.03
@@ -72,17 +75,25 @@ def _tabletop_share(seed: int, overhangs: bool) -> tuple[float, float]:
     frame = synthetic.random_table(seed)
     t = frame.truth
     scan, fp = t["lidar"], t["footprint"]
-    lidar = OccupancyGrid.from_scans([scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape, max_range=scan.max_range)
+    lidar = OccupancyGrid.from_scans(
+        [scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape, max_range=scan.max_range
+    )
     left_y = float(frame.camera.left_origin[1])
-    mapper = StereoOccupancyMapper(frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"],
-                                   overhangs=overhangs)
-    fused = OccupancyGrid.fuse(lidar, mapper.compute(frame.left, frame.right, like=lidar, pose=(0.0, left_y, 0.0))).data == 100
+    mapper = StereoOccupancyMapper(
+        frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"], overhangs=overhangs
+    )
+    fused = (
+        OccupancyGrid.fuse(lidar, mapper.compute(frame.left, frame.right, like=lidar, pose=(0.0, left_y, 0.0))).data
+        == 100
+    )
     rows, cols = np.mgrid[0 : fp.grid.shape[0], 0 : fp.grid.shape[1]]
     x, y = lidar.cell_to_world(rows, cols)
     bearing = np.arctan2(y - left_y, x)
     rig = frame.rig
     first = mapper.num_disparities + mapper.block_size // 2
-    view = (bearing > -math.atan((rig.width - 1 - rig.cx) / rig.focal_px)) & (bearing < math.atan((rig.cx - first) / rig.focal_px))
+    view = (bearing > -math.atan((rig.width - 1 - rig.cx) / rig.focal_px)) & (
+        bearing < math.atan((rig.cx - first) / rig.focal_px)
+    )
     view &= np.hypot(x, y - left_y) < mapper.max_range
     table = (t["table"].grid == 100) & view & (lidar.data != 100)
     x0, x1, y0, y1 = t["room_bounds"]
@@ -95,7 +106,9 @@ def _tabletop_share(seed: int, overhangs: bool) -> tuple[float, float]:
 def test_fusion_marks_a_random_tabletop_the_lidar_misses(seed: int) -> None:
     top, false = _tabletop_share(seed, overhangs=True)
     plain_top, _ = _tabletop_share(seed, overhangs=False)
-    print(f"table {seed}: tabletop {100 * top:.1f} % (without overhangs {100 * plain_top:.1f} %), false {100 * false:.2f} %")
+    print(
+        f"table {seed}: tabletop {100 * top:.1f} % (without overhangs {100 * plain_top:.1f} %), false {100 * false:.2f} %"
+    )
     assert top >= plain_top
     assert top >= 0.9
     assert false <= 0.06
@@ -105,11 +118,15 @@ def test_corner_refinement_is_as_good_as_the_best_fixed_window_at_320x240() -> N
     views = synthetic.random_board_views(3, (320, 240), n=4, supersample=2)
     criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 0.001)
     ours, fixed = [], {half: [] for half in (2, 3, 5)}
-    for image, truth in zip(views.left + views.right, np.concatenate([views.left_corners, views.right_corners])):
+    for image, truth in zip(
+        views.left + views.right, np.concatenate([views.left_corners, views.right_corners]), strict=False
+    ):
         found = find_corners(image)
         assert found is not None
         ours.append(_same_order(found, truth) - truth)
-        _, raw = cv2.findChessboardCorners(image, (9, 6), flags=cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE)
+        _, raw = cv2.findChessboardCorners(
+            image, (9, 6), flags=cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+        )
         for half in fixed:
             refined = cv2.cornerSubPix(image, raw.copy(), (half, half), (-1, -1), criteria).reshape(-1, 2)
             fixed[half].append(_same_order(refined, truth) - truth)

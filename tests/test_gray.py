@@ -17,19 +17,24 @@ def test_gray_u8_is_cvtcolor():
     bgra = rng.integers(0, 256, (17, 23, 4), dtype=np.uint8)
     np.testing.assert_array_equal(gray_u8(bgr), cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY))
     np.testing.assert_array_equal(gray_u8(bgra), cv2.cvtColor(bgra, cv2.COLOR_BGRA2GRAY))
-    np.testing.assert_array_equal(gray_u8(bgr[:, ::2]), cv2.cvtColor(np.ascontiguousarray(bgr[:, ::2]), cv2.COLOR_BGR2GRAY))
+    np.testing.assert_array_equal(
+        gray_u8(bgr[:, ::2]), cv2.cvtColor(np.ascontiguousarray(bgr[:, ::2]), cv2.COLOR_BGR2GRAY)
+    )
     gray = bgr[:, :, 0]
     assert gray_u8(gray) is gray
     np.testing.assert_array_equal(gray_u8(bgr[:, :, :1]), gray)
 
 
-@pytest.mark.parametrize("value, exc, words", [
-    (np.zeros((4, 4), np.float32), TypeError, "left must have dtype uint8"),
-    (np.zeros((4, 4, 2), np.uint8), TypeError, "left must be a gray"),
-    (np.zeros((4,), np.uint8), TypeError, "left must be a gray"),
-    ([[1, 2]], TypeError, "left must be a numpy.ndarray"),
-    (np.zeros((0, 4), np.uint8), ValueError, "left must not be empty"),
-])
+@pytest.mark.parametrize(
+    "value, exc, words",
+    [
+        (np.zeros((4, 4), np.float32), TypeError, "left must have dtype uint8"),
+        (np.zeros((4, 4, 2), np.uint8), TypeError, "left must be a gray"),
+        (np.zeros((4,), np.uint8), TypeError, "left must be a gray"),
+        ([[1, 2]], TypeError, "left must be a numpy.ndarray"),
+        (np.zeros((0, 4), np.uint8), ValueError, "left must not be empty"),
+    ],
+)
 def test_gray_u8_refuses(value, exc, words):
     with pytest.raises(exc, match=words):
         gray_u8(value, "left")

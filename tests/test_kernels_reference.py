@@ -9,8 +9,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-import stereors
 import reference as ref
+import stereors
 
 
 def same_with_nan(a: np.ndarray, b: np.ndarray) -> bool:
@@ -68,10 +68,16 @@ def test_sad_disparity_accepts_non_contiguous_fortran_and_channel_views():
     rng = np.random.default_rng(2)
     big_l = rng.integers(0, 256, (40, 120), dtype=np.uint8)
     big_r = rng.integers(0, 256, (40, 120), dtype=np.uint8)
-    base = stereors.sad_disparity(np.ascontiguousarray(big_l[:, ::2]), np.ascontiguousarray(big_r[:, ::2]), num_disparities=8, block_size=5)
+    base = stereors.sad_disparity(
+        np.ascontiguousarray(big_l[:, ::2]), np.ascontiguousarray(big_r[:, ::2]), num_disparities=8, block_size=5
+    )
     strided = stereors.sad_disparity(big_l[:, ::2], big_r[:, ::2], num_disparities=8, block_size=5)
-    fortran = stereors.sad_disparity(np.asfortranarray(big_l[:, ::2]), np.asfortranarray(big_r[:, ::2]), num_disparities=8, block_size=5)
-    channel = stereors.sad_disparity(big_l[:, ::2, None].copy(), big_r[:, ::2, None].copy(), num_disparities=8, block_size=5)
+    fortran = stereors.sad_disparity(
+        np.asfortranarray(big_l[:, ::2]), np.asfortranarray(big_r[:, ::2]), num_disparities=8, block_size=5
+    )
+    channel = stereors.sad_disparity(
+        big_l[:, ::2, None].copy(), big_r[:, ::2, None].copy(), num_disparities=8, block_size=5
+    )
     assert same_with_nan(base, strided) and same_with_nan(base, fortran) and same_with_nan(base, channel)
 
 
@@ -174,7 +180,9 @@ q_entry_normal = st.one_of(st.just(0.0), st.floats(1e-3, 1000), st.floats(-1000,
 
 
 @given(
-    hnp.arrays(np.float32, hnp.array_shapes(min_dims=2, max_dims=2, max_side=16), elements=st.floats(0.5, 100, width=32)),
+    hnp.arrays(
+        np.float32, hnp.array_shapes(min_dims=2, max_dims=2, max_side=16), elements=st.floats(0.5, 100, width=32)
+    ),
     st.one_of(rig_q, hnp.arrays(np.float64, (4, 4), elements=q_entry_normal)),
 )
 def test_reproject_matches_direct_product(disp, q):
@@ -209,7 +217,9 @@ depth_values = st.one_of(st.floats(0, 10, width=32), st.just(np.float32(np.nan))
 @given(st.data(), hnp.array_shapes(min_dims=2, max_dims=2, max_side=20), st.floats(0.5, 10))
 def test_edge_depth_equals_reference(data, shape, far):
     depth = data.draw(hnp.arrays(np.float32, shape, elements=depth_values))
-    edges = data.draw(st.one_of(hnp.arrays(np.bool_, shape), hnp.arrays(np.uint8, shape, elements=st.sampled_from([0, 1, 255]))))
+    edges = data.draw(
+        st.one_of(hnp.arrays(np.bool_, shape), hnp.arrays(np.uint8, shape, elements=st.sampled_from([0, 1, 255])))
+    )
     assert same_with_nan(stereors.edge_depth(depth, edges, far=far), ref.edge_depth(depth, edges, far))
 
 

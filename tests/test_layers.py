@@ -13,14 +13,23 @@ PKG = Path(stereors.__file__).resolve().parent
 
 # Lower numbers are lower layers; a module may import only from its own layer or below.
 LAYER = {
-    "_core": 0, "errors": 0,
+    "_core": 0,
+    "errors": 0,
     "_io": 1,
-    "rig": 2, "kernels": 2, "visualize": 2, "figures": 2,
-    "cv": 3, "calibration": 3, "synthetic": 3, "cloud": 3,
-    "matching": 4, "sources": 4,
+    "rig": 2,
+    "kernels": 2,
+    "visualize": 2,
+    "figures": 2,
+    "cv": 3,
+    "calibration": 3,
+    "synthetic": 3,
+    "cloud": 3,
+    "matching": 4,
+    "sources": 4,
     "maps": 5,
     "measure": 6,
-    "batch": 7, "cli": 7,
+    "batch": 7,
+    "cli": 7,
 }
 
 

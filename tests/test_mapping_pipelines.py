@@ -12,11 +12,11 @@ import pytest
 import stereors
 from stereors import GEDMapper, OccupancyGrid, StereoOccupancyMapper, fit_ground_plane, synthetic, wls_filter
 from stereors.cli.demo import true_cell_depths
-from stereors.kernels.smoothing import bilateral_smooth
 from stereors.kernels.grid import edge_depth, grid_reduce
+from stereors.kernels.smoothing import bilateral_smooth
 from stereors.maps.ground import FREE, OBSTACLE
-from stereors.matching import from_cv2_disparity
 from stereors.maps.stereo_occupancy import ground_from_pose
+from stereors.matching import from_cv2_disparity
 
 MIDDLEBURY = [("tsukuba", 16, 32), ("venus", 8, 32), ("teddy", 4, 64), ("cones", 4, 64)]
 
@@ -70,8 +70,10 @@ def test_ground_plane_from_pose_matches_the_fit():
 
 def test_no_ground_is_a_result_not_an_exception():
     frame = synthetic.room_with_obstacles()
-    for d, why in [(np.full((240, 320), np.nan, np.float32), "valid disparities"),
-                   (np.full((240, 320), 7.0, np.float32), "not a floor|degenerate|no plane")]:
+    for d, why in [
+        (np.full((240, 320), np.nan, np.float32), "valid disparities"),
+        (np.full((240, 320), 7.0, np.float32), "not a floor|degenerate|no plane"),
+    ]:
         fit = fit_ground_plane(d, frame.rig)
         assert not fit.found and fit.plane is None
         assert pytest.importorskip("re").search(why, fit.reason), fit.reason
@@ -84,7 +86,9 @@ def test_no_ground_is_a_result_not_an_exception():
 
 def test_ged_mapper_follows_seed_000_steps():
     frame = synthetic.room_with_obstacles()
-    ged = GEDMapper.as_published(frame.rig, reference="left", equalize=False, matcher="sad_integer").compute(frame.left, frame.right)
+    ged = GEDMapper.as_published(frame.rig, reference="left", equalize=False, matcher="sad_integer").compute(
+        frame.left, frame.right
+    )
     # The same steps by hand with the foundation functions.
     from stereors import disparity_to_depth, sad_disparity, sobel_edges
 
@@ -106,7 +110,9 @@ def test_ged_right_reference_is_the_mirrored_pair():
     # Sobel thinning keeps the left one of two equal maxima, so mirrored edges may move by a
     # pixel: with the plain minimum the cells are still the same.
     right = GEDMapper.as_published(frame.rig, reference="right").compute(frame.left, frame.right)
-    mirrored = GEDMapper.as_published(frame.rig, reference="left").compute(frame.right[:, ::-1].copy(), frame.left[:, ::-1].copy())
+    mirrored = GEDMapper.as_published(frame.rig, reference="left").compute(
+        frame.right[:, ::-1].copy(), frame.left[:, ::-1].copy()
+    )
     np.testing.assert_array_equal(right.min_depth, mirrored.min_depth[:, ::-1])
 
 
@@ -144,7 +150,9 @@ def test_ged_meets_the_accuracy_bar_with_the_robot_settings(seed, pitch_deg):
     it meets the floor, which the floor removal drops): examples/ged_accuracy.py."""
     frame = _room(seed, pitch_deg)
     truth = true_cell_depths(frame)
-    ged = GEDMapper.for_robot(frame.rig, camera_height=0.3, pitch=math.radians(pitch_deg), reference="left").compute(frame.left, frame.right)
+    ged = GEDMapper.for_robot(frame.rig, camera_height=0.3, pitch=math.radians(pitch_deg), reference="left").compute(
+        frame.left, frame.right
+    )
     near = truth < 2.0
     near[:, 0] = False  # x < 60 px: no disparity can be searched there
     err = np.abs(ged.min_depth[near] - truth[near])
@@ -159,11 +167,19 @@ def test_ged_meets_the_accuracy_bar_with_the_robot_settings(seed, pitch_deg):
 def test_fusion_marks_the_tabletop_the_lidar_misses(seed):
     frame = synthetic.table_above_lidar(seed=seed)
     scan, fp = frame.truth["lidar"], frame.truth["footprint"]
-    lidar = OccupancyGrid.from_scans([scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape, max_range=scan.max_range)
-    stereo = StereoOccupancyMapper(frame.rig).compute(frame.left, frame.right, like=lidar, pose=(0.0, frame.rig.baseline / 2, 0.0))
+    lidar = OccupancyGrid.from_scans(
+        [scan], [scan.pose], origin=fp.origin, shape=fp.grid.shape, max_range=scan.max_range
+    )
+    stereo = StereoOccupancyMapper(frame.rig).compute(
+        frame.left, frame.right, like=lidar, pose=(0.0, frame.rig.baseline / 2, 0.0)
+    )
     fused = OccupancyGrid.fuse(lidar, stereo)
-    table = synthetic.obstacle_footprint(synthetic.Scene(tuple(o for o in frame.scene.objects if o.name == "table")),
-                                         frame.truth["room_bounds"]).grid == 100
+    table = (
+        synthetic.obstacle_footprint(
+            synthetic.Scene(tuple(o for o in frame.scene.objects if o.name == "table")), frame.truth["room_bounds"]
+        ).grid
+        == 100
+    )
     assert (lidar.data[table] == 100).mean() == 0.0
     assert (fused.data[table] == 100).mean() >= 0.9
     # Truly free cells in the camera's view (3 m, +-20.5 deg), one cell (5 cm) off any obstacle.
@@ -244,11 +260,31 @@ def test_ged_rectifies_with_a_calibration():
     k = np.array([[r.focal_px, 0, r.cx], [0, r.focal_px, r.cy], [0, 0, 1.0]])
     d = np.zeros((1, 5))
     t = np.array([[-r.baseline], [0.0], [0.0]])
-    r1, r2, p1, p2, q, roi1, roi2 = cv2.stereoRectify(k, d, k, d, r.size, np.eye(3), t, flags=cv2.CALIB_ZERO_DISPARITY, alpha=0)
+    r1, r2, p1, p2, q, roi1, roi2 = cv2.stereoRectify(
+        k, d, k, d, r.size, np.eye(3), t, flags=cv2.CALIB_ZERO_DISPARITY, alpha=0
+    )
     calib = stereors.StereoCalibration(
-        image_size=r.size, pattern=(9, 6), square_size=1.0, K1=k, D1=d, K2=k, D2=d, R=np.eye(3), T=t,
-        E=np.zeros((3, 3)), F=np.zeros((3, 3)), R1=r1, R2=r2, P1=p1, P2=p2, Q=q, roi_left=tuple(roi1),
-        roi_right=tuple(roi2), rms_left=0.1, rms_right=0.1, rms=0.1,
+        image_size=r.size,
+        pattern=(9, 6),
+        square_size=1.0,
+        K1=k,
+        D1=d,
+        K2=k,
+        D2=d,
+        R=np.eye(3),
+        T=t,
+        E=np.zeros((3, 3)),
+        F=np.zeros((3, 3)),
+        R1=r1,
+        R2=r2,
+        P1=p1,
+        P2=p2,
+        Q=q,
+        roi_left=tuple(roi1),
+        roi_right=tuple(roi2),
+        rms_left=0.1,
+        rms_right=0.1,
+        rms=0.1,
     )
     # An ideal rig's rectification is the identity: the same map as without a calibration.
     with_calib = GEDMapper(calib, reference="left").compute(frame.left, frame.right)

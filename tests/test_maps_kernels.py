@@ -107,9 +107,14 @@ def scans_inside(draw):
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     s, n = draw(st.integers(1, 3)), draw(st.integers(1, 12))
     origin = (-cols * res / 2, -rows * res / 3)
-    poses = np.stack([rng.uniform(origin[0] + res, origin[0] + (cols - 1) * res, s),
-                      rng.uniform(origin[1] + res, origin[1] + (rows - 1) * res, s),
-                      rng.uniform(-math.pi, math.pi, s)], axis=1)
+    poses = np.stack(
+        [
+            rng.uniform(origin[0] + res, origin[0] + (cols - 1) * res, s),
+            rng.uniform(origin[1] + res, origin[1] + (rows - 1) * res, s),
+            rng.uniform(-math.pi, math.pi, s),
+        ],
+        axis=1,
+    )
     angles = rng.uniform(-math.pi, math.pi, n)
     # Ranges that keep every beam end inside the grid (the reference does no clipping).
     ranges = np.empty((s, n))
@@ -117,7 +122,10 @@ def scans_inside(draw):
         for b in range(n):
             a = poses[k, 2] + angles[b]
             limit = []
-            for comp, lo, hi in ((math.cos(a), origin[0], origin[0] + cols * res), (math.sin(a), origin[1], origin[1] + rows * res)):
+            for comp, lo, hi in (
+                (math.cos(a), origin[0], origin[0] + cols * res),
+                (math.sin(a), origin[1], origin[1] + rows * res),
+            ):
                 p = poses[k, 0] if lo == origin[0] else poses[k, 1]
                 if comp > 1e-9:
                     limit.append((hi - p) / comp)
@@ -132,8 +140,12 @@ def scans_inside(draw):
 def test_integrate_scans_matches_reference(case, hit, miss):
     shape, origin, res, angles, ranges, poses = case
     max_range = float(np.nanmax(ranges)) + 1.0 if np.isfinite(ranges).any() else 1.0
-    got = _core.integrate_scans(np.zeros(shape, np.float32), origin, res, angles, ranges, poses, max_range, hit, miss, -2.0, 3.5)
-    want = ref.integrate_scans(shape, origin, res, angles, ranges, poses, max_range, np.float32(hit), np.float32(miss), -2.0, 3.5)
+    got = _core.integrate_scans(
+        np.zeros(shape, np.float32), origin, res, angles, ranges, poses, max_range, hit, miss, -2.0, 3.5
+    )
+    want = ref.integrate_scans(
+        shape, origin, res, angles, ranges, poses, max_range, np.float32(hit), np.float32(miss), -2.0, 3.5
+    )
     np.testing.assert_allclose(got, want, atol=1e-5)
     np.testing.assert_array_equal(_core.log_odds_to_occupancy(got), ref.log_odds_to_occupancy(got))
 
@@ -141,10 +153,14 @@ def test_integrate_scans_matches_reference(case, hit, miss):
 def test_integration_clamps_and_clipped_beams_stay_inside():
     l = np.zeros((3, 40), np.float32)
     poses = np.tile([[0.05, 0.15, 0.0]], (20, 1))
-    out = _core.integrate_scans(l, (0.0, 0.0), 0.1, np.array([0.0]), np.full((20, 1), 2.05), poses, 10.0, 0.85, -0.4, -2.0, 3.5)
+    out = _core.integrate_scans(
+        l, (0.0, 0.0), 0.1, np.array([0.0]), np.full((20, 1), 2.05), poses, 10.0, 0.85, -0.4, -2.0, 3.5
+    )
     assert out[1, 20] == pytest.approx(3.5) and out[1, 5] == pytest.approx(-2.0)
     # A beam far beyond the grid frees its row up to the edge and marks nothing occupied.
-    far = _core.integrate_scans(l, (0.0, 0.0), 0.1, np.array([0.0]), np.array([[1e4]]), poses[:1], 2e4, 0.85, -0.4, -2.0, 3.5)
+    far = _core.integrate_scans(
+        l, (0.0, 0.0), 0.1, np.array([0.0]), np.array([[1e4]]), poses[:1], 2e4, 0.85, -0.4, -2.0, 3.5
+    )
     assert (far[1] < 0).all() and (far[0] == 0).all() and (far[2] == 0).all()
 
 
@@ -167,7 +183,9 @@ def test_stereo_grid_matches_reference(dl, pitch, min_points):
     rot = np.array([[0.0, s, c], [-1.0, 0.0, 0.0], [0.0, -c, s]])
     t = [0.0, 0.0, 0.4]
     args = (100.0, 0.1, (w - 1) / 2, (h - 1) / 2)
-    got = _core.stereo_grid(d, labels, args, rot.tolist(), t, (0.05, 1.5), 4.0, (0.0, -2.0), 0.1, (40, 45), min_points, False)
+    got = _core.stereo_grid(
+        d, labels, args, rot.tolist(), t, (0.05, 1.5), 4.0, (0.0, -2.0), 0.1, (40, 45), min_points, False
+    )
     want = ref.stereo_grid(d, labels, *args, rot, t, 0.05, 1.5, 4.0, (0.0, -2.0), 0.1, (40, 45), min_points)
     np.testing.assert_array_equal(got, want)
 
@@ -190,7 +208,9 @@ def test_integrating_observations_matches_reference(h, w, n, seed):
     grids = [OccupancyGrid(rng.choice(np.array([-1, 0, 30, 50, 70, 100], np.int8), (h, w)), 0.05) for _ in range(n)]
     l = np.zeros((h, w))
     for g in grids:
-        l = np.where(g.data > 50, l + np.float32(0.85), np.where((g.data >= 0) & (g.data < 50), l + np.float32(-1.5), l))
+        l = np.where(
+            g.data > 50, l + np.float32(0.85), np.where((g.data >= 0) & (g.data < 50), l + np.float32(-1.5), l)
+        )
         l = np.clip(l, -2.0, 3.5).astype(np.float32)
     got = OccupancyGrid.from_observations(grids)
     np.testing.assert_array_equal(got.data, ref.log_odds_to_occupancy(l))

@@ -35,7 +35,9 @@ _SCRIPT = textwrap.dedent(
 
 def _digest(threads: int) -> str:
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
-    return subprocess.run([sys.executable, "-c", _SCRIPT], env=env, capture_output=True, text=True, check=True).stdout.strip()
+    return subprocess.run(
+        [sys.executable, "-c", _SCRIPT], env=env, capture_output=True, text=True, check=True
+    ).stdout.strip()
 
 
 def test_mapping_kernels_identical_on_1_2_4_threads():

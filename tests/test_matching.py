@@ -72,10 +72,9 @@ def test_the_stereors_stereobm_drop_in_plugs_in():
 
 
 def test_names_are_case_insensitive_everywhere():
-    from user_matchers import ConstantMatcher
-
     from stereors import GEDMapper, StereoOccupancyMapper
     from stereors.matching import MATCHERS, get_matcher, register_matcher, unregister_matcher
+    from user_matchers import ConstantMatcher
 
     register_matcher("Census", ConstantMatcher)
     try:
@@ -127,7 +126,11 @@ def test_a_matcher_named_by_path_resolves_in_a_fresh_process(tmp_path):
     )
     tests_dir = str(Path(__file__).resolve().parent)
     out = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, env={"PYTHONPATH": tests_dir, "PATH": ""}, timeout=60
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": tests_dir, "PATH": ""},
+        timeout=60,
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["12.0", "12.0", "(20,", "30)"]

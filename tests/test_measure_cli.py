@@ -21,8 +21,18 @@ def test_gap_on_files_and_no_gap(tmp_path, capsys):
     f = synthetic.gap(0.22, 0.3)
     cv2.imwrite(str(tmp_path / "left1.png"), f.left_bgr)
     cv2.imwrite(str(tmp_path / "right1.png"), f.right_bgr)
-    args = ["gap", str(tmp_path / "left*.png"), str(tmp_path / "right*.png"), "-q", "-o", str(tmp_path / "out"),
-            "--focal", str(f.rig.focal_px), "--baseline", str(f.rig.baseline)]
+    args = [
+        "gap",
+        str(tmp_path / "left*.png"),
+        str(tmp_path / "right*.png"),
+        "-q",
+        "-o",
+        str(tmp_path / "out"),
+        "--focal",
+        str(f.rig.focal_px),
+        "--baseline",
+        str(f.rig.baseline),
+    ]
     assert main(args) == 0
     assert "class 0.22 m" in capsys.readouterr().out
     blank = np.full((240, 320, 3), 90, np.uint8)
@@ -50,7 +60,18 @@ def test_objects_synthetic(tmp_path, capsys):
 def test_objects_mismatched_sizes(tmp_path, capsys):
     cv2.imwrite(str(tmp_path / "left1.png"), np.zeros((240, 320), np.uint8))
     cv2.imwrite(str(tmp_path / "right1.png"), np.zeros((200, 320), np.uint8))
-    rc = main(["objects", str(tmp_path / "left*.png"), str(tmp_path / "right*.png"), "-q", "--focal", "428", "--baseline", "0.07"])
+    rc = main(
+        [
+            "objects",
+            str(tmp_path / "left*.png"),
+            str(tmp_path / "right*.png"),
+            "-q",
+            "--focal",
+            "428",
+            "--baseline",
+            "0.07",
+        ]
+    )
     assert rc == 2 and "different sizes" in capsys.readouterr().err
 
 
@@ -61,8 +82,25 @@ def test_terrain_from_folder(tmp_path, capsys):
         cv2.imwrite(str(tmp_path / f"left_yaw{deg:03d}.png"), v.left_bgr)
         cv2.imwrite(str(tmp_path / f"right_yaw{deg:03d}.png"), v.right_bgr)
     out = tmp_path / "out"
-    rc = main(["terrain", str(tmp_path), "-q", "-o", str(out), "--focal", "428", "--baseline", "0.07",
-               "--camera-height", "0.3", "--pitch", "3", "--min-distance", "0.5"])
+    rc = main(
+        [
+            "terrain",
+            str(tmp_path),
+            "-q",
+            "-o",
+            str(out),
+            "--focal",
+            "428",
+            "--baseline",
+            "0.07",
+            "--camera-height",
+            "0.3",
+            "--pitch",
+            "3",
+            "--min-distance",
+            "0.5",
+        ]
+    )
     assert rc == 0
     assert "2 turret positions" in capsys.readouterr().out
     assert (out / "terrain.ply").stat().st_size > 1000 and (out / "terrain_top_down.png").is_file()

@@ -22,12 +22,14 @@ def _near_scene(seed: int):
         SceneObject("disc", (Disc((0.3, 0.03, 0.3), (-1.0, 0.0, 0.0), 0.02, GLOW),), "blob"),
         SceneObject("square", (Rectangle((0.5, -0.08, 0.25), (-1.0, 0.0, 0.0), 0.05, 0.05, material=GLOW),), "blob"),
     ]
-    frame = render_stereo(Scene(tuple(objs), ambient=1.0), StereoCamera(rig, camera_height=0.3), seed=seed, noise=1.0 * seed)
+    frame = render_stereo(
+        Scene(tuple(objs), ambient=1.0), StereoCamera(rig, camera_height=0.3), seed=seed, noise=1.0 * seed
+    )
     return frame, [(0.3, 0.04), (0.5, 0.05)]
 
 
 def _blob_truth(frame):
-    return sorted(((b["depth"], 2 * b["size"] if b["shape"] == "disc" else b["size"]) for b in frame.truth["blobs"]))
+    return sorted((b["depth"], 2 * b["size"] if b["shape"] == "disc" else b["size"]) for b in frame.truth["blobs"])
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -39,7 +41,7 @@ def test_distance_within_1_percent_and_size_within_3_percent(seed):
     for frame, truth in cases:
         found = measure_objects(frame.left, frame.right, frame.rig)
         assert len(found) == len(truth) and found.reason == ""
-        for o, (z, size) in zip(found, truth):
+        for o, (z, size) in zip(found, truth, strict=False):
             assert abs(o.distance / z - 1) <= 0.01, (o, z)
             assert abs(o.width / size - 1) <= 0.03, (o, size)
             assert abs(o.height / size - 1) <= 0.03, (o, size)
@@ -63,7 +65,7 @@ def test_dense_median_alternative_where_the_matcher_finds_texture():
 def test_resize_keeps_full_resolution_units():
     f = synthetic.blobs()
     found = measure_objects(f.left, f.right, f.rig, scale=0.5)
-    for o, (z, size) in zip(found, _blob_truth(f)):
+    for o, (z, size) in zip(found, _blob_truth(f), strict=False):
         assert abs(o.distance / z - 1) <= 0.02
         assert abs(o.width / size - 1) <= 0.05
 

@@ -55,10 +55,13 @@ def test_map_file_errors_name_the_input(tmp_path, test_data):
     with pytest.raises(ValueError, match="10 x 10 = 100 pixels but holds 50"):
         OccupancyGrid.load(y)
     (tmp_path / "ok.pgm").write_bytes(b"P5\n2 2\n255\n" + bytes(4))
-    for bad, match in [("resolution: -1\norigin: [0, 0, 0]", "resolution"), ("resolution: 0.05\norigin: 3", "origin"),
-                       ("resolution: 0.05\norigin: [0, 0, 0]\nmode: fancy", "mode"),
-                       ("resolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.9", "free_thresh"),
-                       ("origin: [0, 0, 0]", "lacks resolution")]:
+    for bad, match in [
+        ("resolution: -1\norigin: [0, 0, 0]", "resolution"),
+        ("resolution: 0.05\norigin: 3", "origin"),
+        ("resolution: 0.05\norigin: [0, 0, 0]\nmode: fancy", "mode"),
+        ("resolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.9", "free_thresh"),
+        ("origin: [0, 0, 0]", "lacks resolution"),
+    ]:
         y.write_text("image: ok.pgm\n" + bad + "\n")
         with pytest.raises(ValueError, match=match):
             OccupancyGrid.load(y)

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import inspect
 import pickle
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -31,7 +29,7 @@ def assert_same(a, b, where="") -> None:
         assert a.flags.writeable == b.flags.writeable, f"{where}: writeable flag changed"
     elif isinstance(a, (tuple, list)):
         assert len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b)):
+        for i, (x, y) in enumerate(zip(a, b, strict=False)):
             assert_same(x, y, f"{where}[{i}]")
     elif isinstance(a, dict):
         assert a.keys() == b.keys(), where
@@ -96,7 +94,6 @@ def instances(data_root):
         "Rectifier": rectifier,
         "RectifiedPair": rectifier.rectify(lefts[1], rights[1]),
         "HokuyoLog": stereors.read_hokuyo_log(data_root / "lidar2d_breezyslam_mines" / "exp2.dat"),
-
     }
 
 
@@ -118,14 +115,18 @@ def test_drop_ins_compute_the_same_after_pickling(made):
         m = made[name]
         np.testing.assert_array_equal(roundtrip(m).compute(ROOM.left, ROOM.right), m.compute(ROOM.left, ROOM.right))
     dense = made["DenseStereo"]
-    np.testing.assert_array_equal(roundtrip(dense).compute(PLANE.left, PLANE.right).disparity, made["DenseResult"].disparity)
+    np.testing.assert_array_equal(
+        roundtrip(dense).compute(PLANE.left, PLANE.right).disparity, made["DenseResult"].disparity
+    )
 
 
 def test_mappers_compute_the_same_after_pickling(made):
     ged = made["GEDMapper"]
     np.testing.assert_array_equal(roundtrip(ged).compute(ROOM.left, ROOM.right).min_depth, made["GEDMap"].min_depth)
     occ = made["StereoOccupancyMapper"]
-    np.testing.assert_array_equal(roundtrip(occ).compute_all(ROOM.left, ROOM.right).grid.data, made["StereoOccupancy"].grid.data)
+    np.testing.assert_array_equal(
+        roundtrip(occ).compute_all(ROOM.left, ROOM.right).grid.data, made["StereoOccupancy"].grid.data
+    )
     terrain = roundtrip(made["TerrainMapper"])
     terrain.add(PLANE.left, PLANE.right, np.pi)
     assert len(terrain.frames) == 2
@@ -154,8 +155,10 @@ def test_every_public_class_is_covered(made):
 def test_mapper_settings_are_frozen_validated_config_dataclasses():
     import dataclasses
 
-    for mapper_cls, config_cls in ((stereors.GEDMapper, stereors.GEDConfig),
-                                   (stereors.StereoOccupancyMapper, stereors.StereoOccupancyConfig)):
+    for mapper_cls, config_cls in (
+        (stereors.GEDMapper, stereors.GEDConfig),
+        (stereors.StereoOccupancyMapper, stereors.StereoOccupancyConfig),
+    ):
         assert mapper_cls.Config is config_cls and dataclasses.is_dataclass(config_cls)
         config = config_cls(num_disparities=64)
         mapper = mapper_cls(ROOM.rig, config, block_size=7)

@@ -39,7 +39,11 @@ def test_a_seed_names_one_scene() -> None:
 
 
 def test_textures_reach_from_strong_to_nearly_uniform() -> None:
-    contrasts = [c for s in range(12) for c in synthetic.random_room(s, width=64, height=48, supersample=1).truth["contrast"].values()]
+    contrasts = [
+        c
+        for s in range(12)
+        for c in synthetic.random_room(s, width=64, height=48, supersample=1).truth["contrast"].values()
+    ]
     assert min(contrasts) < synthetic.WEAK_CONTRAST and max(contrasts) > 0.5
 
 
@@ -66,8 +70,9 @@ def test_tables_stand_above_the_lidar_and_in_view(seed: int) -> None:
     assert 1.0 - 1e-9 <= near <= 2.0 + 1e-9
     assert frame.mask("table").sum() > 200  # the camera sees the table
     # The LIDAR passes under the top: of the table it sees only the legs (a few cells).
-    lidar_cells = synthetic.obstacle_footprint(synthetic.Scene((frame.scene["table"],)), t["room_bounds"],
-                                               z_min=t["lidar_height"], z_max=t["lidar_height"])
+    lidar_cells = synthetic.obstacle_footprint(
+        synthetic.Scene((frame.scene["table"],)), t["room_bounds"], z_min=t["lidar_height"], z_max=t["lidar_height"]
+    )
     assert (lidar_cells.grid == 100).sum() < 0.2 * (t["table"].grid == 100).sum()
 
 

@@ -17,12 +17,11 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
 
-import accuracy_real as bench  # noqa: E402
-from real_scenes import load_real_scenes  # noqa: E402
-
-from stereors import GEDMapper  # noqa: E402
-from stereors.kernels.gray import gray_u8 as _gray  # noqa: E402
-from stereors.matching import MATCHERS  # noqa: E402
+import accuracy_real as bench
+from real_scenes import load_real_scenes
+from stereors import GEDMapper
+from stereors.kernels.gray import gray_u8 as _gray
+from stereors.matching import MATCHERS
 
 RECOMMENDED_MATCHER = "stereors_sgbm"
 
@@ -94,15 +93,21 @@ def test_ged_acceptance_on_real_scenes(ged_scores):
         assert s.share >= 0.80, (name, s.share)
 
 
-@pytest.mark.xfail(strict=True, reason="measured gap: the worst cells are 67.5 % (playground) and 48.8 % (tsukuba) off, "
-                   "every other scene at most 21 %; bar 25 %. See README, accuracy on real scenes")
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured gap: the worst cells are 67.5 % (playground) and 48.8 % (tsukuba) off, "
+    "every other scene at most 21 %; bar 25 %. See README, accuracy on real scenes",
+)
 def test_ged_no_measured_cell_off_by_more_than_25_percent(ged_scores):
     for name, s in ged_scores.items():
         assert max(s.errors) <= 0.25, (name, max(s.errors))
 
 
-@pytest.mark.xfail(strict=True, reason="measured gap: pooled 89.1 % of the scored pixels within 1 px (bar 90 %); "
-                   "every scene >= 79.9 % (bar 75 %) holds")
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured gap: pooled 89.1 % of the scored pixels within 1 px (bar 90 %); "
+    "every scene >= 79.9 % (bar 75 %) holds",
+)
 def test_depth_acceptance_on_real_scenes(depth_scores):
     pixels = sum(m["pixels"] for m in depth_scores.values())
     within = sum(m["1px"] * m["pixels"] for m in depth_scores.values())

@@ -19,13 +19,12 @@ import pytest
 import yaml
 
 import stereors
+from recordings import LEFT_TOPIC, RIG_FIELDS, RIGHT_TOPIC, real_pairs, write_bag, write_folder, write_video
 from stereors import StereoError, sources
 from stereors.batch import read_depth, read_disparity
 from stereors.cli import main
 from stereors.matching import resolve_matcher
 from stereors.sources import Frame
-
-from recordings import LEFT_TOPIC, RIGHT_TOPIC, RIG_FIELDS, real_pairs, write_bag, write_folder, write_video
 
 N = 4
 REPO = Path(__file__).resolve().parents[1]
@@ -58,15 +57,18 @@ def test_disparity_over_folder_video_and_bag_equals_the_matcher(tmp_path: Path, 
     write_folder(tmp_path / "folder", pairs)
     video = write_video(tmp_path / "sbs.avi", [np.hstack(p) for p in pairs])
     bag = write_bag(tmp_path / "bag", pairs, kind="mcap")
-    cases = [(["folder"], sources.open_source(tmp_path / "folder")), (["sbs.avi"], sources.side_by_side(video)),
-             (["bag", "--topics", LEFT_TOPIC, RIGHT_TOPIC], sources.bag(bag, LEFT_TOPIC, RIGHT_TOPIC))]
+    cases = [
+        (["folder"], sources.open_source(tmp_path / "folder")),
+        (["sbs.avi"], sources.side_by_side(video)),
+        (["bag", "--topics", LEFT_TOPIC, RIGHT_TOPIC], sources.bag(bag, LEFT_TOPIC, RIGHT_TOPIC)),
+    ]
     for args, src in cases:
         out = tmp_path / ("out_" + args[0])
         assert main(["run", "disparity", str(tmp_path / args[0]), *args[1:], "-o", str(out), "--no-progress"]) == 0
         expected = _expected(list(src))
         got = _read_all(out)
         assert len(got) == N
-        for g, e in zip(got, expected):
+        for g, e in zip(got, expected, strict=False):
             np.testing.assert_array_equal(g, e)  # NaN where the matcher has none
         summary = json.loads((out / "summary.json").read_text())
         assert summary["frames"] == N and summary["computed"] == N
@@ -76,11 +78,28 @@ def test_disparity_over_folder_video_and_bag_equals_the_matcher(tmp_path: Path, 
 
 def test_png_carries_its_scale_and_npy_is_exact(tmp_path: Path, pairs) -> None:
     write_folder(tmp_path / "f", pairs[:2])
-    assert main(["run", "disparity", str(tmp_path / "f"), "-o", str(tmp_path / "o"), "--format", "npy",
-                 "--matcher", "sad", "--num-disparities", "32", "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "disparity",
+                str(tmp_path / "f"),
+                "-o",
+                str(tmp_path / "o"),
+                "--format",
+                "npy",
+                "--matcher",
+                "sad",
+                "--num-disparities",
+                "32",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     frames = list(sources.open_source(tmp_path / "f"))
     sad = resolve_matcher("sad", num_disparities=32, block_size=5)
-    for f, path in zip(frames, sorted((tmp_path / "o" / "disparity").iterdir())):
+    for f, path in zip(frames, sorted((tmp_path / "o" / "disparity").iterdir()), strict=False):
         assert path.suffix == ".npy"
         np.testing.assert_array_equal(np.load(path), sad(_gray(f.left), _gray(f.right)))
     from stereors.batch._png16 import png_text
@@ -93,8 +112,13 @@ def test_png_carries_its_scale_and_npy_is_exact(tmp_path: Path, pairs) -> None:
 
 def _cli(args: list[str]) -> subprocess.Popen:
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    return subprocess.Popen([sys.executable, "-m", "stereors.cli", *args], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, env=env, cwd=REPO)
+    return subprocess.Popen(
+        [sys.executable, "-m", "stereors.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+        cwd=REPO,
+    )
 
 
 def test_killed_and_resumed_run_equals_an_uninterrupted_one(tmp_path: Path) -> None:
@@ -133,14 +157,20 @@ def test_python_run_yields_results_in_order(tmp_path: Path) -> None:
     assert all(r.resumed for r in again) and np.array_equal(again[1].data["points"], pts)
 
 
-@pytest.mark.parametrize("pipeline,expect", [
-    ("ged", ["ged/000000.png", "ged/000000.npy"]),
-    ("occupancy", ["grids/000000.yaml", "grids/000000.pgm", "map.yaml", "map.pgm", "map.png"]),
-    ("objects", ["objects/000000.png"]),
-    ("gap", ["gap/000000.png"]),
-    ("terrain", ["terrain/000000.ply", "terrain.ply", "terrain_map.yaml", "terrain_map.pgm", "terrain_top_down.png"]),
-    ("depth", ["depth/000000.png"]),
-])
+@pytest.mark.parametrize(
+    "pipeline,expect",
+    [
+        ("ged", ["ged/000000.png", "ged/000000.npy"]),
+        ("occupancy", ["grids/000000.yaml", "grids/000000.pgm", "map.yaml", "map.pgm", "map.png"]),
+        ("objects", ["objects/000000.png"]),
+        ("gap", ["gap/000000.png"]),
+        (
+            "terrain",
+            ["terrain/000000.ply", "terrain.ply", "terrain_map.yaml", "terrain_map.pgm", "terrain_top_down.png"],
+        ),
+        ("depth", ["depth/000000.png"]),
+    ],
+)
 def test_every_pipeline_writes_its_files(tmp_path: Path, pipeline: str, expect: list[str]) -> None:
     out = tmp_path / "o"
     assert main(["run", pipeline, "synthetic:2", "-o", str(out), "--no-progress"]) == 0
@@ -191,8 +221,24 @@ def test_mcap_results_read_back(tmp_path: Path, pairs) -> None:
 
     bag = write_bag(tmp_path / "bag", pairs, kind="sqlite3")
     mcap_path = tmp_path / "results.mcap"
-    assert main(["run", "cloud", str(bag), "--topics", LEFT_TOPIC, RIGHT_TOPIC, "-o", str(tmp_path / "o"),
-                 "--mcap", str(mcap_path), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "cloud",
+                str(bag),
+                "--topics",
+                LEFT_TOPIC,
+                RIGHT_TOPIC,
+                "-o",
+                str(tmp_path / "o"),
+                "--mcap",
+                str(mcap_path),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     ts = get_typestore(Stores.ROS2_HUMBLE)
     src = sources.bag(bag, LEFT_TOPIC, RIGHT_TOPIC)
     expected = _expected(list(src))
@@ -206,7 +252,7 @@ def test_mcap_results_read_back(tmp_path: Path, pairs) -> None:
     assert sorted(seen) == ["/stereors/disparity", "/stereors/points"]
     stamps = [t for t, _ in seen["/stereors/disparity"]]
     assert stamps == src.stamps
-    for (_, img), e in zip(seen["/stereors/disparity"], expected):
+    for (_, img), e in zip(seen["/stereors/disparity"], expected, strict=False):
         assert img.encoding == "32FC1" and (img.width, img.height) == (96, 64)
         np.testing.assert_array_equal(np.frombuffer(img.data.tobytes(), np.float32).reshape(64, 96), e)
     _, cloud = seen["/stereors/points"][0]
@@ -216,15 +262,30 @@ def test_mcap_results_read_back(tmp_path: Path, pairs) -> None:
 
     with AnyReader([mcap_path], default_typestore=ts) as reader:
         assert {t: i.msgtype for t, i in reader.topics.items()} == {
-            "/stereors/disparity": "sensor_msgs/msg/Image", "/stereors/points": "sensor_msgs/msg/PointCloud2"}
+            "/stereors/disparity": "sensor_msgs/msg/Image",
+            "/stereors/points": "sensor_msgs/msg/PointCloud2",
+        }
         assert reader.message_count == 2 * len(expected)
 
 
 def test_occupancy_mcap_has_grids_and_map(tmp_path: Path) -> None:
     from mcap.reader import make_reader
 
-    assert main(["run", "occupancy", "synthetic:2", "-o", str(tmp_path / "o"), "--mcap", str(tmp_path / "r.mcap"),
-                 "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "occupancy",
+                "synthetic:2",
+                "-o",
+                str(tmp_path / "o"),
+                "--mcap",
+                str(tmp_path / "r.mcap"),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     with open(tmp_path / "r.mcap", "rb") as fh:
         topics = [c.topic for _, c, _ in make_reader(fh).iter_messages()]
     assert topics.count("/stereors/grid") == 2 and topics.count("/stereors/map") == 1
@@ -243,23 +304,38 @@ def test_bad_input_is_one_line_and_an_error_code(tmp_path: Path, pairs, capfd) -
     bag = write_bag(tmp_path / "bag", pairs[:2])
     out = str(tmp_path / "o")
     _bad(capfd, ["run", "disparity", str(tmp_path / "missing"), "-o", out], "does not exist")
-    _bad(capfd, ["run", "disparity", str(bag), "--topics", "/a", "/b", "-o", out],
-         "its topics: /stereo/left/camera_info (sensor_msgs/msg/CameraInfo)")
+    _bad(
+        capfd,
+        ["run", "disparity", str(bag), "--topics", "/a", "/b", "-o", out],
+        "its topics: /stereo/left/camera_info (sensor_msgs/msg/CameraInfo)",
+    )
     (tmp_path / "empty" / "left").mkdir(parents=True)
     (tmp_path / "empty" / "right").mkdir()
     _bad(capfd, ["run", "disparity", str(tmp_path / "empty"), "-o", out], "matches no file")
     (tmp_path / "f" / "left" / "left_0002.png").write_bytes(b"broken")
-    _bad(capfd, ["run", "disparity", str(tmp_path / "f"), "-o", str(tmp_path / "o2"), "--no-progress"], "cannot read image")
+    _bad(
+        capfd,
+        ["run", "disparity", str(tmp_path / "f"), "-o", str(tmp_path / "o2"), "--no-progress"],
+        "cannot read image",
+    )
     write_folder(tmp_path / "g", pairs[:2])
     cv2.imwrite(str(tmp_path / "g" / "left" / "left_0001.png"), pairs[0][0][:32])
     cv2.imwrite(str(tmp_path / "g" / "right" / "right_0001.png"), pairs[0][1][:32])
-    _bad(capfd, ["run", "disparity", str(tmp_path / "g"), "-o", str(tmp_path / "o3"), "--no-progress"],
-         "every frame of a source must have one size")
+    _bad(
+        capfd,
+        ["run", "disparity", str(tmp_path / "g"), "-o", str(tmp_path / "o3"), "--no-progress"],
+        "every frame of a source must have one size",
+    )
     rig = _rig_yaml(tmp_path / "rig.yaml", w=640, h=480)
-    _bad(capfd, ["run", "depth", str(tmp_path / "g"), "--rig", str(rig), "-o", str(tmp_path / "o4")],
-         "the rig is for 640x480 images but the frames of")
+    _bad(
+        capfd,
+        ["run", "depth", str(tmp_path / "g"), "--rig", str(rig), "-o", str(tmp_path / "o4")],
+        "the rig is for 640x480 images but the frames of",
+    )
     _bad(capfd, ["run", "depth", str(tmp_path / "g"), "-o", str(tmp_path / "o5")], "needs the rig")
-    _bad(capfd, ["run", "disparity", str(tmp_path / "g"), "--camera-height", "1", "-o", out], "takes no --camera-height")
+    _bad(
+        capfd, ["run", "disparity", str(tmp_path / "g"), "--camera-height", "1", "-o", out], "takes no --camera-height"
+    )
     junk = tmp_path / "junk.avi"
     junk.write_bytes(b"\0" * 64)
     _bad(capfd, ["run", "disparity", str(junk), "-o", out], "not a video")
@@ -293,18 +369,52 @@ def test_calibration_rig_rectifies_every_frame(tmp_path: Path) -> None:
     dist = np.array([[0.02, 0.0, 0.0, 0.0, 0.0]])
     rot = cv2.Rodrigues(np.array([0.0, 0.004, 0.002]))[0]
     t = np.array([[-r.baseline], [0.0], [0.0]])
-    r1, r2, p1, p2, q, roi1, roi2 = cv2.stereoRectify(k, dist, k, dist, r.size, rot, t, flags=cv2.CALIB_ZERO_DISPARITY, alpha=0)
+    r1, r2, p1, p2, q, roi1, roi2 = cv2.stereoRectify(
+        k, dist, k, dist, r.size, rot, t, flags=cv2.CALIB_ZERO_DISPARITY, alpha=0
+    )
     calib = stereors.StereoCalibration(
-        image_size=r.size, pattern=(9, 6), square_size=1.0, K1=k, D1=dist, K2=k, D2=dist, R=rot, T=t,
-        E=np.zeros((3, 3)), F=np.zeros((3, 3)), R1=r1, R2=r2, P1=p1, P2=p2, Q=q, roi_left=tuple(roi1),
-        roi_right=tuple(roi2), rms_left=0.1, rms_right=0.1, rms=0.1,
+        image_size=r.size,
+        pattern=(9, 6),
+        square_size=1.0,
+        K1=k,
+        D1=dist,
+        K2=k,
+        D2=dist,
+        R=rot,
+        T=t,
+        E=np.zeros((3, 3)),
+        F=np.zeros((3, 3)),
+        R1=r1,
+        R2=r2,
+        P1=p1,
+        P2=p2,
+        Q=q,
+        roi_left=tuple(roi1),
+        roi_right=tuple(roi2),
+        rms_left=0.1,
+        rms_right=0.1,
+        rms=0.1,
     )
     path = calib.save(tmp_path / "calib.yaml")
-    assert main(["run", "disparity", "synthetic:2", "--rig", str(path), "-o", str(tmp_path / "o"), "--pictures",
-                 "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "disparity",
+                "synthetic:2",
+                "--rig",
+                str(path),
+                "-o",
+                str(tmp_path / "o"),
+                "--pictures",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     rectifier = stereors.Rectifier(calib)
     match = resolve_matcher("sgbm", num_disparities=64, block_size=5)
-    for f, got in zip(src, _read_all(tmp_path / "o")):
+    for f, got in zip(src, _read_all(tmp_path / "o"), strict=False):
         left, right = rectifier.rectify(f.left, f.right)
         np.testing.assert_array_equal(got, match(_gray(left), _gray(right)))
     assert len(list((tmp_path / "o" / "pictures").glob("*.png"))) == 2

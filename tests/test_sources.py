@@ -11,10 +11,9 @@ import cv2
 import numpy as np
 import pytest
 
+from recordings import LEFT_TOPIC, RIGHT_TOPIC, bayer_rggb, real_pairs, write_bag, write_folder, write_video
 from stereors import StereoError, sources
 from stereors.synthetic import seed000_rig
-
-from recordings import LEFT_TOPIC, RIGHT_TOPIC, bayer_rggb, real_pairs, write_bag, write_folder, write_video
 
 N = 4
 
@@ -29,7 +28,7 @@ def test_folder_yields_the_files_as_cv2_reads_them(tmp_path: Path, pairs) -> Non
     src = sources.folder(str(tmp_path / "left" / "*.png"), str(tmp_path / "right" / "*.png"))
     frames = list(src)
     assert len(src) == N and [f.index for f in frames] == list(range(N))
-    for f, (lf, rf) in zip(frames, src.pairs):
+    for f, (lf, rf) in zip(frames, src.pairs, strict=False):
         assert np.array_equal(f.left, cv2.imread(lf, cv2.IMREAD_ANYCOLOR))
         assert np.array_equal(f.right, cv2.imread(rf, cv2.IMREAD_ANYCOLOR))
         assert f.timestamp == pytest.approx(f.index / 10.0)
@@ -49,7 +48,9 @@ def test_folder_mismatch_names_the_first_unmatched_file(tmp_path: Path, pairs) -
     (tmp_path / "right" / "right_0002.png").unlink()
     with pytest.raises(StereoError, match=r"left file .*left_0002\.png has no right file numbered 2"):
         sources.folder(str(tmp_path / "left" / "*"), str(tmp_path / "right" / "*"))
-    with pytest.raises(StereoError, match=r"4 left files but 3 right files; first unmatched left file: .*left_0003\.png"):
+    with pytest.raises(
+        StereoError, match=r"4 left files but 3 right files; first unmatched left file: .*left_0003\.png"
+    ):
         sources.folder(str(tmp_path / "left" / "*"), str(tmp_path / "right" / "*"), match="order")
 
 
@@ -93,7 +94,7 @@ def test_two_videos_and_side_by_side_and_top_bottom(tmp_path: Path, pairs) -> No
     direct_l, direct_r = _video_frames(lv), _video_frames(rv)
     frames = list(sources.video(lv, rv))
     assert len(frames) == N
-    for f, dl, dr in zip(frames, direct_l, direct_r):
+    for f, dl, dr in zip(frames, direct_l, direct_r, strict=False):
         assert np.array_equal(f.left, dl) and np.array_equal(f.right, dr)
     assert [round(f.timestamp, 6) for f in frames] == [0.0, 0.1, 0.2, 0.3]
     sbs = write_video(tmp_path / "sbs.avi", [np.hstack(p) for p in pairs])
@@ -102,7 +103,7 @@ def test_two_videos_and_side_by_side_and_top_bottom(tmp_path: Path, pairs) -> No
         direct = _video_frames(path)
         got = list(sources.side_by_side(path, layout=layout))
         assert len(got) == N
-        for f, img in zip(got, direct):
+        for f, img in zip(got, direct, strict=False):
             assert np.array_equal(np.concatenate([f.left, f.right], axis=axis), img)
     # A lossless codec: the halves are the original pair.
     assert np.array_equal(got[2].left, pairs[2][0])
@@ -133,14 +134,19 @@ def test_bags_of_raw_images(tmp_path: Path, pairs, kind: str, encoding: str) -> 
     src = sources.bag(path, LEFT_TOPIC, RIGHT_TOPIC)
     frames = list(src)
     assert len(frames) == N and src.notes == []
-    for f, (l, r) in zip(frames, pairs):
+    for f, (l, r) in zip(frames, pairs, strict=False):
         if encoding == "mono8":
             l, r = cv2.cvtColor(l, cv2.COLOR_BGR2GRAY), cv2.cvtColor(r, cv2.COLOR_BGR2GRAY)
         assert np.array_equal(f.left, l) and np.array_equal(f.right, r)
     assert frames[1].stamp_ns - frames[0].stamp_ns == 100_000_000
     assert frames[0].stamp_ns == 1_700_000_000_123_456_789
     rig = src.rig
-    assert rig is not None and (rig.focal_px, rig.baseline, rig.width, rig.height) == (400.0, pytest.approx(0.1), 96, 64)
+    assert rig is not None and (rig.focal_px, rig.baseline, rig.width, rig.height) == (
+        400.0,
+        pytest.approx(0.1),
+        96,
+        64,
+    )
 
 
 @pytest.mark.parametrize("kind", ["ros1", "mcap"])
@@ -148,7 +154,7 @@ def test_bags_of_compressed_images(tmp_path: Path, pairs, kind: str) -> None:
     path = write_bag(tmp_path / ("rec.bag" if kind == "ros1" else "rec"), pairs, kind=kind, compressed=True)
     frames = list(sources.bag(path, LEFT_TOPIC + "/compressed", RIGHT_TOPIC + "/compressed"))
     assert len(frames) == N
-    for f, (l, r) in zip(frames, pairs):
+    for f, (l, r) in zip(frames, pairs, strict=False):
         assert np.array_equal(f.left, l) and np.array_equal(f.right, r)
 
 
@@ -168,14 +174,16 @@ def test_bag_pairs_offset_topics_and_skips_a_dropped_frame(tmp_path: Path, pairs
     src = sources.bag(path, LEFT_TOPIC, RIGHT_TOPIC, tolerance=0.005)
     frames = list(src)
     assert [f.index for f in frames] == [0, 1, 2]
-    for f, k in zip(frames, (0, 2, 3)):
+    for f, k in zip(frames, (0, 2, 3), strict=False):
         assert np.array_equal(f.left, pairs[k][0]) and np.array_equal(f.right, pairs[k][1])
     assert len(src.notes) == 1 and "1 image(s) on /stereo/left/image_raw had no partner within 5 ms" in src.notes[0]
     assert "1700000000.223457" in src.notes[0]
     # A slice reads only its stretch of the bag and still pairs the same images.
     part = list(src.frames(1, 3))
     assert [f.index for f in part] == [1, 2]
-    assert all(np.array_equal(a.right, b.right) and a.stamp_ns == b.stamp_ns for a, b in zip(part, frames[1:]))
+    assert all(
+        np.array_equal(a.right, b.right) and a.stamp_ns == b.stamp_ns for a, b in zip(part, frames[1:], strict=False)
+    )
     # A tolerance below the offset pairs nothing: a clear error.
     with pytest.raises(StereoError, match="no pair of"):
         sources.bag(path, LEFT_TOPIC, RIGHT_TOPIC, tolerance=0.001)
@@ -183,7 +191,10 @@ def test_bag_pairs_offset_topics_and_skips_a_dropped_frame(tmp_path: Path, pairs
 
 def test_bag_wrong_topic_lists_the_topics(tmp_path: Path, pairs) -> None:
     path = write_bag(tmp_path / "rec", pairs[:1])
-    with pytest.raises(StereoError, match=r"no right topic '/cam/right'; its topics: /stereo/left/camera_info \(sensor_msgs/msg/CameraInfo\), "):
+    with pytest.raises(
+        StereoError,
+        match=r"no right topic '/cam/right'; its topics: /stereo/left/camera_info \(sensor_msgs/msg/CameraInfo\), ",
+    ):
         sources.bag(path, LEFT_TOPIC, "/cam/right")
     with pytest.raises(StereoError, match="carries sensor_msgs/msg/CameraInfo"):
         sources.bag(path, LEFT_TOPIC, "/stereo/right/camera_info")
@@ -209,7 +220,7 @@ def test_slices_and_pickling(tmp_path: Path, pairs) -> None:
         whole = list(src)
         part = list(again.frames(1, 3))
         assert [f.index for f in part] == [1, 2]
-        assert all(np.array_equal(a.left, b.left) for a, b in zip(part, whole[1:3]))
+        assert all(np.array_equal(a.left, b.left) for a, b in zip(part, whole[1:3], strict=False))
         assert [f.index for f in src.frames(wanted={0, 3})] == [0, 3]
 
 

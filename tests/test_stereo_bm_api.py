@@ -174,7 +174,9 @@ def test_inputs_of_any_layout_give_the_same_numbers():
     ]:
         np.testing.assert_array_equal(bm.compute(l_, r_), want)
     flipped_l, flipped_r = left[::-1, ::-1], right[::-1, ::-1]  # negative strides
-    np.testing.assert_array_equal(bm.compute(flipped_l, flipped_r), cv2.StereoBM_create(32, 11).compute(flipped_l, flipped_r))
+    np.testing.assert_array_equal(
+        bm.compute(flipped_l, flipped_r), cv2.StereoBM_create(32, 11).compute(flipped_l, flipped_r)
+    )
 
 
 def test_output_rules_follow_cv2():
@@ -182,11 +184,21 @@ def test_output_rules_follow_cv2():
     h, w = left.shape
     bm = stereors.StereoBM_create(16, 9)
     want = cv2.StereoBM_create(16, 9).compute(left, right)
-    for out in [np.zeros((h, w), np.int16), np.zeros((h, w + 10), np.int16)[:, :w], np.zeros((h, w, 1), np.int16), np.zeros((2 * h, w), np.int16)[::2]]:
+    for out in [
+        np.zeros((h, w), np.int16),
+        np.zeros((h, w + 10), np.int16)[:, :w],
+        np.zeros((h, w, 1), np.int16),
+        np.zeros((2 * h, w), np.int16)[::2],
+    ]:
         got = bm.compute(left, right, out)
         assert got is out
         np.testing.assert_array_equal(got.reshape(h, w), want)
-    for ignored in [np.zeros((h, w), np.float32), np.zeros((h, w), np.int32), np.zeros((h + 1, w), np.int16), np.zeros((h, w, 2), np.int16)]:
+    for ignored in [
+        np.zeros((h, w), np.float32),
+        np.zeros((h, w), np.int32),
+        np.zeros((h + 1, w), np.int16),
+        np.zeros((h, w, 2), np.int16),
+    ]:
         before = ignored.copy()
         got = bm.compute(left, right, ignored)
         assert got is not ignored and got.dtype == np.int16 and got.shape == (h, w)
@@ -194,7 +206,12 @@ def test_output_rules_follow_cv2():
         np.testing.assert_array_equal(got, want)
     readonly = np.zeros((h, w), np.int16)
     readonly.flags.writeable = False
-    for bad in [np.zeros((h, w), np.int16, order="F"), np.zeros((h, 2 * w), np.int16)[:, ::2], np.zeros((h, w), ">i2"), readonly]:
+    for bad in [
+        np.zeros((h, w), np.int16, order="F"),
+        np.zeros((h, 2 * w), np.int16)[:, ::2],
+        np.zeros((h, w), ">i2"),
+        readonly,
+    ]:
         e_cv = raised(lambda: cv2.StereoBM_create(16, 9).compute(left, right, bad))
         e = raised(lambda: bm.compute(left, right, bad))
         assert isinstance(e, StereoError) and isinstance(e, TypeError) and e.code == e_cv.code == -5
@@ -283,7 +300,7 @@ def test_eight_threads_share_one_matcher():
     for t in threads:
         t.join()
     assert not errors
-    for got, want in zip(results, sequential):
+    for got, want in zip(results, sequential, strict=False):
         np.testing.assert_array_equal(got, want)
     # Some calls ran at the same time (the GIL is released inside compute).
     assert any(a0 < b1 and b0 < a1 for i, (a0, a1) in enumerate(spans) for (b0, b1) in spans[i + 1 :])
@@ -345,10 +362,21 @@ def test_bad_inputs_raise_clear_errors(i):
 
 @pytest.mark.parametrize(
     "setting",
-    [("setNumDisparities", 2**31 - 16), ("setNumDisparities", 1024), ("setMinDisparity", -(2**31)), ("setMinDisparity", 2**31 - 1),
-     ("setMinDisparity", 5000), ("setUniquenessRatio", 2**31 - 1), ("setTextureThreshold", 2**31 - 1), ("setSpeckleWindowSize", 2**31 - 1),
-     ("setSpeckleRange", -(2**31)), ("setDisp12MaxDiff", 2**31 - 1), ("setROI1", (-(2**31), 2**31 - 1, 2**31 - 1, 5)),
-     ("setROI2", (2**31 - 1, -(2**31), -5, 2**31 - 1)), ("setBlockSize", 39)],  # fmt: skip
+    [
+        ("setNumDisparities", 2**31 - 16),
+        ("setNumDisparities", 1024),
+        ("setMinDisparity", -(2**31)),
+        ("setMinDisparity", 2**31 - 1),
+        ("setMinDisparity", 5000),
+        ("setUniquenessRatio", 2**31 - 1),
+        ("setTextureThreshold", 2**31 - 1),
+        ("setSpeckleWindowSize", 2**31 - 1),
+        ("setSpeckleRange", -(2**31)),
+        ("setDisp12MaxDiff", 2**31 - 1),
+        ("setROI1", (-(2**31), 2**31 - 1, 2**31 - 1, 5)),
+        ("setROI2", (2**31 - 1, -(2**31), -5, 2**31 - 1)),
+        ("setBlockSize", 39),
+    ],  # fmt: skip
 )
 def test_extreme_parameters_give_an_answer_not_a_crash(setting):
     left, right = pair(40, 64)
@@ -394,7 +422,13 @@ def test_module_constants_equal_cv2s():
 
     import stereors
 
-    names = [n for n in dir(cv2) if n.startswith(("STEREO_BM_", "STEREO_SGBM_", "STEREO_MATCHER_", "StereoBM_P", "StereoSGBM_MODE", "StereoMatcher_"))]
+    names = [
+        n
+        for n in dir(cv2)
+        if n.startswith(
+            ("STEREO_BM_", "STEREO_SGBM_", "STEREO_MATCHER_", "StereoBM_P", "StereoSGBM_MODE", "StereoMatcher_")
+        )
+    ]
     assert len(names) == 16  # 2 spellings of: 2 prefilters, 4 modes, 2 fixed-point constants
     for n in names:
         assert getattr(stereors, n) == getattr(cv2, n), n

@@ -94,9 +94,19 @@ def bm_case(draw):
     if draw(st.booleans()) and draw(st.booleans()):
         for key in ("ROI1", "ROI2"):
             if draw(st.booleans()):
-                p[key] = (draw(st.integers(-8, 8)), draw(st.integers(-4, 4)), draw(st.integers(0, w + 8)), draw(st.integers(0, h + 4)))
+                p[key] = (
+                    draw(st.integers(-8, 8)),
+                    draw(st.integers(-4, 4)),
+                    draw(st.integers(0, w + 8)),
+                    draw(st.integers(0, h + 4)),
+                )
     images = textured_pair(
-        draw(st.integers(0, 2**31)), h, w, draw(st.integers(0, 24)), draw(st.sampled_from([0.0, 2.0, 20.0])), draw(st.booleans())
+        draw(st.integers(0, 2**31)),
+        h,
+        w,
+        draw(st.integers(0, 24)),
+        draw(st.sampled_from([0.0, 2.0, 20.0])),
+        draw(st.booleans()),
     )
     return images, p
 
@@ -142,7 +152,9 @@ def test_fresh_output_with_an_empty_valid_region_is_all_invalid():
     out = np.full((20, 16), 7, np.int16)
     assert bm.compute(left, left, out) is out and np.all(out == 7)
     # cv2 writes nothing either.
-    np.testing.assert_array_equal(cv2_compute(left, left, {"numDisparities": 16, "blockSize": 9}), np.full((20, 16), 12345))
+    np.testing.assert_array_equal(
+        cv2_compute(left, left, {"numDisparities": 16, "blockSize": 9}), np.full((20, 16), 12345)
+    )
 
 
 def test_row_overflow_is_invisible_in_a_padded_output():
@@ -186,7 +198,13 @@ REAL_PARAMS = {
         "preFilterCap": 50,
         "textureThreshold": 0,
     },
-    "md_pos_cap63_bs9": {"numDisparities": 32, "blockSize": 9, "minDisparity": 5, "preFilterCap": 63, "uniquenessRatio": 0},
+    "md_pos_cap63_bs9": {
+        "numDisparities": 32,
+        "blockSize": 9,
+        "minDisparity": 5,
+        "preFilterCap": 63,
+        "uniquenessRatio": 0,
+    },
 }
 
 
@@ -235,7 +253,14 @@ def test_results_do_not_depend_on_the_thread_count(test_data):
     for n in (1, 2, 4):
         env = dict(os.environ, RAYON_NUM_THREADS=str(n))
         out = subprocess.run(
-            [sys.executable, "-c", _THREAD_SCRIPT, str(test_data / folder / lname), str(test_data / folder / rname), json.dumps(params)],
+            [
+                sys.executable,
+                "-c",
+                _THREAD_SCRIPT,
+                str(test_data / folder / lname),
+                str(test_data / folder / rname),
+                json.dumps(params),
+            ],
             env=env,
             capture_output=True,
             text=True,
@@ -277,7 +302,14 @@ def test_identical_with_every_simd_level(test_data, key):
     for level in ("portable", "avx2"):
         env = dict(os.environ, STEREORS_SIMD=level)
         out = subprocess.run(
-            [sys.executable, "-c", _THREAD_SCRIPT, str(test_data / folder / lname), str(test_data / folder / rname), json.dumps(params)],
+            [
+                sys.executable,
+                "-c",
+                _THREAD_SCRIPT,
+                str(test_data / folder / lname),
+                str(test_data / folder / rname),
+                json.dumps(params),
+            ],
             env=env,
             capture_output=True,
             text=True,

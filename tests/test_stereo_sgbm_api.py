@@ -194,7 +194,12 @@ def test_factories_document_every_parameter():
     import inspect
     import pydoc
 
-    for factory in (stereors.StereoSGBM_create, stereors.StereoSGBM.create, stereors.StereoBM_create, stereors.StereoBM.create):
+    for factory in (
+        stereors.StereoSGBM_create,
+        stereors.StereoSGBM.create,
+        stereors.StereoBM_create,
+        stereors.StereoBM.create,
+    ):
         text = pydoc.render_doc(factory, renderer=pydoc.plaintext)
         documented = {n.strip() for line in text.splitlines() if " : " in line for n in line.split(" : ")[0].split(",")}
         missing = set(inspect.signature(factory).parameters) - documented

@@ -11,8 +11,8 @@ from hypothesis.extra import numpy as hnp
 
 import reference_subpixel as ref
 from stereors import synthetic
-from stereors.matching import resolve_matcher
 from stereors.kernels.subpixel import refine_disparity
+from stereors.matching import resolve_matcher
 
 
 @st.composite
@@ -21,8 +21,9 @@ def cases(draw):
     w = draw(st.integers(1, 12))
     left = draw(hnp.arrays(np.uint8, (h, w)))
     right = draw(hnp.arrays(np.uint8, (h, w)))
-    start = draw(hnp.arrays(np.float32, (h, w), elements=st.one_of(
-        st.floats(-3, 14, width=32), st.just(np.float32(np.nan)))))
+    start = draw(
+        hnp.arrays(np.float32, (h, w), elements=st.one_of(st.floats(-3, 14, width=32), st.just(np.float32(np.nan))))
+    )
     rx, ry = draw(st.integers(0, 3)), draw(st.integers(0, 2))
     it = draw(st.integers(0, 4))
     step = draw(st.sampled_from([0.25, 0.5, 2.0]))
@@ -33,8 +34,9 @@ def cases(draw):
 @given(cases())
 def test_kernel_equals_reference(case):
     left, right, start, rx, ry, it, step, shift = case
-    got = refine_disparity(left, right, start, window=(2 * rx + 1, 2 * ry + 1), iterations=it,
-                           max_step=step, max_shift=shift)
+    got = refine_disparity(
+        left, right, start, window=(2 * rx + 1, 2 * ry + 1), iterations=it, max_step=step, max_shift=shift
+    )
     want = ref.refine_disparity(left, right, start, rx, ry, it, step, shift)
     np.testing.assert_allclose(got, want, rtol=0, atol=2e-5, equal_nan=True)
 
@@ -94,5 +96,7 @@ def test_result_does_not_depend_on_thread_count():
     outs = []
     for n in ("1", "2"):
         env = {**__import__("os").environ, "RAYON_NUM_THREADS": n}
-        outs.append(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout)
+        outs.append(
+            subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+        )
     assert outs[0] == outs[1]

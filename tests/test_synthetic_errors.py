@@ -11,7 +11,17 @@ import pytest
 from stereors import StereoRig
 from stereors import synthetic as syn
 from stereors.synthetic import (
-    Box, CheckerTexture, Cylinder, Disc, Material, NoiseTexture, Plane, Rectangle, Scene, SceneObject, StereoCamera,
+    Box,
+    CheckerTexture,
+    Cylinder,
+    Disc,
+    Material,
+    NoiseTexture,
+    Plane,
+    Rectangle,
+    Scene,
+    SceneObject,
+    StereoCamera,
 )
 
 NAN = float("nan")
@@ -189,8 +199,17 @@ def test_obstacle_footprint_rejects_bad_parameters(kwargs, exc, word):
     ],
 )
 def test_render_view_rejects_bad_parameters(kwargs, exc, word):
-    args = dict(scene=_box_scene(), rotation=np.eye(3), origin=(0.0, 0.0, 0.3), fx=10.0, fy=10.0, cx=4.0, cy=3.0,
-                width=8, height=6)
+    args = dict(
+        scene=_box_scene(),
+        rotation=np.eye(3),
+        origin=(0.0, 0.0, 0.3),
+        fx=10.0,
+        fy=10.0,
+        cx=4.0,
+        cy=3.0,
+        width=8,
+        height=6,
+    )
     args.update(kwargs)
     with pytest.raises(exc, match=word):
         syn.render_view(**args)
@@ -204,7 +223,13 @@ def test_render_stereo_rejects_wrong_types():
 
 
 @pytest.mark.parametrize(
-    "points, exc", [(np.zeros((4, 2)), ValueError), ([[0, 0, NAN]], ValueError), ("xyz", TypeError), (np.zeros((2, 2, 3)), ValueError)]
+    "points, exc",
+    [
+        (np.zeros((4, 2)), ValueError),
+        ([[0, 0, NAN]], ValueError),
+        ("xyz", TypeError),
+        (np.zeros((2, 2, 3)), ValueError),
+    ],
 )
 def test_projection_rejects_bad_points(points, exc):
     with pytest.raises(exc, match="points"):

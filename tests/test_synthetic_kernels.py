@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 import reference_synthetic as ref
 from stereors import _core, synthetic
-from stereors.synthetic import Box, Cylinder, Disc, Material, NoiseTexture, Plane, Rectangle, Scene, CheckerTexture
+from stereors.synthetic import Box, CheckerTexture, Cylinder, Disc, Material, NoiseTexture, Plane, Rectangle, Scene
 
 coord = st.floats(-1.0, 1.0, allow_nan=False)
 size = st.floats(0.05, 0.8, allow_nan=False)
@@ -112,7 +112,9 @@ def test_render_does_not_depend_on_thread_count():
     outs = set()
     for threads in ("1", "2", "3"):
         env = dict(os.environ, RAYON_NUM_THREADS=threads)
-        outs.add(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout)
+        outs.add(
+            subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+        )
     assert len(outs) == 1
 
 
@@ -122,8 +124,20 @@ def test_render_view_of_synthetic_scene_matches_reference_with_culling():
     rows, _ = frame.scene.packed()
     cam = frame.camera
     r = frame.rig
-    args = (cam.rotation.tolist(), cam.left_origin.tolist(), r.focal_px, r.focal_px, r.cx, r.cy, r.width, r.height, 1,
-            list(frame.scene.light), frame.scene.ambient, frame.scene.background)
+    args = (
+        cam.rotation.tolist(),
+        cam.left_origin.tolist(),
+        r.focal_px,
+        r.focal_px,
+        r.cx,
+        r.cy,
+        r.width,
+        r.height,
+        1,
+        list(frame.scene.light),
+        frame.scene.ambient,
+        frame.scene.background,
+    )
     colour, depth, index = _core.render_view(rows, *args)
     r_colour, r_depth, r_index = ref.render_view(rows, *args)
     np.testing.assert_array_equal(index, r_index)

@@ -13,15 +13,20 @@ import pytest
 
 import stereors
 from stereors import synthetic as syn
-from stereors.synthetic import Box, Material, NoiseTexture, Plane, Scene, SceneObject, StereoCamera
+from stereors.synthetic import Box, Material, Plane, Scene, SceneObject, StereoCamera
 
 
 def _sgbm(frame):
     num, _ = frame.rig.disparity_range(0.5)
     block = 5
     matcher = cv2.StereoSGBM.create(
-        minDisparity=0, numDisparities=max(num, 64), blockSize=block, P1=8 * block * block, P2=32 * block * block,
-        uniquenessRatio=10, mode=cv2.STEREO_SGBM_MODE_SGBM,
+        minDisparity=0,
+        numDisparities=max(num, 64),
+        blockSize=block,
+        P1=8 * block * block,
+        P2=32 * block * block,
+        uniquenessRatio=10,
+        mode=cv2.STEREO_SGBM_MODE_SGBM,
     )
     return matcher.compute(frame.left, frame.right).astype(np.float32) / 16.0
 
@@ -155,7 +160,7 @@ def test_chessboard_views_calibrate_to_the_true_rig():
     views = syn.chessboard_views(10)
     crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-4)
     left, right = [], []
-    for a, b, truth in zip(views.left, views.right, views.left_corners):
+    for a, b, truth in zip(views.left, views.right, views.left_corners, strict=False):
         ok_a, ca = cv2.findChessboardCorners(a, views.pattern_size)
         ok_b, cb = cv2.findChessboardCorners(b, views.pattern_size)
         assert ok_a and ok_b
@@ -220,7 +225,11 @@ def test_turret_sweep_turns_the_camera_not_the_room():
     frames = syn.turret_sweep((0.0, math.pi / 2))
     assert [f.truth["yaw"] for f in frames] == [0.0, math.pi / 2]
     assert frames[0].scene is frames[1].scene or frames[0].scene == frames[1].scene
-    np.testing.assert_allclose(frames[1].camera.rotation[:, 2], [0.0, 1.0 * math.cos(frames[1].camera.pitch), -math.sin(frames[1].camera.pitch)], atol=1e-12)
+    np.testing.assert_allclose(
+        frames[1].camera.rotation[:, 2],
+        [0.0, 1.0 * math.cos(frames[1].camera.pitch), -math.sin(frames[1].camera.pitch)],
+        atol=1e-12,
+    )
     assert frames[1].mask("left wall").mean() > 0.2  # looking left, the left wall fills the view
 
 

@@ -69,7 +69,14 @@ def test_ply_reloads_with_the_same_points(sweep, tmp_path):
     assert lines[0] == "ply" and "format binary_little_endian 1.0" in lines
     n = int([line for line in lines if line.startswith("element vertex")][0].split()[2])
     props = [line.split()[1:] for line in lines if line.startswith("property")]
-    assert props == [["float", "x"], ["float", "y"], ["float", "z"], ["uchar", "red"], ["uchar", "green"], ["uchar", "blue"]]
+    assert props == [
+        ["float", "x"],
+        ["float", "y"],
+        ["float", "z"],
+        ["uchar", "red"],
+        ["uchar", "green"],
+        ["uchar", "blue"],
+    ]
     rec = np.frombuffer(body, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("r", "u1"), ("g", "u1"), ("b", "u1")])
     assert len(rec) == n == len(mapper.points)
     xyz = np.stack([rec["x"], rec["y"], rec["z"]], axis=1)

@@ -72,7 +72,10 @@ def test_sad_disparity_releases_the_gil():
 
 def test_concurrent_calls_give_sequential_results():
     rng = np.random.default_rng(3)
-    pairs = [(rng.integers(0, 256, (60, 90), dtype=np.uint8), rng.integers(0, 256, (60, 90), dtype=np.uint8)) for _ in range(8)]
+    pairs = [
+        (rng.integers(0, 256, (60, 90), dtype=np.uint8), rng.integers(0, 256, (60, 90), dtype=np.uint8))
+        for _ in range(8)
+    ]
     expected = [stereors.sad_disparity(a, b, num_disparities=16, block_size=7) for a, b in pairs]
     results: list = [None] * 8
 
@@ -87,5 +90,5 @@ def test_concurrent_calls_give_sequential_results():
         t.join()
     # Distinct inputs give distinct maps, so a call handed another call's buffers would show.
     assert len({hashlib.sha256(e.tobytes()).hexdigest() for e in expected}) == len(expected)
-    for got, want in zip(results, expected):
+    for got, want in zip(results, expected, strict=False):
         assert np.array_equal(got, want, equal_nan=True)

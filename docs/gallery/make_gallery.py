@@ -54,9 +54,15 @@ def main_gallery() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
         run("demo", "-o", str(t / "demo"))
-        for src, name in (("disparity", "demo_disparity"), ("depth", "demo_depth"), ("edges", "demo_edges"),
-                          ("ged_grid", "demo_ged_grid"), ("stereo_grid", "demo_stereo_grid"),
-                          ("lidar_grid", "demo_lidar_grid"), ("fused_grid", "demo_fused_grid")):
+        for src, name in (
+            ("disparity", "demo_disparity"),
+            ("depth", "demo_depth"),
+            ("edges", "demo_edges"),
+            ("ged_grid", "demo_ged_grid"),
+            ("stereo_grid", "demo_stereo_grid"),
+            ("lidar_grid", "demo_lidar_grid"),
+            ("fused_grid", "demo_fused_grid"),
+        ):
             keep(t / "demo" / f"{src}.png", name)
         run("gap", "--synthetic", "-q", "-o", str(t / "gap"))
         keep(t / "gap" / "gap.png", "gap_synthetic")
@@ -70,22 +76,70 @@ def main_gallery() -> None:
             print(f"gallery: no real data at {DATA}; only the synthetic pictures were made", file=sys.stderr)
             return
         kitti = DATA / "kitti2015_000046"
-        run("ged", str(kitti / "image_2_000046_10.png"), str(kitti / "image_3_000046_10.png"),
-            "--focal", "721.5377", "--baseline", "0.537", "--min-distance", "4", "--far", "40", "-o", str(t / "kitti"))
+        run(
+            "ged",
+            str(kitti / "image_2_000046_10.png"),
+            str(kitti / "image_3_000046_10.png"),
+            "--focal",
+            "721.5377",
+            "--baseline",
+            "0.537",
+            "--min-distance",
+            "4",
+            "--far",
+            "40",
+            "-o",
+            str(t / "kitti"),
+        )
         keep(t / "kitti" / "ged_grid.png", "kitti_ged_grid")
         keep(t / "kitti" / "disparity.png", "kitti_disparity")
-        run("objects", str(kitti / "image_2_*.png"), str(kitti / "image_3_*.png"), "--focal", "721.5377",
-            "--baseline", "0.537", "-q", "-o", str(t / "kitti_objects"))
+        run(
+            "objects",
+            str(kitti / "image_2_*.png"),
+            str(kitti / "image_3_*.png"),
+            "--focal",
+            "721.5377",
+            "--baseline",
+            "0.537",
+            "-q",
+            "-o",
+            str(t / "kitti_objects"),
+        )
         keep(t / "kitti_objects" / "objects_000.png", "objects_kitti")
         chess = DATA / "opencv_stereo_calib_chessboard"
-        run("calibrate", str(chess / "left*.jpg"), str(chess / "right*.jpg"), "--square", "0.025", "-q",
-            "--pictures", "1", "-o", str(t / "calib"))
+        run(
+            "calibrate",
+            str(chess / "left*.jpg"),
+            str(chess / "right*.jpg"),
+            "--square",
+            "0.025",
+            "-q",
+            "--pictures",
+            "1",
+            "-o",
+            str(t / "calib"),
+        )
         keep(sorted((t / "calib" / "rig_corners").glob("*.png"))[0], "calibrate_corners")
-        run("rectify", str(chess / "left03.jpg"), str(chess / "right03.jpg"), "--rig", str(t / "calib" / "rig.yaml"),
-            "-o", str(t / "rectified"))
+        run(
+            "rectify",
+            str(chess / "left03.jpg"),
+            str(chess / "right03.jpg"),
+            "--rig",
+            str(t / "calib" / "rig.yaml"),
+            "-o",
+            str(t / "rectified"),
+        )
         keep(t / "rectified" / "left03_side_by_side.png", "rectify_side_by_side")
-        run("objects", str(chess / "left0*.jpg"), str(chess / "right0*.jpg"), "--rig", str(t / "calib" / "rig.yaml"),
-            "-q", "-o", str(t / "chess_objects"))
+        run(
+            "objects",
+            str(chess / "left0*.jpg"),
+            str(chess / "right0*.jpg"),
+            "--rig",
+            str(t / "calib" / "rig.yaml"),
+            "-q",
+            "-o",
+            str(t / "chess_objects"),
+        )
         keep(t / "chess_objects" / "objects_004.png", "objects_chessboard")
         run("lidar", str(DATA / "lidar2d_breezyslam_mines" / "exp2.dat"), "--every", "4", "-o", str(t / "lidar"))
         keep(t / "lidar" / "lidar_grid.png", "lidar_mines")

@@ -120,7 +120,11 @@ def __getattr__(name: str) -> Any:
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'stereors' has no attribute {name!r}")
-    value = importlib.import_module(f".{name}", __name__) if module == "" else getattr(importlib.import_module(f".{module}", __name__), name)
+    value = (
+        importlib.import_module(f".{name}", __name__)
+        if module == ""
+        else getattr(importlib.import_module(f".{module}", __name__), name)
+    )
     globals()[name] = value  # later look-ups skip this function
     return value
 
@@ -130,6 +134,20 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
+    from . import sources, synthetic
+    from .batch import run
+    from .calibration import (
+        CalibrationView,
+        RectifiedPair,
+        Rectifier,
+        RejectedView,
+        RejectionReason,
+        StereoCalibration,
+        calibrate_stereo,
+        find_corners,
+        read_dataset_calibration,
+    )
+    from .cloud import load_ply, point_cloud, save_ply
     from .cv.constants import (
         STEREO_BM_PREFILTER_NORMALIZED_RESPONSE,
         STEREO_BM_PREFILTER_XSOBEL,
@@ -144,14 +162,23 @@ if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
         StereoMatcher_DISP_SCALE,
         StereoMatcher_DISP_SHIFT,
     )
-    from . import sources, synthetic
-    from .batch import run
-    from .cloud import load_ply, point_cloud, save_ply
-    from .calibration import CalibrationView, RectifiedPair, Rectifier, RejectedView, RejectionReason, StereoCalibration, calibrate_stereo, find_corners, read_dataset_calibration
-    from .cv.postfilter import filterSpeckles, filter_speckles, getValidDisparityROI, get_valid_disparity_roi, validateDisparity, validate_disparity
+    from .cv.postfilter import (
+        filter_speckles,
+        filterSpeckles,
+        get_valid_disparity_roi,
+        getValidDisparityROI,
+        validate_disparity,
+        validateDisparity,
+    )
     from .cv.stereo_bm import StereoBM, StereoBM_create
-    from .cv.stereo_sgbm import StereoSGBM, StereoSGBM_MODE_HH, StereoSGBM_MODE_HH4, StereoSGBM_MODE_SGBM, StereoSGBM_MODE_SGBM_3WAY, StereoSGBM_create
-    from .matching.dense import DenseResult, DenseStereo
+    from .cv.stereo_sgbm import (
+        StereoSGBM,
+        StereoSGBM_create,
+        StereoSGBM_MODE_HH,
+        StereoSGBM_MODE_HH4,
+        StereoSGBM_MODE_SGBM,
+        StereoSGBM_MODE_SGBM_3WAY,
+    )
     from .kernels.depth import disparity_to_depth, reproject_image_to_3d
     from .kernels.edges import sobel_edges
     from .kernels.gray import gray_u8
@@ -162,6 +189,7 @@ if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
     from .maps.lidar import HokuyoLog, read_hokuyo_log, read_scan_csv
     from .maps.occupancy import OccupancyGrid, fuse_occupancy
     from .maps.stereo_occupancy import StereoOccupancy, StereoOccupancyConfig, StereoOccupancyMapper
+    from .matching.dense import DenseResult, DenseStereo
     from .matching.registry import compute_disparity, register_matcher, resolve_matcher
     from .matching.sad import sad_disparity
     from .measure.gap import GapFrame, GapMeasurement, measure_gap

@@ -29,9 +29,7 @@ def reproject_image_to_3d(
     handle_missing_values: bool,
 ) -> npt.NDArray[np.float32]: ...
 def sobel_edges(image: npt.NDArray[np.uint8], threshold: float | None) -> npt.NDArray[np.bool_]: ...
-def edge_depth(
-    depth: npt.NDArray[np.float32], edges: npt.NDArray[np.uint8], far: float
-) -> npt.NDArray[np.float32]: ...
+def edge_depth(depth: npt.NDArray[np.float32], edges: npt.NDArray[np.uint8], far: float) -> npt.NDArray[np.float32]: ...
 def grid_reduce(
     values: npt.NDArray[np.float32] | npt.NDArray[np.float64], rows: int, cols: int, reduce: str
 ) -> npt.NDArray[np.float64]: ...
@@ -87,7 +85,12 @@ def integrate_scans(
     max: float,
 ) -> npt.NDArray[np.float32]: ...
 def integrate_observation(
-    log_odds: npt.NDArray[np.float32], observation: npt.NDArray[np.int8], hit: float, miss: float, min: float, max: float
+    log_odds: npt.NDArray[np.float32],
+    observation: npt.NDArray[np.int8],
+    hit: float,
+    miss: float,
+    min: float,
+    max: float,
 ) -> npt.NDArray[np.float32]: ...
 def log_odds_to_occupancy(log_odds: npt.NDArray[np.float32]) -> npt.NDArray[np.int8]: ...
 def stereo_grid(
@@ -110,6 +113,7 @@ def grid_kth_smallest(
 def left_right_check(
     left_disparity: npt.NDArray[np.float32], right_disparity: npt.NDArray[np.float32], tolerance: float
 ) -> npt.NDArray[np.float32]: ...
+
 @final
 class StereoBmMatcher:
     def __init__(self) -> None: ...
@@ -145,9 +149,11 @@ def stereo_sgbm(
     params: SgbmParams,
     workspace: SgbmWorkspace | None = None,
 ) -> npt.NDArray[np.int16]: ...
+
 @final
 class SgbmWorkspace:
     def __init__(self) -> None: ...
+
 def refine_disparity(
     left: npt.NDArray[np.uint8],
     right: npt.NDArray[np.uint8],
@@ -199,6 +205,7 @@ __all__ = [
     "validate_disparity",
     "wls_filter",
 ]
+
 @final
 class DenseWorkspace:
     def __init__(self) -> None: ...

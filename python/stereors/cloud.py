@@ -22,7 +22,11 @@ __all__ = ["load_ply", "point_cloud", "save_ply"]
 
 
 def point_cloud(
-    disparity: np.ndarray, rig: StereoRig, image: np.ndarray | None = None, *, max_depth: float = math.inf,
+    disparity: np.ndarray,
+    rig: StereoRig,
+    image: np.ndarray | None = None,
+    *,
+    max_depth: float = math.inf,
     min_depth: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """The 3-D points of the valid pixels of a disparity map, with their colours.
@@ -74,7 +78,9 @@ def point_cloud(
         return points, None
     img = np.asarray(image)
     if img.dtype != np.uint8 or img.shape[:2] != d.shape or img.ndim not in (2, 3):
-        raise ValueError(f"image must be uint8 gray or BGR of the disparity's size {d.shape}, got {img.dtype} {img.shape}")
+        raise ValueError(
+            f"image must be uint8 gray or BGR of the disparity's size {d.shape}, got {img.dtype} {img.shape}"
+        )
     if img.ndim == 2:
         colors = np.repeat(img[keep][:, None], 3, axis=1)
     else:
@@ -83,7 +89,7 @@ def point_cloud(
 
 
 def _ply_bytes(points: np.ndarray, colors: np.ndarray | None, comment: str) -> bytes:
-    from plyfile import PlyData, PlyElement
+    from plyfile import PlyData, PlyElement  # type: ignore[import-untyped]
 
     fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
     if colors is not None:
@@ -95,11 +101,15 @@ def _ply_bytes(points: np.ndarray, colors: np.ndarray | None, comment: str) -> b
         for k, n in enumerate(("red", "green", "blue")):
             rec[n] = colors[:, k]
     buf = io.BytesIO()
-    PlyData([PlyElement.describe(rec, "vertex")], text=False, byte_order="<", comments=[comment] if comment else []).write(buf)
+    PlyData(
+        [PlyElement.describe(rec, "vertex")], text=False, byte_order="<", comments=[comment] if comment else []
+    ).write(buf)
     return buf.getvalue()
 
 
-def save_ply(path: str | os.PathLike[str], points: Any, colors: Any = None, *, comment: str = "stereors point cloud, metres") -> Path:
+def save_ply(
+    path: str | os.PathLike[str], points: Any, colors: Any = None, *, comment: str = "stereors point cloud, metres"
+) -> Path:
     """Write a binary little-endian PLY of float x y z (and uchar red green blue) vertices,
     atomically (a temporary file renamed into place); Open3D, MeshLab, CloudCompare and
     Foxglove read it.
@@ -138,7 +148,7 @@ def load_ply(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray | Non
     try:
         ply = PlyData.read(str(p))
         v = ply["vertex"].data
-    except Exception as exc:  # plyfile raises several types for a damaged file
+    except Exception as exc:  # noqa: BLE001 - plyfile raises several types for a damaged file
         raise ValueError(f"{p} is not a readable PLY point cloud: {exc}") from None
     names = v.dtype.names or ()
     if not all(n in names for n in "xyz"):

@@ -17,7 +17,7 @@ import cv2
 __all__ = ["StereoError"]
 
 
-class StereoError(ValueError, cv2.error):  # type: ignore[misc]
+class StereoError(ValueError, cv2.error):
     """A stereo function or kernel rejected its arguments (bad shape, range or parameter), or
     a call would need more memory than can be had (the message gives the size)."""
 

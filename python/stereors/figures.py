@@ -11,12 +11,12 @@ the bar's pointed ends show.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
-__all__ = ["disparity_picture", "depth_picture", "edges_picture", "occupancy_picture", "ged_picture",
-           "robust_range"]
+__all__ = ["disparity_picture", "depth_picture", "edges_picture", "occupancy_picture", "ged_picture", "robust_range"]
 
 _DPI = 100
 _PERCENTILES = (1.0, 99.0)
@@ -74,8 +74,9 @@ def _wide(shape: tuple[int, ...]) -> bool:
 
 def _colour_bar(fig: Any, mappable: Any, ax: Any, shape: tuple[int, ...], label: str, extend: str = "neither") -> Any:
     if _wide(shape):
-        bar = fig.colorbar(mappable, ax=ax, extend=extend, orientation="horizontal", location="bottom",
-                           shrink=0.8, aspect=40, pad=0.02)
+        bar = fig.colorbar(
+            mappable, ax=ax, extend=extend, orientation="horizontal", location="bottom", shrink=0.8, aspect=40, pad=0.02
+        )
     else:
         bar = fig.colorbar(mappable, ax=ax, extend=extend, shrink=0.9)
     bar.set_label(label, fontsize=9)
@@ -83,8 +84,9 @@ def _colour_bar(fig: Any, mappable: Any, ax: Any, shape: tuple[int, ...], label:
     return bar
 
 
-def _value_picture(values: np.ndarray, *, title: str, label: str, cmap: str, lo: float, hi: float,
-                   invalid: str, width_px: int) -> np.ndarray:
+def _value_picture(
+    values: np.ndarray, *, title: str, label: str, cmap: str, lo: float, hi: float, invalid: str, width_px: int
+) -> np.ndarray:
     plt = _pyplot()
     v = np.asarray(values, dtype=np.float64)
     valid = np.isfinite(v)
@@ -100,8 +102,9 @@ def _value_picture(values: np.ndarray, *, title: str, label: str, cmap: str, lo:
     return _to_bgr(fig)
 
 
-def disparity_picture(disparity: np.ndarray, *, title: str = "disparity", max_disparity: float | None = None,
-                      width_px: int = 720) -> np.ndarray:
+def disparity_picture(
+    disparity: np.ndarray, *, title: str = "disparity", max_disparity: float | None = None, width_px: int = 720
+) -> np.ndarray:
     """Disparity (pixels, NaN invalid) with a colour bar in pixels; near (large disparity) warm.
 
     The colours span the 1st-99th percentile of the valid disparities (no more than
@@ -110,12 +113,14 @@ def disparity_picture(disparity: np.ndarray, *, title: str = "disparity", max_di
     lo, hi = robust_range(disparity, 0.0, max_disparity)
     search = f", search 0-{max_disparity:g}" if max_disparity is not None else ""
     label = f"disparity, px\ncolours: 1st-99th percentile, {lo:.1f}-{hi:.1f} px{search}"
-    return _value_picture(disparity, title=title, label=label, cmap="turbo", lo=lo, hi=hi,
-                          invalid="no match", width_px=width_px)
+    return _value_picture(
+        disparity, title=title, label=label, cmap="turbo", lo=lo, hi=hi, invalid="no match", width_px=width_px
+    )
 
 
-def depth_picture(depth: np.ndarray, *, title: str = "distance", max_depth: float | None = None,
-                  width_px: int = 720) -> np.ndarray:
+def depth_picture(
+    depth: np.ndarray, *, title: str = "distance", max_depth: float | None = None, width_px: int = 720
+) -> np.ndarray:
     """Depth (metres, inf/NaN invalid) with a colour bar in metres; near warm.
 
     The colours span the 1st-99th percentile of the valid depths, no farther than
@@ -123,8 +128,9 @@ def depth_picture(depth: np.ndarray, *, title: str = "distance", max_depth: floa
     """
     lo, hi = robust_range(depth, 0.0, max_depth)
     label = f"distance, m\ncolours: 1st-99th percentile, {lo:.2f}-{hi:.2f} m\n(farther drawn as {hi:.2f} m)"
-    return _value_picture(depth, title=title, label=label, cmap="turbo_r", lo=lo, hi=hi,
-                          invalid="no distance", width_px=width_px)
+    return _value_picture(
+        depth, title=title, label=label, cmap="turbo_r", lo=lo, hi=hi, invalid="no distance", width_px=width_px
+    )
 
 
 def edges_picture(edges: np.ndarray, *, title: str = "edges", width_px: int = 640) -> np.ndarray:
@@ -157,8 +163,14 @@ def _scale_bar(ax: Any, extent: tuple[float, float, float, float]) -> None:
     ax.add_artist(anchored)
 
 
-def occupancy_picture(grid: Any, *, title: str = "occupancy grid", pose: Sequence[float] | None = None,
-                      trajectory: np.ndarray | None = None, size_px: int = 640) -> np.ndarray:
+def occupancy_picture(
+    grid: Any,
+    *,
+    title: str = "occupancy grid",
+    pose: Sequence[float] | None = None,
+    trajectory: np.ndarray | None = None,
+    size_px: int = 640,
+) -> np.ndarray:
     """An :class:`~stereors.OccupancyGrid` as map_server reads it (free white, occupied black,
     unknown grey) with axes in metres, a scale bar, a legend, the title and the robot's pose
     (``(x, y, yaw)`` metres/radians in the grid's frame; an arrow) and its ``trajectory``
@@ -177,11 +189,20 @@ def occupancy_picture(grid: Any, *, title: str = "occupancy grid", pose: Sequenc
     extent = (x0, x0 + w * grid.resolution, y0, y0 + h * grid.resolution)
     aspect = h / max(w, 1)
     fig, ax = _figure(size_px, int(max(300, min(1.6, aspect) * (size_px - 90) + 190)))
-    ax.imshow(cls, cmap=ListedColormap(["#ffffff", "#a0a0a0", "#000000"]), vmin=0, vmax=2, origin="lower",
-              extent=extent, interpolation="nearest")
-    handles: list[Any] = [Patch(facecolor="#ffffff", edgecolor="0.3", label="free"),
-                          Patch(facecolor="#a0a0a0", edgecolor="0.3", label="unknown"),
-                          Patch(facecolor="#000000", edgecolor="0.3", label="occupied")]
+    ax.imshow(
+        cls,
+        cmap=ListedColormap(["#ffffff", "#a0a0a0", "#000000"]),
+        vmin=0,
+        vmax=2,
+        origin="lower",
+        extent=extent,
+        interpolation="nearest",
+    )
+    handles: list[Any] = [
+        Patch(facecolor="#ffffff", edgecolor="0.3", label="free"),
+        Patch(facecolor="#a0a0a0", edgecolor="0.3", label="unknown"),
+        Patch(facecolor="#000000", edgecolor="0.3", label="occupied"),
+    ]
     if trajectory is not None and len(trajectory):
         t = np.asarray(trajectory, dtype=np.float64)
         ax.plot(t[:, 0], t[:, 1], color="tab:blue", lw=1.2)
@@ -189,19 +210,37 @@ def occupancy_picture(grid: Any, *, title: str = "occupancy grid", pose: Sequenc
     if pose is not None:
         px, py, yaw = (float(v) for v in pose)
         arrow = 0.06 * max(extent[1] - extent[0], extent[3] - extent[2])
-        ax.annotate("", xy=(px + arrow * math.cos(yaw), py + arrow * math.sin(yaw)), xytext=(px, py),
-                    arrowprops={"arrowstyle": "-|>", "color": "tab:red", "lw": 2})
+        ax.annotate(
+            "",
+            xy=(px + arrow * math.cos(yaw), py + arrow * math.sin(yaw)),
+            xytext=(px, py),
+            arrowprops={"arrowstyle": "-|>", "color": "tab:red", "lw": 2},
+        )
         ax.plot([px], [py], "o", color="tab:red", ms=5)
         where = "robot at the end" if trajectory is not None and len(trajectory) else "robot"
-        handles.append(Line2D([], [], color="tab:red", marker="o", lw=2,
-                              label=f"{where}: ({px:.2f}, {py:.2f}) m, heading {math.degrees(yaw):.0f} deg"))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color="tab:red",
+                marker="o",
+                lw=2,
+                label=f"{where}: ({px:.2f}, {py:.2f}) m, heading {math.degrees(yaw):.0f} deg",
+            )
+        )
     ax.set_title(f"{title}\n{w} x {h} cells of {grid.resolution * 100:g} cm, frame '{grid.frame}'", fontsize=10)
     ax.set_xlabel("x, m", fontsize=9)
     ax.set_ylabel("y, m", fontsize=9)
     ax.tick_params(labelsize=8)
     _scale_bar(ax, extent)
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, frameon=True,
-              ncol=3 if len(handles) <= 4 else 3)
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.1),
+        fontsize=8,
+        frameon=True,
+        ncol=3 if len(handles) <= 4 else 3,
+    )
     return _to_bgr(fig)
 
 
@@ -229,16 +268,32 @@ def ged_picture(ged: Any, *, title: str = "grid-edge-depth map", width_px: int =
             x, y, cw, ch = xs[j], ys[i], xs[j + 1] - xs[j], ys[i + 1] - ys[i]
             measured = bool(ged.measured[i, j])
             if not measured:
-                ax.add_patch(Rectangle((x - 0.5, y - 0.5), cw, ch, facecolor=(0.2, 0.4, 1.0, 0.25), hatch="//",
-                                       edgecolor=(0.2, 0.4, 1.0, 0.9), lw=0))
+                ax.add_patch(
+                    Rectangle(
+                        (x - 0.5, y - 0.5),
+                        cw,
+                        ch,
+                        facecolor=(0.2, 0.4, 1.0, 0.25),
+                        hatch="//",
+                        edgecolor=(0.2, 0.4, 1.0, 0.9),
+                        lw=0,
+                    )
+                )
                 text = "no data"
             elif v < ged.far:
                 ax.add_patch(Rectangle((x - 0.5, y - 0.5), cw, ch, facecolor=cmap(norm(v)), alpha=0.45, lw=0))
                 text = f"{v:.2f} m"
             else:
                 text = "far"
-            ax.text(x + cw / 2, y + ch / 2, text, ha="center", va="center", fontsize=8,
-                    bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "alpha": 0.85, "lw": 0})
+            ax.text(
+                x + cw / 2,
+                y + ch / 2,
+                text,
+                ha="center",
+                va="center",
+                fontsize=8,
+                bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "alpha": 0.85, "lw": 0},
+            )
     for x in xs:
         ax.axvline(x - 0.5, color="white", lw=0.8)
     for y in ys:
@@ -249,9 +304,25 @@ def ged_picture(ged: Any, *, title: str = "grid-edge-depth map", width_px: int =
     ax.set_xlabel("x, px", fontsize=9)
     ax.set_ylabel("y, px", fontsize=9)
     ax.tick_params(labelsize=8)
-    _colour_bar(fig, plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax, image.shape,
-                f"nearest edge in the cell, m\n(clear, 'far': none within {ged.far:g} m)")
-    ax.legend(handles=[Patch(facecolor=(0.2, 0.4, 1.0, 0.25), hatch="//", edgecolor=(0.2, 0.4, 1.0),
-                             label="no data (under half the cell matched)")],
-              loc="lower left", bbox_to_anchor=(0.0, 1.0), fontsize=8, frameon=False)
+    _colour_bar(
+        fig,
+        plt.cm.ScalarMappable(norm=norm, cmap=cmap),
+        ax,
+        image.shape,
+        f"nearest edge in the cell, m\n(clear, 'far': none within {ged.far:g} m)",
+    )
+    ax.legend(
+        handles=[
+            Patch(
+                facecolor=(0.2, 0.4, 1.0, 0.25),
+                hatch="//",
+                edgecolor=(0.2, 0.4, 1.0),
+                label="no data (under half the cell matched)",
+            )
+        ],
+        loc="lower left",
+        bbox_to_anchor=(0.0, 1.0),
+        fontsize=8,
+        frameon=False,
+    )
     return _to_bgr(fig)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
 import cv2
+import numpy as np
 
 __all__ = ["colorize_disparity", "colorize_depth", "draw_grid", "draw_text_box", "LabelPlacer"]
 
@@ -59,9 +59,21 @@ def draw_grid(image: np.ndarray, cell_values: np.ndarray, *, far: float, unit: s
                 cv2.rectangle(overlay, p0, p1, (0, 0, int(255 * strength)), -1)
     canvas = cv2.addWeighted(overlay, 0.45, canvas, 0.55, 0)
     for x in xs:
-        cv2.line(canvas, (min(x * scale, w * scale - 1), 0), (min(x * scale, w * scale - 1), h * scale - 1), (255, 255, 255), 1)
+        cv2.line(
+            canvas,
+            (min(x * scale, w * scale - 1), 0),
+            (min(x * scale, w * scale - 1), h * scale - 1),
+            (255, 255, 255),
+            1,
+        )
     for y in ys:
-        cv2.line(canvas, (0, min(y * scale, h * scale - 1)), (w * scale - 1, min(y * scale, h * scale - 1)), (255, 255, 255), 1)
+        cv2.line(
+            canvas,
+            (0, min(y * scale, h * scale - 1)),
+            (w * scale - 1, min(y * scale, h * scale - 1)),
+            (255, 255, 255),
+            1,
+        )
     font = cv2.FONT_HERSHEY_SIMPLEX
     for i in range(rows):
         for j in range(cols):
@@ -84,8 +96,15 @@ def _text_block(lines: list[str], scale: float) -> tuple[int, int, int]:
     return max(s[0][0] for s in sizes) + 8, line_h * len(lines) + 4, line_h
 
 
-def draw_text_box(image: np.ndarray, lines: list[str], org: tuple[int, int], *, scale: float = 0.45,
-                  colour: tuple[int, int, int] = (0, 0, 0), background: tuple[int, int, int] = (255, 255, 255)) -> tuple[int, int, int, int]:
+def draw_text_box(
+    image: np.ndarray,
+    lines: list[str],
+    org: tuple[int, int],
+    *,
+    scale: float = 0.45,
+    colour: tuple[int, int, int] = (0, 0, 0),
+    background: tuple[int, int, int] = (255, 255, 255),
+) -> tuple[int, int, int, int]:
     """Draw ``lines`` of text on a filled backing box whose top-left corner is ``org`` (in
     place); returns the box (x, y, w, h) in pixels."""
     w, h, line_h = _text_block(lines, scale)
@@ -119,8 +138,9 @@ class LabelPlacer:
             return False
         return all(x + w < a or a + c < x or y + h < b or b + d < y for a, b, c, d in self._taken)
 
-    def place(self, lines: list[str], target: tuple[int, int, int, int], *,
-              colour: tuple[int, int, int] = (0, 0, 0)) -> bool:
+    def place(
+        self, lines: list[str], target: tuple[int, int, int, int], *, colour: tuple[int, int, int] = (0, 0, 0)
+    ) -> bool:
         w, h, _ = _text_block(lines, self.scale)
         x, y, tw, th = target
         for cx, cy in ((x, y - h - 3), (x, y + th + 3), (x + tw + 3, y), (x - w - 3, y)):

@@ -7,7 +7,8 @@ from __future__ import annotations
 import collections
 import concurrent.futures as cf
 import multiprocessing
-from typing import Any, Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
 
 from ..errors import StereoError
 from ._pipelines import build_step
@@ -19,8 +20,9 @@ __all__ = ["LocalPool", "DaskPool", "ordered_results", "run_segment", "segments"
 _INPUT_ERRORS = (StereoError, ValueError, TypeError, FileNotFoundError)
 
 
-def run_segment(pipeline: str, params: dict[str, Any], rig: Any, source: Any, indices: Sequence[int],
-                keep: Sequence[str] | None) -> list[FrameResult]:
+def run_segment(
+    pipeline: str, params: dict[str, Any], rig: Any, source: Any, indices: Sequence[int], keep: Sequence[str] | None
+) -> list[FrameResult]:
     """Run ``pipeline`` over the frames ``indices`` of ``source`` (in a worker): the step is
     built here from its name and parameters. ``keep`` limits the arrays sent back."""
     import cv2
@@ -95,8 +97,13 @@ class DaskPool:
             raise StereoError("--dask needs the dask extra: pip install 'stereors[dask]'") from None
         self.cluster = None
         if address == "local":
-            self.cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True, host="127.0.0.1",
-                                        dashboard_address=None)
+            self.cluster = LocalCluster(
+                n_workers=max(1, workers),
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+            )
             self.client = Client(self.cluster)
         else:
             try:
@@ -120,8 +127,16 @@ class DaskPool:
             self.cluster.close()
 
 
-def ordered_results(pool: Any, fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *, labels: Sequence[str],
-                    retries: int = 2, window: int = 4, report: Callable[[str], None] = print) -> Iterator[Any]:
+def ordered_results(
+    pool: Any,
+    fn: Callable[..., Any],
+    tasks: Sequence[tuple[Any, ...]],
+    *,
+    labels: Sequence[str],
+    retries: int = 2,
+    window: int = 4,
+    report: Callable[[str], None] = print,
+) -> Iterator[Any]:
     """``fn(*task)`` of every task on ``pool``, yielded in task order, at most ``window`` in
     flight. A task that raises is resubmitted up to ``retries`` times, each failure
     reported; input errors (StereoError, ValueError, TypeError, FileNotFoundError) and a
@@ -142,9 +157,11 @@ def ordered_results(pool: Any, fn: Callable[..., Any], tasks: Sequence[tuple[Any
             value = fut.result()
         except _INPUT_ERRORS as exc:
             raise StereoError(f"{labels[k]}: {exc}") from None
-        except Exception as exc:  # anything else (a worker died, a flaky machine) gets another try
+        except Exception as exc:  # noqa: BLE001 - anything else (a worker died, a flaky machine) gets another try
             if tries >= retries:
-                raise StereoError(f"{labels[k]} failed {tries + 1} times, last with {type(exc).__name__}: {exc}") from None
+                raise StereoError(
+                    f"{labels[k]} failed {tries + 1} times, last with {type(exc).__name__}: {exc}"
+                ) from None
             report(f"{labels[k]} failed ({type(exc).__name__}: {exc}); retrying ({tries + 1} of {retries})")
             if pool.broken(exc):
                 pool.restart()

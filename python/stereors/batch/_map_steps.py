@@ -10,7 +10,6 @@ serial run's map exactly.
 from __future__ import annotations
 
 import dataclasses
-
 import math
 from pathlib import Path
 from typing import Any
@@ -23,9 +22,9 @@ from .._io import write_bytes_atomic, write_image
 from ..cloud import _ply_bytes, load_ply
 from ..maps.ged import GEDMapper
 from ..maps.occupancy import LOG_ODDS_CLAMP, LOG_ODDS_HIT, LOG_ODDS_MISS, OccupancyGrid
-from ..sources import Frame
 from ..maps.stereo_occupancy import StereoOccupancyMapper
 from ..measure.terrain import TerrainMapper
+from ..sources import Frame
 from ._result import FrameResult
 from ._steps import Step, finite_or_blank, npy_bytes
 
@@ -71,8 +70,16 @@ class OccupancyStep(Step):
     name = "occupancy"
     accumulates = True
     CONTRIBUTION = ("grid",)
-    PARAMS = {"matcher": None, "num_disparities": None, "block_size": None, "camera_height": None, "pitch": None,
-              "resolution": 0.05, "max_range": 3.0, "map_size": 12.0}
+    PARAMS = {
+        "matcher": None,
+        "num_disparities": None,
+        "block_size": None,
+        "camera_height": None,
+        "pitch": None,
+        "resolution": 0.05,
+        "max_range": 3.0,
+        "map_size": 12.0,
+    }
 
     def __init__(self, rig: Any, params: dict[str, Any]) -> None:
         super().__init__(rig, params)
@@ -94,8 +101,11 @@ class OccupancyStep(Step):
         # map_server's "raw" mode keeps the values themselves, so the grid reads back exactly.
         yaml_path = f"grids/{frame.index:06d}.yaml"
         files = _grid_files(g, yaml_path)
-        row = {"occupied_cells": int((g.data == 100).sum()), "free_cells": int((g.data == 0).sum()),
-               "ground": "yes" if out.ground.plane is not None else out.ground.reason}
+        row = {
+            "occupied_cells": int((g.data == 100).sum()),
+            "free_cells": int((g.data == 0).sum()),
+            "ground": "yes" if out.ground.plane is not None else out.ground.reason,
+        }
         return self.result(frame, row, files, {"grid": g, "disparity": out.disparity})
 
     def load(self, folder: Path, paths: list[str]) -> dict[str, Any]:
@@ -133,8 +143,9 @@ class OccupancyAccumulator:
 
     def grid(self) -> OccupancyGrid:
         assert self.first is not None and self.log_odds is not None
-        return OccupancyGrid(_core.log_odds_to_occupancy(self.log_odds), self.first.resolution, self.first.origin,
-                             self.first.frame)
+        return OccupancyGrid(
+            _core.log_odds_to_occupancy(self.log_odds), self.first.resolution, self.first.origin, self.first.frame
+        )
 
     def finish(self, folder: Path) -> dict[str, Any]:
         if self.first is None:
@@ -153,8 +164,15 @@ class TerrainStep(Step):
     name = "terrain"
     accumulates = True
     CONTRIBUTION = ("points", "colors")
-    PARAMS = {"matcher": None, "turret_height": 0.3, "pitch": 3.0, "min_range": 0.3, "max_range": 3.0,
-              "cell_size": 0.05, "subpixel": True}
+    PARAMS = {
+        "matcher": None,
+        "turret_height": 0.3,
+        "pitch": 3.0,
+        "min_range": 0.3,
+        "max_range": 3.0,
+        "cell_size": 0.05,
+        "subpixel": True,
+    }
 
     def __init__(self, rig: Any, params: dict[str, Any]) -> None:
         super().__init__(rig, params)
@@ -162,9 +180,15 @@ class TerrainStep(Step):
 
     @staticmethod
     def _mapper_options(p: dict[str, Any]) -> dict[str, Any]:
-        return dict(turret_offset=(0.0, 0.0, float(p["turret_height"])), pitch=math.radians(float(p["pitch"])),
-                    matcher=p["matcher"], min_range=p["min_range"], max_range=p["max_range"], cell_size=p["cell_size"],
-                    subpixel=bool(p["subpixel"]))
+        return dict(
+            turret_offset=(0.0, 0.0, float(p["turret_height"])),
+            pitch=math.radians(float(p["pitch"])),
+            matcher=p["matcher"],
+            min_range=p["min_range"],
+            max_range=p["max_range"],
+            cell_size=p["cell_size"],
+            subpixel=bool(p["subpixel"]),
+        )
 
     def process(self, frame: Frame) -> FrameResult:
         left, right = self.images(frame)
@@ -211,5 +235,9 @@ class TerrainAccumulator:
         # The frames were added at their own poses: the grid is in the recording's map frame.
         dataclasses.replace(m.occupancy_grid(), frame="map").save(folder / "terrain_map.yaml")
         write_image(folder / "terrain_top_down.png", m.top_down())
-        return {"map": "terrain_map.yaml", "cloud": "terrain.ply", "map_picture": "terrain_top_down.png",
-                "points": int(len(pts))}
+        return {
+            "map": "terrain_map.yaml",
+            "cloud": "terrain.ply",
+            "map_picture": "terrain_top_down.png",
+            "points": int(len(pts)),
+        }

@@ -53,7 +53,9 @@ class McapResults:
         if topic not in self._channels:
             if msgtype not in self._schemas:
                 msgdef, _ = self._ts.generate_msgdef(msgtype, ros_version=2)
-                self._schemas[msgtype] = self._writer.register_schema(name=msgtype, encoding="ros2msg", data=msgdef.encode())
+                self._schemas[msgtype] = self._writer.register_schema(
+                    name=msgtype, encoding="ros2msg", data=msgdef.encode()
+                )
             cid = self._writer.register_channel(topic=topic, message_encoding="cdr", schema_id=self._schemas[msgtype])
             self._channels[topic] = (cid, msgtype)
         return self._channels[topic][0]
@@ -68,15 +70,22 @@ class McapResults:
 
     def _header(self, stamp_ns: int, frame: str) -> Any:
         t = self._ts.types
-        return t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9),
-                                        frame_id=frame)
+        return t["std_msgs/msg/Header"](
+            stamp=t["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9), frame_id=frame
+        )
 
     def _image(self, array: np.ndarray, stamp_ns: int) -> Any:
         a = np.ascontiguousarray(array, dtype=np.float32)
         h, w = a.shape
         return self._ts.types["sensor_msgs/msg/Image"](
-            header=self._header(stamp_ns, self.camera_frame), height=h, width=w, encoding="32FC1",
-            is_bigendian=0, step=4 * w, data=a.view(np.uint8).reshape(-1))
+            header=self._header(stamp_ns, self.camera_frame),
+            height=h,
+            width=w,
+            encoding="32FC1",
+            is_bigendian=0,
+            step=4 * w,
+            data=a.view(np.uint8).reshape(-1),
+        )
 
     def _cloud(self, points: np.ndarray, colors: np.ndarray | None, stamp_ns: int, frame: str) -> Any:
         t = self._ts.types
@@ -95,8 +104,16 @@ class McapResults:
             rec[name] = points[:, k]
         step = rec.dtype.itemsize
         return t["sensor_msgs/msg/PointCloud2"](
-            header=self._header(stamp_ns, frame), height=1, width=n, fields=fields, is_bigendian=False,
-            point_step=step, row_step=step * n, data=rec.view(np.uint8).reshape(-1), is_dense=True)
+            header=self._header(stamp_ns, frame),
+            height=1,
+            width=n,
+            fields=fields,
+            is_bigendian=False,
+            point_step=step,
+            row_step=step * n,
+            data=rec.view(np.uint8).reshape(-1),
+            is_dense=True,
+        )
 
     def _grid(self, grid: OccupancyGrid, stamp_ns: int) -> Any:
         t = self._ts.types
@@ -104,12 +121,15 @@ class McapResults:
         half = grid.yaw / 2
         pose = t["geometry_msgs/msg/Pose"](
             position=t["geometry_msgs/msg/Point"](x=grid.origin[0], y=grid.origin[1], z=0.0),
-            orientation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(half), w=math.cos(half)))
+            orientation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(half), w=math.cos(half)),
+        )
         rows, cols = grid.shape
-        info = t["nav_msgs/msg/MapMetaData"](map_load_time=stamp, resolution=grid.resolution, width=cols, height=rows,
-                                             origin=pose)
-        return t["nav_msgs/msg/OccupancyGrid"](header=self._header(stamp_ns, self.map_frame), info=info,
-                                               data=np.ascontiguousarray(grid.data).reshape(-1))
+        info = t["nav_msgs/msg/MapMetaData"](
+            map_load_time=stamp, resolution=grid.resolution, width=cols, height=rows, origin=pose
+        )
+        return t["nav_msgs/msg/OccupancyGrid"](
+            header=self._header(stamp_ns, self.map_frame), info=info, data=np.ascontiguousarray(grid.data).reshape(-1)
+        )
 
     def write(self, result: FrameResult, *, points_frame: str | None = None) -> None:
         """The arrays of one frame's result, stamped with the frame's timestamp."""
@@ -120,7 +140,12 @@ class McapResults:
             self._write("/stereors/depth", "sensor_msgs/msg/Image", self._image(d["depth"], ns), ns)
         if "points" in d:
             frame = points_frame or self.camera_frame
-            self._write("/stereors/points", "sensor_msgs/msg/PointCloud2", self._cloud(d["points"], d.get("colors"), ns, frame), ns)
+            self._write(
+                "/stereors/points",
+                "sensor_msgs/msg/PointCloud2",
+                self._cloud(d["points"], d.get("colors"), ns, frame),
+                ns,
+            )
         if "grid" in d:
             self._write("/stereors/grid", "nav_msgs/msg/OccupancyGrid", self._grid(d["grid"], ns), ns)
 

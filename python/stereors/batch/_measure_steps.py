@@ -4,7 +4,6 @@ per frame, with a picture of what was measured."""
 from __future__ import annotations
 
 import json
-from typing import Any
 
 import cv2
 import numpy as np
@@ -33,12 +32,29 @@ class ObjectsStep(Step):
 
     def process(self, frame: Frame) -> FrameResult:
         left, right = self.images(frame)
-        found = measure_objects(left, right, self.rig, matcher=self.params["matcher"],  # type: ignore[arg-type]
-                                min_distance=self.params["min_distance"])
-        objs = [{"distance": round(o.distance, 4), "width": round(o.width, 4), "height": round(o.height, 4),
-                 "sigma": round(o.sigma, 4), "bbox": list(o.bbox)} for o in found]
-        row = {"objects": len(objs), "nearest": objs[0]["distance"] if objs else "",
-               "measurements": json.dumps(objs), "reason": getattr(found, "reason", "") or ""}
+        found = measure_objects(
+            left,
+            right,
+            self.rig,  # type: ignore[arg-type]
+            matcher=self.params["matcher"],
+            min_distance=self.params["min_distance"],
+        )
+        objs = [
+            {
+                "distance": round(o.distance, 4),
+                "width": round(o.width, 4),
+                "height": round(o.height, 4),
+                "sigma": round(o.sigma, 4),
+                "bbox": list(o.bbox),
+            }
+            for o in found
+        ]
+        row = {
+            "objects": len(objs),
+            "nearest": objs[0]["distance"] if objs else "",
+            "measurements": json.dumps(objs),
+            "reason": getattr(found, "reason", "") or "",
+        }
         files = {f"objects/{frame.index:06d}.png": _png(draw_objects(left, found))}
         return self.result(frame, row, files, {"objects": objs})
 
@@ -51,10 +67,19 @@ class GapStep(Step):
 
     def process(self, frame: Frame) -> FrameResult:
         left, right = self.images(frame)
-        m = measure_gap(gray(left), gray(right), self.rig, matcher=self.params["matcher"],  # type: ignore[arg-type]
-                        module=self.params["module"], min_range=self.params["min_range"])
-        row = {"found": bool(m.found), "width": finite_or_blank(m.width) if m.found else "",
-               "width_class": finite_or_blank(m.width_class) if m.found and m.width_class is not None else "",
-               "reason": m.reason}
+        m = measure_gap(
+            gray(left),
+            gray(right),
+            self.rig,  # type: ignore[arg-type]
+            matcher=self.params["matcher"],
+            module=self.params["module"],
+            min_range=self.params["min_range"],
+        )
+        row = {
+            "found": bool(m.found),
+            "width": finite_or_blank(m.width) if m.found else "",
+            "width_class": finite_or_blank(m.width_class) if m.found and m.width_class is not None else "",
+            "reason": m.reason,
+        }
         files = {f"gap/{frame.index:06d}.png": _png(draw_gap(left, m))}
         return self.result(frame, row, files, {"gap": row})

@@ -10,11 +10,12 @@ from __future__ import annotations
 import csv
 import io
 import json
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
-from ..errors import StereoError
 from .._io import write_bytes_atomic
+from ..errors import StereoError
 from ._result import FrameResult
 
 __all__ = ["RunFolder"]
@@ -43,8 +44,10 @@ class RunFolder:
             except ValueError:
                 old = None
             if old != clean:
-                raise StereoError(f"output {self.root} holds a run with other settings (see its run.json); "
-                                  "choose another output folder, or start afresh with --no-resume (resume=False)")
+                raise StereoError(
+                    f"output {self.root} holds a run with other settings (see its run.json); "
+                    "choose another output folder, or start afresh with --no-resume (resume=False)"
+                )
         elif not resume:
             for marker in (self.root / "frames").glob("*.json"):
                 marker.unlink()
@@ -71,8 +74,13 @@ class RunFolder:
         for rel, data in result.files.items():
             write_bytes_atomic(self.root / rel, data)
         result.files = {}
-        rec = {"index": result.index, "timestamp": result.timestamp, "stamp_ns": result.stamp_ns, "row": result.row,
-               "paths": result.paths}
+        rec = {
+            "index": result.index,
+            "timestamp": result.timestamp,
+            "stamp_ns": result.stamp_ns,
+            "row": result.row,
+            "paths": result.paths,
+        }
         write_bytes_atomic(self.marker(result.index), _json(rec))
 
     def write_summary(self, rows: Iterable[dict[str, Any]], info: dict[str, Any]) -> None:

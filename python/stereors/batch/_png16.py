@@ -43,10 +43,10 @@ def png_text(data: bytes) -> dict[str, str]:
     out: dict[str, str] = {}
     pos = 8
     while pos + 8 <= len(data):
-        (n,) = struct.unpack(">I", data[pos:pos + 4])
-        kind = data[pos + 4:pos + 8]
+        (n,) = struct.unpack(">I", data[pos : pos + 4])
+        kind = data[pos + 4 : pos + 8]
         if kind == b"tEXt":
-            key, _, value = data[pos + 8:pos + 8 + n].partition(b"\0")
+            key, _, value = data[pos + 8 : pos + 8 + n].partition(b"\0")
             out[key.decode("latin-1")] = value.decode("latin-1")
         if kind == b"IEND":
             break

@@ -8,8 +8,9 @@ import math
 import os
 import sys
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 from ..errors import StereoError
 from ..rig import StereoRig
@@ -59,9 +60,23 @@ class Run:
         What the source skipped and which segments were retried.
     """
 
-    def __init__(self, pipeline: str, source: StereoSource, output: Path | None, rig: Any, params: dict[str, Any], *,
-                 workers: int, dask: str | None, segment: int | None, resume: bool, progress: bool, keep_data: bool,
-                 retries: int, report: Callable[[str], None]) -> None:
+    def __init__(
+        self,
+        pipeline: str,
+        source: StereoSource,
+        output: Path | None,
+        rig: Any,
+        params: dict[str, Any],
+        *,
+        workers: int,
+        dask: str | None,
+        segment: int | None,
+        resume: bool,
+        progress: bool,
+        keep_data: bool,
+        retries: int,
+        report: Callable[[str], None],
+    ) -> None:
         self.pipeline, self.source, self.output = pipeline, source, output
         self.rig, self.params, self.workers, self.dask = rig, params, workers, dask
         self.segment, self.progress, self.keep_data, self.retries = segment, progress, keep_data, retries
@@ -80,12 +95,13 @@ class Run:
             raise StereoError(f"source {source.name} has no frames")
         size = _rig_size(rig)
         if size is not None and size != first.size:
-            raise StereoError(f"the rig is for {size[0]}x{size[1]} images but the frames of {source.name} are "
-                              f"{first.size[0]}x{first.size[1]}")
+            raise StereoError(
+                f"the rig is for {size[0]}x{size[1]} images but the frames of {source.name} are "
+                f"{first.size[0]}x{first.size[1]}"
+            )
         self.folder = None
         if output is not None:
-            config = {"pipeline": pipeline, "params": self.step.params, "source": source.describe(),
-                      "rig": repr(rig)}
+            config = {"pipeline": pipeline, "params": self.step.params, "source": source.describe(), "rig": repr(rig)}
             self.folder = RunFolder(output, config, resume=resume)
         self._iter = self._results()
 
@@ -124,14 +140,15 @@ class Run:
             self.report(message)
 
         try:
-            for batch in ordered_results(pool, run_segment, tasks, labels=labels, retries=self.retries,
-                                         window=2 * n_workers, report=report):
+            for batch in ordered_results(
+                pool, run_segment, tasks, labels=labels, retries=self.retries, window=2 * n_workers, report=report
+            ):
                 yield from batch
         finally:
             pool.close()
 
     def _results(self) -> Iterator[FrameResult]:
-        from tqdm import tqdm
+        from tqdm import tqdm  # type: ignore[import-untyped]
 
         start = time.perf_counter()
         n = self.length
@@ -145,8 +162,15 @@ class Run:
         acc = self.step.accumulator()
         rows: list[dict[str, Any]] = []
         computed = self._computed(todo)
-        bar = tqdm(total=n, initial=len(done), unit="frame", desc=self.source.name, disable=not self.progress,
-                   file=sys.stderr, smoothing=0.1)
+        bar = tqdm(
+            total=n,
+            initial=len(done),
+            unit="frame",
+            desc=self.source.name,
+            disable=not self.progress,
+            file=sys.stderr,
+            smoothing=0.1,
+        )
         pending = next(computed, None)
         resumed = sorted(done)
         k = count = 0
@@ -178,20 +202,42 @@ class Run:
         seconds = time.perf_counter() - start
         self.notes = list(self.source.notes) + self.notes
         maps = acc.finish(self.folder.root) if acc is not None and self.folder is not None else {}
-        self.summary = {"pipeline": self.pipeline, "source": self.source.describe(), "frames": len(rows),
-                        "computed": count, "resumed": len(rows) - count, "seconds": round(seconds, 3),
-                        "fps": round(count / seconds, 3) if seconds > 0 else 0.0, "workers": self.workers,
-                        "dask": self.dask, "params": self.step.params, "notes": self.notes, **maps}
+        self.summary = {
+            "pipeline": self.pipeline,
+            "source": self.source.describe(),
+            "frames": len(rows),
+            "computed": count,
+            "resumed": len(rows) - count,
+            "seconds": round(seconds, 3),
+            "fps": round(count / seconds, 3) if seconds > 0 else 0.0,
+            "workers": self.workers,
+            "dask": self.dask,
+            "params": self.step.params,
+            "notes": self.notes,
+            **maps,
+        }
         if acc is not None:
             self.accumulated = acc
         if self.folder is not None:
             self.folder.write_summary(rows, self.summary)
 
 
-def run(pipeline: str, source: Any, output: str | os.PathLike[str] | None = None, *, rig: Any = None,
-        workers: int = 1, dask: str | None = None, segment: int | None = None, resume: bool = True,
-        progress: bool = False, keep_data: bool = True, retries: int = 2,
-        report: Callable[[str], None] = _stderr, **params: Any) -> Run:
+def run(
+    pipeline: str,
+    source: Any,
+    output: str | os.PathLike[str] | None = None,
+    *,
+    rig: Any = None,
+    workers: int = 1,
+    dask: str | None = None,
+    segment: int | None = None,
+    resume: bool = True,
+    progress: bool = False,
+    keep_data: bool = True,
+    retries: int = 2,
+    report: Callable[[str], None] = _stderr,
+    **params: Any,
+) -> Run:
     """Run ``pipeline`` over every frame of ``source``; an iterator of :class:`FrameResult` in
     frame order.
 
@@ -242,5 +288,18 @@ def run(pipeline: str, source: Any, output: str | os.PathLike[str] | None = None
         raise ValueError(f"retries must be an int >= 0, got {retries!r}")
     src = source if isinstance(source, StereoSource) else open_source(source)
     r = _resolve_rig(rig, src)
-    return Run(pipeline, src, None if output is None else Path(output), r, params, workers=workers, dask=dask,
-               segment=segment, resume=resume, progress=progress, keep_data=keep_data, retries=retries, report=report)
+    return Run(
+        pipeline,
+        src,
+        None if output is None else Path(output),
+        r,
+        params,
+        workers=workers,
+        dask=dask,
+        segment=segment,
+        resume=resume,
+        progress=progress,
+        keep_data=keep_data,
+        retries=retries,
+        report=report,
+    )

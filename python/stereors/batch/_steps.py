@@ -16,8 +16,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..errors import StereoError
 from ..cloud import _ply_bytes, load_ply, point_cloud
+from ..errors import StereoError
 from ..matching.registry import get_matcher, resolve_matcher
 from ..rig import StereoRig
 from ..sources import Frame
@@ -53,8 +53,10 @@ class Step:
     def __init__(self, rig: Any, params: dict[str, Any]) -> None:
         unknown = sorted(set(params) - set(self.PARAMS))
         if unknown:
-            raise TypeError(f"pipeline {self.name!r} takes no parameter {', '.join(unknown)}; "
-                            f"it takes {', '.join(sorted(self.PARAMS)) or 'none'}")
+            raise TypeError(
+                f"pipeline {self.name!r} takes no parameter {', '.join(unknown)}; "
+                f"it takes {', '.join(sorted(self.PARAMS)) or 'none'}"
+            )
         self.params = {**self.PARAMS, **{k: v for k, v in params.items() if v is not None}}
         from ..calibration import Rectifier, StereoCalibration
 
@@ -63,7 +65,9 @@ class Step:
             self._rectifier = Rectifier(rig)
             rig = rig.rig
         if rig is None and self.needs_rig:
-            raise StereoError(f"pipeline {self.name!r} needs the rig: give --rig FILE (the source carries no CameraInfo)")
+            raise StereoError(
+                f"pipeline {self.name!r} needs the rig: give --rig FILE (the source carries no CameraInfo)"
+            )
         if rig is not None and not isinstance(rig, StereoRig):
             raise TypeError(f"rig must be a StereoRig or a StereoCalibration, got {type(rig).__name__}")
         self.rig: StereoRig | None = rig
@@ -77,8 +81,10 @@ class Step:
         if self._rectifier is not None:
             left, right = self._rectifier.rectify(left, right)
         if self.rig is not None and left.shape[:2] != (self.rig.height, self.rig.width):
-            raise StereoError(f"the rig is for {self.rig.width}x{self.rig.height} images but frame {frame.index} is "
-                              f"{left.shape[1]}x{left.shape[0]}")
+            raise StereoError(
+                f"the rig is for {self.rig.width}x{self.rig.height} images but frame {frame.index} is "
+                f"{left.shape[1]}x{left.shape[0]}"
+            )
         return left, right
 
     def result(self, frame: Frame, row: dict[str, Any], files: dict[str, bytes], data: dict[str, Any]) -> FrameResult:
@@ -125,7 +131,10 @@ class DisparityStep(Step):
 
     def stats(self, d: np.ndarray) -> dict[str, Any]:
         ok = np.isfinite(d)
-        return {"valid": round(float(ok.mean()), 6), "median_disparity": round(float(np.median(d[ok])), 4) if ok.any() else ""}
+        return {
+            "valid": round(float(ok.mean()), 6),
+            "median_disparity": round(float(np.median(d[ok])), 4) if ok.any() else "",
+        }
 
     def picture(self, frame: Frame, d: np.ndarray, files: dict[str, bytes]) -> dict[str, bytes]:
         """With ``pictures``: the colour-coded disparity too (near warm, invalid black)."""
@@ -185,7 +194,10 @@ class DepthStep(DisparityStep):
             mm = np.where(mm > 65535, 0, mm).astype(np.uint16)
             name, data = f"depth/{frame.index:06d}.png", encode_png16(mm, {DEPTH_KEY: "1000", "stereors:unit": "metre"})
         ok = np.isfinite(z)
-        row = {"valid": round(float(ok.mean()), 6), "median_depth": round(float(np.median(z[ok])), 4) if ok.any() else ""}
+        row = {
+            "valid": round(float(ok.mean()), 6),
+            "median_depth": round(float(np.median(z[ok])), 4) if ok.any() else "",
+        }
         return self.result(frame, row, self.picture(frame, d, {name: data}), {"depth": z, "disparity": d})
 
     def load(self, folder: Path, paths: list[str]) -> dict[str, Any]:
@@ -205,7 +217,9 @@ class CloudStep(DisparityStep):
         pts, colors = point_cloud(d, self.rig, left, max_depth=float(self.params["max_depth"]))
         data = _ply_bytes(pts, colors, f"stereors frame {frame.index}, left camera frame, metres")
         row = {"points": int(len(pts)), "median_depth": round(float(np.median(pts[:, 2])), 4) if len(pts) else ""}
-        return self.result(frame, row, {f"cloud/{frame.index:06d}.ply": data}, {"points": pts, "colors": colors, "disparity": d})
+        return self.result(
+            frame, row, {f"cloud/{frame.index:06d}.ply": data}, {"points": pts, "colors": colors, "disparity": d}
+        )
 
     def load(self, folder: Path, paths: list[str]) -> dict[str, Any]:
         pts, colors = load_ply(folder / paths[0])

@@ -30,7 +30,14 @@ References
 """
 
 from ._calibrate import calibrate_stereo
-from ._corners import SATURATION_LEVEL, SHARPNESS_SPACING_PX, find_corners, image_sharpness, saturated_fraction, subpixel_window
+from ._corners import (
+    SATURATION_LEVEL,
+    SHARPNESS_SPACING_PX,
+    find_corners,
+    image_sharpness,
+    saturated_fraction,
+    subpixel_window,
+)
 from ._rectify import RectifiedPair, Rectifier
 from ._result import StereoCalibration
 from ._views import CalibrationView, RejectedView, RejectionReason

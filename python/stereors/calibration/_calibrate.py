@@ -106,19 +106,46 @@ def _fit(usable: list[_Candidate], board: np.ndarray, size: tuple[int, int], cam
         mono = []
         for points in (left, right):
             rms, k, d, *_ = cv2.calibrateCameraExtended(
-                objects, points, size, np.eye(3), np.zeros((1, _distortion_length(camera_flags))),
-                flags=camera_flags, criteria=_CALIB_CRITERIA,
+                objects,
+                points,
+                size,
+                np.eye(3),
+                np.zeros((1, _distortion_length(camera_flags))),
+                flags=camera_flags,
+                criteria=_CALIB_CRITERIA,
             )
             mono.append((float(rms), np.asarray(k), np.asarray(d)))
         (rms_l, k1, d1), (rms_r, k2, d2) = mono
         rms, _, _, _, _, r, t, e, f, _, _, per_view = cv2.stereoCalibrateExtended(
-            objects, left, right, k1, d1, k2, d2, size, np.eye(3), np.zeros((3, 1)),
-            flags=cv2.CALIB_FIX_INTRINSIC | (camera_flags & _MODEL_FLAGS), criteria=_CALIB_CRITERIA,
+            objects,
+            left,
+            right,
+            k1,
+            d1,
+            k2,
+            d2,
+            size,
+            np.eye(3),
+            np.zeros((3, 1)),
+            flags=cv2.CALIB_FIX_INTRINSIC | (camera_flags & _MODEL_FLAGS),
+            criteria=_CALIB_CRITERIA,
         )
     except cv2.error as exc:
         raise StereoError(f"OpenCV could not calibrate from these {len(usable)} views: {exc.err}") from exc
-    return _Fit(rms_l, rms_r, float(rms), k1, d1, k2, d2, np.asarray(r), np.asarray(t), np.asarray(e),
-                np.asarray(f), np.asarray(per_view).reshape(-1, 2))
+    return _Fit(
+        rms_l,
+        rms_r,
+        float(rms),
+        k1,
+        d1,
+        k2,
+        d2,
+        np.asarray(r),
+        np.asarray(t),
+        np.asarray(e),
+        np.asarray(f),
+        np.asarray(per_view).reshape(-1, 2),
+    )
 
 
 def calibrate_stereo(
@@ -260,7 +287,9 @@ def calibrate_stereo(
     board = _board_points(cols_rows, square)
     while True:
         if len(usable) < min_views:
-            summary = "; ".join(f"view {r.index} ({r.left_name}, {r.right_name}): {r.reason.value} - {r.detail}" for r in rejected)
+            summary = "; ".join(
+                f"view {r.index} ({r.left_name}, {r.right_name}): {r.reason.value} - {r.detail}" for r in rejected
+            )
             raise StereoError(
                 f"only {len(usable)} of {total} stereo pairs are usable, at least {min_views} are needed. "
                 f"Rejected: {summary}"
@@ -273,23 +302,44 @@ def calibrate_stereo(
             break
         c = usable.pop(worst)
         rejected.append(
-            RejectedView(c.index, c.left_name, c.right_name, RejectionReason.OUTLIER,
-                         f"error {worst_per_view[worst]:.3f} px > {limit:.3f} px")
+            RejectedView(
+                c.index,
+                c.left_name,
+                c.right_name,
+                RejectionReason.OUTLIER,
+                f"error {worst_per_view[worst]:.3f} px > {limit:.3f} px",
+            )
         )
     r1, r2, p1, p2, q, roi1, roi2 = cv2.stereoRectify(
         fit.K1, fit.D1, fit.K2, fit.D2, size, fit.R, fit.T, flags=cv2.CALIB_ZERO_DISPARITY, alpha=alpha
     )
     views = tuple(
         CalibrationView(c.index, c.left_name, c.right_name, c.left, c.right, float(err[0]), float(err[1]))
-        for c, err in zip(usable, fit.per_view)
+        for c, err in zip(usable, fit.per_view, strict=False)
     )
     return StereoCalibration(
-        image_size=size, pattern=cols_rows, square_size=square,
-        K1=fit.K1, D1=fit.D1.reshape(1, -1), K2=fit.K2, D2=fit.D2.reshape(1, -1),
-        R=fit.R, T=fit.T.reshape(3, 1), E=fit.E, F=fit.F,
-        R1=r1, R2=r2, P1=p1, P2=p2, Q=q,
+        image_size=size,
+        pattern=cols_rows,
+        square_size=square,
+        K1=fit.K1,
+        D1=fit.D1.reshape(1, -1),
+        K2=fit.K2,
+        D2=fit.D2.reshape(1, -1),
+        R=fit.R,
+        T=fit.T.reshape(3, 1),
+        E=fit.E,
+        F=fit.F,
+        R1=r1,
+        R2=r2,
+        P1=p1,
+        P2=p2,
+        Q=q,
         roi_left=(int(roi1[0]), int(roi1[1]), int(roi1[2]), int(roi1[3])),
         roi_right=(int(roi2[0]), int(roi2[1]), int(roi2[2]), int(roi2[3])),
-        rms_left=fit.rms_left, rms_right=fit.rms_right, rms=fit.rms, alpha=alpha,
-        views=views, rejected=tuple(sorted(rejected, key=lambda v: v.index)),
+        rms_left=fit.rms_left,
+        rms_right=fit.rms_right,
+        rms=fit.rms,
+        alpha=alpha,
+        views=views,
+        rejected=tuple(sorted(rejected, key=lambda v: v.index)),
     )

@@ -37,6 +37,7 @@ def _gray(value: Any, name: str) -> np.ndarray:
         raise ValueError(f"{name} must be at least 8x8 pixels, got shape {value.shape}")
     return np.ascontiguousarray(value)
 
+
 def _load_gray(value: Any, name: str) -> tuple[np.ndarray, str]:
     """(gray image, label) from an array or an image file path."""
     if isinstance(value, (str, os.PathLike)):
@@ -125,7 +126,9 @@ def _canonical_order(corners: np.ndarray) -> np.ndarray:
     return corners
 
 
-def find_corners(image: np.ndarray, pattern: tuple[int, int] = (9, 6), *, window: int | None = None) -> np.ndarray | None:
+def find_corners(
+    image: np.ndarray, pattern: tuple[int, int] = (9, 6), *, window: int | None = None
+) -> np.ndarray | None:
     """Chessboard inner corners with sub-pixel refinement, or ``None`` when the board is not found.
 
     Parameters
@@ -198,7 +201,9 @@ def image_sharpness(image: np.ndarray, corners: np.ndarray | None = None, patter
     return score
 
 
-def saturated_fraction(image: np.ndarray, corners: np.ndarray | None = None, pattern: tuple[int, int] = (9, 6)) -> float:
+def saturated_fraction(
+    image: np.ndarray, corners: np.ndarray | None = None, pattern: tuple[int, int] = (9, 6)
+) -> float:
     """Fraction of pixels at or above :data:`SATURATION_LEVEL` in the board region (whole image without corners)."""
     gray = _gray(image, "image")
     cols_rows = _pattern(pattern)

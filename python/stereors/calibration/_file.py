@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING, Any
 import cv2
 import numpy as np
 
-from ..errors import StereoError
 from .._io import write_bytes_atomic
+from ..errors import StereoError
 from ._views import CalibrationView, RejectedView, RejectionReason
 
 if TYPE_CHECKING:
@@ -30,8 +30,19 @@ _END_KEY = "end_of_calibration"
 _SUFFIXES = {".yaml": ".yaml", ".yml": ".yml", ".json": ".json", ".xml": ".xml"}
 # Our field name -> the stereo_calib sample's key.
 _MATRIX_KEYS = {
-    "K1": "M1", "D1": "D1", "K2": "M2", "D2": "D2", "R": "R", "T": "T", "E": "E", "F": "F",
-    "R1": "R1", "R2": "R2", "P1": "P1", "P2": "P2", "Q": "Q",
+    "K1": "M1",
+    "D1": "D1",
+    "K2": "M2",
+    "D2": "D2",
+    "R": "R",
+    "T": "T",
+    "E": "E",
+    "F": "F",
+    "R1": "R1",
+    "R2": "R2",
+    "P1": "P1",
+    "P2": "P2",
+    "Q": "Q",
 }
 
 
@@ -217,8 +228,13 @@ def read_calibration(path: str | os.PathLike[str], build: type[StereoCalibration
             if reason not in RejectionReason.__members__:
                 raise rd.fail(f"unknown rejection reason {reason!r}")
             rejected.append(
-                RejectedView(rd.int("index", node), rd.string("left", node), rd.string("right", node),
-                             RejectionReason[reason], rd.string("detail", node))
+                RejectedView(
+                    rd.int("index", node),
+                    rd.string("left", node),
+                    rd.string("right", node),
+                    RejectionReason[reason],
+                    rd.string("detail", node),
+                )
             )
         for key, got in (("view_count", len(views)), ("rejected_count", len(rejected))):
             if rd.int(key) != got:
@@ -234,12 +250,14 @@ def read_calibration(path: str | os.PathLike[str], build: type[StereoCalibration
                 image_size=(rd.int("image_width"), rd.int("image_height")),
                 pattern=(rd.int("board_width"), rd.int("board_height")),
                 square_size=rd.number("square_size"),
-                roi_left=rois[0], roi_right=rois[1],  # type: ignore[arg-type]
+                roi_left=rois[0],  # type: ignore[arg-type]
+                roi_right=rois[1],  # type: ignore[arg-type]
                 rms_left=rd.number("rms_left"),
                 rms_right=rd.number("rms_right"),
                 rms=rd.number("rms"),
                 alpha=rd.number("alpha"),
-                views=tuple(views), rejected=tuple(rejected),
+                views=tuple(views),
+                rejected=tuple(rejected),
                 **matrices,
             )
         except (TypeError, ValueError) as exc:

@@ -18,8 +18,12 @@ class RectifiedPair(NamedTuple):
     right: np.ndarray
 
 
-_INTERPOLATIONS = {"nearest": cv2.INTER_NEAREST, "linear": cv2.INTER_LINEAR, "cubic": cv2.INTER_CUBIC,
-                   "lanczos": cv2.INTER_LANCZOS4}
+_INTERPOLATIONS = {
+    "nearest": cv2.INTER_NEAREST,
+    "linear": cv2.INTER_LINEAR,
+    "cubic": cv2.INTER_CUBIC,
+    "lanczos": cv2.INTER_LANCZOS4,
+}
 
 
 class Rectifier:
@@ -75,7 +79,7 @@ class Rectifier:
         left = self._check(left, "left")
         right = self._check(right, "right")
         out = []
-        for image, (m1, m2) in zip((left, right), self._maps):
+        for image, (m1, m2) in zip((left, right), self._maps, strict=False):
             rect = cv2.remap(image, m1, m2, self._interpolation, borderMode=cv2.BORDER_CONSTANT)
             out.append(rect.reshape(image.shape))
         return RectifiedPair(out[0], out[1])

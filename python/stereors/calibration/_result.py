@@ -8,7 +8,6 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -17,8 +16,7 @@ from ..kernels.validate import ReadOnlyArrays, integer, positive_finite, real
 from ..rig import StereoRig
 from ._corners import _pattern
 from ._file import read_calibration, write_calibration
-from ._views import CalibrationView, RejectedView, RejectionReason, frozen_array
-
+from ._views import CalibrationView, RejectedView, frozen_array
 
 _MATRIX_SHAPES: dict[str, tuple[int, ...] | None] = {
     "K1": (3, 3),
@@ -125,8 +123,19 @@ class StereoCalibration(ReadOnlyArrays):
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, StereoCalibration):
             return NotImplemented
-        plain = ("image_size", "pattern", "square_size", "roi_left", "roi_right", "rms_left", "rms_right", "rms",
-                 "alpha", "views", "rejected")
+        plain = (
+            "image_size",
+            "pattern",
+            "square_size",
+            "roi_left",
+            "roi_right",
+            "rms_left",
+            "rms_right",
+            "rms",
+            "alpha",
+            "views",
+            "rejected",
+        )
         return all(getattr(self, n) == getattr(other, n) for n in plain) and all(
             np.array_equal(getattr(self, n), getattr(other, n)) for n in _MATRIX_SHAPES
         )

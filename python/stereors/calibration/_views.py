@@ -59,7 +59,9 @@ class CalibrationView(ReadOnlyArrays):
         if left.ndim != 2 or left.shape[1] != 2:
             raise ValueError(f"left_corners must have shape (N, 2), got {left.shape}")
         object.__setattr__(self, "left_corners", left)
-        object.__setattr__(self, "right_corners", frozen_array(self.right_corners, np.float32, left.shape, "right_corners"))
+        object.__setattr__(
+            self, "right_corners", frozen_array(self.right_corners, np.float32, left.shape, "right_corners")
+        )
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, CalibrationView):

@@ -11,7 +11,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from typing import Any, Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 from . import runner
 from .runner import CommandParser
@@ -19,7 +20,18 @@ from .runner import CommandParser
 __all__ = ["main", "build_parser", "SUBCOMMANDS", "EXTRA_COMMANDS"]
 
 # In the order `stereors --help` lists them.
-SUBCOMMANDS: list[str] = ["demo", "calibrate", "rectify", "ged", "occupancy", "lidar", "gap", "objects", "terrain", "run"]
+SUBCOMMANDS: list[str] = [
+    "demo",
+    "calibrate",
+    "rectify",
+    "ged",
+    "occupancy",
+    "lidar",
+    "gap",
+    "objects",
+    "terrain",
+    "run",
+]
 
 # Registrars (callables taking the subparsers) of subcommands that live elsewhere, e.g.
 # ``stereors run``'s ``add_run_command``: append them here and they run through the same runner.
@@ -27,8 +39,11 @@ EXTRA_COMMANDS: list[Callable[[Any], None]] = []
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = CommandParser(prog="stereors", description="Stereo vision for low-cost robots. Distances are in "
-                           "metres and angles in degrees on the command line; see `stereors COMMAND --help`.")
+    parser = CommandParser(
+        prog="stereors",
+        description="Stereo vision for low-cost robots. Distances are in "
+        "metres and angles in degrees on the command line; see `stereors COMMAND --help`.",
+    )
     from .. import __version__
 
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")

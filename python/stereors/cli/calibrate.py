@@ -74,9 +74,14 @@ def draw_corners(image: np.ndarray, corners: np.ndarray, pattern: tuple[int, int
     return bgr
 
 
-def draw_rectified_pair(left: np.ndarray, right: np.ndarray, *, spacing: int = _LINE_SPACING_PX,
-                        roi_left: tuple[int, int, int, int] | None = None,
-                        roi_right: tuple[int, int, int, int] | None = None) -> np.ndarray:
+def draw_rectified_pair(
+    left: np.ndarray,
+    right: np.ndarray,
+    *,
+    spacing: int = _LINE_SPACING_PX,
+    roi_left: tuple[int, int, int, int] | None = None,
+    roi_right: tuple[int, int, int, int] | None = None,
+) -> np.ndarray:
     """Left and right rectified images side by side with a horizontal line every ``spacing`` rows
     and the valid ROIs outlined."""
     halves = []
@@ -92,8 +97,10 @@ def draw_rectified_pair(left: np.ndarray, right: np.ndarray, *, spacing: int = _
     from ..visualize import draw_text_box
 
     scale = 0.65 * max(1.0, pair.shape[1] / 1280)
-    legend = [f"rectified left | right; green lines every {spacing} px: a feature sits on the same line in both",
-              "orange: the valid region of each image" if roi_left is not None else "(no valid-region outline)"]
+    legend = [
+        f"rectified left | right; green lines every {spacing} px: a feature sits on the same line in both",
+        "orange: the valid region of each image" if roi_left is not None else "(no valid-region outline)",
+    ]
     draw_text_box(pair, legend, (4, pair.shape[0] - int(44 * scale / 0.45)), scale=scale)
     return pair
 
@@ -111,7 +118,11 @@ def _calibrate(args: argparse.Namespace) -> int:
 
     with tqdm(total=len(lefts), desc="views", unit="pair", file=sys.stderr, disable=args.quiet or None) as bar:
         calib = calibrate_stereo(
-            lefts, rights, pattern=pattern, square_size=args.square, alpha=args.alpha,
+            lefts,
+            rights,
+            pattern=pattern,
+            square_size=args.square,
+            alpha=args.alpha,
             progress=lambda done, total: bar.update(done - bar.n),
         )
     out = calib.save(target)
@@ -124,8 +135,10 @@ def _calibrate(args: argparse.Namespace) -> int:
     print(f"saved {out}")
     pictures = out.parent / f"{out.stem}_corners"
     for v in calib.views[: args.pictures]:
-        halves = [draw_corners(_read_color(p, "view image"), c, calib.pattern)
-                  for p, c in ((lefts[v.index], v.left_corners), (rights[v.index], v.right_corners))]
+        halves = [
+            draw_corners(_read_color(p, "view image"), c, calib.pattern)
+            for p, c in ((lefts[v.index], v.left_corners), (rights[v.index], v.right_corners))
+        ]
         write_image(pictures / f"view{v.index:03d}.png", np.hstack(halves))
     if args.pictures and calib.views:
         print(f"corner pictures in {pictures}")
@@ -133,14 +146,18 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _table(calib: StereoCalibration) -> str:
-    rows = [(v.index, v.left_name, v.right_name, f"{v.rms_left:.3f}", f"{v.rms_right:.3f}", "used") for v in calib.views]
-    rows += [(r.index, r.left_name, r.right_name, "-", "-", f"rejected: {r.reason.value} ({r.detail})")
-             for r in calib.rejected]
+    rows = [
+        (v.index, v.left_name, v.right_name, f"{v.rms_left:.3f}", f"{v.rms_right:.3f}", "used") for v in calib.views
+    ]
+    rows += [
+        (r.index, r.left_name, r.right_name, "-", "-", f"rejected: {r.reason.value} ({r.detail})")
+        for r in calib.rejected
+    ]
     rows.sort(key=lambda row: row[0])
     head = ("view", "left", "right", "err L px", "err R px", "status")
     cells = [tuple(str(c) for c in row) for row in [head, *rows]]
     widths = [max(len(r[i]) for r in cells) for i in range(len(head) - 1)]
-    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r[:-1], widths)) + "  " + r[-1] for r in cells)
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r[:-1], widths, strict=False)) + "  " + r[-1] for r in cells)
 
 
 def _read_color(path: str, what: str) -> np.ndarray:
@@ -155,19 +172,32 @@ def _read_color(path: str, what: str) -> np.ndarray:
 def add_parser(sub: Any) -> None:
     """Register ``stereors calibrate``."""
     cal = add_command(
-        sub, "calibrate", "calibrate a stereo pair from chessboard views and save the rig",
+        sub,
+        "calibrate",
+        "calibrate a stereo pair from chessboard views and save the rig",
         "Calibrate a stereo pair from chessboard views matched by two quoted globs, "
-                    "e.g. stereors calibrate 'left*.jpg' 'right*.jpg' --pattern 9x6 --square 0.025 -o rig.yaml. "
-                    "Prints per-view errors and rejections, saves the rig (OpenCV FileStorage) and draws the "
-                    "detected corners of the first views into <output stem>_corners/. -o is the output folder "
-                    "(the rig is saved there as rig.yaml) or a rig file name ending .yaml/.yml/.json/.xml.",
+        "e.g. stereors calibrate 'left*.jpg' 'right*.jpg' --pattern 9x6 --square 0.025 -o rig.yaml. "
+        "Prints per-view errors and rejections, saves the rig (OpenCV FileStorage) and draws the "
+        "detected corners of the first views into <output stem>_corners/. -o is the output folder "
+        "(the rig is saved there as rig.yaml) or a rig file name ending .yaml/.yml/.json/.xml.",
     )
-    cal.add_argument("globs", nargs="+", metavar="GLOB", help="LEFT_GLOB RIGHT_GLOB, quoted so the shell leaves them alone")
+    cal.add_argument(
+        "globs", nargs="+", metavar="GLOB", help="LEFT_GLOB RIGHT_GLOB, quoted so the shell leaves them alone"
+    )
     cal.add_argument("--pattern", type=_pattern_arg, default="9x6", help="inner corners COLSxROWS")
-    cal.add_argument("--square", type=_positive_float, required=True, help="square side in metres (e.g. 0.025); depths come out in its unit")
+    cal.add_argument(
+        "--square",
+        type=_positive_float,
+        required=True,
+        help="square side in metres (e.g. 0.025); depths come out in its unit",
+    )
     add_output(cal, "calibrate")
-    cal.add_argument("--alpha", type=_alpha, default=library_default(calibrate_stereo, "alpha"),
-                     help="stereoRectify alpha: 0 valid pixels only, 1 all pixels, -1 OpenCV's default")
+    cal.add_argument(
+        "--alpha",
+        type=_alpha,
+        default=library_default(calibrate_stereo, "alpha"),
+        help="stereoRectify alpha: 0 valid pixels only, 1 all pixels, -1 OpenCV's default",
+    )
     cal.add_argument("--pictures", type=_count, default=4, help="views whose corners are drawn, 0 for none")
     cal.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     cal.set_defaults(func=_calibrate)

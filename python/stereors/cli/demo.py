@@ -12,22 +12,23 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
 from .._io import write_image
+from ..figures import depth_picture, disparity_picture, edges_picture, occupancy_picture
 from ..kernels.depth import disparity_to_depth
-from ..matching.sad import sad_disparity
 from ..kernels.edges import sobel_edges
-from ..maps.ged import GEDMapper
 from ..kernels.grid import edge_depth, grid_reduce
+from ..maps.ged import GEDMapper
 from ..maps.occupancy import OccupancyGrid
 from ..maps.stereo_occupancy import StereoOccupancyMapper
+from ..matching.sad import sad_disparity
 from ..synthetic import Scene, StereoFrame, obstacle_footprint, room_with_obstacles, table_above_lidar
-from ..figures import depth_picture, disparity_picture, edges_picture, occupancy_picture
 
 __all__ = ["DemoResult", "add_parser", "run_demo", "format_summary", "true_cell_depths"]
 
@@ -63,7 +64,9 @@ def _timed(fn: Callable[[], T], repeats: int = 5) -> tuple[T, float]:
     return result, float(np.median(times))
 
 
-def true_cell_depths(frame: StereoFrame, rows: int = 5, cols: int = 5, *, kinds: tuple[str, ...] = ("obstacle", "wall")) -> np.ndarray:
+def true_cell_depths(
+    frame: StereoFrame, rows: int = 5, cols: int = 5, *, kinds: tuple[str, ...] = ("obstacle", "wall")
+) -> np.ndarray:
     """Per grid cell of the left view, the smallest true depth over pixels of objects of
     ``kinds`` (inf where there is none), metres."""
     ids = [i for i, o in enumerate(frame.scene.objects) if o.kind in kinds]
@@ -88,7 +91,9 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
     paper = GEDMapper.as_published(rig, reference="left")
     paper_map, timings["GEDMapper.compute (paper's settings)"] = _timed(lambda: paper.compute(room.left, room.right))
     # The robot knows how its camera is mounted: the floor can be removed with that plane.
-    mapper = GEDMapper.for_robot(rig, camera_height=room.camera.camera_height, pitch=room.camera.pitch, reference="left")
+    mapper = GEDMapper.for_robot(
+        rig, camera_height=room.camera.camera_height, pitch=room.camera.pitch, reference="left"
+    )
     ged_map, timings["GEDMapper.for_robot(...).compute"] = _timed(lambda: mapper.compute(room.left, room.right))
 
     valid = np.isfinite(disparity) & np.isfinite(room.disparity)
@@ -96,8 +101,10 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
     files = {
         "left": write_image(out / "left.png", room.left),
         "right": write_image(out / "right.png", room.right),
-        "disparity": write_image(out / "disparity.png", disparity_picture(
-            disparity, title="disparity, living room (SAD, 25 px block)", max_disparity=48)),
+        "disparity": write_image(
+            out / "disparity.png",
+            disparity_picture(disparity, title="disparity, living room (SAD, 25 px block)", max_disparity=48),
+        ),
         "depth": write_image(out / "depth.png", depth_picture(depth, title="distance, living room", max_depth=FAR_M)),
         "edges": write_image(out / "edges.png", edges_picture(edges, title="Sobel edges, living room")),
         "ged_grid": out / "ged_grid.png",
@@ -112,15 +119,23 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
     occ_mapper = StereoOccupancyMapper(table.rig)
     pose = (0.0, table.rig.baseline / 2, 0.0)  # the left camera sits B/2 left of the robot centre
     lidar, timings["OccupancyGrid.from_scans (1 scan)"] = _timed(
-        lambda: OccupancyGrid.from_scans([scan], [scan.pose], resolution=fp.resolution, origin=fp.origin,
-                                         shape=fp.grid.shape, max_range=scan.max_range)
+        lambda: OccupancyGrid.from_scans(
+            [scan],
+            [scan.pose],
+            resolution=fp.resolution,
+            origin=fp.origin,
+            shape=fp.grid.shape,
+            max_range=scan.max_range,
+        )
     )
     stereo, timings["StereoOccupancyMapper (pair to grid)"] = _timed(
         lambda: occ_mapper.compute_all(table.left, table.right, like=lidar, pose=pose)
     )
     fused, timings["OccupancyGrid.fuse"] = _timed(lambda: OccupancyGrid.fuse(lidar, stereo.grid))
-    tabletop = obstacle_footprint(Scene(tuple(o for o in table.scene.objects if o.name == "table")),
-                                  truth["room_bounds"]).grid == 100
+    tabletop = (
+        obstacle_footprint(Scene(tuple(o for o in table.scene.objects if o.name == "table")), truth["room_bounds"]).grid
+        == 100
+    )
     added = (fused.data == 100) & (lidar.data != 100)
     ground = {}
     if stereo.ground.plane is not None:
@@ -138,9 +153,15 @@ def run_demo(out_dir: str | Path = "stereors-demo", *, seed: int = 0) -> DemoRes
         "added_on_tabletop": float((added & tabletop).sum()),
     }
     files["table_left"] = write_image(out / "table_left.png", table.left)
-    files["table_disparity"] = write_image(out / "table_disparity.png", disparity_picture(
-        stereo.disparity, title="disparity, table above the LIDAR", max_disparity=48))
-    titles = {"lidar_grid": "LIDAR scan grid", "stereo_grid": "stereo occupancy grid", "fused_grid": "LIDAR + stereo fused"}
+    files["table_disparity"] = write_image(
+        out / "table_disparity.png",
+        disparity_picture(stereo.disparity, title="disparity, table above the LIDAR", max_disparity=48),
+    )
+    titles = {
+        "lidar_grid": "LIDAR scan grid",
+        "stereo_grid": "stereo occupancy grid",
+        "fused_grid": "LIDAR + stereo fused",
+    }
     for name, g in (("lidar_grid", lidar), ("stereo_grid", stereo.grid), ("fused_grid", fused)):
         files[name] = write_image(out / f"{name}.png", occupancy_picture(g, title=titles[name], pose=pose))
         files[name + "_yaml"] = g.save(out / f"{name}.yaml")
@@ -189,15 +210,19 @@ def format_summary(result: DemoResult) -> str:
     ]
     if result.ground:
         g = result.ground
-        lines += ["", f"ground plane: camera {g['height']:.3f} m up (truth {g['true_height']:.3f}),"
-                      f" pitch {g['pitch_deg']:.2f} deg (truth {g['true_pitch_deg']:.2f})"]
+        lines += [
+            "",
+            f"ground plane: camera {g['height']:.3f} m up (truth {g['true_height']:.3f}),"
+            f" pitch {g['pitch_deg']:.2f} deg (truth {g['true_pitch_deg']:.2f})",
+        ]
     else:
         lines += ["", "ground plane: not found"]
     f = result.fusion
     lines += [
-        f"table above the LIDAR: tabletop {f['tabletop_cells']:.0f} cells; LIDAR marks {100 * f['lidar_on_tabletop']:.1f} %"
-        f" of them, the fused map {100 * f['fused_on_tabletop']:.1f} %",
-        f"cells the fusion added that the LIDAR missed: {f['cells_added']:.0f} ({f['added_on_tabletop']:.0f} on the tabletop)",
+        f"table above the LIDAR: tabletop {f['tabletop_cells']:.0f} cells; "
+        f"LIDAR marks {100 * f['lidar_on_tabletop']:.1f} % of them, the fused map {100 * f['fused_on_tabletop']:.1f} %",
+        f"cells the fusion added that the LIDAR missed: {f['cells_added']:.0f} "
+        f"({f['added_on_tabletop']:.0f} on the tabletop)",
         "",
         f"pictures and map_server files written to {result.out_dir.resolve()}:",
     ]
@@ -205,12 +230,12 @@ def format_summary(result: DemoResult) -> str:
     return "\n".join(lines)
 
 
-def _run(args) -> int:
+def _run(args: Any) -> int:
     print(format_summary(run_demo(args.output, seed=args.seed)))
     return 0
 
 
-def add_parser(sub) -> None:
+def add_parser(sub: Any) -> None:
     """Register ``stereors demo``."""
     from .options import add_command, add_output, count
 

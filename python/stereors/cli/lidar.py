@@ -46,22 +46,36 @@ def _lidar(args: argparse.Namespace) -> int:
     picture = occupancy_picture(grid, title=title, pose=tuple(poses[-1]), trajectory=poses[:, :2])
     png = write_image(out / "lidar_grid.png", picture)
     occupied, free = int((grid.data > 65).sum()), int(((grid.data >= 0) & (grid.data < 19.6)).sum())
-    print(f"{len(scans)} scans, {grid.shape[1]} x {grid.shape[0]} cells of {args.resolution:g} m: "
-          f"{occupied} occupied, {free} free, the rest unknown")
+    print(
+        f"{len(scans)} scans, {grid.shape[1]} x {grid.shape[0]} cells of {args.resolution:g} m: "
+        f"{occupied} occupied, {free} free, the rest unknown"
+    )
     print(f"wrote {yaml_path} (+ .pgm) and {png}")
     return 0
 
 
 def add_parser(sub: Any) -> None:
     """Register ``stereors lidar``."""
-    p = add_command(sub, "lidar", "occupancy grid of a 2D LIDAR log (map_server files + picture)",
-                    "Occupancy grid of a 2D LIDAR recording: a Hokuyo/BreezySLAM .dat log (poses by wheel "
-                    "odometry) or a one-scan CSV angle,range (radians, metres).")
+    p = add_command(
+        sub,
+        "lidar",
+        "occupancy grid of a 2D LIDAR log (map_server files + picture)",
+        "Occupancy grid of a 2D LIDAR recording: a Hokuyo/BreezySLAM .dat log (poses by wheel "
+        "odometry) or a one-scan CSV angle,range (radians, metres).",
+    )
     p.add_argument("log", metavar="LOG", help="the .dat log or .csv scan")
     add_output(p, "lidar")
-    p.add_argument("--resolution", type=metres, default=library_default(OccupancyGrid.from_scans, "resolution"),
-                   help="cell side, metres")
-    p.add_argument("--max-range", type=metres, metavar="M",
-                   help="returns beyond it count as nothing hit, metres (omitted: the sensor's rated reach)")
+    p.add_argument(
+        "--resolution",
+        type=metres,
+        default=library_default(OccupancyGrid.from_scans, "resolution"),
+        help="cell side, metres",
+    )
+    p.add_argument(
+        "--max-range",
+        type=metres,
+        metavar="M",
+        help="returns beyond it count as nothing hit, metres (omitted: the sensor's rated reach)",
+    )
     p.add_argument("--every", type=positive_int, default=1, help="use every N-th scan of a log")
     p.set_defaults(func=_lidar)

@@ -12,8 +12,19 @@ from typing import Any
 
 from .._io import write_image
 from ..measure.objects import detect_blobs, measure_objects
-from .options import (add_command, add_matcher_options, add_output, add_rig_options, add_synthetic_options,
-                      check_rig_options, fraction, library_default, load_pairs, pairs_from_globs, progress)
+from .options import (
+    add_command,
+    add_matcher_options,
+    add_output,
+    add_rig_options,
+    add_synthetic_options,
+    check_rig_options,
+    fraction,
+    library_default,
+    load_pairs,
+    pairs_from_globs,
+    progress,
+)
 
 __all__ = ["add_parser"]
 
@@ -46,13 +57,22 @@ def _objects(args: argparse.Namespace) -> int:
     out = Path(args.output)
     found = 0
     with progress(len(pairs), "objects", args.quiet) as bar:
-        for k, ((left, right), name) in enumerate(zip(pairs, names)):
-            res = measure_objects(left, right, rig, threshold=args.threshold, scale=args.scale, matcher=args.matcher,
-                                  min_distance=args.min_distance)
+        for k, ((left, right), name) in enumerate(zip(pairs, names, strict=False)):
+            res = measure_objects(
+                left,
+                right,
+                rig,
+                threshold=args.threshold,
+                scale=args.scale,
+                matcher=args.matcher,
+                min_distance=args.min_distance,
+            )
             print(f"{name}: {len(res)} object(s)" + (f" - {res.reason}" if res.reason else ""))
             for o in res:
-                print(f"  at ({o.centroid_left[0]:.1f}, {o.centroid_left[1]:.1f}) px: {o.distance:.3f} +/- "
-                      f"{o.sigma:.3f} m, {o.width:.3f} x {o.height:.3f} m")
+                print(
+                    f"  at ({o.centroid_left[0]:.1f}, {o.centroid_left[1]:.1f}) px: {o.distance:.3f} +/- "
+                    f"{o.sigma:.3f} m, {o.width:.3f} x {o.height:.3f} m"
+                )
             if res.unmatched_left:
                 print(f"  {len(res.unmatched_left)} blob(s) of the left image have no partner in the right image")
             found += len(res)
@@ -63,15 +83,27 @@ def _objects(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     """Register ``stereors objects``."""
-    p = add_command(sub, "objects", "distance and size of bright objects, metres",
-                    "Distance and size of each bright object seen in both images of each pair.")
+    p = add_command(
+        sub,
+        "objects",
+        "distance and size of bright objects, metres",
+        "Distance and size of each bright object seen in both images of each pair.",
+    )
     p.add_argument("globs", nargs="*", metavar="GLOB", help="quoted LEFT_GLOB RIGHT_GLOB of the pairs")
     add_rig_options(p)
     add_output(p, "objects")
     add_matcher_options(p, min_distance=library_default(measure_objects, "min_distance"))
-    p.add_argument("--threshold", type=_threshold, default=library_default(detect_blobs, "threshold"),
-                   help="otsu, triangle or a gray level 0..255")
-    p.add_argument("--scale", type=fraction, default=library_default(detect_blobs, "scale"),
-                   help="resize factor before detection, (0, 1]")
+    p.add_argument(
+        "--threshold",
+        type=_threshold,
+        default=library_default(detect_blobs, "threshold"),
+        help="otsu, triangle or a gray level 0..255",
+    )
+    p.add_argument(
+        "--scale",
+        type=fraction,
+        default=library_default(detect_blobs, "scale"),
+        help="resize factor before detection, (0, 1]",
+    )
     add_synthetic_options(p)
     p.set_defaults(func=_objects)

@@ -21,8 +21,9 @@ from __future__ import annotations
 import argparse
 import inspect
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import cv2
 import numpy as np
@@ -30,9 +31,22 @@ import numpy as np
 from .runner import HelpFormatter
 
 __all__ = [
-    "DEFAULT_MATCHER", "add_command", "add_matcher_options", "add_output", "add_rig_options", "angle_deg",
-    "count", "fraction", "library_default", "load_rig", "metres", "num_disparities_for", "positive_int",
-    "read_image", "read_pair", "rig_for_pair",
+    "DEFAULT_MATCHER",
+    "add_command",
+    "add_matcher_options",
+    "add_output",
+    "add_rig_options",
+    "angle_deg",
+    "count",
+    "fraction",
+    "library_default",
+    "load_rig",
+    "metres",
+    "num_disparities_for",
+    "positive_int",
+    "read_image",
+    "read_pair",
+    "rig_for_pair",
 ]
 
 # The matcher resolve_matcher uses for matcher=None: the library's one default.
@@ -55,6 +69,7 @@ def add_command(sub: Any, name: str, summary: str, description: str | None = Non
 
 
 # --- argument types: each raises ArgumentTypeError, which argparse turns into one line ----
+
 
 def _number(text: str) -> float:
     try:
@@ -128,23 +143,32 @@ def odd_int(text: str) -> int:
 
 # --- shared option groups -------------------------------------------------------------------
 
+
 def add_output(p: argparse.ArgumentParser, command: str) -> None:
     p.add_argument("-o", "--output", default=f"stereors-{command}", help="output folder")
 
 
 def add_rig_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("rig (one of --rig, or --focal with --baseline)")
-    g.add_argument("--rig", metavar="FILE",
-                   help="stereors calibration (pairs are rectified with it), rig YAML, Middlebury/ETH3D "
-                        "calib.txt or KITTI calib_cam_to_cam.txt")
+    g.add_argument(
+        "--rig",
+        metavar="FILE",
+        help="stereors calibration (pairs are rectified with it), rig YAML, Middlebury/ETH3D "
+        "calib.txt or KITTI calib_cam_to_cam.txt",
+    )
     g.add_argument("--focal", type=positive, metavar="PX", help="focal length of already rectified pairs, pixels")
     g.add_argument("--baseline", type=metres, metavar="M", help="baseline of already rectified pairs, metres")
-    g.add_argument("--cx", type=_number, metavar="PX", help="principal point x with --focal, pixels (omitted: image centre)")
-    g.add_argument("--cy", type=_number, metavar="PX", help="principal point y with --focal, pixels (omitted: image centre)")
+    g.add_argument(
+        "--cx", type=_number, metavar="PX", help="principal point x with --focal, pixels (omitted: image centre)"
+    )
+    g.add_argument(
+        "--cy", type=_number, metavar="PX", help="principal point y with --focal, pixels (omitted: image centre)"
+    )
 
 
-def add_matcher_options(p: argparse.ArgumentParser, *, num_disparities: int | None = None,
-                        min_distance: float | None = None) -> None:
+def add_matcher_options(
+    p: argparse.ArgumentParser, *, num_disparities: int | None = None, min_distance: float | None = None
+) -> None:
     """``--matcher`` and, with a library default for it, ``--num-disparities``; ``--min-distance``
     always (its default, when given, is the library's nearest distance)."""
     from ..matching.registry import MATCHERS
@@ -152,8 +176,13 @@ def add_matcher_options(p: argparse.ArgumentParser, *, num_disparities: int | No
     g = p.add_argument_group("matching")
     g.add_argument("--matcher", choices=sorted(MATCHERS), default=DEFAULT_MATCHER, help="dense stereo matcher")
     if num_disparities is not None:
-        g.add_argument("--num-disparities", type=positive_int, default=num_disparities, metavar="N",
-                       help="disparities searched, pixels (see --min-distance)")
+        g.add_argument(
+            "--num-disparities",
+            type=positive_int,
+            default=num_disparities,
+            metavar="N",
+            help="disparities searched, pixels (see --min-distance)",
+        )
     help_text = "nearest distance to measure, metres; sets the disparity search from the rig"
     if num_disparities is not None:
         help_text += " (overrides --num-disparities)"
@@ -180,12 +209,16 @@ def expand_glob(pattern: str, what: str) -> list[str]:
 def pairs_from_globs(globs: list[str]) -> list[tuple[str, str]]:
     """(left, right) paths of two quoted globs, paired in natural order."""
     if len(globs) != 2:
-        raise ValueError(f"expected two quoted globs LEFT_GLOB RIGHT_GLOB, got {len(globs)} arguments "
-                         "(did the shell expand an unquoted glob? write 'left*.png' in quotes)")
+        raise ValueError(
+            f"expected two quoted globs LEFT_GLOB RIGHT_GLOB, got {len(globs)} arguments "
+            "(did the shell expand an unquoted glob? write 'left*.png' in quotes)"
+        )
     lefts, rights = expand_glob(globs[0], "LEFT_GLOB"), expand_glob(globs[1], "RIGHT_GLOB")
     if len(lefts) != len(rights):
-        raise ValueError(f"LEFT_GLOB matches {len(lefts)} files but RIGHT_GLOB matches {len(rights)}; they must pair up")
-    return list(zip(lefts, rights))
+        raise ValueError(
+            f"LEFT_GLOB matches {len(lefts)} files but RIGHT_GLOB matches {len(rights)}; they must pair up"
+        )
+    return list(zip(lefts, rights, strict=False))
 
 
 # --- reading inputs -------------------------------------------------------------------------
@@ -208,15 +241,19 @@ def read_pair(left: str | Path, right: str | Path) -> tuple[np.ndarray, np.ndarr
     """Left and right BGR images of the same size."""
     a, b = read_image(left, "LEFT"), read_image(right, "RIGHT")
     if a.shape != b.shape:
-        raise ValueError(f"LEFT {str(left)!r} and RIGHT {str(right)!r} have different sizes "
-                         f"({a.shape[1]}x{a.shape[0]} and {b.shape[1]}x{b.shape[0]} px)")
+        raise ValueError(
+            f"LEFT {str(left)!r} and RIGHT {str(right)!r} have different sizes "
+            f"({a.shape[1]}x{a.shape[0]} and {b.shape[1]}x{b.shape[0]} px)"
+        )
     return a, b
 
 
 Rectify = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
-NO_RIG = ("a metric result needs the rig: give --rig FILE (stereors calibration, rig YAML, Middlebury/ETH3D "
-          "calib.txt or KITTI calib_cam_to_cam.txt), or --focal PX and --baseline M for rectified pairs")
+NO_RIG = (
+    "a metric result needs the rig: give --rig FILE (stereors calibration, rig YAML, Middlebury/ETH3D "
+    "calib.txt or KITTI calib_cam_to_cam.txt), or --focal PX and --baseline M for rectified pairs"
+)
 
 
 def check_rig_options(args: argparse.Namespace) -> None:
@@ -231,7 +268,6 @@ def check_rig_options(args: argparse.Namespace) -> None:
         raise ValueError(NO_RIG)
 
 
-
 def rig_for_pair(args: argparse.Namespace, width: int, height: int) -> tuple[Any, Rectify]:
     """The rectified rig for ``width`` x ``height`` pairs and the function that rectifies a pair."""
     from ..calibration import Rectifier, StereoCalibration
@@ -244,16 +280,25 @@ def rig_for_pair(args: argparse.Namespace, width: int, height: int) -> tuple[Any
             rect = Rectifier(loaded)
             rig = loaded.rig
             if (rig.width, rig.height) != (width, height):
-                raise ValueError(f"--rig {args.rig!r} is a calibration of {rig.width}x{rig.height} px images, "
-                                 f"the pair is {width}x{height} px")
+                raise ValueError(
+                    f"--rig {args.rig!r} is a calibration of {rig.width}x{rig.height} px images, "
+                    f"the pair is {width}x{height} px"
+                )
             return rig, lambda l, r: tuple(rect.rectify(l, r))  # type: ignore[return-value]
         rig = loaded
         if (rig.width, rig.height) != (width, height):
-            raise ValueError(f"--rig {args.rig!r} is for {rig.width}x{rig.height} px images, the pair is "
-                             f"{width}x{height} px")
+            raise ValueError(
+                f"--rig {args.rig!r} is for {rig.width}x{rig.height} px images, the pair is {width}x{height} px"
+            )
         return rig, lambda l, r: (l, r)
-    rig = StereoRig(args.focal, args.baseline, (width - 1) / 2 if args.cx is None else args.cx,
-                    (height - 1) / 2 if args.cy is None else args.cy, width, height)
+    rig = StereoRig(
+        args.focal,
+        args.baseline,
+        (width - 1) / 2 if args.cx is None else args.cx,
+        (height - 1) / 2 if args.cy is None else args.cy,
+        width,
+        height,
+    )
     return rig, lambda l, r: (l, r)
 
 
@@ -264,9 +309,11 @@ def num_disparities_for(args: argparse.Namespace, rig: Any) -> int:
     if args.min_distance is not None:
         n = rig.disparity_range(args.min_distance)[0]
         if n >= rig.width:
-            raise ValueError(f"--min-distance {args.min_distance:g} m needs a disparity search of {n} px, wider than "
-                             f"the {rig.width} px image; the nearest measurable distance with this rig is about "
-                             f"{rig.focal_px * rig.baseline / (rig.width // 2):.3g} m")
+            raise ValueError(
+                f"--min-distance {args.min_distance:g} m needs a disparity search of {n} px, wider than "
+                f"the {rig.width} px image; the nearest measurable distance with this rig is about "
+                f"{rig.focal_px * rig.baseline / (rig.width // 2):.3g} m"
+            )
     if n is not None and n >= rig.width:
         raise ValueError(f"--num-disparities {n} is not narrower than the {rig.width} px image")
     return int(n) if n is not None else 0
@@ -290,20 +337,27 @@ def check_range_reaches(command: str, disparity: np.ndarray, num_disparities: in
     top = float((d >= num_disparities - 2).mean())
     if top > 0.02:
         near = nearest_distance(rig, num_disparities)
-        warn(command, f"{100 * top:.0f} % of the matched pixels sit at the top of the disparity search "
-                      f"({num_disparities} px, {near:.2f} m with this rig): whatever is nearer reads too far. "
-                      f"Give --min-distance M (the nearest distance in the scene) or a larger --num-disparities")
+        warn(
+            command,
+            f"{100 * top:.0f} % of the matched pixels sit at the top of the disparity search "
+            f"({num_disparities} px, {near:.2f} m with this rig): whatever is nearer reads too far. "
+            f"Give --min-distance M (the nearest distance in the scene) or a larger --num-disparities",
+        )
 
 
-def load_pairs(args: argparse.Namespace, files: list[tuple[str, str]]) -> tuple[Any, list[tuple[np.ndarray, np.ndarray]]]:
+def load_pairs(
+    args: argparse.Namespace, files: list[tuple[str, str]]
+) -> tuple[Any, list[tuple[np.ndarray, np.ndarray]]]:
     """The rig and the rectified pairs of ``files``, all of one size."""
     check_rig_options(args)
     images: list[tuple[np.ndarray, np.ndarray]] = []
     for lp, rp in files:
         left, right = read_pair(lp, rp)
         if images and left.shape != images[0][0].shape:
-            raise ValueError(f"{lp} is {left.shape[1]}x{left.shape[0]} px, unlike the first pair's "
-                             f"{images[0][0].shape[1]}x{images[0][0].shape[0]} px")
+            raise ValueError(
+                f"{lp} is {left.shape[1]}x{left.shape[0]} px, unlike the first pair's "
+                f"{images[0][0].shape[1]}x{images[0][0].shape[0]} px"
+            )
         images.append((left, right))
     rig, rectify = rig_for_pair(args, images[0][0].shape[1], images[0][0].shape[0])
     return rig, [rectify(l, r) for l, r in images]

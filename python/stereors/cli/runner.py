@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Callable, NoReturn, Sequence
+from collections.abc import Callable, Sequence
+from typing import NoReturn
 
 __all__ = ["CommandParser", "HelpFormatter", "UsageError", "USER_ERRORS", "run", "warn"]
 

@@ -48,12 +48,12 @@ def cv_error(code: int, err: str, func: str, *, type_error: bool = False, hint: 
     if hint:
         text += f" ({hint})"
     e: StereoError = (StereoTypeError if type_error else StereoError)(text)
-    e.code, e.err, e.func, e.msg = code, err, func, text  # type: ignore[attr-defined]
+    e.code, e.err, e.func, e.msg = code, err, func, text
     # cv2.error's file and line name the C++ check; ours name the Python line that raised.
     caller = sys._getframe(1)
     if caller.f_code.co_name == "not_an_array":
         caller = caller.f_back or caller
-    e.file, e.line = caller.f_code.co_filename, caller.f_lineno  # type: ignore[attr-defined]
+    e.file, e.line = caller.f_code.co_filename, caller.f_lineno
     return e
 
 
@@ -61,8 +61,10 @@ def not_an_array(value: Any, name: str) -> StereoError:
     """cv2's error for an image argument that is not a numpy array: its argument conversion
     fails with Bad argument (-5); ours also names the argument. A cv2.error and a TypeError."""
     return cv_error(
-        -5, f"Overload resolution failed: {name} must be a numpy.ndarray (a uint8 image), got {type(value).__name__}",
-        "compute", type_error=True,
+        -5,
+        f"Overload resolution failed: {name} must be a numpy.ndarray (a uint8 image), got {type(value).__name__}",
+        "compute",
+        type_error=True,
     )
 
 
@@ -86,7 +88,9 @@ def rect(value: Any, name: str) -> tuple[int, int, int, int]:
     if value is None:
         return (0, 0, 0, 0)
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
-        raise TypeError(f"Can't parse '{name}'. Expected a sequence of 4 integers (x, y, width, height), got {type(value).__name__}")
+        raise TypeError(
+            f"Can't parse '{name}'. Expected a sequence of 4 integers (x, y, width, height), got {type(value).__name__}"
+        )
     items = list(value)
     if len(items) != 4:
         raise TypeError(f"Can't parse '{name}'. Expected sequence length 4, got {len(items)}")

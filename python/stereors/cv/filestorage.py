@@ -14,8 +14,8 @@ from typing import Any, ClassVar, TypeVar
 
 import cv2
 
-from .compat import cv_error
 from .._io import write_bytes_atomic
+from .compat import cv_error
 
 __all__ = ["CvFileStorage"]
 

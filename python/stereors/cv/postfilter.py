@@ -50,12 +50,16 @@ def _in_out_image(img: Any, name: str, func: str, dtypes: tuple[type, ...], asse
     if not isinstance(img, np.ndarray):
         raise TypeError(f"{name} must be a numpy.ndarray, got {type(img).__name__}")
     if not img.flags.writeable:
-        raise cv_error(-5, f"{name} marked as output argument, but provided NumPy array marked as readonly", func, type_error=True)
+        raise cv_error(
+            -5, f"{name} marked as output argument, but provided NumPy array marked as readonly", func, type_error=True
+        )
     if not output_layout_ok(img):
         raise cv_error(-5, f"Layout of the output array {name} is incompatible with cv::Mat", func, type_error=True)
     single = img.ndim == 2 or (img.ndim == 3 and img.shape[2] == 1)
     if not single or img.dtype.type not in dtypes:
-        raise cv_error(-215, assertion, func, type_error=True, hint=f"{name} has dtype {img.dtype} and shape {img.shape}")
+        raise cv_error(
+            -215, assertion, func, type_error=True, hint=f"{name} has dtype {img.dtype} and shape {img.shape}"
+        )
     return img if img.ndim == 2 else img[:, :, 0]
 
 
@@ -107,8 +111,13 @@ def _speckle_buffer(buf: Any, pixels: int) -> np.ndarray:
     label and a uint8 flag, each rounded up to cv2's alignment) plus 64 bytes of padding."""
     need = 13 * pixels + 64
     if (
-        isinstance(buf, np.ndarray) and buf.dtype == np.uint8 and buf.ndim == 2 and buf.shape[0] == 1
-        and buf.shape[1] >= need and buf.flags.c_contiguous and buf.flags.writeable
+        isinstance(buf, np.ndarray)
+        and buf.dtype == np.uint8
+        and buf.ndim == 2
+        and buf.shape[0] == 1
+        and buf.shape[1] >= need
+        and buf.flags.c_contiguous
+        and buf.flags.writeable
     ):
         return buf
     return np.zeros((1, need), np.uint8)
@@ -177,7 +186,11 @@ def getValidDisparityROI(
     (73, 10, 557, 460)
     """
     r1, r2 = rect(roi1, "roi1"), rect(roi2, "roi2")
-    args = (c_int(minDisparity, "minDisparity"), c_int(numberOfDisparities, "numberOfDisparities"), c_int(blockSize, "blockSize"))
+    args = (
+        c_int(minDisparity, "minDisparity"),
+        c_int(numberOfDisparities, "numberOfDisparities"),
+        c_int(blockSize, "blockSize"),
+    )
     x, y, w, h = _core.valid_disparity_roi(r1, r2, *args)
     return (int(x), int(y), int(w), int(h))
 

@@ -37,8 +37,8 @@ import cv2
 import numpy as np
 
 from .. import _core
-from .constants import DISP_SCALE, DISP_SHIFT, PREFILTER_NORMALIZED_RESPONSE, PREFILTER_XSOBEL
 from .compat import c_int, cv_error, image_size, output_layout_ok, rect
+from .constants import DISP_SCALE, DISP_SHIFT, PREFILTER_NORMALIZED_RESPONSE, PREFILTER_XSOBEL
 from .matcher_base import StereoMatcher, factory_doc
 
 __all__ = [
@@ -155,7 +155,9 @@ class StereoBM(StereoMatcher):
         bs = self._block_size
         if bs < 5 or bs > 255 or bs % 2 == 0 or bs >= min(w, h):
             raise cv_error(
-                -211, "SADWindowSize must be odd, be within 5..255 and be not larger than image width or height", "compute"
+                -211,
+                "SADWindowSize must be odd, be within 5..255 and be not larger than image width or height",
+                "compute",
             )
         nd = self._num_disparities
         if nd <= 0 or nd % 16 != 0:
@@ -235,9 +237,16 @@ class StereoBM(StereoMatcher):
         if not isinstance(disparity, np.ndarray):
             raise cv_error(-5, "disparity is not a numpy array, neither a scalar", "compute", type_error=True)
         if not disparity.flags.writeable:
-            raise cv_error(-5, "disparity marked as output argument, but provided NumPy array marked as readonly", "compute", type_error=True)
+            raise cv_error(
+                -5,
+                "disparity marked as output argument, but provided NumPy array marked as readonly",
+                "compute",
+                type_error=True,
+            )
         if not output_layout_ok(disparity):
-            raise cv_error(-5, "Layout of the output array disparity is incompatible with cv::Mat", "compute", type_error=True)
+            raise cv_error(
+                -5, "Layout of the output array disparity is incompatible with cv::Mat", "compute", type_error=True
+            )
         if disparity.dtype != np.int16:
             return None
         if disparity.shape == shape:

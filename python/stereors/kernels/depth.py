@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from .validate import array_2d, flag, positive_finite, real
 from ..rig import focal_and_baseline
+from .validate import array_2d, flag, positive_finite, real
 
 __all__ = ["disparity_to_depth", "reproject_image_to_3d"]
 
@@ -70,18 +70,14 @@ def disparity_to_depth(
     doffs = getattr(focal_px, "doffs", 0.0)
     if scale is None:
         if disp.dtype != np.float32:
-            raise ValueError(
-                f"scale is required for {disp.dtype} disparity (16 for cv2 StereoBM/StereoSGBM output)"
-            )
+            raise ValueError(f"scale is required for {disp.dtype} disparity (16 for cv2 StereoBM/StereoSGBM output)")
         scale = 1.0
     s = positive_finite(scale, "scale")
     inv = real(invalid, "invalid")
     return _core.disparity_to_depth(disp, f, b, s, inv, doffs)
 
 
-def reproject_image_to_3d(
-    disparity: np.ndarray, Q: Any, *, handle_missing_values: bool = False
-) -> np.ndarray:
+def reproject_image_to_3d(disparity: np.ndarray, Q: Any, *, handle_missing_values: bool = False) -> np.ndarray:
     """3-D point per pixel, with the same numbers as ``cv2.reprojectImageTo3D``.
 
     ``[X Y Z W] = Q @ [x y d 1]`` and the point is ``(X/W, Y/W, Z/W)``. Integer disparity is

@@ -18,7 +18,6 @@ References
 from __future__ import annotations
 
 import dataclasses
-
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -28,17 +27,17 @@ import numpy as np
 
 from .. import _core
 from .._io import write_image
-from ..kernels.gray import gray_u8
-from ..kernels.validate import flag, integer, odd_block, positive_finite, positive_int, real
 from ..calibration import Rectifier, StereoCalibration
 from ..kernels.depth import disparity_to_depth
-from ..kernels.smoothing import bilateral_smooth, wls_filter
 from ..kernels.edges import sobel_edges
+from ..kernels.gray import gray_u8
 from ..kernels.grid import edge_depth, grid_reduce
-from .ged_cells import cell_low_percentile, search_reach
-from .ground import FREE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
+from ..kernels.smoothing import bilateral_smooth, wls_filter
+from ..kernels.validate import flag, integer, odd_block, positive_finite, positive_int, real
 from ..matching.registry import build_matcher, drop_speckles, left_right_check, resolve_matcher, right_disparity
 from ..rig import StereoRig
+from .ged_cells import cell_low_percentile, search_reach
+from .ground import FREE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
 
 __all__ = ["GEDConfig", "GEDMapper", "GEDMap"]
 
@@ -135,7 +134,47 @@ class GEDConfig:
     outline_radius: int = 0
 
     def __post_init__(self) -> None:
-        num_disparities, block_size, rows, cols, far, equalize, reference, matcher, min_edge_pixels, cell_percentile, speckle_size, speckle_range, edge_threshold, ground, ground_tolerance, lr_check, bilateral, wls, outline_radius = self.num_disparities, self.block_size, self.rows, self.cols, self.far, self.equalize, self.reference, self.matcher, self.min_edge_pixels, self.cell_percentile, self.speckle_size, self.speckle_range, self.edge_threshold, self.ground, self.ground_tolerance, self.lr_check, self.bilateral, self.wls, self.outline_radius
+        (
+            num_disparities,
+            block_size,
+            rows,
+            cols,
+            far,
+            equalize,
+            reference,
+            matcher,
+            min_edge_pixels,
+            cell_percentile,
+            speckle_size,
+            speckle_range,
+            edge_threshold,
+            ground,
+            ground_tolerance,
+            lr_check,
+            bilateral,
+            wls,
+            outline_radius,
+        ) = (
+            self.num_disparities,
+            self.block_size,
+            self.rows,
+            self.cols,
+            self.far,
+            self.equalize,
+            self.reference,
+            self.matcher,
+            self.min_edge_pixels,
+            self.cell_percentile,
+            self.speckle_size,
+            self.speckle_range,
+            self.edge_threshold,
+            self.ground,
+            self.ground_tolerance,
+            self.lr_check,
+            self.bilateral,
+            self.wls,
+            self.outline_radius,
+        )
         object.__setattr__(self, "num_disparities", positive_int(num_disparities, "num_disparities"))
         object.__setattr__(self, "block_size", odd_block(block_size, "block_size", maximum=255))
         object.__setattr__(self, "rows", positive_int(rows, "rows"))
@@ -291,8 +330,10 @@ class GEDMapper:
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name in GEDConfig.__dataclass_fields__:
-            raise AttributeError(f"{name} is a setting of the frozen GEDConfig: make the mapper with "
-                                 f"GEDMapper(rig, config=dataclasses.replace(mapper.config, {name}=...))")
+            raise AttributeError(
+                f"{name} is a setting of the frozen GEDConfig: make the mapper with "
+                f"GEDMapper(rig, config=dataclasses.replace(mapper.config, {name}=...))"
+            )
         object.__setattr__(self, name, value)
 
     @classmethod
@@ -301,15 +342,27 @@ class GEDMapper:
         (refined to sub-pixel), no left-right check, no speckle filter, MATLAB's automatic
         Sobel threshold, the plain per-cell minimum of the edge depths. ``options`` override any of them."""
         settings: dict[str, Any] = dict(
-            matcher="sad", block_size=25, lr_check=None, speckle_size=0, cell_percentile=0.0, min_edge_pixels=1,
+            matcher="sad",
+            block_size=25,
+            lr_check=None,
+            speckle_size=0,
+            cell_percentile=0.0,
+            min_edge_pixels=1,
             edge_threshold=None,
         )
         settings.update(options)
         return cls(rig, **settings)
 
     @classmethod
-    def for_robot(cls, rig: StereoRig | StereoCalibration, *, camera_height: float, pitch: float, roll: float = 0.0,
-                  **options: Any) -> GEDMapper:
+    def for_robot(
+        cls,
+        rig: StereoRig | StereoCalibration,
+        *,
+        camera_height: float,
+        pitch: float,
+        roll: float = 0.0,
+        **options: Any,
+    ) -> GEDMapper:
         """GED settings for a robot that knows how its camera is mounted.
 
         The floor is removed with the plane of a camera ``camera_height`` metres above it
@@ -330,10 +383,16 @@ class GEDMapper:
         """
         plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
         settings: dict[str, Any] = dict(
-            ground=ground_from_pose(plain_rig, camera_height, pitch, roll), ground_tolerance=1.0, lr_check=1.0,
-            edge_threshold=0.02, min_edge_pixels=3, matcher="sgbm", block_size=5,
+            ground=ground_from_pose(plain_rig, camera_height, pitch, roll),
+            ground_tolerance=1.0,
+            lr_check=1.0,
+            edge_threshold=0.02,
+            min_edge_pixels=3,
+            matcher="sgbm",
+            block_size=5,
             # the 3rd-smallest edge depth and no speckle filter: what the random rooms were tuned with
-            cell_percentile=0.0, speckle_size=0,
+            cell_percentile=0.0,
+            speckle_size=0,
         )
         settings.update(options)
         return cls(rig, **settings)
@@ -349,7 +408,9 @@ class GEDMapper:
         if self.reference == "left":
             return left_right_check(d_left, d_right, self.lr_check)
         # The right view's check is the left view's check of the mirrored pair.
-        mirrored = left_right_check(np.ascontiguousarray(d_right[:, ::-1]), np.ascontiguousarray(d_left[:, ::-1]), self.lr_check)
+        mirrored = left_right_check(
+            np.ascontiguousarray(d_right[:, ::-1]), np.ascontiguousarray(d_left[:, ::-1]), self.lr_check
+        )
         return np.ascontiguousarray(mirrored[:, ::-1])
 
     def compute(self, left: np.ndarray, right: np.ndarray) -> GEDMap:
@@ -359,7 +420,9 @@ class GEDMapper:
         """
         left_g, right_g = gray_u8(left, "left"), gray_u8(right, "right")
         if self._rectifier is None and left_g.shape != (self.rig.height, self.rig.width):
-            raise ValueError(f"left must be {self.rig.width}x{self.rig.height} like the rig, got {left_g.shape[1]}x{left_g.shape[0]}")
+            raise ValueError(
+                f"left must be {self.rig.width}x{self.rig.height} like the rig, got {left_g.shape[1]}x{left_g.shape[0]}"
+            )
         if right_g.shape != left_g.shape:
             raise ValueError(f"left and right must have the same size, got {left_g.shape} and {right_g.shape}")
         if self.equalize:
@@ -393,8 +456,9 @@ class GEDMapper:
         if self.rows > ed.shape[0] or self.cols > ed.shape[1]:
             raise ValueError(f"a {self.rows} x {self.cols} grid does not fit in images of shape {ed.shape}")
         if self.cell_percentile > 0:
-            cells = cell_low_percentile(ed, self.rows, self.cols, percentile=self.cell_percentile,
-                                        min_pixels=self.min_edge_pixels, far=self.far)
+            cells = cell_low_percentile(
+                ed, self.rows, self.cols, percentile=self.cell_percentile, min_pixels=self.min_edge_pixels, far=self.far
+            )
         elif self.min_edge_pixels == 1:
             cells = grid_reduce(ed, self.rows, self.cols, reduce="min")
         else:
@@ -416,7 +480,14 @@ class GEDMapper:
             far=self.far,
             coverage=coverage,
             measured=np.broadcast_to(
-                search_reach(w, self.cols, num_disparities=self.num_disparities, block_size=self.block_size,
-                             reference=self.reference), (self.rows, self.cols)).copy(),
+                search_reach(
+                    w,
+                    self.cols,
+                    num_disparities=self.num_disparities,
+                    block_size=self.block_size,
+                    reference=self.reference,
+                ),
+                (self.rows, self.cols),
+            ).copy(),
             ground=ground_fit,
         )

@@ -27,7 +27,13 @@ def _splits(n: int, parts: int) -> np.ndarray:
 
 
 def cell_low_percentile(
-    edge_depth: np.ndarray, rows: int = 5, cols: int = 5, *, percentile: float = 1.0, min_pixels: int = 1, far: float = 5.0
+    edge_depth: np.ndarray,
+    rows: int = 5,
+    cols: int = 5,
+    *,
+    percentile: float = 1.0,
+    min_pixels: int = 1,
+    far: float = 5.0,
 ) -> np.ndarray:
     """Per cell, the ``percentile``-th percentile of the edge depths nearer than ``far``.
 

@@ -239,7 +239,9 @@ def fit_ground_plane(
     rows, cols = np.nonzero(np.isfinite(d[top:]) & (d[top:] > 0))
     rows = rows + top
     if rows.size < 3:
-        return GroundFit(False, None, f"only {rows.size} valid disparities in the lower {frac:.0%} of the image", int(rows.size))
+        return GroundFit(
+            False, None, f"only {rows.size} valid disparities in the lower {frac:.0%} of the image", int(rows.size)
+        )
     stride = max(1, -(-rows.size // cap))
     rows, cols = rows[::stride], cols[::stride]
     pts = np.stack([cols, rows, d[rows, cols]], axis=1).astype(np.float64)
@@ -248,7 +250,9 @@ def fit_ground_plane(
     except ValueError as exc:
         return GroundFit(False, None, f"no plane through the valid disparities: {exc}", int(pts.shape[0]))
     if ratio < ratio_min:
-        return GroundFit(False, None, f"only {ratio:.1%} of the points lie on the best plane (< {ratio_min:.0%})", int(pts.shape[0]))
+        return GroundFit(
+            False, None, f"only {ratio:.1%} of the points lie on the best plane (< {ratio_min:.0%})", int(pts.shape[0])
+        )
     plane = _from_plane(np.asarray(normal), offset, ratio, rig)
     if isinstance(plane, str):
         return GroundFit(False, None, plane, int(pts.shape[0]))

@@ -62,7 +62,7 @@ def read_pgm(path: Path) -> np.ndarray:
         raise ValueError(f"map image {path} has maxval {maxval}; only 8-bit PGMs (maxval <= 255) are maps")
     if w == 0 or h == 0:
         raise ValueError(f"map image {path} is empty ({w} x {h})")
-    body = raw[m.end():]
+    body = raw[m.end() :]
     if kind == b"P5":
         if len(body) != w * h:
             raise ValueError(f"map image {path} says {w} x {h} = {w * h} pixels but holds {len(body)} bytes")

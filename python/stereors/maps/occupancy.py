@@ -19,11 +19,11 @@ import cv2
 import numpy as np
 
 from .. import _core
-from . import map_files as _map_io
 from .._io import write_image
-from ..rig import StereoRig
-from .ground import OBSTACLE, GroundPlane, ground_from_pose
 from ..kernels.validate import ReadOnlyArrays, array_2d, flag, positive_finite, positive_int, real, same_shape
+from ..rig import StereoRig
+from . import map_files as _map_io
+from .ground import OBSTACLE, GroundPlane, ground_from_pose
 
 __all__ = ["fuse_occupancy", "occupancy_from_stereo", "OccupancyGrid", "OCCUPIED", "FREE", "UNKNOWN"]
 
@@ -187,8 +187,18 @@ def occupancy_from_stereo(
         grid = OccupancyGrid.empty(like.shape, resolution=res, origin=like.origin, frame=like.frame)
     rig = ground.rig
     data = _core.stereo_grid(
-        d, lab, (rig.focal_px, rig.baseline, rig.cx, rig.cy), rot.tolist(), t.tolist(), (lo, hi), reach,
-        grid.origin, res, grid.shape, k, flag(free_rays, "free_rays"),
+        d,
+        lab,
+        (rig.focal_px, rig.baseline, rig.cx, rig.cy),
+        rot.tolist(),
+        t.tolist(),
+        (lo, hi),
+        reach,
+        grid.origin,
+        res,
+        grid.shape,
+        k,
+        flag(free_rays, "free_rays"),
     )
     return OccupancyGrid(data, res, grid.origin, grid.frame)
 
@@ -297,7 +307,10 @@ class OccupancyGrid(ReadOnlyArrays):
         return (
             self.shape == other.shape
             and math.isclose(self.resolution, other.resolution, rel_tol=1e-9)
-            and all(math.isclose(a, b, abs_tol=1e-9 * self.resolution) for a, b in zip(self.origin, other.origin))
+            and all(
+                math.isclose(a, b, abs_tol=1e-9 * self.resolution)
+                for a, b in zip(self.origin, other.origin, strict=False)
+            )
         )
 
     @staticmethod
@@ -307,13 +320,19 @@ class OccupancyGrid(ReadOnlyArrays):
             if not isinstance(g, OccupancyGrid):
                 raise TypeError(f"{name} must be an OccupancyGrid, got {type(g).__name__}")
         if lidar_grid.shape != camera_grid.shape:
-            raise ValueError(f"lidar_grid and camera_grid must have the same shape, got {lidar_grid.shape} and {camera_grid.shape}")
+            raise ValueError(
+                f"lidar_grid and camera_grid must have the same shape, got {lidar_grid.shape} and {camera_grid.shape}"
+            )
         if not math.isclose(lidar_grid.resolution, camera_grid.resolution, rel_tol=1e-9):
             raise ValueError(
-                f"lidar_grid and camera_grid must have the same resolution, got {lidar_grid.resolution} and {camera_grid.resolution} m"
+                "lidar_grid and camera_grid must have the same resolution, "
+                f"got {lidar_grid.resolution} and {camera_grid.resolution} m"
             )
         if not lidar_grid.same_geometry(camera_grid):
-            raise ValueError(f"lidar_grid and camera_grid must have the same origin, got {lidar_grid.origin} and {camera_grid.origin}")
+            raise ValueError(
+                "lidar_grid and camera_grid must have the same origin, "
+                f"got {lidar_grid.origin} and {camera_grid.origin}"
+            )
         fused = fuse_occupancy(lidar_grid.data, camera_grid.data, **thresholds)
         return replace(lidar_grid, data=fused)
 
@@ -526,7 +545,9 @@ def _scans_arrays(scans: Any, angles: Any) -> tuple[np.ndarray, np.ndarray]:
             raise ValueError("every scan in scans must have the same beam angles")
         r = np.stack([np.asarray(p[1], dtype=np.float64) for p in pairs])
     else:
-        raise TypeError(f"scans must be an (S, N) array of ranges or a sequence of (angles, ranges), got {type(scans).__name__}")
+        raise TypeError(
+            f"scans must be an (S, N) array of ranges or a sequence of (angles, ranges), got {type(scans).__name__}"
+        )
     if r.ndim == 1:
         r = r[None]
     if r.ndim != 2 or r.shape[0] == 0 or r.shape[1] == 0:
@@ -538,7 +559,9 @@ def _scans_arrays(scans: Any, angles: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(a), np.ascontiguousarray(r)
 
 
-def _bounding_grid(a: np.ndarray, r: np.ndarray, q: np.ndarray, res: float, reach: float) -> tuple[tuple[float, float], tuple[int, int]]:
+def _bounding_grid(
+    a: np.ndarray, r: np.ndarray, q: np.ndarray, res: float, reach: float
+) -> tuple[tuple[float, float], tuple[int, int]]:
     hit = np.isfinite(r) & (r > 0) & (r <= reach)
     heading = q[:, 2:3] + a[None, :]
     xs = np.concatenate([q[:, 0], (q[:, 0:1] + r * np.cos(heading))[hit]])

@@ -21,7 +21,6 @@ References
 from __future__ import annotations
 
 import dataclasses
-
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -30,16 +29,21 @@ import cv2
 import numpy as np
 
 from ..kernels.gray import gray_u8
-from .. import _core
-from ..kernels.validate import array_2d, flag, odd_block, positive_finite, positive_int, real, same_shape
 from ..kernels.smoothing import bilateral_smooth, wls_filter
-from .ground import OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
+from ..kernels.validate import flag, odd_block, positive_finite, positive_int, real
 from ..matching.registry import build_matcher, drop_speckles, left_right_check, resolve_matcher, right_disparity
-from .occupancy import OccupancyGrid, occupancy_from_stereo
 from ..rig import StereoRig
+from .ground import GroundFit, fit_ground_plane, ground_from_pose
+from .occupancy import OccupancyGrid, occupancy_from_stereo
 from .overhang import overhang_cells
 
-__all__ = ["StereoOccupancyConfig", "StereoOccupancyMapper", "StereoOccupancy", "occupancy_from_stereo", "ground_from_pose"]
+__all__ = [
+    "StereoOccupancyConfig",
+    "StereoOccupancyMapper",
+    "StereoOccupancy",
+    "occupancy_from_stereo",
+    "ground_from_pose",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,7 +81,45 @@ class StereoOccupancyConfig:
     overhangs: bool = False
 
     def __post_init__(self) -> None:
-        resolution, max_range, matcher, num_disparities, block_size, lr_check, speckle_size, speckle_range, bilateral, wls, low, high, min_height, max_height, min_points, free_rays, closing, overhangs = self.resolution, self.max_range, self.matcher, self.num_disparities, self.block_size, self.lr_check, self.speckle_size, self.speckle_range, self.bilateral, self.wls, self.low, self.high, self.min_height, self.max_height, self.min_points, self.free_rays, self.closing, self.overhangs
+        (
+            resolution,
+            max_range,
+            matcher,
+            num_disparities,
+            block_size,
+            lr_check,
+            speckle_size,
+            speckle_range,
+            bilateral,
+            wls,
+            low,
+            high,
+            min_height,
+            max_height,
+            min_points,
+            free_rays,
+            closing,
+            overhangs,
+        ) = (
+            self.resolution,
+            self.max_range,
+            self.matcher,
+            self.num_disparities,
+            self.block_size,
+            self.lr_check,
+            self.speckle_size,
+            self.speckle_range,
+            self.bilateral,
+            self.wls,
+            self.low,
+            self.high,
+            self.min_height,
+            self.max_height,
+            self.min_points,
+            self.free_rays,
+            self.closing,
+            self.overhangs,
+        )
         object.__setattr__(self, "resolution", positive_finite(resolution, "resolution"))
         object.__setattr__(self, "max_range", positive_finite(max_range, "max_range"))
         object.__setattr__(self, "matcher", "cv2_sgbm" if matcher is None else matcher)
@@ -166,11 +208,16 @@ class StereoOccupancyMapper:
 
     Config = StereoOccupancyConfig  # the settings' type
 
-    def __init__(self, rig: StereoRig, config: StereoOccupancyConfig | None = None, *,
-                 camera_height: float | None = None,
-                 pitch: float | None = None,
-                 roll: float = 0.0,
-                 **options: Any) -> None:
+    def __init__(
+        self,
+        rig: StereoRig,
+        config: StereoOccupancyConfig | None = None,
+        *,
+        camera_height: float | None = None,
+        pitch: float | None = None,
+        roll: float = 0.0,
+        **options: Any,
+    ) -> None:
         # The settings live in one frozen StereoOccupancyConfig; keywords override the given config's.
         config = StereoOccupancyConfig() if config is None else config
         if not isinstance(config, StereoOccupancyConfig):
@@ -194,8 +241,10 @@ class StereoOccupancyMapper:
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name in StereoOccupancyConfig.__dataclass_fields__:
-            raise AttributeError(f"{name} is a setting of the frozen StereoOccupancyConfig: make the mapper with "
-                                 f"StereoOccupancyMapper(rig, config=dataclasses.replace(mapper.config, {name}=...))")
+            raise AttributeError(
+                f"{name} is a setting of the frozen StereoOccupancyConfig: make the mapper with "
+                f"StereoOccupancyMapper(rig, config=dataclasses.replace(mapper.config, {name}=...))"
+            )
         object.__setattr__(self, name, value)
 
     def _matched(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -203,7 +252,11 @@ class StereoOccupancyMapper:
         return drop_speckles(d, self.speckle_size, self.speckle_range) if self.speckle_size else d
 
     def compute_all(
-        self, left: np.ndarray, right: np.ndarray, *, like: OccupancyGrid | None = None,
+        self,
+        left: np.ndarray,
+        right: np.ndarray,
+        *,
+        like: OccupancyGrid | None = None,
         pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> StereoOccupancy:
         """The grid with its disparity, labels and ground fit (``like`` and ``pose`` as in
@@ -212,7 +265,9 @@ class StereoOccupancyMapper:
 
         lg, rg = gray_u8(left, "left"), gray_u8(right, "right")
         if lg.shape != (self.rig.height, self.rig.width):
-            raise ValueError(f"left must be {self.rig.width}x{self.rig.height} like the rig, got {lg.shape[1]}x{lg.shape[0]}")
+            raise ValueError(
+                f"left must be {self.rig.width}x{self.rig.height} like the rig, got {lg.shape[1]}x{lg.shape[0]}"
+            )
         if rg.shape != lg.shape:
             raise ValueError(f"left and right must have the same size, got {lg.shape} and {rg.shape}")
         if self.bilateral:
@@ -228,19 +283,43 @@ class StereoOccupancyMapper:
         else:
             fit = fit_ground_plane(disparity, self.rig)
         if fit.plane is None:
-            empty = occupancy_from_stereo(np.zeros(disparity.shape, np.uint8), disparity, ground_from_pose(self.rig, 1.0, 0.0),
-                                          resolution=self.resolution, max_range=self.max_range, like=like, pose=pose)
+            empty = occupancy_from_stereo(
+                np.zeros(disparity.shape, np.uint8),
+                disparity,
+                ground_from_pose(self.rig, 1.0, 0.0),
+                resolution=self.resolution,
+                max_range=self.max_range,
+                like=like,
+                pose=pose,
+            )
             return StereoOccupancy(empty, disparity, np.zeros(disparity.shape, np.uint8), fit)
         labels = fit.plane.classify(disparity, low=self.low, high=self.high)
         grid = occupancy_from_stereo(
-            labels, disparity, fit.plane, resolution=self.resolution, max_range=self.max_range,
-            min_height=self.min_height, max_height=self.max_height, min_points=self.min_points,
-            free_rays=self.free_rays, like=like, pose=pose,
+            labels,
+            disparity,
+            fit.plane,
+            resolution=self.resolution,
+            max_range=self.max_range,
+            min_height=self.min_height,
+            max_height=self.max_height,
+            min_points=self.min_points,
+            free_rays=self.free_rays,
+            like=like,
+            pose=pose,
         )
         if self.overhangs:
-            under = overhang_cells(labels, disparity, fit.plane, origin=grid.origin, resolution=grid.resolution,
-                                   shape=grid.shape, pose=pose, min_height=self.min_height, max_height=self.max_height,
-                                   max_range=self.max_range)
+            under = overhang_cells(
+                labels,
+                disparity,
+                fit.plane,
+                origin=grid.origin,
+                resolution=grid.resolution,
+                shape=grid.shape,
+                pose=pose,
+                min_height=self.min_height,
+                max_height=self.max_height,
+                max_range=self.max_range,
+            )
             grid = OccupancyGrid(np.where(under, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         if self.closing:
             k = 2 * self.closing + 1

@@ -10,7 +10,7 @@ cv2's matchers search numDisparities in multiples of 16 and windows of 5..255 (S
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -77,6 +77,7 @@ class BlockMatcher:
     speckle_range: int = 0
 
     def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        factory: Any
         if self.implementation == "cv2":
             factory = cv2.StereoBM.create
         else:
@@ -105,6 +106,7 @@ class SemiGlobalMatcher:
     speckle_range: int = 0
 
     def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        factory: Any
         if self.implementation == "cv2":
             factory = cv2.StereoSGBM.create
         else:

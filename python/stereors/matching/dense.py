@@ -20,8 +20,8 @@ import cv2
 import numpy as np
 
 from .. import _core
-from ..kernels.validate import integer, positive_int, same_shape
 from ..kernels.depth import disparity_to_depth
+from ..kernels.validate import integer, positive_int, same_shape
 from ..rig import StereoRig, focal_and_baseline
 
 __all__ = ["DenseStereo", "DenseResult", "DenseMatcher", "DENSE_PRESETS"]

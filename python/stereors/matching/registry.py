@@ -32,18 +32,19 @@ from __future__ import annotations
 
 import importlib
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import partial
 from types import MappingProxyType
-from typing import Any, Callable, Mapping, Protocol, Union, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import cv2
 import numpy as np
 
 from .. import _core
 from ..kernels.validate import array_2d, image_u8, positive_int, real, same_shape
-from .dense import DenseMatcher
 from .builtin import BlockMatcher, Refined, SadMatcher, SemiGlobalMatcher, cv_disparities, from_cv2_disparity
+from .dense import DenseMatcher
 
 __all__ = [
     "Matcher",
@@ -74,7 +75,7 @@ class Matcher(Protocol):
 MatcherFactory = Callable[[int, int], Matcher]
 # What a user may pass as ``matcher``: None, a registered name or importable path, a
 # cv2-style object with compute(left, right), or a Matcher callable.
-MatcherLike = Union[None, str, Matcher, Any]
+MatcherLike = None | str | Matcher | Any
 
 DEFAULT_MATCHER = "sgbm"
 
@@ -117,7 +118,9 @@ def register_matcher(name: str, factory: MatcherFactory | str) -> None:
         if ":" not in factory:
             raise ValueError(f"factory must be callable or a 'package.module:attribute' path, got {factory!r}")
     elif not callable(factory):
-        raise TypeError(f"factory must be callable (num_disparities, block_size) -> matcher, got {type(factory).__name__}")
+        raise TypeError(
+            f"factory must be callable (num_disparities, block_size) -> matcher, got {type(factory).__name__}"
+        )
     _REGISTRY[name.strip().casefold()] = factory
 
 
@@ -155,9 +158,7 @@ def get_matcher(name: str) -> MatcherFactory:
         return _import_path(entry, f"matcher {name!r} factory") if isinstance(entry, str) else entry
     if ":" in name:
         return _import_path(name, "matcher")
-    raise ValueError(
-        f"matcher must be one of {sorted(_REGISTRY)} or a 'package.module:factory' path, got {name!r}"
-    )
+    raise ValueError(f"matcher must be one of {sorted(_REGISTRY)} or a 'package.module:factory' path, got {name!r}")
 
 
 @dataclass(frozen=True)

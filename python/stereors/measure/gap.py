@@ -30,16 +30,17 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import cv2
 import numpy as np
 
 from .._io import write_image
-from ..kernels.validate import image_u8, positive_finite, positive_int, real, same_shape
 from ..kernels.depth import reproject_image_to_3d
+from ..kernels.validate import image_u8, positive_finite, positive_int, real, same_shape
 from ..matching.registry import MatcherLike, resolve_matcher
 from ..rig import StereoRig
 
@@ -132,8 +133,9 @@ def _candidate_lines(closed: np.ndarray, max_angle_deg: float) -> list[tuple[int
     """Near-horizontal Hough segments, with the collinear pieces of one edge joined."""
     edges = cv2.Canny(closed, 20, 60)
     w = closed.shape[1]
-    found = cv2.HoughLinesP(edges, 1, math.pi / 180, threshold=max(10, w // 20),
-                            minLineLength=max(10, w // 12), maxLineGap=max(5, w // 40))
+    found = cv2.HoughLinesP(
+        edges, 1, math.pi / 180, threshold=max(10, w // 20), minLineLength=max(10, w // 12), maxLineGap=max(5, w // 40)
+    )
     if found is None:
         return []
     keep = []
@@ -206,7 +208,9 @@ def _plane_through(p: np.ndarray) -> tuple[np.ndarray, float]:
     return (-n, -c) if c < 0 else (n, c)
 
 
-def _fit_platform(band: np.ndarray, scene: np.ndarray, tolerance: float, rng: np.random.Generator) -> tuple[np.ndarray, float] | None:
+def _fit_platform(
+    band: np.ndarray, scene: np.ndarray, tolerance: float, rng: np.random.Generator
+) -> tuple[np.ndarray, float] | None:
     """The platform's plane: RANSAC hypotheses from three points of ``band`` (just below the
     edge, where the robot stands), scored by their inliers over all ``scene`` points, then
     refitted to those inliers. The band alone is a short strip seen at a steep angle whose
@@ -243,8 +247,14 @@ def _fit_platform(band: np.ndarray, scene: np.ndarray, tolerance: float, rng: np
 
 
 def _measure_frame(
-    left: np.ndarray, right: np.ndarray, rig: StereoRig, fn: Any, num_disparities: int,
-    max_angle_deg: float, kernel: tuple[int, int], depth_tolerance: float,
+    left: np.ndarray,
+    right: np.ndarray,
+    rig: StereoRig,
+    fn: Any,
+    num_disparities: int,
+    max_angle_deg: float,
+    kernel: tuple[int, int],
+    depth_tolerance: float,
 ) -> GapFrame:
     disparity = fn(left, right)
     pts = reproject_image_to_3d(np.nan_to_num(disparity, nan=0.0).astype(np.float32), rig.Q)
@@ -261,21 +271,21 @@ def _measure_frame(
         if frac >= 0.5 and jump > 0.02:
             scored.append((frac * length, line))
     if not scored:
-        return GapFrame(False, "no line with a depth jump across it (no gap edge in view)",
-                        candidates=len(lines))
+        return GapFrame(False, "no line with a depth jump across it (no gap edge in view)", candidates=len(lines))
     # The most convincing edge: the widest span of columns that see a drop behind the line.
     best = max(scored)[1]
     return _measure_along(best, pts, rng, rig, depth_tolerance, len(lines))
 
 
-def _measure_along(line: tuple[int, int, int, int], pts: np.ndarray, rng: np.ndarray, rig: StereoRig,
-                   tol: float, n_lines: int) -> GapFrame:
+def _measure_along(
+    line: tuple[int, int, int, int], pts: np.ndarray, rng: np.ndarray, rig: StereoRig, tol: float, n_lines: int
+) -> GapFrame:
     h, w = rng.shape
     xs = np.arange(line[0], line[2] + 1)
     ys = _line_rows(line, xs)
     # The platform below the edge.
     below = []
-    for x, y in zip(xs, ys):
+    for x, y in zip(xs, ys, strict=False):
         r0, r1 = int(math.ceil(y)) + _BAND_BELOW[0], min(h, int(math.ceil(y)) + _BAND_BELOW[1])
         below.append(pts[r0:r1, x])
     plane_pts = np.concatenate(below) if below else np.empty((0, 3))
@@ -324,8 +334,9 @@ def _measure_along(line: tuple[int, int, int, int], pts: np.ndarray, rng: np.nda
     starts_at_edge = (in_gap & (rows >= tops[None, :] - 8)).any(axis=0)
     ok = starts_at_edge & (run.sum(axis=0) >= 2)
     if ok.sum() < _MIN_COLUMNS:
-        return GapFrame(False, "no surface drops below the platform above the edge (no gap)",
-                        candidates=n_lines, line=line)
+        return GapFrame(
+            False, "no surface drops below the platform above the edge (no gap)", candidates=n_lines, line=line
+        )
     run, below, beyond, cols = run[:, ok], below[:, ok], beyond[:, ok], np.flatnonzero(ok)
     # The upper half of the drop is the far wall (the floor of a deep gap is the lower half).
     deepest = np.where(run, below, -np.inf).max(axis=0)
@@ -340,13 +351,19 @@ def _measure_along(line: tuple[int, int, int, int], pts: np.ndarray, rng: np.nda
     far_col = int(xs[cols[k]])
     far_pt = pts[far_row, far_col]
     return GapFrame(
-        True, "", width=width,
+        True,
+        "",
+        width=width,
         # The ranges of the two marked points: the line's middle and the far wall's column
         # whose width is the median.
         near_range=float(np.linalg.norm(edge[mid])),
         far_range=float(np.linalg.norm(far_pt)),
-        spread=float(np.std(widths)), columns=len(widths), line=line,
-        near_point=(float(xs[mid]), float(ys[mid])), far_point=(float(far_col), float(far_row)), candidates=n_lines,
+        spread=float(np.std(widths)),
+        columns=len(widths),
+        line=line,
+        near_point=(float(xs[mid]), float(ys[mid])),
+        far_point=(float(far_col), float(far_row)),
+        candidates=n_lines,
     )
 
 
@@ -444,8 +461,19 @@ def _combine(results: tuple[GapFrame, ...], module: float | None) -> GapMeasurem
     good = [r for r in results if r.found]
     if 2 * len(good) <= len(results):  # a gap seen in at most half the frames is not trusted
         reasons = sorted({r.reason for r in results if not r.found})
-        return GapMeasurement(False, "; ".join(reasons) or "no gap found", math.nan, math.nan, 0, math.nan,
-                              math.nan, math.nan, len(good) / len(results), module, results)
+        return GapMeasurement(
+            False,
+            "; ".join(reasons) or "no gap found",
+            math.nan,
+            math.nan,
+            0,
+            math.nan,
+            math.nan,
+            math.nan,
+            len(good) / len(results),
+            module,
+            results,
+        )
     widths = np.array([r.width for r in good])
     width = float(np.median(widths))
     spread = float(np.std(widths)) if len(good) > 1 else good[0].spread
@@ -456,9 +484,17 @@ def _combine(results: tuple[GapFrame, ...], module: float | None) -> GapMeasurem
     else:
         modules, width_class, agree = 0, math.nan, len(good)
     return GapMeasurement(
-        True, "", width, width_class, modules,
-        float(np.median([r.near_range for r in good])), float(np.median([r.far_range for r in good])),
-        spread, agree / len(results), module, results,
+        True,
+        "",
+        width,
+        width_class,
+        modules,
+        float(np.median([r.near_range for r in good])),
+        float(np.median([r.far_range for r in good])),
+        spread,
+        agree / len(results),
+        module,
+        results,
     )
 
 
@@ -489,8 +525,10 @@ def draw_gap(left: np.ndarray, measurement: GapMeasurement | GapFrame) -> np.nda
         x1, y1, x2, y2 = (v * scale for v in frame.line)
         cv2.line(img, (x1, y1), (x2, y2), (0, 255, 255) if frame.found else (0, 0, 255), 2, cv2.LINE_AA)
     if isinstance(frame, GapFrame) and frame.found and frame.near_point and frame.far_point:
-        for (x, y), colour, label in ((frame.near_point, (0, 200, 0), f"near edge {frame.near_range:.3f} m"),
-                                      (frame.far_point, (255, 128, 0), f"far side {frame.far_range:.3f} m")):
+        for (x, y), colour, label in (
+            (frame.near_point, (0, 200, 0), f"near edge {frame.near_range:.3f} m"),
+            (frame.far_point, (255, 128, 0), f"far side {frame.far_range:.3f} m"),
+        ):
             p = (int(round(x * scale)), int(round(y * scale)))
             cv2.circle(img, p, 7, (0, 0, 0), -1, cv2.LINE_AA)
             cv2.circle(img, p, 5, colour, -1, cv2.LINE_AA)

@@ -39,8 +39,15 @@ from ..kernels.validate import integer, positive_finite, positive_int, real, sam
 from ..matching.registry import MatcherLike, resolve_matcher
 from ..rig import StereoRig
 
-__all__ = ["ObjectMeasurement", "ObjectMeasurements", "Blob", "detect_blobs", "measure_objects", "draw_objects",
-           "save_objects_picture"]
+__all__ = [
+    "ObjectMeasurement",
+    "ObjectMeasurements",
+    "Blob",
+    "detect_blobs",
+    "measure_objects",
+    "draw_objects",
+    "save_objects_picture",
+]
 
 _THRESHOLDS = ("otsu", "triangle")
 
@@ -96,7 +103,9 @@ class ObjectMeasurements(list[ObjectMeasurement]):
     measure: ``unmatched_left`` / ``unmatched_right`` are the blobs without a partner in the
     other image, ``reason`` explains an empty list."""
 
-    def __init__(self, items: list[ObjectMeasurement], unmatched_left: list[Blob], unmatched_right: list[Blob], reason: str) -> None:
+    def __init__(
+        self, items: list[ObjectMeasurement], unmatched_left: list[Blob], unmatched_right: list[Blob], reason: str
+    ) -> None:
         super().__init__(items)
         self.unmatched_left = tuple(unmatched_left)
         self.unmatched_right = tuple(unmatched_right)
@@ -106,9 +115,15 @@ class ObjectMeasurements(list[ObjectMeasurement]):
 def _gray(image: Any, name: str) -> np.ndarray:
     return np.ascontiguousarray(gray_u8(image, name))
 
+
 def detect_blobs(
-    image: np.ndarray, *, scale: float = 1.0, median: int = 5, threshold: str | int = "otsu",
-    morphology: int = 3, min_area: int = 30,
+    image: np.ndarray,
+    *,
+    scale: float = 1.0,
+    median: int = 5,
+    threshold: str | int = "otsu",
+    morphology: int = 3,
+    min_area: int = 30,
 ) -> list[Blob]:
     """Bright blobs of one image by the paper's steps (gray, resize, median, threshold,
     opening + closing, connected components), in the pixels of ``image``.
@@ -148,8 +163,11 @@ def detect_blobs(
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, element)
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, element)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    background = float(np.median(gray[cv2.resize(mask, gray.shape[::-1], interpolation=cv2.INTER_NEAREST) == 0])) \
-        if (mask == 0).any() else 0.0
+    background = (
+        float(np.median(gray[cv2.resize(mask, gray.shape[::-1], interpolation=cv2.INTER_NEAREST) == 0]))
+        if (mask == 0).any()
+        else 0.0
+    )
     blobs = []
     for i in range(1, count):
         x, y, w, h, a = (int(v) for v in stats[i])
@@ -160,13 +178,22 @@ def detect_blobs(
         x1 = min(gray.shape[1], int(math.ceil((x + w) / s)) + 2)
         y1 = min(gray.shape[0], int(math.ceil((y + h) / s)) + 2)
         patch = gray[y0:y1, x0:x1].astype(np.float64)
-        inside = cv2.resize((labels[y:y + h, x:x + w] == i).astype(np.uint8), None, fx=1 / s, fy=1 / s,
-                            interpolation=cv2.INTER_NEAREST) if s != 1.0 else (labels[y:y + h, x:x + w] == i)
+        inside = (
+            cv2.resize(
+                (labels[y : y + h, x : x + w] == i).astype(np.uint8),
+                None,
+                fx=1 / s,
+                fy=1 / s,
+                interpolation=cv2.INTER_NEAREST,
+            )
+            if s != 1.0
+            else (labels[y : y + h, x : x + w] == i)
+        )
         # The component's mask sits at its own corner inside the patch (whose margin is clipped
         # at the image border); it may overhang the patch by a rounding pixel.
         oy, ox = int(round(y / s)) - y0, int(round(x / s)) - x0
         sub = inside[: max(0, patch.shape[0] - oy), : max(0, patch.shape[1] - ox)].astype(bool)
-        region = patch[oy:oy + sub.shape[0], ox:ox + sub.shape[1]]
+        region = patch[oy : oy + sub.shape[0], ox : ox + sub.shape[1]]
         top = float(np.median(region[sub])) if sub.any() else float(patch.max())
         if top - background < 10:
             continue
@@ -175,8 +202,9 @@ def detect_blobs(
         yy, xx = np.mgrid[y0:y1, x0:x1]
         cx, cy = float((frac * xx).sum() / total), float((frac * yy).sum() / total)
         box = (int(round(x / s)), int(round(y / s)), int(round(w / s)), int(round(h / s)))
-        blobs.append(Blob((cx, cy), box, int(round(a / (s * s))),
-                          float(frac.sum(axis=1).max()), float(frac.sum(axis=0).max())))
+        blobs.append(
+            Blob((cx, cy), box, int(round(a / (s * s))), float(frac.sum(axis=1).max()), float(frac.sum(axis=0).max()))
+        )
     return blobs
 
 
@@ -262,8 +290,10 @@ def measure_objects(
     zmin = positive_finite(min_distance, "min_distance")
     if not isinstance(dense, bool):
         raise TypeError(f"dense must be a bool, got {type(dense).__name__}")
-    bl, br = (detect_blobs(g, scale=scale, median=median, threshold=threshold, morphology=morphology,
-                           min_area=min_area) for g in (gl, gr))
+    bl, br = (
+        detect_blobs(g, scale=scale, median=median, threshold=threshold, morphology=morphology, min_area=min_area)
+        for g in (gl, gr)
+    )
     fb = rig.focal_px * rig.baseline
     pairs = _match(bl, br, tol, fb / zmin)
     disparity = None
@@ -282,19 +312,31 @@ def measure_objects(
         dense_d, spread = math.nan, math.nan
         if disparity is not None:
             x, y, w, h = a.bbox
-            inner = disparity[y:y + h, x:x + w]
+            inner = disparity[y : y + h, x : x + w]
             vals = inner[np.isfinite(inner)]
             if vals.size >= 10:
                 dense_d = float(np.median(vals))
                 spread = 1.4826 * float(np.median(np.abs(vals - dense_d))) / math.sqrt(vals.size)
         # Centroid precision: about a tenth of a pixel per image; the dense spread when larger.
-        sigma_d = max(0.1 * math.sqrt(2.0), spread if math.isfinite(spread) else 0.0, abs(dense_d - d) if math.isfinite(dense_d) else 0.0)
-        out.append(ObjectMeasurement(
-            distance=z, width=a.width_px * z / rig.focal_px, height=a.height_px * z / rig.focal_px,
-            bbox=a.bbox, sigma=z * z / fb * sigma_d, disparity=d, dense_disparity=dense_d,
-            dense_distance=fb / dense_d if math.isfinite(dense_d) and dense_d > 0 else math.nan,
-            centroid_left=a.centroid, centroid_right=b.centroid,
-        ))
+        sigma_d = max(
+            0.1 * math.sqrt(2.0),
+            spread if math.isfinite(spread) else 0.0,
+            abs(dense_d - d) if math.isfinite(dense_d) else 0.0,
+        )
+        out.append(
+            ObjectMeasurement(
+                distance=z,
+                width=a.width_px * z / rig.focal_px,
+                height=a.height_px * z / rig.focal_px,
+                bbox=a.bbox,
+                sigma=z * z / fb * sigma_d,
+                disparity=d,
+                dense_disparity=dense_d,
+                dense_distance=fb / dense_d if math.isfinite(dense_d) and dense_d > 0 else math.nan,
+                centroid_left=a.centroid,
+                centroid_right=b.centroid,
+            )
+        )
     out.sort(key=lambda o: o.distance)
     matched_l, matched_r = {i for i, _ in pairs}, {j for _, j in pairs}
     un_l = [b for k, b in enumerate(bl) if k not in matched_l]

@@ -21,18 +21,19 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import cv2
 import numpy as np
 
 from .._io import write_bytes_atomic, write_image
-from ..kernels.validate import image_u8, positive_finite, positive_int, real, same_shape
 from ..kernels.depth import reproject_image_to_3d
-from ..matching.registry import MatcherLike, resolve_matcher
+from ..kernels.validate import image_u8, positive_finite, positive_int, real, same_shape
 from ..maps.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+from ..matching.registry import MatcherLike, resolve_matcher
 from ..rig import StereoRig
 from ..visualize import draw_text_box
 
@@ -294,7 +295,9 @@ class TerrainMapper:
         k = len(checked)
         cv2.putText(img, "distance from the turret axis", (26, 19 + 16 * k), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
         cv2.circle(img, (14, 14 + 16 * (k + 1)), 5, (255, 0, 0), -1, cv2.LINE_AA)
-        cv2.putText(img, "robot; rings at the bin limits", (26, 19 + 16 * (k + 1)), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+        cv2.putText(
+            img, "robot; rings at the bin limits", (26, 19 + 16 * (k + 1)), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA
+        )
         title = "terrain, top view (x forward = up, y left = left)"
         (tw, _), _ = cv2.getTextSize(title, font, 0.45, 1)
         cv2.putText(img, title, (max(4, size - tw - 8), size - 30), font, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
@@ -347,9 +350,15 @@ class TerrainMapper:
                 org = (x0 * scale + 6, (y0 + y1) * scale // 2 - 10)
                 draw_text_box(img, [text], org, scale=0.5, background=colour)  # type: ignore[arg-type]
         bins = ", ".join(f"< {b.below * 100:.0f}" for b in PAPER_BINS if math.isfinite(b.below))
-        draw_text_box(img, [f"nearest distance per cell, cm (10th percentile), turret yaw {math.degrees(frame.yaw):.0f} deg",
-                            f"box colour: distance bin ({bins} cm and beyond, as on the top view)"],
-                      (4, img.shape[0] - 44), scale=0.45)
+        draw_text_box(
+            img,
+            [
+                f"nearest distance per cell, cm (10th percentile), turret yaw {math.degrees(frame.yaw):.0f} deg",
+                f"box colour: distance bin ({bins} cm and beyond, as on the top view)",
+            ],
+            (4, img.shape[0] - 44),
+            scale=0.45,
+        )
         return img
 
     def save_ply(self, path: str | Path) -> Path:
@@ -376,10 +385,13 @@ class TerrainMapper:
         out = Path(folder)
         files = {"top_down": write_image(out / "terrain_top_down.png", self.top_down())}
         for k, f in enumerate(self.frames):
-            files[f"overlay_{k}"] = write_image(out / f"overlay_{k:02d}_yaw{math.degrees(f.yaw):05.1f}.png", self.overlay(k))
+            files[f"overlay_{k}"] = write_image(
+                out / f"overlay_{k:02d}_yaw{math.degrees(f.yaw):05.1f}.png", self.overlay(k)
+            )
         grid = self.occupancy_grid()
-        files["occupancy"] = write_image(out / "terrain_occupancy.png",
-                                         occupancy_picture(grid, title="terrain occupancy", pose=(0.0, 0.0, 0.0)))
+        files["occupancy"] = write_image(
+            out / "terrain_occupancy.png", occupancy_picture(grid, title="terrain occupancy", pose=(0.0, 0.0, 0.0))
+        )
         files["occupancy_map"] = grid.save(out / "terrain_occupancy.yaml")
         return files
 
@@ -402,7 +414,7 @@ def _check_bins(bins: Sequence[DistanceBin]) -> tuple[DistanceBin, ...]:
         if not isinstance(b, DistanceBin):
             raise TypeError(f"bins must hold DistanceBin values, got {type(b).__name__}")
     limits = [b.below for b in out]
-    if any(not b > a for a, b in zip(limits, limits[1:])) or limits[0] <= 0:
+    if any(not b > a for a, b in zip(limits, limits[1:], strict=False)) or limits[0] <= 0:
         raise ValueError(f"bins must have increasing positive limits, got {limits}")
     if math.isfinite(limits[-1]):
         raise ValueError(f"bins: the last bin must be unbounded (below = inf), got {limits[-1]}")
@@ -427,7 +439,10 @@ def read_ply(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     if "format binary_little_endian 1.0" not in header:
         raise ValueError(f"{path}: only binary little-endian PLY is read")
     count = next(int(line.split()[2]) for line in header if line.startswith("element vertex"))
-    rec = np.frombuffer(data, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("r", "u1"), ("g", "u1"), ("b", "u1")],
-                        count=count, offset=end + len(b"end_header\n"))
+    rec = np.frombuffer(
+        data,
+        dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("r", "u1"), ("g", "u1"), ("b", "u1")],
+        count=count,
+        offset=end + len(b"end_header\n"),
+    )
     return np.stack([rec["x"], rec["y"], rec["z"]], axis=1), np.stack([rec["r"], rec["g"], rec["b"]], axis=1)
-

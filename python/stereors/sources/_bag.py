@@ -7,8 +7,9 @@ from __future__ import annotations
 import bisect
 import os
 import posixpath
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from ..errors import StereoError
 from ..rig import StereoRig
@@ -22,7 +23,9 @@ _INFO_TYPE = "sensor_msgs/msg/CameraInfo"
 _MAX_LISTED = 5
 
 
-def pair_stamps(left: list[int], right: list[int], tolerance_ns: int) -> tuple[list[tuple[int, int]], list[int], list[int]]:
+def pair_stamps(
+    left: list[int], right: list[int], tolerance_ns: int
+) -> tuple[list[tuple[int, int]], list[int], list[int]]:
     """Pair two increasing lists of stamps (nanoseconds): walk both in order, pair the heads
     when they are within ``tolerance_ns``, otherwise drop the earlier head (it has no partner:
     its partner was dropped, or the streams are offset by more than the tolerance).
@@ -69,7 +72,7 @@ def _open(path: Path) -> Any:
     try:
         reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
         reader.open()
-    except Exception as exc:  # rosbags raises its own error types for every kind of bad file
+    except Exception as exc:  # noqa: BLE001 - rosbags raises its own error types for every kind of bad file
         raise StereoError(f"cannot read bag {path}: {exc}") from None
     return reader
 
@@ -86,8 +89,16 @@ def _topics_listing(reader: Any) -> str:
 class BagSource(StereoSource):
     """See :func:`bag`."""
 
-    def __init__(self, path: str | os.PathLike[str], left_topic: str, right_topic: str, *, tolerance: float = 0.005,
-                 left_info: str | None = None, right_info: str | None = None) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        left_topic: str,
+        right_topic: str,
+        *,
+        tolerance: float = 0.005,
+        left_info: str | None = None,
+        right_info: str | None = None,
+    ) -> None:
         super().__init__()
         if not isinstance(left_topic, str) or not isinstance(right_topic, str):
             raise TypeError("left_topic and right_topic must be str topic names")
@@ -100,9 +111,13 @@ class BagSource(StereoSource):
             for side, topic in (("left", left_topic), ("right", right_topic)):
                 info = reader.topics.get(topic)
                 if info is None:
-                    raise StereoError(f"bag {self.path} has no {side} topic {topic!r}; its topics: {_topics_listing(reader)}")
+                    raise StereoError(
+                        f"bag {self.path} has no {side} topic {topic!r}; its topics: {_topics_listing(reader)}"
+                    )
                 if info.msgtype not in _IMAGE_TYPES:
-                    raise StereoError(f"{side} topic {topic!r} carries {info.msgtype}, not sensor_msgs/Image or CompressedImage")
+                    raise StereoError(
+                        f"{side} topic {topic!r} carries {info.msgtype}, not sensor_msgs/Image or CompressedImage"
+                    )
             stamps: dict[str, list[int]] = {left_topic: [], right_topic: []}
             logged: dict[str, list[int]] = {left_topic: [], right_topic: []}
             conns = [c for c in reader.connections if c.topic in stamps]
@@ -113,7 +128,7 @@ class BagSource(StereoSource):
         finally:
             reader.close()
         for topic, s in stamps.items():
-            if any(b < a for a, b in zip(s, s[1:])):
+            if any(b < a for a, b in zip(s, s[1:], strict=False)):
                 raise StereoError(f"topic {topic!r}: header stamps go backwards; cannot pair by stamp")
         pairs, lost_l, lost_r = pair_stamps(stamps[left_topic], stamps[right_topic], int(round(self.tolerance * 1e9)))
         self.pairs = pairs
@@ -124,19 +139,30 @@ class BagSource(StereoSource):
             if lost:
                 shown = ", ".join(f"{stamps[topic][k] / 1e9:.6f}" for k in lost[:_MAX_LISTED])
                 more = f" and {len(lost) - _MAX_LISTED} more" if len(lost) > _MAX_LISTED else ""
-                self.notes.append(f"{len(lost)} image(s) on {topic} had no partner within {self.tolerance * 1e3:g} ms "
-                                  f"and were skipped (stamps {shown}{more} s)")
+                self.notes.append(
+                    f"{len(lost)} image(s) on {topic} had no partner within {self.tolerance * 1e3:g} ms "
+                    f"and were skipped (stamps {shown}{more} s)"
+                )
         if why:
             self.notes.append(why)
         if not pairs:
-            raise StereoError(f"bag {self.path}: no pair of {left_topic} and {right_topic} within {self.tolerance * 1e3:g} ms")
+            raise StereoError(
+                f"bag {self.path}: no pair of {left_topic} and {right_topic} within {self.tolerance * 1e3:g} ms"
+            )
 
     def _read_rig(self, reader: Any, left_info: str | None, right_info: str | None) -> tuple[StereoRig | None, str]:
-        names = [left_info or posixpath.join(posixpath.dirname(t), "camera_info") for t in (self.left_topic, self.right_topic)]
+        names = [
+            left_info or posixpath.join(posixpath.dirname(t), "camera_info")
+            for t in (self.left_topic, self.right_topic)
+        ]
         names[1] = right_info or names[1]
-        if names[0] == names[1] or any(reader.topics.get(n) is None or reader.topics[n].msgtype != _INFO_TYPE for n in names):
+        if names[0] == names[1] or any(
+            reader.topics.get(n) is None or reader.topics[n].msgtype != _INFO_TYPE for n in names
+        ):
             if left_info or right_info:
-                raise StereoError(f"bag {self.path} has no CameraInfo topics {names}; its topics: {_topics_listing(reader)}")
+                raise StereoError(
+                    f"bag {self.path} has no CameraInfo topics {names}; its topics: {_topics_listing(reader)}"
+                )
             return None, ""
         first: dict[str, Any] = {}
         conns = [c for c in reader.connections if c.topic in names]
@@ -161,8 +187,14 @@ class BagSource(StereoSource):
         return len(self.pairs)
 
     def describe(self) -> dict[str, Any]:
-        return {"kind": "bag", "path": str(self.path), "left_topic": self.left_topic, "right_topic": self.right_topic,
-                "tolerance": self.tolerance, "frames": len(self)}
+        return {
+            "kind": "bag",
+            "path": str(self.path),
+            "left_topic": self.left_topic,
+            "right_topic": self.right_topic,
+            "tolerance": self.tolerance,
+            "frames": len(self),
+        }
 
     def _read(self, start: int, stop: int | None, wanted: Any) -> Iterator[tuple[int, Frame | None]]:
         end = len(self.pairs) if stop is None else min(stop, len(self.pairs))
@@ -203,8 +235,15 @@ class BagSource(StereoSource):
             reader.close()
 
 
-def bag(path: str | os.PathLike[str], left_topic: str, right_topic: str, *, tolerance: float = 0.005,
-        left_info: str | None = None, right_info: str | None = None) -> BagSource:
+def bag(
+    path: str | os.PathLike[str],
+    left_topic: str,
+    right_topic: str,
+    *,
+    tolerance: float = 0.005,
+    left_info: str | None = None,
+    right_info: str | None = None,
+) -> BagSource:
     """Stereo pairs from a ROS 1 bag (``.bag``) or a ROS 2 bag (its folder, or the ``.mcap`` /
     ``.db3`` file in it), read with ``rosbags`` (no ROS install needed).
 

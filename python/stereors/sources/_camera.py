@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import time
-from typing import Any, Iterator
+from collections.abc import Iterator
+from typing import Any
 
 import cv2
 
@@ -17,14 +18,23 @@ __all__ = ["CameraSource", "camera"]
 class CameraSource(StereoSource):
     """See :func:`camera`."""
 
-    def __init__(self, left: Any, right: Any = None, *, side_by_side: bool = False, layout: str = "side-by-side",
-                 max_frames: int | None = None) -> None:
+    def __init__(
+        self,
+        left: Any,
+        right: Any = None,
+        *,
+        side_by_side: bool = False,
+        layout: str = "side-by-side",
+        max_frames: int | None = None,
+    ) -> None:
         super().__init__()
         if side_by_side == (right is not None):
             raise ValueError("give camera(left_index, right_index), or camera(index, side_by_side=True)")
         if layout not in LAYOUTS:
             raise ValueError(f"layout must be one of {LAYOUTS}, got {layout!r}")
-        if max_frames is not None and (isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 1):
+        if max_frames is not None and (
+            isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 1
+        ):
             raise ValueError(f"max_frames must be None or an int >= 1, got {max_frames!r}")
         self.devices = [left] if right is None else [left, right]
         self.layout, self.max_frames = layout, max_frames
@@ -69,8 +79,14 @@ class CameraSource(StereoSource):
                 c.release()
 
 
-def camera(left_index: Any, right_index: Any = None, *, side_by_side: bool = False, layout: str = "side-by-side",
-           max_frames: int | None = None) -> CameraSource:
+def camera(
+    left_index: Any,
+    right_index: Any = None,
+    *,
+    side_by_side: bool = False,
+    layout: str = "side-by-side",
+    max_frames: int | None = None,
+) -> CameraSource:
     """Live stereo pairs: ``camera(0, 1)`` for two USB cameras, ``camera(0, side_by_side=True)``
     for one that delivers both views in one image (split as :func:`side_by_side` does).
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 import glob
 import os
 import re
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import cv2
 import numpy as np
@@ -60,30 +61,35 @@ def _pair_files(lefts: list[str], rights: list[str], match: str) -> list[tuple[s
     ln, rn = [_number(f) for f in lefts], [_number(f) for f in rights]
     numbered = None not in ln and None not in rn and len(set(ln)) == len(ln) and len(set(rn)) == len(rn)
     if match == "number" and not numbered:
-        bad = next(f for f, n in zip(lefts + rights, ln + rn) if n is None or (ln + rn).count(n) > 1)
-        raise StereoError(f"match='number' needs one distinct number in every file name; {bad} has none or a repeated one")
+        bad = next(f for f, n in zip(lefts + rights, ln + rn, strict=False) if n is None or (ln + rn).count(n) > 1)
+        raise StereoError(
+            f"match='number' needs one distinct number in every file name; {bad} has none or a repeated one"
+        )
     if match == "number" or (match == "auto" and numbered):
-        by_right = dict(zip(rn, rights))
-        by_left = dict(zip(ln, lefts))
-        for f, n in zip(lefts, ln):
+        by_right = dict(zip(rn, rights, strict=False))
+        by_left = dict(zip(ln, lefts, strict=False))
+        for f, n in zip(lefts, ln, strict=False):
             if n not in by_right:
                 raise StereoError(f"left file {f} has no right file numbered {n}")
-        for f, n in zip(rights, rn):
+        for f, n in zip(rights, rn, strict=False):
             if n not in by_left:
                 raise StereoError(f"right file {f} has no left file numbered {n}")
-        return [(f, by_right[n]) for f, n in zip(lefts, ln)]
+        return [(f, by_right[n]) for f, n in zip(lefts, ln, strict=False)]
     if len(lefts) != len(rights):
         extra = lefts[len(rights)] if len(lefts) > len(rights) else rights[len(lefts)]
         side = "left" if len(lefts) > len(rights) else "right"
-        raise StereoError(f"{len(lefts)} left files but {len(rights)} right files; first unmatched {side} file: {extra}")
-    return list(zip(lefts, rights))
+        raise StereoError(
+            f"{len(lefts)} left files but {len(rights)} right files; first unmatched {side} file: {extra}"
+        )
+    return list(zip(lefts, rights, strict=False))
 
 
 class FolderSource(StereoSource):
     """See :func:`folder`."""
 
-    def __init__(self, left_glob: str, right_glob: str, *, match: str = "auto", fps: float = 10.0,
-                 poses: Any = None) -> None:
+    def __init__(
+        self, left_glob: str, right_glob: str, *, match: str = "auto", fps: float = 10.0, poses: Any = None
+    ) -> None:
         super().__init__()
         self.left_glob, self.right_glob, self.match = os.fspath(left_glob), os.fspath(right_glob), match
         if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not fps > 0:
@@ -127,11 +133,15 @@ def _poses(poses: Any, n: int) -> list[tuple[float, float, float]] | None:
     else:
         arr = np.asarray(poses, dtype=np.float64)
     if arr.ndim != 2 or arr.shape != (n, 3) or not np.all(np.isfinite(arr)):
-        raise StereoError(f"poses must hold one finite x,y,yaw row (metres, radians) per pair ({n}), got shape {arr.shape}")
+        raise StereoError(
+            f"poses must hold one finite x,y,yaw row (metres, radians) per pair ({n}), got shape {arr.shape}"
+        )
     return [(float(x), float(y), float(t)) for x, y, t in arr]
 
 
-def folder(left_glob: str, right_glob: str, *, match: str = "auto", fps: float = 10.0, poses: Any = None) -> FolderSource:
+def folder(
+    left_glob: str, right_glob: str, *, match: str = "auto", fps: float = 10.0, poses: Any = None
+) -> FolderSource:
     """Stereo pairs from image files.
 
     Parameters

@@ -9,8 +9,9 @@ its own slice of frames (:meth:`StereoSource.frames` with ``start`` / ``stop``).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -131,6 +132,8 @@ def _check(frame: Frame, name: str) -> None:
     if frame.left.shape[:2] != frame.right.shape[:2]:
         lh, lw = frame.left.shape[:2]
         rh, rw = frame.right.shape[:2]
-        raise StereoError(f"{name}: frame {frame.index} left is {lw}x{lh} but right is {rw}x{rh}: a pair must have one size")
+        raise StereoError(
+            f"{name}: frame {frame.index} left is {lw}x{lh} but right is {rw}x{rh}: a pair must have one size"
+        )
     if not math.isfinite(frame.timestamp):
         raise StereoError(f"{name}: frame {frame.index} has a non-finite timestamp {frame.timestamp}")

@@ -34,9 +34,16 @@ def _folder_of_pairs(p: Path, **options: Any) -> StereoSource:
     raise StereoError(f"folder {p} holds neither left/ and right/ subfolders nor *left* and *right* images")
 
 
-def open_source(spec: str | os.PathLike[str], *, topics: tuple[str, str] | None = None, layout: str = "side-by-side",
-                tolerance: float = 0.005, fps: float = 10.0, max_frames: int | None = None,
-                poses: Any = None) -> StereoSource:
+def open_source(
+    spec: str | os.PathLike[str],
+    *,
+    topics: tuple[str, str] | None = None,
+    layout: str = "side-by-side",
+    tolerance: float = 0.005,
+    fps: float = 10.0,
+    max_frames: int | None = None,
+    poses: Any = None,
+) -> StereoSource:
     """The source a SOURCE argument names.
 
     * a ROS 1 bag (``.bag``), a ROS 2 bag folder or its ``.mcap`` / ``.db3`` file: ``topics``
@@ -55,12 +62,12 @@ def open_source(spec: str | os.PathLike[str], *, topics: tuple[str, str] | None 
         raise StereoError("--poses is for image folders; videos and bags carry no poses here")
     s = os.fspath(spec)
     if s.startswith("camera:"):
-        devs = [int(d) if d.strip().isdigit() else d for d in s[len("camera:"):].split(",")]
+        devs = [int(d) if d.strip().isdigit() else d for d in s[len("camera:") :].split(",")]
         if len(devs) == 2:
             return camera(devs[0], devs[1], max_frames=max_frames)
         return camera(devs[0], side_by_side=True, layout=layout, max_frames=max_frames)
     if s.startswith("synthetic:"):
-        n = s[len("synthetic:"):]
+        n = s[len("synthetic:") :]
         if not n.isdigit() or int(n) < 1:
             raise StereoError(f"synthetic:N needs a frame count N >= 1, got {s!r}")
         return synthetic(int(n), fps=fps)
@@ -81,4 +88,6 @@ def open_source(spec: str | os.PathLike[str], *, topics: tuple[str, str] | None 
         return _folder_of_pairs(p, fps=fps, poses=poses)
     if not p.exists():
         raise StereoError(f"source {s} does not exist")
-    raise StereoError(f"source {s} is not a folder, video ({', '.join(VIDEO_SUFFIXES)}) or bag ({', '.join(_BAG_SUFFIXES)})")
+    raise StereoError(
+        f"source {s} is not a folder, video ({', '.join(VIDEO_SUFFIXES)}) or bag ({', '.join(_BAG_SUFFIXES)})"
+    )

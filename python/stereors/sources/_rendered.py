@@ -4,7 +4,8 @@ moving along a path of poses (demos and tests; exact ground truth on every frame
 from __future__ import annotations
 
 import math
-from typing import Any, Iterator, Sequence
+from collections.abc import Iterator, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -24,9 +25,19 @@ def _default_path(n: int) -> list[tuple[float, float, float]]:
 class SyntheticSource(StereoSource):
     """See :func:`synthetic`."""
 
-    def __init__(self, path: Sequence[Sequence[float]] | int = 8, *, width: int = 160, height: int = 120,
-                 seed: int = 0, fps: float = 10.0, supersample: int = 1, noise: float = 0.0,
-                 camera_height: float = 0.3, pitch: float = math.radians(3.0)) -> None:
+    def __init__(
+        self,
+        path: Sequence[Sequence[float]] | int = 8,
+        *,
+        width: int = 160,
+        height: int = 120,
+        seed: int = 0,
+        fps: float = 10.0,
+        supersample: int = 1,
+        noise: float = 0.0,
+        camera_height: float = 0.3,
+        pitch: float = math.radians(3.0),
+    ) -> None:
         super().__init__()
         if isinstance(path, bool):
             raise TypeError("path must be a frame count or a sequence of (x, y, yaw) poses")
@@ -42,7 +53,12 @@ class SyntheticSource(StereoSource):
         if not fps > 0:
             raise ValueError(f"fps must be > 0, got {fps}")
         self.poses, self.width, self.height, self.seed, self.fps = poses, int(width), int(height), int(seed), float(fps)
-        self.supersample, self.noise, self.camera_height, self.pitch = int(supersample), float(noise), camera_height, pitch
+        self.supersample, self.noise, self.camera_height, self.pitch = (
+            int(supersample),
+            float(noise),
+            camera_height,
+            pitch,
+        )
         from ..synthetic import seed000_rig
 
         self._rig = seed000_rig(self.width, self.height)
@@ -79,8 +95,16 @@ class SyntheticSource(StereoSource):
             yield i, Frame(i, i / self.fps, r.left, r.right, (x, y, yaw))
 
 
-def synthetic(path: Sequence[Sequence[float]] | int = 8, *, width: int = 160, height: int = 120, seed: int = 0,
-              fps: float = 10.0, supersample: int = 1, noise: float = 0.0) -> SyntheticSource:
+def synthetic(
+    path: Sequence[Sequence[float]] | int = 8,
+    *,
+    width: int = 160,
+    height: int = 120,
+    seed: int = 0,
+    fps: float = 10.0,
+    supersample: int = 1,
+    noise: float = 0.0,
+) -> SyntheticSource:
     """Rendered stereo frames of :func:`stereors.synthetic.room_with_obstacles`' room, seen by
     a robot (camera 30 cm above the floor, tilted down 3 degrees) at each pose of ``path``.
 

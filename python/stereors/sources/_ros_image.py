@@ -74,7 +74,9 @@ def rig_from_camera_info(left: Any, right: Any) -> tuple[StereoRig | None, str]:
     f = pl[0, 0]
     if not (f > 0 and np.all(np.isfinite(pl)) and np.all(np.isfinite(pr))):
         return None, "the CameraInfo P matrices are unset (the images are not rectified)"
-    same = np.allclose([pl[0, 0], pl[1, 1], pl[0, 2], pl[1, 2]], [pr[0, 0], pr[1, 1], pr[0, 2], pr[1, 2]], rtol=1e-6, atol=1e-6)
+    same = np.allclose(
+        [pl[0, 0], pl[1, 1], pl[0, 2], pl[1, 2]], [pr[0, 0], pr[1, 1], pr[0, 2], pr[1, 2]], rtol=1e-6, atol=1e-6
+    )
     if not same or not np.isclose(pl[0, 0], pl[1, 1], rtol=1e-6):
         return None, "the CameraInfo P matrices differ in focal length or principal point (not one rectified rig)"
     baseline = -pr[0, 3] / pr[0, 0]
@@ -82,6 +84,12 @@ def rig_from_camera_info(left: Any, right: Any) -> tuple[StereoRig | None, str]:
         return None, f"the right CameraInfo's P[0, 3] = {pr[0, 3]} gives no positive baseline (is it the right camera?)"
     if int(left.width) != int(right.width) or int(left.height) != int(right.height) or int(left.width) <= 0:
         return None, "the two CameraInfo messages give different image sizes"
-    rig = StereoRig(focal_px=float(f), baseline=float(baseline), cx=float(pl[0, 2]), cy=float(pl[1, 2]),
-                    width=int(left.width), height=int(left.height))
+    rig = StereoRig(
+        focal_px=float(f),
+        baseline=float(baseline),
+        cx=float(pl[0, 2]),
+        cy=float(pl[1, 2]),
+        width=int(left.width),
+        height=int(left.height),
+    )
     return rig, "from CameraInfo"

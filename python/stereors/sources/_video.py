@@ -5,8 +5,9 @@ cameras record."""
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import cv2
 import numpy as np
@@ -70,8 +71,10 @@ class VideoSource(StereoSource):
         self.left_path, self.right_path = os.fspath(left_path), os.fspath(right_path)
         counts = [frame_count(p) for p in (self.left_path, self.right_path)]
         if counts[0] != counts[1]:
-            self.notes.append(f"left video has {counts[0]} frames, right video {counts[1]}: the last "
-                              f"{abs(counts[0] - counts[1])} of the longer one are not used")
+            self.notes.append(
+                f"left video has {counts[0]} frames, right video {counts[1]}: the last "
+                f"{abs(counts[0] - counts[1])} of the longer one are not used"
+            )
         self._count = min(counts)
         if self._count == 0:
             raise StereoError(f"videos {self.left_path} and {self.right_path}: no frames")

@@ -13,7 +13,6 @@ undistorted field of view, then resampling it at each distorted pixel's ideal po
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import cv2
@@ -82,7 +81,9 @@ class ChessboardViews:
 def _true_cameras(w: int, h: int) -> tuple[np.ndarray, ...]:
     f = SEED000_FOCAL_PX * w / 320.0
     k1 = np.array([[f, 0.0, (w - 1) / 2 + 0.012 * w], [0.0, f * 1.002, (h - 1) / 2 - 0.01 * h], [0.0, 0.0, 1.0]])
-    k2 = np.array([[f * 1.004, 0.0, (w - 1) / 2 - 0.008 * w], [0.0, f * 1.006, (h - 1) / 2 + 0.006 * h], [0.0, 0.0, 1.0]])
+    k2 = np.array(
+        [[f * 1.004, 0.0, (w - 1) / 2 - 0.008 * w], [0.0, f * 1.006, (h - 1) / 2 + 0.006 * h], [0.0, 0.0, 1.0]]
+    )
     d1 = np.array([-0.12, 0.06, 0.0008, -0.0006, 0.0])
     d2 = np.array([-0.10, 0.04, -0.0005, 0.0007, 0.0])
     rot, _ = cv2.Rodrigues(np.array([0.004, -0.012, 0.003]))
@@ -94,16 +95,35 @@ def _board(centre: np.ndarray, rot: np.ndarray, square: float) -> tuple[Scene, n
     """The board scene, its inner corners (54, 3) and its outline corners (4, 3), metres."""
     cols, rows = PATTERN_SIZE[0] + 1, PATTERN_SIZE[1] + 1
     normal, up = rot @ np.array([0.0, 0.0, -1.0]), rot @ np.array([0.0, -1.0, 0.0])
-    checks = Rectangle(tuple(centre), tuple(normal), cols * square, rows * square, tuple(up),
-                       Material((0.92, 0.92, 0.92), CheckerTexture(square, 0.92)))
+    checks = Rectangle(
+        tuple(centre),
+        tuple(normal),
+        cols * square,
+        rows * square,
+        tuple(up),
+        Material((0.92, 0.92, 0.92), CheckerTexture(square, 0.92)),
+    )
     # A white margin one square wide, a millimetre behind the checks.
-    margin = Rectangle(tuple(centre - 0.001 * normal), tuple(normal), (cols + 2) * square, (rows + 2) * square,
-                       tuple(up), Material((0.92, 0.92, 0.92), None))
+    margin = Rectangle(
+        tuple(centre - 0.001 * normal),
+        tuple(normal),
+        (cols + 2) * square,
+        (rows + 2) * square,
+        tuple(up),
+        Material((0.92, 0.92, 0.92), None),
+    )
     f = checks.frame
     corner0 = centre - f[0] * cols * square / 2 - f[1] * rows * square / 2
-    pts = np.array([corner0 + f[0] * (i + 1) * square + f[1] * (j + 1) * square
-                    for j in range(PATTERN_SIZE[1]) for i in range(PATTERN_SIZE[0])])
-    scene = Scene((SceneObject("board", (checks, margin), "board"),), light=(0.1, -0.3, -1.0), ambient=0.75, background=0.3)
+    pts = np.array(
+        [
+            corner0 + f[0] * (i + 1) * square + f[1] * (j + 1) * square
+            for j in range(PATTERN_SIZE[1])
+            for i in range(PATTERN_SIZE[0])
+        ]
+    )
+    scene = Scene(
+        (SceneObject("board", (checks, margin), "board"),), light=(0.1, -0.3, -1.0), ambient=0.75, background=0.3
+    )
     return scene, pts, margin.corners
 
 
@@ -113,8 +133,15 @@ def _project(points: np.ndarray, k: np.ndarray, d: np.ndarray, rot: np.ndarray, 
     return uv.reshape(-1, 2)
 
 
-def _render_distorted(scene: Scene, k: np.ndarray, d: np.ndarray, cam_to_world: np.ndarray, origin: np.ndarray,
-                      size: tuple[int, int], supersample: int) -> np.ndarray:
+def _render_distorted(
+    scene: Scene,
+    k: np.ndarray,
+    d: np.ndarray,
+    cam_to_world: np.ndarray,
+    origin: np.ndarray,
+    size: tuple[int, int],
+    supersample: int,
+) -> np.ndarray:
     w, h = size
     u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
     pix = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
@@ -122,8 +149,18 @@ def _render_distorted(scene: Scene, k: np.ndarray, d: np.ndarray, cam_to_world: 
     lo = np.floor(ideal.reshape(-1, 2).min(axis=0)) - 2
     hi = np.ceil(ideal.reshape(-1, 2).max(axis=0)) + 2
     cw, ch = int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1
-    view = render_view(scene, cam_to_world, origin, fx=k[0, 0], fy=k[1, 1], cx=k[0, 2] - lo[0], cy=k[1, 2] - lo[1],
-                       width=cw, height=ch, supersample=supersample)
+    view = render_view(
+        scene,
+        cam_to_world,
+        origin,
+        fx=k[0, 0],
+        fy=k[1, 1],
+        cx=k[0, 2] - lo[0],
+        cy=k[1, 2] - lo[1],
+        width=cw,
+        height=ch,
+        supersample=supersample,
+    )
     maps = (ideal - lo).astype(np.float32)
     colour = cv2.remap(view.colour, maps[..., 0], maps[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     bgr = np.clip(np.rint(colour * 255.0), 0, 255).astype(np.uint8)
@@ -170,7 +207,12 @@ def chessboard_views(
             for k, d, r_, t_ in ((k1, d1, np.eye(3), np.zeros(3)), (k2, d2, rot, t)):
                 uv = _project(outline, k, d, r_, t_)
                 cam_z = (outline @ r_.T + t_)[:, 2]
-                inside = (uv[:, 0] > _MARGIN_PX) & (uv[:, 0] < w - 1 - _MARGIN_PX) & (uv[:, 1] > _MARGIN_PX) & (uv[:, 1] < h - 1 - _MARGIN_PX)
+                inside = (
+                    (uv[:, 0] > _MARGIN_PX)
+                    & (uv[:, 0] < w - 1 - _MARGIN_PX)
+                    & (uv[:, 1] > _MARGIN_PX)
+                    & (uv[:, 1] < h - 1 - _MARGIN_PX)
+                )
                 ok = ok and bool(np.all(inside) and np.all(cam_z > 0))
             if ok:
                 break
@@ -182,6 +224,18 @@ def chessboard_views(
         rc.append(_project(corners, k2, d2, rot, t))
     obj = np.array([(i * sq, j * sq, 0.0) for j in range(PATTERN_SIZE[1]) for i in range(PATTERN_SIZE[0])], np.float32)
     return ChessboardViews(
-        left=tuple(lefts), right=tuple(rights), K1=k1, D1=d1, K2=k2, D2=d2, R=rot, T=t, image_size=(w, h),
-        pattern_size=PATTERN_SIZE, square=sq, object_points=obj, left_corners=np.array(lc), right_corners=np.array(rc),
+        left=tuple(lefts),
+        right=tuple(rights),
+        K1=k1,
+        D1=d1,
+        K2=k2,
+        D2=d2,
+        R=rot,
+        T=t,
+        image_size=(w, h),
+        pattern_size=PATTERN_SIZE,
+        square=sq,
+        object_points=obj,
+        left_corners=np.array(lc),
+        right_corners=np.array(rc),
     )

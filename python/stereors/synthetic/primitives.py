@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Union
 
 import numpy as np
 
@@ -52,7 +51,9 @@ def _flat_frame(normal: np.ndarray, up: np.ndarray) -> np.ndarray:
     return np.stack([u, v, normal])
 
 
-def _row(kind: float, centre: np.ndarray, frame: np.ndarray, half: tuple[float, float, float], m: Material) -> list[float]:
+def _row(
+    kind: float, centre: np.ndarray, frame: np.ndarray, half: tuple[float, float, float], m: Material
+) -> list[float]:
     return [kind, *centre, *frame.ravel(), *half, *m.packed()]
 
 
@@ -190,8 +191,16 @@ class Box:
         _check_material(self.material)
 
     @classmethod
-    def on_floor(cls, x: float, y: float, size: tuple[float, float, float], *, yaw: float = 0.0,
-                 material: Material | None = None, floor_z: float = 0.0) -> Box:
+    def on_floor(
+        cls,
+        x: float,
+        y: float,
+        size: tuple[float, float, float],
+        *,
+        yaw: float = 0.0,
+        material: Material | None = None,
+        floor_z: float = 0.0,
+    ) -> Box:
         """A box standing on the floor (z = ``floor_z``) with its footprint centred at (x, y)."""
         box = cls((x, y, 0.0), size, yaw, material or Material())  # checks size and yaw
         return cls((x, y, floor_z + box.size[2] / 2), box.size, box.yaw, box.material)
@@ -259,4 +268,4 @@ class Cylinder:
         return bool(math.hypot(d[0], d[1]) < self.radius and abs(d[2]) < self.height / 2)
 
 
-Primitive = Union[Plane, Rectangle, Disc, Box, Cylinder]
+Primitive = Plane | Rectangle | Disc | Box | Cylinder

@@ -83,8 +83,11 @@ def _room_shell(draw: _Draw, bounds: tuple[float, float, float, float]) -> list[
     rng = draw.rng
     hz = _WALL_HEIGHT / 2
     floor_colour = draw.colour(0.3, 0.7)
-    floor = Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0),
-                  draw.material(floor_colour, float(rng.uniform(0.3, 1.0)), float(rng.uniform(0.02, 0.08))))
+    floor = Plane(
+        (0.0, 0.0, 0.0),
+        (0.0, 0.0, 1.0),
+        draw.material(floor_colour, float(rng.uniform(0.3, 1.0)), float(rng.uniform(0.02, 0.08))),
+    )
     walls = (
         ("back wall", ((x1, (y0 + y1) / 2, hz), (-1, 0, 0), y1 - y0 + 0.2)),
         ("front wall", ((x0, (y0 + y1) / 2, hz), (1, 0, 0), y1 - y0 + 0.2)),
@@ -167,8 +170,12 @@ def random_room(
         raise TypeError(f"rig must be a stereors.StereoRig or None, got {type(r).__name__}")
     draw = _Draw(s, 1)
     rng = draw.rng
-    bounds = (-float(rng.uniform(0.5, 1.5)), float(rng.uniform(3.0, 6.0)), -float(rng.uniform(1.2, 2.5)),
-              float(rng.uniform(1.2, 2.5)))
+    bounds = (
+        -float(rng.uniform(0.5, 1.5)),
+        float(rng.uniform(3.0, 6.0)),
+        -float(rng.uniform(1.2, 2.5)),
+        float(rng.uniform(1.2, 2.5)),
+    )
     pose = _camera_pose(draw, (0.2, 0.6), (-2.0, 10.0))
     objs = _room_shell(draw, bounds)
     floor_material = objs[0].parts[0].material
@@ -276,7 +283,12 @@ def random_table(
     half_x = 0.5 * (abs(math.cos(yaw)) * size[0] + abs(math.sin(yaw)) * size[1])
     x = near + half_x
     y = float(rng.uniform(-0.25, 0.25)) * x
-    bounds = (-1.0, x + half_x + float(rng.uniform(0.5, 2.0)), -float(rng.uniform(1.5, 2.5)), float(rng.uniform(1.5, 2.5)))
+    bounds = (
+        -1.0,
+        x + half_x + float(rng.uniform(0.5, 2.0)),
+        -float(rng.uniform(1.5, 2.5)),
+        float(rng.uniform(1.5, 2.5)),
+    )
     objs = _room_shell(draw, bounds) + [_table(draw, x, y, size, top, yaw)]
     scene = Scene(tuple(objs))
     lidar_plane = float(lidar_height)
@@ -297,10 +309,16 @@ def random_table(
 
 def _random_camera(rng: np.random.Generator, w: int, h: int, f: float) -> tuple[np.ndarray, np.ndarray]:
     fx = f * float(rng.uniform(0.99, 1.01))
-    k = np.array([[fx, 0.0, (w - 1) / 2 + float(rng.uniform(-0.02, 0.02)) * w],
-                  [0.0, fx * float(rng.uniform(0.995, 1.005)), (h - 1) / 2 + float(rng.uniform(-0.02, 0.02)) * h],
-                  [0.0, 0.0, 1.0]])
-    d = np.array([rng.uniform(-0.3, 0.0), rng.uniform(-0.05, 0.15), rng.uniform(-1e-3, 1e-3), rng.uniform(-1e-3, 1e-3), 0.0])
+    k = np.array(
+        [
+            [fx, 0.0, (w - 1) / 2 + float(rng.uniform(-0.02, 0.02)) * w],
+            [0.0, fx * float(rng.uniform(0.995, 1.005)), (h - 1) / 2 + float(rng.uniform(-0.02, 0.02)) * h],
+            [0.0, 0.0, 1.0],
+        ]
+    )
+    d = np.array(
+        [rng.uniform(-0.3, 0.0), rng.uniform(-0.05, 0.15), rng.uniform(-1e-3, 1e-3), rng.uniform(-1e-3, 1e-3), 0.0]
+    )
     return k, d
 
 
@@ -357,7 +375,9 @@ def random_board_views(
     t = -rot @ np.array([baseline, rng.uniform(-0.003, 0.003), rng.uniform(-0.003, 0.003)])
     board_width = (PATTERN_SIZE[0] + 3) * sq  # the checks and their white margin
     right_to_world, right_origin = rot.T, -rot.T @ t
-    lefts, rights, lc, rc = [], [], [], []
+    lefts: list[np.ndarray] = []
+    rights: list[np.ndarray] = []
+    lc, rc = [], []
     noise = float(rng.uniform(0.5, 2.0))
     for _ in range(count):
         for _try in range(_MAX_TRIES * 5):
@@ -379,13 +399,28 @@ def random_board_views(
                 break
         else:
             raise ValueError(f"no board pose fits in a {w} x {h} image for seed {s}")
-        for images, k, d, to_world, origin in ((lefts, k1, d1, np.eye(3), np.zeros(3)), (rights, k2, d2, right_to_world, right_origin)):
+        for images, k, d, to_world, origin in (
+            (lefts, k1, d1, np.eye(3), np.zeros(3)),
+            (rights, k2, d2, right_to_world, right_origin),
+        ):
             clean = _render_distorted(scene, k, d, to_world, origin, (w, h), supersample).astype(np.float64)
             images.append(np.clip(np.rint(clean + rng.normal(0.0, noise, clean.shape)), 0, 255).astype(np.uint8))
         lc.append(_project(corners, k1, d1, np.eye(3), np.zeros(3)))
         rc.append(_project(corners, k2, d2, rot, t))
     obj = np.array([(i * sq, j * sq, 0.0) for j in range(PATTERN_SIZE[1]) for i in range(PATTERN_SIZE[0])], np.float32)
     return ChessboardViews(
-        left=tuple(lefts), right=tuple(rights), K1=k1, D1=d1, K2=k2, D2=d2, R=rot, T=t, image_size=(w, h),
-        pattern_size=PATTERN_SIZE, square=sq, object_points=obj, left_corners=np.array(lc), right_corners=np.array(rc),
+        left=tuple(lefts),
+        right=tuple(rights),
+        K1=k1,
+        D1=d1,
+        K2=k2,
+        D2=d2,
+        R=rot,
+        T=t,
+        image_size=(w, h),
+        pattern_size=PATTERN_SIZE,
+        square=sq,
+        object_points=obj,
+        left_corners=np.array(lc),
+        right_corners=np.array(rc),
     )

@@ -9,7 +9,8 @@ the geometry, so the truth is the same for every seed) and renders at ``width`` 
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -56,7 +57,9 @@ class _Textures:
             raise ValueError(f"seed must be >= 0, got {seed}")
         self.scale = scale
 
-    def material(self, colour: tuple[float, float, float], *, scale: float | None = None, contrast: float = 0.8) -> Material:
+    def material(
+        self, colour: tuple[float, float, float], *, scale: float | None = None, contrast: float = 0.8
+    ) -> Material:
         self.next += 1
         return Material(colour, NoiseTexture(scale or self.scale, contrast, self.next))
 
@@ -109,10 +112,34 @@ def _room_objects(tex: _Textures) -> list[SceneObject]:
     hz = _WALL_HEIGHT / 2
     floor = Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), tex.material((0.45, 0.55, 0.62)))
     walls = [
-        ("back wall", Rectangle((x1, 0.0, hz), (-1, 0, 0), y1 - y0 + 0.2, _WALL_HEIGHT, material=tex.material((0.75, 0.72, 0.7)))),
-        ("front wall", Rectangle((x0, 0.0, hz), (1, 0, 0), y1 - y0 + 0.2, _WALL_HEIGHT, material=tex.material((0.7, 0.75, 0.72)))),
-        ("left wall", Rectangle(((x0 + x1) / 2, y1, hz), (0, -1, 0), x1 - x0 + 0.2, _WALL_HEIGHT, material=tex.material((0.72, 0.7, 0.78)))),
-        ("right wall", Rectangle(((x0 + x1) / 2, y0, hz), (0, 1, 0), x1 - x0 + 0.2, _WALL_HEIGHT, material=tex.material((0.68, 0.74, 0.7)))),
+        (
+            "back wall",
+            Rectangle((x1, 0.0, hz), (-1, 0, 0), y1 - y0 + 0.2, _WALL_HEIGHT, material=tex.material((0.75, 0.72, 0.7))),
+        ),
+        (
+            "front wall",
+            Rectangle((x0, 0.0, hz), (1, 0, 0), y1 - y0 + 0.2, _WALL_HEIGHT, material=tex.material((0.7, 0.75, 0.72))),
+        ),
+        (
+            "left wall",
+            Rectangle(
+                ((x0 + x1) / 2, y1, hz),
+                (0, -1, 0),
+                x1 - x0 + 0.2,
+                _WALL_HEIGHT,
+                material=tex.material((0.72, 0.7, 0.78)),
+            ),
+        ),
+        (
+            "right wall",
+            Rectangle(
+                ((x0 + x1) / 2, y0, hz),
+                (0, 1, 0),
+                x1 - x0 + 0.2,
+                _WALL_HEIGHT,
+                material=tex.material((0.68, 0.74, 0.7)),
+            ),
+        ),
     ]
     objs = [SceneObject("floor", (floor,), "floor")] + [SceneObject(n, (w,), "wall") for n, w in walls]
     for name, size, x, y, yaw in _ROOM_OBSTACLES:
@@ -173,9 +200,7 @@ def turret_sweep(
     r = _frame_options(width, height, rig)
     scene = Scene(tuple(_room_objects(_Textures(seed, 0.04))))
     opts = dict(supersample=supersample, noise=noise, right_gain=right_gain, seed=seed)
-    return tuple(
-        _render(scene, _room_camera(r, yaw), opts, {"yaw": yaw, "room_bounds": ROOM_BOUNDS}) for yaw in yaws
-    )
+    return tuple(_render(scene, _room_camera(r, yaw), opts, {"yaw": yaw, "room_bounds": ROOM_BOUNDS}) for yaw in yaws)
 
 
 def _table(tex: _Textures, name: str, x: float, y: float, size: tuple[float, float], top: float) -> SceneObject:
@@ -197,7 +222,9 @@ def _chair(tex: _Textures, name: str, x: float, y: float, yaw: float) -> SceneOb
     parts.append(Box((*at(-0.19, 0), 0.7), (0.04, 0.42, 0.5), yaw, seat))
     for sx in (-1, 1):
         for sy in (-1, 1):
-            parts.append(Cylinder((*at(sx * 0.17, sy * 0.17), 0.0), 0.015, 0.41, tex.material((0.2, 0.2, 0.2), scale=0.02)))
+            parts.append(
+                Cylinder((*at(sx * 0.17, sy * 0.17), 0.0), 0.015, 0.41, tex.material((0.2, 0.2, 0.2), scale=0.02))
+            )
     return SceneObject(name, tuple(parts))
 
 
@@ -274,12 +301,14 @@ def gap(
     far = Box((ne + gw + far_len / 2, 0.0, top / 2), (far_len, side, top), material=tex.material((0.6, 0.55, 0.5)))
     bottom = Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), tex.material((0.3, 0.3, 0.35)))
     back = Plane((ne + gw + far_len, 0.0, 0.0), (-1.0, 0.0, 0.0), tex.material((0.7, 0.7, 0.7), scale=0.12))
-    scene = Scene((
-        SceneObject("near platform", (near,), "platform"),
-        SceneObject("far platform", (far,), "platform"),
-        SceneObject("gap floor", (bottom,), "floor"),
-        SceneObject("back wall", (back,), "wall"),
-    ))
+    scene = Scene(
+        (
+            SceneObject("near platform", (near,), "platform"),
+            SceneObject("far platform", (far,), "platform"),
+            SceneObject("gap floor", (bottom,), "floor"),
+            SceneObject("back wall", (back,), "wall"),
+        )
+    )
     camera = StereoCamera(r, camera_height=top + _SEED001_HEIGHT, pitch=_SEED001_PITCH)
     left = camera.left_origin
     edges = np.array([[ne, left[1], top], [ne + gw, left[1], top]])
@@ -343,9 +372,17 @@ def blobs(
         objs.append(SceneObject(name, (part,), "blob"))
         u, v, depth = camera.project_left(np.array([x, y, z]))
         d = r.focal_px * r.baseline / float(depth[0])
-        listed.append({
-            "name": name, "shape": shape, "size": size, "centre": (x, y, z), "depth": float(depth[0]),
-            "disparity": d, "left_xy": (float(u[0]), float(v[0])), "right_xy": (float(u[0]) - d, float(v[0])),
-        })
+        listed.append(
+            {
+                "name": name,
+                "shape": shape,
+                "size": size,
+                "centre": (x, y, z),
+                "depth": float(depth[0]),
+                "disparity": d,
+                "left_xy": (float(u[0]), float(v[0])),
+                "right_xy": (float(u[0]) - d, float(v[0])),
+            }
+        )
     opts = dict(supersample=supersample, noise=noise, right_gain=right_gain, seed=seed)
     return _render(Scene(tuple(objs), ambient=1.0), camera, opts, {"blobs": listed})

@@ -90,8 +90,19 @@ def render_view(
     scene.check_viewpoint(org, "camera")
     rows, owner = scene.packed()
     colour, depth, prim = _core.render_view(
-        rows, rot.tolist(), org.tolist(), fx, fy, cx, cy, w, h, _supersample(supersample),
-        list(scene.light), scene.ambient, scene.background,
+        rows,
+        rot.tolist(),
+        org.tolist(),
+        fx,
+        fy,
+        cx,
+        cy,
+        w,
+        h,
+        _supersample(supersample),
+        list(scene.light),
+        scene.ambient,
+        scene.background,
     )
     objects = np.where(prim >= 0, owner[np.clip(prim, 0, None)], -1).astype(np.int32)
     return ViewRender(colour=colour, depth=depth, object_ids=objects, primitive_ids=prim)
@@ -192,10 +203,16 @@ def render_stereo(
     scene.check_viewpoint(camera.left_origin, "camera (left optical centre)")
     scene.check_viewpoint(camera.right_origin, "camera (right optical centre)")
     f, cx, cy, w, h = rig.focal_px, rig.cx, rig.cy, rig.width, rig.height
-    left = render_view(scene, rot, camera.left_origin, fx=f, fy=f, cx=cx, cy=cy, width=w, height=h, supersample=supersample)
-    right = render_view(scene, rot, camera.right_origin, fx=f, fy=f, cx=cx, cy=cy, width=w, height=h, supersample=supersample)
+    left = render_view(
+        scene, rot, camera.left_origin, fx=f, fy=f, cx=cx, cy=cy, width=w, height=h, supersample=supersample
+    )
+    right = render_view(
+        scene, rot, camera.right_origin, fx=f, fy=f, cx=cx, cy=cy, width=w, height=h, supersample=supersample
+    )
     if not np.isfinite(left.depth).any():
-        warnings.warn("the left camera sees nothing of the scene: ground truth is all NaN", RuntimeWarning, stacklevel=2)
+        warnings.warn(
+            "the left camera sees nothing of the scene: ground truth is all NaN", RuntimeWarning, stacklevel=2
+        )
     with np.errstate(divide="ignore"):
         disparity = (rig.focal_px * rig.baseline / left.depth).astype(np.float32)
     left_bgr = _to_u8(left.colour, 1.0, noise_sd, rng)

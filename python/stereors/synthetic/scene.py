@@ -8,7 +8,7 @@ radians in the world frame of :mod:`stereors.synthetic.camera` (x forward, y lef
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -69,7 +69,9 @@ class SceneObject:
                 pts.append(p.corners)
             elif isinstance(p, Cylinder):
                 b, r = np.array(p.base), p.radius
-                pts.append(np.array([b + (sx * r, sy * r, z) for sx in (-1, 1) for sy in (-1, 1) for z in (0.0, p.height)]))
+                pts.append(
+                    np.array([b + (sx * r, sy * r, z) for sx in (-1, 1) for sy in (-1, 1) for z in (0.0, p.height)])
+                )
             else:
                 f, c, r = p.frame, np.array(p.centre), p.radius
                 pts.append(np.array([c + su * r * f[0] + sv * r * f[1] for su in (-1, 1) for sv in (-1, 1)]))

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Union
 
 from ..kernels.validate import integer, positive_finite, real
 
@@ -59,7 +58,7 @@ class CheckerTexture:
         object.__setattr__(self, "contrast", _unit_interval(self.contrast, "contrast"))
 
 
-Texture = Union[NoiseTexture, CheckerTexture, None]
+Texture = NoiseTexture | CheckerTexture | None
 
 
 @dataclass(frozen=True)
@@ -77,7 +76,9 @@ class Material:
         colour = tuple(_unit_interval(c, "colour") for c in self.colour)
         object.__setattr__(self, "colour", colour)
         if self.texture is not None and not isinstance(self.texture, (NoiseTexture, CheckerTexture)):
-            raise TypeError(f"texture must be a NoiseTexture, a CheckerTexture or None, got {type(self.texture).__name__}")
+            raise TypeError(
+                f"texture must be a NoiseTexture, a CheckerTexture or None, got {type(self.texture).__name__}"
+            )
         if not isinstance(self.emissive, bool):
             raise TypeError(f"emissive must be a bool, got {type(self.emissive).__name__}")
 
