@@ -276,20 +276,7 @@ def test_results_do_not_depend_on_the_thread_count(test_data):
     assert runs[1][0] == want
 
 
-@pytest.mark.parametrize(
-    "key",
-    [
-        "defaults_nd64_bs21",
-        pytest.param(
-            "md_pos_cap63_bs9",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="known bug: the portable StereoBM row pass differs from cv2 (and from the AVX2 pass) "
-                "with minDisparity > 0 and preFilterCap 63; found when STEREORS_SIMD began to reach StereoBM",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("key", ["defaults_nd64_bs21", "md_pos_cap63_bs9"])
 def test_identical_with_every_simd_level(test_data, key):
     # STEREORS_SIMD caps StereoBM's row passes too (AVX2 and the portable build): each capped
     # run must give cv2's bytes.
@@ -298,7 +285,13 @@ def test_identical_with_every_simd_level(test_data, key):
     left, right = load_pair(test_data, "middlebury_motorcycle")
     import hashlib
 
-    want = [hashlib.sha256(cv2_compute(left, right, p, threads=2).tobytes()).hexdigest() for p in params]
+    # One cv2 thread when minDisparity > 0: cv2's stripe-boundary race (docs/dropins.md §2.12 a).
+    want = [
+        hashlib.sha256(
+            cv2_compute(left, right, p, threads=1 if p.get("minDisparity", 0) > 0 else 2).tobytes()
+        ).hexdigest()
+        for p in params
+    ]
     for level in ("portable", "avx2"):
         env = dict(os.environ, STEREORS_SIMD=level)
         out = subprocess.run(
