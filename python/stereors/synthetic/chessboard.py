@@ -222,6 +222,15 @@ def chessboard_views(
         rights.append(_render_distorted(scene, k2, d2, right_to_world, right_origin, (w, h), supersample))
         lc.append(_project(corners, k1, d1, np.eye(3), np.zeros(3)))
         rc.append(_project(corners, k2, d2, rot, t))
+    return _board_views(lefts, rights, lc, rc, (k1, d1, k2, d2, rot, t), (w, h), sq)
+
+
+def _board_views(
+    lefts: list, rights: list, lc: list, rc: list, rig: tuple, size: tuple[int, int], sq: float
+) -> ChessboardViews:
+    """The views with their truth: the rig (K1, D1, K2, D2, R, T), the board's object points
+    (metres, z = 0) and the projected corners of each view (pixels)."""
+    k1, d1, k2, d2, rot, t = rig
     obj = np.array([(i * sq, j * sq, 0.0) for j in range(PATTERN_SIZE[1]) for i in range(PATTERN_SIZE[0])], np.float32)
     return ChessboardViews(
         left=tuple(lefts),
@@ -232,7 +241,7 @@ def chessboard_views(
         D2=d2,
         R=rot,
         T=t,
-        image_size=(w, h),
+        image_size=size,
         pattern_size=PATTERN_SIZE,
         square=sq,
         object_points=obj,

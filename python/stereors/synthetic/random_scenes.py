@@ -23,7 +23,7 @@ import numpy as np
 from ..kernels.validate import integer
 from ..rig import StereoRig
 from .camera import StereoCamera, seed000_rig
-from .chessboard import PATTERN_SIZE, ChessboardViews, _board, _project, _render_distorted
+from .chessboard import PATTERN_SIZE, ChessboardViews, _board, _board_views, _project, _render_distorted
 from .frame import StereoFrame
 from .lidar import lidar_scan, obstacle_footprint
 from .primitives import Box, Cylinder, Plane, Rectangle
@@ -407,20 +407,4 @@ def random_board_views(
             images.append(np.clip(np.rint(clean + rng.normal(0.0, noise, clean.shape)), 0, 255).astype(np.uint8))
         lc.append(_project(corners, k1, d1, np.eye(3), np.zeros(3)))
         rc.append(_project(corners, k2, d2, rot, t))
-    obj = np.array([(i * sq, j * sq, 0.0) for j in range(PATTERN_SIZE[1]) for i in range(PATTERN_SIZE[0])], np.float32)
-    return ChessboardViews(
-        left=tuple(lefts),
-        right=tuple(rights),
-        K1=k1,
-        D1=d1,
-        K2=k2,
-        D2=d2,
-        R=rot,
-        T=t,
-        image_size=(w, h),
-        pattern_size=PATTERN_SIZE,
-        square=sq,
-        object_points=obj,
-        left_corners=np.array(lc),
-        right_corners=np.array(rc),
-    )
+    return _board_views(lefts, rights, lc, rc, (k1, d1, k2, d2, rot, t), (w, h), sq)
