@@ -37,7 +37,8 @@ from ..kernels.validate import flag, integer, odd_block, positive_finite, positi
 from ..matching.registry import build_matcher, drop_speckles, left_right_check, resolve_matcher, right_disparity
 from ..rig import StereoRig
 from .ged_cells import cell_low_percentile, search_reach
-from .ground import FREE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
+from .ged_filters import epipolar_texture, obstacle_feet, supported_edges
+from .ground import ABOVE_HIGH, FREE, OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
 
 __all__ = ["GEDConfig", "GEDMapper", "GEDMap"]
 
@@ -132,6 +133,9 @@ class GEDConfig:
     bilateral: bool = False
     wls: bool = False
     outline_radius: int = 0
+    edge_texture: float | None = None
+    foot_rows: int = 0
+    support_radius: int = 0
 
     def __post_init__(self) -> None:
         (
@@ -209,6 +213,13 @@ class GEDConfig:
         if isinstance(outline_radius, bool) or not isinstance(outline_radius, int) or outline_radius < 0:
             raise ValueError(f"outline_radius must be an integer >= 0 (pixels), got {outline_radius!r}")
         object.__setattr__(self, "outline_radius", outline_radius)
+        for name in ("foot_rows", "support_radius"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"{name} must be an integer >= 0 (pixels), got {value!r}")
+        if self.edge_texture is not None:
+            t = positive_finite(self.edge_texture, "edge_texture") if self.edge_texture != 0 else 0.0
+            object.__setattr__(self, "edge_texture", t)
 
 
 class GEDMapper:
@@ -294,6 +305,23 @@ class GEDMapper:
         nearer side, but a matching window centred on it sees the background's texture as
         well and, where the obstacle's face is nearly uniform, returns the background's
         disparity (the window "fattens" the background over the outline).
+    edge_texture : float, optional
+        Grey levels per pixel (``None``: off). An edge pixel counts only where the mean
+        horizontal gradient over the matching window (:func:`stereors.maps.ged_filters.epipolar_texture`)
+        reaches this: a stereo matcher shifts along the rows, so a window with no change
+        along them has no disparity of its own.
+    foot_rows : int
+        Rows (0: off). With the floor removed, an edge pixel the floor test calls floor is
+        kept when at least a third of the ``foot_rows`` pixels above it are obstacle pixels
+        within 0.5 px of its disparity (:func:`stereors.maps.ged_filters.obstacle_feet`): the
+        base of an obstacle standing on the floor has the floor's disparity, and a cell that
+        holds only that base would otherwise read ``far``.
+    support_radius : int
+        Pixels (0: off). When set, an edge depth counts only with at least
+        ``min_edge_pixels`` edge pixels within ``speckle_range`` of its disparity in the
+        square window of this radius (:func:`stereors.maps.ged_filters.supported_edges`),
+        and the cell value is then taken over the supported pixels alone: support counted
+        around each pixel, not inside the cell, so a sliver of an obstacle counts.
 
     Examples
     --------
@@ -372,8 +400,12 @@ class GEDMapper:
         left-right check: its small window drags a depth edge's background over a nearly
         uniform obstacle face far less than SAD's 25 px one, and its path costs carry the
         outline's disparity into the face; a Sobel threshold of 0.02 (the faint texture of
-        a face counts, not only its outline) and the 3rd-smallest edge depth per cell.
-        Chosen on random rooms (:func:`stereors.synthetic.random_room`, seeds 0-29)
+        a face counts, not only its outline) and the 3rd-smallest edge depth per cell;
+        the feet of obstacles kept (``foot_rows=15``: an edge pixel at the floor's disparity
+        with the obstacle's face rising above it at the same disparity is the obstacle's
+        base, which the floor test alone removes, so a cell holding only an obstacle's base
+        read ``far``; on random rooms, seeds 0-49, this lowered the mean cell error from
+        17.0 to 6.1 cm). Chosen on random rooms (:func:`stereors.synthetic.random_room`, seeds 0-49)
         against SAD and cv2's 3-way SGBM, keeping the accuracy bar on the ready-made
         living room (``outline_radius=1`` lowers the mean error on random rooms but reads a
         neighbouring obstacle's depth into a cell there); examples/ged_accuracy.py prints
@@ -393,6 +425,8 @@ class GEDMapper:
             # the 3rd-smallest edge depth and no speckle filter: what the random rooms were tuned with
             cell_percentile=0.0,
             speckle_size=0,
+            # an obstacle's base has the floor's disparity: keep it where its face rises above it
+            foot_rows=15,
         )
         settings.update(options)
         return cls(rig, **settings)
@@ -440,6 +474,8 @@ class GEDMapper:
         if self.wls:
             disparity = wls_filter(disparity, reference)
         edges = sobel_edges(reference, threshold=self.edge_threshold)
+        if self.edge_texture:
+            edges &= epipolar_texture(reference, self.block_size) >= self.edge_texture
         # The disparity the edges read: the outline's nearer side where asked.
         at_edges = _outline_disparity(disparity, edges, self.outline_radius) if self.outline_radius else disparity
         depth = disparity_to_depth(at_edges, self.rig)
@@ -451,18 +487,32 @@ class GEDMapper:
         if ground_fit is not None:
             if ground_fit.plane is not None:
                 labels = ground_fit.plane.classify(at_edges, low=self.ground_tolerance)
-                edges = edges & (labels != FREE)
+                above = labels != FREE
+                if self.foot_rows:
+                    above |= obstacle_feet(
+                        at_edges,
+                        (labels == OBSTACLE) | (labels == ABOVE_HIGH),
+                        self.foot_rows,
+                        0.5,
+                        max(1, self.foot_rows // 3),
+                    )
+                edges = edges & above
+        k = self.min_edge_pixels
+        if self.support_radius:
+            # Support counted around each pixel, so a sliver of an obstacle in a cell counts.
+            edges = supported_edges(at_edges, edges, self.support_radius, k, self.speckle_range)
+            k = 1
         ed = edge_depth(depth, edges, far=self.far)
         if self.rows > ed.shape[0] or self.cols > ed.shape[1]:
             raise ValueError(f"a {self.rows} x {self.cols} grid does not fit in images of shape {ed.shape}")
         if self.cell_percentile > 0:
             cells = cell_low_percentile(
-                ed, self.rows, self.cols, percentile=self.cell_percentile, min_pixels=self.min_edge_pixels, far=self.far
+                ed, self.rows, self.cols, percentile=self.cell_percentile, min_pixels=k, far=self.far
             )
-        elif self.min_edge_pixels == 1:
+        elif k == 1:
             cells = grid_reduce(ed, self.rows, self.cols, reduce="min")
         else:
-            cells = _core.grid_kth_smallest(ed, self.rows, self.cols, self.min_edge_pixels)
+            cells = _core.grid_kth_smallest(ed, self.rows, self.cols, k)
         cells = np.minimum(np.nan_to_num(cells, nan=self.far), self.far)
         h, w = disparity.shape
         # Pixels per cell, split as numpy.array_split does (the first cells one pixel longer).

@@ -1,0 +1,88 @@
+"""The GED's edge filters (stereors.maps.ged_filters) against plain per-pixel loops, and the
+mapper settings that use them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from stereors import GEDMapper, synthetic
+from stereors.maps.ged_filters import epipolar_texture, obstacle_feet, supported_edges
+
+
+def _disparities(draw, h: int, w: int) -> np.ndarray:
+    values = draw(st.lists(st.sampled_from([np.nan, 3.0, 3.25, 3.5, 4.0, 6.0]), min_size=h * w, max_size=h * w))
+    return np.array(values, np.float32).reshape(h, w)
+
+
+@st.composite
+def _maps(draw):
+    h, w = draw(st.integers(1, 7)), draw(st.integers(1, 7))
+    d = _disparities(draw, h, w)
+    mask = np.array(draw(st.lists(st.booleans(), min_size=h * w, max_size=h * w))).reshape(h, w)
+    return d, mask
+
+
+@given(_maps(), st.integers(1, 5), st.sampled_from([0.0, 0.3, 1.0]), st.integers(1, 3))
+def test_obstacle_feet_is_the_count_of_agreeing_obstacle_pixels_above(dm, rows, tol, count) -> None:
+    d, obstacle = dm
+    h, w = d.shape
+    want = np.zeros((h, w), bool)
+    for y in range(h):
+        for x in range(w):
+            agree = sum(
+                1 for k in range(1, rows + 1) if y - k >= 0 and obstacle[y - k, x] and abs(d[y - k, x] - d[y, x]) <= tol
+            )
+            want[y, x] = agree >= count and not obstacle[y, x]
+    np.testing.assert_array_equal(obstacle_feet(d, obstacle, rows, tol, count), want)
+
+
+@given(_maps(), st.integers(0, 2), st.integers(1, 4), st.sampled_from([0.0, 0.5, 1.0]))
+def test_supported_edges_counts_agreeing_edge_pixels_in_the_window(dm, radius, count, tol) -> None:
+    d, edges = dm
+    h, w = d.shape
+    want = np.zeros((h, w), bool)
+    for y in range(h):
+        for x in range(w):
+            if not (edges[y, x] and np.isfinite(d[y, x])):
+                continue
+            n = 0
+            for yy in range(max(0, y - radius), min(h, y + radius + 1)):
+                for xx in range(max(0, x - radius), min(w, x + radius + 1)):
+                    n += bool(edges[yy, xx] and abs(d[yy, xx] - d[y, x]) <= tol)
+            want[y, x] = n >= count
+    np.testing.assert_array_equal(supported_edges(d, edges, radius, count, tol), want)
+
+
+def test_epipolar_texture_sees_vertical_steps_only() -> None:
+    img = np.zeros((20, 20), np.uint8)
+    img[:, 10:] = 100
+    vertical = epipolar_texture(img, 5)
+    horizontal = epipolar_texture(np.ascontiguousarray(img.T), 5)
+    assert vertical[10, 10] > 10 and np.all(horizontal == 0)
+    # The mean of |I[x+1] - I[x-1]| / 2 (Sobel's 1-2-1 rows, divided by 8) over the window.
+    assert vertical[10, 9] == pytest.approx(2 * 50 / 5, rel=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [("foot_rows", -1), ("foot_rows", 1.5), ("support_radius", -2), ("support_radius", True), ("edge_texture", -1.0)],
+)
+def test_bad_filter_settings_are_named(name, value) -> None:
+    frame = synthetic.room_with_obstacles()
+    with pytest.raises(ValueError, match=name):
+        GEDMapper(frame.rig, **{name: value})
+
+
+def test_the_filters_only_remove_edges() -> None:
+    frame = synthetic.random_room(3)
+    t = frame.truth
+    plain = GEDMapper.for_robot(frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], reference="left")
+    base = plain.compute(frame.left, frame.right)
+    for extra in ({"edge_texture": 4.0}, {"support_radius": 2}):
+        other = GEDMapper(frame.rig, config=plain.config, **extra).compute(frame.left, frame.right)
+        assert not np.any(other.edges & ~base.edges), extra
+    no_feet = GEDMapper(frame.rig, config=plain.config, foot_rows=0).compute(frame.left, frame.right)
+    assert not np.any(no_feet.edges & ~base.edges)  # the feet add floor-removed edges back
