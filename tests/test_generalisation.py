@@ -1,4 +1,4 @@
-"""Accuracy on random scenes (synthetic.random_room / random_table / random_board_views).
+"""Accuracy on random scenes (synthetic.random_table / random_board_views; the GED on random rooms: tests/test_ged_random_rooms.py).
 
 A handful of seeds by default and in ``ci``, many more with HYPOTHESIS_PROFILE=thorough; the
 distributions over held-out seeds are printed by examples/ged_accuracy.py,
@@ -16,59 +16,11 @@ import cv2
 import numpy as np
 import pytest
 
-from stereors import GEDMapper, OccupancyGrid, StereoOccupancyMapper, synthetic
+from stereors import OccupancyGrid, StereoOccupancyMapper, synthetic
 from stereors.calibration import find_corners
-from stereors.cli.demo import true_cell_depths
 
 THOROUGH = os.environ.get("HYPOTHESIS_PROFILE") == "thorough"
-ROOM_SEEDS = range(30) if THOROUGH else (1, 2, 5, 6, 7)
 TABLE_SEEDS = range(20) if THOROUGH else (2, 9, 15)
-
-
-def _ged_cells(seed: int, robot: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    frame = synthetic.random_room(seed)
-    t = frame.truth
-    if robot:
-        mapper = GEDMapper.for_robot(
-            frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"], reference="left"
-        )
-    else:
-        mapper = GEDMapper.as_published(frame.rig, reference="left")  # the paper's settings
-    ged = mapper.compute(frame.left, frame.right)
-    truth = true_cell_depths(frame)
-    near = truth < 2.0
-    near[:, 0] = False  # the right camera does not see the first cell column
-    empty = np.isinf(truth) & ged.measured
-    return ged.min_depth[near], truth[near], ged.min_depth[empty] == ged.far
-
-
-@pytest.fixture(scope="module")
-def ged_cells() -> dict[bool, tuple[np.ndarray, ...]]:
-    out = {}
-    for robot in (True, False):
-        cells = [_ged_cells(s, robot) for s in ROOM_SEEDS]
-        out[robot] = tuple(np.concatenate([c[k] for c in cells]) for k in range(3))
-    return out
-
-
-def test_ged_for_robot_holds_on_random_rooms(ged_cells) -> None:
-    found, truth, empty_far = ged_cells[True]
-    rel = np.abs(found - truth) / truth
-    print(
-        f"for_robot on {len(ROOM_SEEDS)} rooms: {truth.size} cells, mean error {100 * np.abs(found - truth).mean():.2f} cm, "
-        f"{100 * np.mean(rel <= 0.05):.1f} % within 5 %, {100 * empty_far.mean():.1f} % of empty cells far"
-    )
-    assert truth.size >= 30
-    assert np.mean(rel <= 0.05) >= (0.88 if THOROUGH else 0.95)
-    assert np.median(np.abs(found - truth)) < 0.03
-    assert empty_far.mean() >= 0.9
-
-
-def test_ged_for_robot_beats_the_papers_settings_on_random_rooms(ged_cells) -> None:
-    robot, paper = ged_cells[True], ged_cells[False]
-    err = [np.abs(f - t) for f, t, _ in (robot, paper)]
-    assert err[0].mean() < 0.25 * err[1].mean()
-    assert robot[2].mean() > paper[2].mean()
 
 
 def _tabletop_share(seed: int, overhangs: bool) -> tuple[float, float]:

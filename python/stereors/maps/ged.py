@@ -38,9 +38,14 @@ from ..matching.registry import build_matcher, drop_speckles, left_right_check, 
 from ..rig import StereoRig
 from .ged_cells import cell_low_percentile, search_reach
 from .ged_filters import epipolar_texture, obstacle_feet, supported_edges
-from .ground import ABOVE_HIGH, FREE, OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
+from .ground import FREE, OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
 
 __all__ = ["GEDConfig", "GEDMapper", "GEDMap"]
+
+# Disparity agreement between an obstacle's foot and the face above it, pixels.
+_FOOT_TOLERANCE = 0.5
+# Least rise above the floor's disparity of an obstacle's foot, pixels.
+_FOOT_MARGIN = 0.25
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,7 +139,7 @@ class GEDConfig:
     wls: bool = False
     outline_radius: int = 0
     edge_texture: float | None = None
-    foot_rows: int = 0
+    foot_rows: int = 15
     support_radius: int = 0
 
     def __post_init__(self) -> None:
@@ -311,11 +316,13 @@ class GEDMapper:
         reaches this: a stereo matcher shifts along the rows, so a window with no change
         along them has no disparity of its own.
     foot_rows : int
-        Rows (0: off). With the floor removed, an edge pixel the floor test calls floor is
-        kept when at least a third of the ``foot_rows`` pixels above it are obstacle pixels
-        within 0.5 px of its disparity (:func:`stereors.maps.ged_filters.obstacle_feet`): the
-        base of an obstacle standing on the floor has the floor's disparity, and a cell that
-        holds only that base would otherwise read ``far``.
+        Rows (15; 0: off). Only with the floor removed (``ground``): an edge pixel the floor
+        test calls floor is kept when it lies at least 0.25 px of disparity above the floor and at least a third
+        of the ``foot_rows`` pixels above it are obstacle pixels within 0.5 px of its
+        disparity (:func:`stereors.maps.ged_filters.obstacle_feet`): the base of an obstacle
+        standing on the floor has nearly the floor's disparity, and a cell that holds only
+        that base would otherwise read ``far``. The 0.25 px keeps the floor just below the
+        foot of a wall out.
     support_radius : int
         Pixels (0: off). When set, an edge depth counts only with at least
         ``min_edge_pixels`` edge pixels within ``speckle_range`` of its disparity in the
@@ -401,11 +408,14 @@ class GEDMapper:
         uniform obstacle face far less than SAD's 25 px one, and its path costs carry the
         outline's disparity into the face; a Sobel threshold of 0.02 (the faint texture of
         a face counts, not only its outline) and the 3rd-smallest edge depth per cell;
-        the feet of obstacles kept (``foot_rows=15``: an edge pixel at the floor's disparity
-        with the obstacle's face rising above it at the same disparity is the obstacle's
-        base, which the floor test alone removes, so a cell holding only an obstacle's base
-        read ``far``; on random rooms, seeds 0-49, this lowered the mean cell error from
-        17.0 to 6.1 cm). Chosen on random rooms (:func:`stereors.synthetic.random_room`, seeds 0-49)
+        the feet of obstacles kept (``foot_rows=15``: an edge pixel within 1 px of the
+        floor's disparity but at least 0.25 px above it, with the obstacle's face rising
+        above it at the same disparity, is the obstacle's base, which the floor test alone
+        removes, so a cell holding only an obstacle's base read ``far``; on random rooms,
+        seeds 0-49, the mean cell error fell from 17.0 to 9.8 cm, the empty cells read
+        ``far`` in 98.7 % of cases against 99.1 %; without the 0.25 px the error falls to
+        6.1 cm but the floor at the foot of a wall fills 94.6 % only). Chosen on random
+        rooms (:func:`stereors.synthetic.random_room`, seeds 0-49)
         against SAD and cv2's 3-way SGBM, keeping the accuracy bar on the ready-made
         living room (``outline_radius=1`` lowers the mean error on random rooms but reads a
         neighbouring obstacle's depth into a cell there); examples/ged_accuracy.py prints
@@ -425,8 +435,6 @@ class GEDMapper:
             # the 3rd-smallest edge depth and no speckle filter: what the random rooms were tuned with
             cell_percentile=0.0,
             speckle_size=0,
-            # an obstacle's base has the floor's disparity: keep it where its face rises above it
-            foot_rows=15,
         )
         settings.update(options)
         return cls(rig, **settings)
@@ -489,13 +497,13 @@ class GEDMapper:
                 labels = ground_fit.plane.classify(at_edges, low=self.ground_tolerance)
                 above = labels != FREE
                 if self.foot_rows:
-                    above |= obstacle_feet(
-                        at_edges,
-                        (labels == OBSTACLE) | (labels == ABOVE_HIGH),
-                        self.foot_rows,
-                        0.5,
-                        max(1, self.foot_rows // 3),
+                    # Under a face rising at their disparity, pixels need only _FOOT_MARGIN above
+                    # the floor: an obstacle's base, not the floor at the foot of a wall.
+                    lifted = ground_fit.plane.classify(at_edges, low=_FOOT_MARGIN) != FREE
+                    feet = obstacle_feet(
+                        at_edges, labels >= OBSTACLE, self.foot_rows, _FOOT_TOLERANCE, max(1, self.foot_rows // 3)
                     )
+                    above |= feet & lifted
                 edges = edges & above
         k = self.min_edge_pixels
         if self.support_radius:
