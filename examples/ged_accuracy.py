@@ -13,6 +13,7 @@ paper's plain settings are printed beside for comparison.
     .venv/bin/python examples/ged_accuracy.py                      # held-out seeds 1000-1049
     .venv/bin/python examples/ged_accuracy.py --seeds 0 50          # the tuning seeds
     .venv/bin/python examples/ged_accuracy.py --matcher sad --block 25  # for_robot with SAD
+    .venv/bin/python examples/ged_accuracy.py --settings for_robot --foot-rows 0  # floor test alone
 """
 
 from __future__ import annotations
@@ -25,13 +26,17 @@ from stereors import GEDMapper, synthetic
 from stereors.cli.demo import true_cell_depths
 
 
-def room_errors(seed: int, settings: str, matcher: str | None, block: int | None) -> dict[str, np.ndarray]:
+def room_errors(
+    seed: int, settings: str, matcher: str | None, block: int | None, foot_rows: int | None = None
+) -> dict[str, np.ndarray]:
     frame = synthetic.random_room(seed)
     t = frame.truth
     if settings == "paper":
         mapper = GEDMapper.as_published(frame.rig, reference="left", matcher=matcher or "sad", block_size=block or 25)
     else:
-        chosen = {k: v for k, v in (("matcher", matcher), ("block_size", block)) if v is not None}
+        chosen = {
+            k: v for k, v in (("matcher", matcher), ("block_size", block), ("foot_rows", foot_rows)) if v is not None
+        }
         mapper = GEDMapper.for_robot(
             frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"], reference="left", **chosen
         )
@@ -76,11 +81,12 @@ def main() -> None:
     ap.add_argument("--seeds", nargs=2, type=int, default=(1000, 1050), metavar=("FIRST", "STOP"))
     ap.add_argument("--matcher", default=None, help="a registered matcher (default: the settings' own)")
     ap.add_argument("--block", type=int, default=None)
+    ap.add_argument("--foot-rows", type=int, default=None, help="for_robot's foot_rows (0: the floor test alone)")
     ap.add_argument("--settings", choices=("for_robot", "paper", "both"), default="both")
     args = ap.parse_args()
     seeds = range(*args.seeds)
     for settings in ("for_robot", "paper") if args.settings == "both" else (args.settings,):
-        rooms = [room_errors(s, settings, args.matcher, args.block) for s in seeds]
+        rooms = [room_errors(s, settings, args.matcher, args.block, args.foot_rows) for s in seeds]
         cat = {k: np.concatenate([r[k] for r in rooms]) for k in rooms[0]}
         used = f"matcher {args.matcher or 'default'} block {args.block or 'default'}"
         print(
