@@ -8,43 +8,41 @@
 //! S(p, d) = sum_r L_r(p, d) is stored as u16 for every pixel and disparity index.
 //!
 //! Paths: left-to-right and right-to-left (each row on its own, rows in parallel), then the
-//! vertical/diagonal ones, top-down and bottom-up, one row after the other with the row's
-//! pixels in parallel (each depends on the previous row only). 4 paths: the horizontal two and
-//! the vertical two; 8 paths: also the four diagonals. All arithmetic is integer and every
-//! value is computed the same way whatever the split, so results do not depend on threads.
+//! vertical/diagonal ones in two sweeps, top-down and bottom-up, side by side (see
+//! [`aggregate_then`]). 4 paths: the horizontal two and the vertical two; 8 paths: also the
+//! four diagonals. All arithmetic is integer and every value is computed the same way whatever
+//! the split, so results do not depend on threads.
 
 // The row kernels take their rows and scratch as separate slices (so the borrows stay
 // disjoint) and their parameters by value; the SIMD dispatch macro repeats the signature.
 #![allow(clippy::too_many_arguments)]
 
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// Sentinel below disparity 0 and above the last: never chosen, far from u16 overflow.
 const FAR: u16 = u16::MAX / 2;
-/// Pixels per parallel task in the row-sequential passes: a few tasks per row (each row
-/// waits for the previous one, so every task is a synchronisation) with thousands of
-/// disparity cells each to vectorise over.
-const CHUNK_PX: usize = 160;
 
 /// Largest costs the aggregation accepts, so that the sum of 8 paths fits u16:
 /// 8 * (255 + MAX_P2) < FAR.
 pub const MAX_P2: u16 = 3000;
 
-/// Matching costs of every pixel and disparity index (u8, pixel-major, disparity index
-/// fastest), row by row: `row(y)` is w * nd values.
-pub trait CostRows: Sync {
-    fn row(&self, y: usize) -> &[u8];
+/// Where the matching costs of a row come from (u8, pixel-major, disparity index fastest:
+/// w * nd values). The aggregation asks for each row once, in its first pass, and keeps it
+/// in the cost buffer for the second.
+pub trait CostSource: Sync {
+    fn fill_row(&self, y: usize, out: &mut [u8]);
 }
 
-/// A cost volume held in memory.
+/// A cost volume already in memory (h * w * nd).
 pub struct CostVolume<'a> {
     pub costs: &'a [u8],
     pub row_len: usize,
 }
 
-impl CostRows for CostVolume<'_> {
-    fn row(&self, y: usize) -> &[u8] {
-        &self.costs[y * self.row_len..(y + 1) * self.row_len]
+impl CostSource for CostVolume<'_> {
+    fn fill_row(&self, y: usize, out: &mut [u8]) {
+        out.copy_from_slice(&self.costs[y * self.row_len..(y + 1) * self.row_len]);
     }
 }
 
@@ -68,47 +66,64 @@ pub fn p2_table(p: Penalties) -> [u16; 256] {
     t
 }
 
-/// Row scratch of the aggregation, kept between calls.
+/// Path rows of the two vertical sweeps, kept between calls: per sweep, the previous and
+/// the current row of w pixels, each nv paths of nd + 2 values (FAR at both ends), and
+/// their minima.
 #[derive(Default)]
 pub struct AggregateScratch {
+    sweeps: [SweepRows; 2],
+}
+
+#[derive(Default)]
+struct SweepRows {
     prev: Vec<u16>,
     cur: Vec<u16>,
     prev_min: Vec<u16>,
     cur_min: Vec<u16>,
-    rows: Vec<HorizontalScratch>,
 }
 
-#[derive(Default)]
-struct HorizontalScratch {
-    a: Vec<u16>,
-    b: Vec<u16>,
-}
-
-/// Bytes of scratch (beyond S) that `aggregate` allocates for an image w pixels wide.
+/// Bytes of scratch (beyond S and the costs) that `aggregate` keeps for an image w pixels wide.
 pub fn scratch_bytes(w: usize, nd: usize, paths: usize) -> usize {
     let nv = if paths == 8 { 3 } else { 1 };
-    2 * (2 * w * nv * (nd + 2) + 2 * w * nv) + 2 * 64 * 2 * (nd + 2)
+    2 * 2 * (2 * w * nv * (nd + 2) + 2 * w * nv)
 }
 
+/// Lanes of the path step: one AVX2 vector of u16 (two on AVX-512 after unrolling).
+const LANES: usize = 16;
+
 /// One step of a path: `cur[1..=nd]` from `prev` (nd + 2 values, FAR at both ends) and the
-/// pixel's costs; returns min_k cur. `prev_min` is min_k prev.
+/// pixel's costs; returns min_k cur. `prev_min` is min_k prev. Fixed-width chunks so that
+/// each is one vector whatever nd is; the arithmetic is the same in every lane and the tail.
 #[inline(always)]
 fn step(prev: &[u16], prev_min: u16, cost: &[u8], cur: &mut [u16], p1: u16, p2: u16) -> u16 {
     let nd = cost.len();
     let jump = prev_min + p2;
     let (lo, mid, hi) = (&prev[..nd], &prev[1..nd + 1], &prev[2..nd + 2]);
     let out = &mut cur[1..nd + 1];
-    let mut m = u16::MAX;
-    for i in 0..nd {
-        let best = mid[i]
-            .min(lo[i].saturating_add(p1))
-            .min(hi[i].saturating_add(p1))
-            .min(jump);
-        let v = cost[i] as u16 + (best - prev_min);
-        out[i] = v;
-        m = m.min(v);
+    let one = |l: u16, m: u16, h: u16, c: u8| {
+        let best = m.min(l.saturating_add(p1)).min(h.saturating_add(p1)).min(jump);
+        c as u16 + (best - prev_min)
+    };
+    let mut mv = [u16::MAX; LANES];
+    let full = nd / LANES * LANES;
+    let mut i = 0;
+    while i < full {
+        let (l, m, h) = (&lo[i..i + LANES], &mid[i..i + LANES], &hi[i..i + LANES]);
+        let (c, o) = (&cost[i..i + LANES], &mut out[i..i + LANES]);
+        for j in 0..LANES {
+            let v = one(l[j], m[j], h[j], c[j]);
+            o[j] = v;
+            mv[j] = mv[j].min(v);
+        }
+        i += LANES;
     }
-    m
+    let mut min = mv.iter().copied().fold(u16::MAX, u16::min);
+    for i in full..nd {
+        let v = one(lo[i], mid[i], hi[i], cost[i]);
+        out[i] = v;
+        min = min.min(v);
+    }
+    min
 }
 
 /// A path's first pixel: L = C.
@@ -130,83 +145,149 @@ fn fresh(buf: &mut Vec<u16>, len: usize) {
 
 /// Aggregates the costs of an `h x w` image with `nd` disparity indices into `s`
 /// (h * w * nd, pixel-major); `guide` is the left image (h * w). `paths` is 4 or 8.
-#[allow(clippy::too_many_arguments)]
-pub fn aggregate<C: CostRows>(
+/// `cost_buf` (h * w * nd) receives the costs of `costs`.
+pub fn aggregate<C: CostSource>(
     costs: &C,
+    cost_buf: &mut [u8],
     guide: &[u8],
-    h: usize,
-    w: usize,
-    nd: usize,
+    (h, w, nd): (usize, usize, usize),
     paths: usize,
     pen: Penalties,
     s: &mut [u16],
     scratch: &mut AggregateScratch,
 ) {
-    debug_assert!(s.len() == h * w * nd && guide.len() == h * w && nd > 0);
+    let rows = (0..h).map(|_| ()).collect();
+    aggregate_then(
+        costs,
+        cost_buf,
+        guide,
+        (h, w, nd),
+        paths,
+        pen,
+        s,
+        scratch,
+        rows,
+        |_, _, ()| {},
+    );
+}
+
+/// A row of S in the vertical sweeps: which sweeps have added to it, and what `finish`
+/// takes once both have.
+struct RowSlot<'a, D> {
+    s: &'a mut [u16],
+    out: Option<D>,
+    sweeps_done: u8,
+}
+
+/// [`aggregate`], then `finish(y, S row y, outs[y])` for each row as soon as its S is final
+/// (on whichever thread completes the row; rows in any order).
+///
+/// First the rows in parallel: each row's costs and its two horizontal paths (S = L). Then
+/// two sweeps at the same time, top-down and bottom-up, each with the vertical (and for 8
+/// paths the two diagonal) paths of its direction, row after row: a sweep adds its paths of
+/// a row into S under the row's lock, and the second sweep to finish a row calls `finish`.
+/// The sweeps never wait for each other (only, briefly, for a row the other is adding to),
+/// so a loaded machine that runs one thread late costs no synchronisation at every row.
+/// All arithmetic is integer and S is a sum of the paths (no saturation: each stays below
+/// FAR / 8), so neither the order of the additions nor the threads change any value.
+pub fn aggregate_then<C, D, F>(
+    costs: &C,
+    cost_buf: &mut [u8],
+    guide: &[u8],
+    (h, w, nd): (usize, usize, usize),
+    paths: usize,
+    pen: Penalties,
+    s: &mut [u16],
+    scratch: &mut AggregateScratch,
+    outs: Vec<D>,
+    finish: F,
+) where
+    C: CostSource,
+    D: Send,
+    F: Fn(usize, &[u16], D) + Sync,
+{
+    debug_assert!(s.len() == h * w * nd && cost_buf.len() == s.len() && guide.len() == h * w && nd > 0);
+    debug_assert!(outs.len() == h);
+    if h == 0 || w == 0 {
+        return;
+    }
     let table = p2_table(pen);
     let row_len = w * nd;
-    // Horizontal paths: rows are independent. 64-row stripes: a handful per thread.
-    let stripe = 64usize;
-    let n_stripes = h.div_ceil(stripe);
-    scratch.rows.resize_with(n_stripes, HorizontalScratch::default);
-    s.par_chunks_mut(stripe * row_len)
-        .zip(scratch.rows.par_iter_mut())
+    s.par_chunks_mut(row_len)
+        .zip(cost_buf.par_chunks_mut(row_len))
         .enumerate()
-        .for_each(|(i, (rows, hs))| {
-            fresh(&mut hs.a, nd + 2);
-            fresh(&mut hs.b, nd + 2);
-            for (k, srow) in rows.chunks_exact_mut(row_len).enumerate() {
-                let y = i * stripe + k;
-                horizontal_row(
-                    costs.row(y),
-                    &guide[y * w..(y + 1) * w],
-                    nd,
-                    pen.p1,
-                    &table,
-                    srow,
-                    &mut hs.a,
-                    &mut hs.b,
-                );
-            }
-        });
-    // Vertical and diagonal paths, top-down then bottom-up.
+        .for_each_init(
+            || (vec![FAR; nd + 2], vec![FAR; nd + 2]),
+            |(a, b), (y, (srow, crow))| {
+                costs.fill_row(y, crow);
+                horizontal_row(crow, &guide[y * w..(y + 1) * w], nd, pen.p1, &table, srow, a, b);
+            },
+        );
+    let cost_buf = &*cost_buf;
+    let slots: Vec<Mutex<RowSlot<D>>> = s
+        .chunks_exact_mut(row_len)
+        .zip(outs)
+        .map(|(s, out)| {
+            Mutex::new(RowSlot {
+                s,
+                out: Some(out),
+                sweeps_done: 0,
+            })
+        })
+        .collect();
     let nv = if paths == 8 { 3 } else { 1 };
-    let block = nv * (nd + 2);
-    for down in [true, false] {
-        fresh(&mut scratch.prev, w * block);
-        fresh(&mut scratch.cur, w * block);
-        scratch.prev_min.clear();
-        scratch.prev_min.resize(w * nv, 0);
-        scratch.cur_min.clear();
-        scratch.cur_min.resize(w * nv, 0);
+    let sweep = |down: bool, rows: &mut SweepRows| {
+        let block = nv * (nd + 2);
+        fresh(&mut rows.prev, w * block);
+        fresh(&mut rows.cur, w * block);
+        rows.prev_min.clear();
+        rows.prev_min.resize(w * nv, 0);
+        rows.cur_min.clear();
+        rows.cur_min.resize(w * nv, 0);
         for k in 0..h {
             let y = if down { k } else { h - 1 - k };
-            let yp = if down { y.wrapping_sub(1) } else { y + 1 };
-            let first = k == 0;
             let g = &guide[y * w..(y + 1) * w];
-            let gp = if first { g } else { &guide[yp * w..(yp + 1) * w] };
-            let (prev, prev_min) = (&scratch.prev, &scratch.prev_min);
-            let srow = &mut s[y * row_len..(y + 1) * row_len];
-            srow.par_chunks_mut(CHUNK_PX * nd)
-                .zip(scratch.cur.par_chunks_mut(CHUNK_PX * block))
-                .zip(scratch.cur_min.par_chunks_mut(CHUNK_PX * nv))
-                .enumerate()
-                .for_each(|(c, ((sc, cur), cmin))| {
-                    let x0 = c * CHUNK_PX;
-                    let cost = &costs.row(y)[x0 * nd..(x0 * nd + sc.len())];
-                    let rows = VerticalRows {
-                        g,
-                        gp,
-                        prev,
-                        prev_min,
-                        first,
-                    };
-                    vertical_chunk(&rows, x0, nd, nv, pen.p1, &table, cost, cur, cmin, sc);
-                });
-            std::mem::swap(&mut scratch.prev, &mut scratch.cur);
-            std::mem::swap(&mut scratch.prev_min, &mut scratch.cur_min);
+            let gp = match (k, down) {
+                (0, _) => g,
+                (_, true) => &guide[(y - 1) * w..y * w],
+                (_, false) => &guide[(y + 1) * w..(y + 2) * w],
+            };
+            let vr = VerticalRows {
+                g,
+                gp,
+                prev: &rows.prev,
+                prev_min: &rows.prev_min,
+                first: k == 0,
+            };
+            let crow = &cost_buf[y * row_len..(y + 1) * row_len];
+            // A poisoned lock means the other sweep panicked; the panic reaches the caller
+            // through rayon::join, and this sweep's sums are as good as ever.
+            let mut slot = slots[y].lock().unwrap_or_else(|e| e.into_inner());
+            vertical_chunk(
+                &vr,
+                0,
+                nd,
+                nv,
+                pen.p1,
+                &table,
+                crow,
+                &mut rows.cur,
+                &mut rows.cur_min,
+                &mut *slot.s,
+            );
+            slot.sweeps_done += 1;
+            if slot.sweeps_done == 2 {
+                if let Some(out) = slot.out.take() {
+                    finish(y, &*slot.s, out);
+                }
+            }
+            drop(slot);
+            std::mem::swap(&mut rows.prev, &mut rows.cur);
+            std::mem::swap(&mut rows.prev_min, &mut rows.cur_min);
         }
-    }
+    };
+    let [down_rows, up_rows] = &mut scratch.sweeps;
+    rayon::join(|| sweep(true, down_rows), || sweep(false, up_rows));
 }
 
 #[allow(clippy::too_many_arguments)]

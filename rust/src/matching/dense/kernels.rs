@@ -83,7 +83,9 @@ pub fn aggregate_costs(
         costs: &c,
         row_len: w * nd,
     };
-    aggregate::aggregate(&vol, &g, h, w, nd, paths, pen, &mut s, &mut AggregateScratch::default());
+    let mut buf = vec![0u8; h * w * nd];
+    let scratch = &mut AggregateScratch::default();
+    aggregate::aggregate(&vol, &mut buf, &g, (h, w, nd), paths, pen, &mut s, scratch);
     Array3::from_shape_vec((h, w, nd), s).map_err(|_| StereoError::TooSmall {
         name: "costs",
         shape: vec![h, w, nd],

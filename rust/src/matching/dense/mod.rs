@@ -13,7 +13,7 @@ pub mod lr_fill;
 pub mod winner;
 
 use crate::error::{same_shape, Result, StereoError};
-use aggregate::{AggregateScratch, CostVolume, Penalties};
+use aggregate::{AggregateScratch, CostSource, Penalties};
 use lr_fill::{NO_VALUE, VALID};
 use ndarray::{Array2, ArrayView2};
 use rayon::prelude::*;
@@ -92,15 +92,21 @@ fn check(p: &DenseParams) -> Result<()> {
     Ok(())
 }
 
-/// Resizes `v` to `len` elements, refusing (instead of aborting) when it cannot be allocated.
+/// Makes `v` hold `len` elements, refusing (instead of aborting) when they cannot be
+/// allocated. Elements kept from an earlier call keep their values (every caller overwrites
+/// them all), so a buffer of the right size costs nothing.
 fn try_resize<T: Clone>(v: &mut Vec<T>, len: usize, fill: T, name: &'static str) -> Result<()> {
+    if len <= v.len() {
+        v.truncate(len);
+        return Ok(());
+    }
     let bytes = len as u128 * std::mem::size_of::<T>() as u128;
-    v.clear();
-    v.try_reserve_exact(len).map_err(|_| StereoError::OutOfMemory {
-        bytes: u64::try_from(bytes).unwrap_or(u64::MAX),
-        limit: None,
-        what: name,
-    })?;
+    v.try_reserve_exact(len - v.len())
+        .map_err(|_| StereoError::OutOfMemory {
+            bytes: u64::try_from(bytes).unwrap_or(u64::MAX),
+            limit: None,
+            what: name,
+        })?;
     v.resize(len, fill);
     Ok(())
 }
@@ -142,39 +148,6 @@ pub fn dense_disparity(
     let (l, r) = (l.as_slice().unwrap_or(&[]), r.as_slice().unwrap_or(&[]));
     try_resize(&mut scratch.s, cells, 0u16, "the aggregated cost volume")?;
     try_resize(&mut scratch.costs, cells, 0u8, "the matching cost volume")?;
-    {
-        // The census strings are needed only for the costs: dropped before the winners.
-        let (mut cl, mut cr) = (Vec::new(), Vec::new());
-        try_resize(&mut cl, h * w, 0u64, "the census of the left image")?;
-        try_resize(&mut cr, h * w, 0u64, "the census of the right image")?;
-        census_both(l, r, h, w, &mut cl, &mut cr);
-        scratch.costs.par_chunks_mut(w * nd).enumerate().for_each(|(y, row)| {
-            census::census_cost_row(
-                &cl[y * w..(y + 1) * w],
-                &cr[y * w..(y + 1) * w],
-                0,
-                nd,
-                p.min_disparity,
-                row,
-            );
-        });
-    }
-    let costs = CostVolume {
-        costs: &scratch.costs,
-        row_len: w * nd,
-    };
-    aggregate::aggregate(
-        &costs,
-        l,
-        h,
-        w,
-        nd,
-        p.paths,
-        p.penalties,
-        &mut scratch.s,
-        &mut scratch.aggregate,
-    );
-
     let mut wins = vec![
         Winner {
             best: winner::NONE,
@@ -184,24 +157,36 @@ pub fn dense_disparity(
         h * w
     ];
     let mut right_best = vec![winner::NONE; h * w];
-    const ROWS: usize = 8; // a few hundred tasks at most; each a few rows of nd * w cells
-    wins.par_chunks_mut(ROWS * w)
-        .zip(right_best.par_chunks_mut(ROWS * w))
-        .enumerate()
-        .for_each(|(i, (wc, rc))| {
-            let mut keys = vec![0u32; w];
-            for (k, (wr, rr)) in wc.chunks_exact_mut(w).zip(rc.chunks_exact_mut(w)).enumerate() {
-                let y = i * ROWS + k;
-                winner::winners_row(
-                    &scratch.s[y * w * nd..(y + 1) * w * nd],
-                    nd,
-                    p.min_disparity,
-                    wr,
-                    rr,
-                    &mut keys,
-                );
-            }
-        });
+    {
+        // The census strings are needed only for the costs: dropped before the winners.
+        let (mut cl, mut cr) = (Vec::new(), Vec::new());
+        try_resize(&mut cl, h * w, 0u64, "the census of the left image")?;
+        try_resize(&mut cr, h * w, 0u64, "the census of the right image")?;
+        census_both(l, r, h, w, &mut cl, &mut cr);
+        let source = CensusCosts {
+            left: &cl,
+            right_rev: &cr,
+            w,
+            nd,
+            min_disparity: p.min_disparity,
+        };
+        let outs: Vec<_> = wins.chunks_mut(w).zip(right_best.chunks_mut(w)).collect();
+        aggregate::aggregate_then(
+            &source,
+            &mut scratch.costs,
+            l,
+            (h, w, nd),
+            p.paths,
+            p.penalties,
+            &mut scratch.s,
+            &mut scratch.aggregate,
+            outs,
+            |_, srow, (wr, rr)| {
+                let mut keys = vec![0u32; w];
+                winner::winners_row(srow, nd, p.min_disparity, wr, rr, &mut keys);
+            },
+        );
+    }
     let mut state = vec![NO_VALUE; h * w];
     let best: Vec<i16> = wins.iter().map(|m| m.best).collect();
     state.par_chunks_mut(w).enumerate().for_each(|(y, st)| {
@@ -246,6 +231,23 @@ pub fn dense_disparity(
         confidence,
         filled,
     })
+}
+
+/// Census costs of a row, from the census strings of both images.
+struct CensusCosts<'a> {
+    left: &'a [u64],
+    right_rev: &'a [u64],
+    w: usize,
+    nd: usize,
+    min_disparity: i32,
+}
+
+impl CostSource for CensusCosts<'_> {
+    fn fill_row(&self, y: usize, out: &mut [u8]) {
+        let row = y * self.w..(y + 1) * self.w;
+        let (l, r) = (&self.left[row.clone()], &self.right_rev[row]);
+        census::census_cost_row(l, r, 0, self.nd, self.min_disparity, out);
+    }
 }
 
 fn census_both(l: &[u8], r: &[u8], h: usize, w: usize, cl: &mut [u64], cr_rev: &mut [u64]) {
