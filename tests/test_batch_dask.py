@@ -64,7 +64,7 @@ def test_dask_accumulating_map_equals_serial(tmp_path: Path, cluster, pipeline: 
         )
     )
     _same_outputs(tmp_path / "serial", tmp_path / "dask")
-    assert (tmp_path / "dask" / ("map.pgm" if pipeline == "occupancy" else "terrain.ply")).is_file()
+    assert list((tmp_path / "dask").glob("map.*.pgm" if pipeline == "occupancy" else "terrain.ply"))
 
 
 def _flaky(marker: str, value: int) -> int:

@@ -30,13 +30,14 @@ def test_turtlebot_map_loads_and_saves_back_the_same(test_data, tmp_path):
     pixels = read_pgm(src.with_name("map.pgm"))
     assert ((pixels[::-1] == 0) == (g.data == 100)).all()
     out = g.save(tmp_path / "copy.yaml")
-    np.testing.assert_array_equal(read_pgm(tmp_path / "copy.pgm"), pixels)
+    (image,) = tmp_path.glob("copy.*.pgm")
+    np.testing.assert_array_equal(read_pgm(image), pixels)
     import yaml
 
     original = yaml.safe_load(src.read_text())
     saved = yaml.safe_load(out.read_text())
     for key, value in original.items():
-        assert saved[key] == (value if key != "image" else "copy.pgm"), key
+        assert saved[key] == (value if key != "image" else image.name), key
     again = OccupancyGrid.load(out)
     np.testing.assert_array_equal(again.data, g.data)
     assert (again.resolution, again.origin, again.yaw) == (g.resolution, g.origin, g.yaw)
@@ -45,13 +46,14 @@ def test_turtlebot_map_loads_and_saves_back_the_same(test_data, tmp_path):
 
 def test_map_file_errors_name_the_input(tmp_path, test_data):
     y = tmp_path / "m.yaml"
-    y.write_text("image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    tail = "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    y.write_text("image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n" + tail)
     with pytest.raises(FileNotFoundError, match="missing.pgm"):
         OccupancyGrid.load(y)
     with pytest.raises(FileNotFoundError, match="nope.yaml"):
         OccupancyGrid.load(tmp_path / "nope.yaml")
     (tmp_path / "short.pgm").write_bytes(b"P5\n10 10\n255\n" + bytes(50))
-    y.write_text("image: short.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    y.write_text("image: short.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n" + tail)
     with pytest.raises(ValueError, match="10 x 10 = 100 pixels but holds 50"):
         OccupancyGrid.load(y)
     (tmp_path / "ok.pgm").write_bytes(b"P5\n2 2\n255\n" + bytes(4))
@@ -59,14 +61,14 @@ def test_map_file_errors_name_the_input(tmp_path, test_data):
         ("resolution: -1\norigin: [0, 0, 0]", "resolution"),
         ("resolution: 0.05\norigin: 3", "origin"),
         ("resolution: 0.05\norigin: [0, 0, 0]\nmode: fancy", "mode"),
-        ("resolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.9", "free_thresh"),
+        ("resolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.9", "free_thresh"),
         ("origin: [0, 0, 0]", "lacks resolution"),
     ]:
-        y.write_text("image: ok.pgm\n" + bad + "\n")
+        y.write_text("image: ok.pgm\n" + bad + "\n" + ("" if "thresh" in bad else tail))
         with pytest.raises(ValueError, match=match):
             OccupancyGrid.load(y)
     (tmp_path / "img.pgm").write_bytes(b"P6\n2 2\n255\n" + bytes(12))
-    y.write_text("image: img.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    y.write_text("image: img.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n" + tail)
     with pytest.raises(ValueError, match="not an 8-bit PGM"):
         OccupancyGrid.load(y)
 
@@ -74,7 +76,7 @@ def test_map_file_errors_name_the_input(tmp_path, test_data):
 def test_saving_never_leaves_half_a_map(tmp_path, monkeypatch):
     g = OccupancyGrid(np.array([[0, 100], [-1, 0]], np.int8), 0.1)
     path = g.save(tmp_path / "m.yaml")
-    before = (path.read_bytes(), (tmp_path / "m.pgm").read_bytes())
+    before = sorted((p.name, p.read_bytes()) for p in tmp_path.iterdir())
     import stereors._io as io
 
     def crash(*args, **kwargs):
@@ -83,7 +85,7 @@ def test_saving_never_leaves_half_a_map(tmp_path, monkeypatch):
     monkeypatch.setattr(io.os, "replace", crash)
     with pytest.raises(OSError):
         OccupancyGrid(np.full((5, 5), 100, np.int8), 0.1).save(path)
-    assert (path.read_bytes(), (tmp_path / "m.pgm").read_bytes()) == before
+    assert sorted((p.name, p.read_bytes()) for p in tmp_path.iterdir()) == before
     assert not list(tmp_path.glob("*.tmp"))
 
 

@@ -161,12 +161,12 @@ def test_python_run_yields_results_in_order(tmp_path: Path) -> None:
     "pipeline,expect",
     [
         ("ged", ["ged/000000.png", "ged/000000.npy"]),
-        ("occupancy", ["grids/000000.yaml", "grids/000000.pgm", "map.yaml", "map.pgm", "map.png"]),
+        ("occupancy", ["grids/000000.yaml", "grids/000000.*.pgm", "map.yaml", "map.*.pgm", "map.png"]),
         ("objects", ["objects/000000.png"]),
         ("gap", ["gap/000000.png"]),
         (
             "terrain",
-            ["terrain/000000.ply", "terrain.ply", "terrain_map.yaml", "terrain_map.pgm", "terrain_top_down.png"],
+            ["terrain/000000.ply", "terrain.ply", "terrain_map.yaml", "terrain_map.*.pgm", "terrain_top_down.png"],
         ),
         ("depth", ["depth/000000.png"]),
     ],
@@ -174,8 +174,8 @@ def test_python_run_yields_results_in_order(tmp_path: Path) -> None:
 def test_every_pipeline_writes_its_files(tmp_path: Path, pipeline: str, expect: list[str]) -> None:
     out = tmp_path / "o"
     assert main(["run", pipeline, "synthetic:2", "-o", str(out), "--no-progress"]) == 0
-    for rel in expect:
-        assert (out / rel).is_file(), rel
+    for rel in expect:  # map images carry their content's hash in the name
+        assert [p for p in out.glob(rel) if p.is_file()], rel
     rows = (out / "summary.csv").read_text().splitlines()
     assert rows[0].startswith("frame,timestamp") and len(rows) == 3
 

@@ -1,38 +1,235 @@
-"""Atomic file output: write beside the target, then rename, so a crash or a kill never
-leaves a half-written file where a good one was."""
+"""File input and output every loader and writer shares.
+
+Reading: only regular files are read (a directory, a FIFO, ``/dev/zero`` or a socket is
+refused at once, never waited on or read until memory runs out), and never more than a
+stated number of bytes. A missing file raises an error that is both ``FileNotFoundError``
+and :class:`~stereors.StereoError` (so ``except FileNotFoundError`` and ``except
+ValueError`` both catch it); a directory one that is both ``IsADirectoryError`` and
+``StereoError``; anything else that is not a regular file a ``StereoError``.
+
+Writing: beside the target, then renamed, so a crash or a kill never leaves a half-written
+file where a good one was. A target that is a symbolic link is written through (the file
+the link names is replaced, the link stays). Temporary files of a writer that was killed are
+removed by the next write into the same folder: each writer holds an advisory lock on its
+temporary file, so a file nobody locks belongs to a dead writer.
+"""
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-__all__ = ["write_bytes_atomic", "write_image"]
+from .errors import StereoError
+
+try:  # advisory locks tell a dead writer's temporary file from a live one (POSIX only)
+    import fcntl
+except ImportError:  # pragma: no cover - Windows keeps stale temporary files
+    fcntl = None  # type: ignore[assignment]
+
+__all__ = [
+    "MissingFileError",
+    "DirectoryGivenError",
+    "regular_file",
+    "read_regular",
+    "resolve_target",
+    "write_bytes_atomic",
+    "write_image",
+    "TEMP_SUFFIX",
+]
+
+TEMP_SUFFIX = ".tmp"
+# Text files a loader reads whole (calibrations, rig YAMLs, matcher files, logs) stay far below this.
+DEFAULT_LIMIT = 1 << 30
+
+
+class MissingFileError(FileNotFoundError, StereoError):
+    """A file a loader was given does not exist."""
+
+    __module__ = "stereors"
+
+
+class DirectoryGivenError(IsADirectoryError, StereoError):
+    """A loader was given a directory where it needs a file."""
+
+    __module__ = "stereors"
+
+
+def _kind(mode: int) -> str:
+    for test, name in (
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def _as_path(path: object, what: str) -> Path:
+    if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"{what} must be a path (str or os.PathLike), got {type(path).__name__}")
+    p = Path(os.fspath(path))
+    if "\x00" in str(p):
+        raise ValueError(f"{what} must not contain a NUL character, got {str(p)!r}")
+    return p
+
+
+def regular_file(path: object, what: str = "file") -> Path:
+    """``path`` as a Path after checking that it names an existing regular file (symbolic
+    links followed); ``what`` names the file in the messages (e.g. ``"map image"``)."""
+    p = _as_path(path, what)
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise MissingFileError(f"{what} {str(p)!r} does not exist") from None
+    except NotADirectoryError:
+        raise MissingFileError(f"{what} {str(p)!r} does not exist (a part of the path is not a folder)") from None
+    except OSError as exc:
+        raise StereoError(f"{what} {str(p)!r} cannot be read: {exc.strerror}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise DirectoryGivenError(f"{what} {str(p)!r} is a directory, not a file")
+    if not stat.S_ISREG(st.st_mode):
+        raise StereoError(f"{what} {str(p)!r} is {_kind(st.st_mode)}, not a regular file")
+    return p
+
+
+def read_regular(path: object, what: str = "file", *, limit: int = DEFAULT_LIMIT, head: bool = False) -> bytes:
+    """The bytes of a regular file: at most ``limit`` of them (a longer file raises
+    ``StereoError``, or with ``head`` its first ``limit`` bytes are returned). Opened without
+    blocking and checked again once open, so a FIFO swapped in after the check cannot hang
+    the reader."""
+    p = regular_file(path, what)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+    try:
+        fd = os.open(p, flags)
+    except OSError as exc:
+        raise StereoError(f"{what} {str(p)!r} cannot be opened: {exc.strerror}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise StereoError(f"{what} {str(p)!r} is {_kind(st.st_mode)}, not a regular file")
+        if st.st_size > limit and not head:
+            raise StereoError(f"{what} {str(p)!r} is {st.st_size} bytes; at most {limit} are expected for this file")
+        chunks = []
+        left = limit if head else limit + 1  # one byte more tells a file that grew while being read
+        while left > 0:
+            chunk = os.read(fd, min(left, 1 << 24))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            left -= len(chunk)
+    except OSError as exc:
+        raise StereoError(f"{what} {str(p)!r} cannot be read: {exc.strerror}") from None
+    finally:
+        os.close(fd)
+    data = b"".join(chunks)
+    if len(data) > limit and not head:
+        raise StereoError(f"{what} {str(p)!r} holds more than the {limit} bytes expected")
+    return data
+
+
+def read_text(path: object, what: str = "file", *, limit: int = DEFAULT_LIMIT) -> str:
+    """A regular text file (UTF-8) as str; undecodable bytes raise ``StereoError``."""
+    data = read_regular(path, what, limit=limit)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise StereoError(f"{what} {str(path)!r} is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+
+
+def resolve_target(path: object, what: str = "path") -> Path:
+    """Where a write to ``path`` lands: a symbolic link is followed to the file it names
+    (so the link survives the write); an existing directory is refused."""
+    p = _as_path(path, what)
+    if p.is_symlink():
+        p = Path(os.path.realpath(p))
+    if p.is_dir():
+        raise DirectoryGivenError(f"{what} {str(p)!r} is a directory; give a file name")
+    return p
+
+
+def _remove_stale_temps(folder: Path, name: str) -> None:
+    """Delete temporary files of ``name`` in ``folder`` that no live writer holds locked."""
+    if fcntl is None:  # pragma: no cover
+        return
+    prefix = f".{name}."
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for entry in entries:
+        if not (entry.name.startswith(prefix) and entry.name.endswith(TEMP_SUFFIX)):
+            continue
+        try:
+            fd = os.open(entry.path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0))
+        except OSError:
+            continue
+        try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                continue
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            continue  # a live writer holds it
+        else:
+            Path(entry.path).unlink(missing_ok=True)
+        finally:
+            os.close(fd)
+
+
+def _sync_folder(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:  # pragma: no cover - e.g. Windows cannot open folders
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
 
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
-    target = Path(path)
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, rename); returns the path
+    written, which is the link's target when ``path`` is a symbolic link."""
+    target = resolve_target(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    _remove_stale_temps(target.parent, target.name)
+    for attempt in range(3):
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=TEMP_SUFFIX, dir=target.parent)
+        try:
+            if fcntl is not None:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+                os.replace(tmp, target)  # still locked: a cleaner never takes a file being renamed
+            break
+        except FileNotFoundError:
+            # another writer's cleaner took the file in the instant before it was locked
+            if attempt == 2 or not target.parent.is_dir():
+                raise
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    _sync_folder(target.parent)
     return target
 
 
 def write_image(path: str | os.PathLike[str], image: np.ndarray) -> Path:
     """Encode ``image`` by the file's extension (PNG, JPEG, ...) and write it atomically."""
     ext = Path(path).suffix or ".png"
-    ok, buf = cv2.imencode(ext, image)
+    try:
+        ok, buf = cv2.imencode(ext, image)
+    except cv2.error as exc:
+        raise StereoError(f"could not encode an image of shape {image.shape} as {ext}: {exc.err}") from None
     if not ok:
         raise ValueError(f"could not encode an image of shape {image.shape} as {ext}")
     return write_bytes_atomic(path, buf.tobytes())

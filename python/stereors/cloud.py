@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ._io import write_bytes_atomic
+from ._io import read_regular, regular_file, write_bytes_atomic
 from .kernels.depth import reproject_image_to_3d
 from .rig import StereoRig
 
@@ -142,11 +142,10 @@ def load_ply(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray | Non
     """
     from plyfile import PlyData
 
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"PLY file {p} does not exist")
+    p = regular_file(path, "PLY file")
+    data = read_regular(p, "PLY file")
     try:
-        ply = PlyData.read(str(p))
+        ply = PlyData.read(io.BytesIO(data))
         v = ply["vertex"].data
     except Exception as exc:  # noqa: BLE001 - plyfile raises several types for a damaged file
         raise ValueError(f"{p} is not a readable PLY point cloud: {exc}") from None

@@ -120,8 +120,8 @@ def _grid_files(grid: OccupancyGrid, yaml_path: str) -> dict[str, bytes]:
 
     with tempfile.TemporaryDirectory() as tmp:
         written = grid.save(Path(tmp) / Path(yaml_path).name, mode="raw")
-        pgm = written.with_suffix(".pgm")
-        return {yaml_path: written.read_bytes(), str(Path(yaml_path).with_suffix(".pgm")): pgm.read_bytes()}
+        (image,) = (p for p in Path(tmp).iterdir() if p != written)  # the image the YAML names
+        return {yaml_path: written.read_bytes(), str(Path(yaml_path).with_name(image.name)): image.read_bytes()}
 
 
 class OccupancyAccumulator:

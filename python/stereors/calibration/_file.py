@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import cv2
 import numpy as np
 
-from .._io import write_bytes_atomic
+from .._io import read_regular, regular_file, write_bytes_atomic
 from ..errors import StereoError
 from ._views import CalibrationView, RejectedView, RejectionReason
 
@@ -176,11 +176,9 @@ def read_calibration(path: str | os.PathLike[str], build: type[StereoCalibration
 
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
-    source = Path(path)
-    if not source.is_file():
-        raise FileNotFoundError(f"no such calibration file: {str(source)!r}")
+    source = regular_file(path, "calibration file")
     try:
-        text = source.read_text(encoding="utf-8")
+        text = read_regular(source, "calibration file").decode("utf-8")
     except UnicodeDecodeError as exc:
         raise StereoError(f"{source}: not a text calibration file ({exc.reason} at byte {exc.start})") from exc
     where = str(source)

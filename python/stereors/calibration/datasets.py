@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from .._io import read_regular, regular_file
 from ..errors import StereoError
 from ..rig import StereoRig
 
@@ -32,10 +33,7 @@ _MM = 1e-3  # Middlebury and ETH3D give the baseline in millimetres
 def _path(path: Any, name: str = "path") -> Path:
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"{name} must be a str or os.PathLike, got {type(path).__name__}")
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{name}: no calibration file at {p}")
-    return p
+    return regular_file(path, f"{name}: calibration file")
 
 
 def _matrix(text: str, rows: int, cols: int, where: str) -> np.ndarray:
@@ -56,7 +54,7 @@ def calib_txt_fields(path: str | os.PathLike[str]) -> dict[str, str]:
     """The ``key=value`` lines of a Middlebury / ETH3D ``calib.txt``, as text (keys in lower case)."""
     p = _path(path)
     fields: dict[str, str] = {}
-    for line in p.read_text(encoding="utf-8", errors="replace").splitlines():
+    for line in read_regular(p, "calibration file").decode("utf-8", errors="replace").splitlines():
         if "=" in line:
             key, _, value = line.partition("=")
             fields[key.strip().lower()] = value.strip()
@@ -135,7 +133,7 @@ def read_kitti_calib(path: str | os.PathLike[str], *, left: str = "02", right: s
     p = _path(path)
     where = str(path)
     fields: dict[str, str] = {}
-    for line in p.read_text(encoding="utf-8", errors="replace").splitlines():
+    for line in read_regular(p, "calibration file").decode("utf-8", errors="replace").splitlines():
         if ":" in line:
             key, _, value = line.partition(":")
             fields[key.strip()] = value.strip()
@@ -184,7 +182,7 @@ def read_dataset_calibration(path: str | os.PathLike[str]) -> StereoRig:
     (1000.0, 0.19, 30.0, (740, 500))
     """
     p = _path(path)
-    text = p.read_text(encoding="utf-8", errors="replace")
+    text = read_regular(p, "calibration file").decode("utf-8", errors="replace")
     if re.search(r"^\s*cam0\s*=", text, re.MULTILINE):
         return read_calib_txt(p)
     if re.search(r"^\s*P_rect_02\s*:", text, re.MULTILINE):

@@ -10,6 +10,7 @@ from typing import Any
 
 import cv2
 
+from .._io import read_regular, regular_file
 from ..errors import StereoError
 from ..rig import StereoRig
 from ._result import StereoCalibration
@@ -23,9 +24,7 @@ def load_rig(path: str | Path) -> Any:
     a stereors calibration file, a rig YAML, or a data set's calibration file."""
     import yaml  # type: ignore[import-untyped]
 
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"rig file {str(p)!r} does not exist")
+    p = regular_file(path, "rig file")
     try:
         return StereoCalibration.load(p)
     except StereoError as exc:
@@ -35,7 +34,7 @@ def load_rig(path: str | Path) -> Any:
         pass
     names = ("focal_px", "baseline", "cx", "cy", "width", "height")
     try:
-        fields = yaml.safe_load(p.read_text(errors="replace"))
+        fields = yaml.safe_load(read_regular(p, "rig file").decode("utf-8", errors="replace"))
     except yaml.YAMLError:
         fields = None
     if isinstance(fields, dict) and all(n in fields for n in names):

@@ -8,13 +8,15 @@ A class using :class:`CvFileStorage` sets ``_CV_NAME`` (e.g. ``"StereoMatcher.SG
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
 import cv2
 
-from .._io import write_bytes_atomic
+from .._io import read_regular, regular_file, write_bytes_atomic
+from ..errors import StereoError
 from .compat import cv_error
 
 __all__ = ["CvFileStorage"]
@@ -63,7 +65,10 @@ class CvFileStorage:
         values: dict[str, Any] = {}
         for key, attr in self._CV_FIELDS:
             node = fn.getNode(key)
-            values[attr] = int(node.real()) if node.isInt() or node.isReal() else 0
+            v = node.real() if node.isInt() or node.isReal() else 0.0
+            if not (math.isfinite(v) and -(2**31) <= v < 2**31):
+                raise StereoError(f"{self._CV_NAME} key {key!r} must be a 32-bit integer, got {v}")
+            values[attr] = int(v)
         self.__dict__.update(values)
 
     def save(self, filename: str | os.PathLike[str]) -> None:
@@ -77,14 +82,33 @@ class CvFileStorage:
     @classmethod
     def load(cls: type[_T], filename: str | os.PathLike[str], objname: str = "") -> _T:
         """A matcher read from a file saved by cv2 or :meth:`save` (node ``objname``, default the first)."""
-        path = os.fspath(filename)
-        if not os.path.isfile(path):
-            raise FileNotFoundError(f"filename {path!r} does not exist")
-        fs = cv2.FileStorage(path, cv2.FILE_STORAGE_READ)
+        path = regular_file(filename, "matcher file")
+        raw = read_regular(path, "matcher file", limit=1 << 20)
         try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise StereoError(
+                f"matcher file {str(path)!r} is not a FileStorage text file (YAML, XML or JSON)"
+            ) from None
+        if not text.strip():
+            raise StereoError(f"matcher file {str(path)!r} is empty")
+        if not isinstance(objname, str):
+            raise TypeError(f"objname must be a str, got {type(objname).__name__}")
+        try:
+            fs = cv2.FileStorage(text, cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_MEMORY)
+        except (cv2.error, SystemError) as exc:
+            cause = exc.__cause__ if isinstance(exc, SystemError) and exc.__cause__ is not None else exc
+            msg = getattr(cause, "err", None) or str(cause).strip().splitlines()[-1]
+            raise StereoError(f"matcher file {str(path)!r} is not a valid FileStorage file: {msg}") from None
+        try:
+            if not fs.isOpened():
+                raise StereoError(f"matcher file {str(path)!r} could not be opened as FileStorage YAML, XML or JSON")
             node = fs.getNode(objname) if objname else fs.getFirstTopLevelNode()
             obj = cls()
-            obj.read(node)
+            try:
+                obj.read(node)
+            except StereoError as exc:
+                raise StereoError(f"matcher file {str(path)!r}: {exc}") from None
         finally:
             fs.release()
         return obj

@@ -96,7 +96,10 @@ def real(value: Any, name: str) -> float:
     """A real number (int or float, not a bool); may be inf or NaN."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond the float range (2**1024 and up)
+        raise StereoError(f"{name} is too large for a float (about 10**{len(str(abs(int(value)))) - 1})") from None
 
 
 def positive_finite(value: Any, name: str) -> float:

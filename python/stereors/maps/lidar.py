@@ -9,9 +9,10 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
+
+from .._io import read_regular, regular_file
 
 __all__ = ["HokuyoLog", "read_hokuyo_log", "read_scan_csv", "URG04LX"]
 
@@ -96,14 +97,13 @@ def read_hokuyo_log(path: str | os.PathLike[str]) -> HokuyoLog:
     ValueError
         Naming the line, when a line is short or holds a non-integer.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"LIDAR log {p} does not exist")
+    p = regular_file(path, "LIDAR log")
     sensor = URG04LX
     first, need = 24, 24 + sensor.beams
     stamps, ticks, ranges = [], [], []
-    with p.open() as fh:
-        for number, line in enumerate(fh, start=1):
+    text = read_regular(p, "LIDAR log").decode("utf-8", errors="replace")
+    if True:
+        for number, line in enumerate(text.splitlines(), start=1):
             tokens = line.split()
             if not tokens:
                 continue
@@ -113,8 +113,10 @@ def read_hokuyo_log(path: str | os.PathLike[str]) -> HokuyoLog:
                 stamps.append(int(tokens[0]))
                 ticks.append((int(tokens[2]), int(tokens[3])))
                 ranges.append([int(t) for t in tokens[first:need]])
+                if max(abs(stamps[-1]), *map(abs, ticks[-1]), *map(abs, ranges[-1])) >= 2**62:
+                    raise ValueError
             except ValueError:
-                raise ValueError(f"LIDAR log {p} line {number}: values must be integers") from None
+                raise ValueError(f"LIDAR log {p} line {number}: values must be integers below 2**62") from None
     if not ranges:
         raise ValueError(f"LIDAR log {p} holds no scan")
     r = np.asarray(ranges, dtype=np.float64) / 1000.0
@@ -138,11 +140,9 @@ def read_scan_csv(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]
     FileNotFoundError, ValueError
         For a missing file, or naming the line that is not two finite numbers.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"scan file {p} does not exist")
+    p = regular_file(path, "scan file")
     angles, ranges = [], []
-    for number, line in enumerate(p.read_text().splitlines(), start=1):
+    for number, line in enumerate(read_regular(p, "scan file").decode("utf-8", "replace").splitlines(), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         parts = line.split(",")

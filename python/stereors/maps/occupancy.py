@@ -280,9 +280,16 @@ class OccupancyGrid(ReadOnlyArrays):
         return (x0, x0 + cols * self.resolution, y0, y0 + rows * self.resolution)
 
     def world_to_cell(self, x: Any, y: Any) -> tuple[Any, Any]:
-        """(row, col) of the cells holding world points (scalars or arrays; may fall outside)."""
-        fx = np.floor((np.asarray(x, np.float64) - self.origin[0]) / self.resolution).astype(np.int64)
-        fy = np.floor((np.asarray(y, np.float64) - self.origin[1]) / self.resolution).astype(np.int64)
+        """(row, col) of the cells holding world points (scalars or arrays; may fall outside).
+        Raises ValueError for a non-finite point or one too far away for an int64 index."""
+        wx = _finite_coords(x, "x")
+        wy = _finite_coords(y, "y")
+        cx = np.floor((wx - self.origin[0]) / self.resolution)
+        cy = np.floor((wy - self.origin[1]) / self.resolution)
+        for name, c in (("x", cx), ("y", cy)):
+            if not (np.isfinite(c).all() and (np.abs(c) < 2.0**62).all()):
+                raise ValueError(f"{name} lies too far from the grid for a cell index (|index| >= 2**62)")
+        fx, fy = cx.astype(np.int64), cy.astype(np.int64)
         if fx.ndim == 0:
             return (int(fy), int(fx))
         return (fy, fx)
@@ -474,10 +481,18 @@ class OccupancyGrid(ReadOnlyArrays):
 
     def save(self, path: str | os.PathLike[str], *, mode: str = "trinary") -> Path:
         """Write the map as map_server files: ``path`` (YAML; ``.yaml`` added if missing) and
-        the PGM beside it, each atomically, the image first. Returns the YAML path.
+        the image it names beside it. Returns the YAML path.
 
-        ``mode="trinary"`` writes occupied 0, free 254, unknown 205 (map_saver's values);
-        ``"scale"`` also writes in-between probabilities; ``"raw"`` the values themselves.
+        ``mode="trinary"`` writes a PGM of occupied 0, free 254, unknown 205 (map_saver's
+        values); ``"scale"`` a PNG of every probability as grey, unknown transparent (a PGM
+        cannot hold unknown in scale mode); ``"raw"`` a PGM of the values, unknown 255. Loading
+        gives back exactly what map_server would publish: the same cells in scale and raw
+        modes, the trinary reading of them in trinary mode.
+
+        The image goes under a fresh name (``<stem>.<hash>.pgm``), the YAML is renamed into
+        place last and the images of earlier saves are removed, so a crash or a kill leaves
+        the old map or the new one. A ``path`` that is a symbolic link is written through.
+        See :mod:`stereors.maps.map_files`.
         """
         if mode not in _map_io.MODES:
             raise ValueError(f"mode must be one of {_map_io.MODES}, got {mode!r}")
@@ -487,10 +502,17 @@ class OccupancyGrid(ReadOnlyArrays):
         return yaml_path
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str], *, frame: str = "map") -> OccupancyGrid:
-        """Read a map_server map (YAML + PGM). Raises FileNotFoundError / ValueError naming the
-        file for a missing YAML or image, a PGM whose size does not match its header, or bad fields."""
-        m = _map_io.read_map(path)
+    def load(cls, path: str | os.PathLike[str], *, frame: str = "map", allow_outside: bool = False) -> OccupancyGrid:
+        """Read a map_server map (YAML + PGM or PNG image), as nav2_map_server reads it.
+
+        Raises FileNotFoundError (also a StereoError) for a missing YAML or image and
+        StereoError (a ValueError) naming the file for a directory, FIFO or device, a PGM
+        whose size does not match its header, bad fields, or an image that is not the one the
+        YAML was saved with. The image must lie in the YAML's folder unless ``allow_outside``
+        is true (a map file from elsewhere should not make the program open ``/etc/...``)."""
+        if not isinstance(frame, str):
+            raise TypeError(f"frame must be a str, got {type(frame).__name__}")
+        m = _map_io.read_map(path, allow_outside=flag(allow_outside, "allow_outside"))
         return cls(m.data, m.resolution, (m.origin[0], m.origin[1]), frame, m.origin[2])
 
     def plot(
@@ -505,6 +527,10 @@ class OccupancyGrid(ReadOnlyArrays):
         rows, cols = self.shape
         s = scale if scale is not None else max(1, 600 // max(rows, cols))
         s = positive_int(s, "scale")
+        if rows * s * cols * s > _map_io.MAX_MAP_PIXELS:
+            raise ValueError(
+                f"scale {s} makes a {rows * s} x {cols * s} picture; at most {_map_io.MAX_MAP_PIXELS} pixels are drawn"
+            )
         d = self.data
         if flag(trinary, "trinary"):
             gray = np.full(d.shape, 160, np.uint8)
@@ -517,6 +543,18 @@ class OccupancyGrid(ReadOnlyArrays):
         if path is not None:
             write_image(path, img)
         return img
+
+
+def _finite_coords(v: Any, name: str) -> np.ndarray:
+    if v is None or isinstance(v, (str, bytes)):
+        raise TypeError(f"{name} must be a number or an array of numbers (metres), got {type(v).__name__}")
+    try:
+        a = np.asarray(v, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise TypeError(f"{name} must be a number or an array of numbers (metres), got {type(v).__name__}") from None
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name} must be finite metres, got a NaN or an infinity")
+    return a
 
 
 def _clamp(clamp: Any) -> tuple[float, float]:
