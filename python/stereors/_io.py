@@ -149,8 +149,14 @@ def resolve_target(path: object, what: str = "path") -> Path:
     p = _as_path(path, what)
     if p.is_symlink():
         p = Path(os.path.realpath(p))
-    if p.is_dir():
+    try:
+        st = p.stat()
+    except OSError:
+        return p  # a new file (or one that cannot be stat'ed: the write reports it)
+    if stat.S_ISDIR(st.st_mode):
         raise DirectoryGivenError(f"{what} {str(p)!r} is a directory; give a file name")
+    if not stat.S_ISREG(st.st_mode):
+        raise StereoError(f"{what} {str(p)!r} is {_kind(st.st_mode)}; only a regular file is replaced")
     return p
 
 

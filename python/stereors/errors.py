@@ -12,9 +12,12 @@ importable before anything else.
 
 from __future__ import annotations
 
+import functools
+from typing import Any
+
 import cv2
 
-__all__ = ["StereoError"]
+__all__ = ["StereoError", "boundary"]
 
 
 class StereoError(ValueError, cv2.error):
@@ -22,3 +25,33 @@ class StereoError(ValueError, cv2.error):
     a call would need more memory than can be had (the message gives the size)."""
 
     __module__ = "stereors"
+
+
+def boundary(what: str) -> Any:
+    """Decorator for a public function whose inputs reach OpenCV or duck-typed objects: a
+    ``cv2.error`` that is not a StereoError becomes a StereoError, an ``OverflowError`` a
+    StereoError and an ``AttributeError`` raised by a wrong kind of argument a TypeError, each
+    naming ``what`` (the argument or the call), so only TypeError / ValueError / MemoryError
+    leave the public API."""
+
+    def wrap(func: Any) -> Any:
+        @functools.wraps(func)
+        def inner(*args: Any, **kwargs: Any) -> Any:
+            try:
+                return func(*args, **kwargs)
+            except StereoError:
+                raise
+            except cv2.error as exc:
+                detail = getattr(exc, "err", None) or str(exc).strip().splitlines()[-1]
+                if getattr(exc, "code", None) == -4:  # cv::Error::StsNoMem
+                    raise MemoryError(f"{what}: OpenCV could not allocate ({detail})") from None
+                raise StereoError(f"{what}: OpenCV refused the input ({detail})") from None
+            except OverflowError as exc:
+                notes = " ".join(getattr(exc, "__notes__", ()))
+                raise StereoError(f"{what}: a number is out of range ({exc}{' ' + notes if notes else ''})") from None
+            except AttributeError as exc:
+                raise TypeError(f"{what}: the argument is not of the expected kind ({exc})") from None
+
+        return inner
+
+    return wrap

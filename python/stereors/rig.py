@@ -155,7 +155,10 @@ class StereoRig:
         if not z_max > z_min:
             raise ValueError(f"z_max must be greater than z_min = {z_min}, got {z_max}")
         fb = self.focal_px * self.baseline
-        d_max = math.ceil(fb / z_min - self.doffs)
+        top = fb / z_min - self.doffs
+        if not top < 2**31:
+            raise ValueError(f"z_min = {z_min} m is too close: it needs a disparity of {top:.3g} pixels")
+        d_max = math.ceil(top)
         d_min = max(0, math.floor(fb / z_max - self.doffs)) if math.isfinite(z_max) else 0
         if d_max < d_min:
             raise ValueError(f"z_min = {z_min} is beyond the rig's range (f B / doffs = {fb / self.doffs})")

@@ -64,6 +64,8 @@ def _pattern(pattern: Any, name: str = "pattern") -> tuple[int, int]:
     cols, rows = integer(pattern[0], f"{name}[0]"), integer(pattern[1], f"{name}[1]")
     if cols < 2 or rows < 2:
         raise ValueError(f"{name} must count at least 2x2 inner corners, got {cols}x{rows}")
+    if cols > 1000 or rows > 1000:
+        raise ValueError(f"{name} must count at most 1000 inner corners a side, got {cols}x{rows}")
     if cols == rows:
         # A square pattern has a 90-degree ambiguity in corner order that no rule can undo
         # between the two cameras.

@@ -133,7 +133,10 @@ class _Reader:
 
     def matrix(self, key: str, parent: Any = None, dtype: type = np.float64) -> np.ndarray:
         n = self.node(key, parent)
-        m = n.mat() if n.isMap() else None
+        try:
+            m = n.mat() if n.isMap() else None
+        except cv2.error as exc:  # rows x cols disagreeing with the data, a bad dt
+            raise self.fail(f"key {key!r} is not a valid OpenCV matrix ({getattr(exc, 'err', exc)})") from None
         if m is None:
             raise self.fail(f"key {key!r} must be a matrix")
         m = np.asarray(m)
@@ -194,73 +197,81 @@ def read_calibration(path: str | os.PathLike[str], build: type[StereoCalibration
         raise StereoError(f"{where}: OpenCV could not open the file as FileStorage YAML, JSON or XML")
     rd = _Reader(fs, where)
     try:
-        fmt = fs.getNode("format")
-        if fmt.empty() or not fmt.isString() or fmt.string() != FORMAT_NAME:
-            raise rd.fail(
-                f"not a stereors calibration file (no 'format: {FORMAT_NAME}' key); "
-                "write one with StereoCalibration.save or `stereors calibrate`"
-            )
-        version = rd.int("format_version")
-        if version != FORMAT_VERSION:
-            raise rd.fail(f"format_version {version} is not supported (this stereors reads {FORMAT_VERSION})")
-        if fs.getNode(_END_KEY).empty():
-            raise rd.fail(f"the file is truncated: the end marker {_END_KEY!r} is missing")
-        matrices = {field: rd.matrix(key) for field, key in _MATRIX_KEYS.items()}
-        for d in ("D1", "D2"):
-            matrices[d] = matrices[d].reshape(1, -1)
-        views = [
-            CalibrationView(
-                index=rd.int("index", node),
-                left_name=rd.string("left", node),
-                right_name=rd.string("right", node),
-                left_corners=rd.matrix("left_corners", node, np.float32),
-                right_corners=rd.matrix("right_corners", node, np.float32),
-                rms_left=rd.number("rms_left", node),
-                rms_right=rd.number("rms_right", node),
-            )
-            for node in rd.seq("views")
-        ]
-        rejected = []
-        for node in rd.seq("rejected"):
-            reason = rd.string("reason", node)
-            if reason not in RejectionReason.__members__:
-                raise rd.fail(f"unknown rejection reason {reason!r}")
-            rejected.append(
-                RejectedView(
-                    rd.int("index", node),
-                    rd.string("left", node),
-                    rd.string("right", node),
-                    RejectionReason[reason],
-                    rd.string("detail", node),
-                )
-            )
-        for key, got in (("view_count", len(views)), ("rejected_count", len(rejected))):
-            if rd.int(key) != got:
-                raise rd.fail(f"{key} says {rd.int(key)} but the file holds {got} (truncated?)")
-        rois = []
-        for key in ("validPixROI1", "validPixROI2"):
-            roi = rd.matrix(key).ravel()
-            if roi.size != 4 or not np.array_equal(roi, np.round(roi)):
-                raise rd.fail(f"key {key!r} must hold 4 integers (x, y, width, height)")
-            rois.append(tuple(int(v) for v in roi))
-        try:
-            return build(
-                image_size=(rd.int("image_width"), rd.int("image_height")),
-                pattern=(rd.int("board_width"), rd.int("board_height")),
-                square_size=rd.number("square_size"),
-                roi_left=rois[0],  # type: ignore[arg-type]
-                roi_right=rois[1],  # type: ignore[arg-type]
-                rms_left=rd.number("rms_left"),
-                rms_right=rd.number("rms_right"),
-                rms=rd.number("rms"),
-                alpha=rd.number("alpha"),
-                views=tuple(views),
-                rejected=tuple(rejected),
-                **matrices,
-            )
-        except (TypeError, ValueError) as exc:
-            if isinstance(exc, StereoError):
-                raise
-            raise rd.fail(f"inconsistent calibration: {exc}") from exc
+        return _read_fields(fs, rd, build)
+    except cv2.error as exc:
+        if isinstance(exc, StereoError):
+            raise
+        raise StereoError(f"{where}: not a stereors calibration file ({getattr(exc, 'err', exc)})") from None
     finally:
         fs.release()
+
+
+def _read_fields(fs: cv2.FileStorage, rd: _Reader, build: type[StereoCalibration]) -> StereoCalibration:
+    fmt = fs.getNode("format")
+    if fmt.empty() or not fmt.isString() or fmt.string() != FORMAT_NAME:
+        raise rd.fail(
+            f"not a stereors calibration file (no 'format: {FORMAT_NAME}' key); "
+            "write one with StereoCalibration.save or `stereors calibrate`"
+        )
+    version = rd.int("format_version")
+    if version != FORMAT_VERSION:
+        raise rd.fail(f"format_version {version} is not supported (this stereors reads {FORMAT_VERSION})")
+    if fs.getNode(_END_KEY).empty():
+        raise rd.fail(f"the file is truncated: the end marker {_END_KEY!r} is missing")
+    matrices = {field: rd.matrix(key) for field, key in _MATRIX_KEYS.items()}
+    for d in ("D1", "D2"):
+        matrices[d] = matrices[d].reshape(1, -1)
+    views = [
+        CalibrationView(
+            index=rd.int("index", node),
+            left_name=rd.string("left", node),
+            right_name=rd.string("right", node),
+            left_corners=rd.matrix("left_corners", node, np.float32),
+            right_corners=rd.matrix("right_corners", node, np.float32),
+            rms_left=rd.number("rms_left", node),
+            rms_right=rd.number("rms_right", node),
+        )
+        for node in rd.seq("views")
+    ]
+    rejected = []
+    for node in rd.seq("rejected"):
+        reason = rd.string("reason", node)
+        if reason not in RejectionReason.__members__:
+            raise rd.fail(f"unknown rejection reason {reason!r}")
+        rejected.append(
+            RejectedView(
+                rd.int("index", node),
+                rd.string("left", node),
+                rd.string("right", node),
+                RejectionReason[reason],
+                rd.string("detail", node),
+            )
+        )
+    for key, got in (("view_count", len(views)), ("rejected_count", len(rejected))):
+        if rd.int(key) != got:
+            raise rd.fail(f"{key} says {rd.int(key)} but the file holds {got} (truncated?)")
+    rois = []
+    for key in ("validPixROI1", "validPixROI2"):
+        roi = rd.matrix(key).ravel()
+        if roi.size != 4 or not np.array_equal(roi, np.round(roi)):
+            raise rd.fail(f"key {key!r} must hold 4 integers (x, y, width, height)")
+        rois.append(tuple(int(v) for v in roi))
+    try:
+        return build(
+            image_size=(rd.int("image_width"), rd.int("image_height")),
+            pattern=(rd.int("board_width"), rd.int("board_height")),
+            square_size=rd.number("square_size"),
+            roi_left=rois[0],  # type: ignore[arg-type]
+            roi_right=rois[1],  # type: ignore[arg-type]
+            rms_left=rd.number("rms_left"),
+            rms_right=rd.number("rms_right"),
+            rms=rd.number("rms"),
+            alpha=rd.number("alpha"),
+            views=tuple(views),
+            rejected=tuple(rejected),
+            **matrices,
+        )
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, StereoError):
+            raise
+        raise rd.fail(f"inconsistent calibration: {exc}") from exc

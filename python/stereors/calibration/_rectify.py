@@ -8,6 +8,7 @@ from typing import Any, NamedTuple
 import cv2
 import numpy as np
 
+from ..errors import boundary
 from ._result import StereoCalibration
 
 
@@ -40,6 +41,7 @@ class Rectifier:
     ``left_r, right_r = Rectifier(calib).rectify(left, right)``
     """
 
+    @boundary("Rectifier(calibration)")
     def __init__(self, calibration: StereoCalibration, *, interpolation: str = "linear") -> None:
         if not isinstance(calibration, StereoCalibration):
             raise TypeError(f"calibration must be a StereoCalibration, got {type(calibration).__name__}")

@@ -8,6 +8,7 @@ the detected corners of a few views. The drawing helpers are shared with ``stere
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from pathlib import Path
@@ -105,6 +106,19 @@ def draw_rectified_pair(
     return pair
 
 
+def _check_writable(target: Path) -> None:
+    """Refuse an output path that cannot be written before the (long) calibration runs."""
+    for parent in [target.parent, *target.parent.parents]:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ValueError(f"-o {str(target)!r} cannot be written: {str(parent)!r} is a file, not a folder")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise ValueError(f"-o {str(target)!r} cannot be written: folder {str(parent)!r} is not writable")
+            break
+    if target.is_dir():
+        raise ValueError(f"-o {str(target)!r} is a folder; give a rig file name or a folder to put rig.yaml in")
+
+
 def _calibrate(args: argparse.Namespace) -> int:
     pairs = pairs_from_globs(args.globs)
     lefts, rights = [l for l, _ in pairs], [r for _, r in pairs]
@@ -113,6 +127,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         if target.suffix or (target.exists() and not target.is_dir()):
             raise ValueError(f"-o must name a folder or a .yaml, .yml, .json or .xml rig file, got {args.output!r}")
         target = target / "rig.yaml"
+    _check_writable(target)
     pattern = _pattern_arg(args.pattern) if isinstance(args.pattern, str) else args.pattern
     from tqdm import tqdm  # type: ignore[import-untyped]
 

@@ -36,11 +36,12 @@ def _native(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-def array_2d(value: Any, name: str, dtypes: tuple[type, ...], *, allow_channel: bool = False) -> np.ndarray:
+def array_2d(value: Any, name: str, dtypes: tuple[type, ...], *, allow_channel: bool = True) -> np.ndarray:
     """Return ``value`` as a 2-D native-endian array of one of ``dtypes``.
 
     Non-contiguous and Fortran-ordered arrays are accepted as they are (the kernels read
-    strided views and copy only when they must). With ``allow_channel``, a (H, W, 1) array is
+    strided views and copy only when they must). With ``allow_channel`` (the default, as the
+    README promises), a (H, W, 1) array is
     taken as (H, W).
     """
     if not isinstance(value, np.ndarray):

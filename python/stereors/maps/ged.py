@@ -28,6 +28,7 @@ import numpy as np
 from .. import _core
 from .._io import write_image
 from ..calibration import Rectifier, StereoCalibration
+from ..errors import boundary
 from ..kernels.depth import disparity_to_depth
 from ..kernels.edges import sobel_edges
 from ..kernels.gray import gray_u8
@@ -413,6 +414,7 @@ class GEDMapper:
         )
         return np.ascontiguousarray(mirrored[:, ::-1])
 
+    @boundary("GEDMapper.compute")
     def compute(self, left: np.ndarray, right: np.ndarray) -> GEDMap:
         """The GED map of one pair (uint8 gray or BGR images of the rig's size).
 

@@ -311,6 +311,9 @@ class OccupancyGrid(ReadOnlyArrays):
         return (self.data >= 0) & (self.data < 100 * free_thresh)
 
     def same_geometry(self, other: OccupancyGrid) -> bool:
+        """Whether ``other`` covers the same cells (shape, resolution and origin)."""
+        if not isinstance(other, OccupancyGrid):
+            raise TypeError(f"other must be an OccupancyGrid, got {type(other).__name__}")
         return (
             self.shape == other.shape
             and math.isclose(self.resolution, other.resolution, rel_tol=1e-9)

@@ -28,6 +28,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from ..errors import boundary
 from ..kernels.gray import gray_u8
 from ..kernels.smoothing import bilateral_smooth, wls_filter
 from ..kernels.validate import flag, odd_block, positive_finite, positive_int, real
@@ -251,6 +252,7 @@ class StereoOccupancyMapper:
         d = build_matcher(self.matcher, self.num_disparities, self.block_size)(left, right)
         return drop_speckles(d, self.speckle_size, self.speckle_range) if self.speckle_size else d
 
+    @boundary("StereoOccupancyMapper.compute_all")
     def compute_all(
         self,
         left: np.ndarray,

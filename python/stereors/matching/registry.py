@@ -42,6 +42,7 @@ import cv2
 import numpy as np
 
 from .. import _core
+from ..errors import StereoError
 from ..kernels.validate import array_2d, image_u8, positive_int, real, same_shape
 from .builtin import BlockMatcher, Refined, SadMatcher, SemiGlobalMatcher, cv_disparities, from_cv2_disparity
 from .dense import DenseMatcher
@@ -171,11 +172,20 @@ class _Checked:
     cv_compute: bool = False
 
     def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
-        if self.cv_compute:
-            raw = np.asarray(self.matcher.compute(left, right))
-            d = raw.astype(np.float32) / np.float32(16) if raw.dtype == np.int16 else raw
-        else:
-            d = self.matcher(left, right)
+        try:
+            if self.cv_compute:
+                raw = np.asarray(self.matcher.compute(left, right))
+                d = raw.astype(np.float32) / np.float32(16) if raw.dtype == np.int16 else raw
+            else:
+                d = self.matcher(left, right)
+        except cv2.error as exc:
+            if isinstance(exc, StereoError):
+                raise
+            detail = " ".join(str(getattr(exc, "err", "") or exc).split())[:300]
+            raise StereoError(
+                f"the matcher refused the {left.shape[1]}x{left.shape[0]} pair (is the image narrower than "
+                f"the disparity range the depth range needs?): {detail}"
+            ) from None
         d = np.asarray(d, dtype=np.float32)
         if d.ndim == 3 and d.shape[2] == 1:
             d = d[:, :, 0]

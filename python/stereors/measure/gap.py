@@ -39,6 +39,7 @@ import cv2
 import numpy as np
 
 from .._io import write_image
+from ..errors import boundary
 from ..kernels.depth import reproject_image_to_3d
 from ..kernels.validate import image_u8, positive_finite, positive_int, real, same_shape
 from ..matching.registry import MatcherLike, resolve_matcher
@@ -373,6 +374,7 @@ def _pair(value: Any, name: str) -> tuple[np.ndarray, np.ndarray]:
     return image_u8(value[0], f"{name}[0]"), image_u8(value[1], f"{name}[1]")
 
 
+@boundary("measure_gap")
 def measure_gap(
     left: np.ndarray,
     right: np.ndarray,

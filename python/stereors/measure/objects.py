@@ -34,6 +34,7 @@ import cv2
 import numpy as np
 
 from .._io import write_image
+from ..errors import boundary
 from ..kernels.gray import gray_u8
 from ..kernels.validate import integer, positive_finite, positive_int, real, same_shape
 from ..matching.registry import MatcherLike, resolve_matcher
@@ -142,6 +143,12 @@ def detect_blobs(
     m = integer(morphology, "morphology")
     if m < 0:
         raise ValueError(f"morphology must be >= 0 (0 = none), got {m}")
+    if m > 255:
+        raise ValueError(f"morphology must be at most 255 pixels, got {m}")
+    if k > 255:
+        raise ValueError(f"median must be at most 255 (cv2.medianBlur's largest kernel on 8-bit images), got {k}")
+    if min(gray.shape) * s < 1.0:
+        raise ValueError(f"scale {s} shrinks the {gray.shape[1]}x{gray.shape[0]} image below one pixel")
     area = positive_int(min_area, "min_area")
     small = gray if s == 1.0 else cv2.resize(gray, None, fx=s, fy=s, interpolation=cv2.INTER_AREA)
     filtered = cv2.medianBlur(small, k) if k > 1 else small
@@ -230,6 +237,7 @@ def _match(left: list[Blob], right: list[Blob], row_tolerance: float, max_dispar
     return pairs
 
 
+@boundary("measure_objects")
 def measure_objects(
     left: np.ndarray,
     right: np.ndarray,

@@ -30,6 +30,7 @@ import cv2
 import numpy as np
 
 from .._io import write_bytes_atomic, write_image
+from ..errors import boundary
 from ..kernels.depth import reproject_image_to_3d
 from ..kernels.validate import image_u8, positive_finite, positive_int, real, same_shape
 from ..maps.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
@@ -173,6 +174,7 @@ class TerrainMapper:
         tilt = np.array([[1.0, 0.0, 0.0], [0.0, cp, sp], [0.0, -sp, cp]])
         return self._turn(yaw) @ _OPTICAL_TO_ROBOT @ tilt
 
+    @boundary("TerrainMapper.add")
     def add(self, left: np.ndarray, right: np.ndarray, yaw: float) -> TerrainFrame:
         """Add the rectified pair taken at turret ``yaw`` (radians); returns its frame.
 

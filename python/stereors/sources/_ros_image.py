@@ -9,7 +9,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..errors import StereoError
+from ..errors import StereoError, boundary
 from ..rig import StereoRig
 
 __all__ = ["ENCODINGS", "decode_image", "rig_from_camera_info"]
@@ -26,6 +26,7 @@ _CHANNELS = {"mono8": 1, "8uc1": 1, "bgr8": 3, "rgb8": 3, "8uc3": 3, "bgra8": 4,
 ENCODINGS = tuple(sorted(set(_CHANNELS) | set(_BAYER)))
 
 
+@boundary("decode_image(msg)")
 def decode_image(msg: Any, msgtype: str) -> np.ndarray:
     """The uint8 image of a ROS image message: gray (H, W) for mono and 16-bit encodings (the
     high byte), BGR (H, W, 3) for colour and Bayer ones; CompressedImage via cv2.imdecode.
@@ -33,6 +34,8 @@ def decode_image(msg: Any, msgtype: str) -> np.ndarray:
     Raises ``StereoError`` for an encoding not in :data:`ENCODINGS` or data shorter than the
     header says.
     """
+    if not isinstance(msgtype, str):
+        raise TypeError(f"msgtype must be a str (the ROS message type), got {type(msgtype).__name__}")
     if msgtype.endswith("CompressedImage"):
         buf = np.asarray(msg.data, dtype=np.uint8)
         img = cv2.imdecode(buf, cv2.IMREAD_ANYCOLOR)
@@ -67,6 +70,7 @@ def decode_image(msg: Any, msgtype: str) -> np.ndarray:
     return img
 
 
+@boundary("rig_from_camera_info")
 def rig_from_camera_info(left: Any, right: Any) -> tuple[StereoRig | None, str]:
     """The rectified rig of a left and right CameraInfo, from their P matrices
     (P_right[0, 3] = -f B), with a reason when they do not describe one."""
