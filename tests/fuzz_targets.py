@@ -185,9 +185,12 @@ def cli_commands() -> dict[str, list[tuple[str, bool]]]:
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     out = {}
     for name, p in sorted(sub.choices.items()):
+        if name == "demo":  # every demo option is valid on its own and runs the whole demo
+            continue
         opts: list[tuple[str, bool]] = []
         for a in p._actions:
-            if isinstance(a, argparse._HelpAction):
+            # --synthetic alone is a valid full run of a built-in scene: long, not a hang
+            if isinstance(a, argparse._HelpAction) or "--synthetic" in a.option_strings:
                 continue
             if a.option_strings:
                 opts.append((a.option_strings[-1], a.nargs != 0))

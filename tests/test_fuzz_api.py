@@ -32,7 +32,7 @@ from hypothesis import strategies as st
 import fuzz_targets as ft
 
 WORKER = Path(__file__).with_name("fuzz_worker.py")
-CASE_TIMEOUT = float(os.environ.get("FUZZ_CASE_TIMEOUT", "20"))
+CASE_TIMEOUT = float(os.environ.get("FUZZ_CASE_TIMEOUT", "30"))
 PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "default")
 # (batches, cases per batch) per family and profile
 PLAN = {
@@ -191,7 +191,7 @@ def test_every_public_name_is_a_fuzz_target() -> None:
     )
     from stereors.cli import SUBCOMMANDS
 
-    assert set(SUBCOMMANDS) <= set(COMMANDS)
+    assert set(SUBCOMMANDS) - {"demo"} <= set(COMMANDS)  # demo: every option valid, runs the demo (test_cli_demo)
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -13,11 +13,15 @@ importable before anything else.
 from __future__ import annotations
 
 import functools
-from typing import Any
+from collections.abc import Callable
+from typing import ParamSpec, TypeVar
 
 import cv2
 
 __all__ = ["StereoError", "boundary"]
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
 
 
 class StereoError(ValueError, cv2.error):
@@ -27,16 +31,16 @@ class StereoError(ValueError, cv2.error):
     __module__ = "stereors"
 
 
-def boundary(what: str) -> Any:
+def boundary(what: str) -> Callable[[Callable[_P, _R]], Callable[_P, _R]]:
     """Decorator for a public function whose inputs reach OpenCV or duck-typed objects: a
     ``cv2.error`` that is not a StereoError becomes a StereoError, an ``OverflowError`` a
     StereoError and an ``AttributeError`` raised by a wrong kind of argument a TypeError, each
     naming ``what`` (the argument or the call), so only TypeError / ValueError / MemoryError
     leave the public API."""
 
-    def wrap(func: Any) -> Any:
+    def wrap(func: Callable[_P, _R]) -> Callable[_P, _R]:
         @functools.wraps(func)
-        def inner(*args: Any, **kwargs: Any) -> Any:
+        def inner(*args: _P.args, **kwargs: _P.kwargs) -> _R:
             try:
                 return func(*args, **kwargs)
             except StereoError:

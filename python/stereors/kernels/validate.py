@@ -100,7 +100,7 @@ def real(value: Any, name: str) -> float:
     try:
         return float(value)
     except OverflowError:  # an int beyond the float range (2**1024 and up)
-        raise StereoError(f"{name} is too large for a float (about 10**{len(str(abs(int(value)))) - 1})") from None
+        raise StereoError(f"{name} is too large for a float (beyond 1.8e308)") from None
 
 
 def positive_finite(value: Any, name: str) -> float:

@@ -15,6 +15,7 @@ from typing import Any, Literal
 import cv2
 import numpy as np
 
+from ..errors import StereoError
 from ..kernels.subpixel import refine_disparity
 from .sad import sad_disparity
 
@@ -88,7 +89,27 @@ class BlockMatcher:
         bm.setUniquenessRatio(self.uniqueness_ratio)
         bm.setSpeckleWindowSize(self.speckle_window_size)
         bm.setSpeckleRange(self.speckle_range)
-        return from_cv2_disparity(bm.compute(left, right))
+        return from_cv2_disparity(_cv_compute(bm, left, right, self.num_disparities))
+
+
+def _cv_compute(
+    matcher: Any, left: np.ndarray, right: np.ndarray, num_disparities: int, *, check_width: bool = False
+) -> np.ndarray:
+    """``matcher.compute`` with cv2's own failures reported as StereoError; ``check_width``
+    refuses an image narrower than the disparity search first (cv2's SGBM then asks for a
+    negative buffer size)."""
+    n = cv_disparities(num_disparities)
+    if check_width and left.shape[1] <= n:
+        raise StereoError(
+            f"the images are {left.shape[1]} pixels wide: too narrow for num_disparities = {n} "
+            "(match a wider image or a shorter depth range)"
+        )
+    try:
+        return matcher.compute(left, right)
+    except cv2.error as exc:
+        if isinstance(exc, StereoError):
+            raise
+        raise StereoError(f"the matcher refused the pair: {' '.join(str(getattr(exc, 'err', exc)).split())}") from None
 
 
 @dataclass(frozen=True)
@@ -126,7 +147,7 @@ class SemiGlobalMatcher:
             speckleRange=self.speckle_range,
             mode=self.mode,
         )
-        return from_cv2_disparity(sgbm.compute(left, right))
+        return from_cv2_disparity(_cv_compute(sgbm, left, right, self.num_disparities, check_width=True))
 
 
 @dataclass(frozen=True)

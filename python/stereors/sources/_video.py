@@ -28,6 +28,10 @@ def split_pair(image: np.ndarray, layout: str = "side-by-side") -> tuple[np.ndar
     """
     if layout not in LAYOUTS:
         raise ValueError(f"layout must be one of {LAYOUTS}, got {layout!r}")
+    if not isinstance(image, np.ndarray):
+        raise TypeError(f"image must be a numpy.ndarray, got {type(image).__name__}")
+    if image.ndim not in (2, 3):
+        raise TypeError(f"image must be (H, W) or (H, W, C), got {image.ndim}-D shape {image.shape}")
     axis = 1 if layout == "side-by-side" else 0
     n = image.shape[axis]
     if n % 2:
