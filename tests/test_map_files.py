@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 import pytest
 
+import stereors._io as io
 from stereors import OccupancyGrid, StereoError
 from stereors.maps.map_files import decode, read_map
 
@@ -122,6 +123,7 @@ def test_old_images_and_stale_temporary_files_are_cleaned_up(tmp_path: Path) -> 
     stale = tmp_path / ".m.yaml.abc123.tmp"  # what a killed writer leaves
     stale.write_bytes(b"half")
     (tmp_path / "m.pgm").write_bytes(b"not ours")  # a user's own file is never touched
+    io._TEMP_LISTING.clear()  # as in a new process (a folder is listed at most once a second)
     for v in (100, 0, 50):
         OccupancyGrid(np.full((2, 2), v, np.int8), 0.1).save(path)
     assert not stale.exists()
@@ -198,7 +200,7 @@ def test_sigkill_during_saves_leaves_the_old_map_or_the_new(tmp_path: Path) -> N
         assert any(np.array_equal(data, g.data if mode == "raw" else g.data) for g, mode in maps), kills
     assert kills >= 100
     maps[1][0].save(path, mode="raw")
-    assert not list(tmp_path.glob(".*.tmp")) and len(list(tmp_path.glob("m.*"))) == 1
+    assert not list(tmp_path.glob(".*.tmp")) and len(list(tmp_path.glob("m.*.pgm"))) == 1
 
 
 def test_concurrent_reader_never_sees_half_a_map(tmp_path: Path) -> None:

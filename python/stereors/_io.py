@@ -19,6 +19,7 @@ from __future__ import annotations
 import os
 import stat
 import tempfile
+import time
 from pathlib import Path
 
 import cv2
@@ -37,6 +38,7 @@ __all__ = [
     "regular_file",
     "read_regular",
     "resolve_target",
+    "remove_stale_temps",
     "write_bytes_atomic",
     "write_image",
     "TEMP_SUFFIX",
@@ -108,6 +110,8 @@ def read_regular(path: object, what: str = "file", *, limit: int = DEFAULT_LIMIT
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
     try:
         fd = os.open(p, flags)
+    except FileNotFoundError:  # removed since the check (e.g. an older map image)
+        raise MissingFileError(f"{what} {str(p)!r} does not exist") from None
     except OSError as exc:
         raise StereoError(f"{what} {str(p)!r} cannot be opened: {exc.strerror}") from None
     try:
@@ -160,20 +164,39 @@ def resolve_target(path: object, what: str = "path") -> Path:
     return p
 
 
-def _remove_stale_temps(folder: Path, name: str) -> None:
-    """Delete temporary files of ``name`` in ``folder`` that no live writer holds locked."""
+# folder -> (when it was listed, the temporary-looking names in it): a folder is listed at
+# most once a second, so writing many files into one big folder stays linear.
+_TEMP_LISTING: dict[str, tuple[float, set[str]]] = {}
+
+
+def _temp_names(folder: Path, fresh: bool = False) -> set[str]:
+    key = os.fspath(folder)
+    now = time.monotonic()
+    cached = _TEMP_LISTING.get(key)
+    if cached is not None and now - cached[0] < 1.0 and not fresh:
+        return cached[1]
+    try:
+        names = {n for n in os.listdir(folder) if n.startswith(".") and n.endswith(TEMP_SUFFIX)}
+    except OSError:
+        names = set()
+    if len(_TEMP_LISTING) > 256:
+        _TEMP_LISTING.clear()
+    _TEMP_LISTING[key] = (now, names)
+    return names
+
+
+def remove_stale_temps(folder: Path, name: str, *, fresh: bool = False) -> None:
+    """Delete temporary files of ``name`` (and of names starting ``name.``) in ``folder``
+    that no live writer holds locked; ``fresh`` lists the folder even if it was just listed."""
     if fcntl is None:  # pragma: no cover
         return
     prefix = f".{name}."
-    try:
-        entries = list(os.scandir(folder))
-    except OSError:
-        return
-    for entry in entries:
-        if not (entry.name.startswith(prefix) and entry.name.endswith(TEMP_SUFFIX)):
-            continue
+    names = _temp_names(folder, fresh)
+    for entry in [n for n in names if n.startswith(prefix)]:
+        names.discard(entry)
+        path = os.path.join(folder, entry)
         try:
-            fd = os.open(entry.path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0))
+            fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0))
         except OSError:
             continue
         try:
@@ -183,7 +206,7 @@ def _remove_stale_temps(folder: Path, name: str) -> None:
         except OSError:
             continue  # a live writer holds it
         else:
-            Path(entry.path).unlink(missing_ok=True)
+            Path(path).unlink(missing_ok=True)
         finally:
             os.close(fd)
 
@@ -206,7 +229,7 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
     written, which is the link's target when ``path`` is a symbolic link."""
     target = resolve_target(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    _remove_stale_temps(target.parent, target.name)
+    remove_stale_temps(target.parent, target.name)
     for attempt in range(3):
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=TEMP_SUFFIX, dir=target.parent)
         try:

@@ -42,7 +42,7 @@ import cv2
 import numpy as np
 import yaml  # type: ignore[import-untyped]
 
-from .._io import read_regular, read_text, regular_file, resolve_target, write_bytes_atomic
+from .._io import read_regular, read_text, regular_file, remove_stale_temps, resolve_target, write_bytes_atomic
 from ..errors import StereoError
 
 __all__ = ["MapFile", "read_map", "write_map", "read_pgm", "encode_pgm", "MAX_MAP_PIXELS"]
@@ -334,4 +334,5 @@ def write_map(
     write_bytes_atomic(yaml_path, text.encode())
     for old in _old_images(yaml_path.parent, yaml_path.stem, image_path.name):
         old.unlink(missing_ok=True)
+    remove_stale_temps(yaml_path.parent, yaml_path.stem, fresh=True)  # of images killed mid-write
     return yaml_path, image_path
