@@ -216,7 +216,7 @@ def test_progress_is_reported_per_view(sample) -> None:
 
 
 def test_load_missing_empty_and_foreign_files(tmp_path: Path, test_data: Path) -> None:
-    with pytest.raises(FileNotFoundError, match="no such calibration file"):
+    with pytest.raises(FileNotFoundError, match="calibration file .* does not exist"):
         StereoCalibration.load(tmp_path / "nope.yaml")
     empty = tmp_path / "empty.yaml"
     empty.write_text("")

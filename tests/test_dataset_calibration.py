@@ -59,7 +59,7 @@ def test_kitti_calib_cam_to_cam(test_data):
 def test_bad_calibration_files(tmp_path):
     with pytest.raises(TypeError, match="path"):
         read_dataset_calibration(3)
-    with pytest.raises(FileNotFoundError, match="no calibration file"):
+    with pytest.raises(FileNotFoundError, match="calibration file .* does not exist"):
         read_dataset_calibration(tmp_path / "missing.txt")
     junk = tmp_path / "junk.txt"
     junk.write_text("hello\n")

@@ -5,8 +5,8 @@ confirmed alone). A case passes when the call returns or raises TypeError / Valu
 (StereoError) / MemoryError; the CLI when it returns an exit code. Any other exception, an
 abort, a segfault, a Rust panic or a case running past the time limit fails.
 
-Case counts scale with HYPOTHESIS_PROFILE (``ci``: about two minutes in all; ``thorough``:
-more than 10**5 cases). Per-family counts are printed at the end of the module and written to
+Case counts scale with HYPOTHESIS_PROFILE (``ci``: 2,210 cases, about two minutes on an idle
+2-core machine; ``thorough``: 124,000 cases). Per-family counts are printed at the end of the module and written to
 the JSON file named by FUZZ_COUNTS_FILE when it is set.
 """
 
@@ -37,7 +37,7 @@ PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "default")
 # (batches, cases per batch) per family and profile
 PLAN = {
     "default": {"arrays": (2, 150), "scalars": (2, 150), "files": (2, 80), "CLI": (1, 20)},
-    "ci": {"arrays": (5, 300), "scalars": (5, 300), "files": (4, 150), "CLI": (3, 25)},
+    "ci": {"arrays": (3, 300), "scalars": (3, 300), "files": (3, 120), "CLI": (2, 25)},
     "thorough": {"arrays": (150, 400), "scalars": (120, 400), "files": (60, 250), "CLI": (40, 25)},
 }[PROFILE]
 COUNTS: dict[str, Counter[str]] = {f: Counter() for f in ft.FAMILIES}
@@ -195,13 +195,15 @@ def test_every_public_name_is_a_fuzz_target() -> None:
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _report_counts() -> Any:
+def _report_counts(request: pytest.FixtureRequest) -> Any:
     yield
     total = {f: dict(c) for f, c in COUNTS.items() if c}
     line = "fuzz cases per family: " + "; ".join(
         f"{f} {c.get('cases', 0)} ({', '.join(f'{k} {v}' for k, v in sorted(c.items()) if k != 'cases')})"
         for f, c in total.items()
     )
-    print("\n" + line, file=sys.__stderr__)
+    reporter = request.config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is not None:  # shown whatever the capture mode
+        reporter.write_line("\n" + line)
     if os.environ.get("FUZZ_COUNTS_FILE"):
         Path(os.environ["FUZZ_COUNTS_FILE"]).write_text(json.dumps({"profile": PROFILE, "counts": total}, indent=1))

@@ -91,9 +91,8 @@ class GroundPlane:
                 raise TypeError(f"{name} must be 3 numbers, got {v!r}")
             if not all(math.isfinite(real(x, name)) for x in v):
                 raise ValueError(f"{name} must be finite, got {v!r}")
-        for name in ("offset", "inlier_ratio", "camera_height", "pitch", "roll"):
-            if not math.isfinite(real(getattr(self, name), name)):
-                raise ValueError(f"{name} must be finite, got {getattr(self, name)!r}")
+        if not math.isfinite(real(self.offset, "offset")):
+            raise ValueError(f"offset must be finite, got {self.offset!r}")
 
     def expected_disparity(self, shape: tuple[int, int] | None = None) -> np.ndarray:
         """float32 (H, W) disparity the floor would have at each pixel (<= 0 above the horizon)."""
