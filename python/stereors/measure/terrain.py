@@ -161,6 +161,11 @@ class TerrainMapper:
         self.floor_tolerance = positive_finite(floor_tolerance, "floor_tolerance")
         self.cell_size = positive_finite(cell_size, "cell_size")
         num, _ = rig.disparity_range(self.min_range)
+        if num >= rig.width:
+            raise ValueError(
+                f"min_range = {self.min_range} m needs {num} disparities, more than the rig's "
+                f"{rig.width}-pixel-wide images can hold"
+            )
         if not isinstance(subpixel, bool):
             raise TypeError(f"subpixel must be a bool, got {type(subpixel).__name__}")
         self._disparity = resolve_matcher(matcher, num_disparities=num, block_size=5, refine=subpixel)
