@@ -52,13 +52,9 @@ DEFAULT_LIMIT = 1 << 30
 class MissingFileError(FileNotFoundError, StereoError):
     """A file a loader was given does not exist."""
 
-    __module__ = "stereors"
-
 
 class DirectoryGivenError(IsADirectoryError, StereoError):
     """A loader was given a directory where it needs a file."""
-
-    __module__ = "stereors"
 
 
 def _kind(mode: int) -> str:
