@@ -36,11 +36,12 @@ def _native(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-def array_2d(value: Any, name: str, dtypes: tuple[type, ...], *, allow_channel: bool = False) -> np.ndarray:
+def array_2d(value: Any, name: str, dtypes: tuple[type, ...], *, allow_channel: bool = True) -> np.ndarray:
     """Return ``value`` as a 2-D native-endian array of one of ``dtypes``.
 
     Non-contiguous and Fortran-ordered arrays are accepted as they are (the kernels read
-    strided views and copy only when they must). With ``allow_channel``, a (H, W, 1) array is
+    strided views and copy only when they must). With ``allow_channel`` (the default, as the
+    README promises), a (H, W, 1) array is
     taken as (H, W).
     """
     if not isinstance(value, np.ndarray):
@@ -96,7 +97,10 @@ def real(value: Any, name: str) -> float:
     """A real number (int or float, not a bool); may be inf or NaN."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond the float range (2**1024 and up)
+        raise StereoError(f"{name} is too large for a float (beyond 1.8e308)") from None
 
 
 def positive_finite(value: Any, name: str) -> float:

@@ -30,6 +30,7 @@ import cv2
 import numpy as np
 
 from .._io import write_bytes_atomic, write_image
+from ..errors import boundary
 from ..kernels.depth import reproject_image_to_3d
 from ..kernels.validate import image_u8, positive_finite, positive_int, real, same_shape
 from ..maps.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
@@ -160,6 +161,11 @@ class TerrainMapper:
         self.floor_tolerance = positive_finite(floor_tolerance, "floor_tolerance")
         self.cell_size = positive_finite(cell_size, "cell_size")
         num, _ = rig.disparity_range(self.min_range)
+        if num >= rig.width:
+            raise ValueError(
+                f"min_range = {self.min_range} m needs {num} disparities, more than the rig's "
+                f"{rig.width}-pixel-wide images can hold"
+            )
         if not isinstance(subpixel, bool):
             raise TypeError(f"subpixel must be a bool, got {type(subpixel).__name__}")
         self._disparity = resolve_matcher(matcher, num_disparities=num, block_size=5, refine=subpixel)
@@ -173,6 +179,7 @@ class TerrainMapper:
         tilt = np.array([[1.0, 0.0, 0.0], [0.0, cp, sp], [0.0, -sp, cp]])
         return self._turn(yaw) @ _OPTICAL_TO_ROBOT @ tilt
 
+    @boundary("TerrainMapper.add")
     def add(self, left: np.ndarray, right: np.ndarray, yaw: float) -> TerrainFrame:
         """Add the rectified pair taken at turret ``yaw`` (radians); returns its frame.
 
