@@ -1,4 +1,5 @@
-"""calibrate_stereo: views -> quality checks -> each camera -> the pair (intrinsics fixed) -> stereoRectify."""
+"""calibrate_stereo: views -> quality checks -> each camera -> the pair (intrinsics fixed) -> all
+parameters refined together -> stereoRectify."""
 
 from __future__ import annotations
 
@@ -25,6 +26,9 @@ _CALIB_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 1e-1
 _MODEL_FLAGS = cv2.CALIB_RATIONAL_MODEL | cv2.CALIB_THIN_PRISM_MODEL | cv2.CALIB_TILTED_MODEL
 # Flags that need a starting camera matrix, which calibrate_stereo does not take.
 _GUESS_FLAGS = cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_FOCAL_LENGTH
+# The joint refinement is kept only if it moves no focal length by more than this fraction
+# from its camera's own calibration: further means the fit went astray, not that it improved.
+_JOINT_MAX_FOCAL_CHANGE = 0.02
 
 
 def _distortion_length(flags: int) -> int:
@@ -97,8 +101,11 @@ class _Fit:
     per_view: np.ndarray  # (views, 2) stereo re-projection RMS of the left and right image
 
 
-def _fit(usable: list[_Candidate], board: np.ndarray, size: tuple[int, int], camera_flags: int) -> _Fit:
-    """Each camera alone, then the pair with the intrinsics fixed ("Stereo vision in modular robots")."""
+def _fit(
+    usable: list[_Candidate], board: np.ndarray, size: tuple[int, int], camera_flags: int, joint: bool = True
+) -> _Fit:
+    """Each camera alone, then the pair with the intrinsics fixed ("Stereo vision in modular
+    robots"), then (``joint``) every parameter refined together from there."""
     objects = [board] * len(usable)
     left = [c.left.reshape(-1, 1, 2) for c in usable]
     right = [c.right.reshape(-1, 1, 2) for c in usable]
@@ -132,6 +139,10 @@ def _fit(usable: list[_Candidate], board: np.ndarray, size: tuple[int, int], cam
         )
     except cv2.error as exc:
         raise StereoError(f"OpenCV could not calibrate from these {len(usable)} views: {exc.err}") from exc
+    if joint:
+        refined = _joint_refinement(objects, left, right, (k1, d1, k2, d2), size, camera_flags, float(rms))
+        if refined is not None:
+            rms, k1, d1, k2, d2, r, t, e, f, per_view = refined
     return _Fit(
         rms_l,
         rms_r,
@@ -140,6 +151,64 @@ def _fit(usable: list[_Candidate], board: np.ndarray, size: tuple[int, int], cam
         d1,
         k2,
         d2,
+        np.asarray(r),
+        np.asarray(t),
+        np.asarray(e),
+        np.asarray(f),
+        np.asarray(per_view).reshape(-1, 2),
+    )
+
+
+def _joint_refinement(
+    objects: list[np.ndarray],
+    left: list[np.ndarray],
+    right: list[np.ndarray],
+    start: tuple[np.ndarray, ...],
+    size: tuple[int, int],
+    camera_flags: int,
+    rms_fixed: float,
+) -> tuple[Any, ...] | None:
+    """``cv2.stereoCalibrate`` over all parameters, started from each camera's own fit.
+
+    With the intrinsics fixed, each camera's errors in its principal point and focal length
+    pass whole into R (at 320x240 a principal point 0.5 px off turns R by about 0.07
+    degrees); a joint fit sees every board pose through both cameras at once and lets the
+    pair correct them. Started from the separate fits it stays near them; it is kept only
+    when it lowers the stereo RMS and no focal length moves by more than
+    :data:`_JOINT_MAX_FOCAL_CHANGE` (the divergence "Stereo vision in modular robots" warns of
+    in a joint fit started from nothing); otherwise ``None``.
+    """
+    k1, d1, k2, d2 = (np.array(a, copy=True) for a in start)
+    try:
+        out = cv2.stereoCalibrateExtended(
+            objects,
+            left,
+            right,
+            k1,
+            d1,
+            k2,
+            d2,
+            size,
+            np.eye(3),
+            np.zeros((3, 1)),
+            flags=cv2.CALIB_USE_INTRINSIC_GUESS | (camera_flags & ~_GUESS_FLAGS),
+            criteria=_CALIB_CRITERIA,
+        )
+    except cv2.error:
+        return None
+    rms, jk1, jd1, jk2, jd2, r, t, e, f, _, _, per_view = out
+    values = (jk1, jd1, jk2, jd2, r, t)
+    if not (math.isfinite(rms) and rms <= rms_fixed and all(np.all(np.isfinite(v)) for v in values)):
+        return None
+    for k, k0 in ((jk1, start[0]), (jk2, start[2])):
+        if max(abs(k[i, i] / k0[i, i] - 1) for i in (0, 1)) > _JOINT_MAX_FOCAL_CHANGE:
+            return None
+    return (
+        float(rms),
+        np.asarray(jk1),
+        np.asarray(jd1),
+        np.asarray(jk2),
+        np.asarray(jd2),
         np.asarray(r),
         np.asarray(t),
         np.asarray(e),
@@ -162,13 +231,17 @@ def calibrate_stereo(
     outlier_floor: float = 1.0,
     min_views: int = 3,
     drop_outliers: bool = True,
+    joint: bool = True,
     progress: Callable[[int, int], object] | None = None,
 ) -> StereoCalibration:
     """Calibrate a stereo pair from views of a chessboard and rectify it.
 
     Each camera is calibrated on its own first, then the pair with the intrinsics fixed
-    (``CALIB_FIX_INTRINSIC``; "Stereo vision in modular robots": a joint fit of all parameters may diverge), then
-    ``cv2.stereoRectify`` with ``CALIB_ZERO_DISPARITY``.
+    (``CALIB_FIX_INTRINSIC``; "Stereo vision in modular robots": a joint fit of all parameters
+    started from nothing may diverge), then every parameter is refined together from there
+    (``joint``), then ``cv2.stereoRectify`` with ``CALIB_ZERO_DISPARITY``. On random distorted
+    board sets the joint step brings the rotation error at 320x240 from about 0.25 to under
+    0.1 degrees (``examples/calibration_accuracy.py``).
 
     Parameters
     ----------
@@ -196,6 +269,11 @@ def calibrate_stereo(
         The fewest usable pairs accepted (at least 3).
     drop_outliers : bool
         Set to False to keep every view whose board was found.
+    joint : bool
+        Refine the intrinsics of both cameras, R and T together after the fit with the
+        intrinsics fixed (``cv2.stereoCalibrate`` with ``CALIB_USE_INTRINSIC_GUESS`` and
+        ``camera_flags``). The refinement is kept only when it lowers the stereo RMS and moves
+        no focal length by more than 2 %; set to False for the fixed-intrinsics fit alone.
     progress : callable, optional
         Called as ``progress(done, total)`` after each view is examined.
 
@@ -238,6 +316,7 @@ def calibrate_stereo(
     if min_views < 3:
         raise ValueError(f"min_views must be at least 3, got {min_views}")
     drop_outliers = flag(drop_outliers, "drop_outliers")
+    joint = flag(joint, "joint")
     if progress is not None and not callable(progress):
         raise TypeError(f"progress must be callable, got {type(progress).__name__}")
 
@@ -294,7 +373,7 @@ def calibrate_stereo(
                 f"only {len(usable)} of {total} stereo pairs are usable, at least {min_views} are needed. "
                 f"Rejected: {summary}"
             )
-        fit = _fit(usable, board, size, camera_flags)
+        fit = _fit(usable, board, size, camera_flags, joint)
         worst_per_view = fit.per_view.max(axis=1)
         worst = int(np.argmax(worst_per_view))
         limit = max(outlier_factor * float(np.median(worst_per_view)), outlier_floor)

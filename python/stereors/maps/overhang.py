@@ -6,8 +6,10 @@ between its front edge and its back edge, and the points that are measured fall 
 scattered rows of cells, too few per cell to mark it. Along one image column, two
 measured obstacle points above the camera at nearly the same height (within
 ``height_tolerance``) and not far apart horizontally belong to one surface seen from below
-(nothing can stand between them: it would hide one of them): every cell under the segment
-that joins them is covered. Metres; the robot frame is :mod:`stereors.stereo_occupancy`'s.
+(nothing can stand between them: it would hide one of them), provided the segment that
+joins them is nearly level (a far wall's neighbouring rows are close in height too, but
+their depth noise makes steep, short segments): every cell under it is covered. Metres;
+the robot frame is :mod:`stereors.stereo_occupancy`'s.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ def overhang_cells(
     above_camera: float = 0.03,
     height_tolerance: float = 0.015,
     max_gap: float = 0.8,
+    max_slope: float = 0.03,
 ) -> np.ndarray:
     """bool (rows, cols) grid cells covered by surfaces seen from below.
 
@@ -58,6 +61,11 @@ def overhang_cells(
         Largest height difference of two points on one surface, metres.
     max_gap : float
         Longest horizontal segment joined, metres.
+    max_slope : float
+        Largest height difference per metre of horizontal length of a joined segment. Two
+        neighbouring rows of a wall far away lie less than ``height_tolerance`` apart in
+        height too, and depth noise spreads them along the viewing ray; a surface seen from
+        below spreads its rows far apart at nearly one height.
     """
     rig = ground.rig
     rot, t = ground.camera_to_robot()
@@ -82,7 +90,7 @@ def overhang_cells(
     a, b = pts[:-1], pts[1:]
     same = (u[:-1] == u[1:]) & (np.abs(a[:, 2] - b[:, 2]) <= height_tolerance)
     length = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
-    same &= length <= max_gap
+    same &= (length <= max_gap) & (np.abs(a[:, 2] - b[:, 2]) <= max_slope * length)
     a, b, length = a[same], b[same], length[same]
     steps = np.maximum(1, np.ceil(length / (0.5 * resolution))).astype(int)
     idx = np.repeat(np.arange(a.shape[0]), steps + 1)

@@ -46,6 +46,11 @@ __all__ = [
 ]
 
 
+# Share of the image, from the bottom, the ground fit falls back on when the lower half holds
+# no floor plane.
+_FLOOR_ROWS_FALLBACK = 0.25
+
+
 @dataclass(frozen=True, eq=False)
 class StereoOccupancy:
     """What :meth:`StereoOccupancyMapper.compute` made: the grid and its intermediate steps."""
@@ -282,6 +287,11 @@ class StereoOccupancyMapper:
             fit = GroundFit(True, self._fixed_ground, "camera height and pitch given", 0)
         else:
             fit = fit_ground_plane(disparity, self.rig)
+            if fit.plane is None:
+                # A wall close behind a table can fill most of the lower half of the view;
+                # the floor is still the bottom rows.
+                low_fit = fit_ground_plane(disparity, self.rig, lower_fraction=_FLOOR_ROWS_FALLBACK)
+                fit = low_fit if low_fit.plane is not None else fit
         if fit.plane is None:
             empty = occupancy_from_stereo(
                 np.zeros(disparity.shape, np.uint8),
