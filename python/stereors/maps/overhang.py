@@ -82,15 +82,22 @@ def overhang_cells(
     reach = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
     keep = (pts[:, 2] > ground.camera_height + above_camera) & (pts[:, 2] >= min_height) & (pts[:, 2] <= max_height)
     keep &= reach <= max_range
-    u, v, pts = u[keep], v[keep], pts[keep]
+    u, v, pts, reach = u[keep], v[keep], pts[keep], reach[keep]
     if u.size < 2:
         return out
     order = np.lexsort((v, u))  # by column, then row: neighbours along each image column
-    u, pts = u[order], pts[order]
+    u, pts, reach = u[order], pts[order], reach[order]
     a, b = pts[:-1], pts[1:]
     same = (u[:-1] == u[1:]) & (np.abs(a[:, 2] - b[:, 2]) <= height_tolerance)
+    # Seen from below, the higher of two image rows on one surface is the nearer point.
+    same &= reach[:-1] < reach[1:]
     length = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
     same &= (length <= max_gap) & (np.abs(a[:, 2] - b[:, 2]) <= max_slope * length)
+    # A long segment must continue a surface at both ends: the last point under a surface's
+    # back edge and the first point of the wall behind it, at the same height across the
+    # occluded rows between them, are level too, but the wall's own next row is not.
+    before, after = np.r_[False, same[:-1]], np.r_[same[1:], False]
+    same &= (length <= 2 * resolution) | (before & after)
     a, b, length = a[same], b[same], length[same]
     steps = np.maximum(1, np.ceil(length / (0.5 * resolution))).astype(int)
     idx = np.repeat(np.arange(a.shape[0]), steps + 1)

@@ -84,6 +84,7 @@ class StereoOccupancyConfig:
     free_rays: bool = False
     closing: int = 3
     overhangs: bool = False
+    overhang_matcher: str | None = None
 
     def __post_init__(self) -> None:
         (
@@ -105,6 +106,7 @@ class StereoOccupancyConfig:
             free_rays,
             closing,
             overhangs,
+            overhang_matcher,
         ) = (
             self.resolution,
             self.max_range,
@@ -124,6 +126,7 @@ class StereoOccupancyConfig:
             self.free_rays,
             self.closing,
             self.overhangs,
+            self.overhang_matcher,
         )
         object.__setattr__(self, "resolution", positive_finite(resolution, "resolution"))
         object.__setattr__(self, "max_range", positive_finite(max_range, "max_range"))
@@ -153,6 +156,8 @@ class StereoOccupancyConfig:
             raise ValueError(f"closing must be an integer >= 0 (cells), got {closing!r}")
         object.__setattr__(self, "closing", c)
         object.__setattr__(self, "overhangs", flag(overhangs, "overhangs"))
+        if overhang_matcher is not None:
+            resolve_matcher(overhang_matcher)
 
 
 class StereoOccupancyMapper:
@@ -209,6 +214,13 @@ class StereoOccupancyMapper:
         the camera), joining the points measured on them along each image column
         (:func:`stereors.overhang.overhang_cells`): at a grazing angle they are too sparse,
         and on a uniform underside too few, to fill the cells on their own.
+    overhang_matcher : str, optional
+        A registered matcher whose disparity (speckles and left-right check as configured)
+        the overhang join uses instead of ``matcher``'s. ``"dense_fast"``
+        (:class:`stereors.DenseStereo`) measures far more points on a nearly uniform
+        underside than cv2's SGBM: on random tables (``examples/fusion_accuracy.py``) it
+        brings the tabletop share from about 67 % to 87 %, at the price of more false cells
+        (about 5 % instead of 2 %), so it is not the default.
     """
 
     Config = StereoOccupancyConfig  # the settings' type
@@ -252,9 +264,17 @@ class StereoOccupancyMapper:
             )
         object.__setattr__(self, name, value)
 
-    def _matched(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
-        d = build_matcher(self.matcher, self.num_disparities, self.block_size)(left, right)
-        return drop_speckles(d, self.speckle_size, self.speckle_range) if self.speckle_size else d
+    def _disparity(self, matcher: Any, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        """The matcher's left disparity, speckles dropped and left-right checked (as configured)."""
+
+        def matched(lg: np.ndarray, rg: np.ndarray) -> np.ndarray:
+            d = build_matcher(matcher, self.num_disparities, self.block_size)(lg, rg)
+            return drop_speckles(d, self.speckle_size, self.speckle_range) if self.speckle_size else d
+
+        disparity = matched(left, right)
+        if self.lr_check is not None:
+            disparity = left_right_check(disparity, right_disparity(matched, left, right), self.lr_check)
+        return disparity
 
     def compute_all(
         self,
@@ -277,10 +297,7 @@ class StereoOccupancyMapper:
             raise ValueError(f"left and right must have the same size, got {lg.shape} and {rg.shape}")
         if self.bilateral:
             lg, rg = bilateral_smooth(lg), bilateral_smooth(rg)
-        disparity = self._matched(lg, rg)
-        if self.lr_check is not None:
-            other = right_disparity(self._matched, lg, rg)
-            disparity = left_right_check(disparity, other, self.lr_check)
+        disparity = self._disparity(self.matcher, lg, rg)
         if self.wls:
             disparity = wls_filter(disparity, lg)
         if self._fixed_ground is not None:
@@ -318,9 +335,13 @@ class StereoOccupancyMapper:
             pose=pose,
         )
         if self.overhangs:
+            over_d, over_labels = disparity, labels
+            if self.overhang_matcher is not None and self.overhang_matcher != self.matcher:
+                over_d = self._disparity(self.overhang_matcher, lg, rg)
+                over_labels = fit.plane.classify(over_d, low=self.low, high=self.high)
             under = overhang_cells(
-                labels,
-                disparity,
+                over_labels,
+                over_d,
                 fit.plane,
                 origin=grid.origin,
                 resolution=grid.resolution,
