@@ -1,7 +1,8 @@
 """Stereo calibration accuracy over random board sets (``synthetic.random_board_views``).
 
 For each seed and image size (320x240, 640x480, 1280x720) a random distorted pair shows 18
-chessboard views. ``stereors.calibration.calibrate_stereo`` calibrates it; beside it, plain
+chessboard views. ``stereors.calibration.calibrate_stereo`` calibrates it (and again with
+``joint=False``: the fit with the intrinsics fixed, without the joint refinement); beside it, plain
 cv2 does the same fit (each camera, then the pair with the intrinsics fixed) from corners
 refined by ``cv2.cornerSubPix`` with a fixed window of half-size 2 (a 5 x 5 window), 3, 5
 (11 x 11, OpenCV's samples) and 8. Per set it measures the worst focal-length error of the
@@ -68,6 +69,15 @@ def set_figures(seed: int, size: tuple[int, int]) -> dict[str, tuple[float, floa
     calib = calibrate_stereo(
         views.left, views.right, pattern=(9, 6), square_size=views.square, drop_outliers=False, min_sharpness=0.0
     )
+    fixed = calibrate_stereo(
+        views.left,
+        views.right,
+        pattern=(9, 6),
+        square_size=views.square,
+        drop_outliers=False,
+        min_sharpness=0.0,
+        joint=False,
+    )
     ours = [(find_corners(l), find_corners(r)) for l, r in zip(views.left, views.right, strict=False)]
     dev = [
         np.linalg.norm(_ordered(c, tc) - tc, axis=1)
@@ -79,6 +89,7 @@ def set_figures(seed: int, size: tuple[int, int]) -> dict[str, tuple[float, floa
         *_errors(views, calib.K1, calib.K2, calib.R, calib.T),
         float(np.sqrt(np.mean(np.concatenate(dev) ** 2))),
     )
+    out["joint=False"] = (*_errors(views, fixed.K1, fixed.K2, fixed.R, fixed.T), out["stereors"][3])
     for half in FIXED_HALF_WINDOWS:
         lefts, rights, dev = [], [], []
         for l, r, tl, tr in zip(views.left, views.right, views.left_corners, views.right_corners, strict=False):
@@ -121,6 +132,12 @@ def main() -> None:
         print(
             f"  sets where stereors' rotation is worse than cv2 with a 5x5 window: "
             f"{[s for s, a, b in zip(seeds, rot_ours, rot_5, strict=False) if a > b]}"
+        )
+        rms_ours = np.array([s["stereors"][3] for s in sets])
+        rms_best = np.min([[s[f"cv2 win {h}"][3] for h in FIXED_HALF_WINDOWS] for s in sets], axis=1)
+        print(
+            f"  sets where stereors' corners are less accurate than cv2's best fixed window: "
+            f"{[s for s, a, b in zip(seeds, rms_ours, rms_best, strict=False) if a > b]}"
         )
 
 

@@ -13,6 +13,7 @@ share, and the error of the fitted camera height and pitch.
     .venv/bin/python examples/fusion_accuracy.py                    # held-out seeds 1000-1019
     .venv/bin/python examples/fusion_accuracy.py --seeds 0 20        # the tuning seeds
     .venv/bin/python examples/fusion_accuracy.py --overhangs          # surfaces seen from below joined
+    .venv/bin/python examples/fusion_accuracy.py --overhangs --overhang-matcher dense_fast   # joined on DenseStereo's points
     .venv/bin/python examples/fusion_accuracy.py --matcher sad --block 11
 """
 
@@ -72,9 +73,11 @@ def main() -> None:
     ap.add_argument("--matcher", default=None, help="a registered matcher name (default: the mapper's)")
     ap.add_argument("--block", type=int, default=None)
     ap.add_argument("--overhangs", action="store_true", help="join the points of surfaces seen from below")
+    ap.add_argument("--overhang-matcher", default=None, help="the matcher whose points the overhang join uses")
     ap.add_argument("--verbose", action="store_true", help="one line per table")
     args = ap.parse_args()
-    options = {k: v for k, v in (("matcher", args.matcher), ("block_size", args.block)) if v is not None}
+    pairs = (("matcher", args.matcher), ("block_size", args.block), ("overhang_matcher", args.overhang_matcher))
+    options = {k: v for k, v in pairs if v is not None}
     options["overhangs"] = args.overhangs
     seeds = range(*args.seeds)
     for known in (False, True):
@@ -98,6 +101,7 @@ def report(seeds: range, options: dict, known: bool, verbose: bool) -> None:
     name = options.get("matcher", "default matcher")
     ground = "camera height, pitch and roll given" if known else "ground plane fitted to each pair"
     ground += ", overhangs joined" if options.get("overhangs") else ""
+    ground += f" on {options['overhang_matcher']}'s points" if options.get("overhang_matcher") else ""
     print(f"fusion, {name}, {ground}, {len(figs)} tables (seeds {seeds.start}-{seeds.stop - 1})")
     print(
         f"  tabletop cells the LIDAR misses marked occupied %: mean {100 * np.nanmean(top):6.1f}  "

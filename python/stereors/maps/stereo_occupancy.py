@@ -218,9 +218,10 @@ class StereoOccupancyMapper:
         A registered matcher whose disparity (speckles and left-right check as configured)
         the overhang join uses instead of ``matcher``'s. ``"dense_fast"``
         (:class:`stereors.DenseStereo`) measures far more points on a nearly uniform
-        underside than cv2's SGBM: on random tables (``examples/fusion_accuracy.py``) it
-        brings the tabletop share from about 67 % to 87 %, at the price of more false cells
-        (about 5 % instead of 2 %), so it is not the default.
+        underside than cv2's SGBM: on 20 held-out random tables with the pose given
+        (``examples/fusion_accuracy.py``) it brings the tabletop share the fusion marks from
+        75 % to 90 % on average, at the price of more false cells (2.95 % instead of 1.82 %),
+        so it is not the default.
     """
 
     Config = StereoOccupancyConfig  # the settings' type
@@ -264,16 +265,16 @@ class StereoOccupancyMapper:
             )
         object.__setattr__(self, name, value)
 
-    def _disparity(self, matcher: Any, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    def _disparity(self, matcher: Any, lg: np.ndarray, rg: np.ndarray) -> np.ndarray:
         """The matcher's left disparity, speckles dropped and left-right checked (as configured)."""
 
-        def matched(lg: np.ndarray, rg: np.ndarray) -> np.ndarray:
-            d = build_matcher(matcher, self.num_disparities, self.block_size)(lg, rg)
+        def matched(left: np.ndarray, right: np.ndarray) -> np.ndarray:
+            d = build_matcher(matcher, self.num_disparities, self.block_size)(left, right)
             return drop_speckles(d, self.speckle_size, self.speckle_range) if self.speckle_size else d
 
-        disparity = matched(left, right)
+        disparity = matched(lg, rg)
         if self.lr_check is not None:
-            disparity = left_right_check(disparity, right_disparity(matched, left, right), self.lr_check)
+            disparity = left_right_check(disparity, right_disparity(matched, lg, rg), self.lr_check)
         return disparity
 
     def compute_all(
