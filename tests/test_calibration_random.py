@@ -9,6 +9,7 @@ calibrated, then the pair with the intrinsics fixed.
 
 from __future__ import annotations
 
+import functools
 import os
 
 import cv2
@@ -57,8 +58,13 @@ def _plain_cv2(views: synthetic.ChessboardViews) -> tuple[np.ndarray, np.ndarray
     return out[5], out[6]
 
 
+@functools.cache
+def _views(seed: int, size: tuple[int, int]) -> synthetic.ChessboardViews:
+    return synthetic.random_board_views(seed, size, n=12, supersample=2)
+
+
 def _set_errors(seed: int, size: tuple[int, int]) -> tuple[float, float, float, float, float]:
-    views = synthetic.random_board_views(seed, size, n=12, supersample=2)
+    views = _views(seed, size)
     kwargs = {"pattern": (9, 6), "square_size": views.square, "drop_outliers": False, "min_sharpness": 0.0}
     calib = calibrate_stereo(views.left, views.right, **kwargs)
     fixed = calibrate_stereo(views.left, views.right, joint=False, **kwargs)
@@ -84,12 +90,13 @@ def test_calibration_of_random_board_sets_beats_plain_cv2() -> None:
 
 
 def test_joint_refinement_can_be_turned_off_and_keeps_the_fixed_fit() -> None:
-    views = synthetic.random_board_views(1003, (320, 240), n=6, supersample=2)
+    views = _views(*SETS[0])
     kwargs = {"pattern": (9, 6), "square_size": views.square, "drop_outliers": False, "min_sharpness": 0.0}
-    fixed = calibrate_stereo(views.left, views.right, joint=False, **kwargs)
-    joint = calibrate_stereo(views.left, views.right, **kwargs)
+    left, right = views.left[:6], views.right[:6]
+    fixed = calibrate_stereo(left, right, joint=False, **kwargs)
+    joint = calibrate_stereo(left, right, **kwargs)
     assert joint.rms <= fixed.rms
     # Each camera's own calibration is the same either way; only the pair's fit changes.
     assert joint.rms_left == fixed.rms_left
     with pytest.raises(TypeError, match="joint"):
-        calibrate_stereo(views.left, views.right, joint="yes", **kwargs)  # type: ignore[arg-type]
+        calibrate_stereo(left, right, joint="yes", **kwargs)  # type: ignore[arg-type]
