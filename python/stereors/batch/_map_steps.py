@@ -20,9 +20,9 @@ import numpy as np
 from .. import _core
 from .._io import write_bytes_atomic, write_image
 from ..cloud import _ply_bytes, load_ply
-from ..maps.ged import GEDMapper
+from ..maps.ged import GEDMap, GEDMapper
 from ..maps.occupancy import LOG_ODDS_CLAMP, LOG_ODDS_HIT, LOG_ODDS_MISS, OccupancyGrid
-from ..maps.stereo_occupancy import StereoOccupancyMapper
+from ..maps.stereo_occupancy import StereoOccupancy, StereoOccupancyMapper
 from ..measure.terrain import TerrainMapper
 from ..sources import Frame
 from ._result import FrameResult
@@ -50,9 +50,13 @@ class GedStep(Step):
         opts = {k: v for k, v in self.params.items() if v is not None}
         self.mapper = GEDMapper(self.rig, **opts)  # type: ignore[arg-type]
 
-    def process(self, frame: Frame) -> FrameResult:
+    def compute(self, frame: Frame) -> GEDMap:
+        """The frame's GED map (no files)."""
         left, right = self.images(frame)
-        ged = self.mapper.compute(left, right)
+        return self.mapper.compute(left, right)
+
+    def process(self, frame: Frame) -> FrameResult:
+        ged = self.compute(frame)
         near = float(ged.min_depth.min())
         row = {"occupied_cells": int(ged.occupied.sum()), "nearest": finite_or_blank(near) if near < ged.far else ""}
         files = {f"ged/{frame.index:06d}.png": _png(ged.plot()), f"ged/{frame.index:06d}.npy": npy_bytes(ged.min_depth)}
@@ -93,10 +97,14 @@ class OccupancyStep(Step):
         n = int(math.ceil(size / res))
         self.like = OccupancyGrid.empty((n, n), resolution=res, origin=(-n * res / 2, -n * res / 2), frame="map")
 
-    def process(self, frame: Frame) -> FrameResult:
+    def compute(self, frame: Frame) -> StereoOccupancy:
+        """The frame's grid on the fixed map, with its disparity and ground fit (no files)."""
         left, right = self.images(frame)
         pose = frame.pose if frame.pose is not None else (0.0, 0.0, 0.0)
-        out = self.mapper.compute_all(left, right, like=self.like, pose=pose)
+        return self.mapper.compute_all(left, right, like=self.like, pose=pose)
+
+    def process(self, frame: Frame) -> FrameResult:
+        out = self.compute(frame)
         g = out.grid
         # map_server's "raw" mode keeps the values themselves, so the grid reads back exactly.
         yaml_path = f"grids/{frame.index:06d}.yaml"
@@ -190,15 +198,21 @@ class TerrainStep(Step):
             subpixel=bool(p["subpixel"]),
         )
 
-    def process(self, frame: Frame) -> FrameResult:
+    def compute(self, frame: Frame) -> tuple[np.ndarray, np.ndarray, float]:
+        """The frame's points in the map frame (float32 (N, 3) metres), their RGB colours
+        (uint8 (N, 3)) and the floor tolerance that splits obstacle points (metres)."""
         left, right = self.images(frame)
         x, y, yaw = frame.pose if frame.pose is not None else (0.0, 0.0, 0.0)
         mapper = TerrainMapper(self.rig, **self.options)  # type: ignore[arg-type]
         mapper.add(left, right, yaw)
         pts = (mapper.points + np.array([x, y, 0.0])).astype(np.float32)
         colors = np.ascontiguousarray(mapper.colours[:, ::-1])  # BGR to RGB
+        return pts, colors, float(mapper.floor_tolerance)
+
+    def process(self, frame: Frame) -> FrameResult:
+        pts, colors, floor = self.compute(frame)
         data = _ply_bytes(pts, colors, f"stereors terrain frame {frame.index}, map frame, metres")
-        row = {"points": int(len(pts)), "obstacle_points": int((pts[:, 2] > mapper.floor_tolerance).sum())}
+        row = {"points": int(len(pts)), "obstacle_points": int((pts[:, 2] > floor).sum())}
         return self.result(frame, row, {f"terrain/{frame.index:06d}.ply": data}, {"points": pts, "colors": colors})
 
     def load(self, folder: Path, paths: list[str]) -> dict[str, Any]:

@@ -8,8 +8,8 @@ import json
 import cv2
 import numpy as np
 
-from ..measure.gap import draw_gap, measure_gap
-from ..measure.objects import draw_objects, measure_objects
+from ..measure.gap import GapMeasurement, draw_gap, measure_gap
+from ..measure.objects import ObjectMeasurements, draw_objects, measure_objects
 from ..sources import Frame
 from ._result import FrameResult
 from ._steps import Step, finite_or_blank, gray
@@ -30,7 +30,8 @@ class ObjectsStep(Step):
     name = "objects"
     PARAMS = {"matcher": None, "min_distance": 0.2}
 
-    def process(self, frame: Frame) -> FrameResult:
+    def compute(self, frame: Frame) -> tuple[np.ndarray, ObjectMeasurements]:
+        """The frame's (rectified) left image and the objects measured in it (no files)."""
         left, right = self.images(frame)
         found = measure_objects(
             left,
@@ -39,6 +40,10 @@ class ObjectsStep(Step):
             matcher=self.params["matcher"],
             min_distance=self.params["min_distance"],
         )
+        return left, found
+
+    def process(self, frame: Frame) -> FrameResult:
+        left, found = self.compute(frame)
         objs = [
             {
                 "distance": round(o.distance, 4),
@@ -65,7 +70,8 @@ class GapStep(Step):
     name = "gap"
     PARAMS = {"matcher": None, "module": 0.11, "min_range": 0.25}
 
-    def process(self, frame: Frame) -> FrameResult:
+    def compute(self, frame: Frame) -> tuple[np.ndarray, GapMeasurement]:
+        """The frame's (rectified) left image and its gap measurement (no files)."""
         left, right = self.images(frame)
         m = measure_gap(
             gray(left),
@@ -75,6 +81,10 @@ class GapStep(Step):
             module=self.params["module"],
             min_range=self.params["min_range"],
         )
+        return left, m
+
+    def process(self, frame: Frame) -> FrameResult:
+        left, m = self.compute(frame)
         row = {
             "found": bool(m.found),
             "width": finite_or_blank(m.width) if m.found else "",

@@ -72,7 +72,7 @@ class Step:
             raise TypeError(f"rig must be a StereoRig or a StereoCalibration, got {type(rig).__name__}")
         self.rig: StereoRig | None = rig
         m = self.params.get("matcher")
-        if m is not None:
+        if isinstance(m, str):
             get_matcher(m)  # an unknown name fails here, naming the registered ones
 
     def images(self, frame: Frame) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,24 @@
+"""Live stereo: :class:`Pipeline` runs a source (cameras, a replay) through rectification,
+matching and the chosen maps in concurrent threads, publishing each frame's
+:class:`LiveResult` with per-stage timings, latency, frame rate and dropped frames
+(:class:`LiveStats`), with a matcher that can be changed while it runs; ``stereors live``
+is the same on the command line. :func:`paced` replays a recording at a frame rate.
+"""
+
+from ._matcher import LIVE_MATCHERS, MatcherSettings, Parameter
+from ._paced import PacedSource, paced
+from ._pipeline import Pipeline
+from ._result import LiveResult, LiveStats
+from ._steps import STEPS
+
+__all__ = [
+    "LIVE_MATCHERS",
+    "LiveResult",
+    "LiveStats",
+    "MatcherSettings",
+    "PacedSource",
+    "Parameter",
+    "Pipeline",
+    "STEPS",
+    "paced",
+]

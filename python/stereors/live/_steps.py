@@ -1,0 +1,197 @@
+"""The map steps of the live pipeline: the per-frame steps of ``stereors run``
+(:mod:`stereors.batch`) fed with the pipeline's own rectified pair and its one disparity.
+
+The pipeline matches each pair once; every map step's matcher is a :class:`FrameDisparity`,
+which hands back that disparity when a step asks for the pair that was matched (and the
+mirrored pair's, for a left-right check), and matches anything else (an equalised pair, say)
+with the frame's matcher. So a map is exactly what the step computes on its own with that
+matcher, without matching the same pair twice.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from ..batch._map_steps import GedStep, OccupancyAccumulator, OccupancyStep, TerrainStep
+from ..batch._measure_steps import GapStep, ObjectsStep
+from ..maps.occupancy import OccupancyGrid, fuse_occupancy
+from ..matching.registry import Matcher, right_disparity
+from ..rig import StereoRig
+from ..sources import Frame
+
+__all__ = ["STEPS", "FrameDisparity", "LiveSteps"]
+
+#: The steps a live pipeline can run, in the order it runs them.
+STEPS = ("disparity", "depth", "ged", "occupancy", "objects", "gap", "terrain")
+
+# The GED and occupancy mappers' settings the pipeline changes from their defaults: GED's
+# histogram equalisation would make it match a different pair than the one shown.
+_GED_LIVE = {"equalize": False}
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a is b or (a.shape == b.shape and a.dtype == b.dtype and bool(np.array_equal(a, b)))
+
+
+class FrameDisparity:
+    """A :class:`~stereors.matching.Matcher` that returns the disparities already computed
+    for this frame's pairs and matches any other pair with ``matcher``.
+
+    Only the thread running the map steps calls it; :meth:`bind` sets the frame's pairs.
+    """
+
+    def __init__(self) -> None:
+        self.matcher: Matcher | None = None
+        self.known: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.extra_matches = 0
+
+    def bind(self, matcher: Matcher, known: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
+        self.matcher, self.known = matcher, known
+
+    def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        for lk, rk, d in self.known:
+            if _same(left, lk) and _same(right, rk):
+                return d.copy()
+        assert self.matcher is not None
+        self.extra_matches += 1
+        return self.matcher(left, right)
+
+
+def match_pairs(
+    matcher: Matcher, left: np.ndarray, right: np.ndarray, mirrored: bool
+) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray, np.ndarray]]]:
+    """The left view's disparity of the gray pair and the list :meth:`FrameDisparity.bind`
+    takes: the pair and, with ``mirrored``, the mirrored pair a left-right check matches."""
+    d = matcher(left, right)
+    known = [(left, right, d)]
+    if mirrored:
+        flipped_l, flipped_r = np.ascontiguousarray(right[:, ::-1]), np.ascontiguousarray(left[:, ::-1])
+        d_right = right_disparity(matcher, left, right)
+        known.append((flipped_l, flipped_r, np.ascontiguousarray(d_right[:, ::-1])))
+    return d, known
+
+
+class LiveSteps:
+    """The chosen steps for one rig and one matcher setting, with the maps they accumulate.
+
+    Parameters
+    ----------
+    rig : StereoRig
+        The rectified rig.
+    steps : sequence of str
+        Names from :data:`STEPS`.
+    shared : FrameDisparity
+        The matcher every step uses.
+    num_disparities, block_size : int
+        The matcher's search range and window (the maps' reach and GED's window).
+    params : dict
+        Step name -> options: those of the ``stereors run`` step, and for ``"ged"`` /
+        ``"occupancy"`` any setting of :class:`stereors.GEDConfig` /
+        :class:`stereors.maps.stereo_occupancy.StereoOccupancyConfig`.
+    lidar_map : OccupancyGrid, optional
+        A LIDAR map the stereo map is fused into (Vyroubalová's rule), on the same grid as
+        the occupancy step's map.
+    terrain_frames : int
+        Frames of terrain points kept (the newest), so a long run's cloud stays bounded.
+    """
+
+    def __init__(
+        self,
+        rig: StereoRig,
+        steps: tuple[str, ...],
+        shared: FrameDisparity,
+        num_disparities: int,
+        block_size: int,
+        params: dict[str, dict[str, Any]],
+        lidar_map: OccupancyGrid | None = None,
+        terrain_frames: int = 72,
+    ) -> None:
+        self.rig, self.steps = rig, steps
+        self.ged: GedStep | None = None
+        self.occupancy: OccupancyStep | None = None
+        self.objects: ObjectsStep | None = None
+        self.gap: GapStep | None = None
+        self.terrain: TerrainStep | None = None
+        for name in ("ged", "occupancy", "objects", "gap", "terrain"):
+            if name not in steps:
+                continue
+            cls: Any = {"ged": GedStep, "occupancy": OccupancyStep, "objects": ObjectsStep, "gap": GapStep}.get(
+                name, TerrainStep
+            )
+            given = dict(params.get(name, {}))
+            own = {k: given.pop(k) for k in list(given) if k in cls.PARAMS}
+            if name in ("ged", "occupancy"):
+                own.update(num_disparities=num_disparities, block_size=block_size)
+            step = cls(rig, {**own, "matcher": shared})
+            if name == "ged":
+                given = {**_GED_LIVE, **given}
+            if name in ("ged", "occupancy"):
+                fields = type(step.mapper.config).__dataclass_fields__
+                wrong = sorted(set(given) - set(fields))
+                if wrong:
+                    raise TypeError(
+                        f"step {name!r} takes no option {', '.join(wrong)}; it takes "
+                        f"{', '.join(sorted(set(cls.PARAMS) | set(fields)))}"
+                    )
+                if given:
+                    # The step's own fresh mapper takes the further settings (its frozen
+                    # config replaced, validated); a fixed ground plane it holds stays.
+                    object.__setattr__(step.mapper, "config", dataclasses.replace(step.mapper.config, **given))
+            elif given:
+                raise TypeError(f"step {name!r} takes no option {', '.join(sorted(given))}")
+            setattr(self, name, step)
+        self.accumulated = OccupancyAccumulator() if self.occupancy is not None else None
+        if lidar_map is not None:
+            if self.occupancy is None:
+                raise ValueError("lidar_map needs the 'occupancy' step")
+            like = self.occupancy.like
+            if lidar_map.shape != like.shape or lidar_map.resolution != like.resolution:
+                raise ValueError(
+                    f"lidar_map must be on the occupancy map's grid ({like.shape[1]}x{like.shape[0]} cells of "
+                    f"{like.resolution} m), got {lidar_map.shape[1]}x{lidar_map.shape[0]} of {lidar_map.resolution} m"
+                )
+        self.lidar_map = lidar_map
+        self.terrain_points: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=max(1, int(terrain_frames)))
+        # The mirrored pair is matched too when a map checks left against right or maps the right view.
+        built: list[Any] = [getattr(self, "ged"), getattr(self, "occupancy")]  # noqa: B009 - set by setattr above
+        mappers = [st.mapper for st in built if st is not None]
+        self.mirrored = any(m.lr_check is not None or getattr(m, "reference", "left") == "right" for m in mappers)
+
+    def run(self, frame: Frame, timings: dict[str, float]) -> dict[str, Any]:
+        """Every chosen map step on ``frame`` (already rectified), timing each (ms)."""
+        import time
+
+        out: dict[str, Any] = {}
+        for name in self.steps:
+            if name in ("disparity", "depth"):
+                continue
+            t0 = time.perf_counter()
+            if name == "ged" and self.ged is not None:
+                out["ged"] = self.ged.compute(frame)
+            elif name == "occupancy" and self.occupancy is not None and self.accumulated is not None:
+                one = self.occupancy.compute(frame)
+                self.accumulated.add({"grid": one.grid})
+                grid = self.accumulated.grid()
+                if self.lidar_map is not None:
+                    grid = OccupancyGrid(
+                        fuse_occupancy(self.lidar_map.data, grid.data), grid.resolution, grid.origin, grid.frame
+                    )
+                out["occupancy"] = grid
+                out["frame_grid"] = one
+            elif name == "objects" and self.objects is not None:
+                out["objects"] = self.objects.compute(frame)[1]
+            elif name == "gap" and self.gap is not None:
+                out["gap"] = self.gap.compute(frame)[1]
+            elif name == "terrain" and self.terrain is not None:
+                pts, colors, _ = self.terrain.compute(frame)
+                self.terrain_points.append((pts, colors))
+                out["terrain"] = (
+                    np.concatenate([p for p, _ in self.terrain_points]),
+                    np.concatenate([c for _, c in self.terrain_points]),
+                )
+            timings[name] = (time.perf_counter() - t0) * 1000.0
+        return out
