@@ -77,6 +77,7 @@ _LAZY: dict[str, str] = {
     "run": "batch",
     "save_ply": "cloud",
     "sources": "",
+    "live": "",
     "reproject_image_to_3d": "kernels.depth",
     "resolve_matcher": "matching.registry",
     "sad_disparity": "matching.sad",
@@ -134,7 +135,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
-    from . import sources, synthetic
+    from . import live, sources, synthetic
     from .batch import run
     from .calibration import (
         CalibrationView,

@@ -412,6 +412,7 @@ class Pipeline:
                 index=frame.index,
                 timestamp=frame.timestamp,
                 left=frame.left,
+                right=frame.right,
                 disparity=d,
                 depth=depth,
                 ged=maps.get("ged"),
@@ -440,15 +441,23 @@ class Pipeline:
     def _publish(self) -> None:
         while not self._stop.is_set():
             result = self._pubq.get(_POLL)
-            if result is None:
-                continue
-            for fn in list(self._subscribers):
-                try:
-                    fn(result)
-                except Exception as exc:  # noqa: BLE001 - a failing subscriber is removed and named, the pipeline goes on
-                    self._subscribers.remove(fn)
-                    with self._lock:
-                        self._step_error = f"subscriber {getattr(fn, '__name__', fn)!r} failed and was removed: {exc}"
+            if result is not None:
+                self._deliver(result)
+        # Stopping: the subscribers (a recording) still get what the map stage finished.
+        maps = next((t for t in self._threads if t.name == "stereors-live-maps"), None)
+        if maps is not None:
+            maps.join(2.0)
+        while (result := self._pubq.get(0.0)) is not None:
+            self._deliver(result)
+
+    def _deliver(self, result: LiveResult) -> None:
+        for fn in list(self._subscribers):
+            try:
+                fn(result)
+            except Exception as exc:  # noqa: BLE001 - a failing subscriber is removed and named, the pipeline goes on
+                self._subscribers.remove(fn)
+                with self._lock:
+                    self._step_error = f"subscriber {getattr(fn, '__name__', fn)!r} failed and was removed: {exc}"
 
     # -- results ------------------------------------------------------------------------
 

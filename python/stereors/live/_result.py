@@ -23,6 +23,8 @@ class LiveResult:
         The frame's timestamp, seconds (``stamp_ns`` in nanoseconds).
     left : numpy.ndarray
         The rectified left image, uint8 (H, W) or (H, W, 3) as the source delivers it.
+    right : numpy.ndarray
+        The rectified right image.
     disparity : numpy.ndarray
         float32 (H, W) left-view disparity, pixels, NaN invalid (always computed).
     depth : numpy.ndarray or None
@@ -58,6 +60,7 @@ class LiveResult:
     index: int
     timestamp: float
     left: np.ndarray
+    right: np.ndarray
     disparity: np.ndarray
     depth: np.ndarray | None = None
     ged: Any = None
