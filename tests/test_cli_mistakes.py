@@ -85,6 +85,8 @@ MISTAKES = [
     ("lidar {d}/scan.csv --resolution -1", "--resolution"),
     ("lidar", "LOG"),
     ("demo --seed -1", "--seed"),
+    ("live synthetic:2 --param numDisparities=20", "numDisparities"),
+    ("live synthetic:2 --param blockSize", "NAME=VALUE"),
     ("", "COMMAND"),
     ("nope", "nope"),
     ("ged {d}/L.png {d}/R.png --unknown-option", "--unknown-option"),

@@ -175,6 +175,18 @@ def test_matcher_parameters_and_saved_file_read_by_the_drop_in_and_cv2(tmp_path)
     fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
     theirs.read(fs.getFirstTopLevelNode())
     assert (theirs.getNumDisparities(), theirs.getP2(), theirs.getMode()) == (48, 1200, cv2.STEREO_SGBM_MODE_HH)
+    # A file cv2 itself saved loads back into the pipeline, validated.
+    bm_cv2 = cv2.StereoBM.create(32, 11)
+    bm_cv2.setUniquenessRatio(7)
+    bm_cv2.save(str(tmp_path / "bm.yml"))
+    p.load_matcher(tmp_path / "bm.yml")
+    name, params = p.matcher_settings()
+    assert name == "bm" and (params["numDisparities"], params["blockSize"], params["uniquenessRatio"]) == (32, 11, 7)
+    bm_cv2.setNumDisparities(24)  # not a multiple of 16: refused, nothing changes
+    bm_cv2.save(str(tmp_path / "bad.yml"))
+    with pytest.raises(ValueError, match="numDisparities"):
+        p.load_matcher(tmp_path / "bad.yml")
+    assert p.matcher_settings() == (name, params)
 
 
 def test_a_camera_that_cannot_be_opened_is_reported_and_the_pipeline_keeps_running():

@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pytest
 
-from stereors import sources
+from stereors import OccupancyGrid, StereoBM, sources
 from stereors.cli import main
 from stereors.live import LEFT_TOPIC, RIGHT_TOPIC, Pipeline, paced
 
@@ -23,12 +23,17 @@ def test_live_command_records_inputs_and_results_that_read_back(tmp_path, capsys
     out = tmp_path / "live.mcap"
     code = main(
         ["live", "synthetic:3", "--steps", "depth", "occupancy", "--param", "numDisparities=32", "--param",
-         "blockSize=9", "--frames", "2", "--record", str(out), "--quiet"]
+         "blockSize=9", "--frames", "2", "--record", str(out), "--quiet", "-o", str(tmp_path / "out")]
     )  # fmt: skip
     printed = capsys.readouterr().out
     assert code == 0, printed
     assert "stopped (" in printed and "recording:" in printed
     assert out.is_file() and not list(tmp_path.glob(".*.tmp"))
+    # The output folder: the summary, the matcher file the drop-in reads, the map.
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["frames_processed"] >= 2 and summary["matcher_params"]["numDisparities"] == 32
+    assert StereoBM.load(tmp_path / "out" / "matcher.yml").getBlockSize() == 9
+    assert OccupancyGrid.load(tmp_path / "out" / "map.yaml").shape == (240, 240)
     replay = sources.bag(out, LEFT_TOPIC, RIGHT_TOPIC)
     frames = list(replay)
     assert len(frames) >= 2
@@ -46,30 +51,29 @@ def test_live_command_records_inputs_and_results_that_read_back(tmp_path, capsys
     assert {"/stereors/disparity", "/stereors/depth", "/stereors/map", "/stereo/left/camera_info"} <= topics
 
 
-def test_live_command_reports_a_dead_camera_without_a_traceback(capsys):
-    code = main(["live", "camera:/nonexistent/a.avi,/nonexistent/b.avi", "--rig", _rig_file(), "--duration", "1"])
+def test_live_command_reports_a_dead_camera_without_a_traceback(tmp_path, capsys):
+    argv = ["live", "camera:/nonexistent/a.avi,/nonexistent/b.avi", "--rig", _rig_file(tmp_path), "--duration", "1"]
+    code = main([*argv, "-o", str(tmp_path / "out")])
     captured = capsys.readouterr()
     assert code == 1
     assert "cannot open camera" in captured.err and "Traceback" not in captured.err + captured.out
 
 
-def _rig_file() -> str:
-    import tempfile
-
+def _rig_file(folder) -> str:
     rig = sources.synthetic(1).rig
-    fd, path = tempfile.mkstemp(suffix=".yaml")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(
-            f"focal_px: {rig.focal_px}\nbaseline: {rig.baseline}\ncx: {rig.cx}\ncy: {rig.cy}\n"
-            f"width: {rig.width}\nheight: {rig.height}\n"
-        )
-    return path
+    path = folder / "rig.yaml"
+    path.write_text(
+        f"focal_px: {rig.focal_px}\nbaseline: {rig.baseline}\ncx: {rig.cx}\ncy: {rig.cy}\n"
+        f"width: {rig.width}\nheight: {rig.height}\n"
+    )
+    return str(path)
 
 
-def test_live_command_rejects_bad_matcher_parameters(capsys):
-    code = main(["live", "synthetic:2", "--param", "numDisparities=20", "--frames", "1"])
+def test_live_command_rejects_bad_matcher_parameters(tmp_path, capsys):
+    code = main(["live", "synthetic:2", "--param", "numDisparities=20", "--frames", "1", "-o", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert code == 2 and "numDisparities must be" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
 
 
 # -- a minimal WebSocket client (RFC 6455), enough to read what a Foxglove server sends ------

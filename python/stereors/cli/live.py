@@ -6,12 +6,15 @@ until ``--duration`` / ``--frames`` / the end of a recording, or Ctrl-C."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import math
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
-from .options import add_command, positive, positive_int
+from .options import add_command, add_output, positive, positive_int
 
 __all__ = ["add_parser"]
 
@@ -87,19 +90,42 @@ def _run(args: argparse.Namespace) -> int:
     s = pipeline.stats()
     if recording is not None:
         recording.close()
-    if args.save_matcher:
-        pipeline.save_matcher(args.save_matcher)
+    written = _write_outputs(Path(args.output), pipeline, s)
     seconds = time.monotonic() - start
     print(
         f"stopped ({how}) after {seconds:.1f} s: {s.frames_processed} of {s.frames_in} frames processed, "
         f"{s.frames_dropped} dropped; {_status(s)}"
     )
+    print(f"written to {args.output}/: {', '.join(written)}")
     if recording is not None:
         print(f"recording: {args.record} ({recording.frames} frames)")
     if s.error and s.frames_processed == 0:
         print(f"stereors live: error: {s.error}", file=sys.stderr)
         return 1
     return 0
+
+
+def _write_outputs(out: Path, pipeline: Any, stats: Any) -> list[str]:
+    """The run's summary, its final matcher settings (FileStorage, read by the drop-ins and
+    cv2) and the maps of the newest result."""
+    from .._io import write_bytes_atomic
+    from ..cloud import save_ply
+
+    out.mkdir(parents=True, exist_ok=True)
+    pipeline.save_matcher(out / "matcher.yml")
+    name, params = pipeline.matcher_settings()
+    figures = {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in dataclasses.asdict(stats).items()}
+    summary = {**figures, "matcher": name, "matcher_params": params, "steps": list(pipeline.steps)}
+    write_bytes_atomic(out / "summary.json", json.dumps(summary, indent=1, default=str).encode())
+    written = ["summary.json", "matcher.yml"]
+    r = pipeline.latest()
+    if r is not None and r.occupancy is not None:
+        r.occupancy.save(out / "map.yaml")
+        written.append("map.yaml")
+    if r is not None and r.terrain is not None:
+        save_ply(out / "terrain.ply", *r.terrain)
+        written.append("terrain.ply")
+    return written
 
 
 def add_parser(sub: Any) -> None:
@@ -111,7 +137,8 @@ def add_parser(sub: Any) -> None:
         "run the live pipeline: cameras (or a replay) to disparity and maps, in real time",
         "Run SOURCE (camera:L,R for two USB cameras, camera:N for a side-by-side one, a video, "
         "a bag with --topics, synthetic:N) through rectification, matching and the chosen maps "
-        "in concurrent threads, showing frame rate, latency and dropped frames. Ctrl-C stops.",
+        "in concurrent threads, showing frame rate, latency and dropped frames. Ctrl-C stops. At the "
+        "end, -o gets summary.json, the matcher settings (matcher.yml) and the newest maps.",
     )
     p.add_argument("source", metavar="SOURCE")
     p.add_argument("--rig", help="calibration file or rig YAML (default: the source's own rig)")
@@ -136,6 +163,6 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--foxglove", action="store_true", help="also stream to Foxglove (foxglove-sdk WebSocket server)")
     p.add_argument("--foxglove-host", default="127.0.0.1", help="address the Foxglove server listens on")
     p.add_argument("--foxglove-port", type=int, default=8765, help="port of the Foxglove server")
-    p.add_argument("--save-matcher", metavar="FILE.yml", help="write the matcher settings (FileStorage) at the end")
+    add_output(p, "live")
     p.add_argument("--quiet", action="store_true", help="no status line")
     p.set_defaults(func=_run)

@@ -21,7 +21,7 @@ import cv2
 from .._io import write_bytes_atomic
 from ..matching.registry import Matcher, resolve_matcher
 
-__all__ = ["LIVE_MATCHERS", "MatcherSettings", "Parameter"]
+__all__ = ["LIVE_MATCHERS", "MatcherSettings", "Parameter", "load_settings"]
 
 
 @dataclass(frozen=True)
@@ -238,6 +238,32 @@ class MatcherSettings:
         fs.endWriteStruct()
         write_bytes_atomic(target, fs.releaseAndGetString().encode("utf-8"))
         return target
+
+
+def load_settings(path: str | os.PathLike[str]) -> tuple[str, dict[str, Any]]:
+    """The matcher name and parameters of a FileStorage file :meth:`MatcherSettings.save`
+    (or cv2's ``save`` of a StereoBM / StereoSGBM) wrote; a key the file lacks keeps its
+    default. Raises ValueError for a file that holds no matcher settings."""
+    p = Path(os.fspath(path))
+    if not p.is_file():
+        raise FileNotFoundError(f"matcher file {str(p)!r} does not exist")
+    fs = cv2.FileStorage(str(p), cv2.FILE_STORAGE_READ)
+    try:
+        node = fs.getFirstTopLevelNode()
+        kind = node.getNode("name").string() if node.isMap() else ""
+        name = {"StereoMatcher.BM": "bm", "StereoMatcher.SGBM": "sgbm"}.get(kind)
+        if name is None and kind in _FS_NAMES.values():
+            name = node.getNode("matcher").string()
+        if name not in LIVE_MATCHERS:
+            raise ValueError(f"{p} holds no matcher settings (its object is {kind or 'unnamed'!r})")
+        params: dict[str, Any] = {}
+        for spec in LIVE_MATCHERS[name]:
+            v = node.getNode(spec.name)
+            if v.isInt() or v.isReal():
+                params[spec.name] = bool(v.real()) if spec.kind == "bool" else int(v.real())
+    finally:
+        fs.release()
+    return name, params
 
 
 def _check_fits(name: str, p: dict[str, Any], size: tuple[int, int]) -> None:

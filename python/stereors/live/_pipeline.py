@@ -26,7 +26,7 @@ from ..kernels.gray import gray_u8
 from ..maps.occupancy import OccupancyGrid
 from ..rig import StereoRig
 from ..sources import Frame
-from ._matcher import MatcherSettings
+from ._matcher import LIVE_MATCHERS, MatcherSettings, load_settings
 from ._queue import Handover
 from ._result import LiveResult, LiveStats
 from ._steps import STEPS, FrameDisparity, LiveSteps, match_pairs
@@ -212,6 +212,11 @@ class Pipeline:
     def steps(self) -> tuple[str, ...]:
         """The steps run on every frame, in order."""
         return self._steps
+
+    @property
+    def source(self) -> Any:
+        """The source the frames come from."""
+        return self._source
 
     @property
     def running(self) -> bool:
@@ -552,10 +557,24 @@ class Pipeline:
             return self._settings.name, dict(self._settings.params)
 
     @staticmethod
+    def matchers() -> tuple[str, ...]:
+        """The matcher names :meth:`set_matcher` takes."""
+        return tuple(LIVE_MATCHERS)
+
+    @staticmethod
     def matcher_parameters(name: str) -> list[dict[str, Any]]:
         """Descriptions of matcher ``name``'s parameters, one dict each: ``name``, ``type``
         (``"int"`` / ``"bool"``), ``default``, ``min``, ``max``, ``step``, ``odd``, ``help``."""
         return MatcherSettings.parameters(name)
+
+    def load_matcher(self, path: str | os.PathLike[str]) -> None:
+        """Use the matcher settings of a FileStorage file (:meth:`save_matcher`'s, or cv2's
+        ``save`` of a StereoBM / StereoSGBM) from the next frame on, validated as by
+        :meth:`set_matcher`; the parameters the file lacks take their defaults."""
+        name, params = load_settings(path)
+        new = MatcherSettings.make(name, params, size=(self._rig.width, self._rig.height))
+        with self._lock:
+            self._settings = self._pending = new
 
     def save_matcher(self, path: str | os.PathLike[str]) -> Any:
         """Write the current matcher settings as a FileStorage file (see

@@ -1,0 +1,140 @@
+"""The live pipeline end to end: frames of the synthetic room replayed at 30 fps (held in
+memory, so rendering costs nothing) through ``stereors.live.Pipeline`` with the GED and
+occupancy steps, at 320x240 and 640x480, for the drop-in StereoBM and the dense presets.
+
+For each configuration, in a child process with RAYON_NUM_THREADS and cv2.setNumThreads set
+to --threads:
+
+* **30 fps**: the source delivers 30 frames per second for --seconds; reported are the results
+  per second and the grab-to-result latency (median, 95th percentile) after a 1 s warm-up,
+  and the frames dropped;
+* **capacity**: the same with the source at 240 fps (the pipeline keeps the newest frames
+  and drops the rest), against the same steps called one after another in a plain loop
+  over the same frames (gray, match, the left-right pair, GED, occupancy: the identical
+  work, without the threads); ratio = pipeline fps / plain-loop fps (> 1: the threads pay).
+
+    python bench/bench_live.py [--seconds 5] [--threads 2] [--only 320x240]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+SIZES = ((320, 240), (640, 480))
+MATCHERS = (("bm", {}), ("dense_fast", {}), ("dense", {}))
+STEPS = ["ged", "occupancy"]
+
+
+def _frames(w: int, h: int, n: int = 6) -> list:
+    from stereors import sources
+
+    return list(sources.synthetic(n, width=w, height=h))
+
+
+def _run_pipeline(frames: list, rig, matcher: str, fps: float, seconds: float) -> dict:
+    from stereors.live import Pipeline, paced
+
+    done: list[tuple[float, float]] = []
+    src = paced(frames, fps, loop=True)
+    p = Pipeline(src, rig, steps=STEPS, matcher=matcher)
+    p.subscribe(lambda r: done.append((time.perf_counter(), r.latency_ms)))
+    t0 = time.perf_counter()
+    with p:
+        time.sleep(seconds + 1.0)
+        stats = p.stats()
+    steady = [(t, lat) for t, lat in done if t - t0 > 1.0]
+    if len(steady) < 2:
+        return {"fps": 0.0, "lat_med": float("nan"), "lat_p95": float("nan"), "dropped": stats.frames_dropped}
+    lats = sorted(lat for _, lat in steady)
+    return {
+        "fps": (len(steady) - 1) / (steady[-1][0] - steady[0][0]),
+        "lat_med": statistics.median(lats),
+        "lat_p95": lats[min(len(lats) - 1, int(round(0.95 * (len(lats) - 1))))],
+        "dropped": stats.frames_dropped,
+        "frames_in": stats.frames_in,
+        "stage_ms": stats.stage_ms,
+    }
+
+
+def _plain_loop(frames: list, rig, matcher: str, seconds: float) -> float:
+    """The same steps, one after another, on the frames in turn: frames per second."""
+    from stereors.kernels.gray import gray_u8
+    from stereors.live import MatcherSettings
+    from stereors.live._steps import FrameDisparity, LiveSteps, match_pairs
+
+    settings = MatcherSettings.make(matcher, {})
+    _, match = settings.build()
+    shared = FrameDisparity()
+    steps = LiveSteps(rig, ("disparity", *STEPS), shared, settings.num_disparities, settings.block_size, {})
+
+    def one(f) -> None:
+        lg, rg = gray_u8(f.left, "left"), gray_u8(f.right, "right")
+        _, known = match_pairs(match, lg, rg, steps.mirrored)
+        shared.bind(match, known)
+        steps.run(f, {})
+
+    one(frames[0])  # warm-up
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        one(frames[n % len(frames)])
+        n += 1
+    return n / (time.perf_counter() - t0)
+
+
+def child(threads: int, seconds: float, only: str | None) -> None:
+    import cv2
+
+    cv2.setNumThreads(threads)
+    rows = []
+    for w, h in SIZES:
+        if only and only != f"{w}x{h}":
+            continue
+        frames = _frames(w, h)
+        from stereors.synthetic import seed000_rig
+
+        rig = seed000_rig(w, h)
+        for name, _ in MATCHERS:
+            paced30 = _run_pipeline(frames, rig, name, 30.0, seconds)
+            cap = _run_pipeline(frames, rig, name, 240.0, seconds)
+            plain = _plain_loop(frames, rig, name, seconds)
+            rows.append({"size": f"{w}x{h}", "matcher": name, "p30": paced30, "cap": cap, "plain": plain})
+            print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    print(json.dumps(rows))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=5.0)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--only", help="one size, e.g. 320x240")
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.child:
+        return child(a.threads, a.seconds, a.only)
+    env = dict(os.environ, RAYON_NUM_THREADS=str(a.threads), OPENBLAS_NUM_THREADS="1")
+    cmd = [sys.executable, __file__, "--child", "--threads", str(a.threads), "--seconds", str(a.seconds)]
+    if a.only:
+        cmd += ["--only", a.only]
+    load = os.getloadavg()[0]
+    out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout
+    rows = json.loads(out)
+    print(f"stereors live: synthetic room at 30 fps, steps {'+'.join(['match', *STEPS])}, threads {a.threads}, "
+          f"{a.seconds:g} s per run; load average {load:.1f} before, {os.getloadavg()[0]:.1f} after")  # fmt: skip
+    print(f"{'size':8} {'matcher':11} | {'fps@30':>6} {'lat med':>8} {'lat p95':>8} {'dropped':>7} | "
+          f"{'capacity':>8} {'plain loop':>10} {'ratio':>6}")  # fmt: skip
+    for r in rows:
+        p, c = r["p30"], r["cap"]
+        print(f"{r['size']:8} {r['matcher']:11} | {p['fps']:6.1f} {p['lat_med']:6.0f}ms {p['lat_p95']:6.0f}ms "
+              f"{p['dropped']:7d} | {c['fps']:8.1f} {r['plain']:10.1f} {c['fps'] / r['plain']:6.2f}")  # fmt: skip
+    print("fps@30: results per second with the source at 30 fps; capacity: with the source at 240 fps;")
+    print("plain loop: the same steps called one after another; ratio = capacity / plain loop.")
+
+
+if __name__ == "__main__":
+    main()
