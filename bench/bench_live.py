@@ -40,20 +40,22 @@ def _frames(w: int, h: int, n: int = 6) -> list:
 def _run_pipeline(frames: list, rig, matcher: str, fps: float, seconds: float) -> dict:
     from stereors.live import Pipeline, paced
 
-    done: list[tuple[float, float]] = []
+    done: list[tuple[float, float, float]] = []
     src = paced(frames, fps, loop=True)
     p = Pipeline(src, rig, steps=STEPS, matcher=matcher)
-    p.subscribe(lambda r: done.append((time.perf_counter(), r.latency_ms)))
+    p.subscribe(lambda r: done.append((time.perf_counter(), r.latency_ms, time.process_time())))
     t0 = time.perf_counter()
     with p:
         time.sleep(seconds + 1.0)
         stats = p.stats()
-    steady = [(t, lat) for t, lat in done if t - t0 > 1.0]
+    steady = [(t, lat, cpu) for t, lat, cpu in done if t - t0 > 1.0]
     if len(steady) < 2:
-        return {"fps": 0.0, "lat_med": float("nan"), "lat_p95": float("nan"), "dropped": stats.frames_dropped}
-    lats = sorted(lat for _, lat in steady)
+        nan = float("nan")
+        return {"fps": 0.0, "cpu_ms": nan, "lat_med": nan, "lat_p95": nan, "dropped": stats.frames_dropped}
+    lats = sorted(lat for _, lat, _ in steady)
     return {
         "fps": (len(steady) - 1) / (steady[-1][0] - steady[0][0]),
+        "cpu_ms": (steady[-1][2] - steady[0][2]) / (len(steady) - 1) * 1e3,
         "lat_med": statistics.median(lats),
         "lat_p95": lats[min(len(lats) - 1, int(round(0.95 * (len(lats) - 1))))],
         "dropped": stats.frames_dropped,
@@ -62,8 +64,9 @@ def _run_pipeline(frames: list, rig, matcher: str, fps: float, seconds: float) -
     }
 
 
-def _plain_loop(frames: list, rig, matcher: str, seconds: float) -> float:
-    """The same steps, one after another, on the frames in turn: frames per second."""
+def _plain_loop(frames: list, rig, matcher: str, seconds: float) -> tuple[float, float]:
+    """The same steps, one after another, on the frames in turn: frames per second and
+    process CPU milliseconds per frame."""
     from stereors.kernels.gray import gray_u8
     from stereors.live import MatcherSettings
     from stereors.live._steps import FrameDisparity, LiveSteps, match_pairs
@@ -80,11 +83,11 @@ def _plain_loop(frames: list, rig, matcher: str, seconds: float) -> float:
         steps.run(f, {})
 
     one(frames[0])  # warm-up
-    n, t0 = 0, time.perf_counter()
+    n, t0, c0 = 0, time.perf_counter(), time.process_time()
     while time.perf_counter() - t0 < seconds:
         one(frames[n % len(frames)])
         n += 1
-    return n / (time.perf_counter() - t0)
+    return n / (time.perf_counter() - t0), (time.process_time() - c0) / n * 1e3
 
 
 def child(threads: int, seconds: float, only: str | None) -> None:
@@ -102,8 +105,17 @@ def child(threads: int, seconds: float, only: str | None) -> None:
         for name, _ in MATCHERS:
             paced30 = _run_pipeline(frames, rig, name, 30.0, seconds)
             cap = _run_pipeline(frames, rig, name, 240.0, seconds)
-            plain = _plain_loop(frames, rig, name, seconds)
-            rows.append({"size": f"{w}x{h}", "matcher": name, "p30": paced30, "cap": cap, "plain": plain})
+            plain, plain_cpu = _plain_loop(frames, rig, name, seconds)
+            rows.append(
+                {
+                    "size": f"{w}x{h}",
+                    "matcher": name,
+                    "p30": paced30,
+                    "cap": cap,
+                    "plain": plain,
+                    "plain_cpu": plain_cpu,
+                }
+            )
             print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     print(json.dumps(rows))
 
@@ -127,13 +139,15 @@ def main() -> None:
     print(f"stereors live: synthetic room at 30 fps, steps {'+'.join(['match', *STEPS])}, threads {a.threads}, "
           f"{a.seconds:g} s per run; load average {load:.1f} before, {os.getloadavg()[0]:.1f} after")  # fmt: skip
     print(f"{'size':8} {'matcher':11} | {'fps@30':>6} {'lat med':>8} {'lat p95':>8} {'dropped':>7} | "
-          f"{'capacity':>8} {'plain loop':>10} {'ratio':>6}")  # fmt: skip
+          f"{'capacity':>8} {'plain loop':>10} {'ratio':>6} | {'CPU ms/frame: live':>18} {'plain':>6}")  # fmt: skip
     for r in rows:
         p, c = r["p30"], r["cap"]
         print(f"{r['size']:8} {r['matcher']:11} | {p['fps']:6.1f} {p['lat_med']:6.0f}ms {p['lat_p95']:6.0f}ms "
-              f"{p['dropped']:7d} | {c['fps']:8.1f} {r['plain']:10.1f} {c['fps'] / r['plain']:6.2f}")  # fmt: skip
+              f"{p['dropped']:7d} | {c['fps']:8.1f} {r['plain']:10.1f} {c['fps'] / r['plain']:6.2f} | "
+              f"{c['cpu_ms']:18.1f} {r['plain_cpu']:6.1f}")  # fmt: skip
     print("fps@30: results per second with the source at 30 fps; capacity: with the source at 240 fps;")
-    print("plain loop: the same steps called one after another; ratio = capacity / plain loop.")
+    print("plain loop: the same steps called one after another; ratio = capacity / plain loop;")
+    print("CPU ms/frame: process CPU time per result (both threads of the kernels counted), at capacity.")
 
 
 if __name__ == "__main__":

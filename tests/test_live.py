@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 import pytest
 
-from stereors import GEDMapper, OccupancyGrid, StereoBM, measure_gap, measure_objects, sources
+from stereors import GEDMapper, OccupancyGrid, StereoBM, fuse_occupancy, measure_gap, measure_objects, sources
 from stereors.live import Pipeline, paced
 from stereors.live import _steps as live_steps
 from stereors.maps.stereo_occupancy import StereoOccupancyMapper
@@ -246,6 +246,23 @@ def test_a_rig_of_another_size_is_a_clear_error():
         s = p.stats()
     assert s.frames_rejected >= 1 and s.frames_rejected + s.frames_dropped == 2 and s.frames_processed == 0
     assert "rig is for 320x240 images but the source delivers 160x120 frames" in s.error
+
+
+def test_the_stereo_map_is_made_over_the_lidar_map_and_fused_into_it():
+    src = sources.synthetic(1, width=W, height=H)
+    f, rig = next(iter(src)), src.rig
+    lidar = OccupancyGrid.empty((60, 80), resolution=0.05, origin=(-1.0, -1.5))
+    data = lidar.data.copy()
+    data[:, :40] = 0  # the LIDAR saw the near half free
+    data[30, 10:20] = 100
+    lidar = OccupancyGrid(data, 0.05, (-1.0, -1.5), "map")
+    with Pipeline(src, rig, steps=["occupancy"], matcher_params=PARAMS, lidar_map=lidar) as p:
+        r = p.wait_next(-1, timeout=20)
+    camera = StereoOccupancyMapper(rig, matcher=bm(), num_disparities=32, block_size=9)
+    grid = OccupancyGrid.from_observations([camera.compute(f.left, f.right, like=lidar, pose=f.pose)])
+    assert r.occupancy.shape == (60, 80) and r.occupancy.origin == lidar.origin
+    np.testing.assert_array_equal(r.occupancy.data, fuse_occupancy(lidar.data, grid.data))
+    assert (r.occupancy.data[30, 10:20] == 100).all()
 
 
 def test_bad_arguments():

@@ -48,7 +48,16 @@ def _run(args: argparse.Namespace) -> int:
     elif args.loop:
         raise ValueError("--loop replays a recording at --fps: give --fps too")
     params = dict(args.param or [])
-    pipeline = Pipeline(source, args.rig, steps=args.steps, matcher=args.matcher, matcher_params=params)
+    lidar = None
+    if args.lidar_map:
+        from ..maps.occupancy import OccupancyGrid
+
+        if "occupancy" not in args.steps:
+            raise ValueError("--lidar-map needs --steps ... occupancy")
+        lidar = OccupancyGrid.load(args.lidar_map)
+    pipeline = Pipeline(
+        source, args.rig, steps=args.steps, matcher=args.matcher, matcher_params=params, lidar_map=lidar
+    )
     recording = LiveRecording(args.record, pipeline.rig) if args.record else None
     bridge = None
     if args.foxglove:
@@ -150,6 +159,11 @@ def add_parser(sub: Any) -> None:
         type=_param,
         metavar="NAME=VALUE",
         help="a matcher parameter (cv2's names for bm/sgbm, e.g. numDisparities=64); repeatable",
+    )
+    p.add_argument(
+        "--lidar-map",
+        metavar="MAP.yaml",
+        help="occupancy: a map_server LIDAR map the stereo map is made over and fused into",
     )
     p.add_argument("--record", metavar="OUT.mcap", help="record the inputs and results to an MCAP file")
     p.add_argument("--duration", type=positive, help="stop after this many seconds")

@@ -103,7 +103,9 @@ class Pipeline:
         Step name -> its options (those of ``stereors run``'s step; for ``"ged"`` and
         ``"occupancy"`` also any setting of their mapper's config).
     lidar_map : OccupancyGrid, optional
-        A LIDAR map on the occupancy step's grid that the stereo map is fused into.
+        A LIDAR map (e.g. :func:`stereors.read_hokuyo_log`'s, or a map_server file read with
+        :meth:`stereors.OccupancyGrid.load`) that the stereo map is made over and fused into
+        (Vyroubalová's rule: the camera adds obstacles, never frees a cell the LIDAR did not see).
     queue_size : int
         Frames waiting between capture and matching, at most (the oldest is dropped).
     stall_timeout : float

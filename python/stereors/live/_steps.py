@@ -93,8 +93,8 @@ class LiveSteps:
         ``"occupancy"`` any setting of :class:`stereors.GEDConfig` /
         :class:`stereors.maps.stereo_occupancy.StereoOccupancyConfig`.
     lidar_map : OccupancyGrid, optional
-        A LIDAR map the stereo map is fused into (Vyroubalová's rule), on the same grid as
-        the occupancy step's map.
+        A LIDAR map the stereo map is fused into (Vyroubalová's rule); the stereo map is made
+        over its cells (instead of the occupancy step's ``map_size`` square).
     terrain_frames : int
         Frames of terrain points kept (the newest), so a long run's cloud stays bounded.
     """
@@ -146,14 +146,12 @@ class LiveSteps:
             setattr(self, name, step)
         self.accumulated = OccupancyAccumulator() if self.occupancy is not None else None
         if lidar_map is not None:
+            if not isinstance(lidar_map, OccupancyGrid):
+                raise TypeError(f"lidar_map must be an OccupancyGrid, got {type(lidar_map).__name__}")
             if self.occupancy is None:
                 raise ValueError("lidar_map needs the 'occupancy' step")
-            like = self.occupancy.like
-            if lidar_map.shape != like.shape or lidar_map.resolution != like.resolution:
-                raise ValueError(
-                    f"lidar_map must be on the occupancy map's grid ({like.shape[1]}x{like.shape[0]} cells of "
-                    f"{like.resolution} m), got {lidar_map.shape[1]}x{lidar_map.shape[0]} of {lidar_map.resolution} m"
-                )
+            # The stereo map is made over the LIDAR map's cells (the frames' poses in its frame).
+            self.occupancy.like = lidar_map
         self.lidar_map = lidar_map
         self.terrain_points: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=max(1, int(terrain_frames)))
         # The mirrored pair is matched too when a map checks left against right or maps the right view.
