@@ -121,6 +121,27 @@ def test_frames_are_dropped_and_counted_when_processing_is_behind(monkeypatch):
     assert s.fps > 0 and s.latency_ms_p95 >= s.latency_ms_median > 0 and "ged" in s.stage_ms
 
 
+class _FailsOnFrame1(live_steps.LiveSteps):
+    def run(self, frame, timings):
+        if frame.index == 1:
+            raise RuntimeError("a bug in a step")
+        return super().run(frame, timings)
+
+
+def test_a_step_failing_on_one_frame_is_reported_and_the_next_frames_go_on(monkeypatch):
+    monkeypatch.setattr("stereors.live._pipeline.LiveSteps", _FailsOnFrame1)
+    src = paced(sources.synthetic(1, width=W, height=H), fps=10, loop=True, frames=4)
+    with Pipeline(src, steps=["ged"], matcher_params=PARAMS) as p:
+        assert p.wait_next(0, timeout=10).index >= 2
+        end = time.monotonic() + 10
+        while not p.stats().finished and time.monotonic() < end:
+            time.sleep(0.05)
+        s = p.stats()
+        assert p.running
+    assert s.frames_rejected == 1 and s.frames_processed + s.frames_dropped == 3
+    assert s.last_rejection == "frame 1: RuntimeError: a bug in a step"
+
+
 def test_set_matcher_validates_before_changing_anything():
     src = paced(sources.synthetic(1, width=W, height=H), fps=40, loop=True, frames=400)
     with Pipeline(src, matcher_params=PARAMS) as p:

@@ -185,6 +185,7 @@ class Pipeline:
         self._started_at: float | None = None
         self._source_error: str | None = None
         self._step_error: str | None = None
+        self._last_rejection: str | None = None
         self._source_alive = False
         self._source_done = False
 
@@ -369,8 +370,8 @@ class Pipeline:
                 lg, rg = gray_u8(left, "left"), gray_u8(right, "right")
                 d, known = match_pairs(matcher, lg, rg, self._maps.mirrored)
                 t2 = time.perf_counter()
-            except (StereoError, ValueError, TypeError) as exc:
-                self._reject(str(exc))
+            except Exception as exc:  # noqa: BLE001 - one bad frame (or a cv2.error) is reported, not fatal
+                self._reject(_describe(exc))
                 continue
             item.timings["rectify"] = (t1 - t0) * 1000.0
             item.timings["match"] = (t2 - t1) * 1000.0
@@ -384,7 +385,7 @@ class Pipeline:
     def _reject(self, message: str) -> None:
         with self._lock:
             self._rejected += 1
-            self._step_error = message
+            self._step_error = self._last_rejection = message
 
     def _map(self) -> None:
         version = 0
@@ -410,8 +411,8 @@ class Pipeline:
                         depth = np.where(d > 0, fb / d, np.float32(np.nan)).astype(np.float32)
                     timings["depth"] = (time.perf_counter() - t0) * 1000.0
                 maps = self._maps.run(frame, timings)
-            except (StereoError, ValueError, TypeError) as exc:
-                self._reject(f"frame {frame.index}: {exc}")
+            except Exception as exc:  # noqa: BLE001 - one bad frame (or a cv2.error) is reported, not fatal
+                self._reject(f"frame {frame.index}: {_describe(exc)}")
                 continue
             latency = (time.perf_counter() - item.grab) * 1000.0
             timings["total"] = latency
@@ -531,6 +532,7 @@ class Pipeline:
                 finished=finished,
                 frames_rejected=self._rejected,
                 results_dropped=self._pubq.dropped,
+                last_rejection=self._last_rejection,
             )
 
     def _inq_empty(self) -> bool:
@@ -585,6 +587,15 @@ class Pipeline:
         with self._lock:
             settings = self._settings
         return settings.save(path)
+
+
+def _describe(exc: BaseException) -> str:
+    """One line for the error a frame met: the message of the library's own checks, the type
+    too for anything else (a bug or a cv2.error, whose last line says what OpenCV checked)."""
+    if isinstance(exc, (StereoError, ValueError, TypeError)) and type(exc).__module__ != "cv2":
+        return str(exc) or type(exc).__name__
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[-1] if text else ''}"
 
 
 def _has_length(source: Any) -> bool:

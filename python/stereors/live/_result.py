@@ -109,6 +109,8 @@ class LiveStats:
         Frames not processed because they did not fit the rig or a step failed on them.
     results_dropped : int
         Results a slow subscriber (recorder, Foxglove) did not get.
+    last_rejection : str or None
+        Why the newest rejected frame was rejected (kept after the pipeline recovered).
     """
 
     fps: float
@@ -125,3 +127,4 @@ class LiveStats:
     finished: bool = False
     frames_rejected: int = 0
     results_dropped: int = 0
+    last_rejection: str | None = None
