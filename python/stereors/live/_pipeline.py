@@ -314,9 +314,9 @@ class Pipeline:
                         break
                 else:
                     self._source_ended(count)
-            except (StereoError, ValueError, TypeError, OSError) as exc:
+            except Exception as exc:  # noqa: BLE001 - a failing camera or file is reported (and retried), not fatal
                 with self._lock:
-                    self._source_error = str(exc) or type(exc).__name__
+                    self._source_error = _describe(exc)
                     self._source_alive = False
             finally:
                 close = getattr(it, "close", None)
@@ -592,7 +592,7 @@ class Pipeline:
 def _describe(exc: BaseException) -> str:
     """One line for the error a frame met: the message of the library's own checks, the type
     too for anything else (a bug or a cv2.error, whose last line says what OpenCV checked)."""
-    if isinstance(exc, (StereoError, ValueError, TypeError)) and type(exc).__module__ != "cv2":
+    if isinstance(exc, (StereoError, ValueError, TypeError, OSError)) and type(exc).__module__ != "cv2":
         return str(exc) or type(exc).__name__
     text = str(exc).strip().splitlines()
     return f"{type(exc).__name__}: {text[-1] if text else ''}"
