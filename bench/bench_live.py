@@ -1,6 +1,7 @@
 """The live pipeline end to end: frames of the synthetic room replayed at 30 fps (held in
 memory, so rendering costs nothing) through ``stereors.live.Pipeline`` with the GED and
-occupancy steps, at 320x240 and 640x480, for the drop-in StereoBM and the dense presets.
+occupancy steps, at 320x240 and 640x480, for the drop-in StereoBM (with the maps' default
+left-right checks, which match each pair twice, and without them) and the dense presets.
 
 For each configuration, in a child process with RAYON_NUM_THREADS and cv2.setNumThreads set
 to --threads:
@@ -27,7 +28,10 @@ import sys
 import time
 
 SIZES = ((320, 240), (640, 480))
-MATCHERS = (("bm", {}), ("dense_fast", {}), ("dense", {}))
+# The maps' own defaults check left against right (GED also maps the right view), so each pair
+# is matched twice (the pair and its mirror); "bm 1-match" turns both off: one match per pair.
+ONE_MATCH = {"ged": {"lr_check": None, "reference": "left"}, "occupancy": {"lr_check": None}}
+MATCHERS = (("bm", "bm", {}), ("bm 1-match", "bm", ONE_MATCH), ("dense_fast", "dense_fast", {}), ("dense", "dense", {}))
 STEPS = ["ged", "occupancy"]
 
 
@@ -37,12 +41,12 @@ def _frames(w: int, h: int, n: int = 6) -> list:
     return list(sources.synthetic(n, width=w, height=h))
 
 
-def _run_pipeline(frames: list, rig, matcher: str, fps: float, seconds: float) -> dict:
+def _run_pipeline(frames: list, rig, matcher: str, step_params: dict, fps: float, seconds: float) -> dict:
     from stereors.live import Pipeline, paced
 
     done: list[tuple[float, float, float]] = []
     src = paced(frames, fps, loop=True)
-    p = Pipeline(src, rig, steps=STEPS, matcher=matcher)
+    p = Pipeline(src, rig, steps=STEPS, matcher=matcher, step_params=step_params)
     p.subscribe(lambda r: done.append((time.perf_counter(), r.latency_ms, time.process_time())))
     t0 = time.perf_counter()
     with p:
@@ -64,7 +68,7 @@ def _run_pipeline(frames: list, rig, matcher: str, fps: float, seconds: float) -
     }
 
 
-def _plain_loop(frames: list, rig, matcher: str, seconds: float) -> tuple[float, float]:
+def _plain_loop(frames: list, rig, matcher: str, step_params: dict, seconds: float) -> tuple[float, float]:
     """The same steps, one after another, on the frames in turn: frames per second and
     process CPU milliseconds per frame."""
     from stereors.kernels.gray import gray_u8
@@ -74,7 +78,7 @@ def _plain_loop(frames: list, rig, matcher: str, seconds: float) -> tuple[float,
     settings = MatcherSettings.make(matcher, {})
     _, match = settings.build()
     shared = FrameDisparity()
-    steps = LiveSteps(rig, ("disparity", *STEPS), shared, settings.num_disparities, settings.block_size, {})
+    steps = LiveSteps(rig, ("disparity", *STEPS), shared, settings.num_disparities, settings.block_size, step_params)
 
     def one(f) -> None:
         lg, rg = gray_u8(f.left, "left"), gray_u8(f.right, "right")
@@ -102,14 +106,14 @@ def child(threads: int, seconds: float, only: str | None) -> None:
         from stereors.synthetic import seed000_rig
 
         rig = seed000_rig(w, h)
-        for name, _ in MATCHERS:
-            paced30 = _run_pipeline(frames, rig, name, 30.0, seconds)
-            cap = _run_pipeline(frames, rig, name, 240.0, seconds)
-            plain, plain_cpu = _plain_loop(frames, rig, name, seconds)
+        for label, name, step_params in MATCHERS:
+            paced30 = _run_pipeline(frames, rig, name, step_params, 30.0, seconds)
+            cap = _run_pipeline(frames, rig, name, step_params, 240.0, seconds)
+            plain, plain_cpu = _plain_loop(frames, rig, name, step_params, seconds)
             rows.append(
                 {
                     "size": f"{w}x{h}",
-                    "matcher": name,
+                    "matcher": label,
                     "p30": paced30,
                     "cap": cap,
                     "plain": plain,
