@@ -23,6 +23,8 @@ mod pixel_cost;
 #[allow(unsafe_code)]
 mod post;
 #[allow(unsafe_code)]
+mod row_path_avx2;
+#[allow(unsafe_code)]
 mod row_path_avx512;
 mod saturate;
 mod setup;

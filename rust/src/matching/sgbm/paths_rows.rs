@@ -4,7 +4,7 @@
 
 use super::path::{reset_row, step3_into, step_into, Penalties};
 #[cfg(target_arch = "x86_64")]
-use super::row_path_avx512::{self, RowRegs};
+use super::row_path_avx2::{regs_entries, regs_level, PathRegs, RegsLevel};
 use super::winner::{Decision, RightMap, RowDecider};
 
 crate::multiversion!(pub fn horizontal(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &Penalties, buf: &mut Vec<i16>) => horizontal_body);
@@ -14,9 +14,9 @@ crate::multiversion!(pub fn horizontal(c: &[i16], s: &mut [i16], nd: usize, from
 fn horizontal_body(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &Penalties, buf: &mut Vec<i16>) {
     let w1 = c.len() / nd.max(1);
     #[cfg(target_arch = "x86_64")]
-    if row_path_avx512::applies(nd, pen) {
-        // SAFETY: `applies` found AVX-512 BW, the one requirement of `along_row_in_registers`.
-        return unsafe { along_row_in_registers(c, s, nd, from_left, pen, None) };
+    if let Some(level) = regs_level(nd, pen) {
+        // SAFETY: `regs_level` found the instruction set and nd the entry point needs.
+        return unsafe { along_row_in_registers(level, c, s, nd, from_left, pen, None) };
     }
     buf.resize(2 * (nd + 2), 0);
     let (prev, cur) = buf.split_at_mut(nd + 2);
@@ -34,10 +34,10 @@ fn horizontal_body(c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &P
 /// function would be compiled without its instruction set, and its intrinsics called.)
 ///
 /// # Safety
-/// The CPU has AVX-512 BW; `row_path_avx512::applies(nd, pen)`.
+/// `regs_level(nd, pen) == Some(level)`.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
 unsafe fn along_row_in_registers(
+    level: RegsLevel,
     c: &[i16],
     s: &mut [i16],
     nd: usize,
@@ -45,35 +45,44 @@ unsafe fn along_row_in_registers(
     pen: &Penalties,
     decide: Option<&mut RowDecider<'_>>,
 ) {
-    #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
-    unsafe fn run<const K: usize>(
-        c: &[i16],
-        s: &mut [i16],
-        from_left: bool,
-        pen: &Penalties,
-        mut decide: Option<&mut RowDecider<'_>>,
-    ) {
-        let nd = 32 * K;
-        let w1 = c.len() / nd;
-        // SAFETY: the caller's promise (AVX-512 BW); register set-up only.
-        let mut h = unsafe { RowRegs::<K>::start() };
-        for i in 0..w1 {
-            let x = if from_left { i } else { w1 - 1 - i };
-            let sx = &mut s[x * nd..(x + 1) * nd];
-            // SAFETY: the caller's promise; `c` and `sx` rows of nd = 32 K values.
-            unsafe { h.step(&c[x * nd..(x + 1) * nd], sx, false, pen) };
-            if let Some(d) = decide.as_deref_mut() {
-                d.column(x, sx);
-            }
+    // SAFETY: the caller's promise.
+    unsafe {
+        match level {
+            RegsLevel::Avx512 => along_row_avx512(c, s, nd, from_left, pen, decide),
+            RegsLevel::Avx2 => along_row_avx2(c, s, nd, from_left, pen, decide),
         }
     }
-    // SAFETY: the caller's promise; nd = 32 K.
-    unsafe {
-        match nd / 32 {
-            1 => run::<1>(c, s, from_left, pen, decide),
-            2 => run::<2>(c, s, from_left, pen, decide),
-            3 => run::<3>(c, s, from_left, pen, decide),
-            _ => run::<4>(c, s, from_left, pen, decide),
+}
+
+#[cfg(target_arch = "x86_64")]
+regs_entries!(along_row_avx512, along_row_avx2, along_row_regs, nd, (
+    c: &[i16], s: &mut [i16], nd: usize, from_left: bool, pen: &Penalties, decide: Option<&mut RowDecider<'_>>,
+));
+
+/// The body of `along_row_in_registers` for the register type `R` of nd disparities.
+///
+/// # Safety
+/// The CPU has R's instruction set; nd is R's.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn along_row_regs<R: PathRegs>(
+    c: &[i16],
+    s: &mut [i16],
+    nd: usize,
+    from_left: bool,
+    pen: &Penalties,
+    mut decide: Option<&mut RowDecider<'_>>,
+) {
+    let w1 = c.len() / nd;
+    // SAFETY: the caller's promise; register set-up only.
+    let mut h = unsafe { R::start() };
+    for i in 0..w1 {
+        let x = if from_left { i } else { w1 - 1 - i };
+        let sx = &mut s[x * nd..(x + 1) * nd];
+        // SAFETY: the caller's promise; `c` and `sx` rows of nd values.
+        unsafe { h.step(&c[x * nd..(x + 1) * nd], sx, false, pen) };
+        if let Some(d) = decide.as_deref_mut() {
+            d.column(x, sx);
         }
     }
 }
@@ -163,13 +172,18 @@ crate::multiversion!(pub fn forward_block(c: &[i16], s: &mut [i16], b: Block<'_>
 fn forward_block_body(c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut RowPath, fresh: bool, pen: &Penalties) {
     let nd = row.prev.len() - 2;
     #[cfg(target_arch = "x86_64")]
-    if row_path_avx512::applies(nd, pen) {
-        // SAFETY: `applies` found AVX-512 BW, the one requirement of `forward_in_registers`.
-        return unsafe { forward_in_registers(c, s, b, row, fresh, pen) };
+    if let Some(level) = regs_level(nd, pen) {
+        // SAFETY: `regs_level` found the instruction set and nd the entry points need.
+        return unsafe {
+            match level {
+                RegsLevel::Avx512 => forward_avx512(c, s, b, row, fresh, pen),
+                RegsLevel::Avx2 => forward_avx2(c, s, b, row, fresh, pen),
+            }
+        };
     }
     let columns = b.xe.saturating_sub(b.xa);
     let mut h = row.view();
-    forward_columns(c, s, b, nd, pen, |cx, sx| h.step(cx, sx, fresh, pen));
+    forward_columns(c, s, b, nd, pen, ViewStep { h: &mut h, fresh, pen });
     row.m = h.m;
     // the view swaps its rows after each column
     if columns % 2 == 1 {
@@ -177,13 +191,18 @@ fn forward_block_body(c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut RowPath,
     }
 }
 
-/// `forward_block` with the path along the row in registers.
+#[cfg(target_arch = "x86_64")]
+regs_entries!(forward_avx512, forward_avx2, forward_regs, row.prev.len() - 2, (
+    c: &[i16], s: &mut [i16], b: Block<'_>, row: &mut RowPath, fresh: bool, pen: &Penalties,
+));
+
+/// `forward_block` with the path along the row in registers of type `R`.
 ///
 /// # Safety
-/// The CPU has AVX-512 BW; `row_path_avx512::applies(nd, pen)`.
+/// The CPU has R's instruction set; nd (`row`'s) is R's.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
-unsafe fn forward_in_registers(
+#[inline(always)]
+unsafe fn forward_regs<R: PathRegs>(
     c: &[i16],
     s: &mut [i16],
     b: Block<'_>,
@@ -191,44 +210,59 @@ unsafe fn forward_in_registers(
     fresh: bool,
     pen: &Penalties,
 ) {
-    #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
-    unsafe fn run<const K: usize>(
-        c: &[i16],
-        s: &mut [i16],
-        b: Block<'_>,
-        row: &mut RowPath,
-        fresh: bool,
-        pen: &Penalties,
-    ) {
-        // SAFETY: the caller's promise (AVX-512 BW); path rows of 32 K + 2 values.
-        let mut h = unsafe { RowRegs::<K>::load(&row.prev, row.m) };
-        // SAFETY: as above; `cx` and `sx` hold 32 K values.
-        forward_columns(c, s, b, 32 * K, pen, |cx, sx| unsafe { h.step(cx, sx, fresh, pen) });
-        // SAFETY: as above.
-        row.m = unsafe { h.store(&mut row.prev) };
-    }
-    // SAFETY: the caller's promise; nd = 32 K.
-    unsafe {
-        match (row.prev.len() - 2) / 32 {
-            1 => run::<1>(c, s, b, row, fresh, pen),
-            2 => run::<2>(c, s, b, row, fresh, pen),
-            3 => run::<3>(c, s, b, row, fresh, pen),
-            _ => run::<4>(c, s, b, row, fresh, pen),
-        }
+    let nd = row.prev.len() - 2;
+    // SAFETY: the caller's promise; path rows of nd + 2 values.
+    let mut h = unsafe { R::load(&row.prev, row.m) };
+    forward_columns(c, s, b, nd, pen, RegsStep { h: &mut h, fresh, pen });
+    // SAFETY: as above.
+    row.m = unsafe { h.store(&mut row.prev) };
+}
+
+/// One column's step of the path along a row: `s += L` from the cost `c`.
+///
+/// (A trait with inlined methods rather than a closure: a closure made outside the
+/// instruction-set copy of its caller is compiled for the baseline and called out of line,
+/// which halved the speed of this path.)
+trait AlongRow {
+    fn step(&mut self, c: &[i16], s: &mut [i16]);
+}
+
+/// The path along the row in memory.
+struct ViewStep<'a, 'b> {
+    h: &'a mut RowPathView<'b>,
+    fresh: bool,
+    pen: &'a Penalties,
+}
+
+impl AlongRow for ViewStep<'_, '_> {
+    #[inline(always)]
+    fn step(&mut self, c: &[i16], s: &mut [i16]) {
+        self.h.step(c, s, self.fresh, self.pen);
     }
 }
 
-/// The columns of a forward block: `along_row(c[x], s[x])` adds the path along the row
-/// (first, as cv2 sums), then the three paths from the previous row are added.
+/// The path along the row in registers. Made only by `forward_regs`, whose caller
+/// promises the instruction set and nd of `R`, and used only with nd values per column.
+#[cfg(target_arch = "x86_64")]
+struct RegsStep<'a, R> {
+    h: &'a mut R,
+    fresh: bool,
+    pen: &'a Penalties,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<R: PathRegs> AlongRow for RegsStep<'_, R> {
+    #[inline(always)]
+    fn step(&mut self, c: &[i16], s: &mut [i16]) {
+        // SAFETY: the promise of `forward_regs`, the only maker of a RegsStep.
+        unsafe { self.h.step(c, s, self.fresh, self.pen) }
+    }
+}
+
+/// The columns of a forward block: `along_row.step(c[x], s[x])` adds the path along the
+/// row (first, as cv2 sums), then the three paths from the previous row are added.
 #[inline(always)]
-fn forward_columns(
-    c: &[i16],
-    s: &mut [i16],
-    b: Block<'_>,
-    nd: usize,
-    pen: &Penalties,
-    mut along_row: impl FnMut(&[i16], &mut [i16]),
-) {
+fn forward_columns(c: &[i16], s: &mut [i16], b: Block<'_>, nd: usize, pen: &Penalties, mut along_row: impl AlongRow) {
     let (pad, col) = (nd + 2, 3 * (nd + 2));
     let Block {
         prev,
@@ -247,7 +281,7 @@ fn forward_columns(
         let (o1, rest) = cur[j * col..(j + 1) * col].split_at_mut(pad);
         let (o2, o3) = rest.split_at_mut(pad);
         let (cx, sx) = (&c[x * nd..(x + 1) * nd], &mut s[x * nd..(x + 1) * nd]);
-        along_row(cx, sx);
+        along_row.step(cx, sx);
         let m = step3_into([q(0), q(1), q(2)], mq, cx, [o1, o2, o3], sx, pen);
         m_cur[j * 3..j * 3 + 3].copy_from_slice(&m);
     }
@@ -299,9 +333,9 @@ fn right_path_and_decide_body(
     let w1 = c.len() / nd;
     let mut row = RowDecider::new(dec, map, out);
     #[cfg(target_arch = "x86_64")]
-    if row_path_avx512::applies(nd, pen) {
-        // SAFETY: `applies` found AVX-512 BW, the one requirement of `along_row_in_registers`.
-        unsafe { along_row_in_registers(c, s, nd, false, pen, Some(&mut row)) };
+    if let Some(level) = regs_level(nd, pen) {
+        // SAFETY: `regs_level` found the instruction set and nd the entry point needs.
+        unsafe { along_row_in_registers(level, c, s, nd, false, pen, Some(&mut row)) };
         return row.finish();
     }
     let mut buf = vec![0i16; 2 * (nd + 2)];

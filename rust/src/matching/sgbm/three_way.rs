@@ -8,7 +8,7 @@ use super::cost::PixelCost;
 use super::memory::{alloc_i16, Workspace};
 use super::path::{reset_row, step, step2, Penalties};
 #[cfg(target_arch = "x86_64")]
-use super::row_path_avx512::{self, RowRegs};
+use super::row_path_avx2::{regs_entries, regs_level, PathRegs, RegsLevel};
 use super::saturate::{sat_add, wrap16};
 use super::setup::Setup;
 use super::winner::{Decision, RightMap, RowDecider};
@@ -192,14 +192,12 @@ fn row_paths_body(
 ) {
     let mut row = RowDecider::new(dec, map, out);
     #[cfg(target_arch = "x86_64")]
-    if row_path_avx512::applies(nd, pen) {
-        // SAFETY: `applies` found AVX-512 BW, the one requirement of `row_paths_in_registers`.
+    if let Some(level) = regs_level(nd, pen) {
+        // SAFETY: `regs_level` found the instruction set and nd the entry points need.
         unsafe {
-            match nd / 32 {
-                1 => row_paths_in_registers::<1>(c, b, s, pen, &mut row),
-                2 => row_paths_in_registers::<2>(c, b, s, pen, &mut row),
-                3 => row_paths_in_registers::<3>(c, b, s, pen, &mut row),
-                _ => row_paths_in_registers::<4>(c, b, s, pen, &mut row),
+            match level {
+                RegsLevel::Avx512 => row_paths_avx512(c, b, s, nd, pen, &mut row),
+                RegsLevel::Avx2 => row_paths_avx2(c, b, s, nd, pen, &mut row),
             }
         }
         return row.finish();
@@ -242,16 +240,22 @@ fn row_paths_body(
     row.finish();
 }
 
-/// `row_paths` with the paths along the row in registers (nd = 32 K).
+#[cfg(target_arch = "x86_64")]
+regs_entries!(row_paths_avx512, row_paths_avx2, row_paths_in_registers, nd, (
+    c: &[i16], b: RowBuffers<'_>, s: &mut [i16], nd: usize, pen: &Penalties, row: &mut RowDecider<'_>,
+));
+
+/// `row_paths` with the paths along the row in registers of type `R` (nd disparities).
 ///
 /// # Safety
-/// The CPU has AVX-512 BW; `row_path_avx512::applies(32 K, pen)`.
+/// The CPU has R's instruction set; nd is R's.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
-unsafe fn row_paths_in_registers<const K: usize>(
+#[inline(always)]
+unsafe fn row_paths_in_registers<R: PathRegs>(
     c: &[i16],
     b: RowBuffers<'_>,
     s: &mut [i16],
+    nd: usize,
     pen: &Penalties,
     row: &mut RowDecider<'_>,
 ) {
@@ -262,13 +266,13 @@ unsafe fn row_paths_in_registers<const K: usize>(
         top_min,
         ..
     } = b;
-    let (nd, pad) = (32 * K, 32 * K + 2);
+    let pad = nd + 2;
     let w1 = c.len() / nd;
-    // SAFETY: the caller's promise (AVX-512 BW); register set-up only.
-    let mut left = unsafe { RowRegs::<K>::start() };
+    // SAFETY: the caller's promise; register set-up only.
+    let mut left = unsafe { R::start() };
     for x in 0..w1 {
         let cx = &c[x * nd..(x + 1) * nd];
-        // SAFETY: the caller's promise; slices of nd = 32 K values.
+        // SAFETY: the caller's promise; slices of nd values.
         unsafe { left.step_to(cx, &mut hor[(x + 1) * pad + 1..(x + 2) * pad - 1], pen) };
         top_min[x] = step(
             &top_prev[x * pad..(x + 1) * pad],
@@ -280,10 +284,10 @@ unsafe fn row_paths_in_registers<const K: usize>(
         );
     }
     // SAFETY: as for `left`.
-    let mut right = unsafe { RowRegs::<K>::start() };
-    let mut r = [0i16; 32 * 4];
+    let mut right = unsafe { R::start() };
+    let mut r = [0i16; 128];
     for x in (0..w1).rev() {
-        // SAFETY: the caller's promise; slices of nd = 32 K values.
+        // SAFETY: the caller's promise; slices of nd <= 128 values.
         unsafe { right.step_to(&c[x * nd..(x + 1) * nd], &mut r[..nd], pen) };
         let (l, t) = left_and_top(hor, top, x, nd);
         let sx = &mut s[x * nd..(x + 1) * nd];

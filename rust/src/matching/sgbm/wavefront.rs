@@ -13,17 +13,28 @@
 use std::marker::PhantomData;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex, MutexGuard};
 
 /// One row's published progress, alone on its cache line (rows of different threads
 /// would otherwise invalidate each other's line at every publish).
 #[repr(align(128))]
 struct Mark(AtomicUsize);
 
+/// How long a wait spins before the waiting thread sleeps: the previous row is normally
+/// a block ahead (a few microseconds of work), so most waits end within it; a longer wait
+/// means that thread is off its core (another process has it), and spinning would only
+/// take the core it needs.
+const SPIN: std::time::Duration = std::time::Duration::from_micros(20);
+
 /// The progress marks of one pass. A mark only grows; its meaning is the caller's
 /// (e.g. 1 = cost row ready, 1 + n = n columns done).
 pub struct Progress {
     marks: Vec<Mark>,
     failed: AtomicBool,
+    /// Threads asleep (or about to sleep) in [`Progress::wait`].
+    sleepers: AtomicUsize,
+    lock: Mutex<()>,
+    wake: Condvar,
 }
 
 impl Progress {
@@ -31,31 +42,70 @@ impl Progress {
         Progress {
             marks: (0..rows).map(|_| Mark(AtomicUsize::new(0))).collect(),
             failed: AtomicBool::new(false),
+            sleepers: AtomicUsize::new(0),
+            lock: Mutex::new(()),
+            wake: Condvar::new(),
         }
+    }
+
+    fn guard(&self) -> MutexGuard<'_, ()> {
+        // the lock guards no data, so a poisoned one is as good as any
+        self.lock.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// Row `i` has reached `value`: everything it wrote before is visible to a thread
     /// that sees the mark.
     pub fn publish(&self, i: usize, value: usize) {
-        self.marks[i].0.store(value, Ordering::Release);
+        // SeqCst store, then SeqCst load of `sleepers` (and the reverse in `wait`): either
+        // the sleeper sees the mark before it sleeps or this thread sees the sleeper.
+        self.marks[i].0.store(value, Ordering::SeqCst);
+        if self.sleepers.load(Ordering::SeqCst) > 0 {
+            drop(self.guard());
+            self.wake.notify_all();
+        }
     }
 
-    /// Waits until row `i` has reached `value`. Spins briefly (the previous row is
-    /// normally a block ahead), then yields the core.
+    /// Waits until row `i` has reached `value`: spins briefly, then sleeps until a
+    /// publish wakes it (never spins for long: the thread it waits for may need the core).
     pub fn wait(&self, i: usize, value: usize) {
         let mark = &self.marks[i].0;
-        let mut spins = 0u32;
-        while mark.load(Ordering::Acquire) < value {
-            if self.failed.load(Ordering::Relaxed) {
-                panic!("another thread of the pass panicked");
+        let mut since: Option<std::time::Instant> = None;
+        for k in 0u32.. {
+            if mark.load(Ordering::Acquire) >= value {
+                return;
             }
-            if spins < 4096 {
-                spins += 1;
-                std::hint::spin_loop();
-            } else {
-                std::thread::yield_now();
+            std::hint::spin_loop();
+            // (the clock is read once per 16 spins, and not at all for the short waits)
+            if k % 16 == 15 {
+                let t0 = *since.get_or_insert_with(std::time::Instant::now);
+                if t0.elapsed() >= SPIN {
+                    break;
+                }
             }
         }
+        self.sleepers.fetch_add(1, Ordering::SeqCst);
+        let mut g = self.guard();
+        // the publisher takes the lock before it notifies, so no wake falls between the
+        // check and the sleep
+        let failed = loop {
+            if self.failed.load(Ordering::SeqCst) {
+                break true;
+            }
+            if mark.load(Ordering::SeqCst) >= value {
+                break false;
+            }
+            g = self.wake.wait(g).unwrap_or_else(|e| e.into_inner());
+        };
+        drop(g);
+        self.sleepers.fetch_sub(1, Ordering::SeqCst);
+        assert!(!failed, "another thread of the pass panicked");
+    }
+
+    /// A pass thread panicked: rows waiting for it stop instead of waiting for ever.
+    fn fail(&self) {
+        self.failed.store(true, Ordering::SeqCst);
+        drop(self.guard());
+        self.wake.notify_all();
     }
 }
 
@@ -81,8 +131,7 @@ where
             }
         }));
         if let Err(e) = result {
-            // Rows waiting for this thread stop instead of waiting for ever.
-            sync.failed.store(true, Ordering::Relaxed);
+            sync.fail();
             resume_unwind(e);
         }
     };
@@ -178,6 +227,35 @@ mod tests {
         );
         let t: Vec<usize> = order.iter().map(|a| a.load(Ordering::SeqCst)).collect();
         assert!(t.windows(2).all(|w| w[0] < w[1]), "{t:?}");
+    }
+
+    #[test]
+    fn a_long_wait_sleeps_and_is_woken_by_the_publish() {
+        // Row 1 waits far longer than the spin for row 0, which publishes late: the waiter
+        // must sleep (not spin: its CPU time stays small) and wake on the publish.
+        let sync = Progress::new(2);
+        let woke = std::thread::scope(|s| {
+            let waiter = s.spawn(|| {
+                let cpu0 = thread_cpu_time();
+                sync.wait(0, 3);
+                thread_cpu_time().map(|t| t - cpu0.unwrap_or(t))
+            });
+            std::thread::sleep(std::time::Duration::from_millis(200));
+            sync.publish(0, 2);
+            sync.publish(0, 3);
+            waiter.join().expect("waiter")
+        });
+        if let Some(cpu) = woke {
+            assert!(cpu < std::time::Duration::from_millis(100), "waiter spun for {cpu:?}");
+        }
+    }
+
+    /// CPU time of the calling thread (Linux), to tell sleeping from spinning.
+    fn thread_cpu_time() -> Option<std::time::Duration> {
+        let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+        let fields: Vec<&str> = stat.rsplit(')').next()?.split_whitespace().collect();
+        let ticks: u64 = fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+        Some(std::time::Duration::from_millis(ticks * 10))
     }
 
     #[test]
