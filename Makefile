@@ -2,6 +2,7 @@
 #   make demo   - virtual environment, dependencies, release build of the extension, `stereors demo`
 #   make test   - the same set-up, then `make lint`, `cargo test` and `pytest` (which also builds the
 #                 release wheel, installs it in a fresh venv outside the repo and runs it: tests/test_wheel.py)
+#   make browser - Debian's chromium and chromium-driver for the browser test, when absent (apt-get)
 #   make lint   - the gates: ruff (lint + format check), mypy, stubtest of _core.pyi; rustfmt, clippy -D warnings
 #   make docs   - the API reference from the numpydoc docstrings into docs/api/ (not committed)
 # Each step is a file target, so a second run only redoes what changed.
@@ -15,12 +16,12 @@ RUST_SRC := $(shell find rust -name '*.rs') Cargo.toml Cargo.lock pyproject.toml
 PY_SRC  := $(shell find python -name '*.py' -o -name '*.pyi')
 DEMO_OUT ?= stereors-demo
 
-.PHONY: demo test cargo-test pytest bench setup clean lint lint-python stubtest docs sdist wheel-test gallery lint-rust
+.PHONY: demo test cargo-test pytest bench setup clean lint lint-python stubtest docs sdist wheel-test gallery lint-rust browser
 
 demo: $(EXT)
 	$(BIN)/stereors demo -o $(DEMO_OUT)
 
-test: lint cargo-test pytest
+test: browser lint cargo-test pytest
 
 setup: $(EXT)
 
@@ -40,6 +41,14 @@ $(EXT): $(DEPS) $(RUST_SRC)
 
 cargo-test:
 	cargo test --quiet
+
+# The control station's browser test (tests/test_station_browser.py) drives Debian's chromium
+# headless through chromium-driver: installed with apt-get (as root, or through sudo) when absent.
+browser:
+	@if command -v chromium >/dev/null && command -v chromedriver >/dev/null; then :; else \
+	  SUDO=$$( [ "$$(id -u)" -eq 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && $$SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends chromium chromium-driver; \
+	fi
 
 pytest: $(EXT)
 	$(BIN)/python -m pytest -q

@@ -30,6 +30,7 @@ LAYER = {
     "measure": 6,
     "batch": 7,
     "cli": 7,
+    "station": 7,
 }
 
 

@@ -75,6 +75,19 @@ def test_wheel_is_one_abi3_wheel_with_the_cargo_version(wheel):
     assert (python_tag, abi_tag) == ("cp310", "abi3"), "one wheel for every CPython >= 3.10"
 
 
+def test_wheel_ships_the_station_page(wheel):
+    import zipfile
+
+    with zipfile.ZipFile(wheel) as z:
+        names = set(z.namelist())
+    for page_file in ("index.html", "station.js", "station.css"):
+        assert f"stereors/station/static/{page_file}" in names, f"{page_file} missing from {wheel.name}"
+    metadata = next(n for n in names if n.endswith(".dist-info/METADATA"))
+    with zipfile.ZipFile(wheel) as z:
+        text = z.read(metadata).decode()
+    assert "Provides-Extra: station" in text and "starlette" in text
+
+
 def test_wheel_in_a_fresh_venv_runs_the_demo_and_matches_cv2(wheel, tmp_path, test_data):
     venv = tmp_path / "venv"
     run([sys.executable, "-m", "venv", "--without-pip", str(venv)], cwd=tmp_path)

@@ -94,6 +94,7 @@ _LAZY: dict[str, str] = {
     "StereoSGBM_MODE_HH4": "cv.stereo_sgbm",
     "StereoSGBM_MODE_SGBM": "cv.stereo_sgbm",
     "StereoSGBM_MODE_SGBM_3WAY": "cv.stereo_sgbm",
+    "Station": "station",
     "synthetic": "",
     "TerrainMapper": "measure.terrain",
     "validate_disparity": "cv.postfilter",
@@ -196,3 +197,4 @@ if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
     from .measure.objects import ObjectMeasurement, ObjectMeasurements, measure_objects
     from .measure.terrain import DistanceBin, TerrainMapper
     from .rig import StereoRig
+    from .station import Station

@@ -31,6 +31,7 @@ SUBCOMMANDS: list[str] = [
     "objects",
     "terrain",
     "run",
+    "serve",
 ]
 
 # Registrars (callables taking the subparsers) of subcommands that live elsewhere, e.g.

@@ -1,0 +1,112 @@
+"""``stereors serve SOURCE --rig FILE``: the live pipeline with the control-station web page.
+
+Binds 127.0.0.1 (this machine only) unless ``--host`` is given; any other host requires a
+token on every request, generated and printed at start unless ``--token`` gives one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from .options import add_command, metres, positive
+
+__all__ = ["add_parser"]
+
+_STEPS = ("disparity", "depth", "ged", "occupancy", "objects", "gap", "terrain")
+_DEFAULT_STEPS = ("depth", "ged", "occupancy")
+
+
+def _port(text: str) -> int:
+    if not text.strip().isdigit() or int(text) > 65535:
+        raise argparse.ArgumentTypeError(f"expected a port number 0..65535 (0: any free port), got {text!r}")
+    return int(text)
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from ..calibration.rig_files import load_rig
+    from ..live import Pipeline
+    from ..sources import open_source
+    from ..station import Station, is_loopback
+
+    source = open_source(
+        args.source, topics=tuple(args.topics) if args.topics else None, layout=args.layout, fps=args.fps
+    )
+    rig = load_rig(args.rig) if args.rig else source.rig
+    if rig is None:
+        raise ValueError(
+            f"{args.source} carries no rig: give --rig FILE (stereors calibration, rig YAML, Middlebury/ETH3D "
+            "calib.txt or KITTI calib_cam_to_cam.txt)"
+        )
+    pipeline = Pipeline(source, rig, steps=list(args.steps), matcher=args.matcher)
+    station = Station(
+        pipeline, host=args.host, port=args.port, token=args.token, max_fps=args.max_fps, max_depth=args.max_depth
+    )
+    station.bind()  # before printing, so --port 0 prints the real port
+    print(f"stereors serve: open {station.url}", flush=True)
+    if station.token is not None and args.token is None:
+        print(f"stereors serve: token {station.token} (every request needs it)", flush=True)
+    if not is_loopback(args.host):
+        print(
+            f"stereors serve: listening on {args.host}: anyone on the network with the token can see and tune "
+            "the robot's cameras",
+            file=sys.stderr,
+            flush=True,
+        )
+    with pipeline:
+        try:
+            station.serve()
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def _add_arguments(p: argparse.ArgumentParser) -> None:
+    from ..matching.registry import MATCHERS
+
+    p.add_argument(
+        "source",
+        metavar="SOURCE",
+        help="camera:0,1 / camera:0 (side-by-side), a video, LEFT.mp4,RIGHT.mp4, a bag (with --topics), an image "
+        "folder or synthetic:N",
+    )
+    p.add_argument(
+        "--rig",
+        metavar="FILE",
+        help="stereors calibration (frames are rectified with it) or rig YAML (default: the rig the source carries)",
+    )
+    p.add_argument(
+        "--steps",
+        nargs="+",
+        choices=_STEPS,
+        default=list(_DEFAULT_STEPS),
+        metavar="STEP",
+        help=f"what to compute and show, any of {', '.join(_STEPS)}",
+    )
+    p.add_argument("--matcher", choices=sorted(MATCHERS), default="bm", help="stereo matcher (tunable on the page)")
+    g = p.add_argument_group("web server")
+    g.add_argument("--host", default="127.0.0.1", help="address to listen on; any but loopback requires the token")
+    g.add_argument("--port", type=_port, default=8000, help="TCP port (0: any free port, printed at start)")
+    g.add_argument("--token", help="token required on every request (default: generated when --host is not loopback)")
+    g.add_argument("--max-fps", type=positive, default=12.0, help="most frames per second sent to the page")
+    g.add_argument("--max-depth", type=metres, default=5.0, help="far end of the depth colour bar and point cloud, m")
+    s = p.add_argument_group("source")
+    s.add_argument("--topics", nargs=2, metavar=("LEFT", "RIGHT"), help="image topics of a bag")
+    s.add_argument("--layout", choices=("side-by-side", "top-bottom"), default="side-by-side", help="one-stream video")
+    s.add_argument("--fps", type=positive, default=10.0, help="frame rate of image folders and synthetic sources")
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``stereors serve``."""
+    p = add_command(
+        sub,
+        "serve",
+        "live pipeline with a control-station web page",
+        "Run the live pipeline on SOURCE and serve a web page with its views (left image, disparity and "
+        "depth with colour bars, GED grid, occupancy grid with the robot, objects, gap, terrain), a matcher "
+        "tuning panel and downloads. Binds 127.0.0.1 unless --host is given; any other host requires a token "
+        "on every request. Distances in metres.",
+    )
+    _add_arguments(p)
+    p.set_defaults(func=_serve)
