@@ -7,7 +7,7 @@ The non-loopback server binds 0.0.0.0, but the tests connect to 127.0.0.1 only."
 
 from __future__ import annotations
 
-import http.client
+from http.client import HTTPConnection
 import io
 import json
 import zipfile
@@ -162,7 +162,7 @@ def test_static_files_come_only_from_the_page_folder(open_station):
         assert status == 404, (path, status)
         assert b"import" not in body and b"root:" not in body
     # A raw request line with a dot-dot path (urllib would normalise nothing, but be explicit).
-    conn = http.client.HTTPConnection("127.0.0.1", open_station.port, timeout=10)
+    conn = HTTPConnection("127.0.0.1", open_station.port, timeout=10)
     try:
         conn.request("GET", "/static/../../../../etc/passwd")
         r = conn.getresponse()
@@ -179,7 +179,7 @@ def test_oversized_requests_and_messages_are_refused(open_station, pipeline):
     assert status == 413 and "too large" in json.loads(body)["error"]
     assert pipeline.matcher_settings() == before
     # A body without a length (chunked) is refused before it is read.
-    conn = http.client.HTTPConnection("127.0.0.1", open_station.port, timeout=10)
+    conn = HTTPConnection("127.0.0.1", open_station.port, timeout=10)
     try:
         conn.request("POST", "/api/matcher", body=iter([b'{"name": "bm"}']), encode_chunked=True)
         assert conn.getresponse().status == 411
@@ -187,7 +187,7 @@ def test_oversized_requests_and_messages_are_refused(open_station, pipeline):
         conn.close()
     # An over-long header block is refused by the HTTP parser.
     status, _, _ = http(base(open_station) + "/api/stats", headers={"X-Padding": "y" * 40_000})
-    assert status in (400, 431)
+    assert status == 431
     from websockets.exceptions import ConnectionClosed
 
     with ws_connect(wsurl(open_station), max_size=None) as ws:
@@ -205,7 +205,7 @@ def test_downloads_give_the_map_the_cloud_and_a_snapshot(open_station, tmp_path)
     from stereors.cloud import load_ply
 
     status, headers, body = http(base(open_station) + "/download/map.zip")
-    assert status == 200 and headers["content-type"] == "application/zip"
+    assert status == 200 and headers["content-type"] == "application/zip", body
     with zipfile.ZipFile(io.BytesIO(body)) as z:
         assert sorted(z.namelist()) == ["stereors_map.pgm", "stereors_map.yaml"]
         z.extractall(tmp_path)

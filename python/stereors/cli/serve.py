@@ -26,7 +26,7 @@ def _port(text: str) -> int:
 
 def _serve(args: argparse.Namespace) -> int:
     from ..calibration.rig_files import load_rig
-    from ..live import Pipeline
+    from ..live import Pipeline, paced
     from ..sources import open_source
     from ..station import Station, is_loopback
 
@@ -39,6 +39,11 @@ def _serve(args: argparse.Namespace) -> int:
             f"{args.source} carries no rig: give --rig FILE (stereors calibration, rig YAML, Middlebury/ETH3D "
             "calib.txt or KITTI calib_cam_to_cam.txt)"
         )
+    if args.loop and str(args.source).startswith("camera:"):
+        raise ValueError("--loop replays a recording; a camera is live already")
+    if not str(args.source).startswith("camera:"):
+        # A recording plays at its frame rate, as a camera would deliver it.
+        source = paced(source, args.fps, loop=args.loop, preload=args.loop)
     pipeline = Pipeline(source, rig, steps=list(args.steps), matcher=args.matcher)
     station = Station(
         pipeline, host=args.host, port=args.port, token=args.token, max_fps=args.max_fps, max_depth=args.max_depth
@@ -94,7 +99,10 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     s = p.add_argument_group("source")
     s.add_argument("--topics", nargs=2, metavar=("LEFT", "RIGHT"), help="image topics of a bag")
     s.add_argument("--layout", choices=("side-by-side", "top-bottom"), default="side-by-side", help="one-stream video")
-    s.add_argument("--fps", type=positive, default=10.0, help="frame rate of image folders and synthetic sources")
+    s.add_argument("--fps", type=positive, default=10.0, help="frame rate a recording is played at, frames per second")
+    s.add_argument(
+        "--loop", action="store_true", help="hold a recording in memory and play it again and again (demos, tests)"
+    )
 
 
 def add_parser(sub: Any) -> None:

@@ -36,7 +36,9 @@ _STATS_PERIOD_S = 0.5
 _POLL_S = 0.03
 _SEND_TIMEOUT_S = 10.0  # a client that takes longer to take one frame is dropped
 _MAX_CLIENT_MESSAGES = 50  # per 10 s
-_STEP_NAMES = ("disparity", "depth", "ged", "occupancy", "objects", "gap", "terrain")
+# One connection streams at most this long; the page reconnects by itself, so no server loop
+# runs without an end.
+_MAX_STREAM_S = 6 * 3600.0
 
 
 def static_files() -> dict[str, tuple[str, bytes]]:
@@ -175,7 +177,7 @@ def build_app(hub: ViewHub, *, title: str = "stereors station") -> Starlette:
                 tg.start_soon(_drain, ws, tg.cancel_scope)
                 await _send_frames(ws, hub)
                 tg.cancel_scope.cancel()
-        except (WebSocketDisconnect, anyio.ClosedResourceError, OSError):
+        except (WebSocketDisconnect, anyio.ClosedResourceError, OSError, TimeoutError):
             pass
         finally:
             hub.leave()
@@ -219,8 +221,12 @@ async def _send_frames(ws: WebSocket, hub: ViewHub) -> None:
     """Stats twice a second, and each new bundle (the latest only) as it is rendered; ends
     when the client leaves or the server stops."""
     last_seq, next_stats = -1, 0.0
+    end = time.monotonic() + _MAX_STREAM_S
     while not hub.stopping:
         now = time.monotonic()
+        if now > end:
+            await ws.close(code=1001, reason="stream time limit; reconnect")
+            return
         if now >= next_stats:
             payload = stats_dict(hub.pipeline.stats())
             payload.update(type="stats", render_error=hub.error, viewers=hub.clients, server_time=time.time())

@@ -1,6 +1,7 @@
 """ASGI middleware in front of every route: the token check (HTTP and WebSocket alike), a
-same-origin check on WebSocket handshakes, a bound on request bodies, and the headers that
-keep the page to its own origin (no framing, no sniffing, no referrer carrying the token)."""
+same-origin check on WebSocket handshakes, bounds on request headers and bodies, and the
+headers that keep the page to its own origin (no framing, no sniffing, no referrer carrying
+the token)."""
 
 from __future__ import annotations
 
@@ -54,16 +55,27 @@ async def _reply(send: Send, status: int, message: str) -> None:
 
 
 class Guard:
-    """Wraps the station's ASGI app; see the module docstring. ``max_body`` is in bytes."""
+    """Wraps the station's ASGI app; see the module docstring. ``max_body`` and ``max_headers``
+    are in bytes."""
 
-    def __init__(self, app: ASGIApp, check: TokenCheck, *, max_body: int, secure_cookie: bool = False) -> None:
-        self.app, self.check, self.max_body = app, check, int(max_body)
+    def __init__(
+        self, app: ASGIApp, check: TokenCheck, *, max_body: int, max_headers: int, secure_cookie: bool = False
+    ) -> None:
+        self.app, self.check, self.max_body, self.max_headers = app, check, int(max_body), int(max_headers)
         self.secure_cookie = secure_cookie
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         kind = scope["type"]
         if kind not in ("http", "websocket"):
             await self.app(scope, receive, send)
+            return
+        header_bytes = sum(len(k) + len(v) + 4 for k, v in scope.get("headers", []))
+        if header_bytes > self.max_headers:
+            if kind == "websocket":
+                await receive()
+                await send({"type": "websocket.close", "code": 1009, "reason": "headers too large"})
+            else:
+                await _reply(send, 431, f"request headers too large (at most {self.max_headers} bytes)")
             return
         headers = _headers(scope)
         accepted, from_query = self.check.accepts(scope.get("query_string", b""), headers)

@@ -63,7 +63,12 @@ class Station:
         self.host, self.requested_port = host.strip(), port
         self.token = token if token is not None else (generate_token() if token_needed(host, None) else None)
         self.hub = ViewHub(pipeline, max_fps=max_fps, max_depth=max_depth, max_clients=max_clients)
-        self.app = Guard(build_app(self.hub, title=title), TokenCheck(self.token), max_body=MAX_BODY_BYTES)
+        self.app = Guard(
+            build_app(self.hub, title=title),
+            TokenCheck(self.token),
+            max_body=MAX_BODY_BYTES,
+            max_headers=MAX_HEADER_BYTES,
+        )
         self._socket: socket.socket | None = None
         self._server: Any = None
         self._thread: threading.Thread | None = None
