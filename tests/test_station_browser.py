@@ -8,6 +8,7 @@ different disparity, refuse a bad value with a message, and download a map that
 
 from __future__ import annotations
 
+import json
 import os
 import queue
 import re
@@ -31,49 +32,59 @@ START_TIMEOUT_S = 30
 WAIT_S = 20
 
 
-def read_url(proc: subprocess.Popen, timeout: float) -> str:
-    """The page address ``stereors serve`` prints, within ``timeout`` seconds."""
-    lines: queue.Queue[str] = queue.Queue()
+class Server:
+    """``stereors serve`` started in the background; :meth:`url` waits for the address it prints."""
 
-    def pump() -> None:
-        assert proc.stdout is not None
-        for line in proc.stdout:
-            lines.put(line)
+    def __init__(self, cmd: list[str]) -> None:
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+        self.lines: queue.Queue[str] = queue.Queue()
+        threading.Thread(target=self._pump, daemon=True).start()
 
-    threading.Thread(target=pump, daemon=True).start()
-    deadline = time.monotonic() + timeout
-    seen = []
-    while time.monotonic() < deadline:
+    def _pump(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.put(line)
+
+    def url(self, timeout: float = START_TIMEOUT_S) -> str:
+        deadline = time.monotonic() + timeout
+        seen = []
+        while time.monotonic() < deadline:
+            try:
+                line = self.lines.get(timeout=0.5)
+            except queue.Empty:
+                if self.proc.poll() is not None:
+                    break
+                continue
+            seen.append(line)
+            m = re.search(r"open (http://127\.0\.0\.1:\d+/\S*)", line)
+            if m:
+                return m.group(1)
+        self.stop()
+        err = self.proc.stderr.read() if self.proc.stderr else ""
+        raise AssertionError(f"stereors serve printed no address in {timeout} s: {''.join(seen)!r}\n{err}")
+
+    def stop(self) -> None:
+        self.proc.terminate()
         try:
-            line = lines.get(timeout=0.5)
-        except queue.Empty:
-            if proc.poll() is not None:
-                break
-            continue
-        seen.append(line)
-        m = re.search(r"open (http://127\.0\.0\.1:\d+/\S*)", line)
-        if m:
-            return m.group(1)
-    proc.kill()
-    raise AssertionError(
-        f"stereors serve printed no address in {timeout} s: {''.join(seen)!r}\n{proc.stderr.read() if proc.stderr else ''}"
-    )
+            self.proc.wait(10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait(5)
+        for stream in (self.proc.stdout, self.proc.stderr):
+            if stream is not None:
+                stream.close()
 
 
 @pytest.fixture
 def server():
-    cmd = [sys.executable, "-m", "stereors.cli", "serve", "synthetic:3000", "--port", "0", "--fps", "15",
-           "--max-fps", "8", "--steps", *VIEWS[1:]]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    # Four rendered frames replayed at 15 fps with every step on; the server starts while
+    # the browser does (the url is read in the test).
+    s = Server([sys.executable, "-m", "stereors.cli", "serve", "synthetic:4", "--loop", "--port", "0", "--fps", "15",
+                "--max-fps", "8", "--steps", *VIEWS[1:]])  # fmt: skip
     try:
-        yield read_url(proc, START_TIMEOUT_S)
+        yield s
     finally:
-        proc.terminate()
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(5)
+        s.stop()
 
 
 @pytest.fixture
@@ -135,12 +146,9 @@ def picture(driver, view: str):
     return driver.execute_script(PICTURE, view)
 
 
-def frame_of(driver, view: str) -> int:
-    return int(
-        driver.execute_script(
-            "return Number(document.querySelector('#view-' + arguments[0]).dataset.frame || -1)", view
-        )
-    )
+def frame_params(driver) -> dict:
+    text = driver.execute_script("return document.querySelector('#view-disparity').dataset.matcherParams || '{}'")
+    return json.loads(text)
 
 
 def valid_fraction(driver) -> float:
@@ -153,10 +161,14 @@ def test_the_station_page_in_headless_chromium(server, browser):
     from selenium.webdriver.common.by import By
 
     t0 = time.monotonic()
-    browser.get(server)
+    browser.get(server.url())
+
     # Every view shows a non-empty picture, and the frame rate is on the page.
-    pictures = wait_for(browser, lambda d: all(picture(d, v) for v in VIEWS) and {v: picture(d, v) for v in VIEWS},
-                        "every view to show a picture")  # fmt: skip
+    def all_pictures(d):
+        found = {v: picture(d, v) for v in VIEWS}
+        return found if all(found.values()) else None
+
+    pictures = wait_for(browser, all_pictures, "every view to show a picture")
     for view, p in pictures.items():
         assert p["w"] >= 100 and p["h"] >= 75 and p["std"] > 2.0, (view, p)
     wait_for(browser, lambda d: re.fullmatch(r"\d+\.\d", d.find_element(By.ID, "fps").text), "the fps to show")
@@ -176,21 +188,20 @@ def test_the_station_page_in_headless_chromium(server, browser):
     message = browser.find_element(By.ID, "matcher-message")
     wait_for(browser, lambda d: "error" in message.get_attribute("class") and "blockSize" in message.text,
              "the error message")  # fmt: skip
-    wait_for(browser, lambda d: d.find_element(By.CSS_SELECTOR, "#matcher-params input[name=blockSize]")
-             .get_attribute("value") == original_block, "the panel to show the unchanged setting")  # fmt: skip
+    assert f"blockSize is still {original_block}" in message.text, message.text
+    block.clear()
+    block.send_keys(original_block)
 
-    # A good value: the disparity changes within a few frames. A strict uniqueness ratio
-    # leaves far fewer pixels matched than the default, whatever the frame shows.
-    before = [valid_fraction(browser) for _ in range(1)]
-    ratio = browser.find_element(By.CSS_SELECTOR, "#matcher-params input[name=uniquenessRatio]")
-    ratio.clear()
-    ratio.send_keys("80")
+    # A good value: the disparity changes within a few frames (each frame says which settings
+    # computed it). A much wider window matches far fewer pixels of this scene.
+    before = valid_fraction(browser)
+    block.clear()
+    block.send_keys("41")
     browser.find_element(By.ID, "matcher-apply").click()
     wait_for(browser, lambda d: "ok" in message.get_attribute("class"), "the change to be applied")
-    applied_at = frame_of(browser, "disparity")
-    wait_for(browser, lambda d: frame_of(d, "disparity") >= applied_at + 3, "frames after the change")
+    wait_for(browser, lambda d: frame_params(d).get("blockSize") == 41, "a frame computed with the new setting")
     after = valid_fraction(browser)
-    assert after < 0.6 * before[0], (before, after)
+    assert after < 0.75 * before, (before, after)
 
     # The map download loads as a map_server map.
     browser.find_element(By.ID, "download-map").click()

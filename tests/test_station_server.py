@@ -16,18 +16,18 @@ import pytest
 
 from station_client import first_message_of_type, http, http_json, post_json, ws_connect
 from stereors import StereoBM
-from stereors.live import Pipeline
+from stereors.live import Pipeline, paced
 from stereors.maps.occupancy import OccupancyGrid
 from stereors.sources import synthetic
 from stereors.station import Station
 
-FRAMES = 2000  # more than the module ever consumes
-
 
 @pytest.fixture(scope="module")
 def pipeline():
-    src = synthetic(FRAMES, width=160, height=120, fps=20.0)
-    with Pipeline(src, src.rig, steps=["depth", "occupancy"], matcher="bm") as p:
+    # Four rendered frames replayed from memory at 20 fps: a camera's stream, cheaply.
+    src = synthetic(4, width=160, height=120)
+    with Pipeline(paced(src, 20.0, loop=True), src.rig, steps=["depth", "occupancy"], matcher="bm") as p:
+        assert p.wait_next(-1, timeout=60) is not None, p.stats().error
         yield p
 
 
@@ -57,7 +57,7 @@ def test_a_loopback_bind_needs_no_token_and_serves_the_page(open_station):
     assert status == 200 and b"/static/station.js" in body and headers["content-type"].startswith("text/html")
     assert "default-src 'self'" in headers["content-security-policy"] and headers["x-frame-options"] == "DENY"
     status, state = http_json(base(open_station) + "/api/state")
-    assert status == 200 and state["steps"] == ["depth", "occupancy"] and state["rig"]["width"] == 160
+    assert status == 200 and state["steps"] == ["disparity", "depth", "occupancy"] and state["rig"]["width"] == 160
     assert state["matcher"]["name"] == "bm" and state["matcher"]["parameters"]
     with ws_connect(wsurl(open_station)) as ws:
         stats = first_message_of_type(ws, "stats")
@@ -144,7 +144,7 @@ def test_a_good_matcher_parameter_is_applied_and_saved_as_filestorage(open_stati
         fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
         try:  # and what cv2 itself reads
             bm = cv2.StereoBM.create()
-            bm.read(fs.root())
+            bm.read(fs.getFirstTopLevelNode())
             assert bm.getBlockSize() == block
         finally:
             fs.release()

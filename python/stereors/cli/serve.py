@@ -14,7 +14,6 @@ from .options import add_command, metres, positive
 
 __all__ = ["add_parser"]
 
-_STEPS = ("disparity", "depth", "ged", "occupancy", "objects", "gap", "terrain")
 _DEFAULT_STEPS = ("depth", "ged", "occupancy")
 
 
@@ -68,7 +67,7 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 def _add_arguments(p: argparse.ArgumentParser) -> None:
-    from ..matching.registry import MATCHERS
+    from ..live import LIVE_MATCHERS, STEPS
 
     p.add_argument(
         "source",
@@ -84,12 +83,12 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--steps",
         nargs="+",
-        choices=_STEPS,
+        choices=STEPS,
         default=list(_DEFAULT_STEPS),
         metavar="STEP",
-        help=f"what to compute and show, any of {', '.join(_STEPS)}",
+        help=f"what to compute and show, any of {', '.join(STEPS)} (disparity always)",
     )
-    p.add_argument("--matcher", choices=sorted(MATCHERS), default="bm", help="stereo matcher (tunable on the page)")
+    p.add_argument("--matcher", choices=list(LIVE_MATCHERS), default="bm", help="stereo matcher (tunable on the page)")
     g = p.add_argument_group("web server")
     g.add_argument("--host", default="127.0.0.1", help="address to listen on; any but loopback requires the token")
     g.add_argument("--port", type=_port, default=8000, help="TCP port (0: any free port, printed at start)")

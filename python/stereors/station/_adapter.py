@@ -67,14 +67,13 @@ def parameter_dicts(descriptions: Any) -> list[dict[str, Any]]:
 
 
 def matcher_choices(pipeline: Any) -> list[str]:
-    """The matcher names the pipeline can tune: those whose ``matcher_parameters`` answers,
-    the current one first."""
-    from ..matching.registry import MATCHERS
+    """The matcher names the pipeline can tune (:data:`stereors.live.LIVE_MATCHERS`, those
+    whose ``matcher_parameters`` answers), the current one first."""
+    from ..live import LIVE_MATCHERS
 
     current, _ = pipeline.matcher_settings()
-    names = [current] + [n for n in sorted(MATCHERS) if n != current]
     usable = []
-    for n in names:
+    for n in [current, *(n for n in LIVE_MATCHERS if n != current)]:
         try:
             pipeline.matcher_parameters(n)
         except (ValueError, TypeError, KeyError):

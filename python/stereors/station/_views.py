@@ -138,8 +138,9 @@ class TerrainCanvas:
         self.half_extent, self.size = float(half_extent), int(size)
         self.m_per_px = 2.0 * self.half_extent / self.size
         self.image = np.full((self.size, self.size, 3), 255, np.uint8)
+        self.filled = np.zeros((self.size, self.size), bool)
         self.centre: tuple[float, float] | None = None
-        self.points = 0
+        self.points = 0  # points drawn so far (a pixel may hold many)
 
     def _to_px(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         assert self.centre is not None
@@ -159,6 +160,7 @@ class TerrainCanvas:
         inside = (u >= 0) & (u < self.size) & (v >= 0) & (v < self.size) & np.isfinite(p).all(axis=1)
         bgr = np.full((len(p), 3), 60, np.uint8) if colours is None else np.asarray(colours, np.uint8)[:, ::-1]
         self.image[v[inside], u[inside]] = bgr[inside]
+        self.filled[v[inside], u[inside]] = True
         self.points += int(inside.sum())
 
     def picture(self, pose: tuple[float, float, float] | None) -> np.ndarray:
@@ -226,6 +228,9 @@ def render_views(
         "bar": {"lo": 0.0, "hi": top, "unit": "px", "reversed": False},
         "valid_fraction": float(finite.size / max(d.size, 1)),
         "median_px": float(np.median(finite)) if finite.size else None,
+        # What computed this frame's disparity: the page shows when a new setting took effect.
+        "matcher": str(getattr(result, "matcher", "") or ""),
+        "matcher_params": dict(getattr(result, "matcher_params", None) or matcher_params),
     }
 
     if result.depth is not None:
@@ -292,6 +297,7 @@ def render_views(
         pictures["terrain"] = canvas.picture(pose)
         meta["terrain"] = {
             "points": canvas.points,
+            "area_m2": float(canvas.filled.sum()) * canvas.m_per_px**2,
             "half_extent_m": canvas.half_extent,
             "m_per_px": canvas.m_per_px,
         }

@@ -72,7 +72,12 @@
 
   const describe = {
     left: (m) => `${m.size_px[0]} × ${m.size_px[1]} px`,
-    disparity: (m) => `valid ${fmt(100 * m.valid_fraction, 0)} % of pixels · median <span class="value">${fmt(m.median_px, 2)}</span> px`,
+    disparity: (m) => {
+      const p = m.matcher_params || {};
+      const used = ["numDisparities", "blockSize"].filter((k) => k in p).map((k) => `${k} ${p[k]}`).join(", ");
+      return `valid ${fmt(100 * m.valid_fraction, 0)} % of pixels · median ${fmt(m.median_px, 2)} px<br>` +
+        `<span class="muted">by ${esc(m.matcher || "?")}${used ? " (" + esc(used) + ")" : ""}</span>`;
+    },
     depth: (m) => `nearest ${fmt(m.nearest_m, 2)} m · median ${fmt(m.median_m, 2)} m`,
     ged: (m) => `${m.cells[0]} × ${m.cells[1]} cells · nearest ${fmt(m.nearest_m, 2)} m (far = ${fmt(m.far_m, 1)} m)` + cellTable(m.min_depth_m, m.far_m),
     occupancy: (m) => {
@@ -86,7 +91,7 @@
     gap: (m) => m.found
       ? `gap width <b>${fmt(m.width_m, 3)} m</b> · near edge ${fmt(m.near_range_m, 2)} m · far side ${fmt(m.far_range_m, 2)} m`
       : `no gap measured: ${esc(m.reason)}`,
-    terrain: (m) => (m.points === null ? "" : `${m.points} points in the map`),
+    terrain: (m) => `${fmt(m.area_m2, 2)} m² of ground seen so far · map ${fmt(2 * m.half_extent_m, 0)} × ${fmt(2 * m.half_extent_m, 0)} m around the start`,
   };
 
   function showFrame(header) {
@@ -109,7 +114,10 @@
         bar.hidden = false;
         $(".ticks", bar).innerHTML = ticks(m.bar);
       }
-      if (name === "disparity") fig.dataset.validFraction = m.valid_fraction;
+      if (name === "disparity") {
+        fig.dataset.validFraction = m.valid_fraction;
+        fig.dataset.matcherParams = JSON.stringify(m.matcher_params || {});
+      }
       $(".info", fig).innerHTML = describe[name] ? describe[name](m) : "";
     }
   }
@@ -215,7 +223,16 @@
       const reply = await fetch(withToken("/api/matcher"), { method: "POST", body, headers: headers({ "Content-Type": "application/json" }) });
       const data = await reply.json();
       if (!reply.ok) {
-        message("error", data.error || `refused (${reply.status})`);
+        // The server checked the values and changed nothing; mark the parameter it names.
+        let note = "";
+        for (const input of document.querySelectorAll("#matcher-params input")) {
+          const named = (data.error || "").startsWith(input.name + " ");
+          input.classList.toggle("invalid", named);
+          if (named && data.matcher && input.name in data.matcher.params) {
+            note = ` — nothing changed: ${input.name} is still ${data.matcher.params[input.name]}`;
+          }
+        }
+        message("error", (data.error || `refused (${reply.status})`) + (note || " — nothing changed"));
         return;
       }
       showMatcher(data.matcher);
