@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pytest
 
+from stereors import StereoBM
 from stereors.maps.occupancy import OccupancyGrid
 
 REPO = Path(__file__).resolve().parents[1]
@@ -38,7 +39,9 @@ class Server:
     def __init__(self, cmd: list[str]) -> None:
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
         self.lines: queue.Queue[str] = queue.Queue()
-        threading.Thread(target=self._pump, daemon=True).start()
+        self.output: Path | None = None
+        self.pump = threading.Thread(target=self._pump, daemon=True)
+        self.pump.start()
 
     def _pump(self) -> None:
         assert self.proc.stdout is not None
@@ -64,23 +67,27 @@ class Server:
         raise AssertionError(f"stereors serve printed no address in {timeout} s: {''.join(seen)!r}\n{err}")
 
     def stop(self) -> None:
+        if self.proc.poll() is not None:
+            return
         self.proc.terminate()
         try:
             self.proc.wait(10)
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait(5)
+        self.pump.join(5)  # it has read the output to its end
         for stream in (self.proc.stdout, self.proc.stderr):
             if stream is not None:
                 stream.close()
 
 
 @pytest.fixture
-def server():
+def server(tmp_path):
     # Four rendered frames replayed at 15 fps with every step on; the server starts while
     # the browser does (the url is read in the test).
     s = Server([sys.executable, "-m", "stereors.cli", "serve", "synthetic:4", "--loop", "--port", "0", "--fps", "15",
-                "--max-fps", "8", "--steps", *VIEWS[1:]])  # fmt: skip
+                "--max-fps", "8", "--steps", *VIEWS[1:], "-o", str(tmp_path / "session")])  # fmt: skip
+    s.output = tmp_path / "session"
     try:
         yield s
     finally:
@@ -218,3 +225,10 @@ def test_the_station_page_in_headless_chromium(server, browser):
     shot = ARTIFACTS / "station.png"
     assert browser.save_screenshot(str(shot)) and shot.stat().st_size > 10_000
     assert time.monotonic() - t0 < 60
+
+    # Stopped (SIGTERM, as Ctrl-C), the server leaves the session's settings and map behind.
+    server.stop()
+    assert server.proc.returncode == 0
+    assert StereoBM.load(server.output / "stereors_matcher.yml").getBlockSize() == 41
+    assert OccupancyGrid.load(server.output / "stereors_map.yaml").data.size > 0
+    assert (server.output / "stereors_snapshot.png").stat().st_size > 10_000

@@ -7,10 +7,10 @@ The non-loopback server binds 0.0.0.0, but the tests connect to 127.0.0.1 only."
 
 from __future__ import annotations
 
-from http.client import HTTPConnection
 import io
 import json
 import zipfile
+from http.client import HTTPConnection
 
 import pytest
 

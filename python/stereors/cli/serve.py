@@ -1,16 +1,19 @@
 """``stereors serve SOURCE --rig FILE``: the live pipeline with the control-station web page.
 
 Binds 127.0.0.1 (this machine only) unless ``--host`` is given; any other host requires a
-token on every request, generated and printed at start unless ``--token`` gives one.
+token on every request, generated and printed at start unless ``--token`` gives one. When the
+server stops (Ctrl-C), the matcher settings, the last snapshot and the map are written to
+``-o``.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from typing import Any
 
-from .options import add_command, metres, positive
+from .options import add_command, add_output, metres, positive
 
 __all__ = ["add_parser"]
 
@@ -23,12 +26,21 @@ def _port(text: str) -> int:
     return int(text)
 
 
+def _stop_like_ctrl_c(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def _serve(args: argparse.Namespace) -> int:
     from ..calibration.rig_files import load_rig
     from ..live import Pipeline, paced
     from ..sources import open_source
     from ..station import Station, is_loopback
+    from ..station._auth import check_token_text
 
+    if args.token is not None:
+        check_token_text(args.token)  # before any camera is opened
+    if args.loop and str(args.source).startswith("camera:"):
+        raise ValueError("--loop replays a recording; a camera is live already")
     source = open_source(
         args.source, topics=tuple(args.topics) if args.topics else None, layout=args.layout, fps=args.fps
     )
@@ -38,8 +50,6 @@ def _serve(args: argparse.Namespace) -> int:
             f"{args.source} carries no rig: give --rig FILE (stereors calibration, rig YAML, Middlebury/ETH3D "
             "calib.txt or KITTI calib_cam_to_cam.txt)"
         )
-    if args.loop and str(args.source).startswith("camera:"):
-        raise ValueError("--loop replays a recording; a camera is live already")
     if not str(args.source).startswith("camera:"):
         # A recording plays at its frame rate, as a camera would deliver it.
         source = paced(source, args.fps, loop=args.loop, preload=args.loop)
@@ -58,11 +68,19 @@ def _serve(args: argparse.Namespace) -> int:
             file=sys.stderr,
             flush=True,
         )
-    with pipeline:
-        try:
-            station.serve()
-        except KeyboardInterrupt:
-            pass
+    # uvicorn stops gracefully on SIGINT / SIGTERM and then raises the signal again; SIGTERM
+    # (a service manager's stop) then ends the session like Ctrl-C, so its files are written.
+    previous = signal.signal(signal.SIGTERM, _stop_like_ctrl_c)
+    try:
+        with pipeline:
+            try:
+                station.serve()
+            except KeyboardInterrupt:
+                pass
+            written = station.save_session(args.output)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    print(f"stereors serve: stopped; {', '.join(p.name for p in written)} written to {args.output}", flush=True)
     return 0
 
 
@@ -88,6 +106,7 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="STEP",
         help=f"what to compute and show, any of {', '.join(STEPS)} (disparity always)",
     )
+    add_output(p, "serve")
     p.add_argument("--matcher", choices=list(LIVE_MATCHERS), default="bm", help="stereo matcher (tunable on the page)")
     g = p.add_argument_group("web server")
     g.add_argument("--host", default="127.0.0.1", help="address to listen on; any but loopback requires the token")
@@ -113,7 +132,8 @@ def add_parser(sub: Any) -> None:
         "Run the live pipeline on SOURCE and serve a web page with its views (left image, disparity and "
         "depth with colour bars, GED grid, occupancy grid with the robot, objects, gap, terrain), a matcher "
         "tuning panel and downloads. Binds 127.0.0.1 unless --host is given; any other host requires a token "
-        "on every request. Distances in metres.",
+        "on every request. On Ctrl-C the matcher settings, the last snapshot and the map are written to -o. "
+        "Distances in metres.",
     )
     _add_arguments(p)
     p.set_defaults(func=_serve)

@@ -1,7 +1,6 @@
-"""The station's reading of :class:`stereors.live.Pipeline`: plain dicts and tuples out of the
-pipeline's results, statistics and matcher descriptions, whatever container type each one
-comes in (dataclass, mapping, named tuple or plain object), so the web layer depends on the
-field names of the live API only."""
+"""The station's reading of :class:`stereors.live.Pipeline`: plain, JSON-ready dicts and tuples
+out of the pipeline's results, statistics and matcher descriptions (dataclasses or mappings),
+so the web layer depends on the field names of the live API only."""
 
 from __future__ import annotations
 
@@ -83,29 +82,18 @@ def matcher_choices(pipeline: Any) -> list[str]:
 
 
 def occupancy_of(result: Any) -> tuple[Any, tuple[float, float, float] | None] | None:
-    """(grid, robot pose (x, y, heading) in the grid's frame or None) of a result's occupancy
-    step, or None when the step does not run. Accepts the grid itself (the pose then read from
-    the result's ``pose`` / ``robot_pose``), a (grid, pose) pair, or an object with ``grid``
-    and ``pose``."""
+    """(grid, robot pose (x, y, heading) in the grid's frame, metres and radians, or None) of a
+    result's occupancy step, or None when the step does not run."""
     from ..maps.occupancy import OccupancyGrid
 
-    occ = getattr(result, "occupancy", None)
-    if occ is None:
+    grid = getattr(result, "occupancy", None)
+    if not isinstance(grid, OccupancyGrid):
         return None
-    if isinstance(occ, OccupancyGrid):
-        grid, pose = occ, getattr(result, "robot_pose", None) or getattr(result, "pose", None)
-    elif isinstance(occ, tuple) and len(occ) == 2 and isinstance(occ[0], OccupancyGrid):
-        grid, pose = occ
-    else:
-        grid = getattr(occ, "grid", None)
-        pose = getattr(occ, "pose", None) or getattr(occ, "robot_pose", None)
-        if pose is None and all(hasattr(occ, k) for k in ("x", "y", "heading")):
-            pose = (occ.x, occ.y, occ.heading)
-        if not isinstance(grid, OccupancyGrid):
-            return None
-    if pose is not None:
-        pose = tuple(float(v) for v in pose)[:3]
-    return grid, pose  # type: ignore[return-value]
+    pose = getattr(result, "pose", None)
+    if pose is None:
+        return grid, None
+    x, y, heading = (float(v) for v in tuple(pose)[:3])
+    return grid, (x, y, heading)
 
 
 def stats_dict(stats: Any) -> dict[str, Any]:

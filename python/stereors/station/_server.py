@@ -159,6 +159,13 @@ class Station:
             self._thread = None
         self.hub.stop()
 
+    def save_session(self, folder: Any) -> list[Any]:
+        """Write the matcher settings, and with a frame the snapshot and the map, to ``folder``
+        (see :func:`stereors.station._downloads.save_session`); returns the paths."""
+        from ._downloads import save_session
+
+        return save_session(folder, self.hub.pipeline, self.hub.current())
+
     def close(self) -> None:
         if self._socket is not None:
             self._socket.close()
