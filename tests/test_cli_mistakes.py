@@ -85,6 +85,8 @@ MISTAKES = [
     ("lidar {d}/scan.csv --resolution -1", "--resolution"),
     ("lidar", "LOG"),
     ("demo --seed -1", "--seed"),
+    ("live synthetic:2 --param numDisparities=20", "numDisparities"),
+    ("live synthetic:2 --param blockSize", "NAME=VALUE"),
     ("serve synthetic:0", "frame count"),
     ("serve {d}/nowhere --rig {d}/rig.yaml", "does not exist"),
     ("serve synthetic:2 --port 70000", "--port"),

@@ -31,6 +31,7 @@ SUBCOMMANDS: list[str] = [
     "objects",
     "terrain",
     "run",
+    "live",
     "serve",
 ]
 

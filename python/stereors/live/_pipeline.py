@@ -26,7 +26,7 @@ from ..kernels.gray import gray_u8
 from ..maps.occupancy import OccupancyGrid
 from ..rig import StereoRig
 from ..sources import Frame
-from ._matcher import MatcherSettings
+from ._matcher import LIVE_MATCHERS, MatcherSettings, load_settings
 from ._queue import Handover
 from ._result import LiveResult, LiveStats
 from ._steps import STEPS, FrameDisparity, LiveSteps, match_pairs
@@ -212,6 +212,11 @@ class Pipeline:
     def steps(self) -> tuple[str, ...]:
         """The steps run on every frame, in order."""
         return self._steps
+
+    @property
+    def source(self) -> Any:
+        """The source the frames come from."""
+        return self._source
 
     @property
     def running(self) -> bool:
@@ -412,6 +417,7 @@ class Pipeline:
                 index=frame.index,
                 timestamp=frame.timestamp,
                 left=frame.left,
+                right=frame.right,
                 disparity=d,
                 depth=depth,
                 ged=maps.get("ged"),
@@ -440,15 +446,23 @@ class Pipeline:
     def _publish(self) -> None:
         while not self._stop.is_set():
             result = self._pubq.get(_POLL)
-            if result is None:
-                continue
-            for fn in list(self._subscribers):
-                try:
-                    fn(result)
-                except Exception as exc:  # noqa: BLE001 - a failing subscriber is removed and named, the pipeline goes on
-                    self._subscribers.remove(fn)
-                    with self._lock:
-                        self._step_error = f"subscriber {getattr(fn, '__name__', fn)!r} failed and was removed: {exc}"
+            if result is not None:
+                self._deliver(result)
+        # Stopping: the subscribers (a recording) still get what the map stage finished.
+        maps = next((t for t in self._threads if t.name == "stereors-live-maps"), None)
+        if maps is not None:
+            maps.join(2.0)
+        while (result := self._pubq.get(0.0)) is not None:
+            self._deliver(result)
+
+    def _deliver(self, result: LiveResult) -> None:
+        for fn in list(self._subscribers):
+            try:
+                fn(result)
+            except Exception as exc:  # noqa: BLE001 - a failing subscriber is removed and named, the pipeline goes on
+                self._subscribers.remove(fn)
+                with self._lock:
+                    self._step_error = f"subscriber {getattr(fn, '__name__', fn)!r} failed and was removed: {exc}"
 
     # -- results ------------------------------------------------------------------------
 
@@ -543,10 +557,24 @@ class Pipeline:
             return self._settings.name, dict(self._settings.params)
 
     @staticmethod
+    def matchers() -> tuple[str, ...]:
+        """The matcher names :meth:`set_matcher` takes."""
+        return tuple(LIVE_MATCHERS)
+
+    @staticmethod
     def matcher_parameters(name: str) -> list[dict[str, Any]]:
         """Descriptions of matcher ``name``'s parameters, one dict each: ``name``, ``type``
         (``"int"`` / ``"bool"``), ``default``, ``min``, ``max``, ``step``, ``odd``, ``help``."""
         return MatcherSettings.parameters(name)
+
+    def load_matcher(self, path: str | os.PathLike[str]) -> None:
+        """Use the matcher settings of a FileStorage file (:meth:`save_matcher`'s, or cv2's
+        ``save`` of a StereoBM / StereoSGBM) from the next frame on, validated as by
+        :meth:`set_matcher`; the parameters the file lacks take their defaults."""
+        name, params = load_settings(path)
+        new = MatcherSettings.make(name, params, size=(self._rig.width, self._rig.height))
+        with self._lock:
+            self._settings = self._pending = new
 
     def save_matcher(self, path: str | os.PathLike[str]) -> Any:
         """Write the current matcher settings as a FileStorage file (see
