@@ -229,6 +229,6 @@ def test_the_station_page_in_headless_chromium(server, browser):
     # Stopped (SIGTERM, as Ctrl-C), the server leaves the session's settings and map behind.
     server.stop()
     assert server.proc.returncode == 0
-    assert StereoBM.load(server.output / "stereors_matcher.yml").getBlockSize() == 41
-    assert OccupancyGrid.load(server.output / "stereors_map.yaml").data.size > 0
-    assert (server.output / "stereors_snapshot.png").stat().st_size > 10_000
+    assert StereoBM.load(server.output / "matcher.yml").getBlockSize() == 41
+    assert OccupancyGrid.load(server.output / "map.yaml").data.size > 0
+    assert (server.output / "snapshot.png").stat().st_size > 10_000

@@ -11,8 +11,12 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from pathlib import Path
 from typing import Any
 
+# The same --param parsing and the same -o files as `stereors live`.
+from .live import _param as param_option
+from .live import _write_outputs as write_outputs
 from .options import add_command, add_output, metres, positive
 
 __all__ = ["add_parser"]
@@ -31,7 +35,7 @@ def _stop_like_ctrl_c(signum: int, frame: Any) -> None:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from ..calibration.rig_files import load_rig
+    from .._io import write_bytes_atomic
     from ..live import Pipeline, paced
     from ..sources import open_source
     from ..station import Station, is_loopback
@@ -39,21 +43,14 @@ def _serve(args: argparse.Namespace) -> int:
 
     if args.token is not None:
         check_token_text(args.token)  # before any camera is opened
-    if args.loop and str(args.source).startswith("camera:"):
-        raise ValueError("--loop replays a recording; a camera is live already")
-    source = open_source(
-        args.source, topics=tuple(args.topics) if args.topics else None, layout=args.layout, fps=args.fps
+    if args.loop and args.fps is None:
+        raise ValueError("--loop replays a recording at --fps: give --fps too")
+    source: Any = open_source(args.source, topics=tuple(args.topics) if args.topics else None, layout=args.layout)
+    if args.fps is not None:
+        source = paced(source, args.fps, loop=args.loop)
+    pipeline = Pipeline(
+        source, args.rig, steps=list(args.steps), matcher=args.matcher, matcher_params=dict(args.param or [])
     )
-    rig = load_rig(args.rig) if args.rig else source.rig
-    if rig is None:
-        raise ValueError(
-            f"{args.source} carries no rig: give --rig FILE (stereors calibration, rig YAML, Middlebury/ETH3D "
-            "calib.txt or KITTI calib_cam_to_cam.txt)"
-        )
-    if not str(args.source).startswith("camera:"):
-        # A recording plays at its frame rate, as a camera would deliver it.
-        source = paced(source, args.fps, loop=args.loop, preload=args.loop)
-    pipeline = Pipeline(source, rig, steps=list(args.steps), matcher=args.matcher)
     station = Station(
         pipeline, host=args.host, port=args.port, token=args.token, max_fps=args.max_fps, max_depth=args.max_depth
     )
@@ -77,10 +74,14 @@ def _serve(args: argparse.Namespace) -> int:
                 station.serve()
             except KeyboardInterrupt:
                 pass
-            written = station.save_session(args.output)
     finally:
         signal.signal(signal.SIGTERM, previous)
-    print(f"stereors serve: stopped; {', '.join(p.name for p in written)} written to {args.output}", flush=True)
+    written = write_outputs(Path(args.output), pipeline, pipeline.stats())
+    snapshot = station.snapshot()
+    if snapshot is not None:
+        write_bytes_atomic(Path(args.output) / "snapshot.png", snapshot)
+        written.append("snapshot.png")
+    print(f"stereors serve: stopped; written to {args.output}/: {', '.join(written)}", flush=True)
     return 0
 
 
@@ -107,7 +108,16 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
         help=f"what to compute and show, any of {', '.join(STEPS)} (disparity always)",
     )
     add_output(p, "serve")
-    p.add_argument("--matcher", choices=list(LIVE_MATCHERS), default="bm", help="stereo matcher (tunable on the page)")
+    p.add_argument(
+        "--matcher", choices=sorted(LIVE_MATCHERS), default="bm", help="stereo matcher (tunable on the page)"
+    )
+    p.add_argument(
+        "--param",
+        action="append",
+        type=param_option,
+        metavar="NAME=VALUE",
+        help="a matcher parameter to start with (cv2's names for bm/sgbm, e.g. numDisparities=64); repeatable",
+    )
     g = p.add_argument_group("web server")
     g.add_argument("--host", default="127.0.0.1", help="address to listen on; any but loopback requires the token")
     g.add_argument("--port", type=_port, default=8000, help="TCP port (0: any free port, printed at start)")
@@ -117,10 +127,8 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     s = p.add_argument_group("source")
     s.add_argument("--topics", nargs=2, metavar=("LEFT", "RIGHT"), help="image topics of a bag")
     s.add_argument("--layout", choices=("side-by-side", "top-bottom"), default="side-by-side", help="one-stream video")
-    s.add_argument("--fps", type=positive, default=10.0, help="frame rate a recording is played at, frames per second")
-    s.add_argument(
-        "--loop", action="store_true", help="hold a recording in memory and play it again and again (demos, tests)"
-    )
+    s.add_argument("--fps", type=positive, help="replay a recording at this frame rate (as a camera would deliver it)")
+    s.add_argument("--loop", action="store_true", help="with --fps: replay the recording again and again")
 
 
 def add_parser(sub: Any) -> None:

@@ -1,7 +1,6 @@
 """The files the page's buttons download, made in memory from the latest result: the
 occupancy map as map_server files (PGM + YAML in a zip), the point cloud as binary PLY, and
-the matcher's parameters as an OpenCV FileStorage file the drop-ins read; and the same,
-written to a folder when a session ends."""
+the matcher's parameters as an OpenCV FileStorage file the drop-ins read."""
 
 from __future__ import annotations
 
@@ -13,7 +12,7 @@ from typing import Any
 
 from ._adapter import occupancy_of
 
-__all__ = ["map_zip", "matcher_file", "point_cloud_ply", "save_session"]
+__all__ = ["map_zip", "matcher_file", "point_cloud_ply"]
 
 MAP_NAME = "stereors_map"
 
@@ -51,23 +50,3 @@ def matcher_file(pipeline: Any, name: str = "stereors_matcher.yml") -> bytes:
         path = Path(tmp) / name
         pipeline.save_matcher(path)
         return path.read_bytes()
-
-
-def save_session(folder: str | Path, pipeline: Any, bundle: Any) -> list[Path]:
-    """Write what a station session ended with into ``folder``: the matcher's FileStorage
-    file, and with a frame (``bundle``, a :class:`ViewBundle`) the snapshot and, when the
-    occupancy step runs, the map. Each file atomically; returns their paths."""
-    from .._io import write_bytes_atomic
-    from ._views import snapshot_png
-
-    out = Path(folder)
-    out.mkdir(parents=True, exist_ok=True)
-    written = [Path(pipeline.save_matcher(out / "stereors_matcher.yml"))]
-    if bundle is not None:
-        written.append(write_bytes_atomic(out / "stereors_snapshot.png", snapshot_png(bundle)))
-    result = pipeline.latest()
-    occ = occupancy_of(result) if result is not None else None
-    if occ is not None:
-        yaml_path = occ[0].save(out / f"{MAP_NAME}.yaml")
-        written += [yaml_path, yaml_path.with_suffix(".pgm")]
-    return written

@@ -159,12 +159,12 @@ class Station:
             self._thread = None
         self.hub.stop()
 
-    def save_session(self, folder: Any) -> list[Any]:
-        """Write the matcher settings, and with a frame the snapshot and the map, to ``folder``
-        (see :func:`stereors.station._downloads.save_session`); returns the paths."""
-        from ._downloads import save_session
+    def snapshot(self) -> bytes | None:
+        """The newest frame's views side by side (PNG), or None before the first frame."""
+        from ._views import snapshot_png
 
-        return save_session(folder, self.hub.pipeline, self.hub.current())
+        bundle = self.hub.current()
+        return None if bundle is None else snapshot_png(bundle)
 
     def close(self) -> None:
         if self._socket is not None:
