@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import json
+import threading
 import zipfile
 from http.client import HTTPConnection
 
@@ -18,7 +19,7 @@ from station_client import first_message_of_type, http, http_json, post_json, ws
 from stereors import StereoBM
 from stereors.live import Pipeline, paced
 from stereors.maps.occupancy import OccupancyGrid
-from stereors.sources import synthetic
+from stereors.sources import StereoSource, synthetic
 from stereors.station import Station
 
 
@@ -222,3 +223,41 @@ def test_downloads_give_the_map_the_cloud_and_a_snapshot(open_station, tmp_path)
 
     img = cv2.imdecode(np.frombuffer(body, np.uint8), cv2.IMREAD_COLOR)
     assert img is not None and img.shape[0] >= 240 and img.std() > 5
+
+
+class StallingSource(StereoSource):
+    """A camera that delivers a few frames and then none (bounded: it gives up after 30 s or
+    when released)."""
+
+    def __init__(self, frames, rig):
+        super().__init__()
+        self._frames, self._rig, self.release = frames, rig, threading.Event()
+
+    @property
+    def rig(self):
+        return self._rig
+
+    def _read(self, start, stop, wanted):
+        yield from enumerate(self._frames)
+        self.release.wait(30)
+
+
+def test_a_source_that_stops_keeps_the_page_up_and_says_since_when(tmp_path):
+    src = synthetic(2, width=160, height=120)
+    stalling = StallingSource(list(src), src.rig)
+    pipeline = Pipeline(stalling, stalling.rig, steps=["depth"], stall_timeout=0.5)
+    try:
+        with pipeline, Station(pipeline, host="127.0.0.1", port=0) as station:
+            with ws_connect(wsurl(station)) as ws:
+                for _ in range(60):  # stats come twice a second: at most 30 s
+                    stats = first_message_of_type(ws, "stats")
+                    if stats["error"] and "no frames since" in stats["error"]:
+                        break
+                else:
+                    raise AssertionError(f"no 'no frames since' in the stats: {stats}")
+                assert stats["source_alive"] is False or stats["frames_in"] == 2
+            status, _, body = http(base(station) + "/")
+            assert status == 200 and b"station.js" in body
+            assert http(base(station) + "/download/snapshot.png")[0] == 200  # the last frame is still there
+    finally:
+        stalling.release.set()

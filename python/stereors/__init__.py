@@ -78,6 +78,7 @@ _LAZY: dict[str, str] = {
     "save_ply": "cloud",
     "sources": "",
     "live": "",
+    "station": "",
     "reproject_image_to_3d": "kernels.depth",
     "resolve_matcher": "matching.registry",
     "sad_disparity": "matching.sad",
@@ -95,7 +96,6 @@ _LAZY: dict[str, str] = {
     "StereoSGBM_MODE_HH4": "cv.stereo_sgbm",
     "StereoSGBM_MODE_SGBM": "cv.stereo_sgbm",
     "StereoSGBM_MODE_SGBM_3WAY": "cv.stereo_sgbm",
-    "Station": "station",
     "synthetic": "",
     "TerrainMapper": "measure.terrain",
     "validate_disparity": "cv.postfilter",
@@ -136,7 +136,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
-    from . import live, sources, synthetic
+    from . import live, sources, station, synthetic
     from .batch import run
     from .calibration import (
         CalibrationView,
@@ -198,4 +198,3 @@ if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
     from .measure.objects import ObjectMeasurement, ObjectMeasurements, measure_objects
     from .measure.terrain import DistanceBin, TerrainMapper
     from .rig import StereoRig
-    from .station import Station
