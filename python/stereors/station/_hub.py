@@ -59,6 +59,7 @@ class ViewHub:
         self.terrain = TerrainCanvas(half_extent=self.max_depth)
         # A pipeline that calls subscribers with every result feeds the terrain map every
         # frame's points, not only those of the frames this thread wakes for.
+        self._cache: dict[str, Any] = {}
         self._subscribed = False
         if callable(getattr(pipeline, "subscribe", None)):
             pipeline.subscribe(self._add_terrain)
@@ -99,6 +100,7 @@ class ViewHub:
             max_depth=self.max_depth,
             jpeg_quality=self.jpeg_quality,
             canvas=self.terrain,
+            cache=self._cache,
         )
 
     def _add_terrain(self, result: Any) -> None:

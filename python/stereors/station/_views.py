@@ -141,6 +141,7 @@ class TerrainCanvas:
         self.filled = np.zeros((self.size, self.size), bool)
         self.centre: tuple[float, float] | None = None
         self.points = 0  # points drawn so far (a pixel may hold many)
+        self.version = 0  # grows with every drawing, so an unchanged map is not encoded again
 
     def _to_px(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         assert self.centre is not None
@@ -162,6 +163,7 @@ class TerrainCanvas:
         self.image[v[inside], u[inside]] = bgr[inside]
         self.filled[v[inside], u[inside]] = True
         self.points += int(inside.sum())
+        self.version += 1
 
     def picture(self, pose: tuple[float, float, float] | None) -> np.ndarray:
         """The map so far with the robot (red arrow) and a scale bar."""
@@ -200,13 +202,16 @@ def render_views(
     max_depth: float = 5.0,
     jpeg_quality: int = 80,
     canvas: TerrainCanvas | None = None,
+    cache: dict[str, Any] | None = None,
 ) -> ViewBundle:
     """Encode every view of ``result`` (a :class:`stereors.live.LiveResult`).
 
     ``matcher_params`` are the settings the disparity was computed with (``numDisparities``
     sets the top of the disparity colour bar); ``max_depth`` (metres) the far end of the depth
     colour bar; ``canvas`` the terrain map the results so far were drawn on (the caller adds
-    each result's points to it, see :meth:`TerrainCanvas.add`).
+    each result's points to it, see :meth:`TerrainCanvas.add`); ``cache`` (a dict kept by the
+    caller between frames) lets an unchanged map picture be reused instead of drawn and
+    encoded again.
     """
     from ..measure.gap import draw_gap
     from ..measure.objects import draw_objects
@@ -214,6 +219,7 @@ def render_views(
 
     pictures: dict[str, np.ndarray] = {}
     meta: dict[str, Any] = {}
+    keys: dict[str, Any] = {}  # what each map picture shows, to reuse it from ``cache``
     left = _bgr(np.asarray(result.left))
     h, w = left.shape[:2]
     pictures["left"] = left
@@ -262,7 +268,13 @@ def render_views(
     pose = getattr(result, "pose", None)
     occ = occupancy_of(result)
     if occ is not None:
-        pictures["occupancy"], meta["occupancy"] = occupancy_picture(*occ)
+        grid, robot = occ
+        keys["occupancy"] = (hash(grid.data.tobytes()), grid.resolution, grid.origin, robot)
+        hit = cache.get("occupancy") if cache is not None else None
+        if hit is not None and hit[0] == keys["occupancy"]:
+            pictures["occupancy"], meta["occupancy"] = hit[1], dict(hit[2])
+        else:
+            pictures["occupancy"], meta["occupancy"] = occupancy_picture(grid, robot)
     else:
         meta["occupancy"] = _not_running("occupancy")
 
@@ -294,7 +306,9 @@ def render_views(
 
     terrain = getattr(result, "terrain", None)
     if terrain is not None and canvas is not None and canvas.centre is not None:
-        pictures["terrain"] = canvas.picture(pose)
+        keys["terrain"] = (canvas.version, pose)
+        hit = cache.get("terrain") if cache is not None else None
+        pictures["terrain"] = hit[1] if hit is not None and hit[0] == keys["terrain"] else canvas.picture(pose)
         meta["terrain"] = {
             "points": canvas.points,
             "area_m2": float(canvas.filled.sum()) * canvas.m_per_px**2,
@@ -309,7 +323,13 @@ def render_views(
     images = {}
     for name, img in pictures.items():
         mime = _PNG if name in ("occupancy", "terrain") else _JPEG
-        images[name] = (mime, _encode(img, mime, jpeg_quality))
+        hit = cache.get(name) if cache is not None else None
+        if hit is not None and name in keys and hit[0] == keys[name]:
+            images[name] = hit[3]  # the map has not changed since the last frame: same bytes
+        else:
+            images[name] = (mime, _encode(img, mime, jpeg_quality))
+            if cache is not None and name in keys:
+                cache[name] = (keys[name], img, dict(meta[name]), images[name])
         meta[name].setdefault("available", True)
     return ViewBundle(int(result.index), float(result.timestamp), images, jsonable(meta), pictures)
 
