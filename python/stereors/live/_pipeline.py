@@ -49,7 +49,9 @@ def _rig_of(value: Any, source: Any) -> tuple[StereoRig, Any]:
     if value is None:
         value = getattr(source, "rig", None)
         if value is None:
-            raise ValueError("a rig is needed: the source carries none (give --rig FILE, or rig_or_calibration in Python)")
+            raise ValueError(
+                "a rig is needed: the source carries none (give --rig FILE, or rig_or_calibration in Python)"
+            )
     if isinstance(value, str | os.PathLike):
         from ..calibration.rig_files import load_rig
 

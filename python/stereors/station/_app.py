@@ -53,6 +53,13 @@ def static_files() -> dict[str, tuple[str, bytes]]:
     return out
 
 
+def _message(exc: BaseException) -> str:
+    """An exception's message (a KeyError's ``str`` is the repr of its argument)."""
+    if isinstance(exc, KeyError) and exc.args:
+        return str(exc.args[0])
+    return str(exc)
+
+
 def _error(message: str, status: int = 400) -> JSONResponse:
     return JSONResponse({"error": message}, status_code=status)
 
@@ -118,7 +125,7 @@ def build_app(hub: ViewHub, *, title: str = "stereors station") -> Starlette:
         try:
             return JSONResponse({"name": name, "parameters": parameter_dicts(pipeline.matcher_parameters(name))})
         except (ValueError, TypeError, KeyError) as exc:
-            return _error(str(exc).strip("'\""), 404)
+            return _error(_message(exc), 404)
 
     async def set_matcher(request: Request) -> Response:
         try:
@@ -135,7 +142,7 @@ def build_app(hub: ViewHub, *, title: str = "stereors station") -> Starlette:
         try:
             pipeline.set_matcher(body["name"], params)
         except (ValueError, TypeError, KeyError) as exc:
-            return JSONResponse({"error": str(exc).strip("'\""), "matcher": matcher_state()}, status_code=400)
+            return JSONResponse({"error": _message(exc), "matcher": matcher_state()}, status_code=400)
         return JSONResponse({"ok": True, "matcher": matcher_state()})
 
     def save_matcher(request: Request) -> Response:
