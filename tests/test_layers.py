@@ -31,6 +31,7 @@ LAYER = {
     "batch": 7,
     "cli": 7,
     "live": 7,
+    "station": 7,
 }
 
 

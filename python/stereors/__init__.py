@@ -78,6 +78,7 @@ _LAZY: dict[str, str] = {
     "save_ply": "cloud",
     "sources": "",
     "live": "",
+    "station": "",
     "reproject_image_to_3d": "kernels.depth",
     "resolve_matcher": "matching.registry",
     "sad_disparity": "matching.sad",
@@ -135,7 +136,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
-    from . import live, sources, synthetic
+    from . import live, sources, station, synthetic
     from .batch import run
     from .calibration import (
         CalibrationView,

@@ -32,6 +32,7 @@ SUBCOMMANDS: list[str] = [
     "terrain",
     "run",
     "live",
+    "serve",
 ]
 
 # Registrars (callables taking the subparsers) of subcommands that live elsewhere, e.g.
