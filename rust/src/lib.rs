@@ -5,10 +5,14 @@
 //! grids, planes, occupancy); `synthetic` renders test scenes. `parallel`, `simd`, `window`
 //! and `error` are shared by all of them.
 
+pub mod cancel;
 pub mod error;
 pub mod mapping;
 pub mod matching;
 pub mod parallel;
+// the per-process pool behind an atomic pointer (its block says why it is sound)
+#[allow(unsafe_code)]
+pub mod pool;
 pub mod post;
 // the runtime SIMD dispatch and its lane masks (each block says why it is sound)
 #[allow(unsafe_code)]

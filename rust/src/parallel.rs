@@ -1,8 +1,11 @@
 //! The one rayon driver of the crate: split a row-major output image into stripes of whole
 //! rows and let each stripe be filled by a closure. Stripe boundaries depend only on the
 //! image size, never on the thread count, so every kernel gives the same numbers on 1 or N
-//! threads (and honours RAYON_NUM_THREADS through rayon's global pool).
+//! threads (and honours RAYON_NUM_THREADS through the pool, `pool`). Each stripe starts
+//! with a check of the call's cancel token (`cancel`), so every striped kernel stops
+//! promptly on Ctrl-C.
 
+use crate::cancel;
 use rayon::prelude::*;
 
 /// Rows per stripe: large enough that a stripe's set-up cost (e.g. priming a window of
@@ -41,9 +44,13 @@ where
             .for_each(|(i, stripe)| fill(i * rows_per_stripe, stripe));
         return;
     }
+    let stop = cancel::token();
     out.par_chunks_mut(rows_per_stripe * width)
         .enumerate()
-        .for_each(|(i, stripe)| fill(i * rows_per_stripe, stripe));
+        .for_each(|(i, stripe)| {
+            stop.check();
+            fill(i * rows_per_stripe, stripe)
+        });
 }
 
 /// Like [`for_each_stripe`], but stripe `i` also gets `states[i]`: per-stripe scratch that a
@@ -61,10 +68,14 @@ where
     let rows_per_stripe = rows_per_stripe.max(1);
     let chunk = rows_per_stripe * width;
     states.resize_with(out.len().div_ceil(chunk), S::default);
+    let stop = cancel::token();
     out.par_chunks_mut(chunk)
         .zip(states.par_iter_mut())
         .enumerate()
-        .for_each(|(i, (stripe, state))| fill(i * rows_per_stripe, stripe, state));
+        .for_each(|(i, (stripe, state))| {
+            stop.check();
+            fill(i * rows_per_stripe, stripe, state)
+        });
 }
 
 #[cfg(test)]

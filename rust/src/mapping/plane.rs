@@ -30,6 +30,10 @@ use rayon::prelude::*;
 /// Golden-ratio increment of SplitMix64, also used to space the hypotheses' streams.
 const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
 
+/// Most RANSAC hypotheses of one fit: far more than any inlier ratio worth fitting needs
+/// (99.9 % confidence at 10 % inliers takes about 6900), and a bounded run time.
+pub const MAX_ITERATIONS: usize = 100_000;
+
 /// Least-squares refits after RANSAC (inliers re-selected with each refined plane).
 pub const REFINEMENTS: usize = 2;
 
@@ -200,11 +204,11 @@ pub fn fit_plane_lsq(pts: &[[f64; 3]]) -> Result<Plane> {
 /// RANSAC for the inlier set, then the least-squares plane of the inliers.
 pub fn fit_plane_ransac(points: ArrayView2<f64>, p: RansacParams) -> Result<PlaneFit> {
     let pts = points_of(&points)?;
-    if p.iterations == 0 {
+    if p.iterations == 0 || p.iterations > MAX_ITERATIONS {
         return Err(StereoError::InvalidParameter {
             name: "iterations",
-            value: "0".into(),
-            expected: "at least 1",
+            value: p.iterations.to_string(),
+            expected: "from 1 to 100000",
         });
     }
     if !(p.threshold.is_finite() && p.threshold > 0.0) || p.min_slope.is_nan() {
@@ -222,9 +226,11 @@ pub fn fit_plane_ransac(points: ArrayView2<f64>, p: RansacParams) -> Result<Plan
         });
     }
     let n = pts.len() as u64;
+    let stop = crate::cancel::token();
     let best = (0..p.iterations)
         .into_par_iter()
         .map(|k| {
+            stop.check();
             let mut rng = SplitMix64::new(p.seed.wrapping_add((k as u64).wrapping_mul(GOLDEN)));
             let idx = [0; 3].map(|_| (rng.next_u64() % n) as usize);
             let count = plane_through(pts[idx[0]], pts[idx[1]], pts[idx[2]])

@@ -448,7 +448,6 @@ fn run(
             }
         }
     }
-    let disparity_px = float_output.then(|| to_pixels(&disp, &fine_all, filtered, (h, w)));
     let mut disparity = Array2::from_shape_vec((h, w), disp).map_err(|_| shape_error(h, w))?;
     if p.speckle_range >= 0 && p.speckle_window_size > 0 {
         filter_speckles(
@@ -459,6 +458,11 @@ fn run(
             speckle,
         )?;
     }
+    // After the speckle filter: the pixels it removed are NaN in pixels too.
+    let disparity_px = float_output.then(|| {
+        let d = disparity.as_slice().unwrap_or(&[]);
+        to_pixels(d, &fine_all, filtered, (h, w))
+    });
     Ok(Some(BmOutput {
         disparity,
         disparity_px,

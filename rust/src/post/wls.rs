@@ -64,27 +64,36 @@ fn check(p: &WlsParams) -> Result<()> {
 
 /// Solves one line in place for two right-hand sides (value and confidence), which share
 /// the matrix. `w[i]` links samples i and i+1 (length n - 1); `scratch` is n long.
+///
+/// Thomas algorithm written without a subtraction: with L[i] = lam w[i-1] and R[i] = lam w[i]
+/// the off-diagonals, the pivot is E[i] + R[i] where the excess E[i] = 1 + (L[i] E[i-1]) /
+/// (L[i] + E[i-1]) (E[0] = 1) is a sum of positive terms. The textbook form
+/// 1 + L + R - L^2 / pivot loses the 1 against lam once lam is near 1e16 (the Laplacian
+/// alone is singular) and divides by zero; this one stays exact for any finite lam.
 fn solve_line(w: &[f64], lam: f64, a: &mut [f64], b: &mut [f64], scratch: &mut [f64]) {
     let n = a.len();
     if n < 2 {
         return;
     }
-    // Forward sweep: c'[i] = upper / pivot, rhs' = (rhs - lower * rhs'[i-1]) / pivot.
-    let mut prev_c = 0.0;
+    // Forward sweep: c[i] = R[i] / pivot, rhs'[i] = rhs[i] / pivot + (L[i] / pivot) rhs'[i-1].
+    let mut excess = 1.0;
     for i in 0..n {
         let left = if i > 0 { lam * w[i - 1] } else { 0.0 };
         let right = if i + 1 < n { lam * w[i] } else { 0.0 };
-        let pivot = 1.0 + left + right - left * prev_c;
-        let c = right / pivot;
-        scratch[i] = c;
         if i > 0 {
-            a[i] = (a[i] + left * a[i - 1]) / pivot;
-            b[i] = (b[i] + left * b[i - 1]) / pivot;
+            // L E / (L + E) as E / (E / L + 1): no overflow for huge L, 0 for L = 0.
+            excess = 1.0 + excess / (excess / left + 1.0);
+        }
+        let pivot = excess + right;
+        scratch[i] = right / pivot;
+        if i > 0 {
+            let k = left / pivot;
+            a[i] = a[i] / pivot + k * a[i - 1];
+            b[i] = b[i] / pivot + k * b[i - 1];
         } else {
             a[i] /= pivot;
             b[i] /= pivot;
         }
-        prev_c = c;
     }
     for i in (0..n - 1).rev() {
         a[i] += scratch[i] * a[i + 1];
@@ -163,7 +172,9 @@ pub fn wls_filter(disparity: ArrayView2<f32>, guide: ArrayView2<u8>, p: WlsParam
         .map(|&d| if d.is_finite() { [d as f64, 1.0] } else { [0.0, 0.0] })
         .collect();
     let mut lam = p.lambda;
+    let stop = crate::cancel::token();
     for _ in 0..p.iterations {
+        stop.check();
         pass(&mut img, w, &wh, lam);
         let mut t = transpose(&img, h, w);
         pass(&mut t, h, &wv, lam);

@@ -1,6 +1,6 @@
 //! Binding of the dense matcher (dense/): translate only.
 
-use super::to_py;
+use super::{run, to_py};
 use crate::matching::dense;
 use crate::matching::dense::kernels;
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
@@ -58,19 +58,18 @@ fn dense_disparity<'py>(
         fill,
         smooth_lambda,
     };
-    let out = py
-        .detach(|| {
-            let mut own = dense::DenseScratch::default();
-            // A poisoned lock only means an earlier call panicked; its buffers are still buffers.
-            let mut shared = workspace.and_then(|w| match w.inner.try_lock() {
-                Ok(g) => Some(g),
-                Err(TryLockError::Poisoned(e)) => Some(e.into_inner()),
-                Err(TryLockError::WouldBlock) => None,
-            });
-            let ws = shared.as_deref_mut().unwrap_or(&mut own);
-            dense::dense_disparity(l, r, &p, ws)
-        })
-        .map_err(to_py)?;
+    let out = run(py, || {
+        let mut own = dense::DenseScratch::default();
+        // A poisoned lock only means an earlier call panicked; its buffers are still buffers.
+        let mut shared = workspace.and_then(|w| match w.inner.try_lock() {
+            Ok(g) => Some(g),
+            Err(TryLockError::Poisoned(e)) => Some(e.into_inner()),
+            Err(TryLockError::WouldBlock) => None,
+        });
+        let ws = shared.as_deref_mut().unwrap_or(&mut own);
+        dense::dense_disparity(l, r, &p, ws)
+    })?
+    .map_err(to_py)?;
     Ok((
         out.disparity.into_pyarray(py),
         out.confidence.into_pyarray(py),
@@ -79,9 +78,9 @@ fn dense_disparity<'py>(
 }
 
 #[pyfunction]
-fn dense_census<'py>(py: Python<'py>, image: PyReadonlyArray2<'py, u8>) -> Bound<'py, PyArray2<u64>> {
+fn dense_census<'py>(py: Python<'py>, image: PyReadonlyArray2<'py, u8>) -> PyResult<Bound<'py, PyArray2<u64>>> {
     let v = image.as_array();
-    py.detach(|| kernels::census_transform(v)).into_pyarray(py)
+    Ok(run(py, || kernels::census_transform(v))?.into_pyarray(py))
 }
 
 #[pyfunction]
@@ -93,9 +92,7 @@ fn dense_costs<'py>(
     min_disparity: i32,
 ) -> PyResult<Bound<'py, PyArray3<u8>>> {
     let (l, r) = (left.as_array(), right.as_array());
-    let out = py
-        .detach(|| kernels::census_costs(l, r, num_disparities, min_disparity))
-        .map_err(to_py)?;
+    let out = run(py, || kernels::census_costs(l, r, num_disparities, min_disparity))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -112,9 +109,7 @@ fn dense_aggregate<'py>(
 ) -> PyResult<Bound<'py, PyArray3<u16>>> {
     let (c, g) = (costs.as_array(), guide.as_array());
     let pen = dense::aggregate::Penalties { p1, p2, edge_scale };
-    let out = py
-        .detach(|| kernels::aggregate_costs(c, g, paths, pen))
-        .map_err(to_py)?;
+    let out = run(py, || kernels::aggregate_costs(c, g, paths, pen))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -132,7 +127,7 @@ fn dense_winners<'py>(
     min_disparity: i32,
 ) -> PyResult<WinnerArrays<'py>> {
     let s = aggregated.as_array();
-    let (b, sub, r, right) = py.detach(|| kernels::winners(s, min_disparity)).map_err(to_py)?;
+    let (b, sub, r, right) = run(py, || kernels::winners(s, min_disparity))?.map_err(to_py)?;
     Ok((
         b.into_pyarray(py),
         sub.into_pyarray(py),
@@ -151,9 +146,10 @@ fn dense_lr_states<'py>(
     tolerance: i32,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let (b, r) = (best.as_array(), right.as_array());
-    let out = py
-        .detach(|| kernels::lr_states(b, r, num_disparities, min_disparity, tolerance))
-        .map_err(to_py)?;
+    let out = run(py, || {
+        kernels::lr_states(b, r, num_disparities, min_disparity, tolerance)
+    })?
+    .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -168,7 +164,7 @@ fn dense_fill<'py>(
     min_disparity: i32,
 ) -> PyResult<Filled<'py>> {
     let (d, s) = (disparity.as_array(), state.as_array());
-    let (out, filled) = py.detach(|| kernels::fill_holes(d, s, min_disparity)).map_err(to_py)?;
+    let (out, filled) = run(py, || kernels::fill_holes(d, s, min_disparity))?.map_err(to_py)?;
     Ok((out.into_pyarray(py), filled.into_pyarray(py)))
 }
 

@@ -1,7 +1,7 @@
 //! Bindings of the mapping kernels (wls.rs, plane.rs, log_odds.rs, stereo_grid.rs, and
 //! grid.rs's k-th smallest): translate only.
 
-use super::{to_py, FloatImage};
+use super::{run, to_py, FloatImage};
 use crate::mapping::log_odds::{GridGeometry, LogOddsParams};
 use crate::mapping::stereo_grid as sgrid;
 use crate::{mapping::grid, mapping::log_odds, mapping::plane, post::lr_check, post::wls};
@@ -28,7 +28,7 @@ fn wls_filter<'py>(
         iterations,
         attenuation,
     };
-    let out = py.detach(|| wls::wls_filter(d, g, p)).map_err(to_py)?;
+    let out = run(py, || wls::wls_filter(d, g, p))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -49,7 +49,7 @@ fn fit_plane_ransac<'py>(
         seed,
         min_slope,
     };
-    let fit = py.detach(|| plane::fit_plane_ransac(pts, p)).map_err(to_py)?;
+    let fit = run(py, || plane::fit_plane_ransac(pts, p))?.map_err(to_py)?;
     Ok((
         fit.plane.normal,
         fit.plane.offset,
@@ -62,7 +62,7 @@ fn fit_plane_ransac<'py>(
 #[pyo3(signature = (points,))]
 fn fit_plane_lsq(py: Python<'_>, points: PyReadonlyArray2<'_, f64>) -> PyResult<([f64; 3], f64)> {
     let pts = plane::points_from_rows(points.as_array()).map_err(to_py)?;
-    let fit = py.detach(|| plane::fit_plane_lsq(&pts)).map_err(to_py)?;
+    let fit = run(py, || plane::fit_plane_lsq(&pts))?.map_err(to_py)?;
     Ok((fit.normal, fit.offset))
 }
 
@@ -78,9 +78,7 @@ fn classify_disparity<'py>(
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let d = disparity.as_array();
     let pl = plane::Plane { normal, offset };
-    let out = py
-        .detach(|| plane::classify_disparity(d, &pl, low, high))
-        .map_err(to_py)?;
+    let out = run(py, || plane::classify_disparity(d, &pl, low, high))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -112,9 +110,7 @@ fn integrate_scans<'py>(
     };
     let p = LogOddsParams { hit, miss, min, max };
     let (a, r, q) = (angles.as_array(), ranges.as_array(), poses.as_array());
-    let out = py
-        .detach(|| log_odds::integrate_scans(l, g, a, r, q, max_range, p))
-        .map_err(to_py)?;
+    let out = run(py, || log_odds::integrate_scans(l, g, a, r, q, max_range, p))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -131,15 +127,18 @@ fn integrate_observation<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let (l, o) = (log_odds.as_array(), observation.as_array());
     let p = LogOddsParams { hit, miss, min, max };
-    let out = py.detach(|| log_odds::integrate_observation(l, o, p)).map_err(to_py)?;
+    let out = run(py, || log_odds::integrate_observation(l, o, p))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
 #[pyfunction]
 #[pyo3(signature = (log_odds,))]
-fn log_odds_to_occupancy<'py>(py: Python<'py>, log_odds: PyReadonlyArray2<'py, f32>) -> Bound<'py, PyArray2<i8>> {
+fn log_odds_to_occupancy<'py>(
+    py: Python<'py>,
+    log_odds: PyReadonlyArray2<'py, f32>,
+) -> PyResult<Bound<'py, PyArray2<i8>>> {
     let l = log_odds.as_array();
-    py.detach(|| log_odds::log_odds_to_occupancy(l)).into_pyarray(py)
+    Ok(run(py, || log_odds::log_odds_to_occupancy(l))?.into_pyarray(py))
 }
 
 #[pyfunction]
@@ -180,9 +179,7 @@ fn stereo_grid<'py>(
         rows: shape.0,
         cols: shape.1,
     };
-    let out = py
-        .detach(|| sgrid::stereo_grid(d, l, p, g, min_points, free_rays))
-        .map_err(to_py)?;
+    let out = run(py, || sgrid::stereo_grid(d, l, p, g, min_points, free_rays))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -195,9 +192,7 @@ fn left_right_check<'py>(
     tolerance: f32,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let (l, r) = (left_disparity.as_array(), right_disparity.as_array());
-    let out = py
-        .detach(|| lr_check::left_right_check(l, r, tolerance))
-        .map_err(to_py)?;
+    let out = run(py, || lr_check::left_right_check(l, r, tolerance))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -213,13 +208,13 @@ fn grid_kth_smallest<'py>(
     let out = match &values {
         FloatImage::F32(a) => {
             let v = a.as_array();
-            py.detach(|| grid::grid_kth_smallest(v, rows, cols, k))
+            run(py, || grid::grid_kth_smallest(v, rows, cols, k))
         }
         FloatImage::F64(a) => {
             let v = a.as_array();
-            py.detach(|| grid::grid_kth_smallest(v, rows, cols, k))
+            run(py, || grid::grid_kth_smallest(v, rows, cols, k))
         }
-    }
+    }?
     .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }

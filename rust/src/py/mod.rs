@@ -3,8 +3,10 @@
 //! python/stereors/); dtype dispatch goes through the small enums below.
 
 use crate::error::StereoError as KernelError;
+use crate::pool::{self, Stopped};
 use crate::{mapping::depth, mapping::edges, mapping::grid, mapping::occupancy, matching::block_matching};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
+use pyo3::exceptions::PyMemoryError;
 use pyo3::prelude::*;
 
 mod dense;
@@ -26,7 +28,7 @@ macro_rules! detach_on_view {
         match $arr {
             $( $ty::$variant(a) => {
                 let $view = a.as_array();
-                $py.detach(|| $body)
+                run($py, || $body)
             } )+
         }
     };
@@ -34,6 +36,17 @@ macro_rules! detach_on_view {
 
 fn to_py(e: KernelError) -> PyErr {
     StereoError::new_err(e.to_string())
+}
+
+/// Runs a kernel with the GIL released on this process's thread pool (made anew in a forked
+/// child), checking for Ctrl-C meanwhile: a KeyboardInterrupt (or whatever a signal handler
+/// raises) stops kernels that check their cancel token and is raised here.
+pub(crate) fn run<R: Send>(py: Python<'_>, job: impl FnOnce() -> R + Send) -> PyResult<R> {
+    py.detach(|| pool::run_interruptible(job, || Python::attach(|py| py.check_signals().err())))
+        .map_err(|stop| match stop {
+            Stopped::Interrupted(e) => e,
+            Stopped::NoThreads(message) => PyMemoryError::new_err(message),
+        })
 }
 
 /// A disparity map in any of the dtypes cv2.reprojectImageTo3D accepts.
@@ -70,9 +83,7 @@ fn sad_disparity<'py>(
         min_disparity,
         subpixel,
     };
-    let out = py
-        .detach(|| block_matching::sad_disparity(l, r, params))
-        .map_err(to_py)?;
+    let out = run(py, || block_matching::sad_disparity(l, r, params))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -89,7 +100,7 @@ fn disparity_to_depth<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| {
         depth::disparity_to_depth(v, focal_px, baseline, scale, invalid, doffs)
-    })
+    })?
     .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
@@ -104,7 +115,7 @@ fn reproject_image_to_3d<'py>(
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let out = detach_on_view!(py, &disparity, Disparity { F32, I16, U8, I32 }, |v| {
         depth::reproject_to_3d(v, &q, handle_missing_values)
-    })
+    })?
     .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
@@ -115,9 +126,9 @@ fn sobel_edges<'py>(
     py: Python<'py>,
     image: PyReadonlyArray2<'py, u8>,
     threshold: Option<f64>,
-) -> Bound<'py, PyArray2<bool>> {
+) -> PyResult<Bound<'py, PyArray2<bool>>> {
     let v = image.as_array();
-    py.detach(|| edges::sobel_edges(v, threshold)).into_pyarray(py)
+    Ok(run(py, || edges::sobel_edges(v, threshold))?.into_pyarray(py))
 }
 
 #[pyfunction]
@@ -129,7 +140,7 @@ fn edge_depth<'py>(
     far: f32,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let (d, e) = (depth.as_array(), edges.as_array());
-    let out = py.detach(|| grid::edge_depth(d, e, far)).map_err(to_py)?;
+    let out = run(py, || grid::edge_depth(d, e, far))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 
@@ -155,7 +166,7 @@ fn grid_reduce<'py>(
     };
     let out = detach_on_view!(py, &values, FloatImage { F32, F64 }, |v| grid::grid_reduce(
         v, rows, cols, how
-    ))
+    ))?
     .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
@@ -174,7 +185,7 @@ fn fuse_occupancy<'py>(
         occupied: occupied_thresh,
         free: free_thresh,
     };
-    let out = py.detach(|| occupancy::fuse_occupancy(l, c, t)).map_err(to_py)?;
+    let out = run(py, || occupancy::fuse_occupancy(l, c, t))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 

@@ -1,6 +1,6 @@
 //! Binding of the sub-pixel disparity refinement (refine.rs): translate only.
 
-use super::to_py;
+use super::{run, to_py};
 use crate::post::refine;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -27,7 +27,7 @@ fn refine_disparity<'py>(
         max_step,
         max_shift,
     };
-    let out = py.detach(|| refine::refine_disparity(l, r, d, p)).map_err(to_py)?;
+    let out = run(py, || refine::refine_disparity(l, r, d, p))?.map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 

@@ -1,7 +1,7 @@
 //! Binding of the StereoSGBM kernel: (H, W, C) uint8 views in, int16 disparities out.
 
 use super::params::PySgbmParams;
-use super::to_py;
+use super::{run, to_py};
 use crate::matching::sgbm;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
@@ -34,19 +34,18 @@ fn stereo_sgbm<'py>(
 ) -> PyResult<Bound<'py, PyArray2<i16>>> {
     let (l, r) = (left.as_array(), right.as_array());
     let p = params.inner;
-    let out = py
-        .detach(|| {
-            let mut own = sgbm::Workspace::default();
-            // A poisoned lock only means an earlier call panicked; its buffers are still buffers.
-            let mut shared = workspace.and_then(|w| match w.inner.try_lock() {
-                Ok(g) => Some(g),
-                Err(TryLockError::Poisoned(e)) => Some(e.into_inner()),
-                Err(TryLockError::WouldBlock) => None,
-            });
-            let ws = shared.as_deref_mut().unwrap_or(&mut own);
-            sgbm::stereo_sgbm_with(l, r, &p, ws)
-        })
-        .map_err(to_py)?;
+    let out = run(py, || {
+        let mut own = sgbm::Workspace::default();
+        // A poisoned lock only means an earlier call panicked; its buffers are still buffers.
+        let mut shared = workspace.and_then(|w| match w.inner.try_lock() {
+            Ok(g) => Some(g),
+            Err(TryLockError::Poisoned(e)) => Some(e.into_inner()),
+            Err(TryLockError::WouldBlock) => None,
+        });
+        let ws = shared.as_deref_mut().unwrap_or(&mut own);
+        sgbm::stereo_sgbm_with(l, r, &p, ws)
+    })?
+    .map_err(to_py)?;
     Ok(out.into_pyarray(py))
 }
 

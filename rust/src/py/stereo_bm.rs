@@ -2,7 +2,7 @@
 //! They only translate: take views, run the kernel with the GIL released, map the error.
 
 use super::params::PyBmParams;
-use super::to_py;
+use super::{run, to_py};
 use crate::matching::roi::{valid_disparity_roi as roi_kernel, Rect};
 use crate::matching::stereo_bm::{ComputeOptions, StereoBm};
 use crate::post::speckle::{filter_speckles as speckle_kernel, SpeckleScratch};
@@ -47,7 +47,7 @@ impl StereoBmMatcher {
             float_output,
         };
         let (l, r) = (left.as_array(), right.as_array());
-        let out = py.detach(|| self.inner.compute(l, r, &p, opts)).map_err(to_py)?;
+        let out = run(py, || self.inner.compute(l, r, &p, opts))?.map_err(to_py)?;
         Ok(out.map(|o| (o.disparity.into_pyarray(py), o.disparity_px.map(|f| f.into_pyarray(py)))))
     }
 }
@@ -73,14 +73,14 @@ fn filter_speckles(
         SpeckleImage::I16(mut a) => {
             let v = a.as_array_mut();
             let nv = new_val as i16; // the Python layer passes a value of the image's type
-            py.detach(|| speckle_kernel(v, nv, max_speckle_size, max_diff, &mut scratch))
+            run(py, || speckle_kernel(v, nv, max_speckle_size, max_diff, &mut scratch))
         }
         SpeckleImage::U8(mut a) => {
             let v = a.as_array_mut();
             let nv = new_val as u8;
-            py.detach(|| speckle_kernel(v, nv, max_speckle_size, max_diff, &mut scratch))
+            run(py, || speckle_kernel(v, nv, max_speckle_size, max_diff, &mut scratch))
         }
-    }
+    }?
     .map_err(to_py)
 }
 
@@ -105,13 +105,17 @@ fn validate_disparity(
     match &cost {
         CostMap::I16(c) => {
             let c = c.as_array();
-            py.detach(|| validate_kernel(d, c, min_disparity, number_of_disparities, disp12_max_disp))
+            run(py, || {
+                validate_kernel(d, c, min_disparity, number_of_disparities, disp12_max_disp)
+            })
         }
         CostMap::I32(c) => {
             let c = c.as_array();
-            py.detach(|| validate_kernel(d, c, min_disparity, number_of_disparities, disp12_max_disp))
+            run(py, || {
+                validate_kernel(d, c, min_disparity, number_of_disparities, disp12_max_disp)
+            })
         }
-    }
+    }?
     .map_err(to_py)
 }
 

@@ -1,6 +1,6 @@
 //! Bindings of the synthetic-scene kernels (raycast.rs, render.rs): translate only.
 
-use super::to_py;
+use super::{run, to_py};
 use crate::{synthetic::raycast, synthetic::render};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -46,7 +46,7 @@ fn render_view<'py>(
         ambient,
         background,
     };
-    let out = py.detach(|| render::render_view(rows, &view)).map_err(to_py)?;
+    let out = run(py, || render::render_view(rows, &view))?.map_err(to_py)?;
     Ok((
         out.colour.into_pyarray(py),
         out.depth.into_pyarray(py),
@@ -63,7 +63,7 @@ fn cast_rays<'py>(
     directions: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<RayHits<'py>> {
     let (rows, o, d) = (primitives.as_array(), origins.as_array(), directions.as_array());
-    let (t, index) = py.detach(|| raycast::cast_rays(rows, o, d)).map_err(to_py)?;
+    let (t, index) = run(py, || raycast::cast_rays(rows, o, d))?.map_err(to_py)?;
     Ok((t.into_pyarray(py), index.into_pyarray(py)))
 }
 

@@ -172,6 +172,7 @@ pub fn aggregate<C: CostRows>(
     // Vertical and diagonal paths, top-down then bottom-up.
     let nv = if paths == 8 { 3 } else { 1 };
     let block = nv * (nd + 2);
+    let stop = crate::cancel::token();
     for down in [true, false] {
         fresh(&mut scratch.prev, w * block);
         fresh(&mut scratch.cur, w * block);
@@ -180,6 +181,7 @@ pub fn aggregate<C: CostRows>(
         scratch.cur_min.clear();
         scratch.cur_min.resize(w * nv, 0);
         for k in 0..h {
+            stop.check();
             let y = if down { k } else { h - 1 - k };
             let yp = if down { y.wrapping_sub(1) } else { y + 1 };
             let first = k == 0;

@@ -12,6 +12,7 @@ pub mod kernels;
 pub mod lr_fill;
 pub mod winner;
 
+use crate::cancel;
 use crate::error::{same_shape, Result, StereoError};
 use aggregate::{AggregateScratch, CostVolume, Penalties};
 use lr_fill::{NO_VALUE, VALID};
@@ -120,6 +121,7 @@ pub fn dense_disparity(
 ) -> Result<DenseOutput> {
     check(p)?;
     same_shape("left", left.dim(), "right", right.dim())?;
+    let stop = cancel::token();
     let (h, w) = left.dim();
     if h == 0 || w == 0 {
         return Err(StereoError::TooSmall {
@@ -149,6 +151,7 @@ pub fn dense_disparity(
         try_resize(&mut cr, h * w, 0u64, "the census of the right image")?;
         census_both(l, r, h, w, &mut cl, &mut cr);
         scratch.costs.par_chunks_mut(w * nd).enumerate().for_each(|(y, row)| {
+            stop.check();
             census::census_cost_row(
                 &cl[y * w..(y + 1) * w],
                 &cr[y * w..(y + 1) * w],
@@ -159,6 +162,7 @@ pub fn dense_disparity(
             );
         });
     }
+    stop.check();
     let costs = CostVolume {
         costs: &scratch.costs,
         row_len: w * nd,
@@ -174,6 +178,7 @@ pub fn dense_disparity(
         &mut scratch.s,
         &mut scratch.aggregate,
     );
+    stop.check();
 
     let mut wins = vec![
         Winner {
@@ -189,6 +194,7 @@ pub fn dense_disparity(
         .zip(right_best.par_chunks_mut(ROWS * w))
         .enumerate()
         .for_each(|(i, (wc, rc))| {
+            stop.check();
             let mut keys = vec![0u32; w];
             for (k, (wr, rr)) in wc.chunks_exact_mut(w).zip(rc.chunks_exact_mut(w)).enumerate() {
                 let y = i * ROWS + k;
@@ -237,6 +243,7 @@ pub fn dense_disparity(
                 }
             });
     }
+    stop.check();
     let confidence = confidence_map(&wins, &state, filled.as_slice().unwrap_or(&[]), h, w);
     if p.smooth_lambda > 0.0 && p.fill {
         disparity = smooth_filled(disparity, &filled, left, p.smooth_lambda)?;

@@ -12,6 +12,7 @@ use super::row_path_avx512::{self, RowRegs};
 use super::saturate::{sat_add, wrap16};
 use super::setup::Setup;
 use super::winner::{Decision, RightMap, RowDecider};
+use crate::cancel;
 use crate::error::Result;
 use ndarray::Array2;
 use rayon::prelude::*;
@@ -51,6 +52,7 @@ pub fn run<C: PixelCost>(cost: &C, st: &Setup, ws: &mut Workspace, reserve: usiz
     let mut out = Array2::<i16>::zeros((h, w));
     // Each stripe writes its own output rows (stripes past the image's last row have none).
     let rows = out.as_slice_mut().expect("fresh array is contiguous");
+    let stop = cancel::token();
     let done = rows
         .par_chunks_mut(ss * w)
         .enumerate()
@@ -60,7 +62,7 @@ pub fn run<C: PixelCost>(cost: &C, st: &Setup, ws: &mut Workspace, reserve: usiz
                 Some(b) => b,
                 None => alloc_i16(len, "MODE_SGBM_3WAY stripe buffers")?,
             };
-            let r = stripe(sums, st, i, ss, ov, own, &layout, &mut buf);
+            let r = stripe(sums, st, (i, ss, ov), own, &layout, &mut buf, &stop);
             lock(&pool).push(buf);
             r
         })
@@ -107,12 +109,11 @@ impl StripeBuffers {
 fn stripe<'c, C: PixelCost + 'c>(
     sums: impl Fn(usize) -> BoxSum<'c, C>,
     st: &Setup,
-    i: usize,
-    ss: usize,
-    ov: usize,
+    (i, ss, ov): (usize, usize, usize),
     own: &mut [i16],
     layout: &StripeBuffers,
     buf: &mut [i16],
+    stop: &cancel::Token,
 ) -> Result<()> {
     let g = st.geom;
     let (h, w, nd, w1) = (g.height, g.width, g.nd, g.width1);
@@ -144,6 +145,7 @@ fn stripe<'c, C: PixelCost + 'c>(
     top_prev.chunks_mut(pad).for_each(reset_row);
     debug_assert_eq!(n, layout.n);
     for y in start..end {
+        stop.check();
         let c = rows.next_row();
         let bufs = RowBuffers {
             hor,

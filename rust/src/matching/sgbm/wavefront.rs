@@ -10,9 +10,13 @@
 //! threads, as many as rayon's pool has (RAYON_NUM_THREADS stays the one setting), the
 //! calling thread being one of them.
 
+use crate::cancel;
 use std::marker::PhantomData;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// The payload of a row that stopped because another row of its pass failed.
+struct PassAbandoned;
 
 /// One row's published progress, alone on its cache line (rows of different threads
 /// would otherwise invalidate each other's line at every publish).
@@ -47,7 +51,9 @@ impl Progress {
         let mut spins = 0u32;
         while mark.load(Ordering::Acquire) < value {
             if self.failed.load(Ordering::Relaxed) {
-                panic!("another thread of the pass panicked");
+                // Another thread of the pass panicked or was cancelled: its payload (or
+                // the cancellation) is what the pass reports, so this one says nothing.
+                resume_unwind(Box::new(PassAbandoned));
             }
             if spins < 4096 {
                 spins += 1;
@@ -73,10 +79,16 @@ where
 {
     let t = threads(rows);
     let sync = Progress::new(rows);
+    let stop = cancel::token();
     let worker = |k: usize| {
         let result = catch_unwind(AssertUnwindSafe(|| {
             let mut state = init();
             for i in (k..rows).step_by(t) {
+                if stop.is_cancelled() {
+                    // Rows waiting for this thread's rows stop too (see Progress::wait).
+                    sync.failed.store(true, Ordering::Relaxed);
+                    break;
+                }
                 row(&mut state, i, &sync);
             }
         }));
@@ -86,18 +98,30 @@ where
             resume_unwind(e);
         }
     };
-    if t == 1 {
-        return worker(0);
-    }
-    std::thread::scope(|s| {
-        let helpers: Vec<_> = (1..t).map(|k| s.spawn(move || worker(k))).collect();
-        worker(0);
-        for h in helpers {
-            if let Err(e) = h.join() {
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        if t == 1 {
+            return worker(0);
+        }
+        std::thread::scope(|s| {
+            let helpers: Vec<_> = (1..t).map(|k| s.spawn(move || worker(k))).collect();
+            let mine = catch_unwind(AssertUnwindSafe(|| worker(0)));
+            // The first real panic, not a row that gave up because of it.
+            let mut first = mine.err().filter(|e| !e.is::<PassAbandoned>());
+            for h in helpers {
+                if let Err(e) = h.join() {
+                    first = first.or(Some(e).filter(|e| !e.is::<PassAbandoned>()));
+                }
+            }
+            if let Some(e) = first {
                 resume_unwind(e);
             }
-        }
-    });
+        })
+    }));
+    // A cancelled pass stopped part-way: its rows are not to be used.
+    stop.check();
+    if let Err(e) = outcome {
+        resume_unwind(e);
+    }
 }
 
 /// A buffer of rows that several threads of a pass read and write, each part at a time
