@@ -5,6 +5,7 @@
 //! grids, planes, occupancy); `synthetic` renders test scenes. `parallel`, `simd`, `window`
 //! and `error` are shared by all of them.
 
+pub mod budget;
 pub mod cancel;
 pub mod error;
 pub mod mapping;

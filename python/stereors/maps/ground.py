@@ -32,6 +32,9 @@ from .. import _core
 from ..kernels.validate import array_2d, integer, positive_finite, real
 from ..rig import StereoRig
 
+# The kernel's bound on RANSAC hypotheses (a bounded run time; see fit_ground_plane).
+MAX_RANSAC_ITERATIONS = 100_000
+
 __all__ = [
     "GroundPlane",
     "GroundFit",
@@ -173,7 +176,7 @@ def fit_ground_plane(
     lower_fraction : float
         Part of the image, from the bottom, whose valid pixels are fitted (0, 1].
     iterations : int
-        RANSAC hypotheses (>= 1).
+        RANSAC hypotheses, 1 to 100000 (99.9 % confidence at 10 % inliers needs about 6900).
     threshold : float
         Inlier bound on |measured - plane disparity|, pixels (> 0); the least-squares
         refinements re-select inliers within half of it.
@@ -217,8 +220,8 @@ def fit_ground_plane(
     if frac > 1:
         raise ValueError(f"lower_fraction must be in (0, 1], got {frac}")
     its = integer(iterations, "iterations")
-    if its < 1:
-        raise ValueError(f"iterations must be >= 1, got {its}")
+    if not 1 <= its <= MAX_RANSAC_ITERATIONS:
+        raise ValueError(f"iterations must be from 1 to {MAX_RANSAC_ITERATIONS}, got {its}")
     thr = positive_finite(threshold, "threshold")
     s = integer(seed, "seed")
     if not 0 <= s < 2**64:

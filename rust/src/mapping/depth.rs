@@ -95,6 +95,11 @@ pub fn disparity_to_depth<T: DisparitySample>(
     invalid: f32,
     doffs: f64,
 ) -> Result<Array2<f32>> {
+    // The depth map and a contiguous copy of the disparity.
+    crate::budget::reserve(
+        crate::budget::image_bytes(disparity.dim(), 4 + std::mem::size_of::<T>()),
+        "the depth map",
+    )?;
     positive_finite("focal_px", focal_px)?;
     positive_finite("baseline", baseline)?;
     positive_finite("scale", scale)?;
@@ -185,6 +190,11 @@ pub fn reproject_to_3d<T: DisparitySample + PartialOrd>(
     handle_missing: bool,
 ) -> Result<Array3<f32>> {
     let (h, w) = disparity.dim();
+    // The (H, W, 3) points and a contiguous copy of the disparity.
+    crate::budget::reserve(
+        crate::budget::image_bytes((h, w), 12 + std::mem::size_of::<T>()),
+        "the 3-D points",
+    )?;
     let src = disparity.as_standard_layout();
     let src = src.as_slice().unwrap_or(&[]);
     // cv2 finds the minimum of the map in its own type (minMaxIdx), then compares in double.

@@ -11,6 +11,7 @@
 //! (m > up, m >= down); neighbours outside the image are the pixel itself (replicate), so a
 //! border pixel can only be an edge across the other direction.
 
+use crate::error::Result;
 use crate::parallel::{for_each_stripe, STRIPE_ROWS};
 use ndarray::{Array2, ArrayView2};
 
@@ -104,11 +105,16 @@ crate::multiversion!(fn thin_row_simd(rows: (&[u8], &[u8], &[u8]), m_up: &[u32],
 
 /// Binary edge mask of a uint8 image. `threshold` is in MATLAB's magnitude units
 /// (gradient of the [0, 1] image with Sobel/8); `None` picks MATLAB's automatic cutoff.
-pub fn sobel_edges(image: ArrayView2<u8>, threshold: Option<f64>) -> Array2<bool> {
+pub fn sobel_edges(image: ArrayView2<u8>, threshold: Option<f64>) -> Result<Array2<bool>> {
     let (h, w) = image.dim();
+    // The edge map, the u32 magnitudes and a contiguous copy of the image.
+    crate::budget::reserve(
+        crate::budget::image_bytes((h, w), 6),
+        "the edge map and its gradient magnitudes",
+    )?;
     let mut out = Array2::from_elem((h, w), false);
     if h == 0 || w == 0 {
-        return out;
+        return Ok(out);
     }
     let img = image.as_standard_layout();
     let img = img.as_slice().unwrap_or(&[]);
@@ -143,7 +149,7 @@ pub fn sobel_edges(image: ArrayView2<u8>, threshold: Option<f64>) -> Array2<bool
             thin_row_simd(rows_at(y), mu, m, md, cutoff, &mut gx, &mut gy, out_row);
         }
     });
-    out
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -153,14 +159,14 @@ mod tests {
     #[test]
     fn a_vertical_step_gives_one_thin_vertical_line() {
         let img = Array2::from_shape_fn((12, 20), |(_, x)| if x < 10 { 20u8 } else { 200 });
-        let e = sobel_edges(img.view(), None);
+        let e = sobel_edges(img.view(), None).unwrap();
         for y in 0..12 {
             let cols: Vec<usize> = (0..20).filter(|&x| e[[y, x]]).collect();
             assert_eq!(cols, vec![9], "row {y}");
         }
         // A flat image has no edges, whatever the threshold rule.
         let flat = Array2::from_elem((5, 5), 7u8);
-        assert!(!sobel_edges(flat.view(), None).iter().any(|&v| v));
-        assert!(!sobel_edges(flat.view(), Some(0.0)).iter().any(|&v| v));
+        assert!(!sobel_edges(flat.view(), None).unwrap().iter().any(|&v| v));
+        assert!(!sobel_edges(flat.view(), Some(0.0)).unwrap().iter().any(|&v| v));
     }
 }

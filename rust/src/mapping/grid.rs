@@ -163,6 +163,7 @@ crate::multiversion!(fn edge_depth_rows_simd(depth: &[f32], edges: &[u8], far: f
 pub fn edge_depth(depth: ArrayView2<f32>, edges: ArrayView2<u8>, far: f32) -> Result<Array2<f32>> {
     crate::error::same_shape("depth", depth.dim(), "edges", edges.dim())?;
     let (h, w) = depth.dim();
+    crate::budget::reserve(crate::budget::image_bytes((h, w), 9), "the edge depth map")?;
     let mut out = Array2::<f32>::zeros((h, w));
     let d = depth.as_standard_layout();
     let e = edges.as_standard_layout();

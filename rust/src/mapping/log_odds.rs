@@ -202,6 +202,7 @@ pub fn integrate_scans(
     geometry.check()?;
     p.check()?;
     let (rows, cols) = log_odds.dim();
+    crate::budget::reserve(crate::budget::image_bytes((rows, cols), 4), "the log-odds grid")?;
     if (rows, cols) != (geometry.rows, geometry.cols) {
         return Err(StereoError::ShapeMismatch {
             left_name: "log_odds",
@@ -285,6 +286,7 @@ pub fn integrate_observation(
 ) -> Result<Array2<f32>> {
     p.check()?;
     crate::error::same_shape("log_odds", log_odds.dim(), "observation", observation.dim())?;
+    crate::budget::reserve(crate::budget::image_bytes(log_odds.dim(), 4), "the log-odds grid")?;
     let mut out = log_odds.as_standard_layout().into_owned();
     ndarray::Zip::from(&mut out).and(&observation).for_each(|l, &o| {
         if o > 50 {

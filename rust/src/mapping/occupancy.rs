@@ -88,6 +88,7 @@ fn check_values(name: &'static str, g: &[i8]) -> Result<()> {
 
 pub fn fuse_occupancy(lidar: ArrayView2<i8>, camera: ArrayView2<i8>, t: Thresholds) -> Result<Array2<i8>> {
     crate::error::same_shape("lidar", lidar.dim(), "camera", camera.dim())?;
+    crate::budget::reserve(crate::budget::image_bytes(lidar.dim(), 3), "the fused grid")?;
     for (name, v) in [("occupied_thresh", t.occupied), ("free_thresh", t.free)] {
         if !(0.0..=1.0).contains(&v) {
             return Err(StereoError::InvalidParameter {

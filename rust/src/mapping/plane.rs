@@ -295,6 +295,7 @@ pub const LABEL_ABOVE_HIGH: u8 = 3;
 /// (offset - a u - b v) / c; Δd = d - expected; free when Δd < low, occupied when
 /// low <= Δd <= high, LABEL_ABOVE_HIGH when Δd > high; invalid where d is not finite.
 pub fn classify_disparity(disparity: ArrayView2<f32>, plane: &Plane, low: f64, high: f64) -> Result<Array2<u8>> {
+    crate::budget::reserve(crate::budget::image_bytes(disparity.dim(), 5), "the ground labels")?;
     if plane.normal[2].abs() < 1e-12 || plane.normal.iter().chain([&plane.offset]).any(|v| !v.is_finite()) {
         return Err(StereoError::InvalidParameter {
             name: "plane",

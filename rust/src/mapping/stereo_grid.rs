@@ -86,6 +86,8 @@ pub fn stereo_grid(
 ) -> Result<Array2<i8>> {
     same_shape("disparity", disparity.dim(), "labels", labels.dim())?;
     check(&p, &g, min_points)?;
+    // Counts, free flags and the grid (the shape is the caller's: it may be any size).
+    crate::budget::reserve(crate::budget::image_bytes((g.rows, g.cols), 6), "the occupancy grid")?;
     let mut counts = vec![0u32; g.rows * g.cols];
     let mut free = vec![false; g.rows * g.cols];
     let (cam_x, cam_y) = (p.translation[0], p.translation[1]);

@@ -73,6 +73,8 @@ fn check(left: &ArrayView2<u8>, right: &ArrayView2<u8>, p: &SadParams) -> Result
 pub fn sad_disparity(left: ArrayView2<u8>, right: ArrayView2<u8>, p: SadParams) -> Result<Array2<f32>> {
     check(&left, &right, &p)?;
     let (h, w) = left.dim();
+    // The disparity, contiguous copies of both images and the column sums of a stripe.
+    crate::budget::reserve(crate::budget::image_bytes((h, w), 4 + 2 + 8), "the disparity map")?;
     let mut out = Array2::<f32>::from_elem((h, w), f32::NAN);
     let Some(cols) = valid_columns(w, &p) else {
         return Ok(out);

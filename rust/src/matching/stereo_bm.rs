@@ -171,6 +171,11 @@ impl StereoBm {
         opts: ComputeOptions,
     ) -> Result<Option<BmOutput>> {
         check(&left, &right, p)?;
+        // The disparity, its 1/256 px values and float copy, the costs and pre-filtered images.
+        crate::budget::reserve(
+            crate::budget::image_bytes(left.dim(), 2 + 4 + 4 + 4 + 2),
+            "the disparity map",
+        )?;
         let mut ws = self
             .pool
             .lock()

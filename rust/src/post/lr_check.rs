@@ -11,6 +11,7 @@ use ndarray::{Array2, ArrayView2};
 
 pub fn left_right_check(left: ArrayView2<f32>, right: ArrayView2<f32>, tolerance: f32) -> Result<Array2<f32>> {
     same_shape("left_disparity", left.dim(), "right_disparity", right.dim())?;
+    crate::budget::reserve(crate::budget::image_bytes(left.dim(), 12), "the checked disparity")?;
     if tolerance.is_nan() || tolerance < 0.0 {
         return Err(StereoError::InvalidParameter {
             name: "tolerance",

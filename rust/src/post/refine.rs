@@ -137,6 +137,7 @@ pub fn refine_disparity(
 ) -> Result<Array2<f32>> {
     check(&left, &right, &disparity, &p)?;
     let (h, w) = left.dim();
+    crate::budget::reserve(crate::budget::image_bytes((h, w), 16), "the refined disparity")?;
     let mut out = Array2::<f32>::from_elem((h, w), f32::NAN);
     if h == 0 || w == 0 {
         return Ok(out);

@@ -58,6 +58,8 @@ pub fn filter_speckles_with<T: SpeckleValue>(
     if h == 0 || w == 0 {
         return Ok(());
     }
+    // The labels and the flood-fill stack (one entry per pixel at worst).
+    crate::budget::reserve(crate::budget::image_bytes((h, w), 4 + 8), "the speckle labels")?;
     // Pixel indices and labels are u32.
     let n = match h.checked_mul(w) {
         Some(n) if n < u32::MAX as usize => n,

@@ -161,6 +161,12 @@ pub fn wls_filter(disparity: ArrayView2<f32>, guide: ArrayView2<u8>, p: WlsParam
     same_shape("disparity", disparity.dim(), "guide", guide.dim())?;
     check(&p)?;
     let (h, w) = disparity.dim();
+    // Three (value, confidence) planes at once (the image, its transpose, the next image),
+    // two affinity planes, the guide copy and the output.
+    crate::budget::reserve(
+        crate::budget::image_bytes((h, w), 3 * 16 + 2 * 8 + 1 + 4),
+        "the WLS buffers",
+    )?;
     if h == 0 || w == 0 {
         return Ok(Array2::zeros((h, w)));
     }

@@ -128,7 +128,9 @@ fn sobel_edges<'py>(
     threshold: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray2<bool>>> {
     let v = image.as_array();
-    Ok(run(py, || edges::sobel_edges(v, threshold))?.into_pyarray(py))
+    Ok(run(py, || edges::sobel_edges(v, threshold))?
+        .map_err(to_py)?
+        .into_pyarray(py))
 }
 
 #[pyfunction]

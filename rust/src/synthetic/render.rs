@@ -242,6 +242,9 @@ pub fn render_view(rows: ArrayView2<f64>, view: &View) -> Result<Rendered> {
     let scene = decode_scene(rows)?;
     check_materials(&scene)?;
     let (w, h, s) = (view.width, view.height, view.supersample);
+    // Per pixel: its samples' record, then the colour, depth and index planes.
+    let per_pixel = std::mem::size_of::<PixelOut>() + 3 * 8 + 8 + 4;
+    crate::budget::reserve(crate::budget::image_bytes((h, w), per_pixel), "the rendered view")?;
     let blank = PixelOut {
         colour: [0.0; 3],
         depth: f64::NAN,
