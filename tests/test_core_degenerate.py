@@ -1,7 +1,9 @@
 """No input reaches a Rust panic: every function and method of stereors._core, called with
 degenerate arguments (empty and 1x1 arrays, wrong shapes and dtypes, NaN and infinite
 floats, zero and negative integers), returns or raises an ordinary exception, never pyo3's
-PanicException (a BaseException that ``except Exception`` does not catch).
+PanicException (a BaseException that ``except Exception`` does not catch). Extreme numbers
+(2**31 - 1, 2**63 - 1, -2**31, 1e308, 5e-324, NaN) run in a subprocess with a capped address
+space, where an abort, a crash or a hang fails the test instead of the test run.
 
 The functions are enumerated from ``dir(_core)``: a new one without a valid call below
 fails the test until one is written."""
@@ -9,7 +11,12 @@ fails the test until one is written."""
 from __future__ import annotations
 
 import math
+import os
+import resource
+import subprocess
+import sys
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -234,3 +241,58 @@ def test_an_unaffordable_cost_volume_names_its_size_not_a_parameter():
     with pytest.raises(_core.StereoError, match=r"MiB \(\d+ bytes\)") as err:
         _core.stereo_sgbm(a, a, p)
     assert "numDisparities" not in str(err.value)
+
+
+# Numbers at the ends of what C, Rust and IEEE types hold: they reach size arithmetic and
+# allocations that 0 and 1 do not.
+_EXTREME_INTS = (2**31 - 1, 2**63 - 1, -(2**31), 2**64)
+_EXTREME_FLOATS = (1e308, -1e308, 5e-324, math.nan, 2.0**31)
+
+
+def _extreme_variants(v: Any) -> Iterator[Any]:
+    if isinstance(v, bool) or v is None or isinstance(v, (np.ndarray, str)):
+        return
+    if isinstance(v, int):
+        yield from _EXTREME_INTS
+    elif isinstance(v, float):
+        yield from _EXTREME_FLOATS
+    elif isinstance(v, (tuple, list)):
+        for i, x in enumerate(v):
+            for y in _extreme_variants(x):
+                yield type(v)(v[:i]) + type(v)([y]) + type(v)(v[i + 1 :])  # type: ignore[operator]
+
+
+def run_extremes() -> None:
+    """Every function with each number argument (and struct field) extreme in turn; prints
+    each case before running it, so the parent can name the one that crashed."""
+    with open("/proc/self/status") as f:
+        vm = next(int(line.split()[1]) * 1024 for line in f if line.startswith("VmSize"))
+    cap = vm + (3 << 30)  # 3 GiB above what the interpreter has mapped
+    resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+    for name, (f, args) in _valid_calls().items():
+        for i, v in enumerate(args):
+            struct = next((k for k in _STRUCTS if isinstance(v, getattr(_core, k))), None)
+            if struct is not None:
+                fields = _STRUCTS[struct]
+                for key, x in fields.items():
+                    for y in _extreme_variants(x):
+                        print(f"{name} {struct}.{key}={y!r}", flush=True)
+                        p = _construct(struct, {**fields, key: y})
+                        if p is not None:
+                            _call(f, args[:i] + [p] + args[i + 1 :])
+                continue
+            for y in _extreme_variants(v):
+                print(f"{name} argument {i}={y!r}", flush=True)
+                _call(f, args[:i] + [y] + args[i + 1 :])
+    print("done", flush=True)
+
+
+def test_extreme_numbers_neither_crash_nor_hang():
+    code = f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import test_core_degenerate as t; t.run_extremes()"
+    try:
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=240, env=dict(os.environ))
+    except subprocess.TimeoutExpired as e:
+        out = e.stdout.decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
+        raise AssertionError(f"hung at: {out.strip().splitlines()[-1:]}") from None
+    last = r.stdout.strip().splitlines()[-1:]
+    assert r.returncode == 0 and last == ["done"], f"exit {r.returncode} at {last}: {r.stderr[-2000:]}"

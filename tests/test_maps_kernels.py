@@ -51,6 +51,23 @@ def test_wls_keeps_a_constant_map_and_stops_at_guide_edges():
     assert np.all(np.abs(out[:, 15:20] - 10) < 0.5) and np.all(np.abs(out[:, 20:25] - 30) < 0.5)
 
 
+
+@pytest.mark.parametrize("lam", [1e17, 1e30, 1e300])
+def test_wls_with_a_huge_lambda_converges_to_the_mean_instead_of_nan(lam):
+    # On a flat guide every weight is lam: each row pass leaves the row's confidence-weighted
+    # mean, each column pass the image's, so the output is the mean of the valid input.
+    rng = np.random.default_rng(3)
+    d = rng.uniform(1, 40, (24, 31)).astype(np.float32)
+    d[rng.random(d.shape) < 0.3] = np.nan
+    out = wls_filter(d, np.full(d.shape, 90, np.uint8), lam=lam)
+    np.testing.assert_allclose(out, np.nanmean(d.astype(np.float64)), rtol=1e-5)
+    # On a textured guide the weights span 1e-74..1: still a finite answer where a valid
+    # disparity reaches, never NaN from the solver.
+    g = rng.integers(0, 256, d.shape, dtype=np.uint8)
+    out = wls_filter(d, g, lam=lam)
+    assert np.isfinite(out[np.isfinite(d)]).all()
+    assert np.nanmin(out) >= np.nanmin(d) - 1e-3 and np.nanmax(out) <= np.nanmax(d) + 1e-3
+
 @st.composite
 def plane_points(draw):
     n = draw(st.integers(20, 120))

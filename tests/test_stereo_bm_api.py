@@ -233,6 +233,24 @@ def test_compute_float_is_the_same_decision_in_pixels():
     assert abs(float(np.median(f[valid])) - 7) < 0.5
 
 
+
+def test_compute_float_applies_the_speckle_filter_on_tsukuba(test_data):
+    # nd 32, block 9, speckles of up to 100 px within 2: thousands of pixels removed.
+    folder = test_data / "middlebury_v2_eval_tsukuba"
+    left = cv2.imread(str(folder / "imL.png"), cv2.IMREAD_GRAYSCALE)
+    right = cv2.imread(str(folder / "imR.png"), cv2.IMREAD_GRAYSCALE)
+    bm = stereors.StereoBM_create(32, 9)
+    bm.setSpeckleWindowSize(100)
+    bm.setSpeckleRange(2)
+    d16 = bm.compute(left, right)
+    f = bm.compute_float(left, right)
+    valid = d16 != -16
+    unfiltered = stereors.StereoBM_create(32, 9).compute(left, right) != -16
+    assert (unfiltered & ~valid).sum() > 1000  # the filter did remove speckles here
+    np.testing.assert_array_equal(np.isnan(f), ~valid)
+    np.testing.assert_array_equal(((f[valid] * 256).astype(np.int64) + 15) >> 4, d16[valid])
+    np.testing.assert_allclose(f[valid], d16[valid] / 16.0, atol=1 / 16)
+
 def test_yaml_saved_by_cv2_loads_in_stereors_and_back(tmp_path):
     theirs = cv2.StereoBM_create(48, 15)
     for name, v in [("MinDisparity", -3), ("PreFilterType", 0), ("PreFilterSize", 11), ("PreFilterCap", 40), ("TextureThreshold", 7),
