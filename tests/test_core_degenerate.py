@@ -290,7 +290,9 @@ def run_extremes() -> None:
 def test_extreme_numbers_neither_crash_nor_hang():
     code = f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import test_core_degenerate as t; t.run_extremes()"
     try:
-        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=240, env=dict(os.environ))
+        r = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, timeout=240, env=dict(os.environ)
+        )
     except subprocess.TimeoutExpired as e:
         out = e.stdout.decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
         raise AssertionError(f"hung at: {out.strip().splitlines()[-1:]}") from None

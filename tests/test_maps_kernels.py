@@ -51,7 +51,6 @@ def test_wls_keeps_a_constant_map_and_stops_at_guide_edges():
     assert np.all(np.abs(out[:, 15:20] - 10) < 0.5) and np.all(np.abs(out[:, 20:25] - 30) < 0.5)
 
 
-
 @pytest.mark.parametrize("lam", [1e17, 1e30, 1e300])
 def test_wls_with_a_huge_lambda_converges_to_the_mean_instead_of_nan(lam):
     # On a flat guide every weight is lam: each row pass leaves the row's confidence-weighted
@@ -67,6 +66,7 @@ def test_wls_with_a_huge_lambda_converges_to_the_mean_instead_of_nan(lam):
     out = wls_filter(d, g, lam=lam)
     assert np.isfinite(out[np.isfinite(d)]).all()
     assert np.nanmin(out) >= np.nanmin(d) - 1e-3 and np.nanmax(out) <= np.nanmax(d) + 1e-3
+
 
 @st.composite
 def plane_points(draw):

@@ -233,7 +233,6 @@ def test_compute_float_is_the_same_decision_in_pixels():
     assert abs(float(np.median(f[valid])) - 7) < 0.5
 
 
-
 def test_compute_float_applies_the_speckle_filter_on_tsukuba(test_data):
     # nd 32, block 9, speckles of up to 100 px within 2: thousands of pixels removed.
     folder = test_data / "middlebury_v2_eval_tsukuba"
@@ -250,6 +249,7 @@ def test_compute_float_applies_the_speckle_filter_on_tsukuba(test_data):
     np.testing.assert_array_equal(np.isnan(f), ~valid)
     np.testing.assert_array_equal(((f[valid] * 256).astype(np.int64) + 15) >> 4, d16[valid])
     np.testing.assert_allclose(f[valid], d16[valid] / 16.0, atol=1 / 16)
+
 
 def test_yaml_saved_by_cv2_loads_in_stereors_and_back(tmp_path):
     theirs = cv2.StereoBM_create(48, 15)
