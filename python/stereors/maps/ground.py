@@ -29,9 +29,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _core
-from ..errors import boundary
 from ..kernels.validate import array_2d, integer, positive_finite, real
 from ..rig import StereoRig
+
+# The kernel's bound on RANSAC hypotheses (a bounded run time; see fit_ground_plane).
+MAX_RANSAC_ITERATIONS = 100_000
 
 __all__ = [
     "GroundPlane",
@@ -81,18 +83,6 @@ class GroundPlane:
     roll: float
     down: tuple[float, float, float]
     rig: StereoRig
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.rig, StereoRig):
-            raise TypeError(f"rig must be a stereors.StereoRig, got {type(self.rig).__name__}")
-        for name in ("normal", "down"):
-            v = getattr(self, name)
-            if not isinstance(v, (tuple, list, np.ndarray)) or len(v) != 3:
-                raise TypeError(f"{name} must be 3 numbers, got {v!r}")
-            if not all(math.isfinite(real(x, name)) for x in v):
-                raise ValueError(f"{name} must be finite, got {v!r}")
-        if not math.isfinite(real(self.offset, "offset")):
-            raise ValueError(f"offset must be finite, got {self.offset!r}")
 
     def expected_disparity(self, shape: tuple[int, int] | None = None) -> np.ndarray:
         """float32 (H, W) disparity the floor would have at each pixel (<= 0 above the horizon)."""
@@ -162,7 +152,6 @@ def _from_plane(normal: np.ndarray, offset: float, ratio: float, rig: StereoRig)
     )
 
 
-@boundary("fit_ground_plane")
 def fit_ground_plane(
     disparity: np.ndarray,
     rig: StereoRig,
@@ -187,7 +176,7 @@ def fit_ground_plane(
     lower_fraction : float
         Part of the image, from the bottom, whose valid pixels are fitted (0, 1].
     iterations : int
-        RANSAC hypotheses (>= 1).
+        RANSAC hypotheses, 1 to 100000 (99.9 % confidence at 10 % inliers needs about 6900).
     threshold : float
         Inlier bound on |measured - plane disparity|, pixels (> 0); the least-squares
         refinements re-select inliers within half of it.
@@ -231,10 +220,8 @@ def fit_ground_plane(
     if frac > 1:
         raise ValueError(f"lower_fraction must be in (0, 1], got {frac}")
     its = integer(iterations, "iterations")
-    if its < 1:
-        raise ValueError(f"iterations must be >= 1, got {its}")
-    if its >= 2**63:
-        raise ValueError(f"iterations must be below 2**63, got {its}")
+    if not 1 <= its <= MAX_RANSAC_ITERATIONS:
+        raise ValueError(f"iterations must be from 1 to {MAX_RANSAC_ITERATIONS}, got {its}")
     thr = positive_finite(threshold, "threshold")
     s = integer(seed, "seed")
     if not 0 <= s < 2**64:
@@ -282,8 +269,6 @@ def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float, roll: f
     """The ground plane of a camera ``camera_height`` metres above a flat floor, tilted down by
     ``pitch`` radians and turned by ``roll`` radians about its optical axis (positive when the
     floor's downward direction leans towards image +x, as :attr:`GroundPlane.roll`)."""
-    if not isinstance(rig, StereoRig):
-        raise TypeError(f"rig must be a stereors.StereoRig, got {type(rig).__name__}")
     h = positive_finite(camera_height, "camera_height")
     p = real(pitch, "pitch")
     if not -math.pi / 2 < p < math.pi / 2:

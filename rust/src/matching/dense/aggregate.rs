@@ -213,12 +213,15 @@ pub fn aggregate_then<C, D, F>(
     }
     let table = p2_table(pen);
     let row_len = w * nd;
+    // taken here, on the entry thread: the closures below run on pool threads
+    let stop = crate::cancel::token();
     s.par_chunks_mut(row_len)
         .zip(cost_buf.par_chunks_mut(row_len))
         .enumerate()
         .for_each_init(
             || (vec![FAR; nd + 2], vec![FAR; nd + 2]),
             |(a, b), (y, (srow, crow))| {
+                stop.check();
                 costs.fill_row(y, crow);
                 horizontal_row(crow, &guide[y * w..(y + 1) * w], nd, pen.p1, &table, srow, a, b);
             },
@@ -245,6 +248,7 @@ pub fn aggregate_then<C, D, F>(
         rows.cur_min.clear();
         rows.cur_min.resize(w * nv, 0);
         for k in 0..h {
+            stop.check();
             let y = if down { k } else { h - 1 - k };
             let g = &guide[y * w..(y + 1) * w];
             let gp = match (k, down) {

@@ -12,6 +12,7 @@ pub mod kernels;
 pub mod lr_fill;
 pub mod winner;
 
+use crate::cancel;
 use crate::error::{same_shape, Result, StereoError};
 use aggregate::{AggregateScratch, CostSource, Penalties};
 use lr_fill::{NO_VALUE, VALID};
@@ -126,6 +127,7 @@ pub fn dense_disparity(
 ) -> Result<DenseOutput> {
     check(p)?;
     same_shape("left", left.dim(), "right", right.dim())?;
+    let stop = cancel::token();
     let (h, w) = left.dim();
     if h == 0 || w == 0 {
         return Err(StereoError::TooSmall {
@@ -187,6 +189,7 @@ pub fn dense_disparity(
             },
         );
     }
+    stop.check();
     let mut state = vec![NO_VALUE; h * w];
     let best: Vec<i16> = wins.iter().map(|m| m.best).collect();
     state.par_chunks_mut(w).enumerate().for_each(|(y, st)| {
@@ -222,6 +225,7 @@ pub fn dense_disparity(
                 }
             });
     }
+    stop.check();
     let confidence = confidence_map(&wins, &state, filled.as_slice().unwrap_or(&[]), h, w);
     if p.smooth_lambda > 0.0 && p.fill {
         disparity = smooth_filled(disparity, &filled, left, p.smooth_lambda)?;

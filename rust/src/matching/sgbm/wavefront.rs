@@ -10,10 +10,14 @@
 //! threads, as many as rayon's pool has (RAYON_NUM_THREADS stays the one setting), the
 //! calling thread being one of them.
 
+use crate::cancel;
 use std::marker::PhantomData;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex, MutexGuard};
+
+/// The payload of a row that stopped because another row of its pass failed.
+struct PassAbandoned;
 
 /// One row's published progress, alone on its cache line (rows of different threads
 /// would otherwise invalidate each other's line at every publish).
@@ -74,6 +78,11 @@ impl Progress {
             if mark.load(Ordering::Acquire) >= value {
                 return;
             }
+            if self.failed.load(Ordering::Relaxed) {
+                // Another thread of the pass panicked or was cancelled: its payload (or
+                // the cancellation) is what the pass reports, so this one says nothing.
+                resume_unwind(Box::new(PassAbandoned));
+            }
             std::hint::spin_loop();
             // (the clock is read once per 16 spins, and not at all for the short waits)
             if k % 16 == 15 {
@@ -98,10 +107,12 @@ impl Progress {
         };
         drop(g);
         self.sleepers.fetch_sub(1, Ordering::SeqCst);
-        assert!(!failed, "another thread of the pass panicked");
+        if failed {
+            resume_unwind(Box::new(PassAbandoned));
+        }
     }
 
-    /// A pass thread panicked: rows waiting for it stop instead of waiting for ever.
+    /// A pass thread panicked or was cancelled: rows waiting for it stop instead of waiting for ever.
     fn fail(&self) {
         self.failed.store(true, Ordering::SeqCst);
         drop(self.guard());
@@ -123,10 +134,16 @@ where
 {
     let t = threads(rows);
     let sync = Progress::new(rows);
+    let stop = cancel::token();
     let worker = |k: usize| {
         let result = catch_unwind(AssertUnwindSafe(|| {
             let mut state = init();
             for i in (k..rows).step_by(t) {
+                if stop.is_cancelled() {
+                    // Rows waiting for this thread's rows stop too (see Progress::wait).
+                    sync.fail();
+                    break;
+                }
                 row(&mut state, i, &sync);
             }
         }));
@@ -135,18 +152,30 @@ where
             resume_unwind(e);
         }
     };
-    if t == 1 {
-        return worker(0);
-    }
-    std::thread::scope(|s| {
-        let helpers: Vec<_> = (1..t).map(|k| s.spawn(move || worker(k))).collect();
-        worker(0);
-        for h in helpers {
-            if let Err(e) = h.join() {
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        if t == 1 {
+            return worker(0);
+        }
+        std::thread::scope(|s| {
+            let helpers: Vec<_> = (1..t).map(|k| s.spawn(move || worker(k))).collect();
+            let mine = catch_unwind(AssertUnwindSafe(|| worker(0)));
+            // The first real panic, not a row that gave up because of it.
+            let mut first = mine.err().filter(|e| !e.is::<PassAbandoned>());
+            for h in helpers {
+                if let Err(e) = h.join() {
+                    first = first.or(Some(e).filter(|e| !e.is::<PassAbandoned>()));
+                }
+            }
+            if let Some(e) = first {
                 resume_unwind(e);
             }
-        }
-    });
+        })
+    }));
+    // A cancelled pass stopped part-way: its rows are not to be used.
+    stop.check();
+    if let Err(e) = outcome {
+        resume_unwind(e);
+    }
 }
 
 /// A buffer of rows that several threads of a pass read and write, each part at a time
