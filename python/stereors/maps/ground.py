@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _core
+from ..errors import boundary
 from ..kernels.validate import array_2d, integer, positive_finite, real
 from ..rig import StereoRig
 
@@ -83,6 +84,18 @@ class GroundPlane:
     roll: float
     down: tuple[float, float, float]
     rig: StereoRig
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.rig, StereoRig):
+            raise TypeError(f"rig must be a stereors.StereoRig, got {type(self.rig).__name__}")
+        for name in ("normal", "down"):
+            v = getattr(self, name)
+            if not isinstance(v, (tuple, list, np.ndarray)) or len(v) != 3:
+                raise TypeError(f"{name} must be 3 numbers, got {v!r}")
+            if not all(math.isfinite(real(x, name)) for x in v):
+                raise ValueError(f"{name} must be finite, got {v!r}")
+        if not math.isfinite(real(self.offset, "offset")):
+            raise ValueError(f"offset must be finite, got {self.offset!r}")
 
     def expected_disparity(self, shape: tuple[int, int] | None = None) -> np.ndarray:
         """float32 (H, W) disparity the floor would have at each pixel (<= 0 above the horizon)."""
@@ -152,6 +165,7 @@ def _from_plane(normal: np.ndarray, offset: float, ratio: float, rig: StereoRig)
     )
 
 
+@boundary("fit_ground_plane")
 def fit_ground_plane(
     disparity: np.ndarray,
     rig: StereoRig,
@@ -269,6 +283,8 @@ def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float, roll: f
     """The ground plane of a camera ``camera_height`` metres above a flat floor, tilted down by
     ``pitch`` radians and turned by ``roll`` radians about its optical axis (positive when the
     floor's downward direction leans towards image +x, as :attr:`GroundPlane.roll`)."""
+    if not isinstance(rig, StereoRig):
+        raise TypeError(f"rig must be a stereors.StereoRig, got {type(rig).__name__}")
     h = positive_finite(camera_height, "camera_height")
     p = real(pitch, "pitch")
     if not -math.pi / 2 < p < math.pi / 2:
