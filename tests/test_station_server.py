@@ -208,7 +208,10 @@ def test_downloads_give_the_map_the_cloud_and_a_snapshot(open_station, tmp_path)
     status, headers, body = http(base(open_station) + "/download/map.zip")
     assert status == 200 and headers["content-type"] == "application/zip", body
     with zipfile.ZipFile(io.BytesIO(body)) as z:
-        assert sorted(z.namelist()) == ["stereors_map.pgm", "stereors_map.yaml"]
+        names = sorted(z.namelist())
+        # the YAML and the one image it names (saved under a content-hash name)
+        assert len(names) == 2 and "stereors_map.yaml" in names, names
+        assert any(n.startswith("stereors_map.") and n.endswith(".pgm") for n in names), names
         z.extractall(tmp_path)
     grid = OccupancyGrid.load(tmp_path / "stereors_map.yaml")
     assert grid.resolution > 0 and grid.data.size > 0

@@ -18,7 +18,7 @@ from typing import ParamSpec, TypeVar
 
 import cv2
 
-__all__ = ["StereoError", "boundary"]
+__all__ = ["CannotListenError", "StereoError", "boundary"]
 
 _P = ParamSpec("_P")
 _R = TypeVar("_R")
@@ -27,6 +27,14 @@ _R = TypeVar("_R")
 class StereoError(ValueError, cv2.error):
     """A stereo function or kernel rejected its arguments (bad shape, range or parameter), or
     a call would need more memory than can be had (the message gives the size)."""
+
+    __module__ = "stereors"
+
+
+class CannotListenError(OSError, StereoError):
+    """A server (the station, the Foxglove bridge) cannot listen on the host and port it was
+    given (in use, not an address of this machine): an OSError as socket code expects, and a
+    StereoError (a ValueError) as every bad argument of stereors is."""
 
     __module__ = "stereors"
 

@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 
 from ..cloud import point_cloud
+from ..errors import CannotListenError
 from ..rig import StereoRig
 from ._result import LiveResult
 
@@ -91,7 +92,7 @@ class FoxgloveBridge:
         try:
             self.server = fg.start_server(name="stereors live", host=host, port=port, context=self.context)
         except RuntimeError as exc:
-            raise OSError(f"the Foxglove server cannot listen on {host}:{port}: {exc}") from None
+            raise CannotListenError(f"the Foxglove server cannot listen on {host}:{port}: {exc}") from None
         self.messages = 0
 
     @property

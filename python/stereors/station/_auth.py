@@ -40,6 +40,8 @@ def is_loopback(host: str) -> bool:
     >>> [is_loopback(h) for h in ("127.0.0.1", "localhost", "::1", "0.0.0.0", "192.168.1.5")]
     [True, True, True, False, False]
     """
+    if not isinstance(host, str):
+        raise TypeError(f"host must be a host name or address (str), got {type(host).__name__}")
     if host.strip().lower() == "localhost":
         return True
     try:

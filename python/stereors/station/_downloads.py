@@ -18,17 +18,19 @@ MAP_NAME = "stereors_map"
 
 
 def map_zip(result: Any) -> bytes:
-    """``stereors_map.yaml`` and ``stereors_map.pgm`` (map_server's format) of the result's
+    """``stereors_map.yaml`` and the PGM image it names (map_server's format) of the result's
     occupancy grid, zipped. ValueError when the occupancy step is not running."""
     occ = occupancy_of(result)
     if occ is None:
         raise ValueError("no occupancy map: the occupancy step is not running (start with --steps ... occupancy)")
     grid, _ = occ
     with tempfile.TemporaryDirectory(prefix="stereors-station-") as tmp:
-        yaml_path = grid.save(Path(tmp) / f"{MAP_NAME}.yaml")
+        grid.save(Path(tmp) / f"{MAP_NAME}.yaml")
         buf = io.BytesIO()
         with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-            for p in (yaml_path, yaml_path.with_suffix(".pgm")):
+            # the YAML and the image it names (saved under a name of its own, see
+            # OccupancyGrid.save): everything the save left in the fresh folder
+            for p in sorted(Path(tmp).iterdir()):
                 z.write(p, p.name)
     return buf.getvalue()
 

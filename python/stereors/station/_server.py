@@ -8,6 +8,7 @@ import threading
 import time
 from typing import Any
 
+from ..errors import CannotListenError
 from ._app import build_app
 from ._auth import TokenCheck, check_token_text, generate_token, is_loopback, token_needed
 from ._guard import Guard
@@ -100,7 +101,8 @@ class Station:
                 sock.bind((self.host, self.requested_port))
             except OSError as exc:
                 sock.close()
-                raise OSError(f"cannot listen on {self.host}:{self.requested_port}: {exc.strerror or exc}") from None
+                why = exc.strerror or exc
+                raise CannotListenError(f"cannot listen on {self.host}:{self.requested_port}: {why}") from None
             sock.listen(MAX_CONNECTIONS)
             sock.set_inheritable(True)
             self._socket = sock
