@@ -73,7 +73,8 @@ def _plain_loop(frames: list, rig, matcher: str, step_params: dict, seconds: flo
     process CPU milliseconds per frame."""
     from stereors.kernels.gray import gray_u8
     from stereors.live import MatcherSettings
-    from stereors.live._steps import FrameDisparity, LiveSteps, match_pairs
+    from stereors.live._frame_disparity import FrameDisparity, match_pairs
+    from stereors.live._steps import LiveSteps
 
     settings = MatcherSettings.make(matcher, {})
     _, match = settings.build()

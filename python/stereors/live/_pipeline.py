@@ -11,11 +11,8 @@ queue; a slow one loses results (counted), it never slows the pipeline.
 
 from __future__ import annotations
 
-import math
-import os
 import threading
 import time
-from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
@@ -26,41 +23,18 @@ from ..kernels.gray import gray_u8
 from ..maps.occupancy import OccupancyGrid
 from ..rig import StereoRig
 from ..sources import Frame
-from ._matcher import LIVE_MATCHERS, MatcherSettings, load_settings
+from ._frame_disparity import FrameDisparity, match_pairs
+from ._health import Health, describe_error, has_length
+from ._matcher import MatcherSettings
+from ._matcher_control import MatcherControl
 from ._queue import Handover
 from ._result import LiveResult, LiveStats
-from ._steps import STEPS, FrameDisparity, LiveSteps, match_pairs
+from ._rig_choice import check_source_size, rig_and_rectifier
+from ._steps import STEPS, LiveSteps
 
 __all__ = ["Pipeline"]
 
 _POLL = 0.05  # seconds a waiting thread sleeps before looking at the stop flag again
-_WINDOW = 120  # results the latency and stage statistics are taken over
-_FPS_SPAN = 3.0  # seconds the frame rate is measured over
-
-
-def _clock(t: float) -> str:
-    return time.strftime("%H:%M:%S", time.localtime(t))
-
-
-def _rig_of(value: Any, source: Any) -> tuple[StereoRig, Any]:
-    """The rectified rig and the Rectifier (None when the frames are rectified already)."""
-    from ..calibration import Rectifier, StereoCalibration
-
-    if value is None:
-        value = getattr(source, "rig", None)
-        if value is None:
-            raise ValueError("a rig is needed: the source carries none (give --rig FILE, or rig_or_calibration)")
-    if isinstance(value, str | os.PathLike):
-        from ..calibration.rig_files import load_rig
-
-        value = load_rig(os.fspath(value))
-    if isinstance(value, StereoCalibration):
-        return value.rig, Rectifier(value)
-    if isinstance(value, StereoRig):
-        return value, None
-    raise TypeError(
-        f"rig_or_calibration must be a StereoRig, a StereoCalibration or a file path, got {type(value).__name__}"
-    )
 
 
 class _Item:
@@ -79,7 +53,7 @@ class _Item:
         self.settings: MatcherSettings | None = None
 
 
-class Pipeline:
+class Pipeline(MatcherControl):
     """Frames from ``source`` to maps, live.
 
     Parameters
@@ -148,13 +122,13 @@ class Pipeline:
             raise ValueError(f"steps must be from {', '.join(STEPS)}, got {', '.join(map(repr, bad))}")
         self._steps = tuple(s for s in STEPS if s in steps or s == "disparity")
         self._source = source
-        self._rig, self._rectifier = _rig_of(rig_or_calibration, source)
-        self._settings = MatcherSettings.make(matcher, matcher_params, size=(self._rig.width, self._rig.height))
+        self._rig, self._rectifier = rig_and_rectifier(rig_or_calibration, source)
+        settings = MatcherSettings.make(matcher, matcher_params, size=(self._rig.width, self._rig.height))
         if not (isinstance(stall_timeout, int | float) and stall_timeout > 0):
             raise ValueError(f"stall_timeout must be > 0 seconds, got {stall_timeout!r}")
         if reconnect is not None and not (isinstance(reconnect, int | float) and reconnect > 0):
             raise ValueError(f"reconnect must be None or > 0 seconds, got {reconnect!r}")
-        self._stall, self._reconnect = float(stall_timeout), reconnect
+        self._reconnect = reconnect
         self._step_params = {k: dict(v) for k, v in (step_params or {}).items()}
         unknown = sorted(set(self._step_params) - set(STEPS))
         if unknown:
@@ -162,7 +136,8 @@ class Pipeline:
         self._lidar, self._terrain_frames = lidar_map, terrain_frames
         self._shared = FrameDisparity()
         # Built now so that a bad step option is an error here, not in a thread.
-        self._maps = self._build_maps(self._settings, None)
+        self._maps = self._build_maps(settings, None)
+        self._init_matcher(settings)
         self._inq: Handover[tuple[Frame, float]] = Handover(queue_size)
         self._midq: Handover[_Item] = Handover(1)
         self._pubq: Handover[LiveResult] = Handover(4)
@@ -171,23 +146,8 @@ class Pipeline:
         self._lock = threading.Lock()
         self._cond = threading.Condition(self._lock)
         self._latest: LiveResult | None = None
-        self._pending: MatcherSettings | None = None
-        self._version = 0
         self._subscribers: list[Callable[[LiveResult], None]] = []
-        self._reset_counters()
-
-    def _reset_counters(self) -> None:
-        self._frames_in = self._processed = self._rejected = 0
-        self._done_times: deque[float] = deque(maxlen=2000)
-        self._latencies: deque[float] = deque(maxlen=_WINDOW)
-        self._stage: deque[dict[str, float]] = deque(maxlen=_WINDOW)
-        self._last_frame: float | None = None
-        self._started_at: float | None = None
-        self._source_error: str | None = None
-        self._step_error: str | None = None
-        self._last_rejection: str | None = None
-        self._source_alive = False
-        self._source_done = False
+        self._health = Health(stall_timeout)
 
     def _build_maps(self, settings: MatcherSettings, previous: LiveSteps | None) -> LiveSteps:
         maps = LiveSteps(
@@ -235,8 +195,8 @@ class Pipeline:
             return self
         if self._threads:
             raise RuntimeError("a stopped Pipeline cannot be started again; make a new one")
-        self._check_size()
-        self._started_at = time.time()
+        check_source_size(self._source, self._rig, self._rectifier)
+        self._health.start()
         self._threads = [
             threading.Thread(target=self._guard(self._capture), name="stereors-live-capture", daemon=True),
             threading.Thread(target=self._guard(self._match), name="stereors-live-match", daemon=True),
@@ -269,25 +229,12 @@ class Pipeline:
     def __exit__(self, *_: Any) -> None:
         self.stop()
 
-    def _check_size(self) -> None:
-        w, h = getattr(self._source, "width", None), getattr(self._source, "height", None)
-        if not (isinstance(w, int) and isinstance(h, int)):
-            return
-        want = (
-            self._rectifier.calibration.image_size
-            if self._rectifier is not None
-            else (self._rig.width, self._rig.height)
-        )
-        if (w, h) != tuple(want):
-            raise ValueError(f"the rig is for {want[0]}x{want[1]} images but the source delivers {w}x{h} frames")
-
     def _guard(self, body: Callable[[], None]) -> Callable[[], None]:
         def run() -> None:
             try:
                 body()
             except Exception as exc:  # noqa: BLE001 - a bug must not end the pipeline silently: stats() names it
-                with self._lock:
-                    self._step_error = f"{threading.current_thread().name} stopped: {type(exc).__name__}: {exc}"
+                self._health.fail(f"{threading.current_thread().name} stopped: {type(exc).__name__}: {exc}")
 
         return run
 
@@ -302,41 +249,22 @@ class Pipeline:
             it = self._frames()
             try:
                 for frame in it:
-                    now = time.time()
-                    with self._lock:
-                        self._frames_in += 1
-                        self._last_frame = now
-                        self._source_alive = True
-                        self._source_error = None
+                    self._health.frame_arrived()
                     count += 1
                     self._inq.put_newest((frame, time.perf_counter()))
                     if self._stop.is_set():
                         break
                 else:
-                    self._source_ended(count)
+                    self._health.source_ended(count, self._source)
             except Exception as exc:  # noqa: BLE001 - a failing camera or file is reported (and retried), not fatal
-                with self._lock:
-                    self._source_error = _describe(exc)
-                    self._source_alive = False
+                self._health.source_failed(describe_error(exc))
             finally:
                 close = getattr(it, "close", None)
                 if close is not None:
                     close()
-            if self._stop.is_set() or self._source_done or self._reconnect is None or _has_length(self._source):
+            if self._stop.is_set() or self._health.is_done() or self._reconnect is None or has_length(self._source):
                 break
             self._stop.wait(self._reconnect)
-
-    def _source_ended(self, count: int) -> None:
-        with self._lock:
-            self._source_alive = False
-            if _has_length(self._source):
-                n = len(self._source)
-                self._source_done = True
-                if count < n:
-                    self._source_error = f"the source ended after {count} of its {n} frames"
-            else:
-                notes = getattr(self._source, "notes", None) or []
-                self._source_error = notes[-1] if notes else f"the source stopped delivering frames after {count}"
 
     def _match(self) -> None:
         current, version = self._settings, 0
@@ -346,12 +274,9 @@ class Pipeline:
             if got is None:
                 continue
             frame, grab = got
-            with self._lock:
-                pending, self._pending = self._pending, None
-                if pending is not None:
-                    self._version += 1
-                    version = self._version
+            pending, newest = self._take_pending()
             if pending is not None:
+                version = newest
                 current = pending
                 _, matcher = current.build()
             item = _Item(frame, grab)
@@ -371,7 +296,7 @@ class Pipeline:
                 d, known = match_pairs(matcher, lg, rg, self._maps.mirrored)
                 t2 = time.perf_counter()
             except Exception as exc:  # noqa: BLE001 - one bad frame (or a cv2.error) is reported, not fatal
-                self._reject(_describe(exc))
+                self._health.reject(describe_error(exc))
                 continue
             item.timings["rectify"] = (t1 - t0) * 1000.0
             item.timings["match"] = (t2 - t1) * 1000.0
@@ -381,11 +306,6 @@ class Pipeline:
             item.settings = current
             if not self._midq.put_wait(item, self._stop):
                 return
-
-    def _reject(self, message: str) -> None:
-        with self._lock:
-            self._rejected += 1
-            self._step_error = self._last_rejection = message
 
     def _map(self) -> None:
         version = 0
@@ -412,7 +332,7 @@ class Pipeline:
                     timings["depth"] = (time.perf_counter() - t0) * 1000.0
                 maps = self._maps.run(frame, timings)
             except Exception as exc:  # noqa: BLE001 - one bad frame (or a cv2.error) is reported, not fatal
-                self._reject(f"frame {frame.index}: {_describe(exc)}")
+                self._health.reject(f"frame {frame.index}: {describe_error(exc)}")
                 continue
             latency = (time.perf_counter() - item.grab) * 1000.0
             timings["total"] = latency
@@ -435,13 +355,9 @@ class Pipeline:
                 matcher_params=dict(item.settings.params) if item.settings is not None else {},
                 stamp_ns=frame.nanoseconds,
             )
+            self._health.result_done(latency, timings)
             with self._cond:
                 self._latest = result
-                self._processed += 1
-                self._step_error = None
-                self._done_times.append(time.monotonic())
-                self._latencies.append(latency)
-                self._stage.append(timings)
                 self._cond.notify_all()
             if self._subscribers:
                 self._pubq.put_newest(result)
@@ -464,8 +380,7 @@ class Pipeline:
                 fn(result)
             except Exception as exc:  # noqa: BLE001 - a failing subscriber is removed and named, the pipeline goes on
                 self._subscribers.remove(fn)
-                with self._lock:
-                    self._step_error = f"subscriber {getattr(fn, '__name__', fn)!r} failed and was removed: {exc}"
+                self._health.fail(f"subscriber {getattr(fn, '__name__', fn)!r} failed and was removed: {exc}")
 
     # -- results ------------------------------------------------------------------------
 
@@ -496,111 +411,9 @@ class Pipeline:
 
     def stats(self) -> LiveStats:
         """The current :class:`LiveStats`."""
-        now_mono, now = time.monotonic(), time.time()
-        with self._lock:
-            recent = [t for t in self._done_times if t > now_mono - _FPS_SPAN]
-            span = min(_FPS_SPAN, now - self._started_at) if self._started_at is not None else 0.0
-            fps = len(recent) / span if span > 0.2 else 0.0
-            lat = np.asarray(self._latencies, np.float64)
-            stages: dict[str, list[float]] = {}
-            for t in self._stage:
-                for k, v in t.items():
-                    stages.setdefault(k, []).append(v)
-            error = self._source_error or self._step_error
-            finished = (
-                self._source_done
-                and self._inq_empty()
-                and self._processed + self._rejected + self._inq.dropped >= self._frames_in
-            )
-            if not finished and self._started_at is not None and self.running:
-                since = self._last_frame if self._last_frame is not None else self._started_at
-                if now - since > self._stall and not self._source_done:
-                    stall = f"no frames since {_clock(since)}"
-                    error = f"{error}; {stall}" if error else stall
-            return LiveStats(
-                fps=round(fps, 3),
-                latency_ms_median=float(np.median(lat)) if lat.size else math.nan,
-                latency_ms_p95=float(np.percentile(lat, 95)) if lat.size else math.nan,
-                frames_in=self._frames_in,
-                frames_processed=self._processed,
-                frames_dropped=self._inq.dropped,
-                stage_ms={k: float(np.median(v)) for k, v in stages.items()},
-                last_frame_time=self._last_frame,
-                error=error,
-                source_alive=self._source_alive,
-                running=self.running,
-                finished=finished,
-                frames_rejected=self._rejected,
-                results_dropped=self._pubq.dropped,
-                last_rejection=self._last_rejection,
-            )
-
-    def _inq_empty(self) -> bool:
-        return len(self._inq) == 0 and len(self._midq) == 0
-
-    # -- the matcher ----------------------------------------------------------------------
-
-    def set_matcher(self, name: str, params: dict[str, Any] | None = None) -> None:
-        """Use matcher ``name`` with ``params`` from the next frame on.
-
-        ``params`` are set over the current ones when ``name`` is the current matcher, over
-        its defaults otherwise. Everything is validated first: a TypeError / ValueError
-        names the parameter and its allowed range, and nothing changes.
-        """
-        with self._lock:
-            base = self._pending or self._settings
-        new = MatcherSettings.make(name, params, base=base, size=(self._rig.width, self._rig.height))
-        with self._lock:
-            self._settings = new
-            self._pending = new
-
-    def matcher_settings(self) -> tuple[str, dict[str, Any]]:
-        """The matcher's name and all its parameters (the newest set, even if the next frame
-        has not reached the matcher yet)."""
-        with self._lock:
-            return self._settings.name, dict(self._settings.params)
-
-    @staticmethod
-    def matchers() -> tuple[str, ...]:
-        """The matcher names :meth:`set_matcher` takes."""
-        return tuple(LIVE_MATCHERS)
-
-    @staticmethod
-    def matcher_parameters(name: str) -> list[dict[str, Any]]:
-        """Descriptions of matcher ``name``'s parameters, one dict each: ``name``, ``type``
-        (``"int"`` / ``"bool"``), ``default``, ``min``, ``max``, ``step``, ``odd``, ``help``."""
-        return MatcherSettings.parameters(name)
-
-    def load_matcher(self, path: str | os.PathLike[str]) -> None:
-        """Use the matcher settings of a FileStorage file (:meth:`save_matcher`'s, or cv2's
-        ``save`` of a StereoBM / StereoSGBM) from the next frame on, validated as by
-        :meth:`set_matcher`; the parameters the file lacks take their defaults."""
-        name, params = load_settings(path)
-        new = MatcherSettings.make(name, params, size=(self._rig.width, self._rig.height))
-        with self._lock:
-            self._settings = self._pending = new
-
-    def save_matcher(self, path: str | os.PathLike[str]) -> Any:
-        """Write the current matcher settings as a FileStorage file (see
-        :meth:`stereors.live.MatcherSettings.save`): the drop-ins' ``load`` and cv2's
-        ``read`` take a ``"bm"`` / ``"sgbm"`` one. Returns the path."""
-        with self._lock:
-            settings = self._settings
-        return settings.save(path)
-
-
-def _describe(exc: BaseException) -> str:
-    """One line for the error a frame met: the message of the library's own checks, the type
-    too for anything else (a bug or a cv2.error, whose last line says what OpenCV checked)."""
-    if isinstance(exc, (StereoError, ValueError, TypeError, OSError)) and type(exc).__module__ != "cv2":
-        return str(exc) or type(exc).__name__
-    text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {text[-1] if text else ''}"
-
-
-def _has_length(source: Any) -> bool:
-    try:
-        len(source)
-    except TypeError:
-        return False
-    return True
+        return self._health.snapshot(
+            running=self.running,
+            queued=len(self._inq) + len(self._midq),
+            dropped=self._inq.dropped,
+            results_dropped=self._pubq.dropped,
+        )

@@ -1,11 +1,9 @@
 """The map steps of the live pipeline: the per-frame steps of ``stereors run``
 (:mod:`stereors.batch`) fed with the pipeline's own rectified pair and its one disparity.
 
-The pipeline matches each pair once; every map step's matcher is a :class:`FrameDisparity`,
-which hands back that disparity when a step asks for the pair that was matched (and the
-mirrored pair's, for a left-right check), and matches anything else (an equalised pair, say)
-with the frame's matcher. So a map is exactly what the step computes on its own with that
-matcher, without matching the same pair twice.
+The pipeline matches each pair once; every map step's matcher is the frame's
+:class:`~stereors.live._frame_disparity.FrameDisparity`, so a map is exactly what the step
+computes on its own with that matcher, without matching the same pair twice.
 """
 
 from __future__ import annotations
@@ -19,11 +17,11 @@ import numpy as np
 from ..batch._map_steps import GedStep, OccupancyAccumulator, OccupancyStep, TerrainStep
 from ..batch._measure_steps import GapStep, ObjectsStep
 from ..maps.occupancy import OccupancyGrid, fuse_occupancy
-from ..matching.registry import Matcher, right_disparity
 from ..rig import StereoRig
 from ..sources import Frame
+from ._frame_disparity import FrameDisparity
 
-__all__ = ["STEPS", "FrameDisparity", "LiveSteps"]
+__all__ = ["STEPS", "LiveSteps"]
 
 #: The steps a live pipeline can run, in the order it runs them.
 STEPS = ("disparity", "depth", "ged", "occupancy", "objects", "gap", "terrain")
@@ -31,48 +29,6 @@ STEPS = ("disparity", "depth", "ged", "occupancy", "objects", "gap", "terrain")
 # The GED and occupancy mappers' settings the pipeline changes from their defaults: GED's
 # histogram equalisation would make it match a different pair than the one shown.
 _GED_LIVE = {"equalize": False}
-
-
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    return a is b or (a.shape == b.shape and a.dtype == b.dtype and bool(np.array_equal(a, b)))
-
-
-class FrameDisparity:
-    """A :class:`~stereors.matching.Matcher` that returns the disparities already computed
-    for this frame's pairs and matches any other pair with ``matcher``.
-
-    Only the thread running the map steps calls it; :meth:`bind` sets the frame's pairs.
-    """
-
-    def __init__(self) -> None:
-        self.matcher: Matcher | None = None
-        self.known: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        self.extra_matches = 0
-
-    def bind(self, matcher: Matcher, known: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
-        self.matcher, self.known = matcher, known
-
-    def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
-        for lk, rk, d in self.known:
-            if _same(left, lk) and _same(right, rk):
-                return d.copy()
-        assert self.matcher is not None
-        self.extra_matches += 1
-        return self.matcher(left, right)
-
-
-def match_pairs(
-    matcher: Matcher, left: np.ndarray, right: np.ndarray, mirrored: bool
-) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray, np.ndarray]]]:
-    """The left view's disparity of the gray pair and the list :meth:`FrameDisparity.bind`
-    takes: the pair and, with ``mirrored``, the mirrored pair a left-right check matches."""
-    d = matcher(left, right)
-    known = [(left, right, d)]
-    if mirrored:
-        flipped_l, flipped_r = np.ascontiguousarray(right[:, ::-1]), np.ascontiguousarray(left[:, ::-1])
-        d_right = right_disparity(matcher, left, right)
-        known.append((flipped_l, flipped_r, np.ascontiguousarray(d_right[:, ::-1])))
-    return d, known
 
 
 class LiveSteps:

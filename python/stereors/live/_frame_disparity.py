@@ -1,0 +1,57 @@
+"""The frame's one match, handed to every map step: :class:`FrameDisparity` is the matcher
+each map step is built with; it returns the disparity the match stage already computed
+when a step asks for the pair that was matched (and the mirrored pair's, for a left-right
+check or a right-view map), and matches anything else (an equalised pair, say) with the
+frame's matcher. So each map is exactly what the step computes on its own with that
+matcher, and no pair is matched twice.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..matching.registry import Matcher, right_disparity
+
+__all__ = ["FrameDisparity", "match_pairs"]
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a is b or (a.shape == b.shape and a.dtype == b.dtype and bool(np.array_equal(a, b)))
+
+
+class FrameDisparity:
+    """A :class:`~stereors.matching.Matcher` that returns the disparities already computed
+    for this frame's pairs and matches any other pair with ``matcher``.
+
+    Only the thread running the map steps calls it; :meth:`bind` sets the frame's pairs.
+    """
+
+    def __init__(self) -> None:
+        self.matcher: Matcher | None = None
+        self.known: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.extra_matches = 0
+
+    def bind(self, matcher: Matcher, known: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
+        self.matcher, self.known = matcher, known
+
+    def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        for lk, rk, d in self.known:
+            if _same(left, lk) and _same(right, rk):
+                return d.copy()
+        assert self.matcher is not None
+        self.extra_matches += 1
+        return self.matcher(left, right)
+
+
+def match_pairs(
+    matcher: Matcher, left: np.ndarray, right: np.ndarray, mirrored: bool
+) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray, np.ndarray]]]:
+    """The left view's disparity of the gray pair and the list :meth:`FrameDisparity.bind`
+    takes: the pair and, with ``mirrored``, the mirrored pair a left-right check matches."""
+    d = matcher(left, right)
+    known = [(left, right, d)]
+    if mirrored:
+        flipped_l, flipped_r = np.ascontiguousarray(right[:, ::-1]), np.ascontiguousarray(left[:, ::-1])
+        d_right = right_disparity(matcher, left, right)
+        known.append((flipped_l, flipped_r, np.ascontiguousarray(d_right[:, ::-1])))
+    return d, known
