@@ -72,7 +72,10 @@ def test_results_equal_the_steps_called_directly():
         ged = GEDMapper(rig, matcher=bm(), num_disparities=32, block_size=9, equalize=False).compute(f.left, f.right)
         np.testing.assert_array_equal(r.ged.min_depth, ged.min_depth)
         like = OccupancyGrid.empty((240, 240), resolution=0.05, origin=(-6.0, -6.0), frame="map")
-        one = StereoOccupancyMapper(rig, matcher=bm(), num_disparities=32, block_size=9)
+        # The synthetic source knows its camera's mounting: the pipeline maps with that floor.
+        one = StereoOccupancyMapper(
+            rig, matcher=bm(), num_disparities=32, block_size=9, camera_height=0.3, pitch=np.radians(3.0)
+        )
         grids.append(one.compute(f.left, f.right, like=like, pose=f.pose))
         assert r.pose == f.pose and set(r.timings) >= {"match", "ged", "occupancy", "total"}
         assert r.latency_ms > 0
@@ -97,6 +100,25 @@ def test_measurement_steps_equal_direct_calls():
         t.add(f.left, f.right, f.pose[2])
         pts_all.append((t.points + np.array([f.pose[0], f.pose[1], 0.0])).astype(np.float32))
     np.testing.assert_array_equal(results[-1].terrain[0], np.concatenate(pts_all))
+
+
+def test_the_source_mounting_gives_the_floor_unless_the_user_gives_one():
+    src = sources.synthetic(2, width=W, height=H)
+    assert src.mounting == pytest.approx((0.3, np.radians(3.0)))
+    with Pipeline(src, steps=["occupancy"], matcher_params=PARAMS, queue_size=2) as p:
+        r = collect(p, 2)[-1]
+    # 160x120 holds too little floor for a plane fit; the known mounting maps it anyway.
+    assert r.occupancy is not None and int((r.occupancy.data >= 0).sum()) > 10
+    assert p._maps.occupancy.mapper._fixed_ground.camera_height == pytest.approx(0.3)
+    given = {"occupancy": {"camera_height": 0.5, "pitch": 10.0}}
+    with Pipeline(src, steps=["occupancy"], matcher_params=PARAMS, step_params=given) as p:
+        ground = p._maps.occupancy.mapper._fixed_ground
+    assert (ground.camera_height, ground.pitch) == pytest.approx((0.5, np.radians(10.0)))
+    # Frames without a source that knows the mounting: the floor is fitted (and not found here).
+    with Pipeline(paced(list(src), 50.0), src.rig, steps=["occupancy"], matcher_params=PARAMS) as p:
+        r = collect(p, 1)[-1]
+        assert p._maps.occupancy.mapper._fixed_ground is None
+    assert not (r.occupancy.data >= 0).any()
 
 
 class _SlowSteps(live_steps.LiveSteps):
@@ -279,7 +301,9 @@ def test_the_stereo_map_is_made_over_the_lidar_map_and_fused_into_it():
     lidar = OccupancyGrid(data, 0.05, (-1.0, -1.5), "map")
     with Pipeline(src, rig, steps=["occupancy"], matcher_params=PARAMS, lidar_map=lidar) as p:
         r = p.wait_next(-1, timeout=20)
-    camera = StereoOccupancyMapper(rig, matcher=bm(), num_disparities=32, block_size=9)
+    camera = StereoOccupancyMapper(
+        rig, matcher=bm(), num_disparities=32, block_size=9, camera_height=0.3, pitch=np.radians(3.0)
+    )
     grid = OccupancyGrid.from_observations([camera.compute(f.left, f.right, like=lidar, pose=f.pose)])
     assert r.occupancy.shape == (60, 80) and r.occupancy.origin == lidar.origin
     np.testing.assert_array_equal(r.occupancy.data, fuse_occupancy(lidar.data, grid.data))

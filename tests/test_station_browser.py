@@ -220,6 +220,8 @@ def test_the_station_page_in_headless_chromium(server, browser):
         z.extractall(browser.downloads)
     grid = OccupancyGrid.load(browser.downloads / "stereors_map.yaml")
     assert grid.data.size > 0 and grid.resolution > 0
+    # The synthetic source's camera mounting gives the floor: the map has known cells.
+    assert int((grid.data >= 0).sum()) > 10, "the occupancy map is all unknown"
 
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     shot = ARTIFACTS / "station.png"

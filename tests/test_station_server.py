@@ -215,6 +215,8 @@ def test_downloads_give_the_map_the_cloud_and_a_snapshot(open_station, tmp_path)
         z.extractall(tmp_path)
     grid = OccupancyGrid.load(tmp_path / "stereors_map.yaml")
     assert grid.resolution > 0 and grid.data.size > 0
+    # The synthetic source's camera mounting gives the floor: the map has known cells.
+    assert int((grid.data >= 0).sum()) > 10, "the occupancy map is all unknown"
     status, _, body = http(base(open_station) + "/download/cloud.ply")
     assert status == 200
     (tmp_path / "cloud.ply").write_bytes(body)

@@ -40,6 +40,10 @@ class PacedSource(StereoSource):
     def rig(self) -> Any:
         return getattr(self.source, "rig", None)
 
+    @property
+    def mounting(self) -> Any:
+        return getattr(self.source, "mounting", None)
+
     def __len__(self) -> int:
         if self.limit is not None:
             return self.limit

@@ -29,7 +29,7 @@ from ._matcher import MatcherSettings
 from ._matcher_control import MatcherControl
 from ._queue import Handover
 from ._result import LiveResult, LiveStats
-from ._rig_choice import check_source_size, rig_and_rectifier
+from ._rig_choice import check_source_size, rig_and_rectifier, with_source_mounting
 from ._steps import STEPS, LiveSteps
 
 __all__ = ["Pipeline"]
@@ -75,7 +75,10 @@ class Pipeline(MatcherControl):
         :meth:`matcher_parameters`), over its defaults.
     step_params : dict, optional
         Step name -> its options (those of ``stereors run``'s step; for ``"ged"`` and
-        ``"occupancy"`` also any setting of their mapper's config).
+        ``"occupancy"`` also any setting of their mapper's config). Without
+        ``camera_height`` / ``pitch`` for ``"occupancy"``, a source that knows its camera's
+        mounting (:attr:`stereors.sources.StereoSource.mounting`, e.g. synthetic frames)
+        gives them, so the floor is known instead of fitted on each frame.
     lidar_map : OccupancyGrid, optional
         A LIDAR map (e.g. :func:`stereors.read_hokuyo_log`'s, or a map_server file read with
         :meth:`stereors.OccupancyGrid.load`) that the stereo map is made over and fused into
@@ -133,6 +136,8 @@ class Pipeline(MatcherControl):
         unknown = sorted(set(self._step_params) - set(STEPS))
         if unknown:
             raise ValueError(f"step_params names no step {', '.join(unknown)}; the steps are {', '.join(STEPS)}")
+        if "occupancy" in self._steps:
+            self._step_params = with_source_mounting(self._step_params, source)
         self._lidar, self._terrain_frames = lidar_map, terrain_frames
         self._shared = FrameDisparity()
         # Built now so that a bad step option is an error here, not in a thread.

@@ -82,6 +82,12 @@ class StereoSource:
         """The :class:`stereors.StereoRig` the recording carries, or None."""
         return None
 
+    @property
+    def mounting(self) -> tuple[float, float] | None:
+        """How the camera is mounted, when the source knows it: (height of the left optical
+        centre above the floor, metres; downward pitch, radians), or None."""
+        return None
+
     def __len__(self) -> int:
         raise TypeError(f"{self.name} has no known length (a live camera)")
 

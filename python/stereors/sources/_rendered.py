@@ -71,6 +71,11 @@ class SyntheticSource(StereoSource):
     def rig(self) -> StereoRig:
         return self._rig
 
+    @property
+    def mounting(self) -> tuple[float, float]:
+        """(camera height, metres; downward pitch, radians) the frames are rendered with."""
+        return (float(self.camera_height), float(self.pitch))
+
     def __len__(self) -> int:
         return len(self.poses)
 
