@@ -122,9 +122,9 @@ def test_the_source_mounting_gives_the_floor_unless_the_user_gives_one():
 
 
 class _SlowSteps(live_steps.LiveSteps):
-    def run(self, frame, timings):
+    def run(self, frame, timings, pool=None):
         time.sleep(0.04)
-        return super().run(frame, timings)
+        return super().run(frame, timings, pool)
 
 
 def test_frames_are_dropped_and_counted_when_processing_is_behind(monkeypatch):
@@ -144,10 +144,10 @@ def test_frames_are_dropped_and_counted_when_processing_is_behind(monkeypatch):
 
 
 class _FailsOnFrame1(live_steps.LiveSteps):
-    def run(self, frame, timings):
+    def run(self, frame, timings, pool=None):
         if frame.index == 1:
             raise RuntimeError("a bug in a step")
-        return super().run(frame, timings)
+        return super().run(frame, timings, pool)
 
 
 def test_a_step_failing_on_one_frame_is_reported_and_the_next_frames_go_on(monkeypatch):

@@ -8,9 +8,11 @@ matcher, and no pair is matched twice.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
-from ..matching.registry import Matcher, right_disparity
+from ..matching.registry import Matcher
 
 __all__ = ["FrameDisparity", "match_pairs"]
 
@@ -23,10 +25,12 @@ class FrameDisparity:
     """A :class:`~stereors.matching.Matcher` that returns the disparities already computed
     for this frame's pairs and matches any other pair with ``matcher``.
 
-    Only the thread running the map steps calls it; :meth:`bind` sets the frame's pairs.
+    The map steps call it from their threads at once; :meth:`bind` sets the frame's pairs
+    before they start. A pair it must match is matched under a lock (one matcher object).
     """
 
     def __init__(self) -> None:
+        self._lock = threading.Lock()
         self.matcher: Matcher | None = None
         self.known: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self.extra_matches = 0
@@ -38,9 +42,10 @@ class FrameDisparity:
         for lk, rk, d in self.known:
             if _same(left, lk) and _same(right, rk):
                 return d.copy()
-        assert self.matcher is not None
-        self.extra_matches += 1
-        return self.matcher(left, right)
+        with self._lock:
+            assert self.matcher is not None
+            self.extra_matches += 1
+            return self.matcher(left, right)
 
 
 def match_pairs(
@@ -51,7 +56,7 @@ def match_pairs(
     d = matcher(left, right)
     known = [(left, right, d)]
     if mirrored:
+        # The mirrored pair: its left view is the mirrored right image (right_disparity's).
         flipped_l, flipped_r = np.ascontiguousarray(right[:, ::-1]), np.ascontiguousarray(left[:, ::-1])
-        d_right = right_disparity(matcher, left, right)
-        known.append((flipped_l, flipped_r, np.ascontiguousarray(d_right[:, ::-1])))
+        known.append((flipped_l, flipped_r, matcher(flipped_l, flipped_r)))
     return d, known

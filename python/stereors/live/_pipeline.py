@@ -14,6 +14,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -313,6 +314,16 @@ class Pipeline(MatcherControl):
                 return
 
     def _map(self) -> None:
+        # The map steps of a frame run at once, in this thread and the pool's.
+        workers = sum(1 for s in self._steps if s not in ("disparity", "depth")) - 1
+        pool = ThreadPoolExecutor(workers, thread_name_prefix="stereors-live-step") if workers > 0 else None
+        try:
+            self._map_frames(pool)
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=True)
+
+    def _map_frames(self, pool: ThreadPoolExecutor | None) -> None:
         version = 0
         while not self._stop.is_set():
             item = self._midq.get(_POLL)
@@ -335,7 +346,7 @@ class Pipeline(MatcherControl):
                     with np.errstate(divide="ignore", invalid="ignore"):
                         depth = np.where(d > 0, fb / d, np.float32(np.nan)).astype(np.float32)
                     timings["depth"] = (time.perf_counter() - t0) * 1000.0
-                maps = self._maps.run(frame, timings)
+                maps = self._maps.run(frame, timings, pool)
             except Exception as exc:  # noqa: BLE001 - one bad frame (or a cv2.error) is reported, not fatal
                 self._health.reject(f"frame {frame.index}: {describe_error(exc)}")
                 continue

@@ -9,7 +9,9 @@ computes on its own with that matcher, without matching the same pair twice.
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections import deque
+from concurrent.futures import Executor, wait
 from typing import Any
 
 import numpy as np
@@ -115,37 +117,58 @@ class LiveSteps:
         mappers = [st.mapper for st in built if st is not None]
         self.mirrored = any(m.lr_check is not None or getattr(m, "reference", "left") == "right" for m in mappers)
 
-    def run(self, frame: Frame, timings: dict[str, float]) -> dict[str, Any]:
-        """Every chosen map step on ``frame`` (already rectified), timing each (ms)."""
-        import time
+    def _compute(self, name: str, frame: Frame) -> tuple[Any, float]:
+        """Step ``name``'s own result on ``frame`` and the milliseconds it took."""
+        t0 = time.perf_counter()
+        step: Any = getattr(self, name)
+        raw = step.compute(frame)
+        return raw, (time.perf_counter() - t0) * 1000.0
 
-        out: dict[str, Any] = {}
-        for name in self.steps:
-            if name in ("disparity", "depth"):
-                continue
-            t0 = time.perf_counter()
-            if name == "ged" and self.ged is not None:
-                out["ged"] = self.ged.compute(frame)
-            elif name == "occupancy" and self.occupancy is not None and self.accumulated is not None:
-                one = self.occupancy.compute(frame)
-                self.accumulated.add({"grid": one.grid})
-                grid = self.accumulated.grid()
-                if self.lidar_map is not None:
-                    grid = OccupancyGrid(
-                        fuse_occupancy(self.lidar_map.data, grid.data), grid.resolution, grid.origin, grid.frame
-                    )
-                out["occupancy"] = grid
-                out["frame_grid"] = one
-            elif name == "objects" and self.objects is not None:
-                out["objects"] = self.objects.compute(frame)[1]
-            elif name == "gap" and self.gap is not None:
-                out["gap"] = self.gap.compute(frame)[1]
-            elif name == "terrain" and self.terrain is not None:
-                pts, colors, _ = self.terrain.compute(frame)
-                self.terrain_points.append((pts, colors))
-                out["terrain"] = (
-                    np.concatenate([p for p, _ in self.terrain_points]),
-                    np.concatenate([c for _, c in self.terrain_points]),
+    def _fold(self, name: str, raw: Any, out: dict[str, Any]) -> None:
+        """The frame's result of step ``name`` into ``out``, the maps accumulated (in frame order)."""
+        if name == "ged":
+            out["ged"] = raw
+        elif name == "occupancy":
+            assert self.accumulated is not None
+            self.accumulated.add({"grid": raw.grid})
+            grid = self.accumulated.grid()
+            if self.lidar_map is not None:
+                grid = OccupancyGrid(
+                    fuse_occupancy(self.lidar_map.data, grid.data), grid.resolution, grid.origin, grid.frame
                 )
-            timings[name] = (time.perf_counter() - t0) * 1000.0
+            out["occupancy"] = grid
+            out["frame_grid"] = raw
+        elif name in ("objects", "gap"):
+            out[name] = raw[1]
+        elif name == "terrain":
+            pts, colors, _ = raw
+            self.terrain_points.append((pts, colors))
+            out["terrain"] = (
+                np.concatenate([p for p, _ in self.terrain_points]),
+                np.concatenate([c for _, c in self.terrain_points]),
+            )
+
+    def run(self, frame: Frame, timings: dict[str, float], pool: Executor | None = None) -> dict[str, Any]:
+        """Every chosen map step on ``frame`` (already rectified), timing each (ms).
+
+        With ``pool``, the steps run at once (each in its own thread: the kernels release
+        the GIL, so GED's and the occupancy grid's share the cores); the maps are then
+        accumulated in step order, so the results are those of the steps one after another.
+        """
+        names = [n for n in self.steps if n not in ("disparity", "depth")]
+        if pool is not None and len(names) > 1:
+            futures = {n: pool.submit(self._compute, n, frame) for n in names[1:]}
+            try:
+                done = {names[0]: self._compute(names[0], frame)}
+            finally:  # no step of this frame may still run when the next frame's start
+                wait(futures.values())
+            done.update({n: f.result() for n, f in futures.items()})
+        else:
+            done = {n: self._compute(n, frame) for n in names}
+        out: dict[str, Any] = {}
+        for name in names:
+            raw, ms = done[name]
+            t0 = time.perf_counter()
+            self._fold(name, raw, out)
+            timings[name] = ms + (time.perf_counter() - t0) * 1000.0
         return out
