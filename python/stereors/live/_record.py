@@ -1,7 +1,9 @@
 """A live run recorded to MCAP: the rectified input pairs with their CameraInfo (so
 :func:`stereors.sources.bag` replays the recording as a source, rig included) and the results
 as ``stereors run --mcap`` writes them (:class:`stereors.batch.McapResults`: disparity and
-depth images, the map, terrain points)."""
+depth images, the map, terrain points), and the measurements: the GED grid as an image of
+metres and, like the objects and the gap, as JSON text (std_msgs/String: the ROS 2 profile
+has no standard message for them)."""
 
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ import numpy as np
 
 from ..batch import McapResults
 from ..rig import StereoRig
+from ._measurement_json import gap_json, ged_json, measurement_text, objects_json
 from ._result import LiveResult
 
 __all__ = ["LEFT_TOPIC", "RIGHT_TOPIC", "LiveRecording"]
@@ -25,7 +28,10 @@ class LiveRecording(McapResults):
     Topics: ``/stereo/left/image_rect`` and ``/stereo/right/image_rect`` (sensor_msgs/Image,
     mono8 or bgr8) with ``/stereo/{left,right}/camera_info`` (the rectified rig's P
     matrices); ``/stereors/disparity``, ``/stereors/depth`` (32FC1), ``/stereors/map``
-    (nav_msgs/OccupancyGrid) and ``/stereors/points`` (the terrain cloud, map frame).
+    (nav_msgs/OccupancyGrid) and ``/stereors/points`` (the terrain cloud, map frame);
+    ``/stereors/ged/min_depth`` (32FC1, rows x cols, metres) and std_msgs/String JSON
+    (:mod:`stereors.live._measurement_json`) on ``/stereors/ged``, ``/stereors/objects`` and
+    ``/stereors/gap``.
     """
 
     def __init__(self, path: str | os.PathLike[str], rig: StereoRig, **options: Any) -> None:
@@ -68,6 +74,9 @@ class LiveRecording(McapResults):
             roi=roi,
         )
 
+    def _text(self, topic: str, text: str, stamp_ns: int) -> None:
+        self._write(topic, "std_msgs/msg/String", self._ts.types["std_msgs/msg/String"](data=text), stamp_ns)
+
     def write_live(self, result: LiveResult) -> None:
         """One result: its input pair, CameraInfo and maps, stamped with the frame's time."""
         ns = result.stamp_ns
@@ -80,6 +89,14 @@ class LiveRecording(McapResults):
             self._write("/stereors/depth", "sensor_msgs/msg/Image", self._image(result.depth, ns), ns)
         if result.occupancy is not None:
             self.write_map(result.occupancy, ns)
+        if result.ged is not None:
+            cells = np.asarray(result.ged.min_depth, np.float32)
+            self._write("/stereors/ged/min_depth", "sensor_msgs/msg/Image", self._image(cells, ns), ns)
+            self._text("/stereors/ged", measurement_text(ged_json(result.ged)), ns)
+        if result.objects is not None:
+            self._text("/stereors/objects", measurement_text(objects_json(result.objects)), ns)
+        if result.gap is not None:
+            self._text("/stereors/gap", measurement_text(gap_json(result.gap)), ns)
         if result.terrain is not None:
             pts, colors = result.terrain
             self._write(
