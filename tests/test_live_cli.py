@@ -112,8 +112,11 @@ def test_foxglove_stream_reaches_a_client_on_loopback():
     from stereors.live import FoxgloveBridge
 
     src = paced(sources.synthetic(1, width=160, height=120), fps=20, loop=True, frames=200)
-    pipeline = Pipeline(src, steps=["depth", "occupancy"], matcher_params={"numDisparities": 32, "blockSize": 9})
+    steps = ["depth", "occupancy", "ged", "objects", "gap"]
+    pipeline = Pipeline(src, steps=steps, matcher_params={"numDisparities": 32, "blockSize": 9})
     bridge = FoxgloveBridge(pipeline.rig, port=0)
+    results: dict[int, object] = {}
+    pipeline.subscribe(lambda r: results.__setitem__(r.stamp_ns, r))  # before the bridge sends it
     pipeline.subscribe(bridge)
     try:
         with socket.create_connection(("127.0.0.1", bridge.port), timeout=5) as sock:
@@ -131,27 +134,39 @@ def test_foxglove_stream_reaches_a_client_on_loopback():
             assert head.startswith(b"HTTP/1.1 101")
             channels: dict[str, dict] = {}
             end = time.monotonic() + 10
-            while len(channels) < 5 and time.monotonic() < end:
+            while len(channels) < 10 and time.monotonic() < end:
                 op, payload = _frame(sock)
                 if op == 1:
                     msg = json.loads(payload)
                     if msg.get("op") == "advertise":
                         channels.update({c["topic"]: c for c in msg["channels"]})
             assert {c["schemaName"] for c in channels.values()} >= {
-                "foxglove.CompressedImage", "foxglove.RawImage", "foxglove.PointCloud", "foxglove.Grid"
+                "foxglove.CompressedImage", "foxglove.RawImage", "foxglove.PointCloud", "foxglove.Grid",
+                "foxglove.SceneUpdate"
             }  # fmt: skip
-            wanted = {1: "/stereors/left/compressed", 2: "/stereors/map", 3: "/stereors/points"}
+            assert {channels[t]["encoding"] for t in ("/stereors/ged", "/stereors/objects", "/stereors/gap")} == {
+                "json"
+            }
+            wanted = {1: "/stereors/left/compressed", 2: "/stereors/map", 3: "/stereors/points",
+                      4: "/stereors/objects/scene", 5: "/stereors/gap", 6: "/stereors/ged", 7: "/stereors/objects"}  # fmt: skip
             subs = [{"id": k, "channelId": channels[t]["id"]} for k, t in wanted.items()]
             _send_text(sock, json.dumps({"op": "subscribe", "subscriptions": subs}))
             pipeline.start()
-            got: dict[int, int] = {}
+            got: dict[int, tuple[int, bytes]] = {}
             end = time.monotonic() + 15
-            while len(got) < 3 and time.monotonic() < end:
+            while len(got) < len(wanted) and time.monotonic() < end:
                 op, payload = _frame(sock)
                 if op == 2 and payload[0] == 1:  # binary "message data": subscription id, log time, message
-                    sub_id = struct.unpack("<I", payload[1:5])[0]
-                    got[sub_id] = len(payload) - 13
-            assert set(got) == {1, 2, 3} and all(n > 0 for n in got.values())
+                    sub_id, log_time = struct.unpack("<IQ", payload[1:13])
+                    got[sub_id] = (log_time, payload[13:])
+            assert set(got) == set(wanted) and all(len(body) > 0 for _, body in got.values())
+            # The JSON channels carry the values of the frame they are stamped with.
+            gap_time, gap = got[5][0], json.loads(got[5][1])
+            assert gap["found"] == results[gap_time].gap.found and gap["reason"] == results[gap_time].gap.reason
+            ged_time, ged = got[6][0], json.loads(got[6][1])
+            np.testing.assert_array_equal(np.array(ged["min_depth_m"]), results[ged_time].ged.min_depth)
+            obj_time, objects = got[7][0], json.loads(got[7][1])
+            assert [o["bbox_px"] for o in objects["objects"]] == [list(o.bbox) for o in results[obj_time].objects]
     finally:
         pipeline.stop()
         bridge.close()

@@ -1,7 +1,10 @@
 """The live stream offered to Foxglove through ``foxglove-sdk``'s WebSocket server, with
 Foxglove's standard message schemas: the left image (CompressedImage, JPEG), disparity and
-depth (RawImage, 32FC1), the coloured point cloud of the frame (PointCloud, camera frame)
-and the occupancy map (Grid, map frame). Bound to 127.0.0.1 unless another host is given.
+depth (RawImage, 32FC1), the coloured point cloud of the frame (PointCloud, camera frame),
+the occupancy map (Grid, map frame), the GED grid (RawImage, 32FC1, metres per cell), the
+objects as boxes with their distance (SceneUpdate, camera frame); the GED cells, the objects
+and the gap also as JSON (no standard schema holds a gap measurement). Bound to 127.0.0.1
+unless another host is given.
 
 The SDK serialises and sends in its own (Rust) threads; messages are only built for
 channels a client subscribes to (``Channel.has_sinks``), so an idle server costs nothing.
@@ -18,6 +21,7 @@ import numpy as np
 from ..cloud import point_cloud
 from ..errors import CannotListenError
 from ..rig import StereoRig
+from ._measurement_json import gap_json, ged_json, objects_json
 from ._result import LiveResult
 
 __all__ = ["FoxgloveBridge"]
@@ -28,6 +32,11 @@ TOPICS = {
     "depth": "/stereors/depth",
     "points": "/stereors/points",
     "map": "/stereors/map",
+    "ged": "/stereors/ged/min_depth",
+    "ged_json": "/stereors/ged",
+    "objects": "/stereors/objects/scene",
+    "objects_json": "/stereors/objects",
+    "gap_json": "/stereors/gap",
 }
 
 
@@ -88,7 +97,12 @@ class FoxgloveBridge:
             "depth": channels.RawImageChannel(TOPICS["depth"], context=self.context),
             "points": channels.PointCloudChannel(TOPICS["points"], context=self.context),
             "map": channels.GridChannel(TOPICS["map"], context=self.context),
+            "ged": channels.RawImageChannel(TOPICS["ged"], context=self.context),
+            "objects": channels.SceneUpdateChannel(TOPICS["objects"], context=self.context),
         }
+        for name, title in (("ged_json", "GED cells"), ("objects_json", "objects"), ("gap_json", "gap")):
+            schema = {"title": f"stereors {title}", "type": "object"}
+            self.channels[name] = fg.Channel(TOPICS[name], schema=schema, context=self.context)
         try:
             self.server = fg.start_server(name="stereors live", host=host, port=port, context=self.context)
         except RuntimeError as exc:
@@ -121,6 +135,17 @@ class FoxgloveBridge:
         if result.occupancy is not None:
             grid = result.occupancy
             self._log("map", lambda: self._grid(m, grid, stamp), ns)
+        if result.ged is not None:
+            ged = result.ged
+            self._log("ged", lambda: self._float_image(m, np.asarray(ged.min_depth, np.float32), stamp), ns)
+            self._log("ged_json", lambda: ged_json(ged), ns)
+        if result.objects is not None:
+            objects = result.objects
+            self._log("objects", lambda: self._boxes(m, objects, stamp), ns)
+            self._log("objects_json", lambda: objects_json(objects), ns)
+        if result.gap is not None:
+            gap = result.gap
+            self._log("gap_json", lambda: gap_json(gap), ns)
 
     __call__ = publish  # a Pipeline subscriber
 
@@ -159,6 +184,40 @@ class FoxgloveBridge:
         return m.PointCloud(
             timestamp=stamp, frame_id=self.camera_frame, point_stride=16, fields=fields, data=rec.tobytes()
         )
+
+    def _boxes(self, m: Any, objects: Any, stamp: Any) -> Any:
+        """One entity per object: a box of its width and height at its centroid (camera
+        optical frame: x right, y down, z forward, metres) and its distance as text."""
+        r, entities = self.rig, []
+        for k, o in enumerate(objects):
+            z = float(o.distance)
+            if not math.isfinite(z):
+                continue
+            u, v = o.centroid_left
+            centre = m.Vector3(x=(u - r.cx) * z / r.focal_px, y=(v - r.cy) * z / r.focal_px, z=z)
+            pose = m.Pose(position=centre, orientation=m.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0))
+            size = m.Vector3(x=float(o.width), y=float(o.height), z=max(0.02, float(o.width)))
+            entities.append(
+                m.SceneEntity(
+                    timestamp=stamp,
+                    frame_id=self.camera_frame,
+                    id=f"object{k}",
+                    cubes=[m.CubePrimitive(pose=pose, size=size, color=m.Color(r=1.0, g=0.5, b=0.0, a=0.6))],
+                    texts=[
+                        m.TextPrimitive(
+                            pose=pose,
+                            billboard=True,
+                            font_size=14.0,
+                            scale_invariant=True,
+                            color=m.Color(r=1.0, g=1.0, b=1.0, a=1.0),
+                            text=f"{z:.2f} m",
+                        )
+                    ],
+                )
+            )
+        # Entities of the previous frame's objects go (their ids are reused for this one's).
+        return m.SceneUpdate(deletions=[m.SceneEntityDeletion(timestamp=stamp, type=m.SceneEntityDeletionType.All)],
+                             entities=entities)  # fmt: skip
 
     def _grid(self, m: Any, grid: Any, stamp: Any) -> Any:
         rows, cols = grid.shape
