@@ -2,10 +2,12 @@
 bounded hand-overs, so capture, matching (whose kernels release the GIL), the map steps and
 the subscribers (recorder, Foxglove) overlap instead of waiting for one another.
 
-Back-pressure: the map stage waits for room in nothing; the match stage waits for room in
-the (small) queue to the map stage; capture never waits - when the match stage is behind,
-the oldest waiting frame is dropped and counted, so the queue stays bounded and the result
-shown is always of a recent frame. Subscribers get results through their own bounded
+Back-pressure: the map stage waits for room in nothing; the match stage takes a frame only
+when the (one-place) queue to the map stage has room, so it matches the newest frame while
+the map stage works on the one before; capture never waits - when the match stage is
+behind, the oldest waiting frame is dropped and counted, so the queue stays bounded and the
+result shown is always of a recent frame. A frame's map steps run at once (GED beside the
+occupancy grid), each on the frame's one match. Subscribers get results through their own bounded
 queue; a slow one loses results (counted), it never slows the pipeline.
 """
 
@@ -276,6 +278,10 @@ class Pipeline(MatcherControl):
         current, version = self._settings, 0
         _, matcher = current.build()
         while not self._stop.is_set():
+            # Take a frame only once the map stage can take its match: the frame matched is
+            # then the newest, not one that waits behind the map stage (lower latency, same rate).
+            if not self._midq.wait_room(_POLL):
+                continue
             got = self._inq.get(_POLL)
             if got is None:
                 continue

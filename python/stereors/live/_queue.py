@@ -54,6 +54,17 @@ class Handover(Generic[T]):
             self._cond.notify_all()
             return True
 
+    def wait_room(self, timeout: float) -> bool:
+        """True once there is room for an item; False after ``timeout`` seconds without."""
+        end = time.monotonic() + timeout
+        with self._cond:
+            while len(self._items) >= self.size:
+                left = end - time.monotonic()
+                if left <= 0:
+                    return False
+                self._cond.wait(left)
+            return True
+
     def get(self, timeout: float) -> T | None:
         """The oldest item, or None after ``timeout`` seconds without one."""
         end = time.monotonic() + timeout
