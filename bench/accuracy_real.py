@@ -49,6 +49,7 @@ DEFAULT_MATCHERS = (
     "cv2_bm",
     "bm",
     "stereors_sgbm",
+    "stereors_sgbm_filled",
     "cv2_sgbm",
     "sgbm",
     "dense",

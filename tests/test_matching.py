@@ -136,3 +136,51 @@ def test_a_matcher_named_by_path_resolves_in_a_fresh_process(tmp_path):
     assert out.stdout.split() == ["12.0", "12.0", "(20,", "30)"]
     with pytest.raises(ValueError, match="cannot be imported"):
         resolve_matcher("user_matchers:NoSuchThing")
+
+
+class _Fixed:
+    # A matcher that returns one given disparity map, whatever the pair.
+    def __init__(self, d):
+        self.d = d
+
+    def __call__(self, left, right):
+        return self.d.copy()
+
+
+def test_filled_matcher_fills_holes_with_the_background_and_keeps_valid_pixels():
+    from stereors.matching.builtin import Filled
+
+    d = np.full((6, 40), 20.0, np.float32)
+    d[:, 25:] = 8.0  # a near surface (20 px) left of a far one (8 px)
+    d[:, 23:27] = np.nan  # the hole at the depth edge: the occluded background
+    d[2, 5] = np.nan  # a hole inside the near surface
+    out = Filled(_Fixed(d), speckle_size=0)(np.zeros((6, 40), np.uint8), np.zeros((6, 40), np.uint8))
+    assert out.dtype == np.float32 and not np.isnan(out).any()
+    np.testing.assert_array_equal(out[np.isfinite(d)], d[np.isfinite(d)])
+    assert (out[:, 23:27] == 8.0).all()  # the smaller (farther) neighbour
+    assert out[2, 5] == 20.0
+
+
+def test_filled_matcher_drops_speckles_before_filling():
+    from stereors.matching.builtin import Filled
+
+    d = np.full((20, 20), 5.0, np.float32)
+    d[8:10, 8:10] = 30.0  # a 4 px island of a wrong disparity
+    z = np.zeros((20, 20), np.uint8)
+    assert (Filled(_Fixed(d), speckle_size=10)(z, z) == 5.0).all()
+    assert (Filled(_Fixed(d), speckle_size=0)(z, z)[8:10, 8:10] == 30.0).all()
+
+
+def test_stereors_sgbm_filled_is_registered_and_has_no_holes():
+    import pickle
+
+    from stereors.matching import get_matcher
+
+    rng = np.random.default_rng(3)
+    right = rng.integers(0, 256, (40, 96), dtype=np.uint8)
+    left = np.roll(right, 5, axis=1)
+    m = get_matcher("stereors_sgbm_filled")(16, 5)
+    d = m(left, right)
+    assert not np.isnan(d).any()
+    assert np.median(d[:, 30:]) == 5.0
+    assert pickle.loads(pickle.dumps(m)) == m

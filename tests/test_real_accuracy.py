@@ -23,7 +23,7 @@ from stereors import GEDMapper
 from stereors.kernels.gray import gray_u8 as _gray
 from stereors.matching import MATCHERS
 
-RECOMMENDED_MATCHER = "stereors_sgbm"
+RECOMMENDED_MATCHER = "stereors_sgbm_filled"
 
 
 @pytest.fixture(scope="module")
@@ -103,15 +103,22 @@ def test_ged_no_measured_cell_off_by_more_than_25_percent(ged_scores):
         assert max(s.errors) <= 0.25, (name, max(s.errors))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured gap: pooled 89.1 % of the scored pixels within 1 px (bar 90 %); "
-    "every scene >= 79.9 % (bar 75 %) holds",
-)
 def test_depth_acceptance_on_real_scenes(depth_scores):
+    # >= 90 % of the scored truth pixels (pooled) within 1 px of disparity; a pixel without
+    # a disparity counts as a miss.
     pixels = sum(m["pixels"] for m in depth_scores.values())
     within = sum(m["1px"] * m["pixels"] for m in depth_scores.values())
-    assert within / pixels >= 0.90
+    assert within / pixels >= 0.90, within / pixels
+
+
+def test_depth_fill_beats_the_plain_matcher_on_every_scene(scenes, depth_scores):
+    # The holes filled with the background are scored too: the filled matcher must not lose
+    # against the unfilled one on any scene (a fill that guesses badly would).
+    for s in scenes:
+        match = MATCHERS["stereors_sgbm"](s.num_disparities, bench.block_for("stereors_sgbm"))
+        d = match(_gray(s.left, "left"), _gray(s.right, "right"))
+        plain = bench.depth_metrics(s, np.where(np.isfinite(d) & (d > 0), d, np.nan).astype(np.float32))
+        assert depth_scores[s.name]["1px"] >= plain["1px"], (s.name, depth_scores[s.name]["1px"], plain["1px"])
 
 
 def test_depth_every_scene_within_one_pixel(depth_scores):

@@ -19,6 +19,9 @@ Names are case-insensitive. Built in:
   defaults (the same numbers);
 * ``"stereors_sgbm"`` / ``"cv2_sgbm"`` - :class:`stereors.StereoSGBM` / cv2.StereoSGBM,
   3-way mode, P1 = 8 b², P2 = 32 b² (the same numbers);
+* ``"stereors_sgbm_filled"`` - ``"stereors_sgbm"`` with speckles of up to 100 px dropped and
+  every hole filled with its row's background (:class:`~stereors.matching.builtin.Filled`):
+  the depth matcher recommended on real scenes (bench/accuracy_real.py);
 * ``"dense"`` / ``"dense_fast"`` - :class:`stereors.DenseStereo` with the ``quality`` /
   ``fast`` preset (census semi-global matching with hole filling; ``block_size`` unused).
 
@@ -44,7 +47,15 @@ import numpy as np
 from .. import _core
 from ..errors import StereoError
 from ..kernels.validate import array_2d, image_u8, positive_int, real, same_shape
-from .builtin import BlockMatcher, Refined, SadMatcher, SemiGlobalMatcher, cv_disparities, from_cv2_disparity
+from .builtin import (
+    BlockMatcher,
+    Refined,
+    SadMatcher,
+    SemiGlobalMatcher,
+    cv_disparities,
+    filled_stereors_sgbm,
+    from_cv2_disparity,
+)
 from .dense import DenseMatcher
 
 __all__ = [
@@ -96,6 +107,7 @@ _REGISTRY: dict[str, MatcherFactory | str] = {
     "cv2_bm": BlockMatcher,
     "stereors_sgbm": partial(SemiGlobalMatcher, implementation="stereors"),
     "cv2_sgbm": SemiGlobalMatcher,
+    "stereors_sgbm_filled": filled_stereors_sgbm,
     "dense": partial(DenseMatcher, preset="quality"),
     "dense_fast": partial(DenseMatcher, preset="fast"),
 }
