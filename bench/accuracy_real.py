@@ -61,6 +61,7 @@ BLOCK = {"sad": 25, "sad_integer": 25, "stereors_bm": 15, "cv2_bm": 15, "bm": 15
 DEFAULT_BLOCK = 5
 CELL_TOLERANCE = 0.05
 TRUTH_PERCENTILE = 1.0
+FAR_OFF = 0.25  # the acceptance bar on the worst measured cell
 
 
 def block_for(name: str) -> int:
@@ -125,6 +126,9 @@ class GEDScore:
     unmeasured: list[tuple[int, int]] = field(default_factory=list)
     unreachable: list[tuple[int, int]] = field(default_factory=list)
     no_truth: int = 0
+    # Cells off by more than FAR_OFF: (row, col, map m, truth m, truth minimum m, share of
+    # the cell's reached edge pixels with truth, the map's value over those pixels alone m).
+    far_off: list[tuple[int, int, float, float, float, float, float]] = field(default_factory=list)
 
     @property
     def share(self) -> float:
@@ -177,7 +181,8 @@ def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
         # Truth over the cell's edge pixels that the search reaches (the columns of the left
         # view's blind strip have no depth for any matcher with this range).
         seen = np.arange(xs.start, xs.stop) >= blind
-        truth = zt_img[ys, xs][ged.edges[ys, xs] & np.isfinite(zt_img[ys, xs]) & seen[None, :]]
+        reached = ged.edges[ys, xs] & seen[None, :]
+        truth = zt_img[ys, xs][reached & np.isfinite(zt_img[ys, xs])]
         if truth.size == 0:
             score.no_truth += 1
             continue
@@ -191,6 +196,9 @@ def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
         score.passed_min += abs(got - t0) / t0 <= tol0
         score.passed_like += abs(like[r, c] - t1) / t1 <= tol1
         score.errors.append(err)
+        if err > FAR_OFF:
+            cover = truth.size / max(1, int(reached.sum()))
+            score.far_off.append((r, c, float(got), float(t1), float(t0), cover, float(like[r, c])))
     return score, ged
 
 
@@ -335,6 +343,11 @@ def ged_table(scenes: list[RealScene], names: list[str | None], options: dict) -
                 f"{100 * float(np.median(score.errors)):7.1f} {100 * worst:7.1f} {len(score.unmeasured):6d} {score.no_truth:7d}  "
                 f"{score.unmeasured}{note}"
             )
+            for r, c, got, t1, t0, cover, lk in score.far_off:
+                print(
+                    f"{'':14s}   cell ({r}, {c}) off by > {100 * FAR_OFF:.0f} %: map {got:.3g} m, truth {t1:.3g} m "
+                    f"(minimum {t0:.3g} m), truth on {100 * cover:.0f} % of its edge pixels, map over those {lk:.3g} m"
+                )
         print(
             f"{label:14s} {'POOLED':13s} {total:5d} {fmt(passed / total):>6s} {fmt(passed_min / total):>6s} {fmt(passed_like / total):>6s} {'':7s} {100 * worst_all:7.1f}"
             f"   worst scene {fmt(worst_scene)}"
