@@ -148,7 +148,7 @@ class _Fixed:
 
 
 def test_filled_matcher_fills_holes_with_the_background_and_keeps_valid_pixels():
-    from stereors.matching.builtin import Filled
+    from stereors.matching.registry import Filled
 
     d = np.full((6, 40), 20.0, np.float32)
     d[:, 25:] = 8.0  # a near surface (20 px) left of a far one (8 px)
@@ -162,7 +162,7 @@ def test_filled_matcher_fills_holes_with_the_background_and_keeps_valid_pixels()
 
 
 def test_filled_matcher_drops_speckles_before_filling():
-    from stereors.matching.builtin import Filled
+    from stereors.matching.registry import Filled
 
     d = np.full((20, 20), 5.0, np.float32)
     d[8:10, 8:10] = 30.0  # a 4 px island of a wrong disparity

@@ -97,7 +97,7 @@ def test_ged_acceptance_on_real_scenes(ged_scores):
     strict=True,
     reason="measured gap: three cells are more than 25 % off: playground (1, 1) 67.5 % (a near "
     "object on under 1 % of the cell's edges with truth, so the truth's 1st percentile is the "
-    "background), tsukuba (1, 4) 48.8 % (a 2-3 px lamp arm no matcher keeps) and tsukuba (4, 0) "
+    "background), tsukuba (1, 4) 48.8 % (a lamp arm's truth reaching the cell's first column, the map's outline stopping 1 px short) and tsukuba (4, 0) "
     "40.4 % (a near object's outline 2 px over the cell border); every other scene at most 21 %; "
     "bar 25 %. See README, accuracy on real scenes",
 )

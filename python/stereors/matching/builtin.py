@@ -15,7 +15,6 @@ from typing import Any, Literal
 import cv2
 import numpy as np
 
-from .. import _core
 from ..errors import StereoError
 from ..kernels.subpixel import refine_disparity
 from .sad import sad_disparity
@@ -25,9 +24,7 @@ __all__ = [
     "SadMatcher",
     "SemiGlobalMatcher",
     "bm_block",
-    "Filled",
     "cv_disparities",
-    "filled_stereors_sgbm",
     "from_cv2_disparity",
 ]
 
@@ -162,46 +159,3 @@ class Refined:
 
     def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
         return refine_disparity(left, right, self.matcher(left, right))  # type: ignore[operator]
-
-
-# States of the Rust hole filler (rust/src/matching/dense/lr_fill.rs): VALID, OCCLUDED.
-_VALID, _OCCLUDED = 0, 1
-
-
-@dataclass(frozen=True)
-class Filled:
-    """``matcher``'s disparity with its small speckles dropped and every hole filled.
-
-    Blobs of at most ``speckle_size`` pixels whose neighbours differ by at most
-    ``speckle_range`` px (:func:`stereors.matching.drop_speckles`, cv2's speckle filter) are
-    dropped first; then each pixel without a value takes the background of its row, the
-    smaller of the nearest valid disparities to its left and right (near the image border
-    the surface beside it continues): the occlusion filling of Hirschmüller's semi-global
-    matching (PAMI 2008), the Rust kernel of :class:`stereors.DenseStereo`. A hole beside a
-    depth edge is mostly the occluded background; one inside a surface (a uniqueness
-    failure) lies between two values of that surface. On the real scenes of
-    bench/accuracy_real.py this puts 91.6 % of the scored pixels within 1 px of the truth
-    with ``stereors_sgbm`` (88.9 % without), no scene worse than without. The output has no
-    NaN where a value could be filled; ``matcher``'s valid pixels outside the dropped
-    speckles are unchanged.
-    """
-
-    matcher: object
-    speckle_size: int = 100
-    speckle_range: float = 1.0
-
-    def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
-        from .registry import drop_speckles  # the registry imports this module
-
-        d = np.asarray(self.matcher(left, right), dtype=np.float32)  # type: ignore[operator]
-        if self.speckle_size > 0:
-            d = drop_speckles(d, self.speckle_size, self.speckle_range)
-        state = np.where(np.isfinite(d), _VALID, _OCCLUDED).astype(np.uint8)
-        filled, _ = _core.dense_fill(np.ascontiguousarray(d), state, 0)
-        return filled
-
-
-def filled_stereors_sgbm(num_disparities: int, block_size: int) -> Filled:
-    """The registry's ``"stereors_sgbm_filled"``: :class:`stereors.StereoSGBM` (3-way,
-    P1 = 8 b², P2 = 32 b²) with its speckles dropped and its holes filled (:class:`Filled`)."""
-    return Filled(SemiGlobalMatcher(num_disparities, block_size, implementation="stereors"))

@@ -20,7 +20,7 @@ Names are case-insensitive. Built in:
 * ``"stereors_sgbm"`` / ``"cv2_sgbm"`` - :class:`stereors.StereoSGBM` / cv2.StereoSGBM,
   3-way mode, P1 = 8 b², P2 = 32 b² (the same numbers);
 * ``"stereors_sgbm_filled"`` - ``"stereors_sgbm"`` with speckles of up to 100 px dropped and
-  every hole filled with its row's background (:class:`~stereors.matching.builtin.Filled`):
+  every hole filled with its row's background (:class:`~stereors.matching.registry.Filled`):
   the depth matcher recommended on real scenes (bench/accuracy_real.py);
 * ``"dense"`` / ``"dense_fast"`` - :class:`stereors.DenseStereo` with the ``quality`` /
   ``fast`` preset (census semi-global matching with hole filling; ``block_size`` unused).
@@ -47,15 +47,7 @@ import numpy as np
 from .. import _core
 from ..errors import StereoError
 from ..kernels.validate import array_2d, image_u8, positive_int, real, same_shape
-from .builtin import (
-    BlockMatcher,
-    Refined,
-    SadMatcher,
-    SemiGlobalMatcher,
-    cv_disparities,
-    filled_stereors_sgbm,
-    from_cv2_disparity,
-)
+from .builtin import BlockMatcher, Refined, SadMatcher, SemiGlobalMatcher, cv_disparities, from_cv2_disparity
 from .dense import DenseMatcher
 
 __all__ = [
@@ -74,6 +66,8 @@ __all__ = [
     "right_disparity",
     "left_right_check",
     "drop_speckles",
+    "Filled",
+    "filled_stereors_sgbm",
 ]
 
 
@@ -90,6 +84,48 @@ MatcherFactory = Callable[[int, int], Matcher]
 MatcherLike = None | str | Matcher | Any
 
 DEFAULT_MATCHER = "sgbm"
+
+
+# States of the Rust hole filler (rust/src/matching/dense/lr_fill.rs): VALID, OCCLUDED.
+_VALID, _OCCLUDED = 0, 1
+
+
+@dataclass(frozen=True)
+class Filled:
+    """``matcher``'s disparity with its small speckles dropped and every hole filled.
+
+    Blobs of at most ``speckle_size`` pixels whose neighbours differ by at most
+    ``speckle_range`` px (:func:`stereors.matching.drop_speckles`, cv2's speckle filter) are
+    dropped first; then each pixel without a value takes the background of its row, the
+    smaller of the nearest valid disparities to its left and right (near the image border
+    the surface beside it continues): the occlusion filling of Hirschmüller's semi-global
+    matching (PAMI 2008), the Rust kernel of :class:`stereors.DenseStereo`. A hole beside a
+    depth edge is mostly the occluded background; one inside a surface (a uniqueness
+    failure) lies between two values of that surface. On the real scenes of
+    bench/accuracy_real.py this puts 91.6 % of the scored pixels within 1 px of the truth
+    with ``stereors_sgbm`` (88.9 % without), no scene worse than without. The output has no
+    NaN where a value could be filled; ``matcher``'s valid pixels outside the dropped
+    speckles are unchanged.
+    """
+
+    matcher: object
+    speckle_size: int = 100
+    speckle_range: float = 1.0
+
+    def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        d = np.asarray(self.matcher(left, right), dtype=np.float32)  # type: ignore[operator]
+        if self.speckle_size > 0:
+            d = drop_speckles(d, self.speckle_size, self.speckle_range)
+        state = np.where(np.isfinite(d), _VALID, _OCCLUDED).astype(np.uint8)
+        filled, _ = _core.dense_fill(np.ascontiguousarray(d), state, 0)
+        return filled
+
+
+def filled_stereors_sgbm(num_disparities: int, block_size: int) -> Filled:
+    """The registry's ``"stereors_sgbm_filled"``: :class:`stereors.StereoSGBM` (3-way,
+    P1 = 8 b², P2 = 32 b²) with its speckles dropped and its holes filled (:class:`Filled`)."""
+    return Filled(SemiGlobalMatcher(num_disparities, block_size, implementation="stereors"))
+
 
 _REGISTRY: dict[str, MatcherFactory | str] = {
     "sgbm": partial(
