@@ -40,6 +40,9 @@ WEAK_CONTRAST = 0.08
 _WALL_HEIGHT = 2.5
 _MIN_OBSTACLE_DEPTH = 0.75  # nearest face ahead of the camera, metres (f B / 48 = 0.62 m)
 _MAX_TRIES = 200
+# Least height of a tabletop's underside above the camera, metres: a camera level with the
+# top sees only its front edge, and nothing can map the cells behind that edge.
+_UNDERSIDE_CLEARANCE = 0.05
 
 
 def _seed(seed: Any) -> int:
@@ -221,10 +224,12 @@ def random_room(
     return render_stereo(Scene(tuple(objs)), camera, supersample=supersample, seed=s, truth=truth, **draw.sensor())
 
 
-def _table(draw: _Draw, x: float, y: float, size: tuple[float, float], top: float, yaw: float) -> SceneObject:
+def _table(
+    draw: _Draw, x: float, y: float, size: tuple[float, float], top_thick: tuple[float, float], yaw: float
+) -> SceneObject:
     rng = draw.rng
+    top, thick = top_thick
     wood = draw.material(draw.colour(0.15, 0.8), draw.contrast(), float(rng.uniform(0.01, 0.05)))
-    thick = float(rng.uniform(0.02, 0.05))
     parts: list[Box | Cylinder] = [Box((x, y, top - thick / 2), (size[0], size[1], thick), yaw, wood)]
     leg_r = float(rng.uniform(0.015, 0.035))
     inset = float(rng.uniform(0.04, 0.1))
@@ -251,9 +256,12 @@ def random_table(
     The table's near edge is 1.0 to 2.0 m ahead, its top 0.6 to 0.8 m up (0.02 to 0.05 m
     thick, any texture from uniform to strong), 0.5 to 1.2 m deep and 0.6 to 1.4 m wide,
     turned up to 0.5 rad, with four legs the LIDAR at ``lidar_height`` sees. The camera is
-    0.3 to 0.55 m up, pitched -2 to 3 degrees and rolled up to 2 degrees, and placed so that
-    the tabletop's near edge is inside the top of its view (a camera pitched further down
-    sees no table above its own height).
+    0.2 to 0.6 m up, pitched down -2 to 10 degrees and rolled up to 2 degrees; its height,
+    the top's height, thickness and distance are drawn again until the tabletop's near edge is inside
+    the top of the view (2 degrees in) and its underside at least 5 cm above the camera (a
+    camera pitched further down sees no table above its own height, and one level with the
+    top sees only its front edge): steep pitches come with cameras close below the top.
+    Sensor noise 0.5 to 3 grey levels, right-camera gain 0.9 to 1.1.
 
     Returns
     -------
@@ -261,7 +269,7 @@ def random_table(
         ``truth`` holds ``seed``, ``room_bounds``, ``lidar`` (the scan from the robot's pose,
         360 degrees at 0.5 degree steps, 10 m), ``footprint`` (every obstacle's floor
         projection, 5 cm cells), ``table`` (the table's alone), ``lidar_height``,
-        ``camera_height``, ``pitch``, ``roll`` and ``table_top``.
+        ``camera_height``, ``pitch``, ``roll``, ``table_top`` and ``table_thickness``.
     """
     s = _seed(seed)
     r = rig if rig is not None else seed000_rig(width, height)
@@ -270,12 +278,17 @@ def random_table(
     draw = _Draw(s, 2)
     rng = draw.rng
     half_fov = math.atan(r.height / 2 / r.focal_px)
-    for _ in range(_MAX_TRIES):
-        pose = _camera_pose(draw, (0.3, 0.55), (-2.0, 3.0))
+    # The pitch is drawn once (uniform over its range), the rest again until the table is in
+    # view: drawing the pitch again too would leave few tables seen at a steep pitch.
+    pose = _camera_pose(draw, (0.2, 0.6), (-2.0, 10.0))
+    for _ in range(_MAX_TRIES * 20):
+        pose["camera_height"] = float(rng.uniform(0.2, 0.6))
         top = float(rng.uniform(0.6, 0.8))
+        thick = float(rng.uniform(0.02, 0.05))
         near = float(rng.uniform(1.0, 2.0))
         up = math.atan2(top - pose["camera_height"], near) + pose["pitch"]
-        if up < half_fov - math.radians(2.0):
+        clear = top - thick - pose["camera_height"]
+        if up < half_fov - math.radians(2.0) and clear >= _UNDERSIDE_CLEARANCE:
             break
     size = (float(rng.uniform(0.5, 1.2)), float(rng.uniform(0.6, 1.4)))
     yaw = float(rng.uniform(-0.5, 0.5))
@@ -289,7 +302,7 @@ def random_table(
         -float(rng.uniform(1.5, 2.5)),
         float(rng.uniform(1.5, 2.5)),
     )
-    objs = _room_shell(draw, bounds) + [_table(draw, x, y, size, top, yaw)]
+    objs = _room_shell(draw, bounds) + [_table(draw, x, y, size, (top, thick), yaw)]
     scene = Scene(tuple(objs))
     lidar_plane = float(lidar_height)
     camera = StereoCamera(r, camera_height=pose["camera_height"], pitch=pose["pitch"], roll=pose["roll"])
@@ -302,6 +315,7 @@ def random_table(
         "footprint": obstacle_footprint(scene, bounds),
         "table": obstacle_footprint(Scene((objs[-1],)), bounds),
         "table_top": top,
+        "table_thickness": thick,
         **pose,
     }
     return render_stereo(scene, camera, supersample=supersample, seed=s, truth=truth, **draw.sensor())
