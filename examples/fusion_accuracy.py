@@ -10,11 +10,13 @@ within about 0.1 m) the fused grid marks occupied, per table; then prints the me
 5th percentile and worst (lowest) tabletop share, the mean, 95th percentile and worst false
 share, and the error of the fitted camera height and pitch.
 
-    .venv/bin/python examples/fusion_accuracy.py                    # held-out seeds 1000-1019
+    .venv/bin/python examples/fusion_accuracy.py                    # held-out seeds 5000-5019
     .venv/bin/python examples/fusion_accuracy.py --seeds 0 20        # the tuning seeds
     .venv/bin/python examples/fusion_accuracy.py --overhangs          # surfaces seen from below joined
     .venv/bin/python examples/fusion_accuracy.py --overhangs --overhang-matcher dense_fast   # joined on DenseStereo's points
     .venv/bin/python examples/fusion_accuracy.py --matcher sad --block 11
+    .venv/bin/python examples/fusion_accuracy.py --no-depth-tails     # keep the depth-noise tails
+    .venv/bin/python examples/fusion_accuracy.py --keep-edges         # keep the pixels on vertical depth edges
 """
 
 from __future__ import annotations
@@ -69,16 +71,21 @@ def table_figures(seed: int, options: dict, known_pose: bool) -> dict[str, float
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", nargs=2, type=int, default=(1000, 1020), metavar=("FIRST", "STOP"))
+    ap.add_argument("--seeds", nargs=2, type=int, default=(5000, 5020), metavar=("FIRST", "STOP"))
     ap.add_argument("--matcher", default=None, help="a registered matcher name (default: the mapper's)")
     ap.add_argument("--block", type=int, default=None)
     ap.add_argument("--overhangs", action="store_true", help="join the points of surfaces seen from below")
     ap.add_argument("--overhang-matcher", default=None, help="the matcher whose points the overhang join uses")
+    ap.add_argument("--no-depth-tails", action="store_true", help="keep the depth-noise tails along the rays")
+    ap.add_argument("--keep-edges", action="store_true", help="keep the mixed pixels on vertical depth edges")
     ap.add_argument("--verbose", action="store_true", help="one line per table")
     args = ap.parse_args()
     pairs = (("matcher", args.matcher), ("block_size", args.block), ("overhang_matcher", args.overhang_matcher))
     options = {k: v for k, v in pairs if v is not None}
     options["overhangs"] = args.overhangs
+    options["depth_tails"] = not args.no_depth_tails
+    if args.keep_edges:
+        options["edge_jump"] = None
     seeds = range(*args.seeds)
     for known in (False, True):
         report(seeds, options, known, args.verbose)
@@ -102,6 +109,8 @@ def report(seeds: range, options: dict, known: bool, verbose: bool) -> None:
     ground = "camera height, pitch and roll given" if known else "ground plane fitted to each pair"
     ground += ", overhangs joined" if options.get("overhangs") else ""
     ground += f" on {options['overhang_matcher']}'s points" if options.get("overhang_matcher") else ""
+    ground += "" if options.get("depth_tails", True) else ", depth tails kept"
+    ground += ", edge pixels kept" if "edge_jump" in options else ""
     print(f"fusion, {name}, {ground}, {len(figs)} tables (seeds {seeds.start}-{seeds.stop - 1})")
     print(
         f"  tabletop cells the LIDAR misses marked occupied %: mean {100 * np.nanmean(top):6.1f}  "

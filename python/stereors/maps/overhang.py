@@ -99,6 +99,20 @@ def overhang_cells(
     before, after = np.r_[False, same[:-1]], np.r_[same[1:], False]
     same &= (length <= 2 * resolution) | (before & after)
     a, b, length = a[same], b[same], length[same]
+    # A pixel sees a patch, not a point: on a surface lift metres above the camera, r metres
+    # away, one image row spans r^2 / (f lift) metres along the ray. Each segment is
+    # stretched by half a row at both ends (at most a cell), so the cells that hold only
+    # the last strip of a surface's outline are covered too.
+    if a.shape[0]:
+        ray = (b[:, :2] - a[:, :2]) / np.maximum(length, 1e-9)[:, None]
+        lift = np.maximum(0.5 * (a[:, 2] + b[:, 2]) - ground.camera_height, above_camera)
+        reach_a = np.hypot(a[:, 0] - pose[0], a[:, 1] - pose[1])
+        reach_b = np.hypot(b[:, 0] - pose[0], b[:, 1] - pose[1])
+        half_a = np.minimum(reach_a**2 / (2 * rig.focal_px * lift), resolution)
+        half_b = np.minimum(reach_b**2 / (2 * rig.focal_px * lift), resolution)
+        a = np.column_stack([a[:, :2] - ray * half_a[:, None], a[:, 2]])
+        b = np.column_stack([b[:, :2] + ray * half_b[:, None], b[:, 2]])
+        length = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
     steps = np.maximum(1, np.ceil(length / (0.5 * resolution))).astype(int)
     idx = np.repeat(np.arange(a.shape[0]), steps + 1)
     frac = np.concatenate([np.linspace(0.0, 1.0, n + 1) for n in steps]) if steps.size else np.zeros(0)

@@ -34,7 +34,8 @@ from ..kernels.smoothing import bilateral_smooth, wls_filter
 from ..kernels.validate import flag, odd_block, positive_finite, positive_int, real
 from ..matching.registry import build_matcher, drop_speckles, left_right_check, resolve_matcher, right_disparity
 from ..rig import StereoRig
-from .ground import GroundFit, fit_ground_plane, ground_from_pose
+from .depth_tails import depth_tail_pixels, mixed_pixels
+from .ground import FREE, GroundFit, fit_ground_plane, ground_from_pose
 from .occupancy import OccupancyGrid, occupancy_from_stereo
 from .overhang import overhang_cells
 
@@ -86,6 +87,8 @@ class StereoOccupancyConfig:
     closing: int = 3
     overhangs: bool = False
     overhang_matcher: str | None = None
+    depth_tails: bool = True
+    edge_jump: float | None = 2.0
 
     def __post_init__(self) -> None:
         (
@@ -108,6 +111,8 @@ class StereoOccupancyConfig:
             closing,
             overhangs,
             overhang_matcher,
+            depth_tails,
+            edge_jump,
         ) = (
             self.resolution,
             self.max_range,
@@ -128,6 +133,8 @@ class StereoOccupancyConfig:
             self.closing,
             self.overhangs,
             self.overhang_matcher,
+            self.depth_tails,
+            self.edge_jump,
         )
         object.__setattr__(self, "resolution", positive_finite(resolution, "resolution"))
         object.__setattr__(self, "max_range", positive_finite(max_range, "max_range"))
@@ -159,6 +166,8 @@ class StereoOccupancyConfig:
         object.__setattr__(self, "overhangs", flag(overhangs, "overhangs"))
         if overhang_matcher is not None:
             resolve_matcher(overhang_matcher)
+        object.__setattr__(self, "depth_tails", flag(depth_tails, "depth_tails"))
+        object.__setattr__(self, "edge_jump", None if edge_jump is None else positive_finite(edge_jump, "edge_jump"))
 
 
 class StereoOccupancyMapper:
@@ -219,10 +228,24 @@ class StereoOccupancyMapper:
         A registered matcher whose disparity (speckles and left-right check as configured)
         the overhang join uses instead of ``matcher``'s. ``"dense_fast"``
         (:class:`stereors.DenseStereo`) measures far more points on a nearly uniform
-        underside than cv2's SGBM: on 20 held-out random tables with the pose given
-        (``examples/fusion_accuracy.py``) it brings the tabletop share the fusion marks from
-        75 % to 90 % on average, at the price of more false cells (2.95 % instead of 1.82 %),
-        so it is not the default.
+        underside than cv2's SGBM: on 20 held-out random tables
+        (``examples/fusion_accuracy.py``, seeds 7000-7019) it brings the tabletop share the
+        fusion marks from 63 % to 86 % on average (worst table 18 % to 38 %), at the price
+        of more false cells (2.1 % instead of 0.6 %) and a second, slower matcher run, so it
+        is not the default; neither meets 90 % on average.
+    depth_tails : bool
+        Drop the obstacle pixels that are the depth-noise tail of a far denser surface on
+        their viewing ray (:func:`stereors.maps.depth_tails.depth_tail_pixels`) before the
+        grid and the overhang join: a wall just past ``max_range`` otherwise marks cells
+        tenths of a metre in front of it. On by default.
+    edge_jump : float or None
+        In the disparity of ``overhang_matcher`` (when it is another matcher), pixels on a
+        left or right outline of a nearer object are dropped when the disparities within
+        two pixels along their row span more than this many pixels
+        (:func:`stereors.maps.depth_tails.mixed_pixels`): a dense matcher's estimate there
+        mixes the object and the background, and the point falls in the free space between
+        them. ``None`` keeps them. (cv2's SGBM, left-right checked, places most outline
+        pixels right: the main chain keeps them.)
     """
 
     Config = StereoOccupancyConfig  # the settings' type
@@ -266,7 +289,7 @@ class StereoOccupancyMapper:
             )
         object.__setattr__(self, name, value)
 
-    def _disparity(self, matcher: Any, lg: np.ndarray, rg: np.ndarray) -> np.ndarray:
+    def _disparity(self, matcher: Any, lg: np.ndarray, rg: np.ndarray, *, edges: bool = False) -> np.ndarray:
         """The matcher's left disparity, speckles dropped and left-right checked (as configured)."""
 
         def matched(left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -276,6 +299,8 @@ class StereoOccupancyMapper:
         disparity = matched(lg, rg)
         if self.lr_check is not None:
             disparity = left_right_check(disparity, right_disparity(matched, lg, rg), self.lr_check)
+        if edges and self.edge_jump is not None:
+            disparity = np.where(mixed_pixels(disparity, jump=self.edge_jump), np.float32(np.nan), disparity)
         return disparity
 
     @boundary("StereoOccupancyMapper.compute_all")
@@ -324,6 +349,8 @@ class StereoOccupancyMapper:
             )
             return StereoOccupancy(empty, disparity, np.zeros(disparity.shape, np.uint8), fit)
         labels = fit.plane.classify(disparity, low=self.low, high=self.high)
+        if self.depth_tails:
+            labels = np.where(depth_tail_pixels(labels, disparity, fit.plane), np.uint8(FREE), labels)
         grid = occupancy_from_stereo(
             labels,
             disparity,
@@ -340,8 +367,11 @@ class StereoOccupancyMapper:
         if self.overhangs:
             over_d, over_labels = disparity, labels
             if self.overhang_matcher is not None and self.overhang_matcher != self.matcher:
-                over_d = self._disparity(self.overhang_matcher, lg, rg)
+                over_d = self._disparity(self.overhang_matcher, lg, rg, edges=True)
                 over_labels = fit.plane.classify(over_d, low=self.low, high=self.high)
+                if self.depth_tails:
+                    tails = depth_tail_pixels(over_labels, over_d, fit.plane)
+                    over_labels = np.where(tails, np.uint8(FREE), over_labels)
             under = overhang_cells(
                 over_labels,
                 over_d,

@@ -1,0 +1,101 @@
+"""Drop the depth-noise tail a dense surface throws along the viewing rays.
+
+Stereo depth error grows as z^2 / (f B) times the disparity error, so a large surface far
+away (a wall at the edge of the mapped range) spreads its points along each viewing ray,
+and its many rows give even the tail of that spread enough points per cell to be marked.
+Along one image column (one bearing), a point whose horizontal distance lies within
+``spread`` depth errors of a far denser concentration of points is that concentration's
+noise, not a surface of its own (the uncertainty-aware reading of stereo range, as in
+Matthies and Shafer, "Error modeling in stereo navigation", IEEE Journal of Robotics and
+Automation, 1987). Metres and pixels; the robot frame is :mod:`stereors.stereo_occupancy`'s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .ground import OBSTACLE, GroundPlane
+
+__all__ = ["depth_tail_pixels"]
+
+
+def depth_tail_pixels(
+    labels: np.ndarray,
+    disparity: np.ndarray,
+    ground: GroundPlane,
+    *,
+    bin_size: float = 0.05,
+    disparity_error: float = 0.5,
+    spread: float = 2.0,
+    ratio: float = 0.15,
+) -> np.ndarray:
+    """bool (H, W): obstacle pixels that are the depth-noise tail of a denser surface on their ray.
+
+    Parameters
+    ----------
+    labels, disparity : numpy.ndarray
+        uint8 labels (``OBSTACLE`` pixels are examined) and float32 disparity, pixels, (H, W).
+    ground : GroundPlane
+        The rig and the camera's pose above the floor.
+    bin_size : float
+        Width of the distance bins along each column, metres.
+    disparity_error : float
+        Typical disparity error, pixels: the depth error at distance r is
+        r^2 / (f B) times it.
+    spread : float
+        How many depth errors around a bin are searched for a denser one.
+    ratio : float
+        A bin holding fewer than this share of the densest bin within reach is a tail.
+    """
+    rig = ground.rig
+    rot, t = ground.camera_to_robot()
+    v, u = np.nonzero((labels == OBSTACLE) & np.isfinite(disparity) & (disparity > 0))
+    out = np.zeros(labels.shape, bool)
+    if v.size == 0:
+        return out
+    fb = rig.focal_px * rig.baseline
+    z = fb / disparity[v, u].astype(np.float64)
+    cam = np.stack([(u - rig.cx) * z / rig.focal_px, (v - rig.cy) * z / rig.focal_px, z], axis=1)
+    pts = cam @ rot.T + t
+    reach = np.hypot(pts[:, 0], pts[:, 1])
+    bins = np.floor(reach / bin_size).astype(np.int64)
+    nb = int(bins.max()) + 1
+    counts = np.zeros((labels.shape[1], nb), np.int64)
+    np.add.at(counts, (u, bins), 1)
+    # A bin's support counts its neighbours too: one surface straddling a bin boundary is not
+    # a dense bin beside a sparse one.
+    padded = np.pad(counts, ((0, 0), (1, 1)))
+    counts = padded[:, :-2] + padded[:, 1:-1] + padded[:, 2:]
+    # The densest bin within `spread` depth errors of each bin, per column.
+    centre = (np.arange(nb) + 0.5) * bin_size
+    reach_bins = np.ceil(spread * disparity_error * centre**2 / fb / bin_size).astype(np.int64)
+    densest = np.zeros_like(counts)
+    for b in range(nb):
+        lo, hi = max(0, b - reach_bins[b]), min(nb, b + reach_bins[b] + 1)
+        densest[:, b] = counts[:, lo:hi].max(axis=1)
+    tail = counts < ratio * densest
+    out[v, u] = tail[u, bins]
+    return out
+
+
+def mixed_pixels(disparity: np.ndarray, *, radius: int = 2, jump: float = 2.0) -> np.ndarray:
+    """bool (H, W): pixels on a vertical depth edge, whose disparity may mix both sides.
+
+    A matcher's window straddling a near object's left or right outline gives disparities
+    between the object's and the background's (the "flying pixels" of range imaging), which
+    project to points in the free space between the two. Along a row, a pixel is dropped
+    when the disparities within ``radius`` pixels of it span more than ``jump`` pixels.
+    Only rows are looked at: a surface seen at a grazing angle (a floor, an underside)
+    changes its disparity quickly down the columns and is not an edge.
+    """
+    d = np.where(np.isfinite(disparity), disparity, np.nan).astype(np.float32)
+    hi = np.full(d.shape, -np.inf, np.float32)
+    lo = np.full(d.shape, np.inf, np.float32)
+    w = d.shape[1]
+    for k in range(-radius, radius + 1):
+        src = slice(max(0, k), w + min(0, k))
+        dst = slice(max(0, -k), w - max(0, k))
+        part = d[:, src]
+        hi[:, dst] = np.fmax(hi[:, dst], part)
+        lo[:, dst] = np.fmin(lo[:, dst], part)
+    return np.isfinite(d) & (hi - lo > jump)
