@@ -10,7 +10,7 @@ within about 0.1 m) the fused grid marks occupied, per table; then prints the me
 5th percentile and worst (lowest) tabletop share, the mean, 95th percentile and worst false
 share, and the error of the fitted camera height and pitch.
 
-    .venv/bin/python examples/fusion_accuracy.py                    # held-out seeds 5000-5019
+    .venv/bin/python examples/fusion_accuracy.py                    # held-out seeds 7000-7019
     .venv/bin/python examples/fusion_accuracy.py --seeds 0 20        # the tuning seeds
     .venv/bin/python examples/fusion_accuracy.py --overhangs          # surfaces seen from below joined
     .venv/bin/python examples/fusion_accuracy.py --overhangs --overhang-matcher dense_fast   # joined on DenseStereo's points
@@ -71,7 +71,7 @@ def table_figures(seed: int, options: dict, known_pose: bool) -> dict[str, float
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", nargs=2, type=int, default=(5000, 5020), metavar=("FIRST", "STOP"))
+    ap.add_argument("--seeds", nargs=2, type=int, default=(7000, 7020), metavar=("FIRST", "STOP"))
     ap.add_argument("--matcher", default=None, help="a registered matcher name (default: the mapper's)")
     ap.add_argument("--block", type=int, default=None)
     ap.add_argument("--overhangs", action="store_true", help="join the points of surfaces seen from below")

@@ -2,7 +2,7 @@
 
 CI-sized: three fixed seeds from the range the methods were tuned on (0-19), all 20 with
 HYPOTHESIS_PROFILE=thorough; the distributions over held-out tables are printed by
-``examples/fusion_accuracy.py`` (seeds 5000-5019 by default). Counting follows that script:
+``examples/fusion_accuracy.py`` (held-out seeds 7000-7019 by default). Counting follows that script:
 tabletop cells the LIDAR misses inside the camera's view, and free cells one cell away from
 any obstacle and 0.2 m from the walls. Over all random tables the fusion does not yet reach
 the acceptance bar (>= 90 % on average, >= 80 % on every table): nearly uniform undersides
