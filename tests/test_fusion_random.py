@@ -86,6 +86,32 @@ def test_dense_overhang_join_meets_the_bar_on_a_textured_random_table(seed: int)
     assert false <= 0.05
 
 
+# Tables never looked at while choosing the methods (tuning used 0-19 and 5000-5019).
+HELD_OUT_SEEDS = (1001, 1003, 1005)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known gap: nearly uniform table undersides and tops seen at a grazing angle stay "
+    "largely unmapped, even with the dense matcher's overhang join",
+)
+def test_fusion_meets_the_acceptance_bar_on_held_out_tables() -> None:
+    # The acceptance bar itself: >= 90 % of the missed tabletop on average, >= 80 % on every
+    # table, <= 2 % of the free cells marked, with the best setting the library has.
+    shares = []
+    for seed in HELD_OUT_SEEDS:
+        frame = synthetic.random_table(seed)
+        t = frame.truth
+        pose = {"camera_height": t["camera_height"], "pitch": t["pitch"], "roll": t["roll"]}
+        top, false, _ = _shares(frame, {**pose, "overhangs": True, "overhang_matcher": "dense_fast"})
+        print(f"table {seed}: tabletop {100 * top:.1f} %, false {100 * false:.2f} %")
+        shares.append((top, false))
+    tops, falses = np.array(shares).T
+    assert tops.mean() >= 0.9
+    assert tops.min() >= 0.8
+    assert falses.max() <= 0.02
+
+
 def test_dropping_depth_tails_removes_false_cells_and_keeps_the_top() -> None:
     frame = synthetic.random_table(0)
     t = frame.truth
