@@ -14,6 +14,12 @@ paper's plain settings are printed beside for comparison.
     .venv/bin/python examples/ged_accuracy.py --seeds 0 50          # the tuning seeds
     .venv/bin/python examples/ged_accuracy.py --matcher sad --block 25  # for_robot with SAD
     .venv/bin/python examples/ged_accuracy.py --settings for_robot --foot-rows 0  # floor test alone
+    .venv/bin/python examples/ged_accuracy.py --settings for_robot --seeds 0 200 --worst 30  # and why
+
+``--worst N`` lists the N worst cells off by more than 5 % with their cause: "matcher" when
+the same mapper fed the true disparity gets the cell within 5 %, "floor removal" when it
+does so only with the floor kept, else "cell value / truth" (e.g. a cell that holds a sliver
+of an obstacle too thin for any edge pixel of it to survive).
 """
 
 from __future__ import annotations
@@ -27,7 +33,12 @@ from stereors.cli.demo import true_cell_depths
 
 
 def room_errors(
-    seed: int, settings: str, matcher: str | None, block: int | None, foot_rows: int | None = None
+    seed: int,
+    settings: str,
+    matcher: str | None,
+    block: int | None,
+    foot_rows: int | None = None,
+    worst: list | None = None,
 ) -> dict[str, np.ndarray]:
     frame = synthetic.random_room(seed)
     t = frame.truth
@@ -42,6 +53,8 @@ def room_errors(
         )
     ged = mapper.compute(frame.left, frame.right)
     truth = true_cell_depths(frame)
+    if worst is not None:
+        _causes(frame, mapper, ged, truth, worst)
     near = truth < 2.0
     near[:, 0] = False
     weak_ids = [i for i, o in enumerate(frame.scene.objects) if o.name in t["weak_texture"]]
@@ -69,6 +82,57 @@ def room_errors(
     }
 
 
+class _TrueDisparity(GEDMapper):
+    """The same mapper fed the true disparity: what is left is the pipeline's own error."""
+
+    def __init__(self, mapper: GEDMapper, disparity: np.ndarray, **options: object) -> None:
+        super().__init__(mapper.rig, config=mapper.config, **options)
+        self._truth = disparity
+
+    def _disparity(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        return self._truth.copy()
+
+
+def _causes(frame, mapper: GEDMapper, ged, truth: np.ndarray, worst: list) -> None:
+    # Each cell off by more than 5 %, with the map made from the true disparity (with and
+    # without the floor removed) to tell the matcher's error from the pipeline's.
+    with np.errstate(invalid="ignore"):
+        rel = np.abs(ged.min_depth - truth) / truth
+    bad = (truth < 2.0) & (rel > 0.05)
+    bad[:, 0] = False
+    if not bad.any():
+        return
+    exact = _TrueDisparity(mapper, frame.disparity).compute(frame.left, frame.right).min_depth
+    kept = _TrueDisparity(mapper, frame.disparity, ground="keep").compute(frame.left, frame.right).min_depth
+    rows = np.array_split(np.arange(frame.depth.shape[0]), truth.shape[0])
+    cols = np.array_split(np.arange(frame.depth.shape[1]), truth.shape[1])
+    kinds = [i for i, o in enumerate(frame.scene.objects) if o.kind in ("obstacle", "wall")]
+    for i, j in zip(*np.nonzero(bad), strict=True):
+        ids = frame.object_ids[np.ix_(rows[i], cols[j])]
+        z = np.where(
+            np.isin(ids, kinds) & np.isfinite(frame.depth[np.ix_(rows[i], cols[j])]),
+            frame.depth[np.ix_(rows[i], cols[j])],
+            np.inf,
+        )
+        nearest = frame.scene.objects[int(ids.flat[np.argmin(z)])]
+        pixels = int(np.sum(ids == ids.flat[np.argmin(z)]))
+        if abs(exact[i, j] - truth[i, j]) <= 0.05 * truth[i, j]:
+            cause = "matcher"
+        elif abs(kept[i, j] - truth[i, j]) <= 0.05 * truth[i, j]:
+            cause = "floor removal"
+        else:
+            cause = "cell value / truth"
+        contrast = frame.truth["contrast"].get(nearest.name, float("nan"))
+        worst.append(
+            (
+                float(rel[i, j]),
+                f"seed {frame.truth['seed']:4d} cell ({i},{j}) truth {truth[i, j]:.3f} m  map {ged.min_depth[i, j]:.3f}"
+                f"  true-disparity map {exact[i, j]:.3f}  nearest: {nearest.name} ({pixels} px, contrast "
+                f"{contrast:.3f})  -> {cause}",
+            )
+        )
+
+
 def _dist(values: np.ndarray, scale: float = 1.0) -> str:
     if values.size == 0:
         return "(none)"
@@ -83,10 +147,15 @@ def main() -> None:
     ap.add_argument("--block", type=int, default=None)
     ap.add_argument("--foot-rows", type=int, default=None, help="for_robot's foot_rows (0: the floor test alone)")
     ap.add_argument("--settings", choices=("for_robot", "paper", "both"), default="both")
+    ap.add_argument("--worst", type=int, default=0, help="print this many worst cells with their cause")
     args = ap.parse_args()
     seeds = range(*args.seeds)
     for settings in ("for_robot", "paper") if args.settings == "both" else (args.settings,):
-        rooms = [room_errors(s, settings, args.matcher, args.block, args.foot_rows) for s in seeds]
+        listed: list = []
+        rooms = [
+            room_errors(s, settings, args.matcher, args.block, args.foot_rows, listed if args.worst else None)
+            for s in seeds
+        ]
         cat = {k: np.concatenate([r[k] for r in rooms]) for k in rooms[0]}
         used = f"matcher {args.matcher or 'default'} block {args.block or 'default'}"
         print(
@@ -110,6 +179,8 @@ def main() -> None:
         print(f"  per room: worst cell %  {_dist(worst, 100)}")
         bad = [s for s, r in zip(seeds, rooms, strict=False) if r["rel"].size and r["rel"].max() > 0.05]
         print(f"  rooms with a cell off by > 5 %: {bad}")
+        for r, line in sorted(listed, key=lambda w: -w[0])[: args.worst]:
+            print(f"  {100 * r:6.1f} %  {line}")
 
 
 if __name__ == "__main__":

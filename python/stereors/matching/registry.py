@@ -12,6 +12,9 @@ Names are case-insensitive. Built in:
 * ``"sgbm"`` - cv2.StereoSGBM, full 8-path mode (MODE_HH), P1 = 8 b², P2 = 32 b²,
   uniqueness 5, speckle filter 50 px / 2 px, disp12MaxDiff 1 (the choice of "Stereo vision in
   modular robots"; the measurement applications' default);
+* ``"sgbm_unique"`` - the same with uniqueness 15: a pixel whose best cost is not 15 % below
+  every other disparity's is dropped, as on a nearly uniform face, where sensor noise decides
+  the winner (the GED of :meth:`stereors.GEDMapper.for_robot`);
 * ``"bm"`` - cv2.StereoBM with uniqueness 10 and a speckle filter 50 px / 2 px;
 * ``"sad"`` - stereors' SAD block matcher ("Grid-Edge-Depth Map Building") with sub-pixel fitting;
 * ``"sad_integer"`` - the same without sub-pixel fitting (whole pixels);
@@ -85,6 +88,14 @@ _REGISTRY: dict[str, MatcherFactory | str] = {
         SemiGlobalMatcher,
         mode=cv2.STEREO_SGBM_MODE_HH,
         uniqueness_ratio=5,
+        disp12_max_diff=1,
+        speckle_window_size=50,
+        speckle_range=2,
+    ),
+    "sgbm_unique": partial(
+        SemiGlobalMatcher,
+        mode=cv2.STEREO_SGBM_MODE_HH,
+        uniqueness_ratio=15,
         disp12_max_diff=1,
         speckle_window_size=50,
         speckle_range=2,
