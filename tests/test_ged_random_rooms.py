@@ -3,9 +3,9 @@ never looked at while the settings were chosen on seeds below 1000).
 
 Five fixed seeds by default and in ``ci``, fifty with HYPOTHESIS_PROFILE=thorough; the
 distributions over the held-out seeds are printed by examples/ged_accuracy.py. The bounds are
-what GEDMapper.for_robot reaches on these seeds with a margin (the issue's acceptance over 50
-rooms is not met yet: README, accuracy tables); they fail when a change makes the map worse
-on scenes drawn at random.
+what GEDMapper.for_robot reaches on these seeds with a margin; they fail when a change makes
+the map worse on scenes drawn at random. The acceptance bars themselves are asserted too, as
+a strict xfail while they are not met (it fails once they are, so the mark must go).
 """
 
 from __future__ import annotations
@@ -60,17 +60,36 @@ def test_ged_for_robot_holds_on_held_out_random_rooms(ged_cells) -> None:
         f"{int(np.sum(rel > 0.2))} off by > 20 %, {100 * empty_far.mean():.1f} % of empty cells far"
     )
     assert truth.size >= (200 if THOROUGH else 20)
-    # Measured on seeds 1000-1049: mean 5.0 cm, 92.6 % within 5 %, 4 of 216 cells > 20 %, 97.3 % far.
-    assert err.mean() < 0.06
-    assert np.mean(rel <= 0.05) >= (0.9 if THOROUGH else 0.8)  # seeds 1000-1004: 86.1 %
-    assert np.mean(rel > 0.2) <= 0.03
-    assert empty_far.mean() >= 0.9
+    # Measured on seeds 1000-1049: mean 3.1 cm, 94.9 % within 5 %, 2 of 216 cells > 20 %, 98.2 % far;
+    # on seeds 1000-1004: mean 2.3 cm, 94.4 % within 5 %, none > 20 %, all empty cells far.
+    assert err.mean() < 0.04
+    assert np.mean(rel <= 0.05) >= (0.92 if THOROUGH else 0.9)
+    assert np.mean(rel > 0.2) <= 0.015
+    assert empty_far.mean() >= 0.95
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="not met yet: SGBM misreads obstacle faces with almost no texture (contrast < 0.05) by 5-47 %, "
+    "which the map of the true disparity gets right (examples/ged_accuracy.py --worst)",
+)
+def test_ged_for_robot_meets_the_acceptance_bars_on_held_out_random_rooms(ged_cells) -> None:
+    # The acceptance: mean <= 2 cm over obstacle cells within 2 m, >= 98 % of them within 5 %,
+    # none off by more than 20 %, every empty cell far.
+    found, truth, empty_far = ged_cells["for_robot"]
+    err = np.abs(found - truth)
+    rel = err / truth
+    assert err.mean() <= 0.02
+    assert np.mean(rel <= 0.05) >= 0.98
+    assert not np.any(rel > 0.2)
+    assert empty_far.all()
 
 
 @pytest.mark.parametrize(("seed", "cell"), [(12, (4, 3)), (14, (4, 2)), (15, (4, 1))])
 def test_a_cell_holding_only_an_obstacles_base_reads_the_obstacle(seed, cell) -> None:
     # Tuning rooms where an obstacle reaches into the bottom cell row only with the few rows
-    # of its base, at the floor's disparity: the floor test alone removes them (far).
+    # of its base, at the floor's disparity: the floor test alone (no feet, no windowed
+    # support) removes them (far).
     frame = synthetic.random_room(seed)
     t = frame.truth
     robot = GEDMapper.for_robot(
@@ -78,7 +97,7 @@ def test_a_cell_holding_only_an_obstacles_base_reads_the_obstacle(seed, cell) ->
     )
     truth = true_cell_depths(frame)[cell]
     with_feet = robot.compute(frame.left, frame.right).min_depth[cell]
-    without = GEDMapper(frame.rig, config=robot.config, foot_rows=0).compute(frame.left, frame.right).min_depth[cell]
+    without = GEDMapper(frame.rig, config=robot.config, foot_rows=0, support_radius=0).compute(frame.left, frame.right).min_depth[cell]
     assert without == robot.far
     assert abs(with_feet - truth) / truth < 0.05, (with_feet, truth)
 
