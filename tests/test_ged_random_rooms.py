@@ -97,7 +97,11 @@ def test_a_cell_holding_only_an_obstacles_base_reads_the_obstacle(seed, cell) ->
     )
     truth = true_cell_depths(frame)[cell]
     with_feet = robot.compute(frame.left, frame.right).min_depth[cell]
-    without = GEDMapper(frame.rig, config=robot.config, foot_rows=0, support_radius=0).compute(frame.left, frame.right).min_depth[cell]
+    without = (
+        GEDMapper(frame.rig, config=robot.config, foot_rows=0, support_radius=0)
+        .compute(frame.left, frame.right)
+        .min_depth[cell]
+    )
     assert without == robot.far
     assert abs(with_feet - truth) / truth < 0.05, (with_feet, truth)
 
