@@ -422,12 +422,13 @@ class GEDMapper:
         seeds 0-49, the mean cell error fell from 17.0 to 9.8 cm, the empty cells read
         ``far`` in 98.7 % of cases against 99.1 %; without the 0.25 px the error falls to
         6.1 cm but the floor at the foot of a wall fills 94.6 % only). Chosen on random
-        rooms (:func:`stereors.synthetic.random_room`, seeds 0-49)
-        against SAD and cv2's 3-way SGBM, keeping the accuracy bar on the ready-made
-        living room (``outline_radius=1`` lowers the mean error on random rooms but reads a
-        neighbouring obstacle's depth into a cell there); examples/ged_accuracy.py prints
-        the figures on held-out seeds. A registered dense matcher can be passed as
-        ``matcher`` (with its ``block_size``).
+        rooms (:func:`stereors.synthetic.random_room`, seeds 0-49; the window, the
+        uniqueness and the support on seeds 0-199) against SAD and cv2's 3-way SGBM, keeping
+        the accuracy bar on the ready-made living room (``outline_radius=1`` lowers the mean
+        error on random rooms but reads a neighbouring obstacle's depth into a cell there);
+        examples/ged_accuracy.py prints the figures on held-out seeds. A registered dense
+        matcher can be passed as ``matcher`` (with its ``block_size``); ``"dense"`` is worse
+        here (on the held-out rooms 74.5 % of the cells within 5 %, against 94.9 %).
         ``options`` override any of them.
         """
         plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
