@@ -186,3 +186,66 @@ def fill(d: np.ndarray, state: np.ndarray, min_disparity: int, reach: int = 48):
             out[y, x] = v
             filled[y, x] = not np.isnan(v)
     return out, filled
+
+
+def halve(img: np.ndarray) -> np.ndarray:
+    """(ceil(H/2), ceil(W/2)) image: the rounded mean (sum + 2) // 4 of each 2 x 2 block, the
+    last row / column repeated where H / W is odd."""
+    p = img.astype(np.int64)
+    if p.shape[0] % 2:
+        p = np.vstack([p, p[-1:]])
+    if p.shape[1] % 2:
+        p = np.hstack([p, p[:, -1:]])
+    s = p[0::2, 0::2] + p[0::2, 1::2] + p[1::2, 0::2] + p[1::2, 1::2]
+    return ((s + 2) // 4).astype(np.uint8)
+
+
+def upsample(d, conf, filled, half_guide, guide, nd: int, min_disparity: int, sigma: int = 12, surface: float = 2.0):
+    """Guided upsampling of half-resolution maps (disparity in half-resolution pixels) to the
+    guide's size. Full coordinate x has half neighbours (x/2 - 1, x/2) with weights (1, 3) when
+    x is even, (x//2, x//2 + 1) with (3, 1) when odd, indices clamped into the half image; the
+    same for y. A neighbour q with a value weighs wy * wx * (1024 s^2 // (s^2 + diff^2)), diff
+    = |guide(p) - half_guide(q)|. The strongest (first in row-major neighbour order among equal)
+    gives confidence and filled; the disparity is sum(w * 2 d) / sum(w) (float64, in neighbour
+    order) over the neighbours with |2 d - 2 d_strongest| <= surface, as float32, clamped to
+    [min_disparity, min_disparity + nd - 1]. NaN / 0 / False where no neighbour has a value or
+    no index of the range reaches inside the right image."""
+    h, w = guide.shape
+    hh, wh = d.shape
+    out_d = np.full((h, w), np.nan, dtype=np.float32)
+    out_c = np.zeros((h, w), dtype=np.float32)
+    out_f = np.zeros((h, w), dtype=bool)
+
+    def near(x: int, n: int):
+        k = x // 2
+        if x % 2 == 0:
+            return [(max(k - 1, 0), 1), (min(k, n - 1), 3)]
+        return [(min(k, n - 1), 3), (min(k + 1, n - 1), 1)]
+
+    for y in range(h):
+        for x in range(w):
+            if not any(0 <= x - min_disparity - i < w for i in range(nd)):
+                continue
+            cand = []
+            for yh, wy in near(y, hh):
+                for xh, wx in near(x, wh):
+                    v = d[yh, xh]
+                    if np.isnan(v):
+                        continue
+                    diff = abs(int(guide[y, x]) - int(half_guide[yh, xh]))
+                    wq = wy * wx * (1024 * sigma * sigma // (sigma * sigma + diff * diff))
+                    cand.append((wq, np.float32(2) * v, yh, xh))
+            if not cand:
+                continue
+            best = max(range(len(cand)), key=lambda k: (cand[k][0], -k))
+            _, vb, yb, xb = cand[best]
+            num = den = 0.0
+            for wq, v, _, _ in cand:
+                if abs(v - vb) <= surface:
+                    num += float(wq) * float(v)
+                    den += float(wq)
+            val = np.float32(num / den) if den > 0 else vb
+            out_d[y, x] = np.clip(val, np.float32(min_disparity), np.float32(min_disparity + nd - 1))
+            out_c[y, x] = conf[yb, xb]
+            out_f[y, x] = filled[yb, xb]
+    return out_d, out_c, out_f

@@ -122,7 +122,7 @@ def _valid_calls() -> dict[str, tuple[Callable[..., Any], list[Any]]]:
         "refine_disparity": (_core.refine_disparity, [_U8, _U8, _F32, 2, 2, 3, 0.5, 2.0]),
         "dense_disparity": (
             _core.dense_disparity,
-            [_U8, _U8, 16, 0, 4, 10, 120, 16.0, 1, True, 0.0, _core.DenseWorkspace()],
+            [_U8, _U8, 16, 0, 4, 10, 120, 16.0, 1, True, 0.0, _core.DenseWorkspace(), True],
         ),
         "dense_census": (_core.dense_census, [_U8]),
         "dense_costs": (_core.dense_costs, [_U8, _U8, 16, 0]),
@@ -130,6 +130,11 @@ def _valid_calls() -> dict[str, tuple[Callable[..., Any], list[Any]]]:
         "dense_winners": (_core.dense_winners, [aggregated, 0]),
         "dense_lr_states": (_core.dense_lr_states, [best, best, 16, 0, 1]),
         "dense_fill": (_core.dense_fill, [_F32, np.zeros((20, 24), np.uint8), 0]),
+        "dense_halve": (_core.dense_halve, [_U8]),
+        "dense_upsample": (
+            _core.dense_upsample,
+            [_F32[::2, ::2], _F32[::2, ::2] / 9, np.zeros((10, 12), bool), _U8[::2, ::2], _U8, 16, 0],
+        ),
     }
 
 

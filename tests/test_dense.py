@@ -107,6 +107,47 @@ def test_fill_equals_reference(disp_state, dmin):
     assert np.array_equal(got_f, want_f)
 
 
+@given(small_images)
+def test_halving_equals_reference(img):
+    assert np.array_equal(_core.dense_halve(img), ref.halve(img))
+
+
+@st.composite
+def half_maps(draw):
+    h, w = draw(st.integers(1, 7)), draw(st.integers(1, 9))
+    hh, wh = (h + 1) // 2, (w + 1) // 2
+    guide = draw(arrays(np.uint8, (h, w), elements=st.integers(0, 255)))
+    # Halved guide drawn freely: the kernel takes any, and equal weights (ties) are common.
+    half_guide = draw(arrays(np.uint8, (hh, wh), elements=st.sampled_from([0, 20, 255])))
+    d = draw(arrays(np.float32, (hh, wh), elements=st.one_of(st.just(np.nan), st.floats(-3, 6, width=32))))
+    conf = draw(arrays(np.float32, (hh, wh), elements=st.floats(0, 1, width=32)))
+    filled = draw(arrays(np.bool_, (hh, wh)))
+    return d, conf, filled, half_guide, guide
+
+
+@given(half_maps(), st.integers(1, 12), st.integers(-4, 2))
+def test_upsampling_equals_reference(maps, nd, dmin):
+    got = _core.dense_upsample(*maps, nd, dmin)
+    want = ref.upsample(*maps, nd, dmin)
+    for g, w in zip(got, want, strict=True):
+        assert np.array_equal(g, w, equal_nan=True)
+
+
+def test_half_resolution_matcher_is_its_stages_chained():
+    right = _textured(40, 90)
+    left = np.roll(right, 7, axis=1)
+    nd = 20
+    d, c, f = _core.dense_disparity(left, right, nd, 0, 4, 10, 120, 16.0, 1, True, 0.0, None, half_resolution=True)
+    lh, rh = _core.dense_halve(left), _core.dense_halve(right)
+    low = _core.dense_disparity(lh, rh, 11, 0, 4, 10, 120, 16.0, 1, True, 0.0, None)
+    want = _core.dense_upsample(*low, lh, left, nd, 0)
+    for g, w in zip((d, c, f), want, strict=True):
+        assert np.array_equal(g, w, equal_nan=True)
+    # An odd shift is 3.5 half-resolution pixels: nearly all found within a pixel.
+    err = np.abs(d[5:-5, 20:-5] - 7)
+    assert np.median(err) < 0.5 and np.mean(err < 1.0) > 0.97 and np.all(err < 2.0)
+
+
 def _textured(h: int, w: int, seed: int = 3) -> np.ndarray:
     rng = np.random.default_rng(seed)
     return cv2.GaussianBlur(rng.integers(0, 256, (h, w), dtype=np.uint8), (3, 3), 0)
@@ -119,7 +160,13 @@ def test_a_shifted_image_gives_its_shift(preset, shift):
     left = np.roll(right, shift, axis=1)
     r = DenseStereo(num_disparities=16, preset=preset).compute(left, right)
     inner = r.disparity[:, 20:]
-    assert np.all(np.abs(inner - shift) < 0.5)
+    err = np.abs(inner - shift)
+    if preset == "quality":
+        assert np.all(err < 0.5)
+    else:
+        # "fast" matches the halved pair, where an odd shift is a half-pixel one; on fine
+        # noise texture (the hardest case for halving) nearly all within a pixel.
+        assert np.median(err) < 0.5 and np.mean(err < 1.0) > 0.97 and np.all(err < 2.0)
     assert r.disparity.dtype == np.float32 and r.confidence.dtype == np.float32 and r.filled.dtype == bool
     assert np.all((r.confidence >= 0) & (r.confidence <= 1))
 

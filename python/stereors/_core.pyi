@@ -173,7 +173,9 @@ __all__ = [
     "dense_costs",
     "dense_disparity",
     "dense_fill",
+    "dense_halve",
     "dense_lr_states",
+    "dense_upsample",
     "dense_winners",
     "BmParams",
     "SgbmParams",
@@ -223,6 +225,7 @@ def dense_disparity(
     fill: bool,
     smooth_lambda: float,
     workspace: DenseWorkspace | None = None,
+    half_resolution: bool = False,
 ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[np.bool_]]: ...
 def dense_census(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint64]: ...
 def dense_costs(
@@ -240,6 +243,16 @@ def dense_lr_states(
 def dense_fill(
     disparity: npt.NDArray[np.float32], state: npt.NDArray[np.uint8], min_disparity: int
 ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]]: ...
+def dense_halve(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]: ...
+def dense_upsample(
+    disparity: npt.NDArray[np.float32],
+    confidence: npt.NDArray[np.float32],
+    filled: npt.NDArray[np.bool_],
+    half_guide: npt.NDArray[np.uint8],
+    guide: npt.NDArray[np.uint8],
+    num_disparities: int,
+    min_disparity: int,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[np.bool_]]: ...
 
 @final
 class SgbmParams:

@@ -28,10 +28,10 @@ __all__ = ["DenseStereo", "DenseResult", "DenseMatcher", "DENSE_PRESETS"]
 
 # Penalties are in census bits (the cost of a pixel pair is the Hamming distance of their
 # 9x7 census strings, 0..62). P2 is divided by 1 + |intensity step| / edge_scale along each
-# path, never below P1.
+# path, never below P1. half_resolution: match the halved pair, upsample guided by the left image.
 DENSE_PRESETS: dict[str, dict[str, Any]] = {
-    "quality": dict(paths=8, p1=10, p2=120, edge_scale=16.0, smooth_lambda=0.0),
-    "fast": dict(paths=4, p1=10, p2=120, edge_scale=16.0, smooth_lambda=0.0),
+    "quality": dict(paths=8, p1=10, p2=120, edge_scale=16.0, smooth_lambda=0.0, half_resolution=False),
+    "fast": dict(paths=4, p1=10, p2=120, edge_scale=16.0, smooth_lambda=0.0, half_resolution=True),
 }
 
 
@@ -110,8 +110,11 @@ class DenseStereo:
     min_disparity : int
         Smallest disparity searched, pixels.
     preset : {"quality", "fast"}
-        ``"quality"`` aggregates along 8 paths, ``"fast"`` along 4 (faster, a little less
-        accurate; see bench/accuracy_matchers.py and bench/bench_dense.py).
+        ``"quality"`` aggregates along 8 paths at full resolution. ``"fast"`` matches the
+        halved pair (2 x 2 means) with half the disparities along 4 paths and upsamples the
+        result guided by the left image: several times faster, a little less accurate
+        (sub-pixel precision about a pixel where quality's is a fraction; see
+        bench/accuracy_matchers.py and bench/bench_dense.py).
     fill : bool
         Fill occlusions and mismatches (``filled`` says where); without it they are NaN.
     lr_tolerance : int
@@ -193,6 +196,7 @@ class DenseStereo:
         d, c, f = _core.dense_disparity(
             lg, rg, self.num_disparities, self.min_disparity, p["paths"], p["p1"], p["p2"],
             p["edge_scale"], self.lr_tolerance, self.fill, p["smooth_lambda"], self._workspace,
+            half_resolution=p["half_resolution"],
         )  # fmt: skip
         return DenseResult(disparity=d, confidence=c, filled=f)
 

@@ -30,7 +30,7 @@ type DenseArrays<'py> = (
 );
 
 #[pyfunction]
-#[pyo3(signature = (left, right, num_disparities, min_disparity, paths, p1, p2, edge_scale, lr_tolerance, fill, smooth_lambda, workspace=None))]
+#[pyo3(signature = (left, right, num_disparities, min_disparity, paths, p1, p2, edge_scale, lr_tolerance, fill, smooth_lambda, workspace=None, half_resolution=false))]
 #[allow(clippy::too_many_arguments)]
 fn dense_disparity<'py>(
     py: Python<'py>,
@@ -46,6 +46,7 @@ fn dense_disparity<'py>(
     fill: bool,
     smooth_lambda: f64,
     workspace: Option<&DenseWorkspace>,
+    half_resolution: bool,
 ) -> PyResult<DenseArrays<'py>> {
     let (l, r) = (left.as_array(), right.as_array());
     let penalties = dense::aggregate::Penalties { p1, p2, edge_scale };
@@ -57,6 +58,7 @@ fn dense_disparity<'py>(
         lr_tolerance,
         fill,
         smooth_lambda,
+        half_resolution,
     };
     let out = run(py, || {
         let mut own = dense::DenseScratch::default();
@@ -168,6 +170,34 @@ fn dense_fill<'py>(
     Ok((out.into_pyarray(py), filled.into_pyarray(py)))
 }
 
+#[pyfunction]
+fn dense_halve<'py>(py: Python<'py>, image: PyReadonlyArray2<'py, u8>) -> PyResult<Bound<'py, PyArray2<u8>>> {
+    let v = image.as_array();
+    Ok(run(py, || kernels::halve_image(v))?.into_pyarray(py))
+}
+
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn dense_upsample<'py>(
+    py: Python<'py>,
+    disparity: PyReadonlyArray2<'py, f32>,
+    confidence: PyReadonlyArray2<'py, f32>,
+    filled: PyReadonlyArray2<'py, bool>,
+    half_guide: PyReadonlyArray2<'py, u8>,
+    guide: PyReadonlyArray2<'py, u8>,
+    num_disparities: usize,
+    min_disparity: i32,
+) -> PyResult<DenseArrays<'py>> {
+    let (d, c, f) = (disparity.as_array(), confidence.as_array(), filled.as_array());
+    let (hg, g) = (half_guide.as_array(), guide.as_array());
+    let out = run(py, || kernels::upsample(d, c, f, hg, g, num_disparities, min_disparity))?.map_err(to_py)?;
+    Ok((
+        out.disparity.into_pyarray(py),
+        out.confidence.into_pyarray(py),
+        out.filled.into_pyarray(py),
+    ))
+}
+
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<DenseWorkspace>()?;
     m.add_function(wrap_pyfunction!(dense_disparity, m)?)?;
@@ -176,5 +206,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dense_aggregate, m)?)?;
     m.add_function(wrap_pyfunction!(dense_winners, m)?)?;
     m.add_function(wrap_pyfunction!(dense_lr_states, m)?)?;
-    m.add_function(wrap_pyfunction!(dense_fill, m)?)
+    m.add_function(wrap_pyfunction!(dense_fill, m)?)?;
+    m.add_function(wrap_pyfunction!(dense_halve, m)?)?;
+    m.add_function(wrap_pyfunction!(dense_upsample, m)?)
 }

@@ -3,7 +3,7 @@
 //! same functions on its kept buffers.
 
 use super::aggregate::{self, AggregateScratch, CostVolume, Penalties};
-use super::{census, lr_fill, winner};
+use super::{census, half, lr_fill, winner, DenseOutput};
 use crate::error::{same_shape, Result, StereoError};
 use ndarray::{Array2, Array3, ArrayView2, ArrayView3};
 
@@ -197,4 +197,88 @@ pub fn fill_holes(
         Array2::from_shape_vec((h, w), out).map_err(shape_err)?,
         Array2::from_shape_vec((h, w), filled).map_err(shape_err)?,
     ))
+}
+
+/// The halved image (half.rs), (ceil(H/2), ceil(W/2)).
+pub fn halve_image(img: ArrayView2<u8>) -> Array2<u8> {
+    let (h, w) = img.dim();
+    let (hh, wh) = half::half_dims(h, w);
+    let mut out = vec![0u8; hh * wh];
+    if h * w > 0 {
+        half::halve(&contiguous_u8(img), h, w, &mut out);
+    }
+    Array2::from_shape_vec((hh, wh), out).unwrap_or_else(|_| Array2::zeros((hh, wh)))
+}
+
+/// Full-resolution disparity (pixels), confidence and filled mask from half-resolution ones
+/// (disparity in half-resolution pixels), guided by the halved and the full left image.
+pub fn upsample(
+    disparity: ArrayView2<f32>,
+    confidence: ArrayView2<f32>,
+    filled: ArrayView2<bool>,
+    half_guide: ArrayView2<u8>,
+    guide: ArrayView2<u8>,
+    nd: usize,
+    min_disparity: i32,
+) -> Result<DenseOutput> {
+    same_shape("disparity", disparity.dim(), "confidence", confidence.dim())?;
+    same_shape("disparity", disparity.dim(), "filled", filled.dim())?;
+    same_shape("disparity", disparity.dim(), "half_guide", half_guide.dim())?;
+    let (h, w) = guide.dim();
+    let (hh, wh) = half::half_dims(h, w);
+    same_shape("half_guide", half_guide.dim(), "the halved guide", (hh, wh))?;
+    if h == 0 || w == 0 {
+        return Err(StereoError::TooSmall {
+            name: "guide",
+            shape: vec![h, w],
+            expected: "at least 1 x 1 pixels".into(),
+        });
+    }
+    if nd == 0 || nd > 1024 {
+        return Err(StereoError::InvalidParameter {
+            name: "num_disparities",
+            value: nd.to_string(),
+            expected: "an integer from 1 to 1024",
+        });
+    }
+    let d: Vec<f32> = disparity.iter().copied().collect();
+    let c: Vec<f32> = confidence.iter().copied().collect();
+    let f: Vec<bool> = filled.iter().copied().collect();
+    let hg = contiguous_u8(half_guide);
+    let g = contiguous_u8(guide);
+    let maps = half::HalfMaps {
+        disparity: &d,
+        confidence: &c,
+        filled: &f,
+        guide: &hg,
+        hh,
+        wh,
+    };
+    let mut od = vec![0f32; h * w];
+    let mut oc = vec![0f32; h * w];
+    let mut of = vec![false; h * w];
+    for y in 0..h {
+        let row = y * w..(y + 1) * w;
+        half::upsample_row(
+            &maps,
+            &g,
+            w,
+            y,
+            nd,
+            min_disparity,
+            &mut od[row.clone()],
+            &mut oc[row.clone()],
+            &mut of[row],
+        );
+    }
+    let shape_err = |_| StereoError::TooSmall {
+        name: "guide",
+        shape: vec![h, w],
+        expected: "a consistent shape".into(),
+    };
+    Ok(DenseOutput {
+        disparity: Array2::from_shape_vec((h, w), od).map_err(shape_err)?,
+        confidence: Array2::from_shape_vec((h, w), oc).map_err(shape_err)?,
+        filled: Array2::from_shape_vec((h, w), of).map_err(shape_err)?,
+    })
 }

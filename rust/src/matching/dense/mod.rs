@@ -8,6 +8,7 @@
 
 pub mod aggregate;
 pub mod census;
+pub mod half;
 pub mod kernels;
 pub mod lr_fill;
 pub mod winner;
@@ -38,6 +39,8 @@ pub struct DenseParams {
     pub fill: bool,
     /// WLS smoothness of the final pass over filled pixels (0 = no smoothing).
     pub smooth_lambda: f64,
+    /// Match the halved pair and upsample the result guided by the left image (see half.rs).
+    pub half_resolution: bool,
 }
 
 /// The result of one call.
@@ -127,7 +130,6 @@ pub fn dense_disparity(
 ) -> Result<DenseOutput> {
     check(p)?;
     same_shape("left", left.dim(), "right", right.dim())?;
-    let stop = cancel::token();
     let (h, w) = left.dim();
     if h == 0 || w == 0 {
         return Err(StereoError::TooSmall {
@@ -136,6 +138,78 @@ pub fn dense_disparity(
             expected: "at least 1 x 1 pixels".into(),
         });
     }
+    if p.half_resolution {
+        return dense_half(left, right, p, scratch);
+    }
+    dense_full(left, right, p, scratch)
+}
+
+/// [`dense_disparity`] on the halved pair with the halved range, upsampled (half.rs).
+fn dense_half(
+    left: ArrayView2<u8>,
+    right: ArrayView2<u8>,
+    p: &DenseParams,
+    scratch: &mut DenseScratch,
+) -> Result<DenseOutput> {
+    let (h, w) = left.dim();
+    let (hh, wh) = half::half_dims(h, w);
+    let halved = |img: ArrayView2<u8>| -> Result<Array2<u8>> {
+        let img = img.as_standard_layout();
+        let mut out = Vec::new();
+        try_resize(&mut out, hh * wh, 0u8, "the halved images")?;
+        half::halve(img.as_slice().unwrap_or(&[]), h, w, &mut out);
+        Ok(Array2::from_shape_vec((hh, wh), out).unwrap_or_else(|_| Array2::zeros((hh, wh))))
+    };
+    let (lh, rh) = (halved(left)?, halved(right)?);
+    let (min_h, nd_h) = half::half_range(p.min_disparity, p.num_disparities);
+    let ph = DenseParams {
+        num_disparities: nd_h,
+        min_disparity: min_h,
+        half_resolution: false,
+        ..*p
+    };
+    let low = dense_full(lh.view(), rh.view(), &ph, scratch)?;
+    let maps = half::HalfMaps {
+        disparity: low.disparity.as_slice().unwrap_or(&[]),
+        confidence: low.confidence.as_slice().unwrap_or(&[]),
+        filled: low.filled.as_slice().unwrap_or(&[]),
+        guide: lh.as_slice().unwrap_or(&[]),
+        hh,
+        wh,
+    };
+    let guide = left.as_standard_layout();
+    let guide = guide.as_slice().unwrap_or(&[]);
+    let mut disparity = Array2::<f32>::from_elem((h, w), f32::NAN);
+    let mut confidence = Array2::<f32>::zeros((h, w));
+    let mut filled = Array2::<bool>::from_elem((h, w), false);
+    {
+        let d = disparity.as_slice_mut().unwrap_or(&mut []);
+        let c = confidence.as_slice_mut().unwrap_or(&mut []);
+        let f = filled.as_slice_mut().unwrap_or(&mut []);
+        d.par_chunks_mut(w)
+            .zip(c.par_chunks_mut(w))
+            .zip(f.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(y, ((d, c), f))| {
+                half::upsample_row(&maps, guide, w, y, p.num_disparities, p.min_disparity, d, c, f);
+            });
+    }
+    Ok(DenseOutput {
+        disparity,
+        confidence,
+        filled,
+    })
+}
+
+/// [`dense_disparity`] at the pair's own resolution.
+fn dense_full(
+    left: ArrayView2<u8>,
+    right: ArrayView2<u8>,
+    p: &DenseParams,
+    scratch: &mut DenseScratch,
+) -> Result<DenseOutput> {
+    let stop = cancel::token();
+    let (h, w) = left.dim();
     let nd = p.num_disparities;
     let cells = h.checked_mul(w).and_then(|n| n.checked_mul(nd));
     let Some(cells) = cells.filter(|&c| c <= isize::MAX as usize / 2) else {
