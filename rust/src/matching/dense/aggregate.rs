@@ -20,8 +20,70 @@
 use rayon::prelude::*;
 use std::sync::Mutex;
 
-/// Sentinel below disparity 0 and above the last: never chosen, far from u16 overflow.
+/// Sentinel below disparity 0 and above the last of the u16 paths: never chosen, far from
+/// u16 overflow.
 const FAR: u16 = u16::MAX / 2;
+
+/// The element of the path costs L_r. Every L_r is at most max C + P2 (the step adds to C at
+/// most the penalty, and the first pixel is C), so where max C + P2 < 255 the paths run in u8,
+/// with twice the lanes per vector, and give the same numbers as in u16: saturating sums at
+/// 255 are never the least of a step (L_r(p - r, d) itself is below 255). S is u16 either way.
+pub trait PathCost:
+    Copy + Ord + Send + Sync + Default + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self>
+{
+    /// The sentinel at both ends of a path row: above every value, never chosen.
+    const FAR: Self;
+    fn from_u8(c: u8) -> Self;
+    /// A penalty; only called with values that fit (see [`fits_u8`]).
+    fn from_u16(p: u16) -> Self;
+    fn saturating_add(self, o: Self) -> Self;
+    fn widen(self) -> u16;
+}
+
+impl PathCost for u8 {
+    const FAR: u8 = u8::MAX;
+    #[inline(always)]
+    fn from_u8(c: u8) -> u8 {
+        c
+    }
+    #[inline(always)]
+    fn from_u16(p: u16) -> u8 {
+        p.min(u8::MAX as u16) as u8
+    }
+    #[inline(always)]
+    fn saturating_add(self, o: u8) -> u8 {
+        u8::saturating_add(self, o)
+    }
+    #[inline(always)]
+    fn widen(self) -> u16 {
+        self as u16
+    }
+}
+
+impl PathCost for u16 {
+    const FAR: u16 = FAR;
+    #[inline(always)]
+    fn from_u8(c: u8) -> u16 {
+        c as u16
+    }
+    #[inline(always)]
+    fn from_u16(p: u16) -> u16 {
+        p
+    }
+    #[inline(always)]
+    fn saturating_add(self, o: u16) -> u16 {
+        u16::saturating_add(self, o)
+    }
+    #[inline(always)]
+    fn widen(self) -> u16 {
+        self
+    }
+}
+
+/// Whether the paths of costs up to `max_cost` with penalty `p2` run in u8 (see [`PathCost`]).
+pub fn fits_u8(max_cost: u8, p2: u16) -> bool {
+    max_cost as u16 + p2 < u8::MAX as u16
+}
 
 /// Largest costs the aggregation accepts, so that the sum of 8 paths fits u16:
 /// 8 * (255 + MAX_P2) < FAR.
@@ -32,6 +94,8 @@ pub const MAX_P2: u16 = 3000;
 /// in the cost buffer for the second.
 pub trait CostSource: Sync {
     fn fill_row(&self, y: usize, out: &mut [u8]);
+    /// A bound on every cost of the source.
+    fn max_cost(&self) -> u8;
 }
 
 /// A cost volume already in memory (h * w * nd).
@@ -43,6 +107,9 @@ pub struct CostVolume<'a> {
 impl CostSource for CostVolume<'_> {
     fn fill_row(&self, y: usize, out: &mut [u8]) {
         out.copy_from_slice(&self.costs[y * self.row_len..(y + 1) * self.row_len]);
+    }
+    fn max_cost(&self) -> u8 {
+        self.costs.iter().copied().max().unwrap_or(0)
     }
 }
 
@@ -71,15 +138,33 @@ pub fn p2_table(p: Penalties) -> [u16; 256] {
 /// their minima.
 #[derive(Default)]
 pub struct AggregateScratch {
-    sweeps: [SweepRows; 2],
+    sweeps: [SweepRows<u16>; 2],
+    sweeps_u8: [SweepRows<u8>; 2],
 }
 
 #[derive(Default)]
-struct SweepRows {
-    prev: Vec<u16>,
-    cur: Vec<u16>,
-    prev_min: Vec<u16>,
-    cur_min: Vec<u16>,
+struct SweepRows<T> {
+    prev: Vec<T>,
+    cur: Vec<T>,
+    prev_min: Vec<T>,
+    cur_min: Vec<T>,
+}
+
+/// The sweep rows of path element T.
+trait SweepScratch<T> {
+    fn sweeps(&mut self) -> &mut [SweepRows<T>; 2];
+}
+
+impl SweepScratch<u16> for AggregateScratch {
+    fn sweeps(&mut self) -> &mut [SweepRows<u16>; 2] {
+        &mut self.sweeps
+    }
+}
+
+impl SweepScratch<u8> for AggregateScratch {
+    fn sweeps(&mut self) -> &mut [SweepRows<u8>; 2] {
+        &mut self.sweeps_u8
+    }
 }
 
 /// Bytes of scratch (beyond S and the costs) that `aggregate` keeps for an image w pixels wide.
@@ -88,23 +173,23 @@ pub fn scratch_bytes(w: usize, nd: usize, paths: usize) -> usize {
     2 * 2 * (2 * w * nv * (nd + 2) + 2 * w * nv)
 }
 
-/// Lanes of the path step: one AVX2 vector of u16 (two on AVX-512 after unrolling).
-const LANES: usize = 16;
+/// Lanes of the path step: one AVX2 vector of u8, two of u16 (one, two on AVX-512).
+const LANES: usize = 32;
 
 /// One step of a path: `cur[1..=nd]` from `prev` (nd + 2 values, FAR at both ends) and the
 /// pixel's costs; returns min_k cur. `prev_min` is min_k prev. Fixed-width chunks so that
-/// each is one vector whatever nd is; the arithmetic is the same in every lane and the tail.
+/// each is whole vectors whatever nd is; the arithmetic is the same in every lane and the tail.
 #[inline(always)]
-fn step(prev: &[u16], prev_min: u16, cost: &[u8], cur: &mut [u16], p1: u16, p2: u16) -> u16 {
+fn step<T: PathCost>(prev: &[T], prev_min: T, cost: &[u8], cur: &mut [T], p1: T, p2: T) -> T {
     let nd = cost.len();
-    let jump = prev_min + p2;
+    let jump = prev_min.saturating_add(p2);
     let (lo, mid, hi) = (&prev[..nd], &prev[1..nd + 1], &prev[2..nd + 2]);
     let out = &mut cur[1..nd + 1];
-    let one = |l: u16, m: u16, h: u16, c: u8| {
+    let one = |l: T, m: T, h: T, c: u8| {
         let best = m.min(l.saturating_add(p1)).min(h.saturating_add(p1)).min(jump);
-        c as u16 + (best - prev_min)
+        T::from_u8(c) + (best - prev_min)
     };
-    let mut mv = [u16::MAX; LANES];
+    let mut mv = [T::FAR; LANES];
     let full = nd / LANES * LANES;
     let mut i = 0;
     while i < full {
@@ -117,7 +202,7 @@ fn step(prev: &[u16], prev_min: u16, cost: &[u8], cur: &mut [u16], p1: u16, p2: 
         }
         i += LANES;
     }
-    let mut min = mv.iter().copied().fold(u16::MAX, u16::min);
+    let mut min = mv.iter().copied().fold(T::FAR, T::min);
     for i in full..nd {
         let v = one(lo[i], mid[i], hi[i], cost[i]);
         out[i] = v;
@@ -128,19 +213,19 @@ fn step(prev: &[u16], prev_min: u16, cost: &[u8], cur: &mut [u16], p1: u16, p2: 
 
 /// A path's first pixel: L = C.
 #[inline(always)]
-fn start(cost: &[u8], cur: &mut [u16]) -> u16 {
+fn start<T: PathCost>(cost: &[u8], cur: &mut [T]) -> T {
     let nd = cost.len();
-    let mut m = u16::MAX;
+    let mut m = T::FAR;
     for (o, &c) in cur[1..nd + 1].iter_mut().zip(cost) {
-        *o = c as u16;
-        m = m.min(c as u16);
+        *o = T::from_u8(c);
+        m = m.min(*o);
     }
     m
 }
 
-fn fresh(buf: &mut Vec<u16>, len: usize) {
+fn fresh<T: PathCost>(buf: &mut Vec<T>, len: usize) {
     buf.clear();
-    buf.resize(len, FAR);
+    buf.resize(len, T::FAR);
 }
 
 /// Aggregates the costs of an `h x w` image with `nd` disparity indices into `s`
@@ -211,7 +296,35 @@ pub fn aggregate_then<C, D, F>(
     if h == 0 || w == 0 {
         return;
     }
-    let table = p2_table(pen);
+    let dims = (h, w, nd);
+    if fits_u8(costs.max_cost(), pen.p2) {
+        aggregate_typed::<u8, C, D, F>(costs, cost_buf, guide, dims, paths, pen, s, scratch, outs, finish)
+    } else {
+        aggregate_typed::<u16, C, D, F>(costs, cost_buf, guide, dims, paths, pen, s, scratch, outs, finish)
+    }
+}
+
+/// [`aggregate_then`] with path costs of type T.
+fn aggregate_typed<T, C, D, F>(
+    costs: &C,
+    cost_buf: &mut [u8],
+    guide: &[u8],
+    (h, w, nd): (usize, usize, usize),
+    paths: usize,
+    pen: Penalties,
+    s: &mut [u16],
+    scratch: &mut AggregateScratch,
+    outs: Vec<D>,
+    finish: F,
+) where
+    T: PathCost,
+    AggregateScratch: SweepScratch<T>,
+    C: CostSource,
+    D: Send,
+    F: Fn(usize, &[u16], D) + Sync,
+{
+    let table: [T; 256] = p2_table(pen).map(T::from_u16);
+    let p1 = T::from_u16(pen.p1);
     let row_len = w * nd;
     // taken here, on the entry thread: the closures below run on pool threads
     let stop = crate::cancel::token();
@@ -219,11 +332,11 @@ pub fn aggregate_then<C, D, F>(
         .zip(cost_buf.par_chunks_mut(row_len))
         .enumerate()
         .for_each_init(
-            || (vec![FAR; nd + 2], vec![FAR; nd + 2]),
+            || (vec![T::FAR; nd + 2], vec![T::FAR; nd + 2]),
             |(a, b), (y, (srow, crow))| {
                 stop.check();
                 costs.fill_row(y, crow);
-                horizontal_row(crow, &guide[y * w..(y + 1) * w], nd, pen.p1, &table, srow, a, b);
+                horizontal_row(crow, &guide[y * w..(y + 1) * w], nd, p1, &table, srow, a, b);
             },
         );
     let cost_buf = &*cost_buf;
@@ -239,14 +352,14 @@ pub fn aggregate_then<C, D, F>(
         })
         .collect();
     let nv = if paths == 8 { 3 } else { 1 };
-    let sweep = |down: bool, rows: &mut SweepRows| {
+    let sweep = |down: bool, rows: &mut SweepRows<T>| {
         let block = nv * (nd + 2);
         fresh(&mut rows.prev, w * block);
         fresh(&mut rows.cur, w * block);
         rows.prev_min.clear();
-        rows.prev_min.resize(w * nv, 0);
+        rows.prev_min.resize(w * nv, T::default());
         rows.cur_min.clear();
-        rows.cur_min.resize(w * nv, 0);
+        rows.cur_min.resize(w * nv, T::default());
         for k in 0..h {
             stop.check();
             let y = if down { k } else { h - 1 - k };
@@ -272,7 +385,7 @@ pub fn aggregate_then<C, D, F>(
                 0,
                 nd,
                 nv,
-                pen.p1,
+                p1,
                 &table,
                 crow,
                 &mut rows.cur,
@@ -290,41 +403,41 @@ pub fn aggregate_then<C, D, F>(
             std::mem::swap(&mut rows.prev_min, &mut rows.cur_min);
         }
     };
-    let [down_rows, up_rows] = &mut scratch.sweeps;
+    let [down_rows, up_rows] = scratch.sweeps();
     rayon::join(|| sweep(true, down_rows), || sweep(false, up_rows));
 }
 
 #[allow(clippy::too_many_arguments)]
-fn horizontal_row(
+fn horizontal_row<T: PathCost>(
     cost: &[u8],
     g: &[u8],
     nd: usize,
-    p1: u16,
-    table: &[u16; 256],
+    p1: T,
+    table: &[T; 256],
     s: &mut [u16],
-    a: &mut Vec<u16>,
-    b: &mut Vec<u16>,
+    a: &mut Vec<T>,
+    b: &mut Vec<T>,
 ) {
     horizontal_row_simd(cost, g, nd, p1, table, s, a, b)
 }
 
-crate::multiversion!(fn horizontal_row_simd(cost: &[u8], g: &[u8], nd: usize, p1: u16, table: &[u16; 256], s: &mut [u16], a: &mut Vec<u16>, b: &mut Vec<u16>) => horizontal_row_body);
+crate::multiversion!(fn horizontal_row_simd<T: PathCost>(cost: &[u8], g: &[u8], nd: usize, p1: T, table: &[T; 256], s: &mut [u16], a: &mut Vec<T>, b: &mut Vec<T>) => horizontal_row_body);
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn horizontal_row_body(
+fn horizontal_row_body<T: PathCost>(
     cost: &[u8],
     g: &[u8],
     nd: usize,
-    p1: u16,
-    table: &[u16; 256],
+    p1: T,
+    table: &[T; 256],
     s: &mut [u16],
-    a: &mut Vec<u16>,
-    b: &mut Vec<u16>,
+    a: &mut Vec<T>,
+    b: &mut Vec<T>,
 ) {
     let w = g.len();
     // Left to right: S = L.
-    let mut m = 0;
+    let mut m = T::default();
     for x in 0..w {
         let c = &cost[x * nd..(x + 1) * nd];
         m = if x == 0 {
@@ -332,7 +445,9 @@ fn horizontal_row_body(
         } else {
             step(a, m, c, b, p1, table[g[x].abs_diff(g[x - 1]) as usize])
         };
-        s[x * nd..(x + 1) * nd].copy_from_slice(&b[1..nd + 1]);
+        for (sv, &l) in s[x * nd..(x + 1) * nd].iter_mut().zip(&b[1..nd + 1]) {
+            *sv = l.widen();
+        }
         std::mem::swap(a, b);
     }
     // Right to left: S += L.
@@ -344,51 +459,51 @@ fn horizontal_row_body(
             step(a, m, c, b, p1, table[g[x].abs_diff(g[x + 1]) as usize])
         };
         for (sv, &l) in s[x * nd..(x + 1) * nd].iter_mut().zip(&b[1..nd + 1]) {
-            *sv += l;
+            *sv += l.widen();
         }
         std::mem::swap(a, b);
     }
 }
 
 /// The row being aggregated and the previous one of the pass.
-struct VerticalRows<'a> {
+struct VerticalRows<'a, T> {
     g: &'a [u8],
     gp: &'a [u8],
-    prev: &'a [u16],
-    prev_min: &'a [u16],
+    prev: &'a [T],
+    prev_min: &'a [T],
     first: bool,
 }
 
 #[allow(clippy::too_many_arguments)]
-fn vertical_chunk(
-    r: &VerticalRows,
+fn vertical_chunk<T: PathCost>(
+    r: &VerticalRows<T>,
     x0: usize,
     nd: usize,
     nv: usize,
-    p1: u16,
-    table: &[u16; 256],
+    p1: T,
+    table: &[T; 256],
     cost: &[u8],
-    cur: &mut [u16],
-    cmin: &mut [u16],
+    cur: &mut [T],
+    cmin: &mut [T],
     s: &mut [u16],
 ) {
     vertical_chunk_simd(r, x0, nd, nv, p1, table, cost, cur, cmin, s)
 }
 
-crate::multiversion!(fn vertical_chunk_simd(r: &VerticalRows, x0: usize, nd: usize, nv: usize, p1: u16, table: &[u16; 256], cost: &[u8], cur: &mut [u16], cmin: &mut [u16], s: &mut [u16]) => vertical_chunk_body);
+crate::multiversion!(fn vertical_chunk_simd<T: PathCost>(r: &VerticalRows<T>, x0: usize, nd: usize, nv: usize, p1: T, table: &[T; 256], cost: &[u8], cur: &mut [T], cmin: &mut [T], s: &mut [u16]) => vertical_chunk_body);
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn vertical_chunk_body(
-    r: &VerticalRows,
+fn vertical_chunk_body<T: PathCost>(
+    r: &VerticalRows<T>,
     x0: usize,
     nd: usize,
     nv: usize,
-    p1: u16,
-    table: &[u16; 256],
+    p1: T,
+    table: &[T; 256],
     cost: &[u8],
-    cur: &mut [u16],
-    cmin: &mut [u16],
+    cur: &mut [T],
+    cmin: &mut [T],
     s: &mut [u16],
 ) {
     let w = r.g.len();
@@ -424,11 +539,11 @@ fn vertical_chunk_body(
         if nv == 3 {
             let (a, b, c) = (&px[1..nd + 1], &px[nd + 3..2 * nd + 3], &px[2 * nd + 5..3 * nd + 5]);
             for d in 0..nd {
-                sv[d] += a[d] + b[d] + c[d];
+                sv[d] += a[d].widen() + b[d].widen() + c[d].widen();
             }
         } else {
             for (a, &l) in sv.iter_mut().zip(&px[1..nd + 1]) {
-                *a += l;
+                *a += l.widen();
             }
         }
     }

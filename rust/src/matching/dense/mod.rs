@@ -326,6 +326,9 @@ impl CostSource for CensusCosts<'_> {
         let (l, r) = (&self.left[row.clone()], &self.right_rev[row]);
         census::census_cost_row(l, r, 0, self.nd, self.min_disparity, out);
     }
+    fn max_cost(&self) -> u8 {
+        census::UNREACHABLE
+    }
 }
 
 fn census_both(l: &[u8], r: &[u8], h: usize, w: usize, cl: &mut [u64], cr_rev: &mut [u64]) {
