@@ -51,13 +51,13 @@ fn range_weight(diff: u32) -> u32 {
     1024 * s2 / (s2 + diff * diff)
 }
 
-/// The two half-resolution neighbours of full-resolution coordinate `x` (the one nearer
-/// first is not implied: the first is the lower index) and their weights out of 4.
+/// The two half-resolution neighbours of full-resolution coordinate `x`, lower index first,
+/// and their bilinear weights out of 4.
 #[inline(always)]
 fn neighbours(x: usize, n_half: usize) -> [(usize, u32); 2] {
     let k = x / 2;
     let last = n_half - 1;
-    if x % 2 == 0 {
+    if x.is_multiple_of(2) {
         [(k.saturating_sub(1), 1), (k.min(last), 3)]
     } else {
         [(k.min(last), 3), ((k + 1).min(last), 1)]
