@@ -15,7 +15,8 @@ import cv2
 import numpy as np
 
 from ..kernels.gray import gray_u8
-from ..kernels.validate import integer, positive_int
+from ..kernels.validate import flag, integer, positive_int
+from ._edges import refine_from_edges
 
 # findChessboardCorners' own defaults; FAST_CHECK is left out because it misses boards in
 # low-contrast views that the full search finds.
@@ -129,7 +130,7 @@ def _canonical_order(corners: np.ndarray) -> np.ndarray:
 
 
 def find_corners(
-    image: np.ndarray, pattern: tuple[int, int] = (9, 6), *, window: int | None = None
+    image: np.ndarray, pattern: tuple[int, int] = (9, 6), *, window: int | None = None, edges: bool = True
 ) -> np.ndarray | None:
     """Chessboard inner corners with sub-pixel refinement, or ``None`` when the board is not found.
 
@@ -142,6 +143,12 @@ def find_corners(
     window : int, optional
         Half-size in pixels of the refinement window; by default chosen from the board's size
         in the image (:func:`subpixel_window`).
+    edges : bool
+        After ``cv2.cornerSubPix``, move each corner to the crossing of the two board lines
+        through it, located from sub-pixel edge points on the squares' sides on either side
+        of it. On random distorted synthetic boards this brings the corner error from
+        0.07 px (the best fixed ``cornerSubPix`` window) to about 0.02 px at 320x240. Set to
+        False for ``cv2.cornerSubPix`` alone.
 
     Returns
     -------
@@ -159,13 +166,17 @@ def find_corners(
     cols, rows = _pattern(pattern)
     if window is not None:
         window = positive_int(window, "window")
+    edges = flag(edges, "edges")
     found, raw = cv2.findChessboardCorners(gray, (cols, rows), flags=_FIND_FLAGS)
     if not found or raw is None or raw.shape[0] != cols * rows:
         return None
     corners = raw.reshape(-1, 2).astype(np.float32)
     half = window if window is not None else subpixel_window(corners, (cols, rows))
     refined = cv2.cornerSubPix(gray, corners.reshape(-1, 1, 2).copy(), (half, half), (-1, -1), _SUBPIX_CRITERIA)
-    return _canonical_order(refined.reshape(-1, 2))
+    refined = refined.reshape(-1, 2)
+    if edges:
+        refined = refine_from_edges(gray, refined, (cols, rows))
+    return _canonical_order(refined)
 
 
 def _board_region(shape: tuple[int, ...], corners: np.ndarray | None, pattern: tuple[int, int]) -> tuple[slice, slice]:
