@@ -27,7 +27,8 @@ _OUTER_SPAN = (0.2, 0.65)
 # the blurred step and a plateau on each side, short of the parallel edges one square away.
 _PROFILE_HALF = 0.4
 _PROFILE_STEP = 0.25  # pixels between profile samples
-_SEGMENTS_EACH_SIDE = 2  # segments on each side of a corner used to locate its lines
+_SEGMENTS_EACH_SIDE = 5  # segments on each side of a corner used to locate its lines
+_DEGREE = 2  # of the polynomial a line is fitted by in its own frame
 _MIN_SPACING = 6.0  # pixels: closer corners leave no edge between them to measure
 
 
@@ -65,6 +66,11 @@ def _line_points(image: np.ndarray, grid: np.ndarray, spacing: float) -> list[tu
     ends = np.concatenate(
         [2 * grid[:, :1] - grid[:, 1:2], grid, 2 * grid[:, -1:] - grid[:, -2:-1]], axis=1
     )  # (lines, k + 2, 2): the outer ends extrapolated one square
+    centres = 0.5 * (ends[:, 1:] + ends[:, :-1])  # (lines, k + 1, 2) segment midpoints
+    # How far the parallel lines are: a profile across a foreshortened board must stop
+    # short of the next line, whose edge has the opposite polarity on every other segment.
+    gaps = np.linalg.norm(np.diff(centres, axis=0), axis=2)  # (lines - 1, k + 1)
+    apart = np.minimum(np.vstack([gaps[:1], gaps]), np.vstack([gaps, gaps[-1:]]))
     step = max(0.5, _PROFILE_STEP * 2)
     mids, normals, halves, owner, segment = [], [], [], [], []
     for li in range(lines):
@@ -81,7 +87,7 @@ def _line_points(image: np.ndarray, grid: np.ndarray, spacing: float) -> list[tu
             t = np.linspace(lo, hi, count)
             mids.append(a[None, :] + t[:, None] * d[None, :])
             normals.append(np.repeat([[-d[1] / length, d[0] / length]], count, axis=0))
-            halves.append(np.full(count, _PROFILE_HALF * min(length, spacing)))
+            halves.append(np.full(count, _PROFILE_HALF * min(length, float(apart[li, si]), spacing)))
             owner.append(np.full(count, li))
             segment.append(np.full(count, si))
     if not mids:
@@ -108,7 +114,7 @@ def _local_line(
     v = (p - origin) @ normal
     if u.min() > -1.0 or u.max() < 1.0:
         return None  # points on one side only: the crossing would be extrapolated
-    coef = np.polyfit(u, v, 2)
+    coef = np.polyfit(u, v, _DEGREE)
     return coef, direction, normal
 
 
