@@ -15,6 +15,7 @@ import numpy as np
 from ..errors import StereoError
 from ..kernels.validate import flag, integer, positive_finite, real
 from ._corners import _load_gray, _pattern, find_corners, image_sharpness, saturated_fraction
+from ._edges import refine_from_edges
 from ._result import StereoCalibration
 from ._views import CalibrationView, RejectedView, RejectionReason
 
@@ -46,13 +47,42 @@ class _Candidate:
     right_name: str
     left: np.ndarray
     right: np.ndarray
+    left_edges: np.ndarray | None = None  # the corners refined from the board lines
+    right_edges: np.ndarray | None = None
+
+
+def _keep_better_corners(
+    usable: list[_Candidate], board: np.ndarray, size: tuple[int, int], camera_flags: int, joint: bool
+) -> None:
+    """Use the corners refined from the board lines in every view when the pair's model fits
+    them at least as well as the ``cv2.cornerSubPix`` ones (a lower stereo RMS: the camera
+    model explains them with less left over), else keep ``cornerSubPix``'s."""
+    try:
+        plain = _fit(usable, board, size, camera_flags, joint).rms
+    except StereoError:
+        return  # the fits below the outlier loop report it
+    refined = [
+        _Candidate(c.index, c.left_name, c.right_name, c.left_edges, c.right_edges)
+        for c in usable
+        if c.left_edges is not None and c.right_edges is not None
+    ]
+    if len(refined) != len(usable):
+        return
+    try:
+        better = _fit(refined, board, size, camera_flags, joint).rms <= plain
+    except StereoError:
+        return
+    if better:
+        for c, r in zip(usable, refined, strict=True):
+            c.left, c.right = r.left, r.right
 
 
 def _assess(
     gray: np.ndarray, pattern: tuple[int, int], min_sharpness: float, max_saturated: float
 ) -> tuple[np.ndarray | None, RejectionReason | None, str]:
-    """Corners of one image, or the reason it is unusable (over-exposure first, then blur)."""
-    corners = find_corners(gray, pattern)
+    """``cv2.cornerSubPix`` corners of one image, or the reason it is unusable (over-exposure
+    first, then blur)."""
+    corners = find_corners(gray, pattern, edges=False)
     sat = saturated_fraction(gray, corners, pattern)
     if sat > max_saturated:
         return None, RejectionReason.OVER_EXPOSED, f"{100 * sat:.1f} % saturated pixels > {100 * max_saturated:.1f} %"
@@ -232,6 +262,7 @@ def calibrate_stereo(
     min_views: int = 3,
     drop_outliers: bool = True,
     joint: bool = True,
+    edges: bool = True,
     progress: Callable[[int, int], object] | None = None,
 ) -> StereoCalibration:
     """Calibrate a stereo pair from views of a chessboard and rectify it.
@@ -240,8 +271,9 @@ def calibrate_stereo(
     (``CALIB_FIX_INTRINSIC``; "Stereo vision in modular robots": a joint fit of all parameters
     started from nothing may diverge), then every parameter is refined together from there
     (``joint``), then ``cv2.stereoRectify`` with ``CALIB_ZERO_DISPARITY``. On random distorted
-    board sets the joint step brings the rotation error at 320x240 from about 0.25 to under
-    0.1 degrees (``examples/calibration_accuracy.py``).
+    board sets the corners refined from the board lines (:func:`find_corners`) and the joint
+    step bring the rotation error to under 0.1 degrees at 320x240, 640x480 and 1280x720
+    (``examples/calibration_accuracy.py``).
 
     Parameters
     ----------
@@ -274,6 +306,11 @@ def calibrate_stereo(
         intrinsics fixed (``cv2.stereoCalibrate`` with ``CALIB_USE_INTRINSIC_GUESS`` and
         ``camera_flags``). The refinement is kept only when it lowers the stereo RMS and moves
         no focal length by more than 2 %; set to False for the fixed-intrinsics fit alone.
+    edges : bool
+        Also refine each corner from the board lines through it (:func:`find_corners`'s
+        ``edges``) and use those corners when the pair's model fits them at least as well
+        (a stereo RMS no higher on all the usable views) as the ``cv2.cornerSubPix`` ones;
+        set to False for ``cv2.cornerSubPix`` alone.
     progress : callable, optional
         Called as ``progress(done, total)`` after each view is examined.
 
@@ -317,6 +354,7 @@ def calibrate_stereo(
         raise ValueError(f"min_views must be at least 3, got {min_views}")
     drop_outliers = flag(drop_outliers, "drop_outliers")
     joint = flag(joint, "joint")
+    edges = flag(edges, "edges")
     if progress is not None and not callable(progress):
         raise TypeError(f"progress must be callable, got {type(progress).__name__}")
 
@@ -345,7 +383,11 @@ def calibrate_stereo(
         if lc is not None and rc is not None:
             if np.dot(rc[-1] - rc[0], lc[-1] - lc[0]) < 0:
                 rc = np.ascontiguousarray(rc[::-1])  # same corner order in both images
-            usable.append(_Candidate(i, lname, rname, lc, rc))
+            candidate = _Candidate(i, lname, rname, lc, rc)
+            if edges:
+                candidate.left_edges = refine_from_edges(left, lc, cols_rows)
+                candidate.right_edges = refine_from_edges(right, rc, cols_rows)
+            usable.append(candidate)
         else:
             # Report the left image's problem first, naming the image it is about.
             why, detail = (lwhy, f"left: {ldetail}") if lwhy is not None else (rwhy, f"right: {rdetail}")
@@ -364,6 +406,8 @@ def calibrate_stereo(
             "column, e.g. (9, 6) for a board of 10x7 squares)"
         )
     board = _board_points(cols_rows, square)
+    if edges and usable:
+        _keep_better_corners(usable, board, size, camera_flags, joint)
     while True:
         if len(usable) < min_views:
             summary = "; ".join(
