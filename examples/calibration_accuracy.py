@@ -18,6 +18,7 @@ half-window from 2 to 7 (the best fixed window is the bar for the corner refinem
 
     .venv/bin/python examples/calibration_accuracy.py                  # held-out seeds 2000-2009
     .venv/bin/python examples/calibration_accuracy.py --seeds 0 10      # the tuning seeds
+    .venv/bin/python examples/calibration_accuracy.py --sizes 1280x720 --supersample 2   # quicker
 """
 
 from __future__ import annotations
@@ -81,10 +82,10 @@ def _plain_fit(views, lefts: list, rights: list) -> tuple[float, float, float]:
     return _errors(views, k1, k2, r, t)
 
 
-def set_figures(seed: int, size: tuple[int, int]) -> dict[str, tuple[float, ...]]:
+def set_figures(seed: int, size: tuple[int, int], supersample: int = 4) -> dict[str, tuple[float, ...]]:
     """{method: (f err %, baseline err %, rotation err deg, corner RMS px)} for one board set,
     and {"cv2 win H": (corner RMS px,)} for each fixed half-window H."""
-    views = synthetic.random_board_views(seed, size)
+    views = synthetic.random_board_views(seed, size, supersample=supersample)
     out: dict[str, tuple[float, ...]] = {}
     for name, edges in (("stereors", True), ("stereors edges=False", False)):
         calib = calibrate_stereo(
@@ -119,12 +120,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", nargs=2, type=int, default=(2000, 2010), metavar=("FIRST", "STOP"))
     ap.add_argument("--sizes", nargs="*", default=[f"{w}x{h}" for w, h in synthetic.BOARD_SIZES])
+    ap.add_argument("--supersample", type=int, default=4, help="rays per pixel along each axis when rendering")
     args = ap.parse_args()
     seeds = range(*args.seeds)
     for text in args.sizes:
         size = tuple(int(v) for v in text.split("x"))
-        sets = [set_figures(s, size) for s in seeds]
-        print(f"{text}: {len(sets)} board sets (seeds {seeds.start}-{seeds.stop - 1}), 18 views each; mean p95 worst")
+        sets = [set_figures(s, size, args.supersample) for s in seeds]
+        print(
+            f"{text}: {len(sets)} board sets (seeds {seeds.start}-{seeds.stop - 1}), 18 views each "
+            f"(supersample {args.supersample}); mean p95 worst"
+        )
         print(f"  {'':<22}{'f err %':>24}{'baseline err %':>24}{'rotation err deg':>24}{'corner RMS px':>24}")
         for name in ("stereors", "stereors edges=False", "cv2 5x5"):
             cols = [_spread(np.array([s[name][k] for s in sets])) for k in range(4)]
