@@ -125,7 +125,13 @@ def main() -> None:
     seeds = range(*args.seeds)
     for text in args.sizes:
         size = tuple(int(v) for v in text.split("x"))
-        sets = [set_figures(s, size, args.supersample) for s in seeds]
+        sets = []
+        for seed in seeds:
+            sets.append(set_figures(seed, size, args.supersample))
+            got = "  ".join(
+                f"{name} {sets[-1][name][2]:.3f}" for name in ("stereors", "stereors edges=False", "cv2 5x5")
+            )
+            print(f"  set {seed}: rotation error deg: {got}", flush=True)
         print(
             f"{text}: {len(sets)} board sets (seeds {seeds.start}-{seeds.stop - 1}), 18 views each "
             f"(supersample {args.supersample}); mean p95 worst"

@@ -77,7 +77,8 @@ def _rms(found: list[np.ndarray], truth: list[np.ndarray]) -> float:
 
 @functools.cache
 def _views(seed: int, size: tuple[int, int]) -> synthetic.ChessboardViews:
-    return synthetic.random_board_views(seed, size, n=12, supersample=3)
+    # Fewer rays per pixel on the larger sizes, whose squares span more pixels.
+    return synthetic.random_board_views(seed, size, n=12, supersample=3 if size[0] <= 320 else 2)
 
 
 @pytest.mark.parametrize(("seed", "size"), SETS)
