@@ -43,17 +43,20 @@ def _in_true_order(corners: np.ndarray, truth: np.ndarray) -> np.ndarray:
     return min((g.reshape(-1, 2) for g in options), key=lambda c: float(np.abs(c - truth).sum()))
 
 
-def _plain_corners(views: synthetic.ChessboardViews, half: int) -> list[tuple[np.ndarray, np.ndarray] | None]:
-    """Per view, the (left, right) corners cornerSubPix finds with a fixed half-window, in true order."""
-    out: list[tuple[np.ndarray, np.ndarray] | None] = []
+def _plain_corners(views: synthetic.ChessboardViews) -> dict[int, list[tuple[np.ndarray, np.ndarray] | None]]:
+    """Per fixed half-window, per view, the (left, right) corners cornerSubPix finds, in true order."""
+    out: dict[int, list[tuple[np.ndarray, np.ndarray] | None]] = {h: [] for h in FIXED_HALF_WINDOWS}
     for l, r, tl, tr in zip(views.left, views.right, views.left_corners, views.right_corners, strict=True):
-        pair = []
-        for image, truth in ((l, tl), (r, tr)):
-            ok, raw = cv2.findChessboardCorners(image, (9, 6), flags=_FIND)
-            if ok:
-                refined = cv2.cornerSubPix(image, raw, (half, half), (-1, -1), _SUBPIX)
-                pair.append(_in_true_order(refined.reshape(-1, 2), truth))
-        out.append((pair[0], pair[1]) if len(pair) == 2 else None)
+        raw = [cv2.findChessboardCorners(image, (9, 6), flags=_FIND) for image in (l, r)]
+        for half in FIXED_HALF_WINDOWS:
+            if not (raw[0][0] and raw[1][0]):
+                out[half].append(None)
+                continue
+            a, b = (
+                _in_true_order(cv2.cornerSubPix(image, found.copy(), (half, half), (-1, -1), _SUBPIX).reshape(-1, 2), t)
+                for image, (_, found), t in zip((l, r), raw, (tl, tr), strict=True)
+            )
+            out[half].append((a, b))
     return out
 
 
@@ -90,14 +93,14 @@ def test_random_board_set_meets_the_bars_and_beats_plain_cv2(seed: int, size: tu
     rot = _rotation_deg(calib.R, views.R)
     f_err = max(abs(k[i, i] / kt[i, i] - 1) for k, kt in ((calib.K1, views.K1), (calib.K2, views.K2)) for i in (0, 1))
     b_err = abs(calib.baseline / views.baseline - 1)
-    plain = {half: _plain_corners(views, half) for half in FIXED_HALF_WINDOWS}
+    plain = _plain_corners(views)
     rot_cv2 = _plain_cv2_rotation(views, plain[2])
-    # Corner accuracy on the views every method found, against the truth.
-    ok = [i for i in range(len(views.left)) if all(plain[h][i] is not None for h in FIXED_HALF_WINDOWS)]
+    # Corner accuracy (the corners the calibration used) on the views every method found.
+    assert [v.index for v in calib.views] == list(range(len(views.left)))
+    ok = [i for i in range(len(views.left)) if plain[2][i] is not None]
     truth = [views.left_corners[i] for i in ok] + [views.right_corners[i] for i in ok]
-    ours = [find_corners(views.left[i]) for i in ok] + [find_corners(views.right[i]) for i in ok]
-    assert all(c is not None for c in ours)
-    rms = _rms([_in_true_order(c, t) for c, t in zip(ours, truth, strict=True)], truth)  # type: ignore[arg-type]
+    ours = [calib.views[i].left_corners for i in ok] + [calib.views[i].right_corners for i in ok]
+    rms = _rms([_in_true_order(c, t) for c, t in zip(ours, truth, strict=True)], truth)
     rms_fixed = {h: _rms([plain[h][i][0] for i in ok] + [plain[h][i][1] for i in ok], truth) for h in plain}  # type: ignore[index]
     print(
         f"set {seed} {size}: rotation {rot:.3f} deg (plain cv2 5x5 {rot_cv2:.3f}), f {100 * f_err:.3f} %, "

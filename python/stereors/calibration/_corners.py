@@ -147,7 +147,7 @@ def find_corners(
         After ``cv2.cornerSubPix``, move each corner to the crossing of the two board lines
         through it, located from sub-pixel edge points on the squares' sides on either side
         of it. On random distorted synthetic boards this brings the corner error from
-        0.07 px (the best fixed ``cornerSubPix`` window) to about 0.02 px at 320x240. Set to
+        0.07 px (the best fixed ``cornerSubPix`` window) to about 0.015 px at 320x240. Set to
         False for ``cv2.cornerSubPix`` alone.
 
     Returns
