@@ -7,7 +7,7 @@ import math
 import cv2
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from stereors import StereoRig
@@ -99,6 +99,7 @@ def test_bad_q_and_range_arguments():
 
 
 @given(rigs, st.floats(-50.0, 50.0))
+@example(StereoRig(78.0, 0.25, 101.0, 80.0, 321, 240), 0.045531863054172915)  # cv2's float32 rounding
 def test_q_with_doffs_is_what_cv2_stereo_rectify_returns(rig, doffs):
     # Without CALIB_ZERO_DISPARITY cv2 keeps each camera's principal point: cx' = cx + doffs.
     rig = StereoRig(rig.focal_px, rig.baseline, rig.cx, rig.cy, rig.width, rig.height, doffs=doffs)
@@ -109,7 +110,11 @@ def test_q_with_doffs_is_what_cv2_stereo_rectify_returns(rig, doffs):
     *_, P1, P2, Q, _, _ = cv2.stereoRectify(K1, None, K2, None, rig.size, np.eye(3), T, flags=0, alpha=-1)
     if abs((P2[0, 2] - P1[0, 2]) - doffs) > 1e-6:
         return  # cv2 moved the principal points (it does when they are far apart); not our case
-    np.testing.assert_allclose(rig.Q, Q, rtol=1e-6, atol=1e-6)
+    # cv2 keeps the shifted principal point in float32 (its 4th row then carries that rounding
+    # over the baseline); every other entry matches to float64 precision.
+    rounding = float(np.spacing(np.float32(abs(rig.cx) + abs(doffs)))) / rig.baseline
+    np.testing.assert_allclose(rig.Q[:3], Q[:3], rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(rig.Q[3], Q[3], rtol=1e-6, atol=max(1e-6, rounding))
     back = StereoRig.from_Q(Q, rig.size)
     assert back.doffs == pytest.approx(doffs, abs=1e-6)
 

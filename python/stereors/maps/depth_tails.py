@@ -12,6 +12,7 @@ Automation, 1987). Metres and pixels; the robot frame is :mod:`stereors.stereo_o
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from .ground import OBSTACLE, GroundPlane
@@ -55,13 +56,15 @@ def depth_tail_pixels(
         return out
     fb = rig.focal_px * rig.baseline
     z = fb / disparity[v, u].astype(np.float64)
-    cam = np.stack([(u - rig.cx) * z / rig.focal_px, (v - rig.cy) * z / rig.focal_px, z], axis=1)
-    pts = cam @ rot.T + t
-    reach = np.hypot(pts[:, 0], pts[:, 1])
+    # Only the horizontal robot-frame position is needed: each pixel's ray times its depth.
+    xn, yn = (u - rig.cx) / rig.focal_px, (v - rig.cy) / rig.focal_px
+    x = z * (rot[0, 0] * xn + rot[0, 1] * yn + rot[0, 2]) + t[0]
+    y = z * (rot[1, 0] * xn + rot[1, 1] * yn + rot[1, 2]) + t[1]
+    reach = np.hypot(x, y)
     bins = np.floor(reach / bin_size).astype(np.int64)
     nb = int(bins.max()) + 1
-    counts = np.zeros((labels.shape[1], nb), np.int64)
-    np.add.at(counts, (u, bins), 1)
+    width = labels.shape[1]
+    counts = np.bincount(u * nb + bins, minlength=width * nb).reshape(width, nb)
     # A bin's support counts its neighbours too: one surface straddling a bin boundary is not
     # a dense bin beside a sparse one.
     padded = np.pad(counts, ((0, 0), (1, 1)))
@@ -69,10 +72,16 @@ def depth_tail_pixels(
     # The densest bin within `spread` depth errors of each bin, per column.
     centre = (np.arange(nb) + 0.5) * bin_size
     reach_bins = np.ceil(spread * disparity_error * centre**2 / fb / bin_size).astype(np.int64)
-    densest = np.zeros_like(counts)
-    for b in range(nb):
-        lo, hi = max(0, b - reach_bins[b]), min(nb, b + reach_bins[b] + 1)
-        densest[:, b] = counts[:, lo:hi].max(axis=1)
+    # The reach takes few distinct values, so one running max per value (a 1-row dilation;
+    # counts are >= 0, so the zero border is the window clipped at the ends) beats a loop
+    # over the bins. float32 holds the counts exactly.
+    support = counts.astype(np.float32)
+    densest = np.zeros_like(support)
+    for r in np.unique(reach_bins):
+        at = reach_bins == r
+        kernel = np.ones((1, 2 * int(r) + 1), np.uint8)
+        grown = cv2.dilate(support, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+        densest[:, at] = grown[:, at]
     tail = counts < ratio * densest
     out[v, u] = tail[u, bins]
     return out
