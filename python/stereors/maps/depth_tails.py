@@ -29,6 +29,7 @@ def depth_tail_pixels(
     disparity_error: float = 0.5,
     spread: float = 2.0,
     ratio: float = 0.15,
+    max_reach: float = 20.0,
 ) -> np.ndarray:
     """bool (H, W): obstacle pixels that are the depth-noise tail of a denser surface on their ray.
 
@@ -47,6 +48,9 @@ def depth_tail_pixels(
         How many depth errors around a bin are searched for a denser one.
     ratio : float
         A bin holding fewer than this share of the densest bin within reach is a tail.
+    max_reach : float
+        Points farther than this (horizontal distance, metres) are neither examined nor
+        counted: the bins stop there, whatever tiny disparities a matcher leaves.
     """
     rig = ground.rig
     rot, t = ground.camera_to_robot()
@@ -61,6 +65,10 @@ def depth_tail_pixels(
     x = z * (rot[0, 0] * xn + rot[0, 1] * yn + rot[0, 2]) + t[0]
     y = z * (rot[1, 0] * xn + rot[1, 1] * yn + rot[1, 2]) + t[1]
     reach = np.hypot(x, y)
+    near = reach < max_reach
+    v, u, reach = v[near], u[near], reach[near]
+    if v.size == 0:
+        return out
     bins = np.floor(reach / bin_size).astype(np.int64)
     nb = int(bins.max()) + 1
     width = labels.shape[1]

@@ -350,7 +350,9 @@ class StereoOccupancyMapper:
             return StereoOccupancy(empty, disparity, np.zeros(disparity.shape, np.uint8), fit)
         labels = fit.plane.classify(disparity, low=self.low, high=self.high)
         if self.depth_tails:
-            labels = np.where(depth_tail_pixels(labels, disparity, fit.plane), np.uint8(FREE), labels)
+            labels = np.where(
+                depth_tail_pixels(labels, disparity, fit.plane, max_reach=2.0 * self.max_range), np.uint8(FREE), labels
+            )
         grid = occupancy_from_stereo(
             labels,
             disparity,
@@ -370,7 +372,7 @@ class StereoOccupancyMapper:
                 over_d = self._disparity(self.overhang_matcher, lg, rg, edges=True)
                 over_labels = fit.plane.classify(over_d, low=self.low, high=self.high)
                 if self.depth_tails:
-                    tails = depth_tail_pixels(over_labels, over_d, fit.plane)
+                    tails = depth_tail_pixels(over_labels, over_d, fit.plane, max_reach=2.0 * self.max_range)
                     over_labels = np.where(tails, np.uint8(FREE), over_labels)
             under = overhang_cells(
                 over_labels,
