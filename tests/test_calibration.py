@@ -159,7 +159,8 @@ def test_rig_is_the_rectified_pair(calib: StereoCalibration) -> None:
 
 
 def test_blurred_and_over_exposed_copies_are_rejected_with_the_reason(sample) -> None:
-    lefts, rights = list(sample[0]), list(sample[1])
+    # Seven good pairs are enough to fit; the rejections are decided per image before it.
+    lefts, rights = list(sample[0][:7]), list(sample[1][:7])
     gray = cv2.imread(lefts[0], cv2.IMREAD_GRAYSCALE)
     blurred = cv2.GaussianBlur(gray, (0, 0), 3.0)
     over = cv2.convertScaleAbs(cv2.imread(rights[1], cv2.IMREAD_GRAYSCALE), alpha=1.8)
@@ -167,23 +168,21 @@ def test_blurred_and_over_exposed_copies_are_rejected_with_the_reason(sample) ->
     calib = calibrate_stereo(
         [*lefts, blurred, lefts[1]], [*rights, rights[0], over], pattern=PATTERN, square_size=SQUARE
     )
-    assert len(calib.views) == 13
+    assert len(calib.views) == 7
     by_index = {r.index: r for r in calib.rejected}
-    assert set(by_index) == {13, 14}
-    assert by_index[13].reason is RejectionReason.BLURRED and by_index[13].detail.startswith("left:")
-    assert by_index[14].reason is RejectionReason.OVER_EXPOSED and by_index[14].detail.startswith("right:")
-    assert by_index[13].left_name == "left_images[13]" and by_index[14].right_name == "right_images[14]"
+    assert set(by_index) == {7, 8}
+    assert by_index[7].reason is RejectionReason.BLURRED and by_index[7].detail.startswith("left:")
+    assert by_index[8].reason is RejectionReason.OVER_EXPOSED and by_index[8].detail.startswith("right:")
+    assert by_index[7].left_name == "left_images[7]" and by_index[8].right_name == "right_images[8]"
 
 
 def test_an_outlier_view_is_dropped(sample) -> None:
-    lefts, rights = sample
-    # Pair left01 with right02: each image is fine, the pair is not one view.
-    calib = calibrate_stereo([*lefts, lefts[0]], [*rights, rights[1]], pattern=PATTERN, square_size=SQUARE)
-    assert [(r.index, r.reason) for r in calib.rejected] == [(13, RejectionReason.OUTLIER)]
-    kept = calibrate_stereo(
-        [*lefts, lefts[0]], [*rights, rights[1]], pattern=PATTERN, square_size=SQUARE, drop_outliers=False
-    )
-    assert len(kept.views) == 14 and kept.rms > 2 * calib.rms
+    # Eight good pairs, then left01 paired with right02: each image is fine, the pair is not one view.
+    lefts, rights = [*sample[0][:8], sample[0][0]], [*sample[1][:8], sample[1][1]]
+    calib = calibrate_stereo(lefts, rights, pattern=PATTERN, square_size=SQUARE)
+    assert [(r.index, r.reason) for r in calib.rejected] == [(8, RejectionReason.OUTLIER)]
+    kept = calibrate_stereo(lefts, rights, pattern=PATTERN, square_size=SQUARE, drop_outliers=False)
+    assert len(kept.views) == 9 and kept.rms > 2 * calib.rms
 
 
 @pytest.mark.parametrize("suffix", [".yaml", ".yml", ".json", ".xml"])

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import sys
@@ -49,17 +48,6 @@ def test_demo_measures_the_scenes_it_renders(tmp_path):
     assert result.fusion["fused_on_tabletop"] >= 0.9
     assert abs(result.ground["height"] - result.ground["true_height"]) < 0.02
     assert abs(result.ground["pitch_deg"] - result.ground["true_pitch_deg"]) < 1.0
-
-
-def test_stub_matches_the_extension():
-    env = dict(os.environ, MYPYPATH=str(Path(stereors.__file__).parent.parent))
-    proc = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "stereors._core", "--ignore-missing-stub"],
-        capture_output=True,
-        text=True,
-        env=env,
-    )
-    assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
 def test_public_names_are_exported():

@@ -28,7 +28,6 @@ _OUTER_SPAN = (0.2, 0.65)
 _PROFILE_HALF = 0.4
 _PROFILE_STEP = 0.25  # pixels between profile samples
 _SEGMENTS_EACH_SIDE = 5  # segments on each side of a corner used to locate its lines
-_DEGREE = 2  # of the polynomial a line is fitted by in its own frame
 _MIN_SPACING = 6.0  # pixels: closer corners leave no edge between them to measure
 
 
@@ -100,39 +99,61 @@ def _line_points(image: np.ndarray, grid: np.ndarray, spacing: float) -> list[tu
     return [(pts[good & (own == li)], seg[good & (own == li)]) for li in range(lines)]
 
 
-def _local_line(
-    points: np.ndarray, segments: np.ndarray, corner_index: int, origin: np.ndarray, direction: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """Parabola v = c0 + c1 u + c2 u^2 in the frame (origin, direction) through the edge
-    points of the segments nearest corner ``corner_index`` (segment i ends at corner i)."""
-    near = (segments >= corner_index + 1 - _SEGMENTS_EACH_SIDE) & (segments <= corner_index + _SEGMENTS_EACH_SIDE)
-    p = points[near]
-    if p.shape[0] < 8:
-        return None
-    normal = np.array([-direction[1], direction[0]])
-    u = (p - origin) @ direction
-    v = (p - origin) @ normal
-    if u.min() > -1.0 or u.max() < 1.0:
-        return None  # points on one side only: the crossing would be extrapolated
-    coef = np.polyfit(u, v, _DEGREE)
-    return coef, direction, normal
+def _local_lines(
+    points: np.ndarray, segments: np.ndarray, origins: np.ndarray, directions: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """For each corner k of one board line (``origins`` (k, 2), unit ``directions`` (k, 2)),
+    the parabola v = c0 + c1 u + c2 u^2 in its frame through the edge points of the segments
+    nearest it (segment i ends at corner i): coefficients (k, 3), lowest power first, and
+    whether the fit holds (enough points, on both sides of the corner)."""
+    k = origins.shape[0]
+    index = np.arange(k)[:, None]
+    near = (segments[None, :] >= index + 1 - _SEGMENTS_EACH_SIDE) & (segments[None, :] <= index + _SEGMENTS_EACH_SIDE)
+    normals = np.stack([-directions[:, 1], directions[:, 0]], axis=1)
+    rel = points[None, :, :] - origins[:, None, :]  # (k, m, 2)
+    u = np.einsum("kmc,kc->km", rel, directions)
+    v = np.einsum("kmc,kc->km", rel, normals)
+    big = np.inf
+    ok = (near.sum(axis=1) >= 8) & (np.where(near, u, big).min(axis=1, initial=big) <= -1.0)
+    ok &= np.where(near, u, -big).max(axis=1, initial=-big) >= 1.0  # else the crossing is extrapolated
+    # Least squares by the normal equations in a scaled abscissa (u / scale stays near 1, so
+    # the 3x3 system is well conditioned); rows outside the segments weigh nothing.
+    scale = np.maximum(np.sqrt(np.where(near, u * u, 0.0).sum(axis=1) / np.maximum(near.sum(axis=1), 1)), 1.0)
+    w = near.astype(np.float64)
+    t = u / scale[:, None]
+    powers = np.stack([np.ones_like(t), t, t * t], axis=2)  # (k, m, 3)
+    normal_matrix = np.einsum("km,kmi,kmj->kij", w, powers, powers)
+    rhs = np.einsum("km,kmi,km->ki", w, powers, v)
+    normal_matrix[~ok] = np.eye(3)
+    coef = np.linalg.solve(normal_matrix, rhs[:, :, None])[:, :, 0]
+    coef /= np.stack([np.ones(k), scale, scale * scale], axis=1)
+    return coef, ok
 
 
-def _crossing(origin: np.ndarray, a: tuple, b: tuple) -> np.ndarray | None:
-    """The point near ``origin`` on both parabolas (Newton on the two frame equations)."""
-    p = origin.copy()
+def _crossings(origins: np.ndarray, a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """The points near ``origins`` (n, 2) on both parabolas of each: ``a`` and ``b`` are
+    (coefficients (n, 3), unit directions (n, 2)). Newton on the two frame equations; NaN
+    where the two lines do not cross."""
+    p = origins.copy()
+    frames = []
+    for coef, direction in (a, b):
+        frames.append((coef, direction, np.stack([-direction[:, 1], direction[:, 0]], axis=1)))
     for _ in range(8):
-        res, jac = np.zeros(2), np.zeros((2, 2))
-        for row, (coef, direction, normal) in enumerate((a, b)):
-            u, v = (p - origin) @ direction, (p - origin) @ normal
-            res[row] = v - np.polyval(coef, u)
-            jac[row] = normal - np.polyval(np.polyder(coef), u) * direction
-        try:
-            delta = np.linalg.solve(jac, -res)
-        except np.linalg.LinAlgError:
-            return None
-        p = p + delta
-        if float(np.hypot(*delta)) < 1e-6:
+        res = np.empty((p.shape[0], 2))
+        jac = np.empty((p.shape[0], 2, 2))
+        rel = p - origins
+        for row, (coef, direction, normal) in enumerate(frames):
+            u = np.einsum("nc,nc->n", rel, direction)
+            v = np.einsum("nc,nc->n", rel, normal)
+            res[:, row] = v - (coef[:, 0] + u * (coef[:, 1] + u * coef[:, 2]))
+            jac[:, row] = normal - (coef[:, 1] + 2 * u * coef[:, 2])[:, None] * direction
+        det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dx = (-res[:, 0] * jac[:, 1, 1] + res[:, 1] * jac[:, 0, 1]) / det
+            dy = (-res[:, 1] * jac[:, 0, 0] + res[:, 0] * jac[:, 1, 0]) / det
+        step = np.stack([dx, dy], axis=1)
+        p = np.where((det != 0)[:, None], p + step, np.nan)
+        if not np.any(np.hypot(dx, dy) >= 1e-6):
             break
     return p
 
@@ -151,17 +172,24 @@ def refine_from_edges(image: np.ndarray, corners: np.ndarray, pattern: tuple[int
     img = np.ascontiguousarray(image, dtype=np.float32)
     across_rows = _line_points(img, grid, spacing)  # lines of constant row
     down_cols = _line_points(img, grid.transpose(1, 0, 2), spacing)  # lines of constant column
-    out = grid.copy()
+
+    def unit(d: np.ndarray) -> np.ndarray:
+        return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+    # Each corner's line directions from its neighbours (one-sided at the board's border).
+    right, left = np.minimum(np.arange(cols) + 1, cols - 1), np.maximum(np.arange(cols) - 1, 0)
+    below, above = np.minimum(np.arange(rows) + 1, rows - 1), np.maximum(np.arange(rows) - 1, 0)
+    h_dir = unit(grid[:, right] - grid[:, left])  # (rows, cols, 2)
+    v_dir = unit(grid[below] - grid[above])
+    h_coef, h_ok = np.zeros((rows, cols, 3)), np.zeros((rows, cols), bool)
+    v_coef, v_ok = np.zeros((rows, cols, 3)), np.zeros((rows, cols), bool)
     for j in range(rows):
-        for i in range(cols):
-            c = grid[j, i]
-            h_dir = grid[j, min(i + 1, cols - 1)] - grid[j, max(i - 1, 0)]
-            v_dir = grid[min(j + 1, rows - 1), i] - grid[max(j - 1, 0), i]
-            h = _local_line(*across_rows[j], i, c, h_dir / np.hypot(*h_dir))
-            v = _local_line(*down_cols[i], j, c, v_dir / np.hypot(*v_dir))
-            if h is None or v is None:
-                continue
-            p = _crossing(c, h, v)
-            if p is not None and np.all(np.isfinite(p)) and float(np.hypot(*(p - c))) < 1.0:
-                out[j, i] = p
+        h_coef[j], h_ok[j] = _local_lines(*across_rows[j], grid[j], h_dir[j])
+    for i in range(cols):
+        v_coef[:, i], v_ok[:, i] = _local_lines(*down_cols[i], grid[:, i], v_dir[:, i])
+    flat = grid.reshape(-1, 2)
+    p = _crossings(flat, (h_coef.reshape(-1, 3), h_dir.reshape(-1, 2)), (v_coef.reshape(-1, 3), v_dir.reshape(-1, 2)))
+    moved = (h_ok & v_ok).reshape(-1) & np.all(np.isfinite(p), axis=1)
+    moved &= np.hypot(*(np.where(moved[:, None], p, flat) - flat).T) < 1.0
+    out = np.where(moved[:, None], p, flat)
     return out.reshape(-1, 2).astype(corners.dtype)

@@ -13,6 +13,7 @@ undistorted field of view, then resampling it at each distorted pixel's ideal po
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import cv2
@@ -133,6 +134,20 @@ def _project(points: np.ndarray, k: np.ndarray, d: np.ndarray, rot: np.ndarray, 
     return uv.reshape(-1, 2)
 
 
+@functools.lru_cache(maxsize=2)
+def _ideal_positions(k_bytes: bytes, d_bytes: bytes, size: tuple[int, int]) -> np.ndarray:
+    """(h, w, 2) undistorted position of every pixel of a camera (K, D as float64 bytes): the
+    same for every view the camera renders, and the costly part of rendering one."""
+    k = np.frombuffer(k_bytes, np.float64).reshape(3, 3)
+    d = np.frombuffer(d_bytes, np.float64)
+    w, h = size
+    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    pix = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
+    ideal = cv2.undistortPoints(pix, k, d, P=k, criteria=_UNDISTORT).reshape(h, w, 2)
+    ideal.flags.writeable = False
+    return ideal
+
+
 def _render_distorted(
     scene: Scene,
     k: np.ndarray,
@@ -142,10 +157,9 @@ def _render_distorted(
     size: tuple[int, int],
     supersample: int,
 ) -> np.ndarray:
-    w, h = size
-    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
-    pix = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
-    ideal = cv2.undistortPoints(pix, k, d, P=k, criteria=_UNDISTORT).reshape(h, w, 2)
+    ideal = _ideal_positions(
+        np.ascontiguousarray(k, np.float64).tobytes(), np.ascontiguousarray(d, np.float64).ravel().tobytes(), size
+    )
     lo = np.floor(ideal.reshape(-1, 2).min(axis=0)) - 2
     hi = np.ceil(ideal.reshape(-1, 2).max(axis=0)) + 2
     cw, ch = int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1
