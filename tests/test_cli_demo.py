@@ -1,4 +1,4 @@
-"""`stereors demo` writes its pictures and a summary; the stub matches the extension."""
+"""`stereors demo` writes its pictures and a summary, and measures the scenes it renders."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 import stereors
-from stereors.cli.demo import run_demo
+from stereors.cli.demo import format_summary, run_demo
 
 
 def _stereors_command() -> list[str]:
@@ -35,6 +35,11 @@ def test_demo_command_writes_pictures_and_summary(tmp_path):
 
 def test_demo_measures_the_scenes_it_renders(tmp_path):
     result = run_demo(tmp_path)
+    # It renders the synthetic room and finds its furniture.
+    assert {"chair 1", "table 1"} <= {o["name"] for o in result.objects}
+    assert "chair 1" in format_summary(result)
+    for key in ("disparity", "depth", "ged_grid"):
+        assert result.files[key].exists()
     # GED against the true nearest depth of walls and obstacles, in the cells the matcher
     # sees (the left 60 columns are blind with 48 disparities and a 25 px block).
     seen = (result.true_grid < 2.0) & (np.arange(5)[None, :] > 0)

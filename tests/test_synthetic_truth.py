@@ -284,18 +284,6 @@ def test_occlusion_mask_marks_the_strip_hidden_behind_a_box():
     assert not frame.occluded[y, xs.max() + 1 :].any()
 
 
-def test_demo_uses_the_synthetic_room(tmp_path):
-    from stereors.cli.demo import format_summary, run_demo
-
-    result = run_demo(tmp_path)
-    names = {o["name"] for o in result.objects}
-    assert {"chair 1", "table 1"} <= names
-    for key in ("disparity", "depth", "ged_grid"):
-        assert result.files[key].exists()
-    assert result.within_one_px > 0.5
-    assert "chair 1" in format_summary(result)
-
-
 @pytest.mark.parametrize("module", ["ready_made", "lidar", "__init__"])
 def test_docstring_examples(module):
     mod = stereors.synthetic if module == "__init__" else getattr(stereors.synthetic, module)
