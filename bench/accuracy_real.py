@@ -62,6 +62,9 @@ DEFAULT_BLOCK = 5
 CELL_TOLERANCE = 0.05
 TRUTH_PERCENTILE = 1.0
 FAR_OFF = 0.25  # the acceptance bar on the worst measured cell
+# The "border" diagnostic's tolerance: how far, in pixels, an outline may move across a cell
+# border (a matcher places a depth edge within 1-2 px; a 5 x 5 grid's borders are arbitrary).
+BORDER_PX = 2
 
 
 def block_for(name: str) -> int:
@@ -123,12 +126,18 @@ class GEDScore:
     passed_min: int = 0  # against the truth's minimum
     passed_like: int = 0  # the map's cell value over only the edge pixels that have truth
     errors: list[float] = field(default_factory=list)
+    # The same error against the truth of the cell moved by up to BORDER_PX px across its
+    # borders: 0 when the map's value lies between the truths of the cell grown and shrunk by
+    # BORDER_PX px (border_truth), else the distance to the nearer of the two.
+    border_errors: list[float] = field(default_factory=list)
+    passed_border: int = 0
     unmeasured: list[tuple[int, int]] = field(default_factory=list)
     unreachable: list[tuple[int, int]] = field(default_factory=list)
     no_truth: int = 0
     # Cells off by more than FAR_OFF: (row, col, map m, truth m, truth minimum m, share of
-    # the cell's reached edge pixels with truth, the map's value over those pixels alone m).
-    far_off: list[tuple[int, int, float, float, float, float, float]] = field(default_factory=list)
+    # the cell's reached edge pixels with truth, the map's value over those pixels alone m,
+    # the truths of the cell grown and shrunk by BORDER_PX px m).
+    far_off: list[tuple[int, int, float, float, float, float, float, float, float]] = field(default_factory=list)
 
     @property
     def share(self) -> float:
@@ -137,6 +146,10 @@ class GEDScore:
     @property
     def share_like(self) -> float:
         return self.passed_like / self.cells if self.cells else float("nan")
+
+    @property
+    def share_border(self) -> float:
+        return self.passed_border / self.cells if self.cells else float("nan")
 
     @property
     def share_min(self) -> float:
@@ -148,6 +161,26 @@ def cell_slices(h: int, w: int, rows: int, cols: int) -> list[tuple[int, int, sl
     ys = np.cumsum([0] + [len(a) for a in np.array_split(np.arange(h), rows)])
     xs = np.cumsum([0] + [len(a) for a in np.array_split(np.arange(w), cols)])
     return [(r, c, slice(ys[r], ys[r + 1]), slice(xs[c], xs[c + 1])) for r in range(rows) for c in range(cols)]
+
+
+def border_truth(
+    truth_depth: np.ndarray, edges: np.ndarray, ys: slice, xs: slice, blind: int, pad: int
+) -> tuple[float, float]:
+    """The truth (1st percentile of the true depth over the reached edge pixels with truth)
+    of the cell grown by ``pad`` px on every side and of the cell shrunk by ``pad`` px: the
+    nearest and farthest value a map may read when an outline moves up to ``pad`` px across
+    the cell's borders. NaN where the shrunk or grown cell holds no such pixel."""
+    h, w = truth_depth.shape
+    out = []
+    for grow in (pad, -pad):
+        y0, y1 = max(0, ys.start - grow), min(h, ys.stop + grow)
+        x0, x1 = max(blind, xs.start - grow), min(w, xs.stop + grow)
+        if y1 <= y0 or x1 <= x0:
+            out.append(float("nan"))
+            continue
+        t = truth_depth[y0:y1, x0:x1][edges[y0:y1, x0:x1] & np.isfinite(truth_depth[y0:y1, x0:x1])]
+        out.append(float(np.percentile(t, TRUTH_PERCENTILE)) if t.size else float("nan"))
+    return out[0], out[1]
 
 
 def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
@@ -196,9 +229,19 @@ def ged_metrics(scene: RealScene, mapper: GEDMapper) -> tuple[GEDScore, object]:
         score.passed_min += abs(got - t0) / t0 <= tol0
         score.passed_like += abs(like[r, c] - t1) / t1 <= tol1
         score.errors.append(err)
+        lo, hi = border_truth(zt_img, ged.edges, ys, xs, blind, BORDER_PX)
+        lo, hi = (t1 if np.isnan(lo) else min(lo, t1)), (t1 if np.isnan(hi) else max(hi, t1))
+        if lo <= got <= hi:
+            berr, bpass = 0.0, True
+        else:
+            ref = lo if got < lo else hi
+            berr = abs(got - ref) / ref
+            bpass = berr <= max(CELL_TOLERANCE, ref / fb)
+        score.border_errors.append(berr)
+        score.passed_border += bpass
         if err > FAR_OFF:
             cover = truth.size / max(1, int(reached.sum()))
-            score.far_off.append((r, c, float(got), float(t1), float(t0), cover, float(like[r, c])))
+            score.far_off.append((r, c, float(got), float(t1), float(t0), cover, float(like[r, c]), lo, hi))
     return score, ged
 
 
@@ -320,11 +363,11 @@ def ged_table(scenes: list[RealScene], names: list[str | None], options: dict) -
         f"pass = within max(5 %, one disparity pixel's depth step)); options {options or 'GEDMapper defaults'}"
     )
     print(
-        f"{'matcher':14s} {'scene':13s} {'cells':>5s} {'pass%':>6s} {'min%':>6s} {'like%':>6s} {'median%':>7s} {'worst%':>7s} {'unmeas':>6s} {'notruth':>7s}  unmeasured cells"
+        f"{'matcher':14s} {'scene':13s} {'cells':>5s} {'pass%':>6s} {'min%':>6s} {'like%':>6s} {'median%':>7s} {'worst%':>7s} {'bord%':>6s} {'bworst':>6s} {'unmeas':>6s} {'notruth':>7s}  unmeasured cells"
     )
     for name in names:
-        total = passed = passed_min = passed_like = 0
-        worst_all, worst_scene = 0.0, 1.0
+        total = passed = passed_min = passed_like = passed_border = 0
+        worst_all, worst_scene, worst_border = 0.0, 1.0, 0.0
         label = "default" if name is None else name
         for s in scenes:
             mapper = mapper_for(s, name, options)
@@ -333,23 +376,27 @@ def ged_table(scenes: list[RealScene], names: list[str | None], options: dict) -
             passed += score.passed
             passed_min += score.passed_min
             passed_like += score.passed_like
+            passed_border += score.passed_border
             worst = max(score.errors) if score.errors else float("nan")
+            bworst = max(score.border_errors) if score.border_errors else float("nan")
+            worst_border = max(worst_border, bworst)
             worst_all = max(worst_all, worst)
             worst_scene = min(worst_scene, score.share)
             extra = sorted(set(score.unmeasured) - set(score.unreachable))
             note = f" NOT search-limited: {extra}" if extra else ""
             print(
                 f"{label:14s} {s.name:13s} {score.cells:5d} {fmt(score.share):>6s} {fmt(score.share_min):>6s} {fmt(score.share_like):>6s} "
-                f"{100 * float(np.median(score.errors)):7.1f} {100 * worst:7.1f} {len(score.unmeasured):6d} {score.no_truth:7d}  "
+                f"{100 * float(np.median(score.errors)):7.1f} {100 * worst:7.1f} {fmt(score.share_border):>6s} {100 * bworst:6.1f} {len(score.unmeasured):6d} {score.no_truth:7d}  "
                 f"{score.unmeasured}{note}"
             )
-            for r, c, got, t1, t0, cover, lk in score.far_off:
+            for r, c, got, t1, t0, cover, lk, lo, hi in score.far_off:
                 print(
                     f"{'':14s}   cell ({r}, {c}) off by > {100 * FAR_OFF:.0f} %: map {got:.3g} m, truth {t1:.3g} m "
-                    f"(minimum {t0:.3g} m), truth on {100 * cover:.0f} % of its edge pixels, map over those {lk:.3g} m"
+                    f"(minimum {t0:.3g} m), truth on {100 * cover:.0f} % of its edge pixels, map over those {lk:.3g} m, "
+                    f"truth with the borders moved by {BORDER_PX} px {lo:.3g}-{hi:.3g} m"
                 )
         print(
-            f"{label:14s} {'POOLED':13s} {total:5d} {fmt(passed / total):>6s} {fmt(passed_min / total):>6s} {fmt(passed_like / total):>6s} {'':7s} {100 * worst_all:7.1f}"
+            f"{label:14s} {'POOLED':13s} {total:5d} {fmt(passed / total):>6s} {fmt(passed_min / total):>6s} {fmt(passed_like / total):>6s} {'':7s} {100 * worst_all:7.1f} {fmt(passed_border / total):>6s} {100 * worst_border:6.1f}"
             f"   worst scene {fmt(worst_scene)}"
         )
 

@@ -97,13 +97,25 @@ def test_ged_acceptance_on_real_scenes(ged_scores):
     strict=True,
     reason="measured gap: three cells are more than 25 % off: playground (1, 1) 67.5 % (a near "
     "object on under 1 % of the cell's edges with truth, so the truth's 1st percentile is the "
-    "background), tsukuba (1, 4) 48.8 % (a lamp arm's truth reaching the cell's first column, the map's outline stopping 1 px short) and tsukuba (4, 0) "
+    "background; the map reads the roof underside at the cell's top, which the laser truth holds just above the cell), tsukuba (1, 4) 48.8 % (a lamp arm's truth reaching the cell's first column, the map's outline stopping 1 px short) and tsukuba (4, 0) "
     "40.4 % (a near object's outline 2 px over the cell border); every other scene at most 21 %; "
-    "bar 25 %. See README, accuracy on real scenes",
+    "bar 25 %. With the cell borders moved by up to 2 px all three are within 25 % (the next test). "
+    "See README, accuracy on real scenes",
 )
 def test_ged_no_measured_cell_off_by_more_than_25_percent(ged_scores):
     for name, s in ged_scores.items():
         assert max(s.errors) <= 0.25, (name, max(s.errors))
+
+
+def test_ged_cells_beyond_25_percent_sit_on_a_cell_border(ged_scores):
+    # What the three cells above have in common: the surface that decides them has its
+    # outline within 2 px of the cell's border (Tsukuba: the map's outline 1-2 px from the
+    # truth's; playground: the near object and the roof just across the top border). Against
+    # the truth of the cell with its borders moved by up to 2 px (bench.border_truth) no
+    # cell is off by more than 25 %; a map that misreads a whole surface fails this.
+    for name, s in ged_scores.items():
+        assert len(s.border_errors) == s.cells, name
+        assert max(s.border_errors) <= 0.25, (name, max(s.border_errors))
 
 
 def test_depth_acceptance_on_real_scenes(depth_scores):
