@@ -16,7 +16,8 @@ saying so, e.g. ``dense`` before the dense matcher exists):
   cell passes within max(5 %, one disparity pixel's depth step); the worst cell; cells the
   map reports unmeasured are counted and listed (and flagged if not search-limited); as a
   diagnostic for sparse truth, "like" scores the map's cell value made only from the edge
-  pixels that have truth;
+  pixels that have truth; as one for outlines on a cell border, "bord" / "bworst" score the
+  map against the truth of the cell with its borders moved by up to BORDER_PX px;
 * point cloud: of the pixels with truth that the matcher reconstructs, the share whose 3-D
   point is within 2 % (of the true range) of the true point at the same pixel.
 
