@@ -206,3 +206,38 @@ def left_right_check(dl: np.ndarray, dr: np.ndarray, tol: float) -> np.ndarray:
             ):
                 out[y, x] = d
     return out
+
+
+def depth_tail_pixels(labels, d, f, b, cx, cy, rot, t, bin_size, disparity_error, spread, ratio, max_reach):
+    """Obstacle pixels (label 2) whose bin of horizontal distance, along their image column,
+    holds (with its two neighbours) fewer than ``ratio`` times the densest such bin within
+    ``spread`` depth errors (r^2 / (f b) * disparity_error at the bin's centre r); points at
+    ``max_reach`` or beyond neither examined nor counted. ``rot`` / ``t``: the first two rows
+    of the camera-to-robot rotation and translation. A loop over the bins of each column."""
+    v, u = np.nonzero((labels == 2) & np.isfinite(d) & (d > 0))
+    out = np.zeros(labels.shape, bool)
+    fb = f * b
+    z = fb / d[v, u].astype(np.float64)
+    xn, yn = (u - cx) / f, (v - cy) / f
+    x = z * (rot[0][0] * xn + rot[0][1] * yn + rot[0][2]) + t[0]
+    y = z * (rot[1][0] * xn + rot[1][1] * yn + rot[1][2]) + t[1]
+    with np.errstate(invalid="ignore"):
+        reach = np.hypot(x, y)
+        near = reach < max_reach
+    v, u, reach = v[near], u[near], reach[near]
+    if v.size == 0:
+        return out
+    bins = np.floor(reach / bin_size).astype(np.int64)
+    nb = int(bins.max()) + 1
+    counts = np.zeros((labels.shape[1], nb), np.int64)
+    np.add.at(counts, (u, bins), 1)
+    padded = np.pad(counts, ((0, 0), (1, 1)))
+    support = padded[:, :-2] + padded[:, 1:-1] + padded[:, 2:]
+    tail = np.zeros_like(support, bool)
+    for k in range(nb):
+        centre = (k + 0.5) * bin_size
+        r = math.ceil(spread * disparity_error * (centre * centre) / fb / bin_size)
+        densest = support[:, max(0, k - r) : k + r + 1].max(axis=1)
+        tail[:, k] = support[:, k] < np.float32(ratio) * densest.astype(np.float32)
+    out[v, u] = tail[u, bins]
+    return out

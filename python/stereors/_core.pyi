@@ -107,6 +107,19 @@ def stereo_grid(
     min_points: int,
     free_rays: bool,
 ) -> npt.NDArray[np.int8]: ...
+def depth_tail_pixels(
+    labels: npt.NDArray[np.uint8],
+    disparity: npt.NDArray[np.float32],
+    camera: tuple[float, float, float, float],
+    rotation: list[list[float]],
+    translation: list[float],
+    bin_size: float,
+    disparity_error: float,
+    spread: float,
+    ratio: float,
+    max_reach: float,
+) -> npt.NDArray[np.bool_]: ...
+def drop_speckles(disparity: npt.NDArray[np.float32], max_size: int, max_diff: int) -> npt.NDArray[np.float32]: ...
 def grid_kth_smallest(
     values: npt.NDArray[np.float32] | npt.NDArray[np.float64], rows: int, cols: int, k: int
 ) -> npt.NDArray[np.float64]: ...

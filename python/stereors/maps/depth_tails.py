@@ -12,10 +12,13 @@ Automation, 1987). Metres and pixels; the robot frame is :mod:`stereors.stereo_o
 
 from __future__ import annotations
 
-import cv2
+import math
+
 import numpy as np
 
-from .ground import OBSTACLE, GroundPlane
+from .. import _core
+from ..kernels.validate import array_2d, positive_finite, real, same_shape
+from .ground import GroundPlane
 
 __all__ = ["depth_tail_pixels"]
 
@@ -51,48 +54,55 @@ def depth_tail_pixels(
     max_reach : float
         Points farther than this (horizontal distance, metres) are neither examined nor
         counted: the bins stop there, whatever tiny disparities a matcher leaves.
+
+    Returns
+    -------
+    numpy.ndarray
+        bool (H, W), True on the tail pixels. The kernel is Rust
+        (rust/src/mapping/depth_tails.rs).
+
+    Raises
+    ------
+    TypeError, ValueError
+        Naming the argument: labels not uint8 or disparity not float32 (H, W) of one shape,
+        ground not a GroundPlane, bin_size or max_reach not > 0 (or more than 1e6 bins),
+        disparity_error, spread or ratio negative or not finite.
     """
+    lab = array_2d(labels, "labels", (np.uint8,))
+    d = array_2d(disparity, "disparity", (np.float32,))
+    same_shape(lab, "labels", d, "disparity")
+    if not isinstance(ground, GroundPlane):
+        raise TypeError(f"ground must be a GroundPlane, got {type(ground).__name__}")
+    size = positive_finite(bin_size, "bin_size")
+    reach = positive_finite(max_reach, "max_reach")
+    if reach / size > 1e6:
+        raise ValueError(f"max_reach must be at most 1e6 bins of bin_size = {size} m, got {reach} m")
+    error, sigmas, share = (
+        _non_negative(disparity_error, "disparity_error", "pixels"),
+        _non_negative(spread, "spread", "depth errors"),
+        _non_negative(ratio, "ratio", "a share"),
+    )
     rig = ground.rig
     rot, t = ground.camera_to_robot()
-    v, u = np.nonzero((labels == OBSTACLE) & np.isfinite(disparity) & (disparity > 0))
-    out = np.zeros(labels.shape, bool)
-    if v.size == 0:
-        return out
-    fb = rig.focal_px * rig.baseline
-    z = fb / disparity[v, u].astype(np.float64)
-    # Only the horizontal robot-frame position is needed: each pixel's ray times its depth.
-    xn, yn = (u - rig.cx) / rig.focal_px, (v - rig.cy) / rig.focal_px
-    x = z * (rot[0, 0] * xn + rot[0, 1] * yn + rot[0, 2]) + t[0]
-    y = z * (rot[1, 0] * xn + rot[1, 1] * yn + rot[1, 2]) + t[1]
-    reach = np.hypot(x, y)
-    near = reach < max_reach
-    v, u, reach = v[near], u[near], reach[near]
-    if v.size == 0:
-        return out
-    bins = np.floor(reach / bin_size).astype(np.int64)
-    nb = int(bins.max()) + 1
-    width = labels.shape[1]
-    counts = np.bincount(u * nb + bins, minlength=width * nb).reshape(width, nb)
-    # A bin's support counts its neighbours too: one surface straddling a bin boundary is not
-    # a dense bin beside a sparse one.
-    padded = np.pad(counts, ((0, 0), (1, 1)))
-    counts = padded[:, :-2] + padded[:, 1:-1] + padded[:, 2:]
-    # The densest bin within `spread` depth errors of each bin, per column.
-    centre = (np.arange(nb) + 0.5) * bin_size
-    reach_bins = np.ceil(spread * disparity_error * centre**2 / fb / bin_size).astype(np.int64)
-    # The reach takes few distinct values, so one running max per value (a 1-row dilation;
-    # counts are >= 0, so the zero border is the window clipped at the ends) beats a loop
-    # over the bins. float32 holds the counts exactly.
-    support = counts.astype(np.float32)
-    densest = np.zeros_like(support)
-    for r in np.unique(reach_bins):
-        at = reach_bins == r
-        kernel = np.ones((1, 2 * int(r) + 1), np.uint8)
-        grown = cv2.dilate(support, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
-        densest[:, at] = grown[:, at]
-    tail = counts < ratio * densest
-    out[v, u] = tail[u, bins]
-    return out
+    return _core.depth_tail_pixels(
+        lab,
+        d,
+        (rig.focal_px, rig.baseline, rig.cx, rig.cy),
+        rot[:2].tolist(),
+        t[:2].tolist(),
+        size,
+        error,
+        sigmas,
+        share,
+        reach,
+    )
+
+
+def _non_negative(value: object, name: str, unit: str) -> float:
+    v = real(value, name)
+    if not (math.isfinite(v) and v >= 0):
+        raise ValueError(f"{name} must be a finite number >= 0 ({unit}), got {v}")
+    return v
 
 
 def mixed_pixels(disparity: np.ndarray, *, radius: int = 2, jump: float = 2.0) -> np.ndarray:

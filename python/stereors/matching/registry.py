@@ -49,7 +49,7 @@ import numpy as np
 
 from .. import _core
 from ..errors import StereoError
-from ..kernels.validate import array_2d, image_u8, positive_int, real, same_shape
+from ..kernels.validate import array_2d, image_u8, integer, positive_int, real, same_shape
 from .builtin import BlockMatcher, Refined, SadMatcher, SemiGlobalMatcher, cv_disparities, from_cv2_disparity
 from .dense import DenseMatcher
 
@@ -346,13 +346,18 @@ def left_right_check(left_disparity: np.ndarray, right_disparity: np.ndarray, to
 def drop_speckles(disparity: np.ndarray, max_size: int, max_diff: float) -> np.ndarray:
     """``disparity`` (float32 pixels, NaN invalid) with NaN over each connected blob of at most
     ``max_size`` pixels whose neighbours differ by at most ``max_diff`` pixels within it
-    (:func:`stereors.filterSpeckles` on the 1/16-pixel map): isolated patches of a wrong
-    disparity."""
-    from ..cv.postfilter import filterSpeckles
-
-    raw = np.where(np.isfinite(disparity), np.rint(np.clip(disparity, -2047, 2047) * 16), -32768).astype(np.int16)
-    filterSpeckles(raw, -32768, int(max_size), int(round(max_diff * 16)))
-    return np.where(raw == -32768, np.float32(np.nan), raw.astype(np.float32) / 16).astype(np.float32)
+    (cv2.filterSpeckles on the 1/16-pixel map, values clipped to +-2047 px, read back on the
+    1/16-pixel grid): isolated patches of a wrong disparity. Rust kernel
+    (rust/src/post/speckle_float.rs)."""
+    d = array_2d(disparity, "disparity", (np.float32, np.float64))
+    size = integer(max_size, "max_size")
+    diff = real(max_diff, "max_diff")
+    if not math.isfinite(diff):
+        raise ValueError(f"max_diff must be a finite number of pixels, got {diff}")
+    # cv2 takes both as C ints and casts the difference to the map's int16 (a C cast: it wraps).
+    size = max(-(2**31), min(2**31 - 1, size))
+    diff16 = (round(diff * 16) + 0x8000) % 0x10000 - 0x8000
+    return _core.drop_speckles(d.astype(np.float32, copy=False), size, diff16)
 
 
 def compute_disparity(left: Any, right: Any, matcher: MatcherLike = None, **options: Any) -> np.ndarray:

@@ -5,5 +5,6 @@ pub mod lr_check;
 pub mod median;
 pub mod refine;
 pub mod speckle;
+pub mod speckle_float;
 pub mod validate_disparity;
 pub mod wls;

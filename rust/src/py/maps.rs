@@ -1,10 +1,12 @@
-//! Bindings of the mapping kernels (wls.rs, plane.rs, log_odds.rs, stereo_grid.rs, and
+//! Bindings of the mapping kernels (wls.rs, plane.rs, log_odds.rs, stereo_grid.rs, depth_tails.rs,
+//! the maps' float speckle filter speckle_float.rs, and
 //! grid.rs's k-th smallest): translate only.
 
 use super::{run, to_py, FloatImage};
+use crate::mapping::depth_tails as tails;
 use crate::mapping::log_odds::{GridGeometry, LogOddsParams};
 use crate::mapping::stereo_grid as sgrid;
-use crate::{mapping::grid, mapping::log_odds, mapping::plane, post::lr_check, post::wls};
+use crate::{mapping::grid, mapping::log_odds, mapping::plane, post::lr_check, post::speckle_float, post::wls};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
@@ -184,6 +186,54 @@ fn stereo_grid<'py>(
 }
 
 #[pyfunction]
+#[pyo3(signature = (labels, disparity, camera, rotation, translation, bin_size, disparity_error, spread, ratio, max_reach))]
+#[allow(clippy::too_many_arguments)]
+fn depth_tail_pixels<'py>(
+    py: Python<'py>,
+    labels: PyReadonlyArray2<'py, u8>,
+    disparity: PyReadonlyArray2<'py, f32>,
+    camera: (f64, f64, f64, f64),
+    rotation: [[f64; 3]; 2],
+    translation: [f64; 2],
+    bin_size: f64,
+    disparity_error: f64,
+    spread: f64,
+    ratio: f64,
+    max_reach: f64,
+) -> PyResult<Bound<'py, PyArray2<bool>>> {
+    let (l, d) = (labels.as_array(), disparity.as_array());
+    let (focal_px, baseline, cx, cy) = camera;
+    let p = tails::TailParams {
+        focal_px,
+        baseline,
+        cx,
+        cy,
+        rotation,
+        translation,
+        bin_size,
+        disparity_error,
+        spread,
+        ratio,
+        max_reach,
+    };
+    let out = run(py, || tails::depth_tail_pixels(l, d, &p))?.map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+#[pyfunction]
+#[pyo3(signature = (disparity, max_size, max_diff))]
+fn drop_speckles<'py>(
+    py: Python<'py>,
+    disparity: PyReadonlyArray2<'py, f32>,
+    max_size: i64,
+    max_diff: i64,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let d = disparity.as_array();
+    let out = run(py, || speckle_float::drop_speckles(d, max_size, max_diff))?.map_err(to_py)?;
+    Ok(out.into_pyarray(py))
+}
+
+#[pyfunction]
 #[pyo3(signature = (left_disparity, right_disparity, tolerance))]
 fn left_right_check<'py>(
     py: Python<'py>,
@@ -228,6 +278,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(integrate_observation, m)?)?;
     m.add_function(wrap_pyfunction!(log_odds_to_occupancy, m)?)?;
     m.add_function(wrap_pyfunction!(stereo_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(depth_tail_pixels, m)?)?;
+    m.add_function(wrap_pyfunction!(drop_speckles, m)?)?;
     m.add_function(wrap_pyfunction!(grid_kth_smallest, m)?)?;
     m.add_function(wrap_pyfunction!(left_right_check, m)?)?;
     Ok(())
