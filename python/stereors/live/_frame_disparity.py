@@ -29,6 +29,10 @@ class FrameDisparity:
     before they start. A pair it must match is matched under a lock (one matcher object).
     """
 
+    # It hands out the output of a matcher resolve_matcher made (NaN invalid, float32, the
+    # pair's shape): the maps' resolve_matcher takes it as it is.
+    _stereors_checked = True
+
     def __init__(self) -> None:
         self._lock = threading.Lock()
         self.matcher: Matcher | None = None
@@ -36,6 +40,8 @@ class FrameDisparity:
         self.extra_matches = 0
 
     def bind(self, matcher: Matcher, known: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
+        """The frame's matcher (one :func:`~stereors.matching.resolve_matcher` made) and its
+        ``(left, right, disparity)`` results."""
         self.matcher, self.known = matcher, known
 
     def __call__(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:

@@ -296,6 +296,10 @@ def resolve_matcher(
         raise ValueError(f"block_size must be odd, got {b}")
     if matcher is None or isinstance(matcher, str):
         fn: Any = _Checked(get_matcher(DEFAULT_MATCHER if matcher is None else matcher)(cv_disparities(n), b))
+    elif isinstance(matcher, _Checked) or getattr(matcher, "_stereors_checked", False) is True:
+        # Already held to the contract (a resolved matcher, or the live pipeline's shared
+        # match, which hands out such a matcher's output): checking again would only copy.
+        fn = matcher
     elif hasattr(matcher, "compute") and callable(matcher.compute):
         fn = _Checked(matcher, cv_compute=True)
     elif callable(matcher):

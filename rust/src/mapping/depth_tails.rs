@@ -11,6 +11,8 @@
 
 use crate::error::{same_shape, Result, StereoError};
 use crate::mapping::plane::LABEL_OCCUPIED;
+use crate::mapping::range::decide_on_range;
+use crate::parallel::{for_each_stripe, STRIPE_ROWS};
 use ndarray::{Array2, ArrayView2};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,21 +70,21 @@ fn check(p: &TailParams) -> Result<usize> {
     Ok(bins.ceil() as usize + 1)
 }
 
-/// The bin of pixel (u, v)'s horizontal distance, when it is counted.
+/// The bin of the horizontal distance of the pixel with normalised ray (xn, yn, 1) and
+/// disparity d, when it is counted.
 #[inline]
-fn bin_of(p: &TailParams, fb: f64, u: usize, v: usize, d: f32) -> Option<usize> {
+fn bin_of(p: &TailParams, fb: f64, xn: f64, yn: f64, d: f32) -> Option<usize> {
     if !(d.is_finite() && d > 0.0) {
         return None;
     }
     let z = fb / d as f64;
-    let xn = (u as f64 - p.cx) / p.focal_px;
-    let yn = (v as f64 - p.cy) / p.focal_px;
     let r = &p.rotation;
     let x = z * (r[0][0] * xn + r[0][1] * yn + r[0][2]) + p.translation[0];
     let y = z * (r[1][0] * xn + r[1][1] * yn + r[1][2]) + p.translation[1];
-    let reach = x.hypot(y);
     // NaN and infinite distances (a subnormal disparity) fail the test too.
-    (reach < p.max_reach).then(|| (reach / p.bin_size).floor() as usize)
+    decide_on_range(x, y, |reach| {
+        (reach < p.max_reach).then(|| (reach / p.bin_size).floor() as usize)
+    })
 }
 
 /// bool (H, W): the `LABEL_OCCUPIED` pixels that are the depth-noise tail of a denser
@@ -96,73 +98,93 @@ pub fn depth_tail_pixels(labels: ArrayView2<u8>, disparity: ArrayView2<f32>, p: 
     // Each pixel's bin (u32::MAX: not counted).
     const NONE: u32 = u32::MAX;
     let mut bins = vec![NONE; h * w];
-    let mut nb = 0usize;
-    for ((v, u), &label) in labels.indexed_iter() {
-        if label != LABEL_OCCUPIED {
-            continue;
+    // Each column's ray component (the same for all pixels of it); the rows in parallel
+    // stripes (a pixel's bin is its own: the same on any number of threads).
+    let xn: Vec<f64> = (0..w).map(|u| (u as f64 - p.cx) / p.focal_px).collect();
+    for_each_stripe(&mut bins, w, STRIPE_ROWS, |first, stripe| {
+        for (k, out_row) in stripe.chunks_exact_mut(w).enumerate() {
+            let v = first + k;
+            let yn = (v as f64 - p.cy) / p.focal_px;
+            let (lrow, drow) = (labels.row(v), disparity.row(v));
+            for (u, ((&label, &d), o)) in lrow.iter().zip(drow.iter()).zip(out_row).enumerate() {
+                if label == LABEL_OCCUPIED {
+                    // b < max_bins <= 1e6 + 2: it fits.
+                    if let Some(b) = bin_of(p, fb, xn[u], yn, d) {
+                        *o = b.min(max_bins) as u32;
+                    }
+                }
+            }
         }
-        if let Some(b) = bin_of(p, fb, u, v, disparity[[v, u]]) {
-            // b < max_bins <= 1e6 + 2: it fits.
-            bins[v * w + u] = b.min(max_bins) as u32;
-            nb = nb.max(b.min(max_bins) + 1);
-        }
-    }
-    let mut out = Array2::from_elem((h, w), false);
+    });
+    let nb = bins.iter().filter(|&&b| b != NONE).max().map_or(0, |&b| b as usize + 1);
     if nb == 0 {
-        return Ok(out);
+        return Ok(Array2::from_elem((h, w), false));
     }
     crate::budget::reserve(crate::budget::image_bytes((w, nb), 13), "the depth-tail bins")?;
-    let mut counts = vec![0u32; w * nb];
-    for (i, &b) in bins.iter().enumerate() {
-        if b != NONE {
-            counts[(i % w) * nb + b as usize] += 1;
+    // Bin-major tables (bin b, column u at b * w + u): a row of pixels on one surface reads
+    // and writes neighbouring entries.
+    let mut counts = vec![0u32; nb * w];
+    for row in bins.chunks_exact(w) {
+        for (u, &b) in row.iter().enumerate() {
+            if b != NONE {
+                counts[b as usize * w + u] += 1;
+            }
         }
     }
-    // Each bin's reach, in bins, from its centre's depth error.
-    let reach_bins: Vec<usize> = (0..nb)
-        .map(|b| {
-            let centre = (b as f64 + 0.5) * p.bin_size;
-            let r = (p.spread * p.disparity_error * (centre * centre) / fb / p.bin_size).ceil();
-            // At least the whole column is the window clipped at both ends.
-            if r >= nb as f64 {
-                nb
-            } else {
-                r.max(0.0) as usize
-            }
-        })
-        .collect();
+    // A bin's support counts its neighbours too: one surface straddling a bin boundary is
+    // not a dense bin beside a sparse one.
+    let mut support = counts.clone();
+    for b in 0..nb {
+        let row = &mut support[b * w..(b + 1) * w];
+        if b > 0 {
+            row.iter_mut()
+                .zip(&counts[(b - 1) * w..b * w])
+                .for_each(|(s, &c)| *s += c);
+        }
+        if b + 1 < nb {
+            row.iter_mut()
+                .zip(&counts[(b + 1) * w..(b + 2) * w])
+                .for_each(|(s, &c)| *s += c);
+        }
+    }
     let ratio = p.ratio as f32;
-    let mut support = vec![0u32; nb];
-    let mut tail = vec![false; w * nb];
-    for u in 0..w {
-        let col = &counts[u * nb..(u + 1) * nb];
-        // A bin's support counts its neighbours too: one surface straddling a bin boundary is
-        // not a dense bin beside a sparse one.
-        for b in 0..nb {
-            let before = if b > 0 { col[b - 1] } else { 0 };
-            let after = if b + 1 < nb { col[b + 1] } else { 0 };
-            support[b] = before + col[b] + after;
+    let mut tail = vec![false; nb * w];
+    let mut densest = vec![0u32; w];
+    for b in 0..nb {
+        // The densest support within the bin's reach (its centre's depth error), per column.
+        let centre = (b as f64 + 0.5) * p.bin_size;
+        let r = (p.spread * p.disparity_error * (centre * centre) / fb / p.bin_size).ceil();
+        // A reach past the column's ends is the window clipped there.
+        let r = if r >= nb as f64 { nb } else { r.max(0.0) as usize };
+        let (lo, hi) = (b.saturating_sub(r), (b + r).min(nb - 1));
+        densest.copy_from_slice(&support[lo * w..(lo + 1) * w]);
+        for k in lo + 1..=hi {
+            densest
+                .iter_mut()
+                .zip(&support[k * w..(k + 1) * w])
+                .for_each(|(m, &s)| *m = (*m).max(s));
         }
-        for b in 0..nb {
-            // Only the bins holding points are ever asked.
-            if col[b] == 0 {
-                continue;
+        // Counts below 2^24 are exact in f32; the threshold is taken in f32 and compared in
+        // f64 (the same arithmetic as the numpy reference).
+        let row = &support[b * w..(b + 1) * w];
+        for ((t, &s), &m) in tail[b * w..(b + 1) * w].iter_mut().zip(row).zip(&densest) {
+            *t = (s as f64) < (ratio * m as f32) as f64;
+        }
+    }
+    let mut out = vec![false; h * w];
+    for_each_stripe(&mut out, w, STRIPE_ROWS, |first, stripe| {
+        for (k, out_row) in stripe.chunks_exact_mut(w).enumerate() {
+            let row = &bins[(first + k) * w..(first + k + 1) * w];
+            for (u, (o, &b)) in out_row.iter_mut().zip(row).enumerate() {
+                *o = b != NONE && tail[b as usize * w + u];
             }
-            let r = reach_bins[b];
-            let (lo, hi) = (b.saturating_sub(r), (b + r).min(nb - 1));
-            let densest = support[lo..=hi].iter().copied().max().unwrap_or(0);
-            // Counts below 2^24 are exact in f32; the threshold is taken in f32 and compared
-            // in f64 (the same arithmetic as the numpy reference).
-            tail[u * nb + b] = (support[b] as f64) < (ratio * densest as f32) as f64;
         }
-    }
-    for ((v, u), o) in out.indexed_iter_mut() {
-        let b = bins[v * w + u];
-        if b != NONE {
-            *o = tail[u * nb + b as usize];
-        }
-    }
-    Ok(out)
+    });
+    Array2::from_shape_vec((h, w), out).map_err(|_| StereoError::TooSmall {
+        name: "labels",
+        shape: vec![h, w],
+        expected: "a consistent shape".into(),
+    })
 }
 
 #[cfg(test)]

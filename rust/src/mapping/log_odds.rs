@@ -60,9 +60,13 @@ impl GridGeometry {
 
     pub fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
         let (cx, cy) = self.to_cell(x, y);
-        let (j, i) = (cx.floor(), cy.floor());
-        (j >= 0.0 && i >= 0.0 && (j as usize) < self.cols && (i as usize) < self.rows)
-            .then_some((i as usize, j as usize))
+        // floor(c) >= 0 exactly when c >= 0 (NaN fails), and then the cast (a truncation,
+        // saturating) is the floor.
+        if !(cx >= 0.0 && cy >= 0.0) {
+            return None;
+        }
+        let (j, i) = (cx as usize, cy as usize);
+        (j < self.cols && i < self.rows).then_some((i, j))
     }
 }
 

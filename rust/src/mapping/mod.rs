@@ -8,4 +8,5 @@ pub mod grid;
 pub mod log_odds;
 pub mod occupancy;
 pub mod plane;
+pub mod range;
 pub mod stereo_grid;

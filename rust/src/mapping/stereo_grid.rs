@@ -11,6 +11,8 @@
 use crate::error::{same_shape, Result, StereoError};
 use crate::mapping::log_odds::{trace, GridGeometry};
 use crate::mapping::plane::{LABEL_FREE, LABEL_OCCUPIED};
+use crate::mapping::range::decide_on_range;
+use crate::parallel::{for_each_stripe, STRIPE_ROWS};
 use ndarray::{Array2, ArrayView2};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -73,8 +75,29 @@ fn point(p: &StereoProjection, u: f64, v: f64, d: f64) -> [f64; 3] {
     let c = [(u - p.cx) * z / p.focal_px, (v - p.cy) * z / p.focal_px, z];
     let r = &p.rotation;
     let t = &p.translation;
-    [0, 1, 2].map(|k| r[k][0] * c[0] + r[k][1] * c[1] + r[k][2] * c[2] + t[k])
+    // Written out (an array map over the rows is not inlined, and this runs per pixel).
+    [
+        r[0][0] * c[0] + r[0][1] * c[1] + r[0][2] * c[2] + t[0],
+        r[1][0] * c[0] + r[1][1] * c[1] + r[1][2] * c[2] + t[1],
+        r[2][0] * c[0] + r[2][1] * c[1] + r[2][2] * c[2] + t[2],
+    ]
 }
+
+/// The point of pixel (u, v) when it has one within `max_range` (horizontal, of the camera).
+#[inline]
+fn placed(p: &StereoProjection, u: usize, v: usize, d: f32) -> Option<[f64; 3]> {
+    if !(d.is_finite() && d > 0.0) {
+        return None;
+    }
+    let q = point(p, u as f64, v as f64, d as f64);
+    // A subnormal disparity gives an infinite depth: no point to place.
+    let (dx, dy) = (q[0] - p.translation[0], q[1] - p.translation[1]);
+    (q[0].is_finite() && q[1].is_finite() && q[2].is_finite() && !decide_on_range(dx, dy, |r| r > p.max_range))
+        .then_some(q)
+}
+
+/// A pixel whose point counts in no cell.
+const NO_CELL: usize = usize::MAX;
 
 pub fn stereo_grid(
     disparity: ArrayView2<f32>,
@@ -91,25 +114,43 @@ pub fn stereo_grid(
     let mut counts = vec![0u32; g.rows * g.cols];
     let mut free = vec![false; g.rows * g.cols];
     let (cam_x, cam_y) = (p.translation[0], p.translation[1]);
-    // Sequential on purpose: a scatter into a shared grid, cheap next to the matcher.
-    for ((v, u), &d) in disparity.indexed_iter() {
-        let label = labels[[v, u]];
-        if !(d.is_finite() && d > 0.0) || (label != LABEL_OCCUPIED && !(free_rays && label == LABEL_FREE)) {
-            continue;
-        }
-        let q = point(&p, u as f64, v as f64, d as f64);
-        // A subnormal disparity gives an infinite depth: no point to place.
-        if !q.iter().all(|c| c.is_finite()) || (q[0] - cam_x).hypot(q[1] - cam_y) > p.max_range {
-            continue;
-        }
-        if label == LABEL_OCCUPIED {
-            if q[2] >= p.min_height && q[2] <= p.max_height {
-                if let Some((i, j)) = g.cell_of(q[0], q[1]) {
-                    counts[i * g.cols + j] += 1;
+    // The obstacle points' cells in parallel stripes of rows (each pixel's own: the same on
+    // any number of threads), counted in one sequential scatter.
+    let (h, w) = disparity.dim();
+    crate::budget::reserve(crate::budget::image_bytes((h, w), 8), "the occupancy grid")?;
+    let mut cell_of_pixel = vec![NO_CELL; h * w];
+    for_each_stripe(&mut cell_of_pixel, w, STRIPE_ROWS, |first, stripe| {
+        for (k, out_row) in stripe.chunks_exact_mut(w).enumerate() {
+            let v = first + k;
+            let (drow, lrow) = (disparity.row(v), labels.row(v));
+            for (u, ((&d, &label), o)) in drow.iter().zip(lrow.iter()).zip(out_row).enumerate() {
+                if label != LABEL_OCCUPIED {
+                    continue;
+                }
+                if let Some(q) = placed(&p, u, v, d) {
+                    if q[2] >= p.min_height && q[2] <= p.max_height {
+                        if let Some((i, j)) = g.cell_of(q[0], q[1]) {
+                            *o = i * g.cols + j;
+                        }
+                    }
                 }
             }
-        } else {
-            trace(&g, cam_x, cam_y, q[0], q[1], |i, j, _| free[i * g.cols + j] = true);
+        }
+    });
+    for &c in &cell_of_pixel {
+        if c != NO_CELL {
+            counts[c] += 1;
+        }
+    }
+    if free_rays {
+        for (v, (drow, lrow)) in disparity.rows().into_iter().zip(labels.rows()).enumerate() {
+            for (u, (&d, &label)) in drow.iter().zip(lrow.iter()).enumerate() {
+                if label == LABEL_FREE {
+                    if let Some(q) = placed(&p, u, v, d) {
+                        trace(&g, cam_x, cam_y, q[0], q[1], |i, j, _| free[i * g.cols + j] = true);
+                    }
+                }
+            }
         }
     }
     let cells: Vec<i8> = counts
