@@ -215,6 +215,8 @@ __all__ = [
     "sad_disparity",
     "sobel_edges",
     "stereo_grid",
+    "depth_tail_pixels",
+    "drop_speckles",
     "stereo_sgbm",
     "valid_disparity_roi",
     "validate_disparity",
