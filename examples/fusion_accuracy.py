@@ -16,6 +16,7 @@ share, and the error of the fitted camera height and pitch.
     .venv/bin/python examples/fusion_accuracy.py --overhangs --overhang-matcher dense_fast   # joined on DenseStereo's points
     .venv/bin/python examples/fusion_accuracy.py --matcher sad --block 11
     .venv/bin/python examples/fusion_accuracy.py --no-depth-tails     # keep the depth-noise tails
+    .venv/bin/python examples/fusion_accuracy.py --no-underside-runs  # unmatched rows under a top left unknown
     .venv/bin/python examples/fusion_accuracy.py --keep-edges         # keep the pixels on vertical depth edges
 """
 
@@ -78,12 +79,16 @@ def main() -> None:
     ap.add_argument("--overhang-matcher", default=None, help="the matcher whose points the overhang join uses")
     ap.add_argument("--no-depth-tails", action="store_true", help="keep the depth-noise tails along the rays")
     ap.add_argument("--keep-edges", action="store_true", help="keep the mixed pixels on vertical depth edges")
+    ap.add_argument(
+        "--no-underside-runs", action="store_true", help="leave the unmatched rows under a surface unmapped"
+    )
     ap.add_argument("--verbose", action="store_true", help="one line per table")
     args = ap.parse_args()
     pairs = (("matcher", args.matcher), ("block_size", args.block), ("overhang_matcher", args.overhang_matcher))
     options = {k: v for k, v in pairs if v is not None}
     options["overhangs"] = args.overhangs
     options["depth_tails"] = not args.no_depth_tails
+    options["underside_runs"] = not args.no_underside_runs
     if args.keep_edges:
         options["edge_jump"] = None
     seeds = range(*args.seeds)
@@ -111,6 +116,7 @@ def report(seeds: range, options: dict, known: bool, verbose: bool) -> None:
     ground += f" on {options['overhang_matcher']}'s points" if options.get("overhang_matcher") else ""
     ground += "" if options.get("depth_tails", True) else ", depth tails kept"
     ground += ", edge pixels kept" if "edge_jump" in options else ""
+    ground += "" if options.get("underside_runs", True) else ", no underside runs"
     print(f"fusion, {name}, {ground}, {len(figs)} tables (seeds {seeds.start}-{seeds.stop - 1})")
     print(
         f"  tabletop cells the LIDAR misses marked occupied %: mean {100 * np.nanmean(top):6.1f}  "

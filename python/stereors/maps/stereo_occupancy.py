@@ -38,6 +38,7 @@ from .depth_tails import depth_tail_pixels, mixed_pixels
 from .ground import FREE, GroundFit, fit_ground_plane, ground_from_pose
 from .occupancy import OccupancyGrid, occupancy_from_stereo
 from .overhang import overhang_cells
+from .underside_runs import underside_run_cells
 
 __all__ = [
     "StereoOccupancyConfig",
@@ -89,6 +90,7 @@ class StereoOccupancyConfig:
     overhang_matcher: str | None = None
     depth_tails: bool = True
     edge_jump: float | None = 2.0
+    underside_runs: bool = True
 
     def __post_init__(self) -> None:
         (
@@ -113,6 +115,7 @@ class StereoOccupancyConfig:
             overhang_matcher,
             depth_tails,
             edge_jump,
+            underside_runs,
         ) = (
             self.resolution,
             self.max_range,
@@ -135,6 +138,7 @@ class StereoOccupancyConfig:
             self.overhang_matcher,
             self.depth_tails,
             self.edge_jump,
+            self.underside_runs,
         )
         object.__setattr__(self, "resolution", positive_finite(resolution, "resolution"))
         object.__setattr__(self, "max_range", positive_finite(max_range, "max_range"))
@@ -168,6 +172,7 @@ class StereoOccupancyConfig:
             resolve_matcher(overhang_matcher)
         object.__setattr__(self, "depth_tails", flag(depth_tails, "depth_tails"))
         object.__setattr__(self, "edge_jump", None if edge_jump is None else positive_finite(edge_jump, "edge_jump"))
+        object.__setattr__(self, "underside_runs", flag(underside_runs, "underside_runs"))
 
 
 class StereoOccupancyMapper:
@@ -246,6 +251,15 @@ class StereoOccupancyMapper:
         mixes the object and the background, and the point falls in the free space between
         them. ``None`` keeps them. (cv2's SGBM, left-right checked, places most outline
         pixels right: the main chain keeps them.)
+    underside_runs : bool
+        Also cover the cells under the unmatched rows of a surface seen from below: down each
+        image column from the last measured point above the camera, the rows left unmatched
+        (or matched on the plane at its height) up to the first row seen clearly past it
+        (:func:`stereors.maps.underside_runs.underside_run_cells`, on ``matcher``'s
+        disparity). A nearly uniform underside, or one seen at a grazing angle, gives the
+        matcher only its front edge; the rest of the top is known from where the view
+        passes under its back edge. On by default: on tuning tables it raised the tabletop
+        share of the defaults from 63 % to 74 % on average (false cells 1.6 % to 1.7 %).
     """
 
     Config = StereoOccupancyConfig  # the settings' type
@@ -387,6 +401,20 @@ class StereoOccupancyMapper:
                 max_range=self.max_range,
             )
             grid = OccupancyGrid(np.where(under, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
+        if self.underside_runs:
+            runs = underside_run_cells(
+                labels,
+                disparity,
+                fit.plane,
+                origin=grid.origin,
+                resolution=grid.resolution,
+                shape=grid.shape,
+                pose=pose,
+                min_height=self.min_height,
+                max_height=self.max_height,
+                max_range=self.max_range,
+            )
+            grid = OccupancyGrid(np.where(runs, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         if self.closing:
             k = 2 * self.closing + 1
             occ = cv2.morphologyEx((grid.data == 100).astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))

@@ -1,0 +1,175 @@
+"""A surface seen from below reaches back to where the view passes under it.
+
+On a nearly uniform underside (a tabletop above the camera) a matcher measures the front
+edge and little else: the rows between the front edge and the back edge carry no texture
+and stay unmatched, so the cells under the far part of the surface stay unknown. The rows
+still say where the surface ends: walking down an image column from the last measured point
+of a surface above the camera, every row that is unmatched, or matched at the disparity a
+horizontal plane at that point's height predicts, may lie on the surface; the first row
+measured clearly farther than that plane is the background seen past its back edge. A
+vertical face gives the opposite (the floor or the face itself nearer than the plane
+predicts), so only a run ended by such a see-through row is taken, and the cells under it
+are covered (the plane-and-occlusion reading of a horizontal edge, as in shape from
+occluding contours). Metres and pixels; the robot frame is :mod:`stereors.stereo_occupancy`'s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .ground import OBSTACLE, GroundPlane
+
+__all__ = ["underside_run_cells"]
+
+
+def underside_run_cells(
+    labels: np.ndarray,
+    disparity: np.ndarray,
+    ground: GroundPlane,
+    *,
+    origin: tuple[float, float],
+    resolution: float,
+    shape: tuple[int, int],
+    pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    min_height: float = 0.05,
+    max_height: float = 2.0,
+    max_range: float = 3.0,
+    above_camera: float = 0.03,
+    tolerance: float = 1.0,
+    max_depth: float = 1.5,
+    neighbours: int = 2,
+) -> np.ndarray:
+    """bool (rows, cols) grid cells under surfaces seen from below, reached by unmatched rows.
+
+    Parameters
+    ----------
+    labels, disparity : numpy.ndarray
+        uint8 labels (``OBSTACLE`` pixels start runs) and float32 disparity, pixels, NaN
+        where unmatched, (H, W).
+    ground : GroundPlane
+        The rig and the camera's pose above the floor.
+    origin, resolution, shape :
+        The grid: world (x, y) of cell (0, 0)'s corner (metres), cell side (metres) and
+        (rows, cols).
+    pose : (x, y, yaw)
+        The robot frame's origin in the grid's frame, metres and radians.
+    min_height, max_height, max_range : float
+        As in :func:`stereors.stereo_occupancy.occupancy_from_stereo`, metres.
+    above_camera : float
+        How far above the camera a point must lie to start a run, metres.
+    tolerance : float
+        Largest difference between a measured disparity and the plane's for the row to
+        continue the surface, pixels; a row measured farther than the plane by more ends
+        the run (seen past the back edge), nearer by more discards it.
+    max_depth : float
+        Longest run along the ground, metres (a run longer than any table is discarded).
+    neighbours : int
+        A run is cut to the longest run within this many image columns on either side
+        (0 keeps every run whole).
+    """
+    rig = ground.rig
+    rot, t = ground.camera_to_robot()
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    to_map = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    rot, t = to_map @ rot, to_map @ t + np.array([pose[0], pose[1], 0.0])
+    h, w = disparity.shape
+    out = np.zeros(shape, bool)
+    fb = rig.focal_px * rig.baseline
+    d = np.where(np.isfinite(disparity) & (disparity > 0), disparity, np.nan).astype(np.float64)
+    # Camera-frame ray of every pixel (z = 1) and its robot-frame direction.
+    vv, uu = np.mgrid[0:h, 0:w]
+    ray = np.stack([(uu - rig.cx) / rig.focal_px, (vv - rig.cy) / rig.focal_px, np.ones((h, w))], axis=-1)
+    world = ray @ rot.T  # (H, W, 3): robot-frame displacement per unit camera depth
+    start = (labels == OBSTACLE) & np.isfinite(d)
+    # A run starts at the last measured row of a surface: the row below it is unmatched.
+    start[:-1] &= ~np.isfinite(d[1:])
+    start[-1] = False
+    v0, u0 = np.nonzero(start)
+    if v0.size == 0:
+        return out
+    z0 = fb / d[v0, u0]
+    p0 = world[v0, u0] * z0[:, None] + t
+    reach0 = np.hypot(p0[:, 0] - pose[0], p0[:, 1] - pose[1])
+    keep = (p0[:, 2] > ground.camera_height + above_camera) & (p0[:, 2] >= min_height)
+    keep &= (p0[:, 2] <= max_height) & (reach0 <= max_range)
+    segments = []
+    for v, u, p, r0 in zip(v0[keep], u0[keep], p0[keep], reach0[keep], strict=True):
+        end = _run_end(d[v + 1 :, u], world[v + 1 :, u], t, p[2], fb, tolerance, r0, max_depth, max_range, pose)
+        if end is not None:
+            segments.append((int(u), p[:2], end))
+    return _clip_to_neighbours(segments, w, neighbours, out, origin, resolution)
+
+
+def _clip_to_neighbours(
+    segments: list[tuple[int, np.ndarray, np.ndarray]],
+    width: int,
+    neighbours: int,
+    out: np.ndarray,
+    origin: tuple[float, float],
+    resolution: float,
+) -> np.ndarray:
+    """Mark each run, shortened to the longest run within ``neighbours`` columns on each side.
+
+    Inside a surface the columns on both sides run about as far; at its left or right outline
+    the columns outside have none, and a run there (a mixed pixel over the background) would
+    stretch along its ray past the surface.
+    """
+    longest = np.zeros(width + 2 * neighbours)
+    lengths = [math.hypot(b[0] - a[0], b[1] - a[1]) for _, a, b in segments]
+    for (u, _, _), n in zip(segments, lengths, strict=True):
+        longest[u + neighbours] = max(longest[u + neighbours], n)
+    for (u, a, b), n in zip(segments, lengths, strict=True):
+        left = float(longest[u : u + neighbours].max()) if neighbours else n
+        right = float(longest[u + neighbours + 1 : u + 2 * neighbours + 1].max()) if neighbours else n
+        m = min(n, left, right)
+        if m > 0:
+            _mark_segment(out, a, a + (b - a) * (m / n), origin, resolution)
+    return out
+
+
+def _run_end(
+    col_d: np.ndarray,
+    col_world: np.ndarray,
+    t: np.ndarray,
+    height: float,
+    fb: float,
+    tolerance: float,
+    reach0: float,
+    max_depth: float,
+    max_range: float,
+    pose: tuple[float, float, float],
+) -> np.ndarray | None:
+    """The (x, y) where a run down one column ends, or None when it is not ended by a see-through row."""
+    last = None
+    for dv in range(col_d.shape[0]):
+        up = col_world[dv, 2]
+        if up <= 1e-9:
+            return None  # the ray no longer rises: it cannot meet the plane above
+        z = (height - t[2]) / up
+        p = col_world[dv] * z + t
+        reach = math.hypot(p[0] - pose[0], p[1] - pose[1])
+        if reach - reach0 > max_depth or reach > max_range:
+            return None
+        plane_d = fb / z
+        measured = col_d[dv]
+        if math.isnan(measured) or abs(measured - plane_d) <= tolerance:
+            last = p[:2]
+            continue
+        if measured < plane_d - tolerance:
+            return last  # seen past the back edge (None when the very next row is)
+        return None  # something nearer than the plane: a vertical face, not an underside
+    return None
+
+
+def _mark_segment(
+    out: np.ndarray, a: np.ndarray, b: np.ndarray, origin: tuple[float, float], resolution: float
+) -> None:
+    """Set the cells a straight segment from a to b (x, y metres) passes through."""
+    n = max(1, math.ceil(math.hypot(b[0] - a[0], b[1] - a[1]) / (0.5 * resolution)))
+    f = np.linspace(0.0, 1.0, n + 1)
+    cols = np.floor((a[0] + (b[0] - a[0]) * f - origin[0]) / resolution).astype(np.int64)
+    rows = np.floor((a[1] + (b[1] - a[1]) * f - origin[1]) / resolution).astype(np.int64)
+    inside = (rows >= 0) & (rows < out.shape[0]) & (cols >= 0) & (cols < out.shape[1])
+    out[rows[inside], cols[inside]] = True
