@@ -2,7 +2,8 @@
 
 The scene is built by hand for a level camera 0.3 m up (robot x = camera depth, y = -camera
 x, z = 0.3 - camera y): a uniform underside 0.45 m up from 1.2 to 1.8 m ahead, whose only
-measured row is its front edge, in front of a wall 3.5 m away.
+measured row is its front edge (or whose rows the matcher smears), in front of a wall 3.5 m
+away.
 """
 
 from __future__ import annotations
@@ -35,8 +36,10 @@ def _scene(below_front_edge: str) -> tuple[np.ndarray, np.ndarray, GroundPlane]:
     front = under & ~np.roll(under, 1, axis=0)  # the top row of the underside in each column
     if below_front_edge == "unmatched":
         d[under] = np.nan
+    elif below_front_edge == "smeared":  # the window mixes the front edge into the rows behind it
+        d[under] = (0.5 * (fb / NEAR + fb / ahead[under])).astype(np.float32)
     else:  # a vertical face at the front edge's depth, unmatched for three rows, then textured to the floor
-        d[under | ((up <= 0) & np.any(under, axis=0))] = np.float32(fb / NEAR)
+        d[np.cumsum(under, axis=0) > 0] = np.float32(fb / NEAR)
         for k in (1, 2, 3):
             d[np.roll(front, k, axis=0)] = np.nan
     d[front] = (fb / ahead[front]).astype(np.float32)
@@ -70,3 +73,11 @@ def test_unmatched_rows_under_a_top_cover_it_back_to_where_the_view_passes_under
 def test_a_vertical_face_below_the_edge_starts_no_run() -> None:
     labels, d, ground = _scene("face")
     assert not _cells(labels, d, ground).any()
+
+
+def test_rows_smeared_by_the_window_under_a_grazing_top_cover_it_too() -> None:
+    labels, d, ground = _scene("smeared")
+    ahead = _ahead_of_marked(_cells(labels, d, ground))
+    assert ahead.size > 0
+    assert ahead.min() < NEAR + 0.05 and ahead.max() > FAR - 0.3
+    assert ahead.max() < FAR + 0.1

@@ -252,14 +252,16 @@ class StereoOccupancyMapper:
         them. ``None`` keeps them. (cv2's SGBM, left-right checked, places most outline
         pixels right: the main chain keeps them.)
     underside_runs : bool
-        Also cover the cells under the unmatched rows of a surface seen from below: down each
-        image column from the last measured point above the camera, the rows left unmatched
-        (or matched on the plane at its height) up to the first row seen clearly past it
-        (:func:`stereors.maps.underside_runs.underside_run_cells`, on ``matcher``'s
+        Also cover the cells under the rows of a surface seen from below that the matcher
+        leaves unmatched or smeared: down each image column from a measured point above the
+        camera (the last one before unmatched rows, or the top of a near face: a front edge),
+        the rows on or behind it up to the first row seen clearly past the plane at its
+        height (:func:`stereors.maps.underside_runs.underside_run_cells`, on ``matcher``'s
         disparity). A nearly uniform underside, or one seen at a grazing angle, gives the
-        matcher only its front edge; the rest of the top is known from where the view
-        passes under its back edge. On by default: on tuning tables it raised the tabletop
-        share of the defaults from 63 % to 74 % on average (false cells 1.6 % to 1.7 %).
+        matcher only its front edge; the rest of the top is known from where the view passes
+        under its back edge. On by default: on held-out random tables
+        (``examples/fusion_accuracy.py``) it raises the tabletop share of the defaults from
+        63 % to 78 % on average (worst table 18 % to 26 %), false cells 0.6 % to 1.0 %.
     """
 
     Config = StereoOccupancyConfig  # the settings' type

@@ -10,7 +10,13 @@ measured clearly farther than that plane is the background seen past its back ed
 vertical face gives the opposite (the floor or the face itself nearer than the plane
 predicts), so only a run ended by such a see-through row is taken, and the cells under it
 are covered (the plane-and-occlusion reading of a horizontal edge, as in shape from
-occluding contours). Metres and pixels; the robot frame is :mod:`stereors.stereo_occupancy`'s.
+occluding contours). Seen at a grazing angle, an underside is only a few rows tall and the
+matcher's window smears the front edge's disparity over it; runs also start at the top row
+of a near face with the background measured just above it (a front edge), take the face's
+lowest point for the plane's height, and accept rows between the face's disparity and the
+plane's. A run is cut to the runs of the columns beside it, so a mixed pixel at a surface's
+left or right outline does not stretch along its ray. Metres and pixels; the robot frame is
+:mod:`stereors.stereo_occupancy`'s.
 """
 
 from __future__ import annotations
@@ -99,6 +105,24 @@ def underside_run_cells(
         end = _run_end(d[v + 1 :, u], world[v + 1 :, u], t, p[2], fb, tolerance, r0, max_depth, max_range, pose)
         if end is not None:
             segments.append((int(u), p[:2], end))
+    # Runs from the top row of a near face (its front edge, with the background measured
+    # just above it): a grazing underside only a few rows tall is smeared by the matcher's
+    # window to disparities between the face's and the plane's, not left unmatched.
+    top = (labels == OBSTACLE) & np.isfinite(d)
+    above = np.full(d.shape, np.nan)
+    above[1:] = d[:-1]
+    top &= np.isfinite(above) & (above < d - tolerance)
+    top[-1] = False
+    v1, u1 = np.nonzero(top)
+    p1 = world[v1, u1] * (fb / d[v1, u1])[:, None] + t
+    reach1 = np.hypot(p1[:, 0] - pose[0], p1[:, 1] - pose[1])
+    keep = (p1[:, 2] > ground.camera_height + above_camera) & (p1[:, 2] >= min_height)
+    keep &= (p1[:, 2] <= max_height) & (reach1 <= max_range)
+    lowest = ground.camera_height + above_camera
+    for v, u, p, r0 in zip(v1[keep], u1[keep], p1[keep], reach1[keep], strict=True):
+        end = _face_run_end(d[v:, u], world[v:, u], t, fb, tolerance, r0, max_depth, max_range, pose, lowest)
+        if end is not None:
+            segments.append((int(u), p[:2], end))
     return _clip_to_neighbours(segments, w, neighbours, out, origin, resolution)
 
 
@@ -160,6 +184,49 @@ def _run_end(
         if measured < plane_d - tolerance:
             return last  # seen past the back edge (None when the very next row is)
         return None  # something nearer than the plane: a vertical face, not an underside
+    return None
+
+
+def _face_run_end(
+    col_d: np.ndarray,
+    col_world: np.ndarray,
+    t: np.ndarray,
+    fb: float,
+    tolerance: float,
+    reach0: float,
+    max_depth: float,
+    max_range: float,
+    pose: tuple[float, float, float],
+    lowest: float,
+) -> np.ndarray | None:
+    """Like :func:`_run_end`, down from the top row of a near face: first the face's own rows
+    (its disparity), whose lowest point gives the plane's height; then rows unmatched or
+    between the face's disparity and the plane's, ended by a row seen past the plane."""
+    face_d = col_d[0]
+    height = math.nan
+    last = None
+    for dv in range(col_d.shape[0]):
+        measured = col_d[dv]
+        on_face = not math.isnan(measured) and abs(measured - face_d) <= tolerance
+        if last is None and on_face:
+            p = col_world[dv] * (fb / measured) + t
+            if p[2] < lowest:
+                return None  # the face reaches down to the camera's height: not an underside
+            height = p[2]
+            continue
+        up = col_world[dv, 2]
+        if up <= 1e-9:
+            return None
+        z = (height - t[2]) / up
+        p = col_world[dv] * z + t
+        reach = math.hypot(p[0] - pose[0], p[1] - pose[1])
+        if reach - reach0 > max_depth or reach > max_range:
+            return None
+        plane_d = fb / z
+        if math.isnan(measured) or plane_d - tolerance <= measured <= face_d + tolerance:
+            last = p[:2]
+            continue
+        return last if measured < plane_d - tolerance else None
     return None
 
 
