@@ -5,8 +5,8 @@ HYPOTHESIS_PROFILE=thorough; the distributions over held-out tables are printed 
 ``examples/fusion_accuracy.py`` (held-out seeds 7000-7019 by default). Counting follows that script:
 tabletop cells the LIDAR misses inside the camera's view, and free cells one cell away from
 any obstacle and 0.2 m from the walls. Over all random tables the fusion does not yet reach
-the acceptance bar (>= 90 % on average, >= 80 % on every table): nearly uniform undersides
-and cameras a few centimetres below a top seen at a steep pitch stay largely unmapped.
+the acceptance bar (>= 90 % on average, >= 80 % on every table): tops seen at a grazing
+angle (cameras a few centimetres below a top, pitched steeply down) stay largely unmapped.
 The bar is asserted here on the three CI tables, whose undersides carry texture.
 """
 
@@ -94,8 +94,8 @@ HELD_OUT_SEEDS = (1001, 1003, 1005)
 
 @pytest.mark.xfail(
     strict=True,
-    reason="known gap: nearly uniform table undersides and tops seen at a grazing angle stay "
-    "largely unmapped, even with the dense matcher's overhang join",
+    reason="known gap: tops seen at a grazing angle (a few image rows) stay largely unmapped, "
+    "and the dense matcher's overhang join marks free cells behind some tables",
 )
 def test_fusion_meets_the_acceptance_bar_on_held_out_tables() -> None:
     # The acceptance bar itself: >= 90 % of the missed tabletop on average, >= 80 % on every

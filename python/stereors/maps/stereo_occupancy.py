@@ -235,9 +235,10 @@ class StereoOccupancyMapper:
         (:class:`stereors.DenseStereo`) measures far more points on a nearly uniform
         underside than cv2's SGBM: on 20 held-out random tables
         (``examples/fusion_accuracy.py``, seeds 7000-7019) it brings the tabletop share the
-        fusion marks from 63 % to 86 % on average (worst table 18 % to 38 %), at the price
-        of more false cells (2.1 % instead of 0.6 %) and a second, slower matcher run, so it
-        is not the default; neither meets 90 % on average.
+        fusion marks from 78 % to 88 % on average (worst table 26 % to 31 %; with the
+        underside runs), at the price of more false cells (3.3 % instead of 1.0 %, above
+        the 2 % bar) and a second, slower matcher run, so it is not the default; neither
+        meets 90 % on average.
     depth_tails : bool
         Drop the obstacle pixels that are the depth-noise tail of a far denser surface on
         their viewing ray (:func:`stereors.maps.depth_tails.depth_tail_pixels`) before the
