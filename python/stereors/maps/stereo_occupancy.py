@@ -235,8 +235,8 @@ class StereoOccupancyMapper:
         (:class:`stereors.DenseStereo`) measures far more points on a nearly uniform
         underside than cv2's SGBM: on 20 held-out random tables
         (``examples/fusion_accuracy.py``, seeds 7000-7019) it brings the tabletop share the
-        fusion marks from 78 % to 88 % on average (worst table 26 % to 31 %; with the
-        underside runs), at the price of more false cells (3.3 % instead of 1.0 %, above
+        fusion marks from 77 % to 88 % on average (worst table 26 % to 31 %; with the
+        underside runs), at the price of more false cells (3.2 % instead of 0.9 %, above
         the 2 % bar) and a second, slower matcher run, so it is not the default; neither
         meets 90 % on average.
     depth_tails : bool
@@ -262,7 +262,7 @@ class StereoOccupancyMapper:
         matcher only its front edge; the rest of the top is known from where the view passes
         under its back edge. On by default: on held-out random tables
         (``examples/fusion_accuracy.py``) it raises the tabletop share of the defaults from
-        63 % to 78 % on average (worst table 18 % to 26 %), false cells 0.6 % to 1.0 %.
+        63 % to 77 % on average (worst table 18 % to 26 %), false cells 0.6 % to 0.9 %.
     """
 
     Config = StereoOccupancyConfig  # the settings' type

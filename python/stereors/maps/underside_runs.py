@@ -134,7 +134,8 @@ def _clip_to_neighbours(
     origin: tuple[float, float],
     resolution: float,
 ) -> np.ndarray:
-    """Mark each run, shortened to the longest run within ``neighbours`` columns on each side.
+    """Mark each run, shortened to the longest run within ``neighbours`` columns on each side
+    and by half a cell at its far end.
 
     Inside a surface the columns on both sides run about as far; at its left or right outline
     the columns outside have none, and a run there (a mixed pixel over the background) would
@@ -147,7 +148,8 @@ def _clip_to_neighbours(
     for (u, a, b), n in zip(segments, lengths, strict=True):
         left = float(longest[u : u + neighbours].max()) if neighbours else n
         right = float(longest[u + neighbours + 1 : u + 2 * neighbours + 1].max()) if neighbours else n
-        m = min(n, left, right)
+        # The back edge lies somewhere within the last row's span: stop half a cell short.
+        m = min(n - 0.5 * resolution, left, right)
         if m > 0:
             _mark_segment(out, a, a + (b - a) * (m / n), origin, resolution)
     return out
