@@ -38,6 +38,7 @@ from .depth_tails import depth_tail_pixels, mixed_pixels
 from .ground import FREE, GroundFit, fit_ground_plane, ground_from_pose
 from .occupancy import OccupancyGrid, occupancy_from_stereo
 from .overhang import overhang_cells
+from .underside_runs import underside_run_cells
 
 __all__ = [
     "StereoOccupancyConfig",
@@ -89,6 +90,7 @@ class StereoOccupancyConfig:
     overhang_matcher: str | None = None
     depth_tails: bool = True
     edge_jump: float | None = 2.0
+    underside_runs: bool = True
 
     def __post_init__(self) -> None:
         (
@@ -113,6 +115,7 @@ class StereoOccupancyConfig:
             overhang_matcher,
             depth_tails,
             edge_jump,
+            underside_runs,
         ) = (
             self.resolution,
             self.max_range,
@@ -135,6 +138,7 @@ class StereoOccupancyConfig:
             self.overhang_matcher,
             self.depth_tails,
             self.edge_jump,
+            self.underside_runs,
         )
         object.__setattr__(self, "resolution", positive_finite(resolution, "resolution"))
         object.__setattr__(self, "max_range", positive_finite(max_range, "max_range"))
@@ -168,6 +172,7 @@ class StereoOccupancyConfig:
             resolve_matcher(overhang_matcher)
         object.__setattr__(self, "depth_tails", flag(depth_tails, "depth_tails"))
         object.__setattr__(self, "edge_jump", None if edge_jump is None else positive_finite(edge_jump, "edge_jump"))
+        object.__setattr__(self, "underside_runs", flag(underside_runs, "underside_runs"))
 
 
 class StereoOccupancyMapper:
@@ -230,9 +235,10 @@ class StereoOccupancyMapper:
         (:class:`stereors.DenseStereo`) measures far more points on a nearly uniform
         underside than cv2's SGBM: on 20 held-out random tables
         (``examples/fusion_accuracy.py``, seeds 7000-7019) it brings the tabletop share the
-        fusion marks from 63 % to 86 % on average (worst table 18 % to 38 %), at the price
-        of more false cells (2.1 % instead of 0.6 %) and a second, slower matcher run, so it
-        is not the default; neither meets 90 % on average.
+        fusion marks from 77 % to 88 % on average (worst table 26 % to 31 %; with the
+        underside runs), at the price of more false cells (3.2 % instead of 0.9 %, above
+        the 2 % bar) and a second, slower matcher run, so it is not the default; neither
+        meets 90 % on average.
     depth_tails : bool
         Drop the obstacle pixels that are the depth-noise tail of a far denser surface on
         their viewing ray (:func:`stereors.maps.depth_tails.depth_tail_pixels`) before the
@@ -246,6 +252,17 @@ class StereoOccupancyMapper:
         mixes the object and the background, and the point falls in the free space between
         them. ``None`` keeps them. (cv2's SGBM, left-right checked, places most outline
         pixels right: the main chain keeps them.)
+    underside_runs : bool
+        Also cover the cells under the rows of a surface seen from below that the matcher
+        leaves unmatched or smeared: down each image column from a measured point above the
+        camera (the last one before unmatched rows, or the top of a near face: a front edge),
+        the rows on or behind it up to the first row seen clearly past the plane at its
+        height (:func:`stereors.maps.underside_runs.underside_run_cells`, on ``matcher``'s
+        disparity). A nearly uniform underside, or one seen at a grazing angle, gives the
+        matcher only its front edge; the rest of the top is known from where the view passes
+        under its back edge. On by default: on held-out random tables
+        (``examples/fusion_accuracy.py``) it raises the tabletop share of the defaults from
+        63 % to 77 % on average (worst table 18 % to 26 %), false cells 0.6 % to 0.9 %.
     """
 
     Config = StereoOccupancyConfig  # the settings' type
@@ -387,6 +404,20 @@ class StereoOccupancyMapper:
                 max_range=self.max_range,
             )
             grid = OccupancyGrid(np.where(under, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
+        if self.underside_runs:
+            runs = underside_run_cells(
+                labels,
+                disparity,
+                fit.plane,
+                origin=grid.origin,
+                resolution=grid.resolution,
+                shape=grid.shape,
+                pose=pose,
+                min_height=self.min_height,
+                max_height=self.max_height,
+                max_range=self.max_range,
+            )
+            grid = OccupancyGrid(np.where(runs, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         if self.closing:
             k = 2 * self.closing + 1
             occ = cv2.morphologyEx((grid.data == 100).astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
