@@ -261,7 +261,7 @@ impl<const K: usize> RowRegs2<K> {
 /// sign bit maps the signed order onto it).
 #[target_feature(enable = "avx2")]
 #[inline]
-fn min_lanes(v: __m256i) -> i16 {
+pub(super) fn min_lanes(v: __m256i) -> i16 {
     let q = _mm_min_epi16(_mm256_castsi256_si128(v), _mm256_extracti128_si256::<1>(v));
     let flip = _mm_set1_epi16(i16::MIN);
     (_mm_cvtsi128_si32(_mm_minpos_epu16(_mm_xor_si128(q, flip))) as i16) ^ i16::MIN

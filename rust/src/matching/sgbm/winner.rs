@@ -286,7 +286,80 @@ fn scan(row: &[i16], t: impl Fn(i16) -> i32) -> (i16, u128, u128) {
         // SAFETY: the CPU has AVX-512 BW (level); row holds at most 128 costs.
         return unsafe { scan_avx512(row, t) };
     }
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::level() == crate::simd::AVX2 && row.len().is_multiple_of(16) {
+        // SAFETY: the CPU has AVX2 (level); row holds a multiple of 16 costs, at most 128.
+        return unsafe {
+            match row.len() / 16 {
+                1 => scan_avx2::<1>(row, t),
+                2 => scan_avx2::<2>(row, t),
+                3 => scan_avx2::<3>(row, t),
+                4 => scan_avx2::<4>(row, t),
+                5 => scan_avx2::<5>(row, t),
+                6 => scan_avx2::<6>(row, t),
+                7 => scan_avx2::<7>(row, t),
+                _ => scan_avx2::<8>(row, t),
+            }
+        };
+    }
     scan_lanes(row, t)
+}
+
+/// `scan` in AVX2 registers for a row of 16 K costs (K <= 8): the K chunks loaded once, a
+/// minimum by halving and `minpos`, and each pair of compares packed to bytes for one
+/// `movemask` per 32 disparities.
+///
+/// # Safety
+/// The CPU has AVX2; `row` holds 16 K values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn scan_avx2<const K: usize>(row: &[i16], t: impl Fn(i16) -> i32) -> (i16, u128, u128) {
+    use std::arch::x86_64::*;
+    assert!(row.len() == 16 * K && K <= 8);
+    let p = row.as_ptr();
+    // SAFETY: in bounds (asserted); unaligned loads.
+    let v: [__m256i; K] = std::array::from_fn(|i| unsafe { _mm256_loadu_si256(p.add(16 * i).cast()) });
+    let mut mv = v[0];
+    for x in &v[1..] {
+        mv = _mm256_min_epi16(mv, *x);
+    }
+    let m = super::row_path_avx2::min_lanes(mv);
+    let mb = _mm256_set1_epi16(m);
+    // SAFETY: the CPU has AVX2 (the caller's promise).
+    let eq = unsafe { mask_bits(&v, |x| _mm256_cmpeq_epi16(x, mb)) };
+    let t = t(m);
+    let every = 0u128.wrapping_sub((t > i16::MAX as i32) as u128) & low_bits(row.len());
+    let tv = _mm256_set1_epi16(t.clamp(i16::MIN as i32, i16::MAX as i32) as i16);
+    // SAFETY: as above.
+    let below = unsafe { mask_bits(&v, |x| _mm256_cmpgt_epi16(tv, x)) };
+    (m, eq, below | every)
+}
+
+/// Bit `16 i + j` set where lane j of `f(v[i])` is all ones. Two compares are packed to
+/// bytes for one `movemask` per 32 lanes (packs interleaves the 128-bit halves, so the
+/// 64-bit quarters are put back in order 0, 2, 1, 3 first).
+///
+/// # Safety
+/// The CPU has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn mask_bits<const K: usize>(
+    v: &[std::arch::x86_64::__m256i; K],
+    f: impl Fn(std::arch::x86_64::__m256i) -> std::arch::x86_64::__m256i,
+) -> u128 {
+    use std::arch::x86_64::*;
+    let mut b = 0u128;
+    let mut i = 0;
+    while i < K {
+        let lo = f(v[i]);
+        let hi = if i + 1 < K { f(v[i + 1]) } else { _mm256_setzero_si256() };
+        let bytes = _mm256_permute4x64_epi64(_mm256_packs_epi16(lo, hi), 0b11_01_10_00);
+        b |= (_mm256_movemask_epi8(bytes) as u32 as u128) << (16 * i);
+        i += 2;
+    }
+    b
 }
 
 /// `scan` on any level.
