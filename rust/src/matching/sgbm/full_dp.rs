@@ -12,7 +12,7 @@ use super::paths_rows::{forward_block, right_path_and_decide, RowPath};
 use super::setup::Setup;
 use super::sweep::{sweep, CostWavefront, PathRows, COST_READY};
 use super::wavefront::{self, SharedRows};
-use super::winner::{decide_row, RightMap};
+use super::winner::{decide_block, RightMap, RowDecider};
 use crate::error::Result;
 use ndarray::Array2;
 
@@ -116,10 +116,14 @@ pub fn run<C: PixelCost>(cost: &C, st: &Setup, hh: bool, ws: &mut Workspace, res
                 let (c, s, o) = unsafe { (cbuf.get(y, 0..n), sbuf.get_mut(y, 0..n), out_rows.get_mut(y, 0..w)) };
                 sync.publish(i, COST_READY);
                 sc.row.reset();
+                // each block's columns are complete after its sweep: decided while in cache
+                let mut decide = RowDecider::new(&st.decision, &mut sc.map, o);
                 sweep(i, &shared, sync, w1, true, |b| {
-                    forward_block(c, s, b, &mut sc.row, false, &st.pen)
+                    let (xa, xe) = (b.xa, b.xe);
+                    forward_block(c, s, b, &mut sc.row, false, &st.pen);
+                    decide_block(s, xa, xe, &mut decide);
                 });
-                decide_row(s, o, &st.decision, &mut sc.map);
+                decide.finish();
             });
         }
     }

@@ -3,16 +3,17 @@
 //! (its multi-threaded split; this matters only once sums saturate) and never accumulates
 //! the bottom SH2 rows (docs/dropins.md §3.4); both are reproduced. Both vertical passes are wavefronts
 //! over the rows (`wavefront`, `sweep`); the horizontal paths and decisions of a row follow
-//! its bottom-up sweep while the row is in cache.
+//! its bottom-up sweep while the row is in cache, each column decided as its last path (from
+//! the right) completes its sum.
 
 use super::block_sum::{BoxRules, BoxSum, HsumScratch};
 use super::cost::PixelCost;
 use super::memory::Workspace;
-use super::paths_rows::{horizontal, vertical_block};
+use super::paths_rows::{horizontal, right_path_and_decide, vertical_block};
 use super::setup::Setup;
 use super::sweep::{sweep, CostWavefront, PathRows, COST_READY};
 use super::wavefront::{self, SharedRows};
-use super::winner::{decide_row, RightMap};
+use super::winner::RightMap;
 use crate::error::Result;
 use ndarray::Array2;
 
@@ -80,8 +81,8 @@ pub fn run<C: PixelCost>(cost: &C, st: &Setup, ws: &mut Workspace) -> Result<Arr
                 sync.publish(i, COST_READY);
                 sweep(i, &shared, sync, w1, false, |b| vertical_block(c, s, b, false, pen));
                 horizontal(c, s, nd, true, pen, buf);
-                horizontal(c, s, nd, false, pen, buf);
-                decide_row(s, o, &st.decision, map);
+                // the last path, from the right, with each column decided as its sum completes
+                right_path_and_decide(c, s, pen, o, &st.decision, map);
             },
         );
     }

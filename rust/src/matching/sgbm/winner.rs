@@ -519,18 +519,17 @@ impl<'a> RowDecider<'a> {
     }
 }
 
-crate::multiversion!(pub fn decide_row(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMap) => decide_row_body);
+crate::multiversion!(pub fn decide_block(s: &[i16], xa: usize, xe: usize, row: &mut RowDecider<'_>) => decide_block_body);
 
-/// Fills `out` (one output row of `width` pixels) from the summed path costs `s`
-/// (`width1 * nd`, column-major in disparity).
+/// Columns `xe - 1` down to `xa` of a row in progress (a block of a sweep from the right,
+/// decided while its sums are in cache; blocks from right to left visit the columns in the
+/// order of a whole row's).
 #[inline(always)]
-fn decide_row_body(s: &[i16], out: &mut [i16], dec: &Decision, map: &mut RightMap) {
-    let nd = dec.nd;
-    let mut row = RowDecider::new(dec, map, out);
-    for x in (0..dec.width1).rev() {
+fn decide_block_body(s: &[i16], xa: usize, xe: usize, row: &mut RowDecider<'_>) {
+    let nd = row.dec.nd;
+    for x in (xa..xe).rev() {
         row.column(x, &s[x * nd..(x + 1) * nd]);
     }
-    row.finish();
 }
 
 #[cfg(test)]
