@@ -248,3 +248,12 @@ def test_frame_lookup_of_unknown_object_is_a_key_error():
         frame.object("sofa")
     with pytest.raises(KeyError):
         frame.mask("sofa")
+
+
+@pytest.mark.parametrize("size", [2**31, 2**64, 2**1024, 40000, 0])
+@pytest.mark.parametrize("name", ["width", "height"])
+def test_image_sizes_beyond_what_opencv_takes_are_a_value_error(name, size):
+    # Not an OverflowError from the renderer's FFI or from float conversion.
+    for scene in (syn.plane_at, syn.turret_sweep):
+        with pytest.raises(ValueError, match=name):
+            scene(**{name: size})

@@ -26,11 +26,17 @@ SEED000_BASELINE = 0.07  # metres
 _OPTICAL_TO_WORLD = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 
 
-def _image_size(width: object, height: object) -> tuple[int, int]:
+# Larger sides than OpenCV's image functions take (they index pixels with int32, and many
+# with a short) are a mistake, not a scene to render.
+MAX_IMAGE_SIDE = 32768
+
+
+def image_size(width: object, height: object) -> tuple[int, int]:
+    """``(width, height)`` checked as whole numbers of pixels in [1, MAX_IMAGE_SIDE]."""
     w, h = integer(width, "width"), integer(height, "height")
     for name, v in (("width", w), ("height", h)):
-        if v <= 0:
-            raise ValueError(f"{name} must be a positive number of pixels, got {v}")
+        if not 0 < v <= MAX_IMAGE_SIDE:
+            raise ValueError(f"{name} must be a number of pixels in [1, {MAX_IMAGE_SIDE}], got {v}")
     return w, h
 
 
@@ -39,7 +45,7 @@ def seed000_rig(width: int = 320, height: int = 240, *, baseline: float = SEED00
 
     The principal point is the image centre, ((width - 1) / 2, (height - 1) / 2) pixels.
     """
-    w, h = _image_size(width, height)
+    w, h = image_size(width, height)
     return StereoRig(
         focal_px=SEED000_FOCAL_PX * w / 320.0,
         baseline=positive_finite(baseline, "baseline"),
@@ -52,7 +58,7 @@ def seed000_rig(width: int = 320, height: int = 240, *, baseline: float = SEED00
 
 def rig_with_fov(width: int, height: int, vertical_fov: float, *, baseline: float = SEED000_BASELINE) -> StereoRig:
     """A centred rig whose vertical field of view is ``vertical_fov`` radians (0 < fov < pi)."""
-    w, h = _image_size(width, height)
+    w, h = image_size(width, height)
     fov = positive_finite(vertical_fov, "vertical_fov")
     if fov >= math.pi:
         raise ValueError(f"vertical_fov must be below pi radians, got {fov}")

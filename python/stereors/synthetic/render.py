@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import _core
 from ..kernels.validate import integer, positive_finite, real
-from .camera import StereoCamera
+from .camera import StereoCamera, image_size
 from .frame import ObjectTruth, StereoFrame
 from .scene import Scene
 
@@ -84,9 +84,7 @@ def render_view(
     for name, v in (("cx", cx), ("cy", cy)):
         if not math.isfinite(v):
             raise ValueError(f"{name} must be finite, got {v}")
-    w, h = integer(width, "width"), integer(height, "height")
-    if w <= 0 or h <= 0:
-        raise ValueError(f"width and height must be positive, got {w} x {h}")
+    w, h = image_size(width, height)
     scene.check_viewpoint(org, "camera")
     rows, owner = scene.packed()
     colour, depth, prim = _core.render_view(
