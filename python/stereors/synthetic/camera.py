@@ -36,7 +36,7 @@ def image_size(width: object, height: object) -> tuple[int, int]:
     w, h = integer(width, "width"), integer(height, "height")
     for name, v in (("width", w), ("height", h)):
         if not 0 < v <= MAX_IMAGE_SIDE:
-            raise ValueError(f"{name} must be a number of pixels in [1, {MAX_IMAGE_SIDE}], got {v}")
+            raise ValueError(f"{name} must be an image size in [1, {MAX_IMAGE_SIDE}] pixels, got {v}")
     return w, h
 
 
