@@ -111,6 +111,22 @@ def _valid_calls() -> dict[str, tuple[Callable[..., Any], list[Any]]]:
         ),
         "grid_kth_smallest": (_core.grid_kth_smallest, [_F32, 4, 4, 2]),
         "left_right_check": (_core.left_right_check, [_F32, _F32, 1.0]),
+        "drop_speckles": (_core.drop_speckles, [_F32, 10, 16]),
+        "depth_tail_pixels": (
+            _core.depth_tail_pixels,
+            [
+                _U8,
+                _F32,
+                (100.0, 0.1, 12.0, 10.0),
+                [[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]],
+                [0.0, 0.0],
+                0.05,
+                0.5,
+                2.0,
+                0.15,
+                20.0,
+            ],
+        ),
         "StereoBmMatcher": (lambda *a: bm.compute(*a), [_U8, _U8, _core.BmParams(**_BM), True, True]),
         "filter_speckles": (lambda a, *r: _core.filter_speckles(a.copy(), *r), [_U8.astype(np.int16), 0, 10, 16]),
         "validate_disparity": (
