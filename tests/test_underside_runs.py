@@ -9,6 +9,7 @@ away.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from stereors import synthetic
 from stereors.maps.ground import OBSTACLE, GroundPlane
@@ -81,3 +82,35 @@ def test_rows_smeared_by_the_window_under_a_grazing_top_cover_it_too() -> None:
     assert ahead.size > 0
     assert ahead.min() < NEAR + 0.05 and ahead.max() > FAR - 0.3
     assert ahead.max() < FAR + 0.1
+
+
+@pytest.mark.parametrize(
+    ("change", "err", "name"),
+    [
+        ({"labels": np.zeros((4, 4), np.uint8)}, ValueError, "labels"),
+        ({"labels": "image"}, TypeError, "labels"),
+        ({"disparity": np.zeros((240, 320))}, TypeError, "disparity"),
+        ({"ground": None}, TypeError, "ground"),
+        ({"origin": (0.0,)}, TypeError, "origin"),
+        ({"origin": (np.nan, 0.0)}, ValueError, "origin"),
+        ({"pose": (0.0, 0.0, np.inf)}, ValueError, "pose"),
+        ({"resolution": 0.0}, ValueError, "resolution"),
+        ({"shape": (0, 80)}, ValueError, "shape"),
+        ({"shape": 80}, TypeError, "shape"),
+        ({"min_height": 2.5}, ValueError, "min_height"),
+        ({"max_range": -1.0}, ValueError, "max_range"),
+        ({"max_depth": np.nan}, ValueError, "max_depth"),
+        ({"tolerance": -0.5}, ValueError, "tolerance"),
+        ({"above_camera": "high"}, TypeError, "above_camera"),
+        ({"neighbours": -1}, ValueError, "neighbours"),
+        ({"neighbours": 1.5}, TypeError, "neighbours"),
+    ],
+)
+def test_bad_arguments_name_themselves(change: dict, err: type, name: str) -> None:
+    labels, d, ground = _scene("unmatched")
+    args = {"labels": labels, "disparity": d, "ground": ground}
+    kwargs = {"origin": ORIGIN, "resolution": RES, "shape": SHAPE}
+    for key, value in change.items():
+        (args if key in args else kwargs)[key] = value
+    with pytest.raises(err, match=name):
+        underside_run_cells(args["labels"], args["disparity"], args["ground"], **kwargs)

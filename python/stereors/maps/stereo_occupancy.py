@@ -383,6 +383,16 @@ class StereoOccupancyMapper:
             like=like,
             pose=pose,
         )
+        # The grid and limits both surface-from-below steps mark cells in.
+        cells_of_grid: dict[str, Any] = {
+            "origin": grid.origin,
+            "resolution": grid.resolution,
+            "shape": grid.shape,
+            "pose": pose,
+            "min_height": self.min_height,
+            "max_height": self.max_height,
+            "max_range": self.max_range,
+        }
         if self.overhangs:
             over_d, over_labels = disparity, labels
             if self.overhang_matcher is not None and self.overhang_matcher != self.matcher:
@@ -391,32 +401,10 @@ class StereoOccupancyMapper:
                 if self.depth_tails:
                     tails = depth_tail_pixels(over_labels, over_d, fit.plane, max_reach=2.0 * self.max_range)
                     over_labels = np.where(tails, np.uint8(FREE), over_labels)
-            under = overhang_cells(
-                over_labels,
-                over_d,
-                fit.plane,
-                origin=grid.origin,
-                resolution=grid.resolution,
-                shape=grid.shape,
-                pose=pose,
-                min_height=self.min_height,
-                max_height=self.max_height,
-                max_range=self.max_range,
-            )
+            under = overhang_cells(over_labels, over_d, fit.plane, **cells_of_grid)
             grid = OccupancyGrid(np.where(under, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         if self.underside_runs:
-            runs = underside_run_cells(
-                labels,
-                disparity,
-                fit.plane,
-                origin=grid.origin,
-                resolution=grid.resolution,
-                shape=grid.shape,
-                pose=pose,
-                min_height=self.min_height,
-                max_height=self.max_height,
-                max_range=self.max_range,
-            )
+            runs = underside_run_cells(labels, disparity, fit.plane, **cells_of_grid)
             grid = OccupancyGrid(np.where(runs, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         if self.closing:
             k = 2 * self.closing + 1

@@ -25,9 +25,19 @@ import math
 
 import numpy as np
 
+from ..kernels.validate import array_2d, integer, positive_finite, positive_int, real, same_shape
 from .ground import OBSTACLE, GroundPlane
 
 __all__ = ["underside_run_cells"]
+
+
+def _finite_tuple(value: object, name: str, n: int) -> tuple[float, ...]:
+    if not (isinstance(value, (tuple, list)) and len(value) == n):
+        raise TypeError(f"{name} must be a tuple of {n} numbers, got {value!r}")
+    out = tuple(real(v, name) for v in value)
+    if not all(math.isfinite(v) for v in out):
+        raise ValueError(f"{name} must hold finite numbers, got {value!r}")
+    return out
 
 
 def underside_run_cells(
@@ -75,6 +85,35 @@ def underside_run_cells(
         A run is cut to the longest run within this many image columns on either side
         (0 keeps every run whole).
     """
+    labels = array_2d(labels, "labels", (np.uint8,))
+    disparity = array_2d(disparity, "disparity", (np.float32,))
+    same_shape(labels, "labels", disparity, "disparity")
+    if not isinstance(ground, GroundPlane):
+        raise TypeError(f"ground must be a GroundPlane, got {type(ground).__name__}")
+    ox, oy = _finite_tuple(origin, "origin", 2)
+    px, py, yaw = _finite_tuple(pose, "pose", 3)
+    origin, pose = (ox, oy), (px, py, yaw)
+    resolution = positive_finite(resolution, "resolution")
+    if not (isinstance(shape, (tuple, list)) and len(shape) == 2):
+        raise TypeError(f"shape must be a (rows, cols) pair, got {shape!r}")
+    shape = (positive_int(shape[0], "shape"), positive_int(shape[1], "shape"))
+    min_height, max_height, tolerance = (
+        real(min_height, "min_height"),
+        real(max_height, "max_height"),
+        real(tolerance, "tolerance"),
+    )
+    if not (math.isfinite(min_height) and math.isfinite(max_height) and min_height < max_height):
+        raise ValueError(
+            f"min_height and max_height must be finite with min_height < max_height, got {min_height}, {max_height}"
+        )
+    max_range, max_depth = positive_finite(max_range, "max_range"), positive_finite(max_depth, "max_depth")
+    above_camera = real(above_camera, "above_camera")
+    for name, v in (("above_camera", above_camera), ("tolerance", tolerance)):
+        if not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"{name} must be a finite number >= 0, got {v}")
+    neighbours = integer(neighbours, "neighbours")
+    if neighbours < 0:
+        raise ValueError(f"neighbours must be >= 0 image columns, got {neighbours}")
     rig = ground.rig
     rot, t = ground.camera_to_robot()
     c, s = math.cos(pose[2]), math.sin(pose[2])
