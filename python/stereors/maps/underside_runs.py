@@ -194,6 +194,29 @@ def _clip_to_neighbours(
     return out
 
 
+def _meets_plane(
+    ray: np.ndarray,
+    t: np.ndarray,
+    height: float,
+    reach0: float,
+    max_depth: float,
+    max_range: float,
+    pose: tuple[float, float, float],
+) -> tuple[np.ndarray, float] | None:
+    """Where a pixel's ray (robot-frame displacement per unit camera depth) meets the level
+    plane at ``height``, and the camera depth there; None when the ray no longer rises to
+    it or the point lies beyond the run's or the map's reach."""
+    up = ray[2]
+    if up <= 1e-9:
+        return None
+    z = (height - t[2]) / up
+    p = ray * z + t
+    reach = math.hypot(p[0] - pose[0], p[1] - pose[1])
+    if reach - reach0 > max_depth or reach > max_range:
+        return None
+    return p, z
+
+
 def _run_end(
     col_d: np.ndarray,
     col_world: np.ndarray,
@@ -209,14 +232,10 @@ def _run_end(
     """The (x, y) where a run down one column ends, or None when it is not ended by a see-through row."""
     last = None
     for dv in range(col_d.shape[0]):
-        up = col_world[dv, 2]
-        if up <= 1e-9:
-            return None  # the ray no longer rises: it cannot meet the plane above
-        z = (height - t[2]) / up
-        p = col_world[dv] * z + t
-        reach = math.hypot(p[0] - pose[0], p[1] - pose[1])
-        if reach - reach0 > max_depth or reach > max_range:
+        hit = _meets_plane(col_world[dv], t, height, reach0, max_depth, max_range, pose)
+        if hit is None:
             return None
+        p, z = hit
         plane_d = fb / z
         measured = col_d[dv]
         if math.isnan(measured) or abs(measured - plane_d) <= tolerance:
@@ -255,14 +274,10 @@ def _face_run_end(
                 return None  # the face reaches down to the camera's height: not an underside
             height = p[2]
             continue
-        up = col_world[dv, 2]
-        if up <= 1e-9:
+        hit = _meets_plane(col_world[dv], t, height, reach0, max_depth, max_range, pose)
+        if hit is None:
             return None
-        z = (height - t[2]) / up
-        p = col_world[dv] * z + t
-        reach = math.hypot(p[0] - pose[0], p[1] - pose[1])
-        if reach - reach0 > max_depth or reach > max_range:
-            return None
+        p, z = hit
         plane_d = fb / z
         if math.isnan(measured) or plane_d - tolerance <= measured <= face_d + tolerance:
             last = p[:2]
