@@ -37,7 +37,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from real_scenes import SCENE_NAMES, RealScene, load_real_scenes
+from real_scenes import SCENE_NAMES, RealScene, data_root, load_real_scenes
 from stereors import GEDMapper, reproject_image_to_3d
 from stereors.kernels.gray import gray_u8 as _gray
 from stereors.maps.ged_cells import cell_low_percentile, search_reach
@@ -295,6 +295,10 @@ def main() -> None:
     )
     args = parser.parse_args()
     scenes = load_real_scenes(names=tuple(filter(None, args.scenes.split(","))))
+    if not scenes:
+        sys.exit(
+            f"no real scenes with ground truth found under {data_root()} (set STEREORS_TEST_DATA to the data folder)"
+        )
     print(
         f"{len(scenes)} real scenes: "
         + ", ".join(
