@@ -127,6 +127,10 @@ def _valid_calls() -> dict[str, tuple[Callable[..., Any], list[Any]]]:
                 20.0,
             ],
         ),
+        "underside_runs": (
+            _core.underside_runs,
+            [_U8, _F32, (100.0, 0.1, 12.0, 10.0), _ROT, [0.0, 0.0, 0.3], [0.0, 0.0], (0.33, 0.05, 2.0), 3.0, 1.0, 1.5],
+        ),
         "StereoBmMatcher": (lambda *a: bm.compute(*a), [_U8, _U8, _core.BmParams(**_BM), True, True]),
         "filter_speckles": (lambda a, *r: _core.filter_speckles(a.copy(), *r), [_U8.astype(np.int16), 0, 10, 16]),
         "validate_disparity": (

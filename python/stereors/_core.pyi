@@ -120,6 +120,18 @@ def depth_tail_pixels(
     max_reach: float,
 ) -> npt.NDArray[np.bool_]: ...
 def drop_speckles(disparity: npt.NDArray[np.float32], max_size: int, max_diff: int) -> npt.NDArray[np.float32]: ...
+def underside_runs(
+    labels: npt.NDArray[np.uint8],
+    disparity: npt.NDArray[np.float32],
+    camera: tuple[float, float, float, float],
+    rotation: list[list[float]],
+    translation: list[float],
+    robot: list[float],
+    heights: tuple[float, float, float],
+    max_range: float,
+    tolerance: float,
+    max_depth: float,
+) -> npt.NDArray[np.float64]: ...
 def grid_kth_smallest(
     values: npt.NDArray[np.float32] | npt.NDArray[np.float64], rows: int, cols: int, k: int
 ) -> npt.NDArray[np.float64]: ...
@@ -217,6 +229,7 @@ __all__ = [
     "stereo_grid",
     "depth_tail_pixels",
     "drop_speckles",
+    "underside_runs",
     "stereo_sgbm",
     "valid_disparity_roi",
     "validate_disparity",

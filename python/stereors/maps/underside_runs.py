@@ -25,8 +25,9 @@ import math
 
 import numpy as np
 
+from .. import _core
 from ..kernels.validate import array_2d, integer, positive_finite, positive_int, real, same_shape
-from .ground import OBSTACLE, GroundPlane
+from .ground import GroundPlane
 
 __all__ = ["underside_run_cells"]
 
@@ -119,50 +120,23 @@ def underside_run_cells(
     c, s = math.cos(pose[2]), math.sin(pose[2])
     to_map = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     rot, t = to_map @ rot, to_map @ t + np.array([pose[0], pose[1], 0.0])
-    h, w = disparity.shape
-    out = np.zeros(shape, bool)
-    fb = rig.focal_px * rig.baseline
-    d = np.where(np.isfinite(disparity) & (disparity > 0), disparity, np.nan).astype(np.float64)
-    # Camera-frame ray of every pixel (z = 1) and its robot-frame direction.
-    vv, uu = np.mgrid[0:h, 0:w]
-    ray = np.stack([(uu - rig.cx) / rig.focal_px, (vv - rig.cy) / rig.focal_px, np.ones((h, w))], axis=-1)
-    world = ray @ rot.T  # (H, W, 3): robot-frame displacement per unit camera depth
-    start = (labels == OBSTACLE) & np.isfinite(d)
-    # A run starts at the last measured row of a surface: the row below it is unmatched.
-    start[:-1] &= ~np.isfinite(d[1:])
-    start[-1] = False
-    v0, u0 = np.nonzero(start)
-    if v0.size == 0:
-        return out
-    z0 = fb / d[v0, u0]
-    p0 = world[v0, u0] * z0[:, None] + t
-    reach0 = np.hypot(p0[:, 0] - pose[0], p0[:, 1] - pose[1])
-    keep = (p0[:, 2] > ground.camera_height + above_camera) & (p0[:, 2] >= min_height)
-    keep &= (p0[:, 2] <= max_height) & (reach0 <= max_range)
-    segments = []
-    for v, u, p, r0 in zip(v0[keep], u0[keep], p0[keep], reach0[keep], strict=True):
-        end = _run_end(d[v + 1 :, u], world[v + 1 :, u], t, p[2], fb, tolerance, r0, max_depth, max_range, pose)
-        if end is not None:
-            segments.append((int(u), p[:2], end))
-    # Runs from the top row of a near face (its front edge, with the background measured
-    # just above it): a grazing underside only a few rows tall is smeared by the matcher's
-    # window to disparities between the face's and the plane's, not left unmatched.
-    top = (labels == OBSTACLE) & np.isfinite(d)
-    above = np.full(d.shape, np.nan)
-    above[1:] = d[:-1]
-    top &= np.isfinite(above) & (above < d - tolerance)
-    top[-1] = False
-    v1, u1 = np.nonzero(top)
-    p1 = world[v1, u1] * (fb / d[v1, u1])[:, None] + t
-    reach1 = np.hypot(p1[:, 0] - pose[0], p1[:, 1] - pose[1])
-    keep = (p1[:, 2] > ground.camera_height + above_camera) & (p1[:, 2] >= min_height)
-    keep &= (p1[:, 2] <= max_height) & (reach1 <= max_range)
     lowest = ground.camera_height + above_camera
-    for v, u, p, r0 in zip(v1[keep], u1[keep], p1[keep], reach1[keep], strict=True):
-        end = _face_run_end(d[v:, u], world[v:, u], t, fb, tolerance, r0, max_depth, max_range, pose, lowest)
-        if end is not None:
-            segments.append((int(u), p[:2], end))
-    return _clip_to_neighbours(segments, w, neighbours, out, origin, resolution)
+    # The walks down the columns are Rust (rust/src/mapping/underside.rs): the segments
+    # (column, start x, y, end x, y) in the grid's frame.
+    runs = _core.underside_runs(
+        labels,
+        disparity,
+        (rig.focal_px, rig.baseline, rig.cx, rig.cy),
+        rot.tolist(),
+        t.tolist(),
+        [pose[0], pose[1]],
+        (lowest, min_height, max_height),
+        max_range,
+        tolerance,
+        max_depth,
+    )
+    segments = [(int(r[0]), r[1:3], r[3:5]) for r in runs]
+    return _clip_to_neighbours(segments, disparity.shape[1], neighbours, np.zeros(shape, bool), origin, resolution)
 
 
 def _clip_to_neighbours(
@@ -192,98 +166,6 @@ def _clip_to_neighbours(
         if m > 0:
             _mark_segment(out, a, a + (b - a) * (m / n), origin, resolution)
     return out
-
-
-def _meets_plane(
-    ray: np.ndarray,
-    t: np.ndarray,
-    height: float,
-    reach0: float,
-    max_depth: float,
-    max_range: float,
-    pose: tuple[float, float, float],
-) -> tuple[np.ndarray, float] | None:
-    """Where a pixel's ray (robot-frame displacement per unit camera depth) meets the level
-    plane at ``height``, and the camera depth there; None when the ray no longer rises to
-    it or the point lies beyond the run's or the map's reach."""
-    up = ray[2]
-    if up <= 1e-9:
-        return None
-    z = (height - t[2]) / up
-    p = ray * z + t
-    reach = math.hypot(p[0] - pose[0], p[1] - pose[1])
-    if reach - reach0 > max_depth or reach > max_range:
-        return None
-    return p, z
-
-
-def _run_end(
-    col_d: np.ndarray,
-    col_world: np.ndarray,
-    t: np.ndarray,
-    height: float,
-    fb: float,
-    tolerance: float,
-    reach0: float,
-    max_depth: float,
-    max_range: float,
-    pose: tuple[float, float, float],
-) -> np.ndarray | None:
-    """The (x, y) where a run down one column ends, or None when it is not ended by a see-through row."""
-    last = None
-    for dv in range(col_d.shape[0]):
-        hit = _meets_plane(col_world[dv], t, height, reach0, max_depth, max_range, pose)
-        if hit is None:
-            return None
-        p, z = hit
-        plane_d = fb / z
-        measured = col_d[dv]
-        if math.isnan(measured) or abs(measured - plane_d) <= tolerance:
-            last = p[:2]
-            continue
-        if measured < plane_d - tolerance:
-            return last  # seen past the back edge (None when the very next row is)
-        return None  # something nearer than the plane: a vertical face, not an underside
-    return None
-
-
-def _face_run_end(
-    col_d: np.ndarray,
-    col_world: np.ndarray,
-    t: np.ndarray,
-    fb: float,
-    tolerance: float,
-    reach0: float,
-    max_depth: float,
-    max_range: float,
-    pose: tuple[float, float, float],
-    lowest: float,
-) -> np.ndarray | None:
-    """Like :func:`_run_end`, down from the top row of a near face: first the face's own rows
-    (its disparity), whose lowest point gives the plane's height; then rows unmatched or
-    between the face's disparity and the plane's, ended by a row seen past the plane."""
-    face_d = col_d[0]
-    height = math.nan
-    last = None
-    for dv in range(col_d.shape[0]):
-        measured = col_d[dv]
-        on_face = not math.isnan(measured) and abs(measured - face_d) <= tolerance
-        if last is None and on_face:
-            p = col_world[dv] * (fb / measured) + t
-            if p[2] < lowest:
-                return None  # the face reaches down to the camera's height: not an underside
-            height = p[2]
-            continue
-        hit = _meets_plane(col_world[dv], t, height, reach0, max_depth, max_range, pose)
-        if hit is None:
-            return None
-        p, z = hit
-        plane_d = fb / z
-        if math.isnan(measured) or plane_d - tolerance <= measured <= face_d + tolerance:
-            last = p[:2]
-            continue
-        return last if measured < plane_d - tolerance else None
-    return None
 
 
 def _mark_segment(

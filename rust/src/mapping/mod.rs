@@ -1,5 +1,6 @@
 //! From disparity to maps: depth and reprojection, Sobel edges, grid reduction, ground-plane
-//! fitting, depth-noise tails, occupancy fusion, LIDAR log-odds grids and the stereo occupancy grid.
+//! fitting, depth-noise tails, occupancy fusion, LIDAR log-odds grids, the stereo occupancy grid
+//! and the runs under surfaces seen from below.
 
 pub mod depth;
 pub mod depth_tails;
@@ -10,3 +11,4 @@ pub mod occupancy;
 pub mod plane;
 pub mod range;
 pub mod stereo_grid;
+pub mod underside;

@@ -16,6 +16,7 @@ mod refine;
 mod sgbm;
 mod stereo_bm;
 mod synthetic;
+mod underside;
 
 // The Python class (stereors.errors.StereoError, a ValueError and a cv2.error) so that
 // kernels and Python code raise one type, which pickles as `stereors.StereoError`.
@@ -208,5 +209,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     refine::register(m)?;
     dense::register(m)?;
     stereo_bm::register(m)?;
+    underside::register(m)?;
     Ok(())
 }
