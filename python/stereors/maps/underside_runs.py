@@ -85,6 +85,12 @@ def underside_run_cells(
     neighbours : int
         A run is cut to the longest run within this many image columns on either side
         (0 keeps every run whole).
+
+    Returns
+    -------
+    numpy.ndarray
+        bool (rows, cols), True on the covered cells. The walks down the columns are Rust
+        (rust/src/mapping/underside.rs).
     """
     labels = array_2d(labels, "labels", (np.uint8,))
     disparity = array_2d(disparity, "disparity", (np.float32,))
@@ -121,8 +127,7 @@ def underside_run_cells(
     to_map = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     rot, t = to_map @ rot, to_map @ t + np.array([pose[0], pose[1], 0.0])
     lowest = ground.camera_height + above_camera
-    # The walks down the columns are Rust (rust/src/mapping/underside.rs): the segments
-    # (column, start x, y, end x, y) in the grid's frame.
+    # The runs as segments (column, start x, y, end x, y) in the grid's frame.
     runs = _core.underside_runs(
         labels,
         disparity,

@@ -234,7 +234,8 @@ class _Checked:
         try:
             if self.cv_compute:
                 raw = np.asarray(self.matcher.compute(left, right))
-                d = raw.astype(np.float32) / np.float32(16) if raw.dtype == np.int16 else raw
+                # 1/16 px to px in one pass (times 1/16 is exactly the division by 16).
+                d = np.multiply(raw, np.float32(0.0625), dtype=np.float32) if raw.dtype == np.int16 else raw
             else:
                 d = self.matcher(left, right)
         except cv2.error as exc:
@@ -250,7 +251,7 @@ class _Checked:
             d = d[:, :, 0]
         if d.shape != left.shape[:2]:
             raise ValueError(f"matcher must return a disparity map of shape {left.shape[:2]}, got {d.shape}")
-        return np.where(np.isfinite(d) & (d > 0), d, np.float32(np.nan)).astype(np.float32)
+        return np.where(np.isfinite(d) & (d > 0), d, np.float32(np.nan)).astype(np.float32, copy=False)
 
 
 def resolve_matcher(
