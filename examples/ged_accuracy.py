@@ -25,6 +25,7 @@ of an obstacle too thin for any edge pixel of it to survive).
 from __future__ import annotations
 
 import argparse
+import ast
 
 import numpy as np
 
@@ -39,6 +40,7 @@ def room_errors(
     block: int | None,
     foot_rows: int | None = None,
     worst: list | None = None,
+    options: dict | None = None,
 ) -> dict[str, np.ndarray]:
     frame = synthetic.random_room(seed)
     t = frame.truth
@@ -48,6 +50,7 @@ def room_errors(
         chosen = {
             k: v for k, v in (("matcher", matcher), ("block_size", block), ("foot_rows", foot_rows)) if v is not None
         }
+        chosen.update(options or {})
         mapper = GEDMapper.for_robot(
             frame.rig, camera_height=t["camera_height"], pitch=t["pitch"], roll=t["roll"], reference="left", **chosen
         )
@@ -147,17 +150,27 @@ def main() -> None:
     ap.add_argument("--block", type=int, default=None)
     ap.add_argument("--foot-rows", type=int, default=None, help="for_robot's foot_rows (0: the floor test alone)")
     ap.add_argument("--settings", choices=("for_robot", "paper", "both"), default="both")
+    ap.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a GEDConfig setting for for_robot (a Python literal), repeatable",
+    )
     ap.add_argument("--worst", type=int, default=0, help="print this many worst cells with their cause")
     args = ap.parse_args()
     seeds = range(*args.seeds)
+    options = {k: ast.literal_eval(v) for k, v in (o.split("=", 1) for o in args.option)}
     for settings in ("for_robot", "paper") if args.settings == "both" else (args.settings,):
         listed: list = []
         rooms = [
-            room_errors(s, settings, args.matcher, args.block, args.foot_rows, listed if args.worst else None)
+            room_errors(s, settings, args.matcher, args.block, args.foot_rows, listed if args.worst else None, options)
             for s in seeds
         ]
         cat = {k: np.concatenate([r[k] for r in rooms]) for k in rooms[0]}
         used = f"matcher {args.matcher or 'default'} block {args.block or 'default'}"
+        if options:
+            used += " " + " ".join(f"{k}={v!r}" for k, v in options.items())
         print(
             f"GED {settings}, {used}, {len(rooms)} rooms "
             f"(seeds {seeds.start}-{seeds.stop - 1}), {cat['err'].size} cells within 2 m"

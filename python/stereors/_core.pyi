@@ -126,6 +126,15 @@ def grid_kth_smallest(
 def left_right_check(
     left_disparity: npt.NDArray[np.float32], right_disparity: npt.NDArray[np.float32], tolerance: float
 ) -> npt.NDArray[np.float32]: ...
+def shiftable_disparity(
+    left: npt.NDArray[np.uint8],
+    right: npt.NDArray[np.uint8],
+    ys: npt.NDArray[np.int64],
+    xs: npt.NDArray[np.int64],
+    lo: npt.NDArray[np.int64],
+    hi: npt.NDArray[np.int64],
+    block_size: int,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
 
 @final
 class StereoBmMatcher:
@@ -208,6 +217,7 @@ __all__ = [
     "integrate_observation",
     "integrate_scans",
     "left_right_check",
+    "shiftable_disparity",
     "log_odds_to_occupancy",
     "refine_disparity",
     "render_view",

@@ -39,6 +39,7 @@ from ..matching.registry import build_matcher, drop_speckles, left_right_check, 
 from ..rig import StereoRig
 from .ged_cells import cell_low_percentile, search_reach
 from .ged_filters import epipolar_texture, obstacle_feet, supported_edges
+from .ged_outline import rematch_outline
 from .ground import FREE, OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
 
 __all__ = ["GEDConfig", "GEDMapper", "GEDMap"]
@@ -142,6 +143,7 @@ class GEDConfig:
     edge_texture: float | None = None
     foot_rows: int = 15
     support_radius: int = 0
+    shiftable_jump: float | None = None
 
     def __post_init__(self) -> None:
         (
@@ -223,6 +225,8 @@ class GEDConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ValueError(f"{name} must be an integer >= 0 (pixels), got {value!r}")
+        if self.shiftable_jump is not None:
+            object.__setattr__(self, "shiftable_jump", positive_finite(self.shiftable_jump, "shiftable_jump"))
         if self.edge_texture is not None:
             t = positive_finite(self.edge_texture, "edge_texture") if self.edge_texture != 0 else 0.0
             object.__setattr__(self, "edge_texture", t)
@@ -330,6 +334,13 @@ class GEDMapper:
         square window of this radius (:func:`stereors.maps.ged_filters.supported_edges`),
         and the cell value is then taken over the supported pixels alone: support counted
         around each pixel, not inside the cell, so a sliver of an obstacle counts.
+    shiftable_jump : float, optional
+        Pixels (``None``: off). Edge pixels whose matching window holds valid disparities
+        spanning more than this, or that have none themselves while their window has some,
+        are matched again with shiftable windows (the least SAD of nine windows holding the
+        pixel at their centre, corners and sides, Bobick and Intille / Fusiello et al.,
+        :func:`stereors.maps.ged_outline.rematch_outline`), so the window that lies on the
+        pixel's own side of the outline decides.
 
     Examples
     --------
@@ -497,8 +508,22 @@ class GEDMapper:
         edges = sobel_edges(reference, threshold=self.edge_threshold)
         if self.edge_texture:
             edges &= epipolar_texture(reference, self.block_size) >= self.edge_texture
-        # The disparity the edges read: the outline's nearer side where asked.
-        at_edges = _outline_disparity(disparity, edges, self.outline_radius) if self.outline_radius else disparity
+        # The disparity the edges read: re-matched with shiftable windows at a jump, the
+        # outline's nearer side where asked.
+        at_edges = disparity
+        if self.shiftable_jump is not None:
+            at_edges = rematch_outline(
+                left_g,
+                right_g,
+                disparity,
+                edges,
+                reference=self.reference,
+                block_size=self.block_size,
+                num_disparities=self.num_disparities,
+                jump=self.shiftable_jump,
+            )
+        if self.outline_radius:
+            at_edges = _outline_disparity(at_edges, edges, self.outline_radius)
         depth = disparity_to_depth(at_edges, self.rig)
         ground_fit = None
         if isinstance(self.ground, GroundPlane):

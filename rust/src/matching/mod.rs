@@ -9,4 +9,5 @@ pub mod bm_rows;
 pub mod prefilter;
 pub mod roi;
 pub mod sgbm;
+pub mod shiftable;
 pub mod stereo_bm;

@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 
 mod dense;
 mod maps;
+mod shiftable;
 mod params;
 mod refine;
 mod sgbm;
@@ -203,6 +204,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fuse_occupancy, m)?)?;
     synthetic::register(m)?;
     maps::register(m)?;
+    shiftable::register(m)?;
     sgbm::register(m)?;
     params::register(m)?;
     refine::register(m)?;
