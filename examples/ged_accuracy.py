@@ -15,6 +15,7 @@ paper's plain settings are printed beside for comparison.
     .venv/bin/python examples/ged_accuracy.py --matcher sad --block 25  # for_robot with SAD
     .venv/bin/python examples/ged_accuracy.py --settings for_robot --foot-rows 0  # floor test alone
     .venv/bin/python examples/ged_accuracy.py --settings for_robot --seeds 0 200 --worst 30  # and why
+    .venv/bin/python examples/ged_accuracy.py --settings for_robot --option shiftable_jump=6.0  # any GEDConfig setting
 
 ``--worst N`` lists the N worst cells off by more than 5 % with their cause: "matcher" when
 the same mapper fed the true disparity gets the cell within 5 %, "floor removal" when it

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from reference_shiftable import shiftable_disparity as reference
 
+from reference_shiftable import shiftable_disparity as reference
 from stereors import GEDMapper, StereoError, synthetic
 from stereors.kernels.shiftable import shiftable_disparity
 from stereors.maps.ged_outline import rematch_outline

@@ -77,4 +77,5 @@ def shiftable_disparity(
         if arr.shape != arrays[0].shape:
             raise ValueError(f"ys and {name} must have the same length, got {arrays[0].size} and {arr.size}")
     b = odd_block(block_size, "block_size", maximum=255)
-    return _core.shiftable_disparity(left_u8, right_u8, *arrays, b)
+    y, x, a, z = arrays
+    return _core.shiftable_disparity(left_u8, right_u8, y, x, a, z, b)

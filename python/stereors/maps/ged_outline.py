@@ -29,6 +29,7 @@ def rematch_outline(
     block_size: int,
     num_disparities: int,
     jump: float = 1.0,
+    agree: float = 0.25,
 ) -> np.ndarray:
     """``disparity`` with the edge pixels at a disparity jump matched again.
 
@@ -49,13 +50,16 @@ def rematch_outline(
     jump : float
         An edge pixel is matched again where the valid disparities of its window span more
         than this, or where it has none itself but its window has some, pixels.
+    agree : float
+        The re-match is kept only within this of a valid disparity of the pixel's window
+        (so it picks one of the surfaces the window shows), else the pixel keeps its own, pixels.
 
     Returns
     -------
     numpy.ndarray
         float32 (H, W): ``disparity`` with those edge pixels replaced by their shiftable-window
-        disparity, searched from the window's least valid disparity - 1 to its largest + 1
-        (NaN where no window fits).
+        disparity, searched from the window's least valid disparity - 1 to its largest + 1,
+        where it agrees with one of the window's.
 
     Examples
     --------
@@ -88,5 +92,13 @@ def rematch_outline(
         d, _ = shiftable_disparity(*mirrored, ys, w - 1 - xs, lo, hi, block_size)
     else:
         d, _ = shiftable_disparity(left, right, ys, xs, lo, hi, block_size)
-    out[ys, xs] = d
+    # Keep a re-match only where it reads a surface the window shows (within `agree` of a
+    # valid disparity there): where the windows' costs are flat (a uniform face) the least
+    # one is sensor noise, and the cell minimum would take the nearest such value.
+    padded = np.pad(np.where(valid, disparity, np.nan), r, constant_values=np.nan)
+    gap = np.full(ys.size, np.inf, np.float32)
+    for dy in range(2 * r + 1):
+        for dx in range(2 * r + 1):
+            gap = np.fmin(gap, np.abs(padded[ys + dy, xs + dx] - d))
+    out[ys, xs] = np.where(gap <= agree, d, disparity[ys, xs])
     return out

@@ -78,12 +78,84 @@ fn best_window(
     best
 }
 
+/// The three overlapping band sums [0, 2r], [r, 3r], [2r, 4r] of 4r + 1 values, from the
+/// five segments they are made of.
+#[inline(always)]
+fn bands(v: &[u32], r: usize) -> [u32; 3] {
+    let seg = |a: usize, b: usize| -> u32 { v[a..b].iter().sum() };
+    let (sa, sb, sc, sd, se) = (
+        seg(0, r),
+        seg(r, 2 * r),
+        v[2 * r],
+        seg(2 * r + 1, 3 * r + 1),
+        seg(3 * r + 1, 4 * r + 1),
+    );
+    [sa + sb + sc, sb + sc + sd, sc + sd + se]
+}
+
+/// [`best_window`] where the whole region lies inside both images (the caller checks):
+/// row slices, no bounds tests per pixel. `scratch` holds at least 4 (4r + 1) u32.
+#[allow(clippy::too_many_arguments)]
+fn best_window_inside(
+    left: &[u8],
+    right: &[u8],
+    w: usize,
+    y: usize,
+    x: usize,
+    d: usize,
+    r: usize,
+    scratch: &mut [u32],
+) -> u32 {
+    let s = 4 * r + 1;
+    let (diff, rest) = scratch.split_at_mut(s);
+    let (cols, _) = rest.split_at_mut(3 * s);
+    for i in 0..s {
+        let at = (y + i - 2 * r) * w + x - 2 * r;
+        let (a, c) = (&left[at..at + s], &right[at - d..at - d + s]);
+        for ((o, &p), &q) in diff.iter_mut().zip(a).zip(c) {
+            *o = p.abs_diff(q) as u32;
+        }
+        // The row's sums over the three column bands, stored column band by column band.
+        let band = bands(diff, r);
+        for k in 0..3 {
+            cols[k * s + i] = band[k];
+        }
+    }
+    let mut best = u32::MAX;
+    for k in 0..3 {
+        for v in bands(&cols[k * s..(k + 1) * s], r) {
+            best = best.min(v);
+        }
+    }
+    best
+}
+
 /// One pixel: the winning disparity of [lo, hi] (the smallest among equal costs) and its cost.
-fn match_pixel(left: ArrayView2<u8>, right: ArrayView2<u8>, y: i64, x: i64, lo: i64, hi: i64, r: i64) -> (f32, f32) {
+fn match_pixel(
+    left: ArrayView2<u8>,
+    right: ArrayView2<u8>,
+    flat: Option<(&[u8], &[u8])>,
+    p: (i64, i64),
+    lo: i64,
+    hi: i64,
+    r: i64,
+) -> (f32, f32) {
+    let (y, x) = p;
+    let (h, w) = (left.nrows() as i64, left.ncols() as i64);
     let stride = (4 * r + 2) as usize;
     let mut local = vec![0u32; stride * stride];
     let costs: Vec<Option<u32>> = (lo..=hi)
-        .map(|d| best_window(left, right, y, x, d, r, &mut local))
+        .map(|d| {
+            let inside = y - 2 * r >= 0 && y + 2 * r < h && x - 2 * r - d >= 0 && x + 2 * r < w;
+            match flat {
+                // Every window fits: the same sums from row slices.
+                Some((a, b)) if inside => {
+                    let (wu, yu, xu, du, ru) = (w as usize, y as usize, x as usize, d as usize, r as usize);
+                    Some(best_window_inside(a, b, wu, yu, xu, du, ru, &mut local))
+                }
+                _ => best_window(left, right, y, x, d, r, &mut local),
+            }
+        })
         .collect();
     let mut win: Option<(usize, u32)> = None;
     for (k, c) in costs.iter().enumerate() {
@@ -148,7 +220,7 @@ pub fn shiftable_disparity(
             });
         }
     }
-    if block_size % 2 == 0 || block_size > 255 {
+    if block_size.is_multiple_of(2) || block_size > 255 {
         return Err(invalid(
             "block_size",
             block_size.to_string(),
@@ -173,9 +245,10 @@ pub fn shiftable_disparity(
         }
     }
     let r = (block_size / 2) as i64;
+    let flat = left.as_slice().zip(right.as_slice());
     let out: Vec<(f32, f32)> = (0..ys.len())
         .into_par_iter()
-        .map(|i| match_pixel(left, right, ys[i], xs[i], lo[i], hi[i], r))
+        .map(|i| match_pixel(left, right, flat, (ys[i], xs[i]), lo[i], hi[i], r))
         .collect();
     Ok(ShiftableMatch {
         disparity: out.iter().map(|p| p.0).collect(),

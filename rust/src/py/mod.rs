@@ -11,10 +11,10 @@ use pyo3::prelude::*;
 
 mod dense;
 mod maps;
-mod shiftable;
 mod params;
 mod refine;
 mod sgbm;
+mod shiftable;
 mod stereo_bm;
 mod synthetic;
 
