@@ -111,6 +111,10 @@ def _valid_calls() -> dict[str, tuple[Callable[..., Any], list[Any]]]:
         ),
         "grid_kth_smallest": (_core.grid_kth_smallest, [_F32, 4, 4, 2]),
         "left_right_check": (_core.left_right_check, [_F32, _F32, 1.0]),
+        "shiftable_disparity": (
+            _core.shiftable_disparity,
+            [_U8, _U8, np.array([10, 0]), np.array([12, 23]), np.array([0, 1]), np.array([6, 4]), 5],
+        ),
         "drop_speckles": (_core.drop_speckles, [_F32, 10, 16]),
         "depth_tail_pixels": (
             _core.depth_tail_pixels,

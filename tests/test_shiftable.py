@@ -30,8 +30,8 @@ def pairs(draw):
     right = np.where(rng.random((h, w)) < 0.2, rng.integers(0, 256, (h, w)), right).astype(np.uint8)
     n = draw(st.integers(0, 6))
     ys, xs = rng.integers(0, h, n), rng.integers(0, w, n)
-    lo = rng.integers(0, 4, n)
-    hi = lo + rng.integers(0, 6, n)
+    lo = rng.integers(0, min(4, w), n)
+    hi = np.minimum(lo + rng.integers(0, 6, n), w - 1)
     b = draw(st.sampled_from([1, 3, 5]))
     return left, right, ys, xs, lo, hi, b
 
@@ -74,7 +74,8 @@ def test_a_shifted_window_reads_the_corner_of_a_rectangle_a_centred_one_misses()
         (dict(xs=np.array([-1])), StereoError, "inside the image"),
         (dict(lo=np.array([-1])), StereoError, "lo, hi"),
         (dict(lo=np.array([3]), hi=np.array([2])), StereoError, "lo, hi"),
-        (dict(hi=np.array([5000])), StereoError, "1024"),
+        (dict(hi=np.array([5])), StereoError, "image width"),
+        (dict(hi=np.array([2**63 - 1])), StereoError, "image width"),
         (dict(block_size=4), StereoError, "block_size"),
         (dict(block_size=2.0), TypeError, "block_size"),
     ],

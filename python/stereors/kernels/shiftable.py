@@ -48,7 +48,7 @@ def shiftable_disparity(
         1-D integer row and column of each pixel, inside the image.
     lo, hi : numpy.ndarray
         1-D integer: each pixel's disparities searched, ``lo[i]`` to ``hi[i]`` inclusive
-        (0 <= lo <= hi, at most 1024 of them), pixels.
+        (0 <= lo <= hi < the image width, at most 1024 of them), pixels.
     block_size : int
         Odd window side (1-255), pixels.
 

@@ -46,7 +46,8 @@ def rematch_outline(
     block_size : int
         Odd window side, pixels; the neighbourhood searched for a jump is the window's.
     num_disparities : int
-        Disparities the matcher searched (the re-match stays within 0 to this - 1).
+        Disparities the matcher searched (the re-match stays within 0 to this - 1, and below
+        the image width).
     jump : float
         An edge pixel is matched again where the valid disparities of its window span more
         than this, or where it has none itself but its window has some, pixels.
@@ -83,8 +84,9 @@ def rematch_outline(
     out = disparity.copy()
     if ys.size == 0:
         return out
-    lo = np.clip(np.floor(low[ys, xs]) - 1, 0, num_disparities - 1).astype(np.int64)
-    hi = np.clip(np.ceil(high[ys, xs]) + 1, 0, num_disparities - 1).astype(np.int64)
+    top = min(num_disparities, disparity.shape[1]) - 1
+    lo = np.clip(np.floor(low[ys, xs]) - 1, 0, top).astype(np.int64)
+    hi = np.clip(np.ceil(high[ys, xs]) + 1, 0, top).astype(np.int64)
     if reference == "right":
         # The right view's disparity is the left view's of the mirrored pair.
         w = disparity.shape[1]

@@ -192,7 +192,8 @@ fn invalid(name: &'static str, value: String, expected: &'static str) -> StereoE
 /// # Errors
 /// `ShapeMismatch` when the images or the four pixel arrays differ in shape;
 /// `InvalidParameter` for an even or zero `block_size`, a pixel outside the image, or a range
-/// with `lo < 0`, `lo > hi` or more than [`MAX_RANGE`] disparities.
+/// with `lo < 0`, `lo > hi`, `hi` not below the image width or more than [`MAX_RANGE`]
+/// disparities.
 pub fn shiftable_disparity(
     left: ArrayView2<u8>,
     right: ArrayView2<u8>,
@@ -236,11 +237,12 @@ pub fn shiftable_disparity(
                 "pixel coordinates inside the image",
             ));
         }
-        if lo[i] < 0 || lo[i] > hi[i] || hi[i] - lo[i] >= MAX_RANGE {
+        // hi < w: no window fits a larger disparity, and the column arithmetic stays small.
+        if lo[i] < 0 || lo[i] > hi[i] || hi[i] >= w || hi[i] - lo[i] >= MAX_RANGE {
             return Err(invalid(
                 "lo, hi",
-                format!("{}..={}", lo[i], hi[i]),
-                "0 <= lo <= hi with at most 1024 disparities per pixel",
+                format!("{}..={} for an image {w} wide", lo[i], hi[i]),
+                "0 <= lo <= hi < the image width, at most 1024 disparities per pixel",
             ));
         }
     }
