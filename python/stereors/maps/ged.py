@@ -418,35 +418,35 @@ class GEDMapper:
     ) -> GEDMapper:
         """GED settings for a robot that knows how its camera is mounted.
 
-                The floor is removed with the plane of a camera ``camera_height`` metres above it
-                (the left optical centre), tilted down by ``pitch`` radians and turned by ``roll``
-                radians about the optical axis, edge pixels within 1 px of the floor's disparity
-                dropped; disparity from ``"sgbm_unique"`` (cv2.StereoSGBM, 8 paths, block 9,
-                uniqueness 15) with a 1 px left-right check: its window drags a depth edge's
-                background over a nearly uniform obstacle face far less than SAD's 25 px one, its
-                path costs carry the outline's disparity into the face, and the uniqueness check
-                drops the face pixels whose winner sensor noise chose; a Sobel threshold of 0.02
-                (the faint texture of a face counts, not only its outline); an edge depth counts
-                when 3 edge pixels within 1 px of its disparity lie within 3 px of it
-                (``support_radius=3``, :func:`stereors.maps.ged_filters.supported_edges`), and the
-                cell value is the nearest supported one, so a cell that holds only a sliver of an
-                obstacle's outline reads the obstacle (on random rooms, seeds 0-199: the share of
-                cells within 5 % rose from 93.8 to 95.8 %, the mean error fell from 7.2 to 4.9 cm);
+        The floor is removed with the plane of a camera ``camera_height`` metres above it
+        (the left optical centre), tilted down by ``pitch`` radians and turned by ``roll``
+        radians about the optical axis, edge pixels within 1 px of the floor's disparity
+        dropped; disparity from ``"sgbm_unique"`` (cv2.StereoSGBM, 8 paths, block 9,
+        uniqueness 15) with a 1 px left-right check: its window drags a depth edge's
+        background over a nearly uniform obstacle face far less than SAD's 25 px one, its
+        path costs carry the outline's disparity into the face, and the uniqueness check
+        drops the face pixels whose winner sensor noise chose; a Sobel threshold of 0.02
+        (the faint texture of a face counts, not only its outline); an edge depth counts
+        when 3 edge pixels within 1 px of its disparity lie within 3 px of it
+        (``support_radius=3``, :func:`stereors.maps.ged_filters.supported_edges`), and the
+        cell value is the nearest supported one, so a cell that holds only a sliver of an
+        obstacle's outline reads the obstacle (on random rooms, seeds 0-199: the share of
+        cells within 5 % rose from 93.8 to 95.8 %, the mean error fell from 7.2 to 4.9 cm);
         the feet of obstacles kept (``foot_rows=15``: an edge pixel within 1 px of the
-                floor's disparity but at least 0.25 px above it, with the obstacle's face rising
-                above it at the same disparity, is the obstacle's base, which the floor test alone
-                removes, so a cell holding only an obstacle's base read ``far``; on random rooms,
-                seeds 0-49, the mean cell error fell from 17.0 to 9.8 cm, the empty cells read
-                ``far`` in 98.7 % of cases against 99.1 %; without the 0.25 px the error falls to
-                6.1 cm but the floor at the foot of a wall fills 94.6 % only). Chosen on random
-                rooms (:func:`stereors.synthetic.random_room`, seeds 0-49; the window, the
-                uniqueness and the support on seeds 0-199) against SAD and cv2's 3-way SGBM, keeping
-                the accuracy bar on the ready-made living room (``outline_radius=1`` lowers the mean
-                error on random rooms but reads a neighbouring obstacle's depth into a cell there);
-                examples/ged_accuracy.py prints the figures on held-out seeds. A registered dense
-                matcher can be passed as ``matcher`` (with its ``block_size``); ``"dense"`` is worse
-                here (on the held-out rooms 74.5 % of the cells within 5 %, against 94.9 %).
-                ``options`` override any of them.
+        floor's disparity but at least 0.25 px above it, with the obstacle's face rising
+        above it at the same disparity, is the obstacle's base, which the floor test alone
+        removes, so a cell holding only an obstacle's base read ``far``; on random rooms,
+        seeds 0-49, the mean cell error fell from 17.0 to 9.8 cm, the empty cells read
+        ``far`` in 98.7 % of cases against 99.1 %; without the 0.25 px the error falls to
+        6.1 cm but the floor at the foot of a wall fills 94.6 % only). Chosen on random
+        rooms (:func:`stereors.synthetic.random_room`, seeds 0-49; the window, the
+        uniqueness and the support on seeds 0-199) against SAD and cv2's 3-way SGBM, keeping
+        the accuracy bar on the ready-made living room (``outline_radius=1`` lowers the mean
+        error on random rooms but reads a neighbouring obstacle's depth into a cell there);
+        examples/ged_accuracy.py prints the figures on held-out seeds. A registered dense
+        matcher can be passed as ``matcher`` (with its ``block_size``); ``"dense"`` is worse
+        here (on the held-out rooms 74.5 % of the cells within 5 %, against 94.9 %).
+        ``options`` override any of them.
         """
         plain_rig = rig.rig if isinstance(rig, StereoCalibration) else rig
         settings: dict[str, Any] = dict(
