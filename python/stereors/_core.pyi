@@ -138,6 +138,15 @@ def grid_kth_smallest(
 def left_right_check(
     left_disparity: npt.NDArray[np.float32], right_disparity: npt.NDArray[np.float32], tolerance: float
 ) -> npt.NDArray[np.float32]: ...
+def shiftable_disparity(
+    left: npt.NDArray[np.uint8],
+    right: npt.NDArray[np.uint8],
+    ys: npt.NDArray[np.int64],
+    xs: npt.NDArray[np.int64],
+    lo: npt.NDArray[np.int64],
+    hi: npt.NDArray[np.int64],
+    block_size: int,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
 
 @final
 class StereoBmMatcher:
@@ -225,6 +234,7 @@ __all__ = [
     "render_view",
     "reproject_image_to_3d",
     "sad_disparity",
+    "shiftable_disparity",
     "sobel_edges",
     "stereo_grid",
     "depth_tail_pixels",

@@ -14,6 +14,7 @@ mod maps;
 mod params;
 mod refine;
 mod sgbm;
+mod shiftable;
 mod stereo_bm;
 mod synthetic;
 mod underside;
@@ -204,6 +205,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fuse_occupancy, m)?)?;
     synthetic::register(m)?;
     maps::register(m)?;
+    shiftable::register(m)?;
     sgbm::register(m)?;
     params::register(m)?;
     refine::register(m)?;
