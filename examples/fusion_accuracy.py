@@ -17,6 +17,7 @@ share, and the error of the fitted camera height and pitch.
     .venv/bin/python examples/fusion_accuracy.py --matcher sad --block 11
     .venv/bin/python examples/fusion_accuracy.py --no-depth-tails     # keep the depth-noise tails
     .venv/bin/python examples/fusion_accuracy.py --no-underside-runs  # unmatched rows under a top left unknown
+    .venv/bin/python examples/fusion_accuracy.py --no-uniform-bands   # uniform bands left to the matcher
     .venv/bin/python examples/fusion_accuracy.py --keep-edges         # keep the pixels on vertical depth edges
 """
 
@@ -82,6 +83,7 @@ def main() -> None:
     ap.add_argument(
         "--no-underside-runs", action="store_true", help="leave the unmatched rows under a surface unmapped"
     )
+    ap.add_argument("--no-uniform-bands", action="store_true", help="no disparity across uniform bands from their ends")
     ap.add_argument("--verbose", action="store_true", help="one line per table")
     args = ap.parse_args()
     pairs = (("matcher", args.matcher), ("block_size", args.block), ("overhang_matcher", args.overhang_matcher))
@@ -89,6 +91,7 @@ def main() -> None:
     options["overhangs"] = args.overhangs
     options["depth_tails"] = not args.no_depth_tails
     options["underside_runs"] = not args.no_underside_runs
+    options["uniform_bands"] = not args.no_uniform_bands
     if args.keep_edges:
         options["edge_jump"] = None
     seeds = range(*args.seeds)
@@ -117,6 +120,7 @@ def report(seeds: range, options: dict, known: bool, verbose: bool) -> None:
     ground += "" if options.get("depth_tails", True) else ", depth tails kept"
     ground += ", edge pixels kept" if "edge_jump" in options else ""
     ground += "" if options.get("underside_runs", True) else ", no underside runs"
+    ground += "" if options.get("uniform_bands", True) else ", no uniform bands"
     print(f"fusion, {name}, {ground}, {len(figs)} tables (seeds {seeds.start}-{seeds.stop - 1})")
     print(
         f"  tabletop cells the LIDAR misses marked occupied %: mean {100 * np.nanmean(top):6.1f}  "

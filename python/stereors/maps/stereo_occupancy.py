@@ -39,6 +39,7 @@ from .ground import FREE, GroundFit, fit_ground_plane, ground_from_pose
 from .occupancy import OccupancyGrid, occupancy_from_stereo
 from .overhang import overhang_cells
 from .underside_runs import underside_run_cells
+from .uniform_bands import uniform_band_disparity
 
 __all__ = [
     "StereoOccupancyConfig",
@@ -91,6 +92,7 @@ class StereoOccupancyConfig:
     depth_tails: bool = True
     edge_jump: float | None = 2.0
     underside_runs: bool = True
+    uniform_bands: bool = True
 
     def __post_init__(self) -> None:
         (
@@ -116,6 +118,7 @@ class StereoOccupancyConfig:
             depth_tails,
             edge_jump,
             underside_runs,
+            uniform_bands,
         ) = (
             self.resolution,
             self.max_range,
@@ -139,6 +142,7 @@ class StereoOccupancyConfig:
             self.depth_tails,
             self.edge_jump,
             self.underside_runs,
+            self.uniform_bands,
         )
         object.__setattr__(self, "resolution", positive_finite(resolution, "resolution"))
         object.__setattr__(self, "max_range", positive_finite(max_range, "max_range"))
@@ -173,6 +177,7 @@ class StereoOccupancyConfig:
         object.__setattr__(self, "depth_tails", flag(depth_tails, "depth_tails"))
         object.__setattr__(self, "edge_jump", None if edge_jump is None else positive_finite(edge_jump, "edge_jump"))
         object.__setattr__(self, "underside_runs", flag(underside_runs, "underside_runs"))
+        object.__setattr__(self, "uniform_bands", flag(uniform_bands, "uniform_bands"))
 
 
 class StereoOccupancyMapper:
@@ -405,12 +410,34 @@ class StereoOccupancyMapper:
             grid = OccupancyGrid(np.where(under, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         if self.underside_runs:
             runs = underside_run_cells(labels, disparity, fit.plane, **cells_of_grid)
+            if self.uniform_bands:
+                runs |= self._band_runs(lg, disparity, labels, fit.plane, cells_of_grid)
             grid = OccupancyGrid(np.where(runs, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         if self.closing:
             k = 2 * self.closing + 1
             occ = cv2.morphologyEx((grid.data == 100).astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
             grid = OccupancyGrid(np.where(occ > 0, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         return StereoOccupancy(grid, disparity, labels, fit)
+
+    def _band_runs(
+        self, lg: np.ndarray, disparity: np.ndarray, labels: np.ndarray, plane: Any, cells_of_grid: dict[str, Any]
+    ) -> np.ndarray:
+        """The underside runs again on the disparity with uniform bands filled (their ends'
+        disparity) and the flat rows under them unknown; all False when no band is filled."""
+        band, carried = uniform_band_disparity(
+            lg,
+            disparity,
+            labels,
+            plane,
+            first_column=self.num_disparities + self.block_size // 2,
+            block=self.block_size,
+        )
+        filled = np.isfinite(band)
+        if not filled.any():
+            return np.zeros(cells_of_grid["shape"], bool)
+        band_d = np.where(filled, band, np.where(carried, np.float32(np.nan), disparity))
+        band_labels = np.where(filled, plane.classify(band_d, low=self.low, high=self.high), labels)
+        return underside_run_cells(band_labels, band_d, plane, **cells_of_grid)
 
     def compute(self, left: np.ndarray, right: np.ndarray, **kwargs: Any) -> OccupancyGrid:
         """The occupancy grid of one pair (see :meth:`compute_all`)."""
