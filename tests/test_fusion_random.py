@@ -128,6 +128,18 @@ def test_dropping_depth_tails_removes_false_cells_and_keeps_the_top() -> None:
     assert top >= kept_top - 0.01
 
 
+def test_uniform_bands_cover_more_of_a_grazing_uniform_tabletop() -> None:
+    # A tuning table: camera 8 cm under a uniform top pitched 8.7 degrees down.
+    frame = synthetic.random_table(25)
+    top, false, _ = _shares(frame, {})
+    plain_top, plain_false, _ = _shares(frame, {"uniform_bands": False})
+    print(
+        f"uniform bands: {100 * top:.1f} % / {100 * false:.2f} %; off: {100 * plain_top:.1f} % / {100 * plain_false:.2f} %"
+    )
+    assert top >= plain_top + 0.1
+    assert false <= plain_false + 0.005
+
+
 def test_the_fitted_ground_finds_the_floor_of_a_random_table_room(table: synthetic.StereoFrame) -> None:
     top, false, found = _shares(table, {})
     print(f"table {table.truth['seed']}: fitted ground, tabletop {100 * top:.1f} %, false {100 * false:.2f} %")
