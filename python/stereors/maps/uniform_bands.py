@@ -62,6 +62,7 @@ def uniform_band_disparity(
     max_rows: int = 12,
     max_face: float = 0.08,
     max_spread: float = 0.2,
+    face_rows: int = 3,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Disparity across uniform bands above the camera, and the flat rows under them.
 
@@ -181,11 +182,27 @@ def uniform_band_disparity(
                 continue
             out[v, a:b] = fill.astype(np.float32)
     out = _front_face_only(out, gray, block, step, fb, rig.focal_px, max_face)
-    return out, _carried_below(out, weak, max_rows)
+    # Flat faces the matcher did measure, above the camera, with nothing as near below them.
+    vv, uu = np.mgrid[0:h, 0:w]
+    rays = np.stack([(uu - rig.cx) / rig.focal_px, (vv - rig.cy) / rig.focal_px, np.ones((h, w))], axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        heights = (rays @ rot.T)[..., 2] * (fb / d) + t[2]
+    flat = near & weak
+    faces = flat & (heights >= lowest)
+    faces[:-1] &= ~(d[1:] >= d[:-1] - tolerance)
+    faces[-1] = False
+    # A face, not a flat patch of a wall: the rows above it flat too, at its disparity.
+    for k in range(1, face_rows):
+        faces[k:] &= flat[:-k] & (np.abs(d[:-k] - d[k:]) <= tolerance)
+        faces[:k] = False
+    return out, _carried_below(out, faces, d, weak, max_rows, tolerance)
 
 
-def _carried_below(out: np.ndarray, weak: np.ndarray, max_rows: int) -> np.ndarray:
-    """bool (H, W): the flat rows under each filled column run, down to the first textured row.
+def _carried_below(
+    out: np.ndarray, faces: np.ndarray, d: np.ndarray, weak: np.ndarray, max_rows: int, tolerance: float
+) -> np.ndarray:
+    """bool (H, W): the flat rows under each filled column run and each flat measured face's
+    bottom, down to the first textured row.
 
     Their disparity is the background's, carried in by the matcher's window from the first
     textured row below: they are unknown (the underside the view crosses), not background.
@@ -193,10 +210,12 @@ def _carried_below(out: np.ndarray, weak: np.ndarray, max_rows: int) -> np.ndarr
     filled = np.isfinite(out)
     carried = np.zeros(out.shape, bool)
     h = out.shape[0]
-    bottoms = filled[:-1] & ~filled[1:]
+    bottoms = np.zeros(out.shape, bool)
+    bottoms[:-1] = (filled[:-1] & ~filled[1:]) | faces[:-1]
     for v, u in zip(*np.nonzero(bottoms), strict=True):
+        near = out[v, u] if filled[v, u] else d[v, u]
         r = v + 1
-        while r < h and r - v <= max_rows and weak[r, u] and not filled[r, u]:
+        while r < h and r - v <= max_rows and weak[r, u] and not filled[r, u] and not d[r, u] >= near - tolerance:
             carried[r, u] = True
             r += 1
     return carried
