@@ -195,11 +195,18 @@ def uniform_band_disparity(
     for k in range(1, face_rows):
         faces[k:] &= flat[:-k] & (np.abs(d[:-k] - d[k:]) <= tolerance)
         faces[:k] = False
-    return out, _carried_below(out, faces, d, weak, max_rows, tolerance)
+    return out, _carried_below(out, faces, d, weak, gray, max_rows, tolerance, step)
 
 
 def _carried_below(
-    out: np.ndarray, faces: np.ndarray, d: np.ndarray, weak: np.ndarray, max_rows: int, tolerance: float
+    out: np.ndarray,
+    faces: np.ndarray,
+    d: np.ndarray,
+    weak: np.ndarray,
+    gray: np.ndarray,
+    max_rows: int,
+    tolerance: float,
+    step: float,
 ) -> np.ndarray:
     """bool (H, W): the flat rows under each filled column run and each flat measured face's
     bottom, down to the first textured row.
@@ -216,8 +223,13 @@ def _carried_below(
         near = out[v, u] if filled[v, u] else d[v, u]
         r = v + 1
         while r < h and r - v <= max_rows and weak[r, u] and not filled[r, u] and not d[r, u] >= near - tolerance:
-            carried[r, u] = True
+            # One surface: after the first row (the face's edge) the shading changes slowly.
+            if r > v + 1 and abs(float(gray[r, u]) - float(gray[r - 1, u])) >= step:
+                break
             r += 1
+        # Kept only when a textured row ends them: a flat region taller than that is no band.
+        if r < h and r - v <= max_rows and not weak[r, u]:
+            carried[v + 1 : r, u] = True
     return carried
 
 
