@@ -268,6 +268,19 @@ class StereoOccupancyMapper:
         under its back edge. On by default: on held-out random tables
         (``examples/fusion_accuracy.py``) it raises the tabletop share of the defaults from
         63 % to 77 % on average (worst table 18 % to 26 %), false cells 0.6 % to 0.9 %.
+    uniform_bands : bool
+        With ``underside_runs``, walk the columns a second time on a disparity that knows
+        more of a nearly uniform surface seen from below
+        (:func:`stereors.maps.uniform_bands.uniform_band_disparity`): a horizontal-baseline
+        matcher measures nothing along a horizontal edge, so a uniform tabletop edge a few
+        rows tall is filled with the background its window carries in. Across each flat run
+        of a row between two measured ends nearer than what the matcher found inside, the
+        disparity is the ends' linear interpolation (a plane's disparity is affine along a
+        row), and the flat rows under a flat face, down to the first textured row, are
+        unknown rather than the background. The cells of both walks are marked. On by
+        default: on the tuning tables (seeds 0-59) it raises the tabletop share from 71.5 %
+        to 78.8 % (0-39) and 75.6 % to 78.4 % (40-59), with false cells 1.53 % to 1.55 % and
+        0.69 % to 0.73 %. It costs about 60 ms a frame at 320x240 (numpy and Python loops).
     """
 
     Config = StereoOccupancyConfig  # the settings' type
@@ -433,10 +446,15 @@ class StereoOccupancyMapper:
             block=self.block_size,
         )
         filled = np.isfinite(band)
-        if not filled.any():
+        if not (filled.any() or carried.any()):
             return np.zeros(cells_of_grid["shape"], bool)
         band_d = np.where(filled, band, np.where(carried, np.float32(np.nan), disparity))
         band_labels = np.where(filled, plane.classify(band_d, low=self.low, high=self.high), labels)
+        # Elsewhere the walk is the first one's: start it only in the columns the bands
+        # changed and the two beside them (a run is cut to its neighbours').
+        changed = (filled | carried).any(axis=0)
+        changed = np.convolve(changed, np.ones(5), mode="same") > 0
+        band_labels[:, ~changed] = FREE
         return underside_run_cells(band_labels, band_d, plane, **cells_of_grid)
 
     def compute(self, left: np.ndarray, right: np.ndarray, **kwargs: Any) -> OccupancyGrid:

@@ -137,56 +137,52 @@ def uniform_band_disparity(
     d = np.where(np.isfinite(disparity) & (disparity > 0), disparity, np.nan).astype(np.float64)
     near = (labels == OBSTACLE) & np.isfinite(d)
     lowest = ground.camera_height + above_camera
-    cols = np.arange(w)
-    for v in range(h):
-        row = weak[v]
-        if not row.any():
-            continue
-        # Ray of each pixel of the row in the robot frame, per unit camera depth: heights.
-        ray = np.stack([(cols - rig.cx) / rig.focal_px, np.full(w, (v - rig.cy) / rig.focal_px), np.ones(w)])
-        up = (rot @ ray)[2]
-        if not (up > 1e-9).any():
-            continue
-        edges = np.diff(np.concatenate([[0], row.astype(np.int8), [0]]))
-        starts, stops = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
-        for a, b in zip(starts, stops, strict=True):
-            if b - a < min_length:
-                continue
-            ends = []
-            for side in (range(a - 1, max(a - 1 - reach, -1), -1), range(b, min(b + reach, w))):
-                end = next((u for u in side if near[v, u]), None)
-                ends.append(end)
-            left, right = ends
-            if left is None and a <= first_column:
-                left = -1  # the run reaches the matcher's unmatched margin: one end only
-            if left is None or right is None:
-                continue
-            dl = d[v, right] if left < 0 else d[v, left]
-            dr = d[v, right]
-            inside = d[v, a:b]
-            seen = inside[np.isfinite(inside)]
-            # The matcher's own disparities inside the run: the background smeared in.
-            if seen.size and float(np.median(seen)) > min(dl, dr) - tolerance:
-                continue
-            # Two ends on one surface: a level edge's disparity changes slowly along a row;
-            # ends far apart in depth are two objects with the background between them.
-            if abs(dl - dr) > tolerance + max_spread * min(dl, dr):
-                continue
-            span = np.arange(a, b)
-            ul = a - 1 if left < 0 else left
-            f = (span - ul) / max(right - ul, 1)
-            fill = dl + (dr - dl) * f
-            z = fb / fill
-            height = up[span] * z + t[2]
-            if not (height >= lowest).all():
-                continue
-            out[v, a:b] = fill.astype(np.float32)
-    out = _front_face_only(out, gray, block, step, fb, rig.focal_px, max_face)
-    # Flat faces the matcher did measure, above the camera, with nothing as near below them.
+    # Ray of every pixel in the robot frame, per unit camera depth: its rise gives heights.
     vv, uu = np.mgrid[0:h, 0:w]
     rays = np.stack([(uu - rig.cx) / rig.focal_px, (vv - rig.cy) / rig.focal_px, np.ones((h, w))], axis=-1)
+    rise = (rays @ rot.T)[..., 2]
+    # Every flat run of every row at once: its first column and one past its last.
+    padded = np.zeros((h, w + 2), np.int8)
+    padded[:, 1:-1] = weak
+    edges = np.diff(padded, axis=1)
+    run_v, run_a = np.nonzero(edges == 1)
+    _, run_b = np.nonzero(edges == -1)  # row-major order: the same runs, in the same order
+    long_enough = (run_b - run_a >= min_length) & (rise[run_v, run_a] > 1e-9)
+    for v, a, b in zip(run_v[long_enough], run_a[long_enough], run_b[long_enough], strict=True):
+        up = rise[v]
+        ends = []
+        for side in (range(a - 1, max(a - 1 - reach, -1), -1), range(b, min(b + reach, w))):
+            end = next((u for u in side if near[v, u]), None)
+            ends.append(end)
+        left, right = ends
+        if left is None and a <= first_column:
+            left = -1  # the run reaches the matcher's unmatched margin: one end only
+        if left is None or right is None:
+            continue
+        dl = d[v, right] if left < 0 else d[v, left]
+        dr = d[v, right]
+        inside = d[v, a:b]
+        seen = inside[np.isfinite(inside)]
+        # The matcher's own disparities inside the run: the background smeared in.
+        if seen.size and float(np.median(seen)) > min(dl, dr) - tolerance:
+            continue
+        # Two ends on one surface: a level edge's disparity changes slowly along a row;
+        # ends far apart in depth are two objects with the background between them.
+        if abs(dl - dr) > tolerance + max_spread * min(dl, dr):
+            continue
+        span = np.arange(a, b)
+        ul = a - 1 if left < 0 else left
+        f = (span - ul) / max(right - ul, 1)
+        fill = dl + (dr - dl) * f
+        z = fb / fill
+        height = up[span] * z + t[2]
+        if not (height >= lowest).all():
+            continue
+        out[v, a:b] = fill.astype(np.float32)
+    out = _front_face_only(out, gray, block, step, fb, rig.focal_px, max_face)
+    # Flat faces the matcher did measure, above the camera, with nothing as near below them.
     with np.errstate(invalid="ignore", divide="ignore"):
-        heights = (rays @ rot.T)[..., 2] * (fb / d) + t[2]
+        heights = rise * (fb / d) + t[2]
     flat = near & weak
     faces = flat & (heights >= lowest)
     faces[:-1] &= ~(d[1:] >= d[:-1] - tolerance)
@@ -246,19 +242,21 @@ def _front_face_only(
     smooth = cv2.blur(gray.astype(np.float32), (block, 1), borderType=cv2.BORDER_REPLICATE)
     filled = np.isfinite(out)
     h, w = out.shape
-    for u in np.nonzero(filled.any(axis=0))[0]:
-        col = filled[:, u]
-        edges = np.diff(np.concatenate([[0], col.astype(np.int8), [0]]))
-        for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0], strict=True):
-            if b - a < 2:
-                continue
-            jumps = np.abs(np.diff(smooth[a:b, u]))
-            k = int(np.argmax(jumps))
-            if jumps[k] >= step:
-                out[a + k + 1 : b, u] = np.nan
-                b = a + k + 1
-            # A face taller than any tabletop's edge is a gap between two near objects (the
-            # background seen between two legs), not one surface's band.
-            if (b - a) * fb / float(np.nanmin(out[a:b, u])) / focal > max_face:
-                out[a:b, u] = np.nan
+    jumps = np.abs(np.diff(smooth, axis=0))  # jumps[v]: from row v to row v + 1
+    # Every filled run of every column at once (column-major: the same runs, in order).
+    padded = np.zeros((w, h + 2), np.int8)
+    padded[:, 1:-1] = filled.T
+    edges = np.diff(padded, axis=1)
+    run_u, run_a = np.nonzero(edges == 1)
+    _, run_b = np.nonzero(edges == -1)
+    tall = run_b - run_a >= 2
+    for u, a, b in zip(run_u[tall], run_a[tall], run_b[tall], strict=True):
+        k = int(np.argmax(jumps[a : b - 1, u]))
+        if jumps[a + k, u] >= step:
+            out[a + k + 1 : b, u] = np.nan
+            b = a + k + 1
+        # A face taller than any tabletop's edge is a gap between two near objects (the
+        # background seen between two legs), not one surface's band.
+        if (b - a) * fb / float(np.nanmin(out[a:b, u])) / focal > max_face:
+            out[a:b, u] = np.nan
     return out
