@@ -119,6 +119,26 @@ def depth_tail_pixels(
     ratio: float,
     max_reach: float,
 ) -> npt.NDArray[np.bool_]: ...
+def uniform_bands(
+    gray: npt.NDArray[np.uint8],
+    disparity: npt.NDArray[np.float32],
+    labels: npt.NDArray[np.uint8],
+    camera: tuple[float, float, float, float],
+    rise_row: list[float],
+    camera_z: float,
+    lowest: float,
+    first_column: int,
+    block: int,
+    threshold: float,
+    reach: int,
+    min_length: int,
+    tolerance: float,
+    step: float,
+    max_rows: int,
+    max_face: float,
+    max_spread: float,
+    face_rows: int,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]]: ...
 def drop_speckles(disparity: npt.NDArray[np.float32], max_size: int, max_diff: int) -> npt.NDArray[np.float32]: ...
 def grid_kth_smallest(
     values: npt.NDArray[np.float32] | npt.NDArray[np.float64], rows: int, cols: int, k: int
@@ -216,6 +236,7 @@ __all__ = [
     "sobel_edges",
     "stereo_grid",
     "depth_tail_pixels",
+    "uniform_bands",
     "drop_speckles",
     "stereo_sgbm",
     "valid_disparity_roi",

@@ -279,8 +279,10 @@ class StereoOccupancyMapper:
         row), and the flat rows under a flat face, down to the first textured row, are
         unknown rather than the background. The cells of both walks are marked. On by
         default: on the tuning tables (seeds 0-59) it raises the tabletop share from 71.5 %
-        to 78.8 % (0-39) and 75.6 % to 78.4 % (40-59), with false cells 1.53 % to 1.55 % and
-        0.69 % to 0.73 %. It costs about 60 ms a frame at 320x240 (numpy and Python loops).
+        to 78.2 % (0-39) and 75.6 % to 78.0 % (40-59), with false cells 1.53 % to 1.53 % and
+        0.69 % to 0.73 %. The fill is a Rust kernel (about 10 ms a frame at 320x240); the
+        second walk, started only near the pixels the bands changed, costs about what the
+        underside runs' own walk does.
     """
 
     Config = StereoOccupancyConfig  # the settings' type
@@ -450,11 +452,10 @@ class StereoOccupancyMapper:
             return np.zeros(cells_of_grid["shape"], bool)
         band_d = np.where(filled, band, np.where(carried, np.float32(np.nan), disparity))
         band_labels = np.where(filled, plane.classify(band_d, low=self.low, high=self.high), labels)
-        # Elsewhere the walk is the first one's: start it only in the columns the bands
-        # changed and the two beside them (a run is cut to its neighbours').
-        changed = (filled | carried).any(axis=0)
-        changed = np.convolve(changed, np.ones(5), mode="same") > 0
-        band_labels[:, ~changed] = FREE
+        # Elsewhere the walk is the first one's: start it only near the pixels the bands
+        # changed (12 rows above or below, two columns beside: a run is cut to its neighbours').
+        changed = cv2.dilate((filled | carried).astype(np.uint8), np.ones((25, 5), np.uint8)) > 0
+        band_labels[~changed] = FREE
         return underside_run_cells(band_labels, band_d, plane, **cells_of_grid)
 
     def compute(self, left: np.ndarray, right: np.ndarray, **kwargs: Any) -> OccupancyGrid:

@@ -22,27 +22,13 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 
+from .. import _core
 from ..kernels.validate import array_2d, integer, odd_block, positive_finite, positive_int, real, same_shape
-from .ground import OBSTACLE, GroundPlane
+from .ground import GroundPlane
 
-__all__ = ["uniform_band_disparity", "weak_texture"]
-
-
-def weak_texture(gray: np.ndarray, block: int, threshold: float) -> np.ndarray:
-    """bool (H, W): pixels whose own row is nearly flat across a matching window.
-
-    The mean absolute central difference along the row, |I(u + 1) - I(u - 1)|, over ``block``
-    columns centred on the pixel, grey levels, below ``threshold``. Only the pixel's row
-    counts: a window-sized (2D) measure would call the rows next to a textured border
-    textured, though the disparity a matcher gives them is the border's, carried in.
-    """
-    g = gray.astype(np.float32)
-    diff = np.zeros_like(g)
-    diff[:, 1:-1] = np.abs(g[:, 2:] - g[:, :-2])
-    return cv2.blur(diff, (block, 1), borderType=cv2.BORDER_REPLICATE) < threshold
+__all__ = ["uniform_band_disparity"]
 
 
 def uniform_band_disparity(
@@ -100,6 +86,9 @@ def uniform_band_disparity(
     max_spread : float
         Largest difference between the two ends' disparities, as a share of the smaller
         (plus ``tolerance``).
+    face_rows : int
+        Rows a flat measured face must span at one disparity (within ``tolerance``) for the
+        flat rows under it to be carried.
 
     Returns
     -------
@@ -107,6 +96,11 @@ def uniform_band_disparity(
         float32 (H, W) filled disparity, pixels, NaN where nothing was filled.
     carried : numpy.ndarray
         bool (H, W) flat rows under a filled column: their matched disparity is carried in.
+
+    Notes
+    -----
+    The kernel is rust/src/mapping/uniform_bands.rs; labels equal to ``OBSTACLE`` (2) are a
+    run's possible ends.
     """
     gray = array_2d(gray, "gray", (np.uint8,))
     disparity = array_2d(disparity, "disparity", (np.float32,))
@@ -117,146 +111,40 @@ def uniform_band_disparity(
         raise TypeError(f"ground must be a GroundPlane, got {type(ground).__name__}")
     first_column = integer(first_column, "first_column")
     block = odd_block(block, "block", maximum=255)
-    reach, min_length, max_rows = (
+    reach, min_length, max_rows, face_rows = (
         positive_int(reach, "reach"),
         positive_int(min_length, "min_length"),
         positive_int(max_rows, "max_rows"),
+        positive_int(face_rows, "face_rows"),
     )
+    if face_rows > 1 << 16:
+        raise ValueError(f"face_rows must be at most 65536 rows, got {face_rows}")
     threshold, step = positive_finite(threshold, "threshold"), positive_finite(step, "step")
     max_face, max_spread = positive_finite(max_face, "max_face"), positive_finite(max_spread, "max_spread")
     above_camera, tolerance = real(above_camera, "above_camera"), real(tolerance, "tolerance")
     for name, v in (("above_camera", above_camera), ("tolerance", tolerance)):
         if not (math.isfinite(v) and v >= 0):
             raise ValueError(f"{name} must be a finite number >= 0, got {v}")
-    h, w = disparity.shape
-    out = np.full((h, w), np.nan, np.float32)
-    weak = weak_texture(gray, block, threshold)
     rig = ground.rig
     rot, t = ground.camera_to_robot()
-    fb = rig.focal_px * rig.baseline
-    d = np.where(np.isfinite(disparity) & (disparity > 0), disparity, np.nan).astype(np.float64)
-    near = (labels == OBSTACLE) & np.isfinite(d)
-    lowest = ground.camera_height + above_camera
-    # Ray of every pixel in the robot frame, per unit camera depth: its rise gives heights.
-    vv, uu = np.mgrid[0:h, 0:w]
-    rays = np.stack([(uu - rig.cx) / rig.focal_px, (vv - rig.cy) / rig.focal_px, np.ones((h, w))], axis=-1)
-    rise = (rays @ rot.T)[..., 2]
-    # Every flat run of every row at once: its first column and one past its last.
-    padded = np.zeros((h, w + 2), np.int8)
-    padded[:, 1:-1] = weak
-    edges = np.diff(padded, axis=1)
-    run_v, run_a = np.nonzero(edges == 1)
-    _, run_b = np.nonzero(edges == -1)  # row-major order: the same runs, in the same order
-    long_enough = (run_b - run_a >= min_length) & (rise[run_v, run_a] > 1e-9)
-    for v, a, b in zip(run_v[long_enough], run_a[long_enough], run_b[long_enough], strict=True):
-        up = rise[v]
-        ends = []
-        for side in (range(a - 1, max(a - 1 - reach, -1), -1), range(b, min(b + reach, w))):
-            end = next((u for u in side if near[v, u]), None)
-            ends.append(end)
-        left, right = ends
-        if left is None and a <= first_column:
-            left = -1  # the run reaches the matcher's unmatched margin: one end only
-        if left is None or right is None:
-            continue
-        dl = d[v, right] if left < 0 else d[v, left]
-        dr = d[v, right]
-        inside = d[v, a:b]
-        seen = inside[np.isfinite(inside)]
-        # The matcher's own disparities inside the run: the background smeared in.
-        if seen.size and float(np.median(seen)) > min(dl, dr) - tolerance:
-            continue
-        # Two ends on one surface: a level edge's disparity changes slowly along a row;
-        # ends far apart in depth are two objects with the background between them.
-        if abs(dl - dr) > tolerance + max_spread * min(dl, dr):
-            continue
-        span = np.arange(a, b)
-        ul = a - 1 if left < 0 else left
-        f = (span - ul) / max(right - ul, 1)
-        fill = dl + (dr - dl) * f
-        z = fb / fill
-        height = up[span] * z + t[2]
-        if not (height >= lowest).all():
-            continue
-        out[v, a:b] = fill.astype(np.float32)
-    out = _front_face_only(out, gray, block, step, fb, rig.focal_px, max_face)
-    # Flat faces the matcher did measure, above the camera, with nothing as near below them.
-    with np.errstate(invalid="ignore", divide="ignore"):
-        heights = rise * (fb / d) + t[2]
-    flat = near & weak
-    faces = flat & (heights >= lowest)
-    faces[:-1] &= ~(d[1:] >= d[:-1] - tolerance)
-    faces[-1] = False
-    # A face, not a flat patch of a wall: the rows above it flat too, at its disparity.
-    for k in range(1, face_rows):
-        faces[k:] &= flat[:-k] & (np.abs(d[:-k] - d[k:]) <= tolerance)
-        faces[:k] = False
-    return out, _carried_below(out, faces, d, weak, gray, max_rows, tolerance, step)
-
-
-def _carried_below(
-    out: np.ndarray,
-    faces: np.ndarray,
-    d: np.ndarray,
-    weak: np.ndarray,
-    gray: np.ndarray,
-    max_rows: int,
-    tolerance: float,
-    step: float,
-) -> np.ndarray:
-    """bool (H, W): the flat rows under each filled column run and each flat measured face's
-    bottom, down to the first textured row.
-
-    Their disparity is the background's, carried in by the matcher's window from the first
-    textured row below: they are unknown (the underside the view crosses), not background.
-    """
-    filled = np.isfinite(out)
-    carried = np.zeros(out.shape, bool)
-    h = out.shape[0]
-    bottoms = np.zeros(out.shape, bool)
-    bottoms[:-1] = (filled[:-1] & ~filled[1:]) | faces[:-1]
-    for v, u in zip(*np.nonzero(bottoms), strict=True):
-        near = out[v, u] if filled[v, u] else d[v, u]
-        r = v + 1
-        while r < h and r - v <= max_rows and weak[r, u] and not filled[r, u] and not d[r, u] >= near - tolerance:
-            # One surface: after the first row (the face's edge) the shading changes slowly.
-            if r > v + 1 and abs(float(gray[r, u]) - float(gray[r - 1, u])) >= step:
-                break
-            r += 1
-        # Kept only when a textured row ends them: a flat region taller than that is no band.
-        if r < h and r - v <= max_rows and not weak[r, u]:
-            carried[v + 1 : r, u] = True
-    return carried
-
-
-def _front_face_only(
-    out: np.ndarray, gray: np.ndarray, block: int, step: float, fb: float, focal: float, max_face: float
-) -> np.ndarray:
-    """Keep, down each column of a filled band, the rows above its largest shading step.
-
-    A band's ends are often not its own outline lower down: a leg under the front corner
-    hides the underside's side edge, so every row takes the front edge's disparity. The front
-    face and the underside face different ways and are shaded differently; below the step
-    the rows are the underside, left unknown for the underside walk to cross.
-    """
-    smooth = cv2.blur(gray.astype(np.float32), (block, 1), borderType=cv2.BORDER_REPLICATE)
-    filled = np.isfinite(out)
-    h, w = out.shape
-    jumps = np.abs(np.diff(smooth, axis=0))  # jumps[v]: from row v to row v + 1
-    # Every filled run of every column at once (column-major: the same runs, in order).
-    padded = np.zeros((w, h + 2), np.int8)
-    padded[:, 1:-1] = filled.T
-    edges = np.diff(padded, axis=1)
-    run_u, run_a = np.nonzero(edges == 1)
-    _, run_b = np.nonzero(edges == -1)
-    tall = run_b - run_a >= 2
-    for u, a, b in zip(run_u[tall], run_a[tall], run_b[tall], strict=True):
-        k = int(np.argmax(jumps[a : b - 1, u]))
-        if jumps[a + k, u] >= step:
-            out[a + k + 1 : b, u] = np.nan
-            b = a + k + 1
-        # A face taller than any tabletop's edge is a gap between two near objects (the
-        # background seen between two legs), not one surface's band.
-        if (b - a) * fb / float(np.nanmin(out[a:b, u])) / focal > max_face:
-            out[a:b, u] = np.nan
-    return out
+    band, carried = _core.uniform_bands(
+        gray,
+        disparity,
+        labels,
+        (rig.focal_px, rig.baseline, rig.cx, rig.cy),
+        rot[2].tolist(),
+        float(t[2]),
+        ground.camera_height + above_camera,
+        first_column,
+        block,
+        threshold,
+        reach,
+        min_length,
+        tolerance,
+        step,
+        max_rows,
+        max_face,
+        max_spread,
+        face_rows,
+    )
+    return band, carried

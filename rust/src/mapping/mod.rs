@@ -10,3 +10,4 @@ pub mod occupancy;
 pub mod plane;
 pub mod range;
 pub mod stereo_grid;
+pub mod uniform_bands;

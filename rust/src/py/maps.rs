@@ -6,6 +6,7 @@ use super::{run, to_py, FloatImage};
 use crate::mapping::depth_tails as tails;
 use crate::mapping::log_odds::{GridGeometry, LogOddsParams};
 use crate::mapping::stereo_grid as sgrid;
+use crate::mapping::uniform_bands as bands;
 use crate::{mapping::grid, mapping::log_odds, mapping::plane, post::lr_check, post::speckle_float, post::wls};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -220,6 +221,58 @@ fn depth_tail_pixels<'py>(
     Ok(out.into_pyarray(py))
 }
 
+type BandsOut<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<bool>>);
+
+#[pyfunction]
+#[pyo3(signature = (gray, disparity, labels, camera, rise_row, camera_z, lowest, first_column, block, threshold, reach, min_length, tolerance, step, max_rows, max_face, max_spread, face_rows))]
+#[allow(clippy::too_many_arguments)]
+fn uniform_bands<'py>(
+    py: Python<'py>,
+    gray: PyReadonlyArray2<'py, u8>,
+    disparity: PyReadonlyArray2<'py, f32>,
+    labels: PyReadonlyArray2<'py, u8>,
+    camera: (f64, f64, f64, f64),
+    rise_row: [f64; 3],
+    camera_z: f64,
+    lowest: f64,
+    first_column: i64,
+    block: usize,
+    threshold: f64,
+    reach: usize,
+    min_length: usize,
+    tolerance: f64,
+    step: f64,
+    max_rows: usize,
+    max_face: f64,
+    max_spread: f64,
+    face_rows: usize,
+) -> PyResult<BandsOut<'py>> {
+    let (g, d, l) = (gray.as_array(), disparity.as_array(), labels.as_array());
+    let (focal_px, baseline, cx, cy) = camera;
+    let p = bands::BandParams {
+        focal_px,
+        baseline,
+        cx,
+        cy,
+        rise_row,
+        camera_z,
+        lowest,
+        first_column,
+        block,
+        threshold,
+        reach,
+        min_length,
+        tolerance,
+        step,
+        max_rows,
+        max_face,
+        max_spread,
+        face_rows,
+    };
+    let (band, carried) = run(py, || bands::uniform_bands(g, d, l, &p))?.map_err(to_py)?;
+    Ok((band.into_pyarray(py), carried.into_pyarray(py)))
+}
+
 #[pyfunction]
 #[pyo3(signature = (disparity, max_size, max_diff))]
 fn drop_speckles<'py>(
@@ -279,6 +332,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(log_odds_to_occupancy, m)?)?;
     m.add_function(wrap_pyfunction!(stereo_grid, m)?)?;
     m.add_function(wrap_pyfunction!(depth_tail_pixels, m)?)?;
+    m.add_function(wrap_pyfunction!(uniform_bands, m)?)?;
     m.add_function(wrap_pyfunction!(drop_speckles, m)?)?;
     m.add_function(wrap_pyfunction!(grid_kth_smallest, m)?)?;
     m.add_function(wrap_pyfunction!(left_right_check, m)?)?;
