@@ -18,6 +18,7 @@
 use crate::error::{same_shape, Result, StereoError};
 use crate::mapping::plane::LABEL_OCCUPIED;
 use ndarray::{Array2, ArrayView2};
+use std::cmp::Ordering;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BandParams {
@@ -57,7 +58,7 @@ fn check(p: &BandParams) -> Result<()> {
             "finite camera parameters and pose, focal length and baseline > 0",
         ));
     }
-    if p.block == 0 || p.block % 2 == 0 || p.block > 255 {
+    if p.block == 0 || p.block.is_multiple_of(2) || p.block > 255 {
         return Err(invalid(
             "block",
             p.block.to_string(),
@@ -103,6 +104,11 @@ fn row_sums(values: &[i64], block: usize) -> Vec<i64> {
     (0..w)
         .map(|u| (u - k..=u + k).map(|j| values[j.clamp(0, w - 1) as usize]).sum())
         .collect()
+}
+
+/// `a < b`, or either is NaN (not `a >= b`).
+fn below_or_unknown(a: f64, b: f64) -> bool {
+    !matches!(a.partial_cmp(&b), Some(Ordering::Greater | Ordering::Equal))
 }
 
 fn median(values: &mut [f64]) -> f64 {
@@ -176,7 +182,7 @@ pub fn uniform_bands(
     let mut faces = Array2::from_shape_fn((h, w), |(v, u)| {
         let height = rise[(v, u)] * (fb / d[(v, u)]) + p.camera_z;
         // The next row farther (or unmatched): the face's bottom.
-        flat[(v, u)] && height >= p.lowest && v + 1 < h && !(d[(v + 1, u)] >= d[(v, u)] - p.tolerance)
+        flat[(v, u)] && height >= p.lowest && v + 1 < h && below_or_unknown(d[(v + 1, u)], d[(v, u)] - p.tolerance)
     });
     for k in 1..p.face_rows {
         for v in 0..h {
@@ -299,7 +305,7 @@ fn carried_below(
                 && r - v <= p.max_rows
                 && weak[(r, u)]
                 && !out[(r, u)].is_finite()
-                && !(d[(r, u)] >= near - p.tolerance)
+                && below_or_unknown(d[(r, u)], near - p.tolerance)
             {
                 if r > v + 1 && (gray[(r, u)] as f64 - gray[(r - 1, u)] as f64).abs() >= p.step {
                     break;
