@@ -39,6 +39,7 @@ from .ground import FREE, GroundFit, fit_ground_plane, ground_from_pose
 from .occupancy import OccupancyGrid, occupancy_from_stereo
 from .overhang import overhang_cells
 from .underside_runs import underside_run_cells
+from .uniform_bands import uniform_band_disparity
 
 __all__ = [
     "StereoOccupancyConfig",
@@ -91,6 +92,7 @@ class StereoOccupancyConfig:
     depth_tails: bool = True
     edge_jump: float | None = 2.0
     underside_runs: bool = True
+    uniform_bands: bool = True
 
     def __post_init__(self) -> None:
         (
@@ -116,6 +118,7 @@ class StereoOccupancyConfig:
             depth_tails,
             edge_jump,
             underside_runs,
+            uniform_bands,
         ) = (
             self.resolution,
             self.max_range,
@@ -139,6 +142,7 @@ class StereoOccupancyConfig:
             self.depth_tails,
             self.edge_jump,
             self.underside_runs,
+            self.uniform_bands,
         )
         object.__setattr__(self, "resolution", positive_finite(resolution, "resolution"))
         object.__setattr__(self, "max_range", positive_finite(max_range, "max_range"))
@@ -173,6 +177,7 @@ class StereoOccupancyConfig:
         object.__setattr__(self, "depth_tails", flag(depth_tails, "depth_tails"))
         object.__setattr__(self, "edge_jump", None if edge_jump is None else positive_finite(edge_jump, "edge_jump"))
         object.__setattr__(self, "underside_runs", flag(underside_runs, "underside_runs"))
+        object.__setattr__(self, "uniform_bands", flag(uniform_bands, "uniform_bands"))
 
 
 class StereoOccupancyMapper:
@@ -263,6 +268,21 @@ class StereoOccupancyMapper:
         under its back edge. On by default: on held-out random tables
         (``examples/fusion_accuracy.py``) it raises the tabletop share of the defaults from
         63 % to 77 % on average (worst table 18 % to 26 %), false cells 0.6 % to 0.9 %.
+    uniform_bands : bool
+        With ``underside_runs``, walk the columns a second time on a disparity that knows
+        more of a nearly uniform surface seen from below
+        (:func:`stereors.maps.uniform_bands.uniform_band_disparity`): a horizontal-baseline
+        matcher measures nothing along a horizontal edge, so a uniform tabletop edge a few
+        rows tall is filled with the background its window carries in. Across each flat run
+        of a row between two measured ends nearer than what the matcher found inside, the
+        disparity is the ends' linear interpolation (a plane's disparity is affine along a
+        row), and the flat rows under a flat face, down to the first textured row, are
+        unknown rather than the background. The cells of both walks are marked. On by
+        default: on the tuning tables (seeds 0-59) it raises the tabletop share from 71.5 %
+        to 78.2 % (0-39) and 75.6 % to 78.0 % (40-59), with false cells 1.53 % to 1.53 % and
+        0.69 % to 0.73 %. The fill is a Rust kernel (about 10 ms a frame at 320x240); the
+        second walk, started only near the pixels the bands changed, costs about what the
+        underside runs' own walk does.
     """
 
     Config = StereoOccupancyConfig  # the settings' type
@@ -405,12 +425,38 @@ class StereoOccupancyMapper:
             grid = OccupancyGrid(np.where(under, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         if self.underside_runs:
             runs = underside_run_cells(labels, disparity, fit.plane, **cells_of_grid)
+            if self.uniform_bands:
+                runs |= self._band_runs(lg, disparity, labels, fit.plane, cells_of_grid)
             grid = OccupancyGrid(np.where(runs, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         if self.closing:
             k = 2 * self.closing + 1
             occ = cv2.morphologyEx((grid.data == 100).astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
             grid = OccupancyGrid(np.where(occ > 0, np.int8(100), grid.data), grid.resolution, grid.origin, grid.frame)
         return StereoOccupancy(grid, disparity, labels, fit)
+
+    def _band_runs(
+        self, lg: np.ndarray, disparity: np.ndarray, labels: np.ndarray, plane: Any, cells_of_grid: dict[str, Any]
+    ) -> np.ndarray:
+        """The underside runs again on the disparity with uniform bands filled (their ends'
+        disparity) and the flat rows under them unknown; all False when no band is filled."""
+        band, carried = uniform_band_disparity(
+            lg,
+            disparity,
+            labels,
+            plane,
+            first_column=self.num_disparities + self.block_size // 2,
+            block=self.block_size,
+        )
+        filled = np.isfinite(band)
+        if not (filled.any() or carried.any()):
+            return np.zeros(cells_of_grid["shape"], bool)
+        band_d = np.where(filled, band, np.where(carried, np.float32(np.nan), disparity))
+        band_labels = np.where(filled, plane.classify(band_d, low=self.low, high=self.high), labels)
+        # Elsewhere the walk is the first one's: start it only near the pixels the bands
+        # changed (12 rows above or below, two columns beside: a run is cut to its neighbours').
+        changed = cv2.dilate((filled | carried).astype(np.uint8), np.ones((25, 5), np.uint8)) > 0
+        band_labels[~changed] = FREE
+        return underside_run_cells(band_labels, band_d, plane, **cells_of_grid)
 
     def compute(self, left: np.ndarray, right: np.ndarray, **kwargs: Any) -> OccupancyGrid:
         """The occupancy grid of one pair (see :meth:`compute_all`)."""

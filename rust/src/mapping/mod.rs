@@ -12,3 +12,4 @@ pub mod plane;
 pub mod range;
 pub mod stereo_grid;
 pub mod underside;
+pub mod uniform_bands;
