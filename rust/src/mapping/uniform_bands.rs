@@ -18,6 +18,8 @@
 use crate::error::{same_shape, Result, StereoError};
 use crate::mapping::plane::LABEL_OCCUPIED;
 use ndarray::{Array2, ArrayView2};
+use rayon::prelude::*;
+use std::borrow::Cow;
 use std::cmp::Ordering;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,13 +99,30 @@ fn check(p: &BandParams) -> Result<()> {
     Ok(())
 }
 
-/// Sums over `block` columns, borders clamped, of one value per pixel of a row.
-fn row_sums(values: &[i64], block: usize) -> Vec<i64> {
-    let w = values.len() as i64;
+/// Sums over `block` columns, borders clamped, of one value per pixel of a row, into `out`
+/// (a running sum: each step adds the column entering the window and takes off the one
+/// leaving it).
+fn row_sums_into(values: &[i64], block: usize, out: &mut [i64]) {
+    let w = values.len();
+    if w == 0 {
+        return;
+    }
     let k = (block / 2) as i64;
-    (0..w)
-        .map(|u| (u - k..=u + k).map(|j| values[j.clamp(0, w - 1) as usize]).sum())
-        .collect()
+    let at = |j: i64| values[j.clamp(0, w as i64 - 1) as usize];
+    let mut sum: i64 = (-k..=k).map(at).sum();
+    out[0] = sum;
+    for u in 1..w {
+        let u = u as i64;
+        sum += at(u + k) - at(u - k - 1);
+        out[u as usize] = sum;
+    }
+}
+
+#[cfg(test)]
+fn row_sums(values: &[i64], block: usize) -> Vec<i64> {
+    let mut out = vec![0; values.len()];
+    row_sums_into(values, block, &mut out);
+    out
 }
 
 /// `a < b`, or either is NaN (not `a >= b`).
@@ -121,6 +140,30 @@ fn median(values: &mut [f64]) -> f64 {
     }
 }
 
+/// The per-pixel fields of one image, row-major `h x w`.
+struct Fields<'a> {
+    w: usize,
+    p: &'a BandParams,
+    fb: f64,
+    /// Disparity, NaN where unmatched or not positive.
+    d: Vec<f64>,
+    /// Obstacle pixels with a disparity: a run's possible ends.
+    near: Vec<bool>,
+    /// Weak texture along the row.
+    weak: Vec<bool>,
+    /// Block-wide row sums of the grey level.
+    smooth: Vec<i64>,
+}
+
+impl Fields<'_> {
+    /// The robot-z (up) component of the ray through pixel (v, u), per metre of depth.
+    fn rise(&self, v: usize, u: usize) -> f64 {
+        let [r0, r1, r2] = self.p.rise_row;
+        let f = self.p.focal_px;
+        r0 * ((u as f64 - self.p.cx) / f) + r1 * ((v as f64 - self.p.cy) / f) + r2
+    }
+}
+
 /// The filled disparity (NaN where nothing is filled) and the carried rows.
 pub fn uniform_bands(
     gray: ArrayView2<'_, u8>,
@@ -132,95 +175,115 @@ pub fn uniform_bands(
     same_shape("labels", labels.dim(), "disparity", disparity.dim())?;
     check(p)?;
     let (h, w) = disparity.dim();
-    let fb = p.focal_px * p.baseline;
-    let block = p.block as i64;
-    let d = disparity.mapv(|v| if v.is_finite() && v > 0.0 { v as f64 } else { f64::NAN });
-    let near = Array2::from_shape_fn((h, w), |(v, u)| {
-        labels[(v, u)] == LABEL_OCCUPIED && d[(v, u)].is_finite()
-    });
-    let mut weak = Array2::from_elem((h, w), false);
-    let mut smooth = Array2::<i64>::zeros((h, w));
-    for v in 0..h {
-        let diffs: Vec<i64> = (0..w)
-            .map(|u| {
-                if u == 0 || u + 1 >= w {
-                    0
-                } else {
-                    (gray[(v, u + 1)] as i64 - gray[(v, u - 1)] as i64).abs()
-                }
-            })
-            .collect();
-        for (u, s) in row_sums(&diffs, p.block).into_iter().enumerate() {
-            weak[(v, u)] = (s as f64) < p.threshold * block as f64;
-        }
-        let row: Vec<i64> = (0..w).map(|u| gray[(v, u)] as i64).collect();
-        for (u, s) in row_sums(&row, p.block).into_iter().enumerate() {
-            smooth[(v, u)] = s;
-        }
+    if h == 0 || w == 0 {
+        return Ok((Array2::from_elem((h, w), f32::NAN), Array2::from_elem((h, w), false)));
     }
-    let [r0, r1, r2] = p.rise_row;
-    let rise = Array2::from_shape_fn((h, w), |(v, u)| {
-        r0 * ((u as f64 - p.cx) / p.focal_px) + r1 * ((v as f64 - p.cy) / p.focal_px) + r2
-    });
-    let mut out = Array2::from_elem((h, w), f32::NAN);
-    for v in 0..h {
+    let g = row_major(&gray);
+    let d: Vec<f64> = row_major(&disparity)
+        .iter()
+        .map(|&v| if v.is_finite() && v > 0.0 { v as f64 } else { f64::NAN })
+        .collect();
+    let near = row_major(&labels)
+        .iter()
+        .zip(&d)
+        .map(|(&l, x)| l == LABEL_OCCUPIED && x.is_finite())
+        .collect();
+    let (weak, smooth) = texture(&g, w, p);
+    let f = Fields {
+        w,
+        p,
+        fb: p.focal_px * p.baseline,
+        d,
+        near,
+        weak,
+        smooth,
+    };
+    let mut out = vec![f32::NAN; h * w];
+    out.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+        let weak = &f.weak[v * w..(v + 1) * w];
         let mut u = 0;
         while u < w {
-            if !weak[(v, u)] {
+            if !weak[u] {
                 u += 1;
                 continue;
             }
             let a = u;
-            while u < w && weak[(v, u)] {
+            while u < w && weak[u] {
                 u += 1;
             }
-            fill_run(&mut out, &d, &near, &rise, p, fb, v, a, u);
+            fill_run(row, &f, v, a, u);
         }
-    }
-    front_face_only(&mut out, &smooth, p, fb);
-    let flat = Array2::from_shape_fn((h, w), |i| near[i] && weak[i]);
-    let mut faces = Array2::from_shape_fn((h, w), |(v, u)| {
-        let height = rise[(v, u)] * (fb / d[(v, u)]) + p.camera_z;
-        // The next row farther (or unmatched): the face's bottom.
-        flat[(v, u)] && height >= p.lowest && v + 1 < h && below_or_unknown(d[(v + 1, u)], d[(v, u)] - p.tolerance)
     });
-    for k in 1..p.face_rows {
-        for v in 0..h {
-            for u in 0..w {
-                faces[(v, u)] &= v >= k && flat[(v - k, u)] && (d[(v - k, u)] - d[(v, u)]).abs() <= p.tolerance;
-            }
-        }
-    }
-    let carried = carried_below(&out, &faces, &d, &weak, gray, p);
-    Ok((out, carried))
+    front_face_only(&mut out, &f);
+    let faces = face_bottoms(&f, h);
+    let carried = carried_below(&out, &faces, &f, &g, h);
+    // Both buffers hold h * w values, so the shapes always fit.
+    let shape_err = |_| StereoError::InvalidParameter {
+        name: "disparity",
+        value: format!("{h}x{w}"),
+        expected: "an image of h * w pixels",
+    };
+    Ok((
+        Array2::from_shape_vec((h, w), out).map_err(shape_err)?,
+        Array2::from_shape_vec((h, w), carried).map_err(shape_err)?,
+    ))
 }
 
-#[allow(clippy::too_many_arguments)]
-fn fill_run(
-    out: &mut Array2<f32>,
-    d: &Array2<f64>,
-    near: &Array2<bool>,
-    rise: &Array2<f64>,
-    p: &BandParams,
-    fb: f64,
-    v: usize,
-    a: usize,
-    b: usize,
-) {
-    let w = d.ncols();
-    if b - a < p.min_length || rise[(v, a)] <= 1e-9 {
+/// The image's pixels in row-major order: borrowed when it is C-contiguous already.
+fn row_major<'a, T: Copy>(a: &'a ArrayView2<'_, T>) -> Cow<'a, [T]> {
+    match a.as_slice() {
+        Some(s) => Cow::Borrowed(s),
+        None => Cow::Owned(a.iter().copied().collect()),
+    }
+}
+
+/// Weak texture and block-wide grey sums of each row (rows in parallel).
+fn texture(g: &[u8], w: usize, p: &BandParams) -> (Vec<bool>, Vec<i64>) {
+    let mut weak = vec![false; g.len()];
+    let mut smooth = vec![0i64; g.len()];
+    let limit = p.threshold * p.block as f64;
+    weak.par_chunks_mut(w)
+        .zip(smooth.par_chunks_mut(w))
+        .zip(g.par_chunks(w))
+        .for_each_init(
+            || (vec![0i64; w], vec![0i64; w]),
+            |(values, sums), ((weak, smooth), row)| {
+                values[0] = 0;
+                values[w - 1] = 0;
+                for u in 1..w.saturating_sub(1) {
+                    values[u] = (row[u + 1] as i64 - row[u - 1] as i64).abs();
+                }
+                row_sums_into(values, p.block, sums);
+                for (k, &s) in weak.iter_mut().zip(sums.iter()) {
+                    *k = (s as f64) < limit;
+                }
+                for (x, &c) in values.iter_mut().zip(row) {
+                    *x = c as i64;
+                }
+                row_sums_into(values, p.block, smooth);
+            },
+        );
+    (weak, smooth)
+}
+
+/// Fills the weak run `a..b` of row `v` (`row` is the output's row) from its two ends.
+fn fill_run(row: &mut [f32], f: &Fields<'_>, v: usize, a: usize, b: usize) {
+    let (p, w) = (f.p, f.w);
+    if b - a < p.min_length || f.rise(v, a) <= 1e-9 {
         return;
     }
-    let left = (a.saturating_sub(p.reach)..a).rev().find(|&u| near[(v, u)]);
-    let right = (b..(b + p.reach).min(w)).find(|&u| near[(v, u)]);
+    let d = &f.d[v * w..(v + 1) * w];
+    let near = &f.near[v * w..(v + 1) * w];
+    let left = (a.saturating_sub(p.reach)..a).rev().find(|&u| near[u]);
+    let right = (b..(b + p.reach).min(w)).find(|&u| near[u]);
     let Some(right) = right else { return };
     let (ul, dl) = match left {
-        Some(l) => (l as f64, d[(v, l)]),
-        None if (a as i64) <= p.first_column => (a as f64 - 1.0, d[(v, right)]),
+        Some(l) => (l as f64, d[l]),
+        None if (a as i64) <= p.first_column => (a as f64 - 1.0, d[right]),
         None => return,
     };
-    let dr = d[(v, right)];
-    let mut seen: Vec<f64> = (a..b).map(|u| d[(v, u)]).filter(|x| x.is_finite()).collect();
+    let dr = d[right];
+    let mut seen: Vec<f64> = d[a..b].iter().copied().filter(|x| x.is_finite()).collect();
     if !seen.is_empty() && median(&mut seen) > dl.min(dr) - p.tolerance {
         return;
     }
@@ -228,31 +291,31 @@ fn fill_run(
         return;
     }
     let span = (right as f64 - ul).max(1.0);
-    let fills: Vec<f64> = (a..b).map(|u| dl + (dr - dl) * ((u as f64 - ul) / span)).collect();
-    let above = (a..b)
-        .zip(&fills)
-        .all(|(u, &f)| rise[(v, u)] * (fb / f) + p.camera_z >= p.lowest);
+    let fill = |u: usize| dl + (dr - dl) * ((u as f64 - ul) / span);
+    let above = (a..b).all(|u| f.rise(v, u) * (f.fb / fill(u)) + p.camera_z >= p.lowest);
     if above {
-        for (u, f) in (a..b).zip(fills) {
-            out[(v, u)] = f as f32;
+        for (u, out) in (a..b).zip(&mut row[a..b]) {
+            *out = fill(u) as f32;
         }
     }
 }
 
 /// Down each column of a filled run: only the rows above its largest shading step, and
 /// nothing when taller than `max_face` metres.
-fn front_face_only(out: &mut Array2<f32>, smooth: &Array2<i64>, p: &BandParams, fb: f64) {
-    let (h, w) = out.dim();
+fn front_face_only(out: &mut [f32], f: &Fields<'_>) {
+    let (p, w) = (f.p, f.w);
+    let h = out.len() / w;
     let step = p.step * p.block as f64;
+    let at = |v: usize, u: usize| v * w + u;
     for u in 0..w {
         let mut v = 0;
         while v < h {
-            if !out[(v, u)].is_finite() {
+            if !out[at(v, u)].is_finite() {
                 v += 1;
                 continue;
             }
             let a = v;
-            while v < h && out[(v, u)].is_finite() {
+            while v < h && out[at(v, u)].is_finite() {
                 v += 1;
             }
             let mut b = v;
@@ -262,59 +325,75 @@ fn front_face_only(out: &mut Array2<f32>, smooth: &Array2<i64>, p: &BandParams, 
             // The first largest step between consecutive rows of the run.
             let (mut k, mut best) = (0, -1);
             for r in a..b - 1 {
-                let jump = (smooth[(r + 1, u)] - smooth[(r, u)]).abs();
+                let jump = (f.smooth[at(r + 1, u)] - f.smooth[at(r, u)]).abs();
                 if jump > best {
                     (k, best) = (r - a, jump);
                 }
             }
             if best as f64 >= step {
                 for r in a + k + 1..b {
-                    out[(r, u)] = f32::NAN;
+                    out[at(r, u)] = f32::NAN;
                 }
                 b = a + k + 1;
             }
-            let least = (a..b).map(|r| out[(r, u)]).fold(f32::INFINITY, f32::min);
-            if (b - a) as f64 * fb / least as f64 / p.focal_px > p.max_face {
+            let least = (a..b).map(|r| out[at(r, u)]).fold(f32::INFINITY, f32::min);
+            if (b - a) as f64 * f.fb / least as f64 / p.focal_px > p.max_face {
                 for r in a..b {
-                    out[(r, u)] = f32::NAN;
+                    out[at(r, u)] = f32::NAN;
                 }
             }
         }
     }
 }
 
-fn carried_below(
-    out: &Array2<f32>,
-    faces: &Array2<bool>,
-    d: &Array2<f64>,
-    weak: &Array2<bool>,
-    gray: ArrayView2<'_, u8>,
-    p: &BandParams,
-) -> Array2<bool> {
-    let (h, w) = out.dim();
-    let mut carried = Array2::from_elem((h, w), false);
-    for v in 0..h.saturating_sub(1) {
-        for u in 0..w {
-            let filled = out[(v, u)].is_finite();
-            if !((filled && !out[(v + 1, u)].is_finite()) || faces[(v, u)]) {
+/// The bottoms of flat measured faces above `lowest`: `face_rows` rows at one disparity
+/// (within `tolerance`), the next row farther or unmatched.
+fn face_bottoms(f: &Fields<'_>, h: usize) -> Vec<bool> {
+    let (p, w, d) = (f.p, f.w, &f.d);
+    let flat = |i: usize| f.near[i] && f.weak[i];
+    let mut faces = vec![false; h * w];
+    faces.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+        for (u, face) in row.iter_mut().enumerate() {
+            let i = v * w + u;
+            if !flat(i) {
                 continue;
             }
-            let near = if filled { out[(v, u)] as f64 } else { d[(v, u)] };
+            let height = f.rise(v, u) * (f.fb / d[i]) + p.camera_z;
+            *face = height >= p.lowest
+                && v + 1 < h
+                && below_or_unknown(d[i + w], d[i] - p.tolerance)
+                && (1..p.face_rows).all(|k| v >= k && flat(i - k * w) && (d[i - k * w] - d[i]).abs() <= p.tolerance);
+        }
+    });
+    faces
+}
+
+fn carried_below(out: &[f32], faces: &[bool], f: &Fields<'_>, gray: &[u8], h: usize) -> Vec<bool> {
+    let (p, w, d, weak) = (f.p, f.w, &f.d, &f.weak);
+    let at = |v: usize, u: usize| v * w + u;
+    let mut carried = vec![false; h * w];
+    for v in 0..h.saturating_sub(1) {
+        for u in 0..w {
+            let filled = out[at(v, u)].is_finite();
+            if !((filled && !out[at(v + 1, u)].is_finite()) || faces[at(v, u)]) {
+                continue;
+            }
+            let near = if filled { out[at(v, u)] as f64 } else { d[at(v, u)] };
             let mut r = v + 1;
             while r < h
                 && r - v <= p.max_rows
-                && weak[(r, u)]
-                && !out[(r, u)].is_finite()
-                && below_or_unknown(d[(r, u)], near - p.tolerance)
+                && weak[at(r, u)]
+                && !out[at(r, u)].is_finite()
+                && below_or_unknown(d[at(r, u)], near - p.tolerance)
             {
-                if r > v + 1 && (gray[(r, u)] as f64 - gray[(r - 1, u)] as f64).abs() >= p.step {
+                if r > v + 1 && (gray[at(r, u)] as f64 - gray[at(r - 1, u)] as f64).abs() >= p.step {
                     break;
                 }
                 r += 1;
             }
-            if r < h && r - v <= p.max_rows && !weak[(r, u)] {
+            if r < h && r - v <= p.max_rows && !weak[at(r, u)] {
                 for c in v + 1..r {
-                    carried[(c, u)] = true;
+                    carried[at(c, u)] = true;
                 }
             }
         }
@@ -368,6 +447,22 @@ mod tests {
             }
         }
         (gray, d, Array2::from_elem((240, 320), LABEL_OCCUPIED))
+    }
+
+    #[test]
+    fn row_sums_equal_the_clamped_window_sums() {
+        let values: Vec<i64> = (0..11).map(|i| (i * 37 % 13) as i64 - 4).collect();
+        for w in [1, 2, 5, 11] {
+            for block in [1, 3, 5, 9, 25] {
+                let row = &values[..w];
+                let k = (block / 2) as i64;
+                let naive: Vec<i64> = (0..w as i64)
+                    .map(|u| (u - k..=u + k).map(|j| row[j.clamp(0, w as i64 - 1) as usize]).sum())
+                    .collect();
+                assert_eq!(row_sums(row, block), naive, "w {w} block {block}");
+            }
+        }
+        assert!(row_sums(&[], 5).is_empty());
     }
 
     #[test]
