@@ -5,6 +5,7 @@
 //! Rows are produced in order, each C' row from the one before.
 
 use super::cost::PixelCost;
+use super::memory::row_stride;
 use super::pixel_cost::Geometry;
 use super::saturate::{lanes, sat_add, sat_mul, sat_sub};
 
@@ -187,9 +188,9 @@ impl<'c, 'b, C: PixelCost> CostRows<'c, 'b, C> {
         2 * sums.sh2 + 3
     }
 
-    /// Values of the buffer [`CostRows::new`] needs.
+    /// Values of the buffer [`CostRows::new`] needs (rows [`row_stride`] apart).
     pub fn buffer_len(sums: &BoxSum<'_, C>) -> usize {
-        (Self::ring_rows(sums) + 1) * sums.row_len()
+        (Self::ring_rows(sums) + 1) * row_stride(sums.row_len())
     }
 
     /// `buf` holds at least `buffer_len` values (any).
@@ -197,7 +198,7 @@ impl<'c, 'b, C: PixelCost> CostRows<'c, 'b, C> {
         let row_len = sums.row_len();
         let ring_rows = Self::ring_rows(&sums);
         let start = sums.start;
-        let (ring, rest) = buf.split_at_mut(ring_rows * row_len);
+        let (ring, rest) = buf.split_at_mut(ring_rows * row_stride(row_len));
         let c = &mut rest[..row_len];
         CostRows {
             sums,
@@ -211,7 +212,7 @@ impl<'c, 'b, C: PixelCost> CostRows<'c, 'b, C> {
     }
 
     fn hsum(ring: &[i16], ring_rows: usize, n: usize, k: usize) -> &[i16] {
-        let s = (k % ring_rows) * n;
+        let s = (k % ring_rows) * row_stride(n);
         &ring[s..s + n]
     }
 
@@ -219,7 +220,7 @@ impl<'c, 'b, C: PixelCost> CostRows<'c, 'b, C> {
     fn compute_hsums(&mut self, end: usize) {
         let (n, ring_rows) = (self.sums.row_len(), self.ring_rows);
         for k in self.computed..end {
-            let s = (k % ring_rows) * n;
+            let s = (k % ring_rows) * row_stride(n);
             self.sums.hsum_row(k, &mut self.scratch, &mut self.ring[s..s + n]);
         }
         self.computed = self.computed.max(end);

@@ -7,7 +7,7 @@
 
 use super::block_sum::{BoxRules, BoxSum, HsumScratch};
 use super::cost::PixelCost;
-use super::memory::Workspace;
+use super::memory::{page_start, row_stride, Workspace, PAGE_SLACK};
 use super::paths_rows::{forward_block, right_path_and_decide, RowPath};
 use super::setup::Setup;
 use super::sweep::{sweep, CostWavefront, PathRows, COST_READY};
@@ -39,35 +39,42 @@ pub fn run<C: PixelCost>(cost: &C, st: &Setup, hh: bool, ws: &mut Workspace, res
     // MODE_SGBM's rows go in one buffer, at least `reserve` long: the speckle filter then
     // finds it idle and large enough for its labels (the part past the rows stays untouched
     // until then), as cv2's filter reuses its matcher buffer.
+    // Rows `stride` apart, each buffer from a page boundary (see `row_stride`).
+    let stride = row_stride(n);
     let mut work = if hh {
         Vec::new()
     } else {
-        ws.take(((ring_rows + c_rows + s_rows) * n).max(reserve), "MODE_SGBM buffers")?
+        let len = (ring_rows + c_rows + s_rows) * stride + PAGE_SLACK;
+        ws.take(len.max(reserve), "MODE_SGBM buffers")?
     };
     let (mut ring_buf, mut c_buf, mut s_buf) = if hh {
         (
-            ws.take(ring_rows * n, "horizontal sums")?,
-            ws.take(c_rows * n, "MODE_HH cost volume")?,
-            ws.take(s_rows * n, "MODE_HH path sums")?,
+            ws.take(ring_rows * stride + PAGE_SLACK, "horizontal sums")?,
+            ws.take(c_rows * stride + PAGE_SLACK, "MODE_HH cost volume")?,
+            ws.take(s_rows * stride + PAGE_SLACK, "MODE_HH path sums")?,
         )
     } else {
         (Vec::new(), Vec::new(), Vec::new())
     };
     let (ring_part, c_part, s_part) = if hh {
-        (&mut ring_buf[..], &mut c_buf[..], &mut s_buf[..])
+        (
+            page_start(&mut ring_buf),
+            page_start(&mut c_buf),
+            page_start(&mut s_buf),
+        )
     } else {
-        let (ring, rest) = work.split_at_mut(ring_rows * n);
-        let (c, rest) = rest.split_at_mut(c_rows * n);
-        (ring, c, &mut rest[..s_rows * n])
+        let (ring, rest) = page_start(&mut work).split_at_mut(ring_rows * stride);
+        let (c, rest) = rest.split_at_mut(c_rows * stride);
+        (ring, c, &mut rest[..s_rows * stride])
     };
     let mut paths = PathRows::new(w1, nd, 3, 1)?;
     let mut out = Array2::<i16>::zeros((h, w));
     let out_rows = SharedRows::new(out.as_slice_mut().expect("fresh array is contiguous"), w);
     {
         let (ring, cbuf, sbuf) = (
-            SharedRows::new(ring_part, n),
-            SharedRows::new(c_part, n),
-            SharedRows::new(s_part, n),
+            SharedRows::with_stride(ring_part, n, stride),
+            SharedRows::with_stride(c_part, n, stride),
+            SharedRows::with_stride(s_part, n, stride),
         );
         let init = || Scratch {
             hsum: HsumScratch::default(),

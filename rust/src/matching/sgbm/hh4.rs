@@ -8,7 +8,7 @@
 
 use super::block_sum::{BoxRules, BoxSum, HsumScratch};
 use super::cost::PixelCost;
-use super::memory::Workspace;
+use super::memory::{page_start, row_stride, Workspace, PAGE_SLACK};
 use super::paths_rows::{horizontal, right_path_and_decide, vertical_block};
 use super::setup::Setup;
 use super::sweep::{sweep, CostWavefront, PathRows, COST_READY};
@@ -36,17 +36,19 @@ pub fn run<C: PixelCost>(cost: &C, st: &Setup, ws: &mut Workspace) -> Result<Arr
     let t = wavefront::threads(h);
     // H rows: the 2*SH2+1 a cost row reads, and one per other thread.
     let ring_rows = 2 * st.sh2 + 1 + t;
-    let mut ring_buf = ws.take(ring_rows * n, "horizontal sums")?;
-    let mut c_buf = ws.take(h * n, "MODE_HH4 cost volume")?;
-    let mut s_buf = ws.take(h * n, "MODE_HH4 path sums")?;
+    // Rows `stride` apart, each buffer from a page boundary (see `row_stride`).
+    let stride = row_stride(n);
+    let mut ring_buf = ws.take(ring_rows * stride + PAGE_SLACK, "horizontal sums")?;
+    let mut c_buf = ws.take(h * stride + PAGE_SLACK, "MODE_HH4 cost volume")?;
+    let mut s_buf = ws.take(h * stride + PAGE_SLACK, "MODE_HH4 path sums")?;
     let mut paths = PathRows::new(w1, nd, 1, 0)?;
     let mut out = Array2::<i16>::zeros((h, w));
     let out_rows = SharedRows::new(out.as_slice_mut().expect("fresh array is contiguous"), w);
     {
         let (ring, cbuf, sbuf) = (
-            SharedRows::new(&mut ring_buf, n),
-            SharedRows::new(&mut c_buf, n),
-            SharedRows::new(&mut s_buf, n),
+            SharedRows::with_stride(page_start(&mut ring_buf), n, stride),
+            SharedRows::with_stride(page_start(&mut c_buf), n, stride),
+            SharedRows::with_stride(page_start(&mut s_buf), n, stride),
         );
         let pen = &st.pen;
         {

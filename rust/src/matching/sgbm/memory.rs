@@ -42,6 +42,43 @@ pub(crate) fn alloc_i16(len: usize, what: &'static str) -> Result<Vec<i16>> {
     Ok(unsafe { Vec::from_raw_parts(ptr, len, len) })
 }
 
+/// Bytes of a page: a load whose address matches a pending store's in the low 12 bits
+/// waits for it ("4K aliasing"), and the L1 cache sets repeat at this period.
+const PAGE: usize = 4096;
+
+/// Values a row buffer is allocated beyond its rows, so that it can start on a page
+/// boundary ([`page_start`]).
+pub(crate) const PAGE_SLACK: usize = PAGE / 2;
+
+/// Row stride (in i16) of SGBM's rows of `n` values: rows a page or longer are padded to a
+/// multiple of a quarter page that is not a whole number of pages. Rows read and written
+/// side by side (a cost row and its sums, two box-sum rows, rows of two threads) then start
+/// 0, 1, 2 or 3 quarter pages apart within a page: never just below a pending store of
+/// another stream (a load then waits for the store, see [`PAGE`]), and consecutive rows
+/// spread over different cache sets.
+pub(crate) fn row_stride(n: usize) -> usize {
+    if n * 2 < PAGE {
+        return n;
+    }
+    let quarter = PAGE / 4 / 2;
+    let s = n.div_ceil(quarter) * quarter;
+    if (s * 2) % PAGE == 0 {
+        s + quarter
+    } else {
+        s
+    }
+}
+
+/// The part of `buf` from its first page boundary (`buf` has [`PAGE_SLACK`] values more
+/// than it needs for this): where a buffer starts within a page then does not depend on
+/// the allocator (the row placement of [`row_stride`] holds between buffers too).
+pub(crate) fn page_start(buf: &mut [i16]) -> &mut [i16] {
+    let misaligned = buf.as_ptr() as usize % PAGE;
+    let skip = if misaligned == 0 { 0 } else { (PAGE - misaligned) / 2 };
+    let skip = skip.min(buf.len());
+    &mut buf[skip..]
+}
+
 /// Large buffers kept between the calls of one matcher, as cv2 keeps its buffer in the
 /// matcher: a call takes what it needs and gives it back, so repeated calls neither
 /// allocate nor fault in fresh pages (the full-image volumes of MODE_HH/HH4 are far above
@@ -89,7 +126,7 @@ fn available_memory() -> Option<u64> {
 
 /// Bytes of the buffers a call of `mode` needs (estimated from the image and search size).
 pub(crate) fn estimate_bytes(geom: &Geometry, sh2: usize, mode: SgbmMode) -> u128 {
-    let row = geom.width1 as u128 * geom.nd as u128 * 2;
+    let row = row_stride(geom.width1 * geom.nd) as u128 * 2;
     let ring = |batch: u128| (batch + 2 * sh2 as u128 + 2) * row;
     let h = geom.height as u128;
     let paths = 2 * (geom.width1 as u128 + 2) * 3 * (geom.nd as u128 + 2) * 2;
@@ -148,6 +185,22 @@ mod tests {
             ..g
         };
         assert!(check_memory(&small, 1, SgbmMode::Sgbm).is_ok());
+    }
+
+    #[test]
+    fn long_rows_start_at_different_quarter_pages() {
+        for n in [100, 2047, 2048, 36_864, 147_456, 147_457, 300_001] {
+            let s = row_stride(n);
+            assert!(s >= n && s < n + PAGE, "{n} -> {s}");
+            if n * 2 >= PAGE {
+                assert_eq!(s * 2 % (PAGE / 4), 0, "{n} -> {s}");
+                assert_ne!(s * 2 % PAGE, 0, "{n} -> {s}");
+            }
+        }
+        let mut v = vec![0i16; 10_000];
+        let p = page_start(&mut v[1..]);
+        assert_eq!(p.as_ptr() as usize % PAGE, 0);
+        assert!(p.len() + PAGE_SLACK >= 9_999);
     }
 
     #[test]

@@ -5,7 +5,7 @@
 
 use super::block_sum::{BoxRules, BoxSum, CostRows};
 use super::cost::PixelCost;
-use super::memory::{alloc_i16, Workspace};
+use super::memory::{alloc_i16, page_start, row_stride, Workspace, PAGE_SLACK};
 use super::path::{reset_row, step, step2, Penalties};
 #[cfg(target_arch = "x86_64")]
 use super::row_path_avx2::{regs_entries, regs_level, PathRegs, RegsLevel};
@@ -44,7 +44,7 @@ pub fn run<C: PixelCost>(cost: &C, st: &Setup, ws: &mut Workspace, reserve: usiz
     // One buffer per stripe running at once, at least `reserve` long (the speckle filter
     // then finds one idle and large enough for its labels; the part past a stripe's own
     // stays untouched until then).
-    let len = layout.total.max(reserve);
+    let len = (layout.total + PAGE_SLACK).max(reserve);
     let pool = Mutex::new(Vec::new());
     for _ in 0..rayon::current_num_threads().min(STRIPES) {
         lock(&pool).push(ws.take(len, "MODE_SGBM_3WAY stripe buffers")?);
@@ -84,6 +84,9 @@ fn lock(pool: &Mutex<Vec<Vec<i16>>>) -> std::sync::MutexGuard<'_, Vec<Vec<i16>>>
 struct StripeBuffers {
     cost_rows: usize,
     n: usize,
+    /// Values of S with its padding.
+    s: usize,
+    /// Values of all parts, from a page boundary.
     total: usize,
 }
 
@@ -93,10 +96,13 @@ impl StripeBuffers {
         let cost_rows = CostRows::buffer_len(sums);
         // the left paths have a column 0 of no predecessor; the top paths two rows
         let paths = (w1 + 1) * (nd + 2) + 2 * w1 * (nd + 2);
+        // (S one row stride long, so that the paths also start a whole stride later)
+        let s = row_stride(n);
         StripeBuffers {
             cost_rows,
             n,
-            total: cost_rows + n + paths,
+            s,
+            total: cost_rows + s + paths,
         }
     }
 }
@@ -129,8 +135,10 @@ fn stripe<'c, C: PixelCost + 'c>(
     let pad = nd + 2;
     // (every part is written before it is read: the cost rows and sums row by row, the
     // path rows reset here)
-    let (cost_buf, rest) = buf[..layout.total].split_at_mut(layout.cost_rows);
-    let (s, rest) = rest.split_at_mut(layout.n);
+    // (rows from a page boundary, see `row_stride`)
+    let (cost_buf, rest) = page_start(buf)[..layout.total].split_at_mut(layout.cost_rows);
+    let (s, rest) = rest.split_at_mut(layout.s);
+    let s = &mut s[..layout.n];
     let (hor, rest) = rest.split_at_mut((w1 + 1) * pad); // column 0: no predecessor
                                                          // The top path's previous and current rows, swapped after each row.
     let (mut top_prev, mut top) = rest.split_at_mut(w1 * pad);

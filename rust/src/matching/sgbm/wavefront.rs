@@ -183,6 +183,8 @@ where
 pub struct SharedRows<'a> {
     ptr: *mut i16,
     row_len: usize,
+    /// Values from one row's start to the next's (at least `row_len`).
+    stride: usize,
     rows: usize,
     _buf: PhantomData<&'a mut [i16]>,
 }
@@ -196,10 +198,21 @@ unsafe impl Send for SharedRows<'_> {}
 
 impl<'a> SharedRows<'a> {
     pub fn new(buf: &'a mut [i16], row_len: usize) -> Self {
-        let rows = buf.len() / row_len.max(1);
+        Self::with_stride(buf, row_len, row_len)
+    }
+
+    /// Rows of `row_len` values, `stride >= row_len` values apart.
+    pub fn with_stride(buf: &'a mut [i16], row_len: usize, stride: usize) -> Self {
+        let stride = stride.max(row_len).max(1);
+        let rows = if buf.len() >= row_len {
+            (buf.len() - row_len) / stride + 1
+        } else {
+            0
+        };
         SharedRows {
             ptr: buf.as_mut_ptr(),
             row_len,
+            stride,
             rows,
             _buf: PhantomData,
         }
@@ -219,7 +232,7 @@ impl<'a> SharedRows<'a> {
     pub unsafe fn get(&self, row: usize, range: std::ops::Range<usize>) -> &[i16] {
         self.check(row, &range);
         // SAFETY: in bounds (checked); no concurrent writer (the caller's promise).
-        unsafe { std::slice::from_raw_parts(self.ptr.add(row * self.row_len + range.start), range.len()) }
+        unsafe { std::slice::from_raw_parts(self.ptr.add(row * self.stride + range.start), range.len()) }
     }
 
     /// Elements `range` of row `row`, to write.
@@ -230,7 +243,7 @@ impl<'a> SharedRows<'a> {
     pub unsafe fn get_mut(&self, row: usize, range: std::ops::Range<usize>) -> &mut [i16] {
         self.check(row, &range);
         // SAFETY: in bounds (checked); exclusive for its lifetime (the caller's promise).
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(row * self.row_len + range.start), range.len()) }
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(row * self.stride + range.start), range.len()) }
     }
 }
 
