@@ -146,7 +146,6 @@ fn stripe<'c, C: PixelCost + 'c>(
     let pen = &st.pen;
     let mut top_min = vec![0i16; w1];
     let (mut rprev, mut rcur) = (vec![0i16; pad], vec![0i16; pad]);
-    let mut dropped = vec![0i16; w];
     let mut map = RightMap::default();
     hor.chunks_mut(pad).for_each(reset_row);
     top.chunks_mut(pad).for_each(reset_row);
@@ -164,14 +163,36 @@ fn stripe<'c, C: PixelCost + 'c>(
             rcur: &mut rcur,
         };
         let r = dst_offset + (y - start);
-        let dst = match r.checked_sub(ov) {
-            Some(k) if k < own_rows => &mut own[k * w..(k + 1) * w],
-            _ => &mut dropped[..],
-        };
-        row_paths(c, bufs, s, nd, pen, dst, &st.decision, &mut map);
+        match r.checked_sub(ov) {
+            Some(k) if k < own_rows => {
+                let dst = &mut own[k * w..(k + 1) * w];
+                row_paths(c, bufs, s, nd, pen, dst, &st.decision, &mut map);
+            }
+            // A row of the overlap: its output is dropped, so only its top path (which
+            // the rows below read) is computed.
+            _ => top_path(c, bufs.top_prev, bufs.top, bufs.top_min, nd, pen),
+        }
         std::mem::swap(&mut top, &mut top_prev);
     }
     Ok(())
+}
+
+crate::multiversion!(fn top_path(c: &[i16], top_prev: &[i16], top: &mut [i16], top_min: &mut [i16], nd: usize, pen: &Penalties) => top_path_body);
+
+/// The path from the top of one row (into `top` and `top_min`), as `row_paths` computes it.
+#[inline(always)]
+fn top_path_body(c: &[i16], top_prev: &[i16], top: &mut [i16], top_min: &mut [i16], nd: usize, pen: &Penalties) {
+    let pad = nd + 2;
+    for (x, m) in top_min.iter_mut().enumerate() {
+        *m = step(
+            &top_prev[x * pad..(x + 1) * pad],
+            *m,
+            &c[x * nd..(x + 1) * nd],
+            &mut top[x * pad..(x + 1) * pad],
+            None,
+            pen,
+        );
+    }
 }
 
 /// The per-row path buffers of a stripe.
