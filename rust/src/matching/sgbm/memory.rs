@@ -62,7 +62,7 @@ pub(crate) fn row_stride(n: usize) -> usize {
     }
     let quarter = PAGE / 4 / 2;
     let s = n.div_ceil(quarter) * quarter;
-    if (s * 2) % PAGE == 0 {
+    if (s * 2).is_multiple_of(PAGE) {
         s + quarter
     } else {
         s
