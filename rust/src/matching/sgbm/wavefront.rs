@@ -24,18 +24,11 @@ struct PassAbandoned;
 #[repr(align(128))]
 struct Mark(AtomicUsize);
 
-/// How long a wait spins before it starts yielding: the previous row is normally a block
-/// ahead (a few microseconds of work), so most waits end within it.
+/// How long a wait spins before the waiting thread sleeps: the previous row is normally
+/// a block ahead (a few microseconds of work), so most waits end within it; a longer wait
+/// means that thread is off its core (another process has it), and spinning would only
+/// take the core it needs.
 const SPIN: std::time::Duration = std::time::Duration::from_micros(20);
-
-/// How long a wait then yields its core (to any other thread that wants it, the one waited
-/// for included when it shares the core) before the waiting thread sleeps. Waking a
-/// sleeper takes tens of microseconds (more in a virtual machine), longer than a block:
-/// were the rows, which wait for each other in turn, to sleep after the short spin, each
-/// would find the other asleep and the pass would run at the pace of wake-ups, about as
-/// slowly as one thread. A wait longer than this means the thread waited for is off its
-/// core (another process has it), and the waiter sleeps.
-const YIELD: std::time::Duration = std::time::Duration::from_micros(500);
 
 /// The progress marks of one pass. A mark only grows; its meaning is the caller's
 /// (e.g. 1 = cost row ready, 1 + n = n columns done).
@@ -76,9 +69,8 @@ impl Progress {
         }
     }
 
-    /// Waits until row `i` has reached `value`: spins briefly, yields its core for a while,
-    /// then sleeps until a publish wakes it (never spins for long: the thread it waits for
-    /// may need the core).
+    /// Waits until row `i` has reached `value`: spins briefly, then sleeps until a
+    /// publish wakes it (never spins for long: the thread it waits for may need the core).
     pub fn wait(&self, i: usize, value: usize) {
         let mark = &self.marks[i].0;
         let mut since: Option<std::time::Instant> = None;
@@ -95,12 +87,8 @@ impl Progress {
             // (the clock is read once per 16 spins, and not at all for the short waits)
             if k % 16 == 15 {
                 let t0 = *since.get_or_insert_with(std::time::Instant::now);
-                let waited = t0.elapsed();
-                if waited >= SPIN + YIELD {
+                if t0.elapsed() >= SPIN {
                     break;
-                }
-                if waited >= SPIN {
-                    std::thread::yield_now();
                 }
             }
         }
