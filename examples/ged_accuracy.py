@@ -30,7 +30,7 @@ import ast
 
 import numpy as np
 
-from stereors import GEDMapper, synthetic
+from stereors import GEDConfig, GEDMapper, synthetic
 from stereors.cli.demo import true_cell_depths
 
 
@@ -144,6 +144,24 @@ def _dist(values: np.ndarray, scale: float = 1.0) -> str:
     return f"mean {v.mean():6.2f}  p95 {np.percentile(v, 95):6.2f}  worst {v.max():6.2f}"
 
 
+def _parse_options(ap: argparse.ArgumentParser, given: list[str]) -> dict:
+    """--option NAME=VALUE pairs as GEDConfig settings; a bad one stops with one line."""
+    options = {}
+    for o in given:
+        name, sep, value = o.partition("=")
+        try:
+            if not sep:
+                raise ValueError(o)
+            options[name] = ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            ap.error(f"--option must be NAME=VALUE with a Python literal value (e.g. shiftable_jump=6.0), got {o!r}")
+    try:
+        GEDConfig(**options)
+    except (TypeError, ValueError) as e:
+        ap.error(f"--option: {e}")
+    return options
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", nargs=2, type=int, default=(1000, 1050), metavar=("FIRST", "STOP"))
@@ -161,7 +179,7 @@ def main() -> None:
     ap.add_argument("--worst", type=int, default=0, help="print this many worst cells with their cause")
     args = ap.parse_args()
     seeds = range(*args.seeds)
-    options = {k: ast.literal_eval(v) for k, v in (o.split("=", 1) for o in args.option)}
+    options = _parse_options(ap, args.option)
     for settings in ("for_robot", "paper") if args.settings == "both" else (args.settings,):
         listed: list = []
         rooms = [
