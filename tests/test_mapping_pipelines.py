@@ -61,6 +61,21 @@ def test_ground_plane_recovers_height_and_pitch(seed):
     assert (labels[frame.mask("table")] == OBSTACLE).mean() > 0.6
 
 
+def test_ground_fit_sets_a_wall_aside_and_finds_the_floor_under_it():
+    # A tuning table: a wall 0.5-2 m behind the table fills most of the lower image of a camera
+    # pitched 1.3 degrees up; the floor is the bottom fifth. The wall's plane reads as a camera
+    # pitched 89 degrees; with its inliers set aside the next plane is the floor.
+    frame = synthetic.random_table(33)
+    t = frame.truth
+    plane = StereoOccupancyMapper(frame.rig).compute_all(frame.left, frame.right).ground.require()
+    assert abs(plane.camera_height - t["camera_height"]) < 0.03
+    assert abs(math.degrees(plane.pitch - t["pitch"])) < 0.5
+    # A wall alone (no floor under it) is still no floor.
+    v = np.arange(240, dtype=np.float32)[:, None].repeat(320, 1)
+    wall = (12.0 + 1e-3 * (v - 119.5)).astype(np.float32)
+    assert not fit_ground_plane(wall, frame.rig).found
+
+
 def test_ground_plane_from_pose_matches_the_fit():
     frame = synthetic.table_above_lidar()
     g = ground_from_pose(frame.rig, 0.5, math.radians(2.0))

@@ -35,6 +35,8 @@ from ..rig import StereoRig
 
 # The kernel's bound on RANSAC hypotheses (a bounded run time; see fit_ground_plane).
 MAX_RANSAC_ITERATIONS = 100_000
+# Planes too steep to be a floor set aside before the fit gives up (see fit_ground_plane).
+_WALL_RETRIES = 2
 
 __all__ = [
     "GroundPlane",
@@ -262,21 +264,31 @@ def fit_ground_plane(
     stride = max(1, -(-rows.size // cap))
     rows, cols = rows[::stride], cols[::stride]
     pts = np.stack([cols, rows, d[rows, cols]], axis=1).astype(np.float64)
-    try:
-        normal, offset, ratio, _ = _core.fit_plane_ransac(pts, its, thr, s, min_slope)
-    except ValueError as exc:
-        return GroundFit(False, None, f"no plane through the valid disparities: {exc}", int(pts.shape[0]))
-    if ratio < ratio_min:
-        return GroundFit(
-            False, None, f"only {ratio:.1%} of the points lie on the best plane (< {ratio_min:.0%})", int(pts.shape[0])
-        )
-    plane = _from_plane(np.asarray(normal), offset, ratio, rig)
-    if isinstance(plane, str):
-        return GroundFit(False, None, plane, int(pts.shape[0]))
-    if abs(plane.pitch) > pitch_cap:
-        why = f"the best plane means a camera pitched {math.degrees(plane.pitch):.0f} degrees: a wall, not a floor"
-        return GroundFit(False, None, why, int(pts.shape[0]))
-    return GroundFit(True, plane, "", int(pts.shape[0]))
+    n_all = int(pts.shape[0])
+    # Sequential RANSAC: a plane too steep to be a floor (a wall filling much of the lower
+    # image) has its inliers set aside and the rest fitted again; the floor under it is often
+    # the next plane.
+    for _ in range(1 + _WALL_RETRIES):
+        try:
+            normal, offset, ratio, _ = _core.fit_plane_ransac(pts, its, thr, s, min_slope)
+        except ValueError as exc:
+            return GroundFit(False, None, f"no plane through the valid disparities: {exc}", n_all)
+        if ratio < ratio_min:
+            return GroundFit(
+                False, None, f"only {ratio:.1%} of the points lie on the best plane (< {ratio_min:.0%})", n_all
+            )
+        plane = _from_plane(np.asarray(normal), offset, ratio, rig)
+        if isinstance(plane, str):
+            return GroundFit(False, None, plane, n_all)
+        if abs(plane.pitch) <= pitch_cap:
+            return GroundFit(True, plane, "", n_all)
+        a, b, c = plane.normal
+        rest = np.abs(pts @ np.array([a, b, c]) - plane.offset) / abs(c) > thr
+        if rest.sum() < 3:
+            break
+        pts = pts[rest]
+    why = f"the best plane means a camera pitched {math.degrees(plane.pitch):.0f} degrees: a wall, not a floor"
+    return GroundFit(False, None, why, n_all)
 
 
 def ground_from_pose(rig: StereoRig, camera_height: float, pitch: float, roll: float = 0.0) -> GroundPlane:
