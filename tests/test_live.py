@@ -114,11 +114,12 @@ def test_the_source_mounting_gives_the_floor_unless_the_user_gives_one():
     with Pipeline(src, steps=["occupancy"], matcher_params=PARAMS, step_params=given) as p:
         ground = p._maps.occupancy.mapper._fixed_ground
     assert (ground.camera_height, ground.pitch) == pytest.approx((0.5, np.radians(10.0)))
-    # Frames without a source that knows the mounting: the floor is fitted (and not found here).
+    # Frames without a source that knows the mounting: the floor is fitted (the wall's plane,
+    # which wins first at 160x120, is set aside and the floor under it found).
     with Pipeline(paced(list(src), 50.0), src.rig, steps=["occupancy"], matcher_params=PARAMS) as p:
         r = collect(p, 1)[-1]
         assert p._maps.occupancy.mapper._fixed_ground is None
-    assert not (r.occupancy.data >= 0).any()
+    assert int((r.occupancy.data >= 0).sum()) > 10
 
 
 class _SlowSteps(live_steps.LiveSteps):
