@@ -38,7 +38,7 @@ from ..kernels.validate import flag, integer, odd_block, positive_finite, positi
 from ..matching.registry import build_matcher, drop_speckles, left_right_check, resolve_matcher, right_disparity
 from ..rig import StereoRig
 from .ged_cells import cell_low_percentile, search_reach
-from .ged_filters import epipolar_texture, obstacle_feet, supported_edges
+from .ged_filters import epipolar_texture, face_tops, obstacle_feet, supported_edges
 from .ged_outline import rematch_outline
 from .ground import FREE, OBSTACLE, GroundFit, GroundPlane, fit_ground_plane, ground_from_pose
 
@@ -48,6 +48,9 @@ __all__ = ["GEDConfig", "GEDMapper", "GEDMap"]
 _FOOT_TOLERANCE = 0.5
 # Least rise above the floor's disparity of an obstacle's foot, pixels.
 _FOOT_MARGIN = 0.25
+# Rise beyond the floor's margin of a face whose outline may take its disparity, pixels: a
+# patch of floor measured just over the margin near an obstacle is no face.
+_FACE_MARGIN = 1.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,6 +147,7 @@ class GEDConfig:
     foot_rows: int = 15
     support_radius: int = 0
     shiftable_jump: float | None = None
+    top_rows: int = 0
 
     def __post_init__(self) -> None:
         (
@@ -221,7 +225,7 @@ class GEDConfig:
         if isinstance(outline_radius, bool) or not isinstance(outline_radius, int) or outline_radius < 0:
             raise ValueError(f"outline_radius must be an integer >= 0 (pixels), got {outline_radius!r}")
         object.__setattr__(self, "outline_radius", outline_radius)
-        for name in ("foot_rows", "support_radius"):
+        for name in ("foot_rows", "support_radius", "top_rows"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ValueError(f"{name} must be an integer >= 0 (pixels), got {value!r}")
@@ -347,6 +351,15 @@ class GEDMapper:
         fell from 94.9 to 94.4 % and the empty cells reading ``far`` from 98.2 to 96.8 %, so
         it is not a default; on a uniform face the windows that hold no outline have flat
         costs and the outline's own windows hold the other surface too.
+    top_rows : int
+        Pixels (0: off). Going up each column from a face at least 2 px above the floor's
+        disparity (any valid disparity when the floor is kept) that rises over 3 pixels, the
+        first run of edge pixels within this many pixels above its topmost measured pixel
+        is its upper outline and takes its disparity where it reads more than
+        ``speckle_range`` px farther or nothing (:func:`stereors.maps.ged_filters.face_tops`):
+        at the top of a nearly uniform face the matching window is won by the textured
+        background above, so the face's top rows read the background, and a cell that holds
+        only those rows read the wall behind.
 
     Examples
     --------
@@ -438,7 +451,13 @@ class GEDMapper:
         removes, so a cell holding only an obstacle's base read ``far``; on random rooms,
         seeds 0-49, the mean cell error fell from 17.0 to 9.8 cm, the empty cells read
         ``far`` in 98.7 % of cases against 99.1 %; without the 0.25 px the error falls to
-        6.1 cm but the floor at the foot of a wall fills 94.6 % only). Chosen on random
+        6.1 cm but the floor at the foot of a wall fills 94.6 % only); the upper outline of
+        a face given the face's disparity when the background won the matching window there
+        (``top_rows=3``, :func:`stereors.maps.ged_filters.face_tops`: on random rooms, seeds
+        0-49 and 100-149, the mean cell error fell from 5.7 and 4.2 to 1.9 and 2.8 cm, the
+        share within 5 % rose from 94.8 and 93.6 to 96.5 and 95.7 %, the cells off by more
+        than 20 % fell from 5 and 4 to 0 and 1, the empty cells reading ``far`` unchanged;
+        3 rows against 4-8: 96.5 against 95.8-96.2 % within 5 %). Chosen on random
         rooms (:func:`stereors.synthetic.random_room`, seeds 0-49; the window, the
         uniqueness and the support on seeds 0-199) against SAD and cv2's 3-way SGBM, keeping
         the accuracy bar on the ready-made living room (``outline_radius=1`` lowers the mean
@@ -464,6 +483,8 @@ class GEDMapper:
             speckle_size=0,
             # support counted around each pixel: a cell holding a sliver of an obstacle reads it
             support_radius=3,
+            # the upper outline of a face that its background won: the face's disparity
+            top_rows=3,
         )
         settings.update(options)
         return cls(rig, **settings)
@@ -530,12 +551,19 @@ class GEDMapper:
             )
         if self.outline_radius:
             at_edges = _outline_disparity(at_edges, edges, self.outline_radius)
-        depth = disparity_to_depth(at_edges, self.rig)
         ground_fit = None
         if isinstance(self.ground, GroundPlane):
             ground_fit = GroundFit(True, self.ground, "given", 0)
         elif self.ground == "remove":
             ground_fit = fit_ground_plane(disparity, self.rig)
+        if self.top_rows:
+            # The upper outline of a face the window read as its background: the face's own.
+            if ground_fit is not None and ground_fit.plane is not None:
+                face = ground_fit.plane.classify(at_edges, low=self.ground_tolerance + _FACE_MARGIN) >= OBSTACLE
+            else:
+                face = np.isfinite(at_edges)
+            at_edges = face_tops(at_edges, face, edges, self.top_rows, self.speckle_range)
+        depth = disparity_to_depth(at_edges, self.rig)
         if ground_fit is not None:
             if ground_fit.plane is not None:
                 labels = ground_fit.plane.classify(at_edges, low=self.ground_tolerance)

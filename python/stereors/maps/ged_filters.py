@@ -18,7 +18,12 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["epipolar_texture", "obstacle_feet", "supported_edges"]
+# Rows of a Sobel outline (its width at a step edge).
+_OUTLINE_ROWS = 2
+# Rows a face must rise at its disparity to be carried: not one noisy floor pixel.
+_FACE_ROWS = 3
+
+__all__ = ["epipolar_texture", "face_tops", "obstacle_feet", "supported_edges"]
 
 
 def epipolar_texture(image: np.ndarray, block_size: int) -> np.ndarray:
@@ -135,3 +140,73 @@ def supported_edges(disparity: np.ndarray, edges: np.ndarray, radius: int, count
             for dx in range(2 * radius + 1):
                 agree += np.abs(padded[dy : dy + h, dx : dx + w] - d) <= tolerance
     return valid & (agree >= count)
+
+
+def face_tops(disparity: np.ndarray, face: np.ndarray, edges: np.ndarray, rows: int, tolerance: float) -> np.ndarray:
+    """``disparity`` with the upper outline of each face given the face's disparity.
+
+    Going up each column from a face that rises over at least 3 pixels, over at most
+    ``rows`` pixels that are neither face nor edge, the first run of edge pixels met (at most
+    two rows: a Sobel outline's width) is the face's upper outline: its pixels whose disparity
+    is invalid or more than ``tolerance`` pixels below the face's topmost one take that
+    disparity. A face pixel more than ``tolerance`` below the face's disparity does not
+    continue it (it is the background the window carried in). On a nearly uniform face no
+    edge lies between the face's last measured row and its outline, so the outline is
+    found; the edges of the background beyond the first run are not touched.
+
+    Parameters
+    ----------
+    disparity : numpy.ndarray
+        float32 (H, W) pixels, NaN invalid.
+    face : numpy.ndarray
+        bool (H, W): pixels whose disparity is an obstacle's (e.g. above the floor).
+    edges : numpy.ndarray
+        bool (H, W) edge pixels.
+    rows : int
+        Largest gap between a face's topmost measured pixel and its outline, pixels (>= 0).
+    tolerance : float
+        Disparity, pixels: an outline pixel within it of the face keeps its own.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 (H, W), a new array; only edge pixels differ from ``disparity``.
+
+    Examples
+    --------
+    >>> d = np.full((8, 1), 5.0, np.float32); d[5:, 0] = 12.0; d[3:5, 0] = np.nan  # face from row 5
+    >>> face = d > 10; e = np.zeros((8, 1), bool); e[1:3, 0] = True   # its outline at rows 1-2
+    >>> face_tops(d, face, e, 3, 1.0)[:, 0].tolist()
+    [5.0, 12.0, 12.0, nan, nan, 12.0, 12.0, 12.0]
+    >>> face_tops(d, face, e, 1, 1.0)[:, 0].tolist()  # the gap (rows 3-4) is wider than 1 row
+    [5.0, 5.0, 5.0, nan, nan, 12.0, 12.0, 12.0]
+    >>> face_tops(d, d > 1, e, 3, 1.0)[:, 0].tolist()  # the background read at 5 px ends the face
+    [5.0, 12.0, 12.0, nan, nan, 12.0, 12.0, 12.0]
+    """
+    out = np.array(disparity, dtype=np.float32, copy=True)
+    h, w = out.shape
+    face = face & np.isfinite(out)
+    carried = np.full(w, np.nan, np.float32)  # the face disparity carried up each column
+    gap = np.zeros(w, np.int32)  # pixels crossed since the face that are neither it nor an edge
+    run = np.zeros(w, np.int32)  # outline rows given the face's disparity
+    streak = np.zeros(w, np.int32)  # rows of the face below, at its disparity
+    with np.errstate(invalid="ignore"):
+        for y in range(h - 1, -1, -1):
+            row, edge = out[y], edges[y]
+            active = np.isfinite(carried) & (streak >= _FACE_ROWS)
+            # A face pixel not farther than the carried face continues it (or starts one).
+            same = face[y] & ~(active & (row < carried - tolerance))
+            # An edge met within the gap (or continuing the run) is the outline.
+            outline = active & edge & ~same & (gap <= rows) & (run < _OUTLINE_ROWS)
+            take = outline & ~(row >= carried - tolerance)
+            row[take] = carried[take]
+            run += outline
+            gap += active & ~same & ~edge
+            # The run ends at its first non-edge pixel, the search at a gap wider than rows.
+            ended = active & ~same & (((run > 0) & ~edge) | (gap > rows) | (run >= _OUTLINE_ROWS))
+            carried[ended] = np.nan
+            streak = np.where(same, streak + 1, np.where(active & ~ended, streak, 0))
+            carried[~same & ~active] = np.nan
+            carried[same] = row[same]
+            gap[same | ended], run[same | ended] = 0, 0
+    return out
