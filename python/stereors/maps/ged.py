@@ -51,6 +51,10 @@ _FOOT_MARGIN = 0.25
 # Rise beyond the floor's margin of a face whose outline may take its disparity, pixels: a
 # patch of floor measured just over the margin near an obstacle is no face.
 _FACE_MARGIN = 1.0
+# Largest epipolar texture (mean |horizontal gradient|, grey levels per pixel) of a face whose
+# outline may take its disparity: a textured face measures its own outline (random rooms'
+# nearly uniform faces read 1-6, the ready-made living room's textured ones 7-30).
+_FACE_TEXTURE = 11.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -353,7 +357,9 @@ class GEDMapper:
         costs and the outline's own windows hold the other surface too.
     top_rows : int
         Pixels (0: off). Going up each column from a face at least 2 px above the floor's
-        disparity (any valid disparity when the floor is kept) that rises over 3 pixels, the
+        disparity (any valid disparity when the floor is kept) that rises over 3 pixels of
+        little texture along the rows (mean absolute horizontal gradient below 11 grey levels
+        over the matching window just below, :func:`stereors.maps.ged_filters.epipolar_texture`), the
         first run of edge pixels within this many pixels above its topmost measured pixel
         is its upper outline and takes its disparity where it reads more than
         ``speckle_range`` px farther or nothing (:func:`stereors.maps.ged_filters.face_tops`):
@@ -453,11 +459,13 @@ class GEDMapper:
         ``far`` in 98.7 % of cases against 99.1 %; without the 0.25 px the error falls to
         6.1 cm but the floor at the foot of a wall fills 94.6 % only); the upper outline of
         a face given the face's disparity when the background won the matching window there
-        (``top_rows=3``, :func:`stereors.maps.ged_filters.face_tops`: on random rooms, seeds
-        0-49 and 100-149, the mean cell error fell from 5.7 and 4.2 to 1.9 and 2.8 cm, the
-        share within 5 % rose from 94.8 and 93.6 to 96.5 and 95.7 %, the cells off by more
-        than 20 % fell from 5 and 4 to 0 and 1, the empty cells reading ``far`` unchanged;
-        3 rows against 4-8: 96.5 against 95.8-96.2 % within 5 %). Chosen on random
+        (``top_rows=3``, :func:`stereors.maps.ged_filters.face_tops`, faces of little
+        texture only: on random rooms, seeds 0-49 and 100-149, the mean cell error fell from
+        5.7 and 4.2 to 3.0 and 2.8 cm, the share within 5 % rose from 94.8 and 93.6 to 96.2
+        and 95.7 %, the cells off by more than 20 % fell from 5 and 4 to 1 and 1, the empty
+        cells reading ``far`` unchanged; on textured faces too it reached 1.9 cm on seeds
+        0-49 but read an obstacle's top into the cell above on the ready-made living room).
+        Chosen on random
         rooms (:func:`stereors.synthetic.random_room`, seeds 0-49; the window, the
         uniqueness and the support on seeds 0-199) against SAD and cv2's 3-way SGBM, keeping
         the accuracy bar on the ready-made living room (``outline_radius=1`` lowers the mean
@@ -562,7 +570,12 @@ class GEDMapper:
                 face = ground_fit.plane.classify(at_edges, low=self.ground_tolerance + _FACE_MARGIN) >= OBSTACLE
             else:
                 face = np.isfinite(at_edges)
-            at_edges = face_tops(at_edges, face, edges, self.top_rows, self.speckle_range)
+            # Only a smooth face loses its top to the background: texture measured in the
+            # window just below each pixel, inside the face.
+            tex = epipolar_texture(reference, self.block_size)
+            below = np.minimum(np.arange(tex.shape[0]) + self.block_size // 2 + 1, tex.shape[0] - 1)
+            smooth = tex[below] < _FACE_TEXTURE
+            at_edges = face_tops(at_edges, face, edges, self.top_rows, self.speckle_range, smooth)
         depth = disparity_to_depth(at_edges, self.rig)
         if ground_fit is not None:
             if ground_fit.plane is not None:

@@ -142,10 +142,17 @@ def supported_edges(disparity: np.ndarray, edges: np.ndarray, radius: int, count
     return valid & (agree >= count)
 
 
-def face_tops(disparity: np.ndarray, face: np.ndarray, edges: np.ndarray, rows: int, tolerance: float) -> np.ndarray:
+def face_tops(
+    disparity: np.ndarray,
+    face: np.ndarray,
+    edges: np.ndarray,
+    rows: int,
+    tolerance: float,
+    smooth: np.ndarray | None = None,
+) -> np.ndarray:
     """``disparity`` with the upper outline of each face given the face's disparity.
 
-    Going up each column from a face that rises over at least 3 pixels, over at most
+    Going up each column from a face that rises over at least 3 (``smooth``) pixels, over at most
     ``rows`` pixels that are neither face nor edge, the first run of edge pixels met (at most
     two rows: a Sobel outline's width) is the face's upper outline: its pixels whose disparity
     is invalid or more than ``tolerance`` pixels below the face's topmost one take that
@@ -166,6 +173,9 @@ def face_tops(disparity: np.ndarray, face: np.ndarray, edges: np.ndarray, rows: 
         Largest gap between a face's topmost measured pixel and its outline, pixels (>= 0).
     tolerance : float
         Disparity, pixels: an outline pixel within it of the face keeps its own.
+    smooth : numpy.ndarray, optional
+        bool (H, W): the face pixels that count toward its 3 rows (e.g. those of little
+        texture: a textured face measures its own outline); all when omitted.
 
     Returns
     -------
@@ -205,7 +215,8 @@ def face_tops(disparity: np.ndarray, face: np.ndarray, edges: np.ndarray, rows: 
             # The run ends at its first non-edge pixel, the search at a gap wider than rows.
             ended = active & ~same & (((run > 0) & ~edge) | (gap > rows) | (run >= _OUTLINE_ROWS))
             carried[ended] = np.nan
-            streak = np.where(same, streak + 1, np.where(active & ~ended, streak, 0))
+            grown = streak + 1 if smooth is None else np.where(smooth[y], streak + 1, 0)
+            streak = np.where(same, grown, np.where(active & ~ended, streak, 0))
             carried[~same & ~active] = np.nan
             carried[same] = row[same]
             gap[same | ended], run[same | ended] = 0, 0
