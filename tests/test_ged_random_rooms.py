@@ -60,7 +60,7 @@ def test_ged_for_robot_holds_on_held_out_random_rooms(ged_cells) -> None:
         f"{int(np.sum(rel > 0.2))} off by > 20 %, {100 * empty_far.mean():.1f} % of empty cells far"
     )
     assert truth.size >= (200 if THOROUGH else 20)
-    # Measured on seeds 1000-1049: mean 3.1 cm, 94.9 % within 5 %, 2 of 216 cells > 20 %, 98.2 % far;
+    # Measured on seeds 1000-1049: mean 3.2 cm, 94.4 % within 5 %, 2 of 216 cells > 20 %, 98.2 % far;
     # on seeds 1000-1004: mean 2.3 cm, 94.4 % within 5 %, none > 20 %, all empty cells far.
     assert err.mean() < 0.04
     assert np.mean(rel <= 0.05) >= (0.92 if THOROUGH else 0.9)
