@@ -151,7 +151,15 @@ def test_epipolar_texture_sees_vertical_steps_only() -> None:
 
 @pytest.mark.parametrize(
     ("name", "value"),
-    [("foot_rows", -1), ("foot_rows", 1.5), ("support_radius", -2), ("support_radius", True), ("edge_texture", -1.0)],
+    [
+        ("foot_rows", -1),
+        ("foot_rows", 1.5),
+        ("support_radius", -2),
+        ("support_radius", True),
+        ("edge_texture", -1.0),
+        ("top_rows", -1),
+        ("top_rows", True),
+    ],
 )
 def test_bad_filter_settings_are_named(name, value) -> None:
     frame = synthetic.room_with_obstacles()
