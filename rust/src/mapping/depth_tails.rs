@@ -83,7 +83,8 @@ fn bin_of(p: &TailParams, fb: f64, xn: f64, yn: f64, d: f32) -> Option<usize> {
     let y = z * (r[1][0] * xn + r[1][1] * yn + r[1][2]) + p.translation[1];
     // NaN and infinite distances (a subnormal disparity) fail the test too.
     decide_on_range(x, y, |reach| {
-        (reach < p.max_reach).then(|| (reach / p.bin_size).floor() as usize)
+        // reach >= 0: the truncating cast is the floor (without a libm call).
+        (reach < p.max_reach).then(|| (reach / p.bin_size) as usize)
     })
 }
 

@@ -137,7 +137,8 @@ pub fn trace(g: &GridGeometry, x0: f64, y0: f64, x1: f64, y1: f64, mut visit: im
         return;
     };
     let end_inside = t1 >= 1.0 && g.cell_of(x1, y1).is_some();
-    let inside = |v: f64, n: f64| v.floor().clamp(0.0, n - 1.0) as i64;
+    // floor(v) clamped to [0, n - 1] is the truncation of v clamped there (no libm floor).
+    let inside = |v: f64, n: f64| v.clamp(0.0, n - 1.0) as i64;
     let (sx, sy) = (ax + t0 * (bx - ax), ay + t0 * (by - ay));
     let (ex, ey) = (ax + t1 * (bx - ax), ay + t1 * (by - ay));
     let (mut j, mut i) = (inside(sx, cols), inside(sy, rows));

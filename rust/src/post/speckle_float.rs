@@ -14,8 +14,12 @@ const INVALID: i16 = i16::MIN;
 #[inline]
 fn quantise(d: f32) -> i16 {
     if d.is_finite() {
-        // Within +-2047 * 16 = +-32752: the cast is exact and never hits INVALID.
-        (d.clamp(-2047.0, 2047.0) * 16.0).round_ties_even() as i16
+        // Within +-2047 * 16 = +-32752: the cast is exact and never hits INVALID. Adding and
+        // taking away 1.5 * 2^23 rounds half to even in f32's default rounding (exact below
+        // 2^22), as round_ties_even does, without the libm call a baseline x86-64 build makes.
+        const SHIFT: f32 = 12_582_912.0;
+        let q = d.clamp(-2047.0, 2047.0) * 16.0;
+        ((q + SHIFT) - SHIFT) as i16
     } else {
         INVALID
     }
