@@ -179,6 +179,46 @@ def stereo_grid(d, labels, f, b, cx, cy, rot, t, hmin, hmax, max_range, origin, 
     return np.where(counts >= min_points, 100, -1).astype(np.int8)
 
 
+def stereo_free_cells(d, labels, f, b, cx, cy, rot, t, max_range, origin, res, shape):
+    """bool grid: the cells on the Bresenham line from the camera's cell to each ground
+    pixel's point (label 1, horizontal range from the camera <= max_range), the segment
+    clipped to the grid (Liang-Barsky) and its ends' cells clamped into it. Scalar f64
+    arithmetic in the kernel's order, one line per pixel."""
+    rows, cols = shape
+    free = np.zeros(shape, bool)
+    for v, u in zip(*np.nonzero(labels == 1), strict=True):
+        dv = float(d[v, u])
+        if not (math.isfinite(dv) and dv > 0):
+            continue
+        z = f * b / dv
+        c = ((u - cx) * z / f, (v - cy) * z / f, z)
+        q = [rot[k][0] * c[0] + rot[k][1] * c[1] + rot[k][2] * c[2] + t[k] for k in range(3)]
+        if not all(math.isfinite(x) for x in q) or math.hypot(q[0] - t[0], q[1] - t[1]) > max_range:
+            continue
+        ax, ay = (t[0] - origin[0]) / res, (t[1] - origin[1]) / res
+        bx, by = (q[0] - origin[0]) / res, (q[1] - origin[1]) / res
+        dx, dy = bx - ax, by - ay
+        t0, t1, hit = 0.0, 1.0, True
+        for p_, q_ in ((-dx, ax), (dx, cols - ax), (-dy, ay), (dy, rows - ay)):
+            if p_ == 0.0:
+                hit = hit and q_ >= 0.0
+            elif p_ < 0.0:
+                t0 = max(t0, q_ / p_)
+            else:
+                t1 = min(t1, q_ / p_)
+        if not (hit and t0 <= t1):
+            continue
+
+        def cell(x: float, n: int) -> int:
+            return min(max(math.floor(x), 0), n - 1)
+
+        j0, i0 = cell(ax + t0 * (bx - ax), cols), cell(ay + t0 * (by - ay), rows)
+        j1, i1 = cell(ax + t1 * (bx - ax), cols), cell(ay + t1 * (by - ay), rows)
+        for i, j in bresenham(i0, j0, i1, j1):
+            free[i, j] = True
+    return free
+
+
 def grid_kth_smallest(values: np.ndarray, rows: int, cols: int, k: int) -> np.ndarray:
     out = np.full((rows, cols), np.nan)
     for i, band in enumerate(np.array_split(values, rows, axis=0)):

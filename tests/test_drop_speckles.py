@@ -55,6 +55,17 @@ def test_a_full_frame_matches_cv2():
     assert np.isfinite(d).mean() > 0.85
 
 
+def test_winding_blobs_match_cv2():
+    # Combs and spirals: blobs that a raster scan meets as several pieces before they join.
+    rng = np.random.default_rng(7)
+    d = np.where(rng.random((480, 640)) < 0.55, np.float32(20.0), np.float32(np.nan)).astype(np.float32)
+    d[::4, :] = 30.0
+    d[:, ::7] = np.nan
+    d[200:, 100:400:2] = 12.0
+    for size in (3, 50, 2000):
+        np.testing.assert_array_equal(drop_speckles(d, size, 0.5), _cv2_drop_speckles(d, size, 0.5))
+
+
 @pytest.mark.parametrize(
     ("args", "err", "name"),
     [

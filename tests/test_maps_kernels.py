@@ -207,6 +207,28 @@ def test_stereo_grid_matches_reference(dl, pitch, min_points):
     np.testing.assert_array_equal(got, want)
 
 
+@given(labelled_disparity(), st.floats(0, 0.3), st.integers(1, 3), st.sampled_from([(0.0, 0.0), (-0.7, 2.3)]))
+def test_stereo_grid_free_rays_match_reference(dl, pitch, min_points, camera):
+    # Each ground pixel's line from the camera is walked once per distinct pair of end
+    # cells; the grid must be that of every line walked. A camera outside the grid clips the
+    # lines' starts to different cells.
+    d, labels = dl
+    h, w = d.shape
+    c, s = math.cos(pitch), math.sin(pitch)
+    rot = np.array([[0.0, s, c], [-1.0, 0.0, 0.0], [0.0, -c, s]])
+    t = [camera[0], camera[1], 0.4]
+    args = (60.0, 0.1, (w - 1) / 2, (h - 1) / 2)
+    got = _core.stereo_grid(
+        d, labels, args, rot.tolist(), t, (0.05, 1.5), 4.0, (-0.5, -2.0), 0.1, (40, 45), min_points, True
+    )
+    occupied = ref.stereo_grid(d, labels, *args, rot, t, 0.05, 1.5, 4.0, (-0.5, -2.0), 0.1, (40, 45), min_points)
+    free = ref.stereo_free_cells(d, labels, *args, rot.tolist(), t, 4.0, (-0.5, -2.0), 0.1, (40, 45))
+    want = np.where(occupied == 100, np.int8(100), np.where(free, np.int8(0), np.int8(-1)))
+    np.testing.assert_array_equal(got, want)
+    if camera == (0.0, 0.0) and (labels == 1).any():
+        assert (got == 0).any() or not np.isfinite(d[labels == 1]).any()
+
+
 @given(st.integers(1, 20), st.integers(1, 20), st.integers(0, 2**32 - 1), st.integers(1, 6))
 def test_grid_kth_smallest_matches_reference(h, w, seed, k):
     rng = np.random.default_rng(seed)

@@ -124,31 +124,46 @@ fn clip(x0: f64, y0: f64, x1: f64, y1: f64, cols: f64, rows: f64) -> Option<(f64
     (t0 <= t1).then_some((t0, t1))
 }
 
-/// Calls `visit(i, j, is_last)` for the cells of the Bresenham line from the cell holding
-/// (x0, y0) to the cell holding (x1, y1) (world metres), clipped to the grid; `is_last` is
-/// true only for the end cell, and only when the end point itself is inside the grid.
-pub fn trace(g: &GridGeometry, x0: f64, y0: f64, x1: f64, y1: f64, mut visit: impl FnMut(usize, usize, bool)) {
+/// The end cells of a traced line: its first cell (column, row), its last, and whether the
+/// end point itself is inside the grid. The cells between are a function of these alone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TraceEnds {
+    pub start: (i64, i64),
+    pub end: (i64, i64),
+    pub end_inside: bool,
+}
+
+/// The ends of the Bresenham line from the cell holding (x0, y0) to the cell holding
+/// (x1, y1) (world metres), clipped to the grid; None when it misses the grid.
+pub fn trace_ends(g: &GridGeometry, x0: f64, y0: f64, x1: f64, y1: f64) -> Option<TraceEnds> {
     if g.rows == 0 || g.cols == 0 || ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) {
-        return;
+        return None;
     }
     let ((ax, ay), (bx, by)) = (g.to_cell(x0, y0), g.to_cell(x1, y1));
     let (cols, rows) = (g.cols as f64, g.rows as f64);
-    let Some((t0, t1)) = clip(ax, ay, bx, by, cols, rows) else {
-        return;
-    };
+    let (t0, t1) = clip(ax, ay, bx, by, cols, rows)?;
     let end_inside = t1 >= 1.0 && g.cell_of(x1, y1).is_some();
     // floor(v) clamped to [0, n - 1] is the truncation of v clamped there (no libm floor).
     let inside = |v: f64, n: f64| v.clamp(0.0, n - 1.0) as i64;
     let (sx, sy) = (ax + t0 * (bx - ax), ay + t0 * (by - ay));
     let (ex, ey) = (ax + t1 * (bx - ax), ay + t1 * (by - ay));
-    let (mut j, mut i) = (inside(sx, cols), inside(sy, rows));
-    let (j1, i1) = (inside(ex, cols), inside(ey, rows));
+    Some(TraceEnds {
+        start: (inside(sx, cols), inside(sy, rows)),
+        end: (inside(ex, cols), inside(ey, rows)),
+        end_inside,
+    })
+}
+
+/// Calls `visit(i, j, is_last)` for the cells of the Bresenham line between `ends`;
+/// `is_last` is true only for the end cell, and only when the end point is inside the grid.
+pub fn walk(ends: TraceEnds, mut visit: impl FnMut(usize, usize, bool)) {
+    let ((mut j, mut i), (j1, i1)) = (ends.start, ends.end);
     let (dj, di) = ((j1 - j).abs(), -(i1 - i).abs());
     let (step_j, step_i) = (if j < j1 { 1 } else { -1 }, if i < i1 { 1 } else { -1 });
     let mut err = dj + di;
     loop {
         let last = j == j1 && i == i1;
-        visit(i as usize, j as usize, last && end_inside);
+        visit(i as usize, j as usize, last && ends.end_inside);
         if last {
             break;
         }
@@ -161,6 +176,15 @@ pub fn trace(g: &GridGeometry, x0: f64, y0: f64, x1: f64, y1: f64, mut visit: im
             err += dj;
             i += step_i;
         }
+    }
+}
+
+/// Calls `visit(i, j, is_last)` for the cells of the Bresenham line from the cell holding
+/// (x0, y0) to the cell holding (x1, y1) (world metres), clipped to the grid; `is_last` is
+/// true only for the end cell, and only when the end point itself is inside the grid.
+pub fn trace(g: &GridGeometry, x0: f64, y0: f64, x1: f64, y1: f64, visit: impl FnMut(usize, usize, bool)) {
+    if let Some(ends) = trace_ends(g, x0, y0, x1, y1) {
+        walk(ends, visit);
     }
 }
 

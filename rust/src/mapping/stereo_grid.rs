@@ -9,7 +9,7 @@
 //! occupied. Every other cell is unknown (-1).
 
 use crate::error::{same_shape, Result, StereoError};
-use crate::mapping::log_odds::{trace, GridGeometry};
+use crate::mapping::log_odds::{trace_ends, walk, GridGeometry};
 use crate::mapping::plane::{LABEL_FREE, LABEL_OCCUPIED};
 use crate::mapping::range::decide_on_range;
 use crate::parallel::{for_each_stripe, STRIPE_ROWS};
@@ -110,7 +110,7 @@ pub fn stereo_grid(
     same_shape("disparity", disparity.dim(), "labels", labels.dim())?;
     check(&p, &g, min_points)?;
     // Counts, free flags and the grid (the shape is the caller's: it may be any size).
-    crate::budget::reserve(crate::budget::image_bytes((g.rows, g.cols), 6), "the occupancy grid")?;
+    crate::budget::reserve(crate::budget::image_bytes((g.rows, g.cols), 14), "the occupancy grid")?;
     let mut counts = vec![0u32; g.rows * g.cols];
     let mut free = vec![false; g.rows * g.cols];
     let (cam_x, cam_y) = (p.translation[0], p.translation[1]);
@@ -143,11 +143,21 @@ pub fn stereo_grid(
         }
     }
     if free_rays {
+        // A line's cells depend only on its first and last cell, and the ground pixels' lines
+        // nearly all start in the camera's cell: each end cell keeps the first cell of the
+        // line last walked to it, and a line walked before is not walked again.
+        let mut walked = vec![u64::MAX; g.rows * g.cols];
         for (v, (drow, lrow)) in disparity.rows().into_iter().zip(labels.rows()).enumerate() {
             for (u, (&d, &label)) in drow.iter().zip(lrow.iter()).enumerate() {
                 if label == LABEL_FREE {
-                    if let Some(q) = placed(&p, u, v, d) {
-                        trace(&g, cam_x, cam_y, q[0], q[1], |i, j, _| free[i * g.cols + j] = true);
+                    if let Some(ends) = placed(&p, u, v, d).and_then(|q| trace_ends(&g, cam_x, cam_y, q[0], q[1])) {
+                        // Both ends are cells of the grid (clamped to it).
+                        let end = ends.end.1 as usize * g.cols + ends.end.0 as usize;
+                        let start = ends.start.1 as u64 * g.cols as u64 + ends.start.0 as u64;
+                        if walked[end] != start {
+                            walked[end] = start;
+                            walk(ends, |i, j, _| free[i * g.cols + j] = true);
+                        }
                     }
                 }
             }

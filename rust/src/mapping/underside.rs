@@ -16,6 +16,7 @@
 
 use crate::error::{same_shape, Result, StereoError};
 use crate::mapping::plane::LABEL_OCCUPIED;
+use crate::mapping::range::decide_on_range;
 use ndarray::{Array2, ArrayView2};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,8 +112,9 @@ fn meets_plane(p: &UndersideParams, ray: [f64; 3], height: f64, reach0: f64) -> 
     }
     let z = (height - p.translation[2]) / up;
     let q = point(ray, z, p.translation);
-    let reach = (q[0] - p.robot[0]).hypot(q[1] - p.robot[1]);
-    if reach - reach0 > p.max_depth || reach > p.max_range {
+    // The test is monotone in the reach: hypot's decision, mostly without calling it.
+    let beyond = |reach: f64| reach - reach0 > p.max_depth || reach > p.max_range;
+    if decide_on_range(q[0] - p.robot[0], q[1] - p.robot[1], beyond) {
         return None;
     }
     Some((q, z))
