@@ -51,7 +51,7 @@ pub fn left_right_check(left: ArrayView2<f32>, right: ArrayView2<f32>, tolerance
 /// below 2^52 the truncation and the fraction `v - trunc` are exact; above, `v` is whole.
 #[inline]
 fn round_half_away(v: f64) -> f64 {
-    if !(v.abs() < 4_503_599_627_370_496.0) {
+    if v.is_nan() || v.abs() >= 4_503_599_627_370_496.0 {
         return v;
     }
     let t = v as i64 as f64;
@@ -92,7 +92,9 @@ mod tests {
             cases.push(((state >> 40) as f64 - 8_388_608.0) / 4.0);
         }
         for v in cases {
-            assert_eq!(super::round_half_away(v), v.round(), "{v}");
+            // The sign of a zero may differ: x - 0.0 and x - (-0.0) are the same column.
+            let (got, want) = (super::round_half_away(v), v.round());
+            assert!(got == want || (got.is_nan() && want.is_nan()), "{v}");
         }
     }
 
