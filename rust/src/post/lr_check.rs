@@ -33,7 +33,7 @@ pub fn left_right_check(left: ArrayView2<f32>, right: ArrayView2<f32>, tolerance
                 if !d.is_finite() {
                     continue;
                 }
-                let xr = x as f64 - round_half_away(d as f64);
+                let xr = x as f64 - (d as f64).round();
                 if xr < 0.0 || xr >= w as f64 {
                     continue;
                 }
@@ -47,57 +47,8 @@ pub fn left_right_check(left: ArrayView2<f32>, right: ArrayView2<f32>, tolerance
     Ok(out)
 }
 
-/// `v.round()` (half away from zero) without the libm call a baseline x86-64 build makes:
-/// below 2^52 the truncation and the fraction `v - trunc` are exact; above, `v` is whole.
-#[inline]
-fn round_half_away(v: f64) -> f64 {
-    if v.is_nan() || v.abs() >= 4_503_599_627_370_496.0 {
-        return v;
-    }
-    let t = v as i64 as f64;
-    let frac = v - t;
-    if frac >= 0.5 {
-        t + 1.0
-    } else if frac <= -0.5 {
-        t - 1.0
-    } else {
-        t
-    }
-}
-
 #[cfg(test)]
 mod tests {
-    #[test]
-    fn rounding_is_f64_round() {
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut cases = vec![
-            0.5,
-            -0.5,
-            1.5,
-            -2.5,
-            0.49999999999999994,
-            -0.0,
-            1e300,
-            -1e300,
-            4503599627370495.5,
-        ];
-        for _ in 0..100_000 {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            let v = f32::from_bits((state >> 32) as u32);
-            if v.is_finite() {
-                cases.push(v as f64);
-            }
-            cases.push(((state >> 40) as f64 - 8_388_608.0) / 4.0);
-        }
-        for v in cases {
-            // The sign of a zero may differ: x - 0.0 and x - (-0.0) are the same column.
-            let (got, want) = (super::round_half_away(v), v.round());
-            assert!(got == want || (got.is_nan() && want.is_nan()), "{v}");
-        }
-    }
-
     use super::*;
     use ndarray::array;
 

@@ -2,7 +2,7 @@
 //! most `max_size` pixels are painted `new_val`. Two neighbours belong to one blob iff neither
 //! is `new_val` and their values differ by at most `max_diff` (same units as the image, e.g.
 //! 1/16 px for StereoBM output). The relation is symmetric, so the result does not depend on
-//! the scan order. Shared by StereoBM and StereoSGBM; single-threaded (union-find labelling).
+//! the scan order. Shared by StereoBM and StereoSGBM; single-threaded (a flood fill).
 
 use crate::error::{Result, StereoError};
 use ndarray::ArrayViewMut2;
@@ -28,7 +28,8 @@ impl SpeckleValue for u8 {
 #[derive(Default)]
 pub struct SpeckleScratch {
     label: Vec<u32>,
-    count: Vec<u32>,
+    small: Vec<bool>,
+    stack: Vec<u32>,
 }
 
 /// Filters `img` in place. `max_diff` < 0 makes every pixel its own blob.
@@ -57,7 +58,7 @@ pub fn filter_speckles_with<T: SpeckleValue>(
     if h == 0 || w == 0 {
         return Ok(());
     }
-    // The labels and the blob sizes (one entry per pixel each).
+    // The labels and the flood-fill stack (one entry per pixel at worst).
     crate::budget::reserve(crate::budget::image_bytes((h, w), 4 + 8), "the speckle labels")?;
     // Pixel indices and labels are u32.
     let n = match h.checked_mul(w) {
@@ -70,18 +71,19 @@ pub fn filter_speckles_with<T: SpeckleValue>(
             })
         }
     };
-    let SpeckleScratch { label, count } = scratch;
-    // Every valid pixel's parent is written before it is read: no clearing needed.
+    let SpeckleScratch { label, small, stack } = scratch;
     let labels = match labels {
-        Some(l) if l.len() >= n => &mut l[..n],
+        Some(l) if l.len() >= n => {
+            l[..n].fill(0);
+            &mut l[..n]
+        }
         _ => {
-            if label.len() < n {
-                label.resize(n, 0);
-            }
-            &mut label[..n]
+            label.clear();
+            label.resize(n, 0);
+            &mut label[..]
         }
     };
-    let mut run = |data: &mut [T]| fill(data, w, new_val, max_size, max_diff, labels, count);
+    let mut run = |data: &mut [T]| fill(data, w, new_val, max_size, max_diff, labels, small, stack);
     match img.as_slice_mut() {
         Some(data) => run(data),
         None => {
@@ -94,73 +96,69 @@ pub fn filter_speckles_with<T: SpeckleValue>(
     Ok(())
 }
 
-/// The blobs of `data` (rows of `w`) by union-find over one raster scan (each pixel joined
-/// to its left and upper neighbour when they link), then the small ones painted. The blobs
-/// are the connected components of a symmetric relation, so they are those a flood fill
-/// finds (cv2's); the scan reads the image in order instead of hopping between neighbours.
-/// `parent` and `count` are any buffers of at least one entry per pixel.
+/// The flood fill over `data` (rows of `w`), with `label` zeroed, one per pixel.
+#[allow(clippy::too_many_arguments)]
 fn fill<T: SpeckleValue>(
     data: &mut [T],
     w: usize,
     new_val: T,
     max_size: i64,
     max_diff: i64,
-    parent: &mut [u32],
-    count: &mut Vec<u32>,
+    label: &mut [u32],
+    small: &mut Vec<bool>,
+    stack: &mut Vec<u32>,
 ) {
     let n = data.len();
-    let parent = &mut parent[..n];
-    // A pixel's parent is at or before it, so a root is its blob's first pixel in raster order.
-    let links = |a: T, b: T| b != new_val && (a.widen() - b.widen()).abs() <= max_diff;
-    for (y, row) in data.chunks_exact(w).enumerate() {
-        let base = y * w;
-        for (x, &v) in row.iter().enumerate() {
-            let p = base + x;
-            if v == new_val {
-                continue;
-            }
-            let left = x > 0 && links(v, row[x - 1]);
-            let up = y > 0 && links(v, data[p - w]);
-            parent[p] = match (left, up) {
-                (false, false) => p as u32,
-                (true, false) => parent[p - 1],
-                (false, true) => parent[p - w],
-                (true, true) => {
-                    let (a, b) = (root(parent, (p - 1) as u32), root(parent, (p - w) as u32));
-                    let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
-                    parent[hi as usize] = lo;
-                    lo
-                }
-            };
-        }
-    }
-    // In raster order each parent is already flat: one step reaches the root. Count the blobs.
-    count.clear();
-    count.resize(n, 0);
-    for p in 0..n {
-        if data[p] == new_val {
+    let h = n / w;
+    small.clear();
+    small.push(false); // label 0 = not yet visited
+    let mut next_label: u32 = 1;
+    for start in 0..n {
+        if data[start] == new_val {
             continue;
         }
-        let r = parent[parent[p] as usize];
-        parent[p] = r;
-        count[r as usize] += 1;
-    }
-    for p in 0..n {
-        if data[p] != new_val && count[parent[p] as usize] as i64 <= max_size {
-            data[p] = new_val;
+        if label[start] != 0 {
+            if small[label[start] as usize] {
+                data[start] = new_val;
+            }
+            continue;
+        }
+        let lab = next_label;
+        next_label += 1;
+        label[start] = lab;
+        stack.clear();
+        stack.push(start as u32);
+        let mut count: i64 = 0;
+        while let Some(p) = stack.pop() {
+            count += 1;
+            let p = p as usize;
+            let (y, x) = (p / w, p % w);
+            let v = data[p].widen();
+            let mut visit = |q: usize| {
+                if label[q] == 0 && data[q] != new_val && (data[q].widen() - v).abs() <= max_diff {
+                    label[q] = lab;
+                    stack.push(q as u32);
+                }
+            };
+            if y > 0 {
+                visit(p - w);
+            }
+            if y + 1 < h {
+                visit(p + w);
+            }
+            if x > 0 {
+                visit(p - 1);
+            }
+            if x + 1 < w {
+                visit(p + 1);
+            }
+        }
+        let is_small = count <= max_size;
+        small.push(is_small);
+        if is_small {
+            data[start] = new_val;
         }
     }
-}
-
-/// The root of `p`'s tree, halving the path on the way.
-#[inline]
-fn root(parent: &mut [u32], mut p: u32) -> u32 {
-    while parent[p as usize] != p {
-        let up = parent[parent[p as usize] as usize];
-        parent[p as usize] = up;
-        p = up;
-    }
-    p
 }
 
 #[cfg(test)]
