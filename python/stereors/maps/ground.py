@@ -282,12 +282,13 @@ def fit_ground_plane(
             return GroundFit(False, None, plane, n_all)
         if abs(plane.pitch) <= pitch_cap:
             return GroundFit(True, plane, "", n_all)
+        steep = plane.pitch
         a, b, c = plane.normal
         rest = np.abs(pts @ np.array([a, b, c]) - plane.offset) / abs(c) > thr
         if rest.sum() < 3:
             break
         pts = pts[rest]
-    why = f"the best plane means a camera pitched {math.degrees(plane.pitch):.0f} degrees: a wall, not a floor"
+    why = f"the best plane means a camera pitched {math.degrees(steep):.0f} degrees: a wall, not a floor"
     return GroundFit(False, None, why, n_all)
 
 
