@@ -177,3 +177,22 @@ def test_the_filters_only_remove_edges() -> None:
         assert not np.any(other.edges & ~base.edges), extra
     no_feet = GEDMapper(frame.rig, config=plain.config, foot_rows=0).compute(frame.left, frame.right)
     assert not np.any(no_feet.edges & ~base.edges)  # the feet add floor-removed edges back
+
+
+def test_face_tops_names_a_bad_argument() -> None:
+    d = np.full((6, 4), 5.0, np.float32)
+    mask = np.zeros((6, 4), bool)
+    with pytest.raises(TypeError, match="disparity must have dtype"):
+        face_tops(d.astype(np.int16), mask, mask, 3, 1.0)
+    with pytest.raises(TypeError, match="edges must have dtype bool"):
+        face_tops(d, mask, mask.astype(np.uint8), 3, 1.0)
+    with pytest.raises(ValueError, match="disparity and face must have the same shape"):
+        face_tops(d, mask[:5], mask, 3, 1.0)
+    with pytest.raises(ValueError, match="disparity and smooth must have the same shape"):
+        face_tops(d, mask, mask, 3, 1.0, mask[:, :3])
+    with pytest.raises(TypeError, match="rows must be an integer"):
+        face_tops(d, mask, mask, 2.5, 1.0)
+    with pytest.raises(ValueError, match="rows must be an integer >= 0"):
+        face_tops(d, mask, mask, -1, 1.0)
+    with pytest.raises(ValueError, match="tolerance must be a finite number >= 0"):
+        face_tops(d, mask, mask, 3, float("nan"))

@@ -15,8 +15,13 @@ Disparities in pixels.
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
+
+from ..errors import StereoError
+from ..kernels.validate import array_2d, integer, real, same_shape
 
 # Rows of a Sobel outline (its width at a step edge).
 _OUTLINE_ROWS = 2
@@ -193,7 +198,21 @@ def face_tops(
     >>> face_tops(d, d > 1, e, 3, 1.0)[:, 0].tolist()  # the background read at 5 px ends the face
     [5.0, 12.0, 12.0, nan, nan, 12.0, 12.0, 12.0]
     """
-    out = np.array(disparity, dtype=np.float32, copy=True)
+    d = array_2d(disparity, "disparity", (np.float32, np.float64), allow_channel=False)
+    face = array_2d(face, "face", (np.bool_,), allow_channel=False)
+    edges = array_2d(edges, "edges", (np.bool_,), allow_channel=False)
+    same_shape(d, "disparity", face, "face")
+    same_shape(d, "disparity", edges, "edges")
+    if smooth is not None:
+        smooth = array_2d(smooth, "smooth", (np.bool_,), allow_channel=False)
+        same_shape(d, "disparity", smooth, "smooth")
+    rows = integer(rows, "rows")
+    tolerance = real(tolerance, "tolerance")
+    if rows < 0:
+        raise StereoError(f"rows must be an integer >= 0 (pixels), got {rows}")
+    if not math.isfinite(tolerance) or tolerance < 0:
+        raise StereoError(f"tolerance must be a finite number >= 0 (pixels), got {tolerance}")
+    out = np.array(d, dtype=np.float32, copy=True)
     h, w = out.shape
     face = face & np.isfinite(out)
     carried = np.full(w, np.nan, np.float32)  # the face disparity carried up each column
